@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.25)
+# C is needed by VTK's MPI target once the studio links VTK.
+project(lidar_hmr_studio VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(HMR_WERROR "Treat compiler warnings in project code as errors" ON)
+option(HMR_BUILD_TESTS "Build unit tests" ON)
+option(HMR_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
+option(HMR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(HMR_MAKEHUMAN_DIR "${CMAKE_SOURCE_DIR}/../shared/makehuman"
+    CACHE PATH "Folder of the CC0 MakeHuman assets the default body model is built from")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# Warnings for our own code only (third-party headers are included as SYSTEM).
+add_library(hmr_warnings INTERFACE)
+target_compile_options(hmr_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       -Wnon-virtual-dtor -Wcast-align -Wunused -Woverloaded-virtual)
+if(HMR_WERROR)
+  target_compile_options(hmr_warnings INTERFACE -Werror)
+endif()
+if(HMR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+# Debian's libzip CMake config requires the zip tools binaries; pkg-config does not.
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+find_package(ZLIB REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(engine)
+add_subdirectory(resources)  # defines HMR_DEFAULT_MODEL_PATH for the app
+add_subdirectory(app)
+
+if(HMR_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

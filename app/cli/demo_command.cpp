@@ -1,0 +1,105 @@
+// hmr demo: the headless main job. For now: load the default body model and write posed
+// example meshes, shape extremes and the coarse hierarchy levels, with a summary.
+#include <fmt/format.h>
+
+#include <memory>
+#include <numbers>
+
+#include "commands.h"
+#include "hmr/body/model_npz.h"
+#include "hmr/body/openbody.h"
+#include "hmr/io/json_file.h"
+#include "hmr/io/mesh_io.h"
+#include "hmr/metrics/metrics.h"
+#include <nlohmann/json.hpp>
+
+namespace hmr::cli {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct Example {
+  const char* name;
+  BodyParams params;
+};
+
+std::vector<Example> examplePoses() {
+  std::vector<Example> out;
+  BodyParams walk;  // mid-stride: left leg forward, right back, arms swinging opposite
+  walk.pose.row(1) << -25 * kDeg, 0, 0;
+  walk.pose.row(4) << 15 * kDeg, 0, 0;
+  walk.pose.row(2) << 20 * kDeg, 0, 0;
+  walk.pose.row(5) << 35 * kDeg, 0, 0;
+  walk.pose.row(16) << 0, 0, -70 * kDeg;
+  walk.pose.row(17) << 0, 0, 70 * kDeg;
+  walk.pose.row(16) += Eigen::RowVector3d(0, -20 * kDeg, 0);
+  walk.pose.row(17) += Eigen::RowVector3d(0, -20 * kDeg, 0);
+  out.push_back({"walk", walk});
+  BodyParams sit;  // sitting: hips and knees at 90 degrees
+  sit.pose.row(1) << -90 * kDeg, 0, 0;
+  sit.pose.row(2) << -90 * kDeg, 0, 0;
+  sit.pose.row(4) << 90 * kDeg, 0, 0;
+  sit.pose.row(5) << 90 * kDeg, 0, 0;
+  sit.pose.row(16) << 0, 0, -75 * kDeg;
+  sit.pose.row(17) << 0, 0, 75 * kDeg;
+  out.push_back({"sit", sit});
+  BodyParams phone;  // right hand at the ear
+  phone.pose.row(16) << 0, 0, -75 * kDeg;
+  phone.pose.row(17) << 0, 40 * kDeg, 60 * kDeg;
+  phone.pose.row(19) << 0, 140 * kDeg, 0;
+  out.push_back({"phone", phone});
+  return out;
+}
+
+void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& model_path) {
+  const std::filesystem::path path = resolveModelPath(model_path);
+  const BodyModel model = loadBodyModel(path);
+  fmt::print("body model {}: {} vertices, {} faces, {} shape components\n", path.string(),
+             model.numVertices(), model.data().faces.rows(), model.numBetas());
+  std::filesystem::create_directories(out_dir);
+  const Faces3& faces = model.data().faces;
+  const BodyOutput rest = model.forward(BodyParams{});
+  writeMesh(out_dir / "rest.obj", rest.vertices, faces);
+  fmt::print("  rest.obj            height {:.3f} m\n", standingHeight(rest.vertices));
+  for (const Example& e : examplePoses()) {
+    const BodyOutput posed = model.forward(e.params);
+    const auto file = fmt::format("{}.obj", e.name);
+    writeMesh(out_dir / file, posed.vertices, faces);
+    writeJsonFile(out_dir / fmt::format("{}.json", e.name), bodyParamsToJson(e.params));
+    fmt::print("  {:<19} MPERE vs rest {:.4f}, MPJPE vs rest {:.1f} cm\n", file,
+               mpere(posed.vertices, rest.vertices, faces).value,
+               100 * mpjpe(posed.joints, rest.joints));
+  }
+  for (int k = 0; k < std::min(2, model.numBetas()); ++k) {
+    for (const double s : {-2.0, 2.0}) {
+      BodyParams p;
+      p.betas = Eigen::VectorXd::Zero(model.numBetas());
+      p.betas[k] = s;
+      const BodyOutput shaped = model.forward(p);
+      const auto file = fmt::format("beta{}_{:+.0f}.obj", k, s);
+      writeMesh(out_dir / file, shaped.vertices, faces);
+      fmt::print("  {:<19} height {:.3f} m\n", file, standingHeight(shaped.vertices));
+    }
+  }
+  const MeshHierarchy& h = model.data().hierarchy;
+  std::string counts;
+  for (int l = 0; l < h.numLevels(); ++l) {
+    writeMesh(out_dir / fmt::format("level{}.obj", l), h.coarsen(rest.vertices, l), h.level(l).faces);
+    counts += fmt::format(" {}", h.level(l).num_vertices);
+  }
+  fmt::print("  level0..{}.obj       hierarchy vertex counts:{}\n", h.numLevels() - 1, counts);
+  fmt::print("wrote meshes to {}\n", out_dir.string());
+}
+
+}  // namespace
+
+void addDemoCommand(CLI::App& app) {
+  auto out = std::make_shared<std::filesystem::path>("demo_out");
+  auto model = std::make_shared<std::filesystem::path>();
+  CLI::App* cmd = app.add_subcommand("demo", "Headless demo on the built-in default body model");
+  cmd->add_option("--out", *out, "Output folder")->capture_default_str();
+  cmd->add_option("--model", *model, "SMPL-layout .npz (default: the built OpenBody model)");
+  cmd->callback([=] { runDemo(*out, *model); });
+}
+
+}  // namespace hmr::cli

@@ -1,0 +1,51 @@
+#pragma once
+// NumPy .npy arrays and .npz archives (a zip of .npy entries, stored or deflated).
+// Supported element types: f4, f8, i4, i8, u4, u8, u1, b1, little-endian, C or Fortran order
+// (Fortran data is reordered to C order on read). Object arrays ('|O', pickled Python objects)
+// are rejected with a message naming the key. All readers throw hmr::InputError naming the file
+// (and the key) on malformed input; writers throw hmr::IoError.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hmr {
+
+enum class DType { kFloat32, kFloat64, kInt32, kInt64, kUInt32, kUInt64, kUInt8, kBool };
+
+std::size_t dtypeSize(DType dtype);
+const char* dtypeDescr(DType dtype);  // e.g. "<f8"
+
+// An n-dimensional array in C (row-major) order, elements stored as little-endian bytes.
+struct NpyArray {
+  DType dtype = DType::kFloat64;
+  std::vector<std::size_t> shape;
+  std::vector<std::byte> bytes;
+
+  std::size_t size() const;  // number of elements
+  // All elements converted to T (C order).
+  template <typename T>
+  std::vector<T> values() const;
+
+  template <typename T>
+  static NpyArray fromValues(std::vector<std::size_t> shape, const std::vector<T>& values);
+};
+
+// Parses one .npy file held in memory. `what` names it in error messages ("a.npz, key 'f'").
+NpyArray parseNpy(std::string_view data, const std::string& what);
+std::string serializeNpy(const NpyArray& array);
+
+using NpzArchive = std::map<std::string, NpyArray>;
+
+// Reads every `*.npy` entry of an .npz; keys are the entry names without ".npy".
+// Entries larger than `max_entry_bytes` are refused (memory stays bounded).
+NpzArchive readNpz(const std::filesystem::path& path,
+                   std::uint64_t max_entry_bytes = std::uint64_t{4} << 30);
+
+// Writes an .npz atomically; `compress` deflates the entries (as numpy.savez_compressed).
+void writeNpz(const std::filesystem::path& path, const NpzArchive& archive, bool compress = false);
+
+}  // namespace hmr
