@@ -1,1 +1,32 @@
 include(GoogleTest)
+
+add_library(hmr_test_support INTERFACE)
+target_include_directories(hmr_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(hmr_test_support INTERFACE GTest::gtest GTest::gtest_main)
+target_compile_definitions(hmr_test_support INTERFACE
+  HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}")
+
+# hmr_test(name LABELS l... SOURCES s... DEPS d...): one GoogleTest executable per layer.
+function(hmr_test name)
+  cmake_parse_arguments(ARG "" "" "LABELS;SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} hmr_test_support hmr_warnings)
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+hmr_test(test_core LABELS unit SOURCES engine/core/atomic_file_test.cpp engine/core/progress_test.cpp
+         DEPS hmr::core)
+hmr_test(test_io LABELS unit SOURCES engine/io/npy_test.cpp engine/io/mesh_io_test.cpp engine/io/json_file_test.cpp
+         DEPS hmr::io PkgConfig::LIBZIP)
+hmr_test(test_body LABELS unit
+         SOURCES engine/body/rotation_test.cpp engine/body/body_params_test.cpp engine/body/model_npz_test.cpp
+                 engine/body/lbs_test.cpp engine/body/decimate_test.cpp engine/body/hierarchy_test.cpp
+         DEPS hmr::body PkgConfig::LIBZIP)
+hmr_test(test_openbody LABELS integration SOURCES engine/body/openbody_test.cpp DEPS hmr::body hmr::metrics)
+add_dependencies(test_openbody openbody)
+hmr_test(test_metrics LABELS unit SOURCES engine/metrics/metrics_test.cpp DEPS hmr::metrics)
+
+add_subdirectory(cli)
+if(HMR_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,45 @@
+#include "hmr/body/body_params.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "hmr/core/error.h"
+#include "test_util.h"
+
+namespace hmr {
+namespace {
+
+TEST(BodyParams, JsonRoundTrip) {
+  BodyParams p;
+  p.pose.setRandom();
+  p.betas = Eigen::VectorXd::LinSpaced(10, -1, 1);
+  p.transl << 1, 2, 3;
+  const BodyParams q = bodyParamsFromJson(bodyParamsToJson(p), "t");
+  EXPECT_TRUE(q.pose.isApprox(p.pose));
+  EXPECT_TRUE(q.betas.isApprox(p.betas));
+  EXPECT_TRUE(q.transl.isApprox(p.transl));
+}
+
+TEST(BodyParams, AcceptsNestedBatchArraysAndPartialKeys) {
+  const nlohmann::json j = {{"body_pose", {std::vector<double>(69, 0.1)}}, {"betas", {{0.5, -0.5}}}};
+  const BodyParams p = bodyParamsFromJson(j, "t");
+  EXPECT_DOUBLE_EQ(p.pose(23, 2), 0.1);
+  EXPECT_DOUBLE_EQ(p.pose(0, 0), 0.0);
+  EXPECT_EQ(p.betas.size(), 2);
+}
+
+TEST(BodyParams, BadInputNamesFileAndKey) {
+  HMR_EXPECT_THROW_WITH(bodyParamsFromJson({{"body_pose", std::vector<double>(63, 0.0)}}, "p.json"), InputError,
+                        "p.json: key 'body_pose' has 63 values, expected 69");
+  HMR_EXPECT_THROW_WITH(bodyParamsFromJson({{"transl", {1, "x", 3}}}, "p.json"), InputError,
+                        "key 'transl' must hold numbers");
+  HMR_EXPECT_THROW_WITH(bodyParamsFromJson(nlohmann::json::array(), "p.json"), InputError, "expected a JSON object");
+  HMR_EXPECT_THROW_WITH(bodyParamsFromJson({{"pose", 1}}, "p.json"), InputError, "none of the keys");
+  test::TempDir dir;
+  test::writeText(dir / "bad.json", "{\"global_orient\": [0, 0,");
+  HMR_EXPECT_THROW_WITH(readBodyParams(dir / "bad.json"), InputError, "bad.json: invalid JSON");
+}
+
+}  // namespace
+}  // namespace hmr
