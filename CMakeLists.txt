@@ -36,6 +36,18 @@ if(HMR_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Large allocations through glibc malloc are 10-50x slower on this kind of machine (page
+# faults); executables link tcmalloc (not with sanitizers, which bring their own allocator).
+add_library(hmr_malloc INTERFACE)
+if(NOT HMR_SANITIZE)
+  find_library(TCMALLOC_LIBRARY NAMES tcmalloc_minimal libtcmalloc_minimal.so.4)
+  if(TCMALLOC_LIBRARY)
+    target_link_libraries(hmr_malloc INTERFACE ${TCMALLOC_LIBRARY})
+  else()
+    message(WARNING "tcmalloc not found (libgoogle-perftools-dev): large allocations will be slow")
+  endif()
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)

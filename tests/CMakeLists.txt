@@ -10,7 +10,7 @@ target_compile_definitions(hmr_test_support INTERFACE
 function(hmr_test name)
   cmake_parse_arguments(ARG "" "" "LABELS;SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} hmr_test_support hmr_warnings)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} hmr_test_support hmr_malloc hmr_warnings)
   gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
 endfunction()
 

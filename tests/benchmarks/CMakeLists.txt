@@ -1,5 +1,5 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_body bench_body.cpp)
-target_link_libraries(bench_body PRIVATE hmr::body benchmark::benchmark hmr_warnings)
+target_link_libraries(bench_body PRIVATE hmr::body benchmark::benchmark hmr_malloc hmr_warnings)
 target_compile_definitions(bench_body PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}")
 add_dependencies(bench_body openbody)
