@@ -15,7 +15,16 @@ option(HMR_WERROR "Treat compiler warnings in project code as errors" ON)
 option(HMR_BUILD_TESTS "Build unit tests" ON)
 option(HMR_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
 option(HMR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-set(HMR_MAKEHUMAN_DIR "${CMAKE_SOURCE_DIR}/../shared/makehuman"
+# The CC0 MakeHuman assets live beside the checkout (../shared/makehuman); a clone elsewhere
+# finds them through $HMR_MAKEHUMAN_DIR or the workplace's shared folder.
+set(HMR_MAKEHUMAN_DEFAULT "${CMAKE_SOURCE_DIR}/../shared/makehuman")
+foreach(candidate "$ENV{HMR_MAKEHUMAN_DIR}" "${CMAKE_SOURCE_DIR}/../shared/makehuman" "/work/shared/makehuman")
+  if(candidate AND EXISTS "${candidate}/3dobjs/base.obj")
+    set(HMR_MAKEHUMAN_DEFAULT "${candidate}")
+    break()
+  endif()
+endforeach()
+set(HMR_MAKEHUMAN_DIR "${HMR_MAKEHUMAN_DEFAULT}"
     CACHE PATH "Folder of the CC0 MakeHuman assets the default body model is built from")
 
 find_program(CCACHE_PROGRAM ccache)
