@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "commands.h"
@@ -11,7 +12,6 @@
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
 #include "hmr/metrics/metrics.h"
-#include <nlohmann/json.hpp>
 
 namespace hmr::cli {
 namespace {
@@ -84,7 +84,8 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
   const MeshHierarchy& h = model.data().hierarchy;
   std::string counts;
   for (int l = 0; l < h.numLevels(); ++l) {
-    writeMesh(out_dir / fmt::format("level{}.obj", l), h.coarsen(rest.vertices, l), h.level(l).faces);
+    writeMesh(out_dir / fmt::format("level{}.obj", l), h.coarsen(rest.vertices, l),
+              h.level(l).faces);
     counts += fmt::format(" {}", h.level(l).num_vertices);
   }
   fmt::print("  level0..{}.obj       hierarchy vertex counts:{}\n", h.numLevels() - 1, counts);

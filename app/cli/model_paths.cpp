@@ -13,7 +13,8 @@ std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_pat
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const std::filesystem::path beside = exe.parent_path().parent_path() / "resources" / "openbody.npz";
+    const std::filesystem::path beside =
+        exe.parent_path().parent_path() / "resources" / "openbody.npz";
     if (std::filesystem::is_regular_file(beside, ec)) return beside;
   }
   const std::filesystem::path built = HMR_DEFAULT_MODEL;
@@ -24,7 +25,8 @@ std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_pat
 }
 
 std::filesystem::path defaultAssetsDir() {
-  if (const char* env = std::getenv("HMR_MAKEHUMAN_DIR"); env != nullptr && *env != '\0') return env;
+  if (const char* env = std::getenv("HMR_MAKEHUMAN_DIR"); env != nullptr && *env != '\0')
+    return env;
   return HMR_DEFAULT_ASSETS;
 }
 

@@ -92,7 +92,8 @@ int main(int argc, char** argv) {
           vtkNew<vtkTextActor> label;
           std::string name = inputs[static_cast<std::size_t>(c)];
           name = name.substr(name.find_last_of('/') + 1);
-          label->SetInput((c == 0 && !title.empty() ? title + "\n" : std::string()).append(name).c_str());
+          label->SetInput(
+              (c == 0 && !title.empty() ? title + "\n" : std::string()).append(name).c_str());
           label->GetTextProperty()->SetColor(0.1, 0.1, 0.1);
           label->GetTextProperty()->SetFontSize(14);
           label->SetPosition(6, 6);

@@ -47,13 +47,15 @@ void BM_JointsOnly(benchmark::State& state) {
   hmr::ForwardOptions o;
   o.vertices = false;
   std::size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(model().forward(params[i++ % params.size()], o).joints.data());
+  for (auto _ : state)
+    benchmark::DoNotOptimize(model().forward(params[i++ % params.size()], o).joints.data());
 }
 BENCHMARK(BM_JointsOnly)->Unit(benchmark::kMicrosecond);
 
 void BM_BuildHierarchy(benchmark::State& state) {
   for (auto _ : state) {
-    benchmark::DoNotOptimize(hmr::MeshHierarchy::build(model().numVertices(), model().data().faces).numLevels());
+    benchmark::DoNotOptimize(
+        hmr::MeshHierarchy::build(model().numVertices(), model().data().faces).numLevels());
   }
 }
 BENCHMARK(BM_BuildHierarchy)->Unit(benchmark::kMillisecond);

@@ -42,7 +42,8 @@ TEST(Cli, BodyWritesTheRestPoseOfOpenBody) {
 
 TEST(Cli, BodyTakesPoseFilesBetasAndLevels) {
   test::TempDir dir;
-  CliRun r = runHmr("body --pose " + kData + "/sit_pose.json --betas 2,0,0 --out " + (dir / "sit.ply").string());
+  CliRun r = runHmr("body --pose " + kData + "/sit_pose.json --betas 2,0,0 --out " +
+                    (dir / "sit.ply").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const TriangleMesh sit = readMesh(dir / "sit.ply");
   // Sitting: the knees are well ahead of the pelvis.
@@ -56,7 +57,9 @@ TEST(Cli, BadInputGivesClearMessages) {
   test::TempDir dir;
   CliRun r = runHmr("body --pose " + kData + "/bad_pose.json --out " + (dir / "x.obj").string());
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("bad_pose.json: key 'body_pose' has 5 values, expected 69"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bad_pose.json: key 'body_pose' has 5 values, expected 69"),
+            std::string::npos)
+      << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.obj"));
   r = runHmr("body --betas 1,2,3,4,5,6,7,8,9,10,11 --out " + (dir / "x.obj").string());
   EXPECT_EQ(r.status, 1);
@@ -67,12 +70,15 @@ TEST(Cli, BadInputGivesClearMessages) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("/nonexistent.npz"), std::string::npos) << r.output;
   test::writeText(dir / "broken.npz", "not a zip");
-  r = runHmr("body --model " + (dir / "broken.npz").string() + " --out " + (dir / "x.obj").string());
+  r = runHmr("body --model " + (dir / "broken.npz").string() + " --out " +
+             (dir / "x.obj").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("broken.npz: not a readable .npz"), std::string::npos) << r.output;
   r = runHmr("build-model --assets /nonexistent/mh --out " + (dir / "m.npz").string());
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("MakeHuman asset folder '/nonexistent/mh' does not exist"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("MakeHuman asset folder '/nonexistent/mh' does not exist"),
+            std::string::npos)
+      << r.output;
   r = runHmr("frobnicate");
   EXPECT_NE(r.status, 0);
 }
@@ -82,7 +88,8 @@ TEST(Cli, DemoWritesExamples) {
   const CliRun r = runHmr("demo --out " + (dir / "demo").string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("hierarchy vertex counts: 6889 3624"), std::string::npos) << r.output;
-  for (const char* f : {"rest.obj", "walk.obj", "sit.obj", "phone.obj", "walk.json", "level9.obj"}) {
+  for (const char* f :
+       {"rest.obj", "walk.obj", "sit.obj", "phone.obj", "walk.json", "level9.obj"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "demo" / f)) << f;
   }
 }

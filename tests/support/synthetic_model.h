@@ -24,12 +24,14 @@ struct SimpleMesh {
 
 inline SimpleMesh icosphere(int subdivisions) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                                    {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                                    {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : v) p.normalize();
-  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                                       {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                                       {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (int s = 0; s < subdivisions; ++s) {
     std::map<std::pair<int, int>, int> mid;
     auto midpoint = [&](int a, int b) {
@@ -41,7 +43,8 @@ inline SimpleMesh icosphere(int subdivisions) {
     };
     std::vector<std::array<int, 3>> next;
     for (const auto& tri : f) {
-      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
+      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]),
+                c = midpoint(tri[2], tri[0]);
       next.push_back({tri[0], a, c});
       next.push_back({tri[1], b, a});
       next.push_back({tri[2], c, b});
@@ -51,9 +54,11 @@ inline SimpleMesh icosphere(int subdivisions) {
   }
   SimpleMesh m;
   m.vertices.resize(static_cast<Eigen::Index>(v.size()), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.vertices.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
+  for (std::size_t i = 0; i < v.size(); ++i)
+    m.vertices.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
   m.faces.resize(static_cast<Eigen::Index>(f.size()), 3);
-  for (std::size_t i = 0; i < f.size(); ++i) m.faces.row(static_cast<Eigen::Index>(i)) << f[i][0], f[i][1], f[i][2];
+  for (std::size_t i = 0; i < f.size(); ++i)
+    m.faces.row(static_cast<Eigen::Index>(i)) << f[i][0], f[i][1], f[i][2];
   m.mirror.resize(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) {
     Eigen::Vector3d target = v[i];
@@ -73,15 +78,15 @@ inline SimpleMesh icosphere(int subdivisions) {
 // SMPL-like rest joint positions (metres, y up) for the 24 joints.
 inline Points3 stickJoints() {
   Points3 j(24, 3);
-  j << 0, 0, 0, 0.08, -0.08, 0, -0.08, -0.08, 0, 0, 0.1, 0, 0.1, -0.45, 0, -0.1, -0.45, 0, 0, 0.22, 0,
-      0.1, -0.85, 0, -0.1, -0.85, 0, 0, 0.3, 0, 0.1, -0.9, 0.12, -0.1, -0.9, 0.12, 0, 0.5, 0, 0.07, 0.42, 0,
-      -0.07, 0.42, 0, 0, 0.6, 0, 0.17, 0.45, 0, -0.17, 0.45, 0, 0.43, 0.45, 0, -0.43, 0.45, 0, 0.68, 0.45, 0,
-      -0.68, 0.45, 0, 0.76, 0.45, 0, -0.76, 0.45, 0;
+  j << 0, 0, 0, 0.08, -0.08, 0, -0.08, -0.08, 0, 0, 0.1, 0, 0.1, -0.45, 0, -0.1, -0.45, 0, 0, 0.22,
+      0, 0.1, -0.85, 0, -0.1, -0.85, 0, 0, 0.3, 0, 0.1, -0.9, 0.12, -0.1, -0.9, 0.12, 0, 0.5, 0,
+      0.07, 0.42, 0, -0.07, 0.42, 0, 0, 0.6, 0, 0.17, 0.45, 0, -0.17, 0.45, 0, 0.43, 0.45, 0, -0.43,
+      0.45, 0, 0.68, 0.45, 0, -0.68, 0.45, 0, 0.76, 0.45, 0, -0.76, 0.45, 0;
   return j;
 }
 
 struct StickModelOptions {
-  int shape_components = 10;   // stored count (SMPL v1.1 stores 300)
+  int shape_components = 10;  // stored count (SMPL v1.1 stores 300)
   bool posedirs = false;
   bool faces_uint32 = true;
   bool shapedirs_float32 = true;
@@ -94,7 +99,8 @@ inline NpzArchive stickModelArchive(const StickModelOptions& o = {}) {
   const std::size_t v = 24 * 6;
   std::vector<double> vt, weights(v * 24, 0.0), reg(24 * v, 0.0);
   std::vector<std::uint32_t> faces;
-  const int octa[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  const int octa[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
+                          {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
   for (int k = 0; k < 24; ++k) {
     for (int s = 0; s < 6; ++s) {
       Eigen::RowVector3d p = joints.row(k);
@@ -118,10 +124,12 @@ inline NpzArchive stickModelArchive(const StickModelOptions& o = {}) {
   if (o.faces_uint32) {
     a["f"] = NpyArray::fromValues<std::uint32_t>({faces.size() / 3, 3}, faces);
   } else {
-    a["f"] = NpyArray::fromValues<std::int64_t>({faces.size() / 3, 3}, std::vector<std::int64_t>(faces.begin(), faces.end()));
+    a["f"] = NpyArray::fromValues<std::int64_t>(
+        {faces.size() / 3, 3}, std::vector<std::int64_t>(faces.begin(), faces.end()));
   }
   if (o.shapedirs_float32) {
-    a["shapedirs"] = NpyArray::fromValues<float>({v, 3, b}, std::vector<float>(shapedirs.begin(), shapedirs.end()));
+    a["shapedirs"] = NpyArray::fromValues<float>(
+        {v, 3, b}, std::vector<float>(shapedirs.begin(), shapedirs.end()));
   } else {
     a["shapedirs"] = NpyArray::fromValues<double>({v, 3, b}, shapedirs);
   }
@@ -132,7 +140,8 @@ inline NpzArchive stickModelArchive(const StickModelOptions& o = {}) {
   }
   a["J_regressor"] = NpyArray::fromValues<double>({24, v}, reg);
   a["weights"] = NpyArray::fromValues<double>({v, 24}, weights);
-  std::vector<std::int64_t> kin = {4294967295LL, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
+  std::vector<std::int64_t> kin = {4294967295LL, 0,  0,  0,  1,  2,  3,  4,  5, 6, 7, 8, 9, 9, 9,
+                                   12,           13, 14, 16, 17, 18, 19, 20, 21};
   for (int k = 0; k < 24; ++k) kin.push_back(k);
   a["kintree_table"] = NpyArray::fromValues<std::int64_t>({2, 24}, kin);
   return a;

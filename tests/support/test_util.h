@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
-#include <filesystem>
-#include <fstream>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
 #include <string>
 
@@ -19,7 +19,8 @@ class TempDir {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     std::string name = "hmr_test";
     if (info != nullptr) name += std::string("_") + info->test_suite_name() + "_" + info->name();
-    path_ = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(std::random_device{}()));
+    path_ = std::filesystem::temp_directory_path() /
+            (name + "_" + std::to_string(std::random_device{}()));
     std::filesystem::create_directories(path_);
   }
   ~TempDir() {
@@ -46,14 +47,15 @@ inline std::string readText(const std::filesystem::path& path) {
 }
 
 // Expects `statement` to throw `Exception` whose message contains `fragment`.
-#define HMR_EXPECT_THROW_WITH(statement, Exception, fragment)                                 \
-  do {                                                                                         \
-    try {                                                                                      \
-      statement;                                                                               \
-      ADD_FAILURE() << "expected " #Exception " containing \"" << (fragment) << "\"";         \
-    } catch (const Exception& e) {                                                             \
-      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << "message: " << e.what(); \
-    }                                                                                          \
+#define HMR_EXPECT_THROW_WITH(statement, Exception, fragment)                         \
+  do {                                                                                \
+    try {                                                                             \
+      statement;                                                                      \
+      ADD_FAILURE() << "expected " #Exception " containing \"" << (fragment) << "\""; \
+    } catch (const Exception& e) {                                                    \
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos)              \
+          << "message: " << e.what();                                                 \
+    }                                                                                 \
   } while (0)
 
 // Angle between two rotations is below `tolerance` radians.
@@ -62,7 +64,8 @@ inline ::testing::AssertionResult IsNearRotation(const Eigen::Matrix3d& a, const
   // |Ra - Rb|_F = 2 sqrt(2) sin(angle / 2): accurate for small angles, unlike acos of the trace.
   const double angle = 2.0 * std::asin(std::min(1.0, (a - b).norm() / (2.0 * std::sqrt(2.0))));
   if (angle <= tolerance) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "rotations differ by " << angle << " rad (tolerance " << tolerance << ")";
+  return ::testing::AssertionFailure()
+         << "rotations differ by " << angle << " rad (tolerance " << tolerance << ")";
 }
 
 }  // namespace hmr::test

@@ -10,10 +10,10 @@
 namespace hmr {
 
 const std::array<const char*, kNumJoints> kSmplJointNames = {
-    "pelvis",     "left_hip",       "right_hip",      "spine1",      "left_knee",   "right_knee",
-    "spine2",     "left_ankle",     "right_ankle",    "spine3",      "left_foot",   "right_foot",
-    "neck",       "left_collar",    "right_collar",   "head",        "left_shoulder", "right_shoulder",
-    "left_elbow", "right_elbow",    "left_wrist",     "right_wrist", "left_hand",   "right_hand"};
+    "pelvis",     "left_hip",    "right_hip",    "spine1",      "left_knee",     "right_knee",
+    "spine2",     "left_ankle",  "right_ankle",  "spine3",      "left_foot",     "right_foot",
+    "neck",       "left_collar", "right_collar", "head",        "left_shoulder", "right_shoulder",
+    "left_elbow", "right_elbow", "left_wrist",   "right_wrist", "left_hand",     "right_hand"};
 
 namespace {
 
@@ -26,25 +26,32 @@ void validate(const BodyModelData& d) {
   if (v < 4) fail("v_template", "has fewer than 4 vertices");
   if (!d.v_template.allFinite()) fail("v_template", "holds non-finite values");
   if (d.faces.rows() == 0) fail("f", "is empty");
-  if (d.faces.minCoeff() < 0 || d.faces.maxCoeff() >= v) fail("f", "has vertex indices outside [0, V)");
-  if (d.shapedirs.rows() != 3 * v) fail("shapedirs", fmt::format("has {} rows, expected 3 V = {}", d.shapedirs.rows(), 3 * v));
+  if (d.faces.minCoeff() < 0 || d.faces.maxCoeff() >= v)
+    fail("f", "has vertex indices outside [0, V)");
+  if (d.shapedirs.rows() != 3 * v)
+    fail("shapedirs", fmt::format("has {} rows, expected 3 V = {}", d.shapedirs.rows(), 3 * v));
   if (!d.shapedirs.allFinite()) fail("shapedirs", "holds non-finite values");
   if (d.posedirs.size() > 0 && (d.posedirs.rows() != 3 * v || d.posedirs.cols() != 207)) {
-    fail("posedirs", fmt::format("is {} x {}, expected {} x 207", d.posedirs.rows(), d.posedirs.cols(), 3 * v));
+    fail("posedirs",
+         fmt::format("is {} x {}, expected {} x 207", d.posedirs.rows(), d.posedirs.cols(), 3 * v));
   }
   if (d.j_regressor.rows() != kNumJoints || d.j_regressor.cols() != v) {
-    fail("J_regressor", fmt::format("is {} x {}, expected 24 x {}", d.j_regressor.rows(), d.j_regressor.cols(), v));
+    fail("J_regressor", fmt::format("is {} x {}, expected 24 x {}", d.j_regressor.rows(),
+                                    d.j_regressor.cols(), v));
   }
   if (d.weights.rows() != v || d.weights.cols() != kNumJoints) {
-    fail("weights", fmt::format("is {} x {}, expected {} x 24", d.weights.rows(), d.weights.cols(), v));
+    fail("weights",
+         fmt::format("is {} x {}, expected {} x 24", d.weights.rows(), d.weights.cols(), v));
   }
   for (Eigen::Index i = 0; i < v; ++i) {
     double sum = 0;
     for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(d.weights, i); it; ++it) {
-      if (!std::isfinite(it.value()) || it.value() < -1e-6) fail("weights", fmt::format("row {} holds a negative or non-finite weight", i));
+      if (!std::isfinite(it.value()) || it.value() < -1e-6)
+        fail("weights", fmt::format("row {} holds a negative or non-finite weight", i));
       sum += it.value();
     }
-    if (std::abs(sum - 1.0) > 1e-3) fail("weights", fmt::format("row {} sums to {}, not 1", i, sum));
+    if (std::abs(sum - 1.0) > 1e-3)
+      fail("weights", fmt::format("row {} sums to {}, not 1", i, sum));
   }
   for (int k = 0; k < kNumJoints; ++k) {
     const int p = d.parents[static_cast<std::size_t>(k)];
@@ -101,12 +108,14 @@ JointPositions BodyModel::restJoints(const Eigen::VectorXd& betas) const {
 
 JointPositions BodyModel::regressJoints(const Points3& vertices) const {
   if (vertices.rows() != numVertices()) {
-    throw InputError(fmt::format("regressJoints: mesh has {} vertices, the model {}", vertices.rows(), numVertices()));
+    throw InputError(fmt::format("regressJoints: mesh has {} vertices, the model {}",
+                                 vertices.rows(), numVertices()));
   }
   return data_.j_regressor * vertices;
 }
 
-PosedSkeleton poseSkeleton(const std::array<int, kNumJoints>& parents, const JointPositions& rest_joints,
+PosedSkeleton poseSkeleton(const std::array<int, kNumJoints>& parents,
+                           const JointPositions& rest_joints,
                            const std::array<Eigen::Matrix3d, kNumJoints>& local_rotations) {
   PosedSkeleton s;
   for (int k = 0; k < kNumJoints; ++k) {
@@ -119,16 +128,20 @@ PosedSkeleton poseSkeleton(const std::array<int, kNumJoints>& parents, const Joi
     } else {
       const auto up = static_cast<std::size_t>(p);
       s.rotations[uk] = s.rotations[up] * local_rotations[uk];
-      s.joints.row(k) = (s.rotations[up] * (jk - rest_joints.row(p).transpose()) + s.joints.row(p).transpose()).transpose();
+      s.joints.row(k) =
+          (s.rotations[up] * (jk - rest_joints.row(p).transpose()) + s.joints.row(p).transpose())
+              .transpose();
     }
     s.skin[uk] << s.rotations[uk], s.joints.row(k).transpose() - s.rotations[uk] * jk;
   }
   return s;
 }
 
-Points3 skinVertices(const Points3& rest, const Eigen::SparseMatrix<double, Eigen::RowMajor>& weights,
+Points3 skinVertices(const Points3& rest,
+                     const Eigen::SparseMatrix<double, Eigen::RowMajor>& weights,
                      const PosedSkeleton& skeleton, const Eigen::Vector3d& transl) {
-  check(weights.rows() == rest.rows() && weights.cols() == kNumJoints, "skinVertices: weights do not match the vertices");
+  check(weights.rows() == rest.rows() && weights.cols() == kNumJoints,
+        "skinVertices: weights do not match the vertices");
   Points3 out(rest.rows(), 3);
   for (Eigen::Index i = 0; i < rest.rows(); ++i) {
     Eigen::Matrix<double, 3, 4> m = Eigen::Matrix<double, 3, 4>::Zero();
@@ -142,7 +155,8 @@ Points3 skinVertices(const Points3& rest, const Eigen::SparseMatrix<double, Eige
 
 BodyOutput BodyModel::forward(const BodyParams& params, const ForwardOptions& options) const {
   std::array<Eigen::Matrix3d, kNumJoints> local;
-  for (int k = 0; k < kNumJoints; ++k) local[static_cast<std::size_t>(k)] = axisAngleToMatrix(params.pose.row(k).transpose());
+  for (int k = 0; k < kNumJoints; ++k)
+    local[static_cast<std::size_t>(k)] = axisAngleToMatrix(params.pose.row(k).transpose());
   const PosedSkeleton skeleton = poseSkeleton(data_.parents, restJoints(params.betas), local);
   BodyOutput out;
   out.rotations = skeleton.rotations;

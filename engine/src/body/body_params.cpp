@@ -48,16 +48,20 @@ BodyParams bodyParamsFromJson(const nlohmann::json& json, const std::string& wha
   const auto body = readKey(json, "body_pose", what, 69, false);
   const auto transl = readKey(json, "transl", what, 3, false);
   const auto betas = readKey(json, "betas", what, 0, false);
-  for (std::size_t i = 0; i < orient.size(); ++i) p.pose(0, static_cast<Eigen::Index>(i)) = orient[i];
+  for (std::size_t i = 0; i < orient.size(); ++i)
+    p.pose(0, static_cast<Eigen::Index>(i)) = orient[i];
   for (std::size_t i = 0; i < body.size(); ++i) {
     p.pose(static_cast<Eigen::Index>(1 + i / 3), static_cast<Eigen::Index>(i % 3)) = body[i];
   }
-  for (std::size_t i = 0; i < transl.size(); ++i) p.transl[static_cast<Eigen::Index>(i)] = transl[i];
+  for (std::size_t i = 0; i < transl.size(); ++i)
+    p.transl[static_cast<Eigen::Index>(i)] = transl[i];
   if (!betas.empty()) {
-    p.betas = Eigen::Map<const Eigen::VectorXd>(betas.data(), static_cast<Eigen::Index>(betas.size()));
+    p.betas =
+        Eigen::Map<const Eigen::VectorXd>(betas.data(), static_cast<Eigen::Index>(betas.size()));
   }
   if (orient.empty() && body.empty() && transl.empty() && betas.empty()) {
-    throw InputError(what + ": none of the keys global_orient, body_pose, betas, transl is present");
+    throw InputError(what +
+                     ": none of the keys global_orient, body_pose, betas, transl is present");
   }
   return p;
 }

@@ -13,7 +13,8 @@
 
 namespace hmr {
 
-double triangleQuality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+double triangleQuality(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                       const Eigen::Vector3d& c) {
   const double area2 = (b - a).cross(c - a).norm();  // twice the area
   const double sum = (b - a).squaredNorm() + (c - b).squaredNorm() + (a - c).squaredNorm();
   return sum > 0 ? 2.0 * std::sqrt(3.0) * area2 / sum : 0.0;
@@ -54,12 +55,14 @@ class Collapser {
       const Eigen::Vector3d normal = cross.normalized();
       Eigen::Vector4d plane;
       plane << normal, -normal.dot(a);
-      for (const int v : t) quadrics_[static_cast<std::size_t>(v)] += area * plane * plane.transpose();
+      for (const int v : t)
+        quadrics_[static_cast<std::size_t>(v)] += area * plane * plane.transpose();
     }
     for (const auto& [edge, count] : edge_use) {
       if (count != 2) {
-        throw InputError(fmt::format("mesh is not closed and manifold: edge ({}, {}) is used by {} faces",
-                                     edge.first, edge.second, count));
+        throw InputError(
+            fmt::format("mesh is not closed and manifold: edge ({}, {}) is used by {} faces",
+                        edge.first, edge.second, count));
       }
     }
     face_alive_.assign(faces_.size(), true);
@@ -94,8 +97,10 @@ class Collapser {
     std::vector<std::pair<int, int>> edges;
     for (const auto& t : faces_) {
       for (int k = 0; k < 3; ++k) {
-        edges.emplace_back(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]);
-        edges.emplace_back(t[static_cast<std::size_t>((k + 1) % 3)], t[static_cast<std::size_t>(k)]);
+        edges.emplace_back(t[static_cast<std::size_t>(k)],
+                           t[static_cast<std::size_t>((k + 1) % 3)]);
+        edges.emplace_back(t[static_cast<std::size_t>((k + 1) % 3)],
+                           t[static_cast<std::size_t>(k)]);
       }
     }
     return edges;
@@ -124,7 +129,8 @@ class Collapser {
   double collapseCost(int u, int v) const {
     Eigen::Vector4d x;
     x << pos(v), 1.0;
-    const Quadric q = quadrics_[static_cast<std::size_t>(u)] + quadrics_[static_cast<std::size_t>(v)];
+    const Quadric q =
+        quadrics_[static_cast<std::size_t>(u)] + quadrics_[static_cast<std::size_t>(v)];
     return std::max(0.0, x.dot(q * x)) + options_.length_weight * (pos(u) - pos(v)).squaredNorm();
   }
 
@@ -253,8 +259,10 @@ DecimateResult decimateMesh(const Points3& vertices, const Faces3& faces,
     }
     for (std::size_t i = 0; i < mirror.size(); ++i) {
       const int m = mirror[i];
-      if (m < 0 || m >= vertices.rows() || mirror[static_cast<std::size_t>(m)] != static_cast<int>(i)) {
-        throw InputError(fmt::format("decimateMesh: mirror map is not an involution at vertex {}", i));
+      if (m < 0 || m >= vertices.rows() ||
+          mirror[static_cast<std::size_t>(m)] != static_cast<int>(i)) {
+        throw InputError(
+            fmt::format("decimateMesh: mirror map is not an involution at vertex {}", i));
       }
     }
   }

@@ -70,7 +70,8 @@ Graph coarsenGraph(const Graph& g, const std::vector<int>& parent, int num_coars
   std::vector<Eigen::Triplet<double>> t;
   for (int i = 0; i < g.rows(); ++i) {
     for (Graph::InnerIterator it(g, i); it; ++it) {
-      t.emplace_back(parent[static_cast<std::size_t>(i)], parent[static_cast<std::size_t>(it.col())], it.value());
+      t.emplace_back(parent[static_cast<std::size_t>(i)],
+                     parent[static_cast<std::size_t>(it.col())], it.value());
     }
   }
   Graph c(num_coarse, num_coarse);
@@ -116,7 +117,8 @@ MeshHierarchy MeshHierarchy::fromLevels(std::vector<HierarchyLevel> levels) {
   MeshHierarchy h;
   if (levels.empty()) return h;
   const HierarchyLevel& base = levels[0];
-  if (base.faces.size() > 0 && (base.faces.minCoeff() < 0 || base.faces.maxCoeff() >= base.num_vertices)) {
+  if (base.faces.size() > 0 &&
+      (base.faces.minCoeff() < 0 || base.faces.maxCoeff() >= base.num_vertices)) {
     throw InputError("hierarchy level 0: face index out of range");
   }
   h.graphs_.push_back(meshGraph(base.num_vertices, base.faces));
@@ -129,14 +131,17 @@ MeshHierarchy MeshHierarchy::fromLevels(std::vector<HierarchyLevel> levels) {
     }
     std::vector<int> children(static_cast<std::size_t>(lv.num_vertices), 0);
     for (const int p : lv.parent) {
-      if (p < 0 || p >= lv.num_vertices) throw InputError(fmt::format("hierarchy level {}: parent {} out of range", l, p));
+      if (p < 0 || p >= lv.num_vertices)
+        throw InputError(fmt::format("hierarchy level {}: parent {} out of range", l, p));
       ++children[static_cast<std::size_t>(p)];
     }
     for (int c = 0; c < lv.num_vertices; ++c) {
       const int k = children[static_cast<std::size_t>(c)];
-      if (k < 1 || k > 2) throw InputError(fmt::format("hierarchy level {}: vertex {} has {} children", l, c, k));
+      if (k < 1 || k > 2)
+        throw InputError(fmt::format("hierarchy level {}: vertex {} has {} children", l, c, k));
     }
-    if (lv.faces.size() > 0 && (lv.faces.minCoeff() < 0 || lv.faces.maxCoeff() >= lv.num_vertices)) {
+    if (lv.faces.size() > 0 &&
+        (lv.faces.minCoeff() < 0 || lv.faces.maxCoeff() >= lv.num_vertices)) {
       throw InputError(fmt::format("hierarchy level {}: face index out of range", l));
     }
     h.graphs_.push_back(coarsenGraph(h.graphs_.back(), lv.parent, lv.num_vertices));
@@ -165,7 +170,8 @@ std::vector<int> MeshHierarchy::mapToLevel(int l) const {
   std::vector<int> map(static_cast<std::size_t>(levels_.at(0).num_vertices));
   std::iota(map.begin(), map.end(), 0);
   for (int k = 1; k <= l; ++k) {
-    for (int& m : map) m = levels_.at(static_cast<std::size_t>(k)).parent[static_cast<std::size_t>(m)];
+    for (int& m : map)
+      m = levels_.at(static_cast<std::size_t>(k)).parent[static_cast<std::size_t>(m)];
   }
   return map;
 }

@@ -20,7 +20,8 @@ std::filesystem::path requireFile(const std::filesystem::path& root, const std::
   std::error_code ec;
   if (!std::filesystem::is_regular_file(p, ec)) {
     throw InputError(fmt::format(
-        "MakeHuman assets at '{}' are incomplete: '{}' is missing (expected the asset set described "
+        "MakeHuman assets at '{}' are incomplete: '{}' is missing (expected the asset set "
+        "described "
         "in shared/makehuman/README.md; set the folder with --assets or -DHMR_MAKEHUMAN_DIR)",
         root.string(), relative));
   }
@@ -43,7 +44,8 @@ std::vector<int> readMirror(const std::filesystem::path& path, std::size_t count
     mirror[static_cast<std::size_t>(a)] = static_cast<int>(b);
   }
   for (std::size_t i = 0; i < count; ++i) {
-    if (mirror[i] < 0) throw InputError(fmt::format("{}: vertex {} has no mirror entry", path.string(), i));
+    if (mirror[i] < 0)
+      throw InputError(fmt::format("{}: vertex {} has no mirror entry", path.string(), i));
   }
   return mirror;
 }
@@ -62,13 +64,15 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
   a.root = root;
   const ObjFile obj = readObj(requireFile(root, "3dobjs/base.obj"));
   a.base.resize(static_cast<Eigen::Index>(obj.positions.size()), 3);
-  for (std::size_t i = 0; i < obj.positions.size(); ++i) a.base.row(static_cast<Eigen::Index>(i)) = obj.positions[i].transpose();
+  for (std::size_t i = 0; i < obj.positions.size(); ++i)
+    a.base.row(static_cast<Eigen::Index>(i)) = obj.positions[i].transpose();
   std::map<std::string, std::set<int>> group_vertices;
   int body_group = -1;
   for (std::size_t g = 0; g < obj.group_names.size(); ++g) {
     if (obj.group_names[g] == "body") body_group = static_cast<int>(g);
   }
-  if (body_group < 0) throw InputError(fmt::format("{}: no 'body' group", (root / "3dobjs/base.obj").string()));
+  if (body_group < 0)
+    throw InputError(fmt::format("{}: no 'body' group", (root / "3dobjs/base.obj").string()));
   for (std::size_t f = 0; f < obj.polygons.size(); ++f) {
     const int g = obj.polygon_group[f];
     if (g < 0) continue;
@@ -101,16 +105,20 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
         const std::string cube = head.at("cube_name").get<std::string>();
         const auto it = group_vertices.find(cube);
         if (it == group_vertices.end()) {
-          throw InputError(fmt::format("{}: bone '{}' uses cube '{}', which base.obj lacks", rig_path.string(), name, cube));
+          throw InputError(fmt::format("{}: bone '{}' uses cube '{}', which base.obj lacks",
+                                       rig_path.string(), name, cube));
         }
         b.head_vertices.assign(it->second.begin(), it->second.end());
       } else if (strategy == "MEAN" || strategy == "VERTEX") {
         b.head_vertices = head.at("vertex_indices").get<std::vector<int>>();
       } else {
-        throw InputError(fmt::format("{}: bone '{}' has unknown head strategy '{}'", rig_path.string(), name, strategy));
+        throw InputError(fmt::format("{}: bone '{}' has unknown head strategy '{}'",
+                                     rig_path.string(), name, strategy));
       }
       for (const int v : b.head_vertices) {
-        if (v < 0 || v >= a.base.rows()) throw InputError(fmt::format("{}: bone '{}' references vertex {}", rig_path.string(), name, v));
+        if (v < 0 || v >= a.base.rows())
+          throw InputError(
+              fmt::format("{}: bone '{}' references vertex {}", rig_path.string(), name, v));
       }
       a.bones.push_back(std::move(b));
     }
@@ -118,7 +126,8 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
     throw InputError(fmt::format("{}: unexpected structure: {}", rig_path.string(), e.what()));
   }
 
-  const std::filesystem::path weights_path = requireFile(root, "rigs/standard/weights.game_engine.json");
+  const std::filesystem::path weights_path =
+      requireFile(root, "rigs/standard/weights.game_engine.json");
   const nlohmann::json weights = readJsonFile(weights_path);
   try {
     for (const auto& [bone, list] : weights.at("weights").items()) {
@@ -127,7 +136,8 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
         const int v = e.at(0).get<int>();
         const double w = e.at(1).get<double>();
         if (v < 0 || v >= a.base.rows() || !(w >= 0)) {
-          throw InputError(fmt::format("{}: bone '{}' has a bad entry [{}, {}]", weights_path.string(), bone, v, w));
+          throw InputError(fmt::format("{}: bone '{}' has a bad entry [{}, {}]",
+                                       weights_path.string(), bone, v, w));
         }
         out.emplace_back(v, w);
       }
@@ -144,7 +154,8 @@ ShapeTarget readShapeTarget(const std::filesystem::path& path) {
   std::string text;
   char buffer[1 << 16];
   int n = 0;
-  while ((n = gzread(gz, buffer, sizeof(buffer))) > 0) text.append(buffer, static_cast<std::size_t>(n));
+  while ((n = gzread(gz, buffer, sizeof(buffer))) > 0)
+    text.append(buffer, static_cast<std::size_t>(n));
   const bool failed = n < 0;
   gzclose(gz);
   if (failed) throw InputError(fmt::format("{}: corrupt gzip data", path.string()));
@@ -170,7 +181,8 @@ ShapeTarget readShapeTarget(const std::filesystem::path& path) {
       ok = ok && rr.ec == std::errc();
       p = rr.ptr;
     }
-    if (!ok || v < 0) throw InputError(fmt::format("{}:{}: bad target line", path.string(), line_no));
+    if (!ok || v < 0)
+      throw InputError(fmt::format("{}:{}: bad target line", path.string(), line_no));
     t.vertex.push_back(v);
     t.offset.emplace_back(d[0], d[1], d[2]);
   }

@@ -19,11 +19,11 @@ struct MakeHumanBone {
 
 struct MakeHumanAssets {
   std::filesystem::path root;
-  Points3 base;                            // all base-mesh vertices (body, helpers, cubes)
-  int body_vertices = 0;                   // vertices 0 .. body_vertices-1 form the body group
+  Points3 base;           // all base-mesh vertices (body, helpers, cubes)
+  int body_vertices = 0;  // vertices 0 .. body_vertices-1 form the body group
   std::vector<std::array<int, 4>> body_quads;
-  std::vector<int> mirror;                 // left/right vertex map of the whole base mesh
-  std::vector<MakeHumanBone> bones;        // game_engine rig
+  std::vector<int> mirror;           // left/right vertex map of the whole base mesh
+  std::vector<MakeHumanBone> bones;  // game_engine rig
   std::map<std::string, std::vector<std::pair<int, double>>> bone_weights;
 };
 

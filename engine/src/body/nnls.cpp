@@ -26,7 +26,8 @@ Eigen::VectorXd solveNnls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, in
     Eigen::VectorXd r(k);
     for (Eigen::Index i = 0; i < k; ++i) {
       r[i] = atb[idx[static_cast<std::size_t>(i)]];
-      for (Eigen::Index j = 0; j < k; ++j) m(i, j) = ata(idx[static_cast<std::size_t>(i)], idx[static_cast<std::size_t>(j)]);
+      for (Eigen::Index j = 0; j < k; ++j)
+        m(i, j) = ata(idx[static_cast<std::size_t>(i)], idx[static_cast<std::size_t>(j)]);
     }
     const Eigen::VectorXd s = m.ldlt().solve(r);
     for (Eigen::Index i = 0; i < k; ++i) z[idx[static_cast<std::size_t>(i)]] = s[i];
@@ -54,7 +55,8 @@ Eigen::VectorXd solveNnls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, in
       if (feasible) break;
       double alpha = std::numeric_limits<double>::infinity();
       for (Eigen::Index i = 0; i < n; ++i) {
-        if (passive[static_cast<std::size_t>(i)] && z[i] <= 0) alpha = std::min(alpha, x[i] / (x[i] - z[i]));
+        if (passive[static_cast<std::size_t>(i)] && z[i] <= 0)
+          alpha = std::min(alpha, x[i] / (x[i] - z[i]));
       }
       x += alpha * (z - x);
       for (Eigen::Index i = 0; i < n; ++i) {

@@ -6,6 +6,7 @@
 
 namespace hmr::detail {
 
-Eigen::VectorXd solveNnls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, int max_iterations = 500);
+Eigen::VectorXd solveNnls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b,
+                          int max_iterations = 500);
 
 }  // namespace hmr::detail

@@ -23,8 +23,10 @@ using SparseRow = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
 bool OpenBodyOptions::Check() const {
   if (assets_dir.empty()) throw InputError("OpenBody: no MakeHuman asset folder given");
-  if (target_vertices < 100) throw InputError(fmt::format("OpenBody: target_vertices {} is below 100", target_vertices));
-  if (shape_samples < 20) throw InputError(fmt::format("OpenBody: shape_samples {} is below 20", shape_samples));
+  if (target_vertices < 100)
+    throw InputError(fmt::format("OpenBody: target_vertices {} is below 100", target_vertices));
+  if (shape_samples < 20)
+    throw InputError(fmt::format("OpenBody: shape_samples {} is below 20", shape_samples));
   return true;
 }
 
@@ -41,12 +43,12 @@ const Eigen::Vector3d kPelvisOrigin(0.0, -0.22, 0.028);
 
 // game_engine bone whose head is each SMPL joint, in SMPL order.
 constexpr std::array<const char*, kNumJoints> kJointBones = {
-    "pelvis",   "thigh_l",     "thigh_r",     "spine_01",  "calf_l",      "calf_r",
-    "spine_02", "foot_l",      "foot_r",      "spine_03",  "ball_l",      "ball_r",
-    "neck_01",  "clavicle_l",  "clavicle_r",  "head",      "upperarm_l",  "upperarm_r",
-    "lowerarm_l", "lowerarm_r", "hand_l",     "hand_r",    "middle_01_l", "middle_01_r"};
-constexpr std::array<int, kNumJoints> kMirrorJoint = {0,  2,  1,  3,  5,  4,  6,  8,  7,  9,  11, 10,
-                                                      12, 14, 13, 15, 17, 16, 19, 18, 21, 20, 23, 22};
+    "pelvis",     "thigh_l",    "thigh_r",    "spine_01", "calf_l",      "calf_r",
+    "spine_02",   "foot_l",     "foot_r",     "spine_03", "ball_l",      "ball_r",
+    "neck_01",    "clavicle_l", "clavicle_r", "head",     "upperarm_l",  "upperarm_r",
+    "lowerarm_l", "lowerarm_r", "hand_l",     "hand_r",   "middle_01_l", "middle_01_r"};
+constexpr std::array<int, kNumJoints> kMirrorJoint = {
+    0, 2, 1, 3, 5, 4, 6, 8, 7, 9, 11, 10, 12, 14, 13, 15, 17, 16, 19, 18, 21, 20, 23, 22};
 
 // The SMPL joint a rig bone's skinning weights go to.
 int jointForBone(const std::string& bone) {
@@ -106,7 +108,9 @@ MacroSettings drawAdult(Uniform& u) {
 using Weighted = std::vector<std::pair<std::string, double>>;
 
 // MakeHuman's macro-modifier weights: each variable splits between its named targets.
-Weighted genderWeights(double g) { return {{"female", 1 - g}, {"male", g}}; }
+Weighted genderWeights(double g) {
+  return {{"female", 1 - g}, {"male", g}};
+}
 Weighted ageWeights(double a) {
   if (a < 0.5) {
     const double young = std::max(0.0, (a - 0.1875) * 3.2);
@@ -124,7 +128,8 @@ Weighted threeWay(double v, const std::string& what) {
 
 class TargetMixer {
  public:
-  TargetMixer(std::filesystem::path dir, Eigen::Index vertices) : dir_(std::move(dir)), vertices_(vertices) {}
+  TargetMixer(std::filesystem::path dir, Eigen::Index vertices)
+      : dir_(std::move(dir)), vertices_(vertices) {}
 
   // Offsets (MakeHuman units) of all base vertices for one macro setting.
   Points3 offsets(const MacroSettings& m) {
@@ -132,7 +137,8 @@ class TargetMixer {
     const std::array<const char*, 3> races = {"african", "asian", "caucasian"};
     for (const auto& [g, wg] : genderWeights(m.gender)) {
       for (const auto& [a, wa] : ageWeights(m.age)) {
-        for (std::size_t r = 0; r < 3; ++r) add(out, fmt::format("{}-{}-{}", races[r], g, a), m.race[r] * wg * wa);
+        for (std::size_t r = 0; r < 3; ++r)
+          add(out, fmt::format("{}-{}-{}", races[r], g, a), m.race[r] * wg * wa);
         for (const auto& [mu, wm] : threeWay(m.muscle, "muscle")) {
           for (const auto& [we, ww] : threeWay(m.weight, "weight")) {
             const double base = wg * wa * wm * ww;
@@ -140,8 +146,10 @@ class TargetMixer {
             add(out, "universal-" + stem, base);
             add(out, "height/" + stem + "-minheight", base * std::max(0.0, 1 - 2 * m.height));
             add(out, "height/" + stem + "-maxheight", base * std::max(0.0, 2 * m.height - 1));
-            add(out, "proportions/" + stem + "-uncommonproportions", base * std::max(0.0, 1 - 2 * m.proportions));
-            add(out, "proportions/" + stem + "-idealproportions", base * std::max(0.0, 2 * m.proportions - 1));
+            add(out, "proportions/" + stem + "-uncommonproportions",
+                base * std::max(0.0, 1 - 2 * m.proportions));
+            add(out, "proportions/" + stem + "-idealproportions",
+                base * std::max(0.0, 2 * m.proportions - 1));
           }
         }
       }
@@ -157,7 +165,8 @@ class TargetMixer {
       const std::filesystem::path path = dir_ / (name + ".target.gz");
       std::error_code ec;
       if (!std::filesystem::is_regular_file(path, ec)) {
-        throw InputError(fmt::format("MakeHuman assets are incomplete: shape target '{}' is missing", path.string()));
+        throw InputError(fmt::format(
+            "MakeHuman assets are incomplete: shape target '{}' is missing", path.string()));
       }
       it = cache_.emplace(name, detail::readShapeTarget(path)).first;
     }
@@ -198,7 +207,9 @@ Faces3 triangulateQuads(const std::vector<std::array<int, 4>>& quads, const Poin
 std::array<Eigen::Matrix3d, kNumJoints> tPoseRotations(const JointPositions& j) {
   std::array<Eigen::Matrix3d, kNumJoints> global, local;
   global.fill(Eigen::Matrix3d::Identity());
-  auto dir = [&](int a, int b) { return Eigen::Vector3d((j.row(b) - j.row(a)).transpose().normalized()); };
+  auto dir = [&](int a, int b) {
+    return Eigen::Vector3d((j.row(b) - j.row(a)).transpose().normalized());
+  };
   // Left side; the right side is its mirror image.
   const Eigen::Vector3d out_left(1, 0, 0), down(0, -1, 0);
   global[16] = rotationBetween(dir(16, 18), out_left);
@@ -209,17 +220,21 @@ std::array<Eigen::Matrix3d, kNumJoints> tPoseRotations(const JointPositions& j) 
   global[4] = rotationBetween(global[1] * dir(4, 7), down) * global[1];
   const Eigen::Matrix3d mirror = Eigen::Vector3d(-1, 1, 1).asDiagonal();
   for (const int k : {16, 18, 20, 22, 1, 4}) {
-    global[static_cast<std::size_t>(kMirrorJoint[static_cast<std::size_t>(k)])] = mirror * global[static_cast<std::size_t>(k)] * mirror;
+    global[static_cast<std::size_t>(kMirrorJoint[static_cast<std::size_t>(k)])] =
+        mirror * global[static_cast<std::size_t>(k)] * mirror;
   }
   for (int k = 0; k < kNumJoints; ++k) {
     const int p = kSmplParents[static_cast<std::size_t>(k)];
     local[static_cast<std::size_t>(k)] =
-        p < 0 ? global[0] : Eigen::Matrix3d(global[static_cast<std::size_t>(p)].transpose() * global[static_cast<std::size_t>(k)]);
+        p < 0 ? global[0]
+              : Eigen::Matrix3d(global[static_cast<std::size_t>(p)].transpose() *
+                                global[static_cast<std::size_t>(k)]);
   }
   return local;
 }
 
-JointPositions jointsFromCubes(const Points3& all, const std::array<std::vector<int>, kNumJoints>& cubes) {
+JointPositions jointsFromCubes(const Points3& all,
+                               const std::array<std::vector<int>, kNumJoints>& cubes) {
   JointPositions j;
   for (int k = 0; k < kNumJoints; ++k) {
     Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
@@ -249,8 +264,9 @@ Sample mirrored(const Sample& s, const std::vector<int>& mirror) {
 }
 
 // Sparse convex regressor rows fitted to the joints of all samples.
-SparseRow fitJointRegressor(const std::vector<Sample>& samples, const Points3& mean, const JointPositions& mean_joints,
-                            const SparseRow& weights, const std::vector<int>& mirror, OpenBodyReport& rep) {
+SparseRow fitJointRegressor(const std::vector<Sample>& samples, const Points3& mean,
+                            const JointPositions& mean_joints, const SparseRow& weights,
+                            const std::vector<int>& mirror, OpenBodyReport& rep) {
   const Eigen::Index v = mean.rows();
   std::array<Eigen::VectorXd, kNumJoints> rows;
   std::array<std::vector<int>, kNumJoints> cols;
@@ -266,9 +282,11 @@ SparseRow fitJointRegressor(const std::vector<Sample>& samples, const Points3& m
     const double radius = dist.minCoeff() + 0.15;
     std::vector<int> cand;
     for (Eigen::Index i = 0; i < v; ++i) {
-      if (dist[i] <= radius && (weights.coeff(i, k) >= 0.1 || weights.coeff(i, parent) >= 0.1)) cand.push_back(static_cast<int>(i));
+      if (dist[i] <= radius && (weights.coeff(i, k) >= 0.1 || weights.coeff(i, parent) >= 0.1))
+        cand.push_back(static_cast<int>(i));
     }
-    std::sort(cand.begin(), cand.end(), [&](int a, int b) { return dist[a] < dist[b] || (dist[a] == dist[b] && a < b); });
+    std::sort(cand.begin(), cand.end(),
+              [&](int a, int b) { return dist[a] < dist[b] || (dist[a] == dist[b] && a < b); });
     if (cand.size() > 600) cand.resize(600);
     std::sort(cand.begin(), cand.end());
     const auto n = static_cast<Eigen::Index>(cand.size());
@@ -278,7 +296,8 @@ SparseRow fitJointRegressor(const std::vector<Sample>& samples, const Points3& m
     for (std::size_t s = 0; s < samples.size(); ++s) {
       for (Eigen::Index d = 0; d < 3; ++d) {
         const Eigen::Index r = static_cast<Eigen::Index>(3 * s) + d;
-        for (Eigen::Index q = 0; q < n; ++q) a(r, q) = samples[s].vertices(cand[static_cast<std::size_t>(q)], d) - c[d];
+        for (Eigen::Index q = 0; q < n; ++q)
+          a(r, q) = samples[s].vertices(cand[static_cast<std::size_t>(q)], d) - c[d];
         b[r] = samples[s].joints(k, d) - c[d];
       }
     }
@@ -324,12 +343,14 @@ SparseRow fitJointRegressor(const std::vector<Sample>& samples, const Points3& m
   rep.regressor_rms_mm = 1000 * std::sqrt(sum2 / (n * kNumJoints));
   rep.regressor_max_mm = 1000 * worst;
   for (int k = 0; k < kNumJoints; ++k) {
-    rep.regressor_joint_rms_mm[static_cast<std::size_t>(k)] = 1000 * std::sqrt(joint_sum2[static_cast<std::size_t>(k)] / n);
+    rep.regressor_joint_rms_mm[static_cast<std::size_t>(k)] =
+        1000 * std::sqrt(joint_sum2[static_cast<std::size_t>(k)] / n);
   }
   return reg;
 }
 
-bool report(const ProgressCallback& progress, std::size_t done, std::size_t total, const char* stage) {
+bool report(const ProgressCallback& progress, std::size_t done, std::size_t total,
+            const char* stage) {
   if (progress && !progress(Progress{done, total, stage})) throw Error("OpenBody build cancelled");
   return true;
 }
@@ -355,13 +376,16 @@ BodyModelData buildOpenBody(const OpenBodyOptions& options, OpenBodyReport* out_
   }
   DecimateOptions dec_options;
   dec_options.target_vertices = options.target_vertices;
-  const DecimateResult dec = decimateMesh(body, triangulateQuads(assets.body_quads, body), body_mirror, dec_options);
+  const DecimateResult dec =
+      decimateMesh(body, triangulateQuads(assets.body_quads, body), body_mirror, dec_options);
   const auto kept_count = static_cast<Eigen::Index>(dec.kept.size());
   std::vector<int> new_index(static_cast<std::size_t>(nb), -1);
-  for (std::size_t i = 0; i < dec.kept.size(); ++i) new_index[static_cast<std::size_t>(dec.kept[i])] = static_cast<int>(i);
+  for (std::size_t i = 0; i < dec.kept.size(); ++i)
+    new_index[static_cast<std::size_t>(dec.kept[i])] = static_cast<int>(i);
   std::vector<int> mirror(dec.kept.size());
   for (std::size_t i = 0; i < dec.kept.size(); ++i) {
-    mirror[i] = new_index[static_cast<std::size_t>(body_mirror[static_cast<std::size_t>(dec.kept[i])])];
+    mirror[i] =
+        new_index[static_cast<std::size_t>(body_mirror[static_cast<std::size_t>(dec.kept[i])])];
     check(mirror[i] >= 0, "the reduced vertex set is not closed under the mirror map");
   }
 
@@ -369,7 +393,8 @@ BodyModelData buildOpenBody(const OpenBodyOptions& options, OpenBodyReport* out_
   std::vector<Eigen::Triplet<double>> wt;
   for (const auto& [bone, list] : assets.bone_weights) {
     const int joint = jointForBone(bone);
-    if (joint < 0) throw InputError(fmt::format("weights.game_engine.json: unknown bone '{}'", bone));
+    if (joint < 0)
+      throw InputError(fmt::format("weights.game_engine.json: unknown bone '{}'", bone));
     for (const auto& [vertex, w] : list) {
       if (vertex < nb && new_index[static_cast<std::size_t>(vertex)] >= 0 && w > 0) {
         wt.emplace_back(new_index[static_cast<std::size_t>(vertex)], joint, w);
@@ -380,7 +405,9 @@ BodyModelData buildOpenBody(const OpenBodyOptions& options, OpenBodyReport* out_
   weights.setFromTriplets(wt.begin(), wt.end());
   for (Eigen::Index i = 0; i < kept_count; ++i) {
     const double sum = weights.row(i).sum();
-    if (sum <= 0) throw InputError(fmt::format("weights.game_engine.json: body vertex {} has no weight", dec.kept[static_cast<std::size_t>(i)]));
+    if (sum <= 0)
+      throw InputError(fmt::format("weights.game_engine.json: body vertex {} has no weight",
+                                   dec.kept[static_cast<std::size_t>(i)]));
     weights.row(i) /= sum;
   }
   weights.prune(1e-6, 1.0);
@@ -388,10 +415,12 @@ BodyModelData buildOpenBody(const OpenBodyOptions& options, OpenBodyReport* out_
   std::array<std::vector<int>, kNumJoints> cubes;
   for (int k = 0; k < kNumJoints; ++k) {
     for (const auto& b : assets.bones) {
-      if (b.name == kJointBones[static_cast<std::size_t>(k)]) cubes[static_cast<std::size_t>(k)] = b.head_vertices;
+      if (b.name == kJointBones[static_cast<std::size_t>(k)])
+        cubes[static_cast<std::size_t>(k)] = b.head_vertices;
     }
     if (cubes[static_cast<std::size_t>(k)].empty()) {
-      throw InputError(fmt::format("rig.game_engine.json: bone '{}' is missing", kJointBones[static_cast<std::size_t>(k)]));
+      throw InputError(fmt::format("rig.game_engine.json: bone '{}' is missing",
+                                   kJointBones[static_cast<std::size_t>(k)]));
     }
   }
 
@@ -402,7 +431,8 @@ BodyModelData buildOpenBody(const OpenBodyOptions& options, OpenBodyReport* out_
     const Points3 all = kMetresPerUnit * all_units;
     const JointPositions a_joints = jointsFromCubes(all, cubes);
     Points3 kept(kept_count, 3);
-    for (Eigen::Index i = 0; i < kept_count; ++i) kept.row(i) = all.row(dec.kept[static_cast<std::size_t>(i)]);
+    for (Eigen::Index i = 0; i < kept_count; ++i)
+      kept.row(i) = all.row(dec.kept[static_cast<std::size_t>(i)]);
     const PosedSkeleton skeleton = poseSkeleton(kSmplParents, a_joints, t_pose);
     s.vertices = skinVertices(kept, weights, skeleton);
     s.joints = skeleton.joints;
@@ -426,7 +456,8 @@ BodyModelData buildOpenBody(const OpenBodyOptions& options, OpenBodyReport* out_
   const auto rows = static_cast<Eigen::Index>(samples.size());
   Eigen::MatrixXd x(rows, 3 * kept_count);
   for (Eigen::Index s = 0; s < rows; ++s) {
-    x.row(s) = Eigen::Map<const Eigen::RowVectorXd>(samples[static_cast<std::size_t>(s)].vertices.data(), 3 * kept_count);
+    x.row(s) = Eigen::Map<const Eigen::RowVectorXd>(
+        samples[static_cast<std::size_t>(s)].vertices.data(), 3 * kept_count);
   }
   const Eigen::RowVectorXd mean = x.colwise().mean();
   x.rowwise() -= mean;
@@ -445,7 +476,8 @@ BodyModelData buildOpenBody(const OpenBodyOptions& options, OpenBodyReport* out_
   }
   {
     Eigen::VectorXd heights(rows);
-    for (Eigen::Index s = 0; s < rows; ++s) heights[s] = standingHeight(samples[static_cast<std::size_t>(s)].vertices);
+    for (Eigen::Index s = 0; s < rows; ++s)
+      heights[s] = standingHeight(samples[static_cast<std::size_t>(s)].vertices);
     rep.sample_height_mean_m = heights.mean();
     rep.sample_height_std_m = std::sqrt((heights.array() - heights.mean()).square().mean());
   }
@@ -475,7 +507,8 @@ BodyModelData buildOpenBody(const OpenBodyOptions& options, OpenBodyReport* out_
   rep.min_triangle_quality = 1;
   double sum_q = 0;
   for (Eigen::Index f = 0; f < d.faces.rows(); ++f) {
-    const double q = triangleQuality(v_template.row(d.faces(f, 0)), v_template.row(d.faces(f, 1)), v_template.row(d.faces(f, 2)));
+    const double q = triangleQuality(v_template.row(d.faces(f, 0)), v_template.row(d.faces(f, 1)),
+                                     v_template.row(d.faces(f, 2)));
     rep.min_triangle_quality = std::min(rep.min_triangle_quality, q);
     sum_q += q;
   }

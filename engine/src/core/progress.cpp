@@ -17,7 +17,9 @@ std::string formatDuration(double seconds) {
 
 ProgressBar::ProgressBar(bool enabled) : enabled_(enabled && ::isatty(STDERR_FILENO) != 0) {}
 
-ProgressBar::~ProgressBar() { finish(); }
+ProgressBar::~ProgressBar() {
+  finish();
+}
 
 bool ProgressBar::update(const Progress& progress) {
   const auto now = Clock::now();

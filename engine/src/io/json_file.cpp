@@ -19,7 +19,8 @@ nlohmann::json readJsonFile(const std::filesystem::path& path) {
   try {
     return nlohmann::json::parse(ss.str());
   } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(fmt::format("{}: invalid JSON at byte {}: {}", path.string(), e.byte, e.what()));
+    throw InputError(
+        fmt::format("{}: invalid JSON at byte {}: {}", path.string(), e.byte, e.what()));
   }
 }
 

@@ -113,13 +113,15 @@ TriangleMesh readPly(const std::filesystem::path& path) {
       std::string type, name;
       ls >> type >> name;
       if (type != "float" && type != "float32") {
-        throw InputError(fmt::format("{}: vertex property '{}' of type '{}' is not supported (float only)",
-                                     file, name, type));
+        throw InputError(
+            fmt::format("{}: vertex property '{}' of type '{}' is not supported (float only)", file,
+                        name, type));
       }
       vertex_props.push_back(name);
     }
   }
-  if (vertex_props.size() < 3 || vertex_props[0] != "x" || vertex_props[1] != "y" || vertex_props[2] != "z") {
+  if (vertex_props.size() < 3 || vertex_props[0] != "x" || vertex_props[1] != "y" ||
+      vertex_props[2] != "z") {
     throw InputError(fmt::format("{}: vertex properties must start with float x, y, z", file));
   }
   TriangleMesh mesh;
@@ -141,11 +143,13 @@ TriangleMesh readPly(const std::filesystem::path& path) {
     std::vector<int> faces;
     for (std::size_t i = 0; i < face_count; ++i) {
       if (offset + 1 > data.size()) {
-        throw InputError(fmt::format("{}: truncated at byte {} (face {} of {})", file, offset, i, face_count));
+        throw InputError(
+            fmt::format("{}: truncated at byte {} (face {} of {})", file, offset, i, face_count));
       }
       const auto n = static_cast<unsigned char>(data[offset++]);
       if (n < 3 || offset + 4u * n > data.size()) {
-        throw InputError(fmt::format("{}: bad or truncated face {} at byte {}", file, i, offset - 1));
+        throw InputError(
+            fmt::format("{}: bad or truncated face {} at byte {}", file, i, offset - 1));
       }
       std::vector<std::int32_t> idx(n);
       std::memcpy(idx.data(), data.data() + offset, 4u * n);
@@ -158,7 +162,8 @@ TriangleMesh readPly(const std::filesystem::path& path) {
     mesh.vertices.resize(static_cast<Eigen::Index>(vertex_count), 3);
     std::vector<int> faces;
     for (std::size_t i = 0; i < vertex_count; ++i) {
-      if (!std::getline(body, line)) throw InputError(fmt::format("{}: ends at vertex {} of {}", file, i, vertex_count));
+      if (!std::getline(body, line))
+        throw InputError(fmt::format("{}: ends at vertex {} of {}", file, i, vertex_count));
       const auto tokens = splitWhitespace(line);
       for (int k = 0; k < 3; ++k) {
         double x = 0;
@@ -170,18 +175,21 @@ TriangleMesh readPly(const std::filesystem::path& path) {
     }
     for (std::size_t i = 0; i < face_count; ++i) {
       std::vector<int> idx;
-      if (!std::getline(body, line)) throw InputError(fmt::format("{}: ends at face {} of {}", file, i, face_count));
+      if (!std::getline(body, line))
+        throw InputError(fmt::format("{}: ends at face {} of {}", file, i, face_count));
       std::istringstream ls(line);
       int n = 0;
       ls >> n;
       idx.resize(static_cast<std::size_t>(std::max(n, 0)));
       for (int& x : idx) ls >> x;
       if (n < 3 || !ls) throw InputError(fmt::format("{}: bad face {}: '{}'", file, i, line));
-      for (std::size_t k = 1; k + 1 < idx.size(); ++k) faces.insert(faces.end(), {idx[0], idx[k], idx[k + 1]});
+      for (std::size_t k = 1; k + 1 < idx.size(); ++k)
+        faces.insert(faces.end(), {idx[0], idx[k], idx[k + 1]});
     }
     mesh.faces = Eigen::Map<Faces3>(faces.data(), static_cast<Eigen::Index>(faces.size() / 3), 3);
   } else {
-    throw InputError(fmt::format("{}: PLY format '{}' is not supported (ascii, binary_little_endian)", file, format));
+    throw InputError(fmt::format(
+        "{}: PLY format '{}' is not supported (ascii, binary_little_endian)", file, format));
   }
   try {
     checkFaces(mesh.vertices, mesh.faces);
@@ -201,7 +209,8 @@ void writeMesh(const std::filesystem::path& path, const Points3& vertices, const
   } else if (ext == ".ply") {
     writeFileAtomically(path, plyBytes(vertices, faces));
   } else {
-    throw InputError(fmt::format("{}: unknown mesh format '{}' (use .obj or .ply)", path.string(), ext));
+    throw InputError(
+        fmt::format("{}: unknown mesh format '{}' (use .obj or .ply)", path.string(), ext));
   }
 }
 
@@ -234,13 +243,15 @@ ObjFile readObj(const std::filesystem::path& path) {
         long idx = 0;
         const auto [ptr, ec] = std::from_chars(ref.data(), ref.data() + ref.size(), idx);
         const long n = static_cast<long>(obj.positions.size());
-        if (ec != std::errc() || ptr != ref.data() + ref.size() || idx == 0 || idx > n || idx < -n) {
-          throw InputError(fmt::format("{}:{}: bad vertex reference '{}' ({} vertices so far)", file,
-                                       line_no, tokens[t], n));
+        if (ec != std::errc() || ptr != ref.data() + ref.size() || idx == 0 || idx > n ||
+            idx < -n) {
+          throw InputError(fmt::format("{}:{}: bad vertex reference '{}' ({} vertices so far)",
+                                       file, line_no, tokens[t], n));
         }
         polygon.push_back(static_cast<int>(idx > 0 ? idx - 1 : n + idx));
       }
-      if (polygon.size() < 3) throw InputError(fmt::format("{}:{}: face with fewer than 3 vertices", file, line_no));
+      if (polygon.size() < 3)
+        throw InputError(fmt::format("{}:{}: face with fewer than 3 vertices", file, line_no));
       obj.polygons.push_back(std::move(polygon));
       obj.polygon_group.push_back(group);
     } else if (tokens[0] == "g") {
@@ -262,7 +273,8 @@ TriangleMesh readMesh(const std::filesystem::path& path) {
   const std::string ext = lowerExtension(path);
   if (ext == ".ply") return readPly(path);
   if (ext != ".obj") {
-    throw InputError(fmt::format("{}: unknown mesh format '{}' (use .obj or .ply)", path.string(), ext));
+    throw InputError(
+        fmt::format("{}: unknown mesh format '{}' (use .obj or .ply)", path.string(), ext));
   }
   const ObjFile obj = readObj(path);
   TriangleMesh mesh;
@@ -272,7 +284,8 @@ TriangleMesh readMesh(const std::filesystem::path& path) {
   }
   std::vector<int> faces;
   for (const auto& p : obj.polygons) {
-    for (std::size_t k = 1; k + 1 < p.size(); ++k) faces.insert(faces.end(), {p[0], p[k], p[k + 1]});
+    for (std::size_t k = 1; k + 1 < p.size(); ++k)
+      faces.insert(faces.end(), {p[0], p[k], p[k + 1]});
   }
   mesh.faces = Eigen::Map<Faces3>(faces.data(), static_cast<Eigen::Index>(faces.size() / 3), 3);
   return mesh;

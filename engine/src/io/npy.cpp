@@ -107,7 +107,8 @@ class HeaderParser {
       std::size_t value = 0;
       while (std::isdigit(static_cast<unsigned char>(peek()))) {
         const std::size_t digit = static_cast<std::size_t>(peek() - '0');
-        if (value > (std::numeric_limits<std::size_t>::max() - digit) / 10) fail("dimension overflows");
+        if (value > (std::numeric_limits<std::size_t>::max() - digit) / 10)
+          fail("dimension overflows");
         value = value * 10 + digit;
         ++pos_;
       }
@@ -138,8 +139,9 @@ DType parseDescr(const std::string& descr, const std::string& what) {
   if (descr == "<u8") return DType::kUInt64;
   if (descr == "|u1") return DType::kUInt8;
   if (descr == "|b1") return DType::kBool;
-  throw InputError(fmt::format(
-      "{}: unsupported element type '{}' (supported: <f4 <f8 <i4 <i8 <u4 <u8 |u1 |b1)", what, descr));
+  throw InputError(
+      fmt::format("{}: unsupported element type '{}' (supported: <f4 <f8 <i4 <i8 <u4 <u8 |u1 |b1)",
+                  what, descr));
 }
 
 std::size_t checkedElementCount(const std::vector<std::size_t>& shape, std::size_t item,
@@ -189,37 +191,61 @@ void convertAll(const std::vector<std::byte>& bytes, std::vector<T>& out) {
 
 template <typename T>
 constexpr DType dtypeOf() {
-  if constexpr (std::is_same_v<T, float>) return DType::kFloat32;
-  else if constexpr (std::is_same_v<T, double>) return DType::kFloat64;
-  else if constexpr (std::is_same_v<T, std::int32_t>) return DType::kInt32;
-  else if constexpr (std::is_same_v<T, std::int64_t>) return DType::kInt64;
-  else if constexpr (std::is_same_v<T, std::uint32_t>) return DType::kUInt32;
-  else if constexpr (std::is_same_v<T, std::uint64_t>) return DType::kUInt64;
-  else if constexpr (std::is_same_v<T, std::uint8_t>) return DType::kUInt8;
-  else static_assert(sizeof(T) == 0, "unsupported npy element type");
+  if constexpr (std::is_same_v<T, float>)
+    return DType::kFloat32;
+  else if constexpr (std::is_same_v<T, double>)
+    return DType::kFloat64;
+  else if constexpr (std::is_same_v<T, std::int32_t>)
+    return DType::kInt32;
+  else if constexpr (std::is_same_v<T, std::int64_t>)
+    return DType::kInt64;
+  else if constexpr (std::is_same_v<T, std::uint32_t>)
+    return DType::kUInt32;
+  else if constexpr (std::is_same_v<T, std::uint64_t>)
+    return DType::kUInt64;
+  else if constexpr (std::is_same_v<T, std::uint8_t>)
+    return DType::kUInt8;
+  else
+    static_assert(sizeof(T) == 0, "unsupported npy element type");
 }
 
 }  // namespace
 
 std::size_t dtypeSize(DType dtype) {
   switch (dtype) {
-    case DType::kFloat32: case DType::kInt32: case DType::kUInt32: return 4;
-    case DType::kFloat64: case DType::kInt64: case DType::kUInt64: return 8;
-    case DType::kUInt8: case DType::kBool: return 1;
+    case DType::kFloat32:
+    case DType::kInt32:
+    case DType::kUInt32:
+      return 4;
+    case DType::kFloat64:
+    case DType::kInt64:
+    case DType::kUInt64:
+      return 8;
+    case DType::kUInt8:
+    case DType::kBool:
+      return 1;
   }
   return 1;
 }
 
 const char* dtypeDescr(DType dtype) {
   switch (dtype) {
-    case DType::kFloat32: return "<f4";
-    case DType::kFloat64: return "<f8";
-    case DType::kInt32: return "<i4";
-    case DType::kInt64: return "<i8";
-    case DType::kUInt32: return "<u4";
-    case DType::kUInt64: return "<u8";
-    case DType::kUInt8: return "|u1";
-    case DType::kBool: return "|b1";
+    case DType::kFloat32:
+      return "<f4";
+    case DType::kFloat64:
+      return "<f8";
+    case DType::kInt32:
+      return "<i4";
+    case DType::kInt64:
+      return "<i8";
+    case DType::kUInt32:
+      return "<u4";
+    case DType::kUInt64:
+      return "<u8";
+    case DType::kUInt8:
+      return "|u1";
+    case DType::kBool:
+      return "|b1";
   }
   return "?";
 }
@@ -234,13 +260,28 @@ template <typename T>
 std::vector<T> NpyArray::values() const {
   std::vector<T> out;
   switch (dtype) {
-    case DType::kFloat32: convertAll<float>(bytes, out); break;
-    case DType::kFloat64: convertAll<double>(bytes, out); break;
-    case DType::kInt32: convertAll<std::int32_t>(bytes, out); break;
-    case DType::kInt64: convertAll<std::int64_t>(bytes, out); break;
-    case DType::kUInt32: convertAll<std::uint32_t>(bytes, out); break;
-    case DType::kUInt64: convertAll<std::uint64_t>(bytes, out); break;
-    case DType::kUInt8: case DType::kBool: convertAll<std::uint8_t>(bytes, out); break;
+    case DType::kFloat32:
+      convertAll<float>(bytes, out);
+      break;
+    case DType::kFloat64:
+      convertAll<double>(bytes, out);
+      break;
+    case DType::kInt32:
+      convertAll<std::int32_t>(bytes, out);
+      break;
+    case DType::kInt64:
+      convertAll<std::int64_t>(bytes, out);
+      break;
+    case DType::kUInt32:
+      convertAll<std::uint32_t>(bytes, out);
+      break;
+    case DType::kUInt64:
+      convertAll<std::uint64_t>(bytes, out);
+      break;
+    case DType::kUInt8:
+    case DType::kBool:
+      convertAll<std::uint8_t>(bytes, out);
+      break;
   }
   return out;
 }
@@ -256,7 +297,7 @@ NpyArray NpyArray::fromValues(std::vector<std::size_t> shape, const std::vector<
   return a;
 }
 
-#define HMR_NPY_INSTANTIATE(T)                            \
+#define HMR_NPY_INSTANTIATE(T)                         \
   template std::vector<T> NpyArray::values<T>() const; \
   template NpyArray NpyArray::fromValues<T>(std::vector<std::size_t>, const std::vector<T>&);
 HMR_NPY_INSTANTIATE(float)
@@ -279,7 +320,8 @@ NpyArray parseNpy(std::string_view data, const std::string& what) {
     header_start = 10;
   } else if (major == 2 || major == 3) {
     if (data.size() < 12) throw InputError(fmt::format("{}: truncated .npy header", what));
-    for (int i = 3; i >= 0; --i) header_len = (header_len << 8) | static_cast<unsigned char>(data[8 + i]);
+    for (int i = 3; i >= 0; --i)
+      header_len = (header_len << 8) | static_cast<unsigned char>(data[8 + i]);
     header_start = 12;
   } else {
     throw InputError(fmt::format("{}: unsupported .npy format version {}", what, major));
@@ -297,8 +339,9 @@ NpyArray parseNpy(std::string_view data, const std::string& what) {
   const std::size_t offset = header_start + header_len;
   const std::size_t available = data.size() - offset;
   if (available < count * item) {
-    throw InputError(fmt::format("{}: truncated data: shape needs {} bytes but {} remain after offset {}",
-                                 what, count * item, available, offset));
+    throw InputError(
+        fmt::format("{}: truncated data: shape needs {} bytes but {} remain after offset {}", what,
+                    count * item, available, offset));
   }
   const auto* src = reinterpret_cast<const std::byte*>(data.data() + offset);
   if (header.fortran_order && array.shape.size() > 1) {

@@ -37,7 +37,8 @@ NpzArchive readNpz(const std::filesystem::path& path, std::uint64_t max_entry_by
   int code = 0;
   std::unique_ptr<zip_t, ZipCloser> zip(zip_open(file.c_str(), ZIP_RDONLY, &code));
   if (!zip) {
-    throw InputError(fmt::format("{}: not a readable .npz (zip) archive: {}", file, zipErrorText(code)));
+    throw InputError(
+        fmt::format("{}: not a readable .npz (zip) archive: {}", file, zipErrorText(code)));
   }
   NpzArchive archive;
   const zip_int64_t entries = zip_get_num_entries(zip.get(), 0);
@@ -45,7 +46,8 @@ NpzArchive readNpz(const std::filesystem::path& path, std::uint64_t max_entry_by
     zip_stat_t st;
     zip_stat_init(&st);
     if (zip_stat_index(zip.get(), static_cast<zip_uint64_t>(i), 0, &st) != 0) {
-      throw InputError(fmt::format("{}: cannot read zip entry {}: {}", file, i, zip_strerror(zip.get())));
+      throw InputError(
+          fmt::format("{}: cannot read zip entry {}: {}", file, i, zip_strerror(zip.get())));
     }
     std::string name = st.name != nullptr ? st.name : "";
     if (name.size() < 5 || name.substr(name.size() - 4) != ".npy") continue;
@@ -73,7 +75,8 @@ NpzArchive readNpz(const std::filesystem::path& path, std::uint64_t max_entry_by
       got += static_cast<std::size_t>(n);
     }
     if (got != bytes.size()) {
-      throw InputError(fmt::format("{}: entry truncated at {} of {} bytes", what, got, bytes.size()));
+      throw InputError(
+          fmt::format("{}: entry truncated at {} of {} bytes", what, got, bytes.size()));
     }
     archive[key] = parseNpy(bytes, what);
   }
@@ -83,21 +86,23 @@ NpzArchive readNpz(const std::filesystem::path& path, std::uint64_t max_entry_by
 void writeNpz(const std::filesystem::path& path, const NpzArchive& archive, bool compress) {
   writeFileAtomically(path, [&](const std::filesystem::path& temp) {
     int code = 0;
-    std::unique_ptr<zip_t, ZipCloser> zip(
-        zip_open(temp.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &code));
-    if (!zip) throw IoError(fmt::format("{}: cannot create: {}", temp.string(), zipErrorText(code)));
+    std::unique_ptr<zip_t, ZipCloser> zip(zip_open(temp.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &code));
+    if (!zip)
+      throw IoError(fmt::format("{}: cannot create: {}", temp.string(), zipErrorText(code)));
     std::vector<std::string> buffers;  // libzip reads them at zip_close
     buffers.reserve(archive.size());
     for (const auto& [key, array] : archive) {
       buffers.push_back(serializeNpy(array));
       zip_source_t* source =
           zip_source_buffer(zip.get(), buffers.back().data(), buffers.back().size(), 0);
-      if (source == nullptr) throw IoError(fmt::format("{}: {}", temp.string(), zip_strerror(zip.get())));
-      const zip_int64_t index =
-          zip_file_add(zip.get(), (key + ".npy").c_str(), source, ZIP_FL_OVERWRITE | ZIP_FL_ENC_UTF_8);
+      if (source == nullptr)
+        throw IoError(fmt::format("{}: {}", temp.string(), zip_strerror(zip.get())));
+      const zip_int64_t index = zip_file_add(zip.get(), (key + ".npy").c_str(), source,
+                                             ZIP_FL_OVERWRITE | ZIP_FL_ENC_UTF_8);
       if (index < 0) {
         zip_source_free(source);
-        throw IoError(fmt::format("{}: cannot add '{}': {}", temp.string(), key, zip_strerror(zip.get())));
+        throw IoError(
+            fmt::format("{}: cannot add '{}': {}", temp.string(), key, zip_strerror(zip.get())));
       }
       zip_set_file_compression(zip.get(), static_cast<zip_uint64_t>(index),
                                compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, 0);

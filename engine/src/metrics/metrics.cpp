@@ -13,8 +13,9 @@ namespace {
 
 void checkSameShape(const Points3& a, const Points3& b, const char* what) {
   if (a.rows() != b.rows() || a.rows() == 0) {
-    throw InputError(fmt::format("{}: predicted has {} points, ground truth {} (need equal, non-zero)",
-                                 what, a.rows(), b.rows()));
+    throw InputError(
+        fmt::format("{}: predicted has {} points, ground truth {} (need equal, non-zero)", what,
+                    a.rows(), b.rows()));
   }
 }
 
@@ -48,11 +49,13 @@ SimilarityTransform alignSimilarity(const Points3& from, const Points3& to) {
 
 double paMpjpe(const Points3& predicted, const Points3& truth) {
   const SimilarityTransform t = alignSimilarity(predicted, truth);
-  const Points3 aligned = ((t.scale * predicted * t.rotation.transpose()).rowwise() + t.translation.transpose());
+  const Points3 aligned =
+      ((t.scale * predicted * t.rotation.transpose()).rowwise() + t.translation.transpose());
   return mpjpe(aligned, truth);
 }
 
-std::vector<double> perFaceEdgeError(const Points3& predicted, const Points3& truth, const Faces3& faces) {
+std::vector<double> perFaceEdgeError(const Points3& predicted, const Points3& truth,
+                                     const Faces3& faces) {
   checkSameShape(predicted, truth, "MPERE");
   if (faces.size() > 0 && (faces.minCoeff() < 0 || faces.maxCoeff() >= truth.rows())) {
     throw InputError("MPERE: a face index is outside the vertex range");
@@ -85,7 +88,8 @@ MpereResult mpere(const Points3& predicted, const Points3& truth, const Faces3& 
       ++r.faces_skipped;
       for (int k = 0; k < 3; ++k) {
         const int a = faces(f, k), b = faces(f, (k + 1) % 3);
-        if ((truth.row(a) - truth.row(b)).norm() == 0.0) r.zero_length_edges.insert(r.zero_length_edges.end(), {a, b});
+        if ((truth.row(a) - truth.row(b)).norm() == 0.0)
+          r.zero_length_edges.insert(r.zero_length_edges.end(), {a, b});
       }
     } else {
       sum += e;

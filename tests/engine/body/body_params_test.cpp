@@ -22,7 +22,8 @@ TEST(BodyParams, JsonRoundTrip) {
 }
 
 TEST(BodyParams, AcceptsNestedBatchArraysAndPartialKeys) {
-  const nlohmann::json j = {{"body_pose", {std::vector<double>(69, 0.1)}}, {"betas", {{0.5, -0.5}}}};
+  const nlohmann::json j = {{"body_pose", {std::vector<double>(69, 0.1)}},
+                            {"betas", {{0.5, -0.5}}}};
   const BodyParams p = bodyParamsFromJson(j, "t");
   EXPECT_DOUBLE_EQ(p.pose(23, 2), 0.1);
   EXPECT_DOUBLE_EQ(p.pose(0, 0), 0.0);
@@ -30,12 +31,14 @@ TEST(BodyParams, AcceptsNestedBatchArraysAndPartialKeys) {
 }
 
 TEST(BodyParams, BadInputNamesFileAndKey) {
-  HMR_EXPECT_THROW_WITH(bodyParamsFromJson({{"body_pose", std::vector<double>(63, 0.0)}}, "p.json"), InputError,
-                        "p.json: key 'body_pose' has 63 values, expected 69");
+  HMR_EXPECT_THROW_WITH(bodyParamsFromJson({{"body_pose", std::vector<double>(63, 0.0)}}, "p.json"),
+                        InputError, "p.json: key 'body_pose' has 63 values, expected 69");
   HMR_EXPECT_THROW_WITH(bodyParamsFromJson({{"transl", {1, "x", 3}}}, "p.json"), InputError,
                         "key 'transl' must hold numbers");
-  HMR_EXPECT_THROW_WITH(bodyParamsFromJson(nlohmann::json::array(), "p.json"), InputError, "expected a JSON object");
-  HMR_EXPECT_THROW_WITH(bodyParamsFromJson({{"pose", 1}}, "p.json"), InputError, "none of the keys");
+  HMR_EXPECT_THROW_WITH(bodyParamsFromJson(nlohmann::json::array(), "p.json"), InputError,
+                        "expected a JSON object");
+  HMR_EXPECT_THROW_WITH(bodyParamsFromJson({{"pose", 1}}, "p.json"), InputError,
+                        "none of the keys");
   test::TempDir dir;
   test::writeText(dir / "bad.json", "{\"global_orient\": [0, 0,");
   HMR_EXPECT_THROW_WITH(readBodyParams(dir / "bad.json"), InputError, "bad.json: invalid JSON");

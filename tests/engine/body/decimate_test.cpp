@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-
 #include <map>
 #include <set>
 
@@ -38,9 +37,12 @@ TEST(Decimate, KeepsAClosedMirrorSymmetricSubset) {
   EXPECT_TRUE(std::is_sorted(r.kept.begin(), r.kept.end()));
   expectClosedGenusZero(r.faces, static_cast<Eigen::Index>(r.kept.size()));
   const std::set<int> kept(r.kept.begin(), r.kept.end());
-  for (const int v : r.kept) EXPECT_TRUE(kept.count(sphere.mirror[static_cast<std::size_t>(v)])) << v;
+  for (const int v : r.kept)
+    EXPECT_TRUE(kept.count(sphere.mirror[static_cast<std::size_t>(v)])) << v;
   for (Eigen::Index f = 0; f < r.faces.rows(); ++f) {
-    const auto p = [&](int k) { return Eigen::Vector3d(sphere.vertices.row(r.kept[static_cast<std::size_t>(r.faces(f, k))])); };
+    const auto p = [&](int k) {
+      return Eigen::Vector3d(sphere.vertices.row(r.kept[static_cast<std::size_t>(r.faces(f, k))]));
+    };
     EXPECT_GE(triangleQuality(p(0), p(1), p(2)), o.min_quality);
     // Outward orientation is kept on a sphere.
     EXPECT_GT((p(1) - p(0)).cross(p(2) - p(0)).dot(p(0) + p(1) + p(2)), 0);

@@ -10,7 +10,8 @@ namespace {
 
 TEST(Hierarchy, EveryVertexHasOneParentAndParentsOneOrTwoChildren) {
   const test::SimpleMesh sphere = test::icosphere(4);
-  const MeshHierarchy h = MeshHierarchy::build(static_cast<int>(sphere.vertices.rows()), sphere.faces, 10);
+  const MeshHierarchy h =
+      MeshHierarchy::build(static_cast<int>(sphere.vertices.rows()), sphere.faces, 10);
   ASSERT_EQ(h.numLevels(), 10);
   for (int l = 1; l < h.numLevels(); ++l) {
     const HierarchyLevel& lv = h.level(l);
@@ -30,7 +31,8 @@ TEST(Hierarchy, EveryVertexHasOneParentAndParentsOneOrTwoChildren) {
 
 TEST(Hierarchy, CoarsePositionsAreMeansOfChildren) {
   const test::SimpleMesh sphere = test::icosphere(3);
-  const MeshHierarchy h = MeshHierarchy::build(static_cast<int>(sphere.vertices.rows()), sphere.faces, 4);
+  const MeshHierarchy h =
+      MeshHierarchy::build(static_cast<int>(sphere.vertices.rows()), sphere.faces, 4);
   const Points3 l1 = h.coarsen(sphere.vertices, 1);
   const Points3 l2 = h.coarsen(sphere.vertices, 2);
   Points3 expected = Points3::Zero(h.level(2).num_vertices, 3);
@@ -50,7 +52,8 @@ TEST(Hierarchy, CoarsePositionsAreMeansOfChildren) {
 
 TEST(Hierarchy, NormalizedAdjacencyRowsSumToOneAndIncludeSelf) {
   const test::SimpleMesh sphere = test::icosphere(2);
-  const MeshHierarchy h = MeshHierarchy::build(static_cast<int>(sphere.vertices.rows()), sphere.faces, 3);
+  const MeshHierarchy h =
+      MeshHierarchy::build(static_cast<int>(sphere.vertices.rows()), sphere.faces, 3);
   for (int l = 0; l < 3; ++l) {
     const auto a = h.normalizedAdjacency(l);
     for (Eigen::Index i = 0; i < a.rows(); ++i) {

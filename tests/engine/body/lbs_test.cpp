@@ -47,8 +47,9 @@ TEST_F(Lbs, GlobalOrientationAndTranslationMoveEverythingRigidly) {
   const BodyOutput out = model_->forward(p, no_blend);
   const Eigen::Matrix3d r = axisAngleToMatrix(p.pose.row(0).transpose());
   const Eigen::RowVector3d j0 = model_->restJoints(p.betas).row(0);
-  const Points3 expected = (((model_->data().v_template.rowwise() - j0) * r.transpose()).rowwise() + j0).rowwise() +
-                           p.transl.transpose();
+  const Points3 expected =
+      (((model_->data().v_template.rowwise() - j0) * r.transpose()).rowwise() + j0).rowwise() +
+      p.transl.transpose();
   EXPECT_TRUE(out.vertices.isApprox(expected, 1e-12));
   EXPECT_TRUE(test::IsNearRotation(out.rotations[15], r, 1e-12));
 }
@@ -65,12 +66,14 @@ TEST_F(Lbs, AJointRotationMovesItsSubtreeAboutTheJoint) {
   const Eigen::RowVector3d elbow = model_->restJoints(p.betas).row(18);
   for (const int k : {20, 22}) {  // wrist and hand follow the elbow
     for (Eigen::Index i = first(k); i < first(k) + 6; ++i) {
-      const Eigen::RowVector3d expected = (r * (rest.row(i) - elbow).transpose()).transpose() + elbow;
+      const Eigen::RowVector3d expected =
+          (r * (rest.row(i) - elbow).transpose()).transpose() + elbow;
       EXPECT_TRUE(out.vertices.row(i).isApprox(expected, 1e-12)) << "joint " << k;
     }
   }
   for (const int k : {0, 16, 19, 21, 4}) {  // the rest stays
-    EXPECT_TRUE(out.vertices.middleRows(first(k), 6).isApprox(rest.middleRows(first(k), 6), 1e-12)) << "joint " << k;
+    EXPECT_TRUE(out.vertices.middleRows(first(k), 6).isApprox(rest.middleRows(first(k), 6), 1e-12))
+        << "joint " << k;
   }
   // Rigid attachment: posed joints equal the joints regressed from the posed mesh.
   EXPECT_TRUE(model_->regressJoints(out.vertices).isApprox(out.joints, 1e-12));
@@ -83,14 +86,16 @@ TEST_F(Lbs, PoseBlendShapesAddPosedirsTimesRotationFeatures) {
   ForwardOptions no_blend;
   no_blend.pose_blend_shapes = false;
   const BodyOutput without = model_->forward(p, no_blend);
-  const Eigen::Matrix3d d = axisAngleToMatrix(p.pose.row(5).transpose()) - Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d d =
+      axisAngleToMatrix(p.pose.row(5).transpose()) - Eigen::Matrix3d::Identity();
   Eigen::VectorXd features = Eigen::VectorXd::Zero(207);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) features[9 * 4 + 3 * i + j] = d(i, j);
   const Eigen::VectorXd offsets = model_->data().posedirs * features;
   // A vertex of joint 0 (pelvis, unrotated) moves by exactly its offset.
   for (Eigen::Index i = 0; i < 6; ++i) {
-    EXPECT_TRUE((with.vertices.row(i) - without.vertices.row(i)).isApprox(offsets.segment(3 * i, 3).transpose(), 1e-12));
+    EXPECT_TRUE((with.vertices.row(i) - without.vertices.row(i))
+                    .isApprox(offsets.segment(3 * i, 3).transpose(), 1e-12));
   }
 }
 

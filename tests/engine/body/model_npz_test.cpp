@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 
 #include "hmr/core/error.h"
-#include "zip_writer.h"
 #include "synthetic_model.h"
 #include "test_util.h"
+#include "zip_writer.h"
 
 namespace hmr {
 namespace {
@@ -69,7 +69,8 @@ TEST(ModelNpz, BadArchivesGiveClearErrors) {
   {
     NpzArchive a = test::stickModelArchive();
     a.erase("weights");
-    HMR_EXPECT_THROW_WITH(loadBodyModel(write("noweights.npz", a)), InputError, "noweights.npz: missing key 'weights'");
+    HMR_EXPECT_THROW_WITH(loadBodyModel(write("noweights.npz", a)), InputError,
+                          "noweights.npz: missing key 'weights'");
   }
   {
     NpzArchive a = test::stickModelArchive();
@@ -82,33 +83,38 @@ TEST(ModelNpz, BadArchivesGiveClearErrors) {
     std::vector<double> w = a["weights"].values<double>();
     w[0] = 0.5;
     a["weights"] = NpyArray::fromValues<double>({144, 24}, w);
-    HMR_EXPECT_THROW_WITH(loadBodyModel(write("sum.npz", a)), InputError, "field 'weights' row 0 sums to 0.5");
+    HMR_EXPECT_THROW_WITH(loadBodyModel(write("sum.npz", a)), InputError,
+                          "field 'weights' row 0 sums to 0.5");
   }
   {
     NpzArchive a = test::stickModelArchive();
     std::vector<double> v = a["v_template"].values<double>();
     v[5] = std::numeric_limits<double>::quiet_NaN();
     a["v_template"] = NpyArray::fromValues<double>({144, 3}, v);
-    HMR_EXPECT_THROW_WITH(loadBodyModel(write("nan.npz", a)), InputError, "key 'v_template' holds a non-finite value at element 5");
+    HMR_EXPECT_THROW_WITH(loadBodyModel(write("nan.npz", a)), InputError,
+                          "key 'v_template' holds a non-finite value at element 5");
   }
   {
     NpzArchive a = test::stickModelArchive();
     std::vector<std::uint32_t> f = a["f"].values<std::uint32_t>();
     f[7] = 5000;
     a["f"] = NpyArray::fromValues<std::uint32_t>({f.size() / 3, 3}, f);
-    HMR_EXPECT_THROW_WITH(loadBodyModel(write("faces.npz", a)), InputError, "vertex index 5000 at element 7");
+    HMR_EXPECT_THROW_WITH(loadBodyModel(write("faces.npz", a)), InputError,
+                          "vertex index 5000 at element 7");
   }
   {
     NpzArchive a = test::stickModelArchive();
     a["f"] = NpyArray::fromValues<double>({1, 3}, {0, 1, 2});
-    HMR_EXPECT_THROW_WITH(loadBodyModel(write("ffloat.npz", a)), InputError, "key 'f' must be integer");
+    HMR_EXPECT_THROW_WITH(loadBodyModel(write("ffloat.npz", a)), InputError,
+                          "key 'f' must be integer");
   }
   {
     NpzArchive a = test::stickModelArchive();
     std::vector<std::int64_t> kin = a["kintree_table"].values<std::int64_t>();
     kin[3] = 7;  // a joint whose parent comes after it
     a["kintree_table"] = NpyArray::fromValues<std::int64_t>({2, 24}, kin);
-    HMR_EXPECT_THROW_WITH(loadBodyModel(write("kin.npz", a)), InputError, "gives joint 3 the parent 7");
+    HMR_EXPECT_THROW_WITH(loadBodyModel(write("kin.npz", a)), InputError,
+                          "gives joint 3 the parent 7");
   }
 }
 
@@ -116,11 +122,13 @@ TEST(ModelNpz, ObjectArrayRegressorIsRejectedWithAdvice) {
   // The pickle-derived SMPL .npz stores J_regressor as a pickled scipy matrix ('|O').
   test::TempDir dir;
   std::map<std::string, std::string> entries;
-  for (const auto& [key, array] : test::stickModelArchive()) entries[key + ".npy"] = serializeNpy(array);
+  for (const auto& [key, array] : test::stickModelArchive())
+    entries[key + ".npy"] = serializeNpy(array);
   std::string header = "{'descr': '|O', 'fortran_order': False, 'shape': (), }";
   while ((10 + header.size() + 1) % 64 != 0) header.push_back(' ');
   header.push_back('\n');
-  entries["J_regressor.npy"] = std::string("\x93NUMPY\x01\x00", 8) + static_cast<char>(header.size()) + '\0' + header + "\x80\x02pickle";
+  entries["J_regressor.npy"] = std::string("\x93NUMPY\x01\x00", 8) +
+                               static_cast<char>(header.size()) + '\0' + header + "\x80\x02pickle";
   test::writeZip(dir / "obj.npz", entries);
   try {
     loadBodyModel(dir / "obj.npz");

@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-
 #include <map>
 #include <numbers>
 
@@ -23,7 +22,8 @@ const BodyModel& openBody() {
 }
 
 // Number of mesh triangles a ray from `origin` along `dir` crosses (Moller-Trumbore).
-int crossings(const Points3& v, const Faces3& f, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) {
+int crossings(const Points3& v, const Faces3& f, const Eigen::Vector3d& origin,
+              const Eigen::Vector3d& dir) {
   int n = 0;
   for (Eigen::Index i = 0; i < f.rows(); ++i) {
     const Eigen::Vector3d a = v.row(f(i, 0)), b = v.row(f(i, 1)), c = v.row(f(i, 2));
@@ -68,7 +68,8 @@ TEST(OpenBody, WeightsAndRegressorAreConvex) {
   }
   EXPECT_GE(Eigen::MatrixXd(d.weights).minCoeff(), 0.0);
   for (int k = 0; k < kNumJoints; ++k) {
-    EXPECT_NEAR(d.j_regressor.row(k).sum(), 1.0, 1e-9) << kSmplJointNames[static_cast<std::size_t>(k)];
+    EXPECT_NEAR(d.j_regressor.row(k).sum(), 1.0, 1e-9)
+        << kSmplJointNames[static_cast<std::size_t>(k)];
   }
   EXPECT_GE(Eigen::MatrixXd(d.j_regressor).minCoeff(), 0.0);
   EXPECT_LT(d.j_regressor.nonZeros(), 24 * 600);
@@ -123,9 +124,9 @@ TEST(OpenBody, UsesSmplFrameAndTPose) {
   EXPECT_GT(j(15, 1), j(12, 1));  // y up: head above neck above pelvis above knees
   EXPECT_GT(j(12, 1), j(0, 1));
   EXPECT_GT(j(0, 1), j(4, 1));
-  EXPECT_GT(j(1, 0), 0.0);        // x to the body's left
+  EXPECT_GT(j(1, 0), 0.0);              // x to the body's left
   EXPECT_GT(j(10, 2), j(7, 2) + 0.05);  // z forward: toes ahead of the ankle
-  EXPECT_NEAR(j(0, 1), -0.22, 1e-6);  // pelvis where SMPL's is
+  EXPECT_NEAR(j(0, 1), -0.22, 1e-6);    // pelvis where SMPL's is
   // T-pose: shoulder, elbow, wrist and hand along +x, within 2.5 cm (the re-posing straightens
   // the joint-cube skeleton; the regressed joints sit up to ~1.6 cm off that line).
   for (const int k : {18, 20, 22}) {
@@ -151,8 +152,10 @@ TEST(OpenBody, HierarchyCountsAreStableAndStored) {
   const MeshHierarchy& h = openBody().data().hierarchy;
   const std::vector<int> expected = {6889, 3624, 1910, 1014, 544, 291, 155, 83, 45, 24};
   ASSERT_EQ(h.numLevels(), 10);
-  for (int l = 0; l < 10; ++l) EXPECT_EQ(h.level(l).num_vertices, expected[static_cast<std::size_t>(l)]) << "level " << l;
-  const MeshHierarchy fresh = MeshHierarchy::build(openBody().numVertices(), openBody().data().faces);
+  for (int l = 0; l < 10; ++l)
+    EXPECT_EQ(h.level(l).num_vertices, expected[static_cast<std::size_t>(l)]) << "level " << l;
+  const MeshHierarchy fresh =
+      MeshHierarchy::build(openBody().numVertices(), openBody().data().faces);
   for (int l = 1; l < 10; ++l) {
     EXPECT_EQ(fresh.level(l).parent, h.level(l).parent);
     EXPECT_EQ(fresh.level(l).faces, h.level(l).faces);
@@ -181,7 +184,8 @@ TEST(OpenBody, BuildIsDeterministic) {
 TEST(OpenBody, MissingOrBrokenAssetsGiveOneClearError) {
   OpenBodyOptions o;
   o.assets_dir = "/nonexistent/makehuman";
-  HMR_EXPECT_THROW_WITH(buildOpenBody(o), InputError, "MakeHuman asset folder '/nonexistent/makehuman' does not exist");
+  HMR_EXPECT_THROW_WITH(buildOpenBody(o), InputError,
+                        "MakeHuman asset folder '/nonexistent/makehuman' does not exist");
   test::TempDir dir;
   o.assets_dir = dir.path();
   HMR_EXPECT_THROW_WITH(buildOpenBody(o), InputError, "'3dobjs/base.obj' is missing");

@@ -17,7 +17,9 @@ TEST(Rotation, AxisAngleRoundTripOverTheWholeRange) {
   for (int i = 0; i < 500; ++i) {
     Eigen::Vector3d axis(n(rng), n(rng), n(rng));
     axis.normalize();
-    const double angle = (i % 50 == 0) ? std::numbers::pi - 1e-9 : std::uniform_real_distribution<double>(0, std::numbers::pi)(rng);
+    const double angle = (i % 50 == 0)
+                             ? std::numbers::pi - 1e-9
+                             : std::uniform_real_distribution<double>(0, std::numbers::pi)(rng);
     const Eigen::Matrix3d r = axisAngleToMatrix(angle * axis);
     EXPECT_TRUE(r.isUnitary(1e-12));
     EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
@@ -33,7 +35,8 @@ TEST(Rotation, SmallAnglesAndKnownValues) {
   EXPECT_TRUE(matrixToAxisAngle(axisAngleToMatrix(tiny)).isApprox(tiny, 1e-6) ||
               matrixToAxisAngle(axisAngleToMatrix(tiny)).norm() < 1e-13);
   EXPECT_NEAR(rotationAngleBetween(Eigen::Matrix3d::Identity(), rz), std::numbers::pi / 2, 1e-12);
-  const Eigen::Matrix3d between = rotationBetween(Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, -1, 0));
+  const Eigen::Matrix3d between =
+      rotationBetween(Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, -1, 0));
   EXPECT_TRUE((between * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d(0, -1, 0), 1e-12));
 }
 

@@ -32,10 +32,11 @@ TEST(AtomicFile, FailingWriterKeepsTheOldFile) {
   test::TempDir dir;
   const auto path = dir / "keep.txt";
   writeFileAtomically(path, "old");
-  EXPECT_THROW(writeFileAtomically(path, [](const std::filesystem::path& temp) {
-                 test::writeText(temp, "half");
-                 throw IoError("disk full");
-               }),
+  EXPECT_THROW(writeFileAtomically(path,
+                                   [](const std::filesystem::path& temp) {
+                                     test::writeText(temp, "half");
+                                     throw IoError("disk full");
+                                   }),
                IoError);
   EXPECT_EQ(test::readText(path), "old");
   int files = 0;

@@ -19,7 +19,8 @@ TEST(JsonFile, RoundTrips) {
 TEST(JsonFile, SyntaxErrorsNameFileAndOffset) {
   test::TempDir dir;
   test::writeText(dir / "bad.json", "{\"x\": [1, 2,, 3]}");
-  HMR_EXPECT_THROW_WITH(readJsonFile(dir / "bad.json"), InputError, "bad.json: invalid JSON at byte 13");
+  HMR_EXPECT_THROW_WITH(readJsonFile(dir / "bad.json"), InputError,
+                        "bad.json: invalid JSON at byte 13");
   HMR_EXPECT_THROW_WITH(readJsonFile(dir / "none.json"), InputError, "none.json: cannot open");
   test::writeText(dir / "empty.json", "");
   HMR_EXPECT_THROW_WITH(readJsonFile(dir / "empty.json"), InputError, "empty.json: invalid JSON");

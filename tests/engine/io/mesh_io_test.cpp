@@ -30,7 +30,9 @@ TEST(MeshIo, RoundTripsObjAndPly) {
 
 TEST(MeshIo, ReadsObjGroupsAndPolygons) {
   test::TempDir dir;
-  test::writeText(dir / "q.obj", "# comment\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\ng body\nf 1/1 2/1 3/1 4/1\ng helper\nf -4 -3 -2\n");
+  test::writeText(dir / "q.obj",
+                  "# comment\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\ng body\nf 1/1 2/1 3/1 "
+                  "4/1\ng helper\nf -4 -3 -2\n");
   const ObjFile obj = readObj(dir / "q.obj");
   ASSERT_EQ(obj.polygons.size(), 2u);
   EXPECT_EQ(obj.polygons[0], (std::vector<int>{0, 1, 2, 3}));
@@ -43,8 +45,10 @@ TEST(MeshIo, ReadsObjGroupsAndPolygons) {
 TEST(MeshIo, ReadsAsciiPly) {
   test::TempDir dir;
   test::writeText(dir / "a.ply",
-                  "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                  "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+                  "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float "
+                  "y\nproperty float z\n"
+                  "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 "
+                  "0\n0 1 0\n3 0 1 2\n");
   const TriangleMesh m = readMesh(dir / "a.ply");
   EXPECT_EQ(m.vertices.rows(), 3);
   EXPECT_EQ(m.faces.rows(), 1);
@@ -53,15 +57,18 @@ TEST(MeshIo, ReadsAsciiPly) {
 TEST(MeshIo, BadInputIsReportedWithPlace) {
   test::TempDir dir;
   test::writeText(dir / "bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 7\n");
-  HMR_EXPECT_THROW_WITH(readObj(dir / "bad.obj"), InputError, "bad.obj:3: bad vertex reference '7'");
+  HMR_EXPECT_THROW_WITH(readObj(dir / "bad.obj"), InputError,
+                        "bad.obj:3: bad vertex reference '7'");
   test::writeText(dir / "nan.obj", "v 0 nan 0\n");
   HMR_EXPECT_THROW_WITH(readObj(dir / "nan.obj"), InputError, "nan.obj:1: bad vertex");
   HMR_EXPECT_THROW_WITH(readMesh(dir / "none.obj"), InputError, "cannot open");
   HMR_EXPECT_THROW_WITH(readMesh(dir / "x.stl"), InputError, "unknown mesh format");
   // A PLY whose header promises more vertices than the file holds.
   test::writeText(dir / "lie.ply",
-                  "ply\nformat binary_little_endian 1.0\nelement vertex 1000000\nproperty float x\nproperty float y\n"
-                  "property float z\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n123456789012");
+                  "ply\nformat binary_little_endian 1.0\nelement vertex 1000000\nproperty float "
+                  "x\nproperty float y\n"
+                  "property float z\nelement face 0\nproperty list uchar int "
+                  "vertex_indices\nend_header\n123456789012");
   HMR_EXPECT_THROW_WITH(readMesh(dir / "lie.ply"), InputError, "declares 1000000 vertices");
   test::writeText(dir / "noply.ply", "hello");
   HMR_EXPECT_THROW_WITH(readMesh(dir / "noply.ply"), InputError, "not a PLY file");
@@ -73,7 +80,8 @@ TEST(MeshIo, WriterRejectsBadFacesAndFormats) {
   m.faces(0, 0) = 9;
   EXPECT_THROW(writeMesh(dir / "x.obj", m.vertices, m.faces), InputError);
   const TriangleMesh ok = tetrahedron();
-  HMR_EXPECT_THROW_WITH(writeMesh(dir / "x.stl", ok.vertices, ok.faces), InputError, "unknown mesh format");
+  HMR_EXPECT_THROW_WITH(writeMesh(dir / "x.stl", ok.vertices, ok.faces), InputError,
+                        "unknown mesh format");
 }
 
 }  // namespace

@@ -63,21 +63,24 @@ TEST(Npy, ConvertsBetweenTypes) {
 TEST(Npy, ReadsFortranOrder) {
   // The 2x3 matrix [[1,2,3],[4,5,6]] stored column by column.
   const std::string data = bytesOf(std::vector<double>{1, 4, 2, 5, 3, 6});
-  const NpyArray a = parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }", data), "t");
+  const NpyArray a =
+      parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }", data), "t");
   EXPECT_EQ(a.values<double>(), (std::vector<double>{1, 2, 3, 4, 5, 6}));
   // 3-d: element (i, j, k) of a (2, 2, 2) array has value 100 i + 10 j + k.
   std::vector<double> f;
   for (int k = 0; k < 2; ++k)
     for (int j = 0; j < 2; ++j)
       for (int i = 0; i < 2; ++i) f.push_back(100 * i + 10 * j + k);
-  const NpyArray b = parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': True, 'shape': (2, 2, 2), }", bytesOf(f)), "t");
+  const NpyArray b = parseNpy(
+      rawNpy("{'descr': '<f8', 'fortran_order': True, 'shape': (2, 2, 2), }", bytesOf(f)), "t");
   EXPECT_EQ(b.values<double>(), (std::vector<double>{0, 1, 10, 11, 100, 101, 110, 111}));
 }
 
 TEST(Npy, ReadsVersion2Headers) {
   std::string npy = serializeNpy(NpyArray::fromValues<float>({2}, {1, 2}));
   // Rewrite as format 2.0: 4-byte header length.
-  const std::size_t len = static_cast<unsigned char>(npy[8]) | (static_cast<unsigned char>(npy[9]) << 8);
+  const std::size_t len =
+      static_cast<unsigned char>(npy[8]) | (static_cast<unsigned char>(npy[9]) << 8);
   std::string v2 = npy.substr(0, 6) + std::string("\x02\x00", 2);
   const std::uint32_t len32 = static_cast<std::uint32_t>(len);
   v2.append(reinterpret_cast<const char*>(&len32), 4);
@@ -86,21 +89,34 @@ TEST(Npy, ReadsVersion2Headers) {
 }
 
 TEST(Npy, RejectsBadInputWithClearMessages) {
-  HMR_EXPECT_THROW_WITH(parseNpy("hello world", "f.npz, key 'x'"), InputError, "f.npz, key 'x': not an .npy");
-  HMR_EXPECT_THROW_WITH(parseNpy(rawNpy("{'descr': '|O', 'fortran_order': False, 'shape': (1,), }", "12345678"),
-                                 "m.npz, key 'J_regressor'"),
-                        InputError, "key 'J_regressor' is an object array");
-  HMR_EXPECT_THROW_WITH(parseNpy(rawNpy("{'descr': '>f8', 'fortran_order': False, 'shape': (1,), }", "12345678"), "t"),
-                        InputError, "unsupported element type '>f8'");
-  HMR_EXPECT_THROW_WITH(parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (10,), }", "1234"), "t"),
-                        InputError, "truncated data");
-  HMR_EXPECT_THROW_WITH(parseNpy(rawNpy("{'descr': '<f8', 'shape': (1,), }", "12345678"), "t"), InputError,
-                        "lacks one of");
-  HMR_EXPECT_THROW_WITH(parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': Maybe, 'shape': (1,), }", ""), "t"),
-                        InputError, "expected True or False");
-  HMR_EXPECT_THROW_WITH(parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999999999,), }", ""), "t"),
-                        InputError, "overflows");
-  HMR_EXPECT_THROW_WITH(parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (4294967296, 4294967296, 4294967296), }", ""), "t"),
+  HMR_EXPECT_THROW_WITH(parseNpy("hello world", "f.npz, key 'x'"), InputError,
+                        "f.npz, key 'x': not an .npy");
+  HMR_EXPECT_THROW_WITH(
+      parseNpy(rawNpy("{'descr': '|O', 'fortran_order': False, 'shape': (1,), }", "12345678"),
+               "m.npz, key 'J_regressor'"),
+      InputError, "key 'J_regressor' is an object array");
+  HMR_EXPECT_THROW_WITH(
+      parseNpy(rawNpy("{'descr': '>f8', 'fortran_order': False, 'shape': (1,), }", "12345678"),
+               "t"),
+      InputError, "unsupported element type '>f8'");
+  HMR_EXPECT_THROW_WITH(
+      parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (10,), }", "1234"), "t"),
+      InputError, "truncated data");
+  HMR_EXPECT_THROW_WITH(parseNpy(rawNpy("{'descr': '<f8', 'shape': (1,), }", "12345678"), "t"),
+                        InputError, "lacks one of");
+  HMR_EXPECT_THROW_WITH(
+      parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': Maybe, 'shape': (1,), }", ""), "t"),
+      InputError, "expected True or False");
+  HMR_EXPECT_THROW_WITH(
+      parseNpy(
+          rawNpy("{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999999999,), }",
+                 ""),
+          "t"),
+      InputError, "overflows");
+  HMR_EXPECT_THROW_WITH(parseNpy(rawNpy("{'descr': '<f8', 'fortran_order': False, 'shape': "
+                                        "(4294967296, 4294967296, 4294967296), }",
+                                        ""),
+                                 "t"),
                         InputError, "too large");
   std::string lying = serializeNpy(NpyArray::fromValues<float>({1}, {1}));
   lying[8] = '\xff';
@@ -129,7 +145,8 @@ TEST(Npz, DeflatedIsSmallerForRepetitiveData) {
   a["zeros"] = NpyArray::fromValues<double>({10000}, std::vector<double>(10000, 0.0));
   writeNpz(dir / "s.npz", a, false);
   writeNpz(dir / "c.npz", a, true);
-  EXPECT_LT(std::filesystem::file_size(dir / "c.npz") * 10, std::filesystem::file_size(dir / "s.npz"));
+  EXPECT_LT(std::filesystem::file_size(dir / "c.npz") * 10,
+            std::filesystem::file_size(dir / "s.npz"));
 }
 
 TEST(Npz, BadFilesNameTheFile) {

@@ -29,7 +29,8 @@ TEST(Metrics, MpjpeAndMpvpeAreMeanDistances) {
 
 TEST(Metrics, PaMpjpeIgnoresSimilarityTransforms) {
   const Points3 g = randomPoints(15, 2);
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   const Points3 p = ((2.5 * g * r.transpose()).rowwise() + Eigen::RowVector3d(1, -2, 3));
   EXPECT_GT(mpjpe(p, g), 0.5);
   EXPECT_NEAR(paMpjpe(p, g), 0.0, 1e-12);
@@ -56,13 +57,14 @@ TEST(Metrics, MpereOfAScaledMeshIsScaleMinusOne) {
   }
   // Rigid motion keeps every edge length.
   const Eigen::Matrix3d rot = Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  EXPECT_NEAR(mpere(sphere.vertices * rot.transpose(), sphere.vertices, sphere.faces).value, 0.0, 1e-12);
+  EXPECT_NEAR(mpere(sphere.vertices * rot.transpose(), sphere.vertices, sphere.faces).value, 0.0,
+              1e-12);
 }
 
 TEST(Metrics, MpereByHandOnOneTriangle) {
   Points3 g(3, 3), p(3, 3);
-  g << 0, 0, 0, 1, 0, 0, 0, 1, 0;    // edges 1, sqrt 2, 1
-  p << 0, 0, 0, 2, 0, 0, 0, 1, 0;    // edges 2, sqrt 5, 1
+  g << 0, 0, 0, 1, 0, 0, 0, 1, 0;  // edges 1, sqrt 2, 1
+  p << 0, 0, 0, 2, 0, 0, 0, 1, 0;  // edges 2, sqrt 5, 1
   Faces3 f(1, 3);
   f << 0, 1, 2;
   const double expected = (1.0 + (std::sqrt(5.0) - std::sqrt(2.0)) / std::sqrt(2.0) + 0.0) / 3.0;

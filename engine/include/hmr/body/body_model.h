@@ -9,11 +9,10 @@
 // Frames: vertices and joints are in the model frame (metres). For SMPL and OpenBody that is
 // SMPL's native frame: x to the body's left, y up, z forward. A dataset in a z-up world carries
 // the world_from_model rotation in global_orient, as SMPL-based datasets do.
+#include <Eigen/SparseCore>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/SparseCore>
 
 #include "hmr/body/body_params.h"
 #include "hmr/body/hierarchy.h"
@@ -26,17 +25,18 @@ inline constexpr std::array<int, kNumJoints> kSmplParents = {
     -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
 extern const std::array<const char*, kNumJoints> kSmplJointNames;
 // The 15 joints LiDAR-HMR predicts and evaluates (Human-M3 order).
-inline constexpr std::array<int, 15> kEvalJoints = {0, 1, 2, 4, 5, 7, 8, 12, 15, 16, 17, 18, 19, 20, 21};
+inline constexpr std::array<int, 15> kEvalJoints = {0,  1,  2,  4,  5,  7,  8, 12,
+                                                    15, 16, 17, 18, 19, 20, 21};
 
 using JointPositions = Eigen::Matrix<double, kNumJoints, 3, Eigen::RowMajor>;
 
 // The model's arrays as stored (SMPL .npz layout, flattened where noted).
 struct BodyModelData {
   std::string name;
-  Points3 v_template;                                   // V x 3
-  Faces3 faces;                                         // F x 3
-  Eigen::MatrixXd shapedirs;                            // 3V x B, row 3 v + c
-  Eigen::MatrixXd posedirs;                             // 3V x 207 or empty
+  Points3 v_template;                                        // V x 3
+  Faces3 faces;                                              // F x 3
+  Eigen::MatrixXd shapedirs;                                 // 3V x B, row 3 v + c
+  Eigen::MatrixXd posedirs;                                  // 3V x 207 or empty
   Eigen::SparseMatrix<double, Eigen::RowMajor> j_regressor;  // 24 x V
   Eigen::SparseMatrix<double, Eigen::RowMajor> weights;      // V x 24, rows sum to 1
   std::array<int, kNumJoints> parents = kSmplParents;
@@ -45,9 +45,9 @@ struct BodyModelData {
 };
 
 struct BodyOutput {
-  Points3 vertices;                                          // V x 3, model frame + transl
-  JointPositions joints;                                     // posed joints + transl
-  std::array<Eigen::Matrix3d, kNumJoints> rotations;         // global joint rotations
+  Points3 vertices;                                   // V x 3, model frame + transl
+  JointPositions joints;                              // posed joints + transl
+  std::array<Eigen::Matrix3d, kNumJoints> rotations;  // global joint rotations
 };
 
 // Joint transforms of a posed skeleton: posed joints, global rotations and, per joint, the
@@ -59,11 +59,14 @@ struct PosedSkeleton {
 };
 
 // Forward kinematics from rest joints and local rotations (no translation).
-PosedSkeleton poseSkeleton(const std::array<int, kNumJoints>& parents, const JointPositions& rest_joints,
+PosedSkeleton poseSkeleton(const std::array<int, kNumJoints>& parents,
+                           const JointPositions& rest_joints,
                            const std::array<Eigen::Matrix3d, kNumJoints>& local_rotations);
 // Linear blend skinning of rest vertices with V x 24 weights, plus a translation.
-Points3 skinVertices(const Points3& rest, const Eigen::SparseMatrix<double, Eigen::RowMajor>& weights,
-                     const PosedSkeleton& skeleton, const Eigen::Vector3d& transl = Eigen::Vector3d::Zero());
+Points3 skinVertices(const Points3& rest,
+                     const Eigen::SparseMatrix<double, Eigen::RowMajor>& weights,
+                     const PosedSkeleton& skeleton,
+                     const Eigen::Vector3d& transl = Eigen::Vector3d::Zero());
 
 struct ForwardOptions {
   bool pose_blend_shapes = true;  // use posedirs when the model has them

@@ -3,11 +3,10 @@
 //   "global_orient": 3 (axis-angle of joint 0), "body_pose": 69 (joints 1..23),
 //   "betas": up to the model's shape count (missing ones are 0), "transl": 3 (metres).
 // Nested arrays ([[...]], as smplx writes batch-1 tensors) are flattened.
+#include <Eigen/Core>
 #include <filesystem>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
-
-#include <Eigen/Core>
 
 namespace hmr {
 

@@ -33,6 +33,7 @@ DecimateResult decimateMesh(const Points3& vertices, const Faces3& faces,
                             const std::vector<int>& mirror, const DecimateOptions& options);
 
 // Triangle quality 4 sqrt(3) A / (a^2 + b^2 + c^2): 1 for equilateral, 0 for degenerate.
-double triangleQuality(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+double triangleQuality(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                       const Eigen::Vector3d& c);
 
 }  // namespace hmr

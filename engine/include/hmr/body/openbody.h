@@ -39,10 +39,10 @@ struct OpenBodyReport {
   int faces = 0;
   double min_triangle_quality = 0;
   double mean_triangle_quality = 0;
-  double regressor_rms_mm = 0;   // joint-regressor fit error over the samples
+  double regressor_rms_mm = 0;  // joint-regressor fit error over the samples
   double regressor_max_mm = 0;
   std::array<double, kNumJoints> regressor_joint_rms_mm{};
-  double mean_height_m = 0;      // standing height of the mean body
+  double mean_height_m = 0;         // standing height of the mean body
   double sample_height_mean_m = 0;  // standing height over the sampled population
   double sample_height_std_m = 0;
   double shape_variance_kept = 0;  // fraction of the population variance the 10 betas explain

@@ -27,15 +27,16 @@ struct SimilarityTransform {
 SimilarityTransform alignSimilarity(const Points3& from, const Points3& to);
 
 struct MpereResult {
-  double value = 0;                 // mean over the faces that were measured
+  double value = 0;  // mean over the faces that were measured
   int faces_measured = 0;
-  int faces_skipped = 0;            // faces with a zero-length ground-truth edge
+  int faces_skipped = 0;               // faces with a zero-length ground-truth edge
   std::vector<int> zero_length_edges;  // (a, b) vertex pairs, flattened, of such edges
 };
 // Never divides by a zero-length ground-truth edge: a face containing one is skipped and the
 // edge is reported.
 MpereResult mpere(const Points3& predicted, const Points3& truth, const Faces3& faces);
 // Per-face relative edge error (for colouring meshes); skipped faces get NaN.
-std::vector<double> perFaceEdgeError(const Points3& predicted, const Points3& truth, const Faces3& faces);
+std::vector<double> perFaceEdgeError(const Points3& predicted, const Points3& truth,
+                                     const Faces3& faces);
 
 }  // namespace hmr
