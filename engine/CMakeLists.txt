@@ -1,5 +1,5 @@
 # Engine layers, bottom to top; a layer links only the layers below it.
-#   core -> io -> body -> metrics
+#   core -> io (+ pointcloud: PCD through PCL) -> body -> metrics, sim
 # No target here links Qt, ImGui or GLFW.
 function(hmr_engine_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
@@ -30,3 +30,17 @@ hmr_engine_library(body
 hmr_engine_library(metrics
   SOURCES src/metrics/metrics.cpp
   PUBLIC_DEPS hmr::body Eigen3::Eigen)
+
+find_package(embree 3 REQUIRED)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+hmr_engine_library(pointcloud
+  SOURCES src/io/point_cloud.cpp
+  PUBLIC_DEPS hmr::core Eigen3::Eigen
+  PRIVATE_DEPS ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES} fmt::fmt)
+target_include_directories(hmr_pointcloud SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+
+hmr_engine_library(sim
+  SOURCES src/sim/sensor.cpp src/sim/ray_scene.cpp src/sim/lidar.cpp src/sim/bvh.cpp
+          src/sim/pose_sampler.cpp src/sim/world.cpp src/sim/person_synth.cpp src/sim/scene_synth.cpp
+  PUBLIC_DEPS hmr::body hmr::pointcloud
+  PRIVATE_DEPS embree fmt::fmt)

@@ -9,6 +9,7 @@ namespace hmr::cli {
 void addBodyCommand(CLI::App& app);
 void addBuildModelCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
+void addSynthCommand(CLI::App& app);
 
 // The body model to use: `explicit_path` if given, else $HMR_MODEL, else the OpenBody model
 // built with the project (next to the executable or in the build tree).

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   hmr::cli::addBodyCommand(app);
   hmr::cli::addBuildModelCommand(app);
   hmr::cli::addDemoCommand(app);
+  hmr::cli::addSynthCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

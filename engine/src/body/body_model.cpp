@@ -114,6 +114,16 @@ JointPositions BodyModel::regressJoints(const Points3& vertices) const {
   return data_.j_regressor * vertices;
 }
 
+BodyParams mirrorParams(const BodyParams& params) {
+  BodyParams m = params;
+  for (int k = 0; k < kNumJoints; ++k) {
+    const Eigen::RowVector3d a = params.pose.row(kMirrorJoint[static_cast<std::size_t>(k)]);
+    m.pose.row(k) << a.x(), -a.y(), -a.z();
+  }
+  m.transl.x() = -params.transl.x();
+  return m;
+}
+
 PosedSkeleton poseSkeleton(const std::array<int, kNumJoints>& parents,
                            const JointPositions& rest_joints,
                            const std::array<Eigen::Matrix3d, kNumJoints>& local_rotations) {
@@ -150,6 +160,14 @@ Points3 skinVertices(const Points3& rest,
     }
     out.row(i) = (m.leftCols<3>() * rest.row(i).transpose() + m.col(3) + transl).transpose();
   }
+  return out;
+}
+
+BodyParams BodyModel::transformParams(const BodyParams& params, const Eigen::Matrix3d& r, const Eigen::Vector3d& t) const {
+  BodyParams out = params;
+  const Eigen::Vector3d j0 = restJoints(params.betas).row(0).transpose();
+  out.pose.row(0) = matrixToAxisAngle(r * axisAngleToMatrix(params.pose.row(0).transpose())).transpose();
+  out.transl = r * (j0 + params.transl) + t - j0;
   return out;
 }
 

@@ -47,8 +47,6 @@ constexpr std::array<const char*, kNumJoints> kJointBones = {
     "spine_02",   "foot_l",     "foot_r",     "spine_03", "ball_l",      "ball_r",
     "neck_01",    "clavicle_l", "clavicle_r", "head",     "upperarm_l",  "upperarm_r",
     "lowerarm_l", "lowerarm_r", "hand_l",     "hand_r",   "middle_01_l", "middle_01_r"};
-constexpr std::array<int, kNumJoints> kMirrorJoint = {
-    0, 2, 1, 3, 5, 4, 6, 8, 7, 9, 11, 10, 12, 14, 13, 15, 17, 16, 19, 18, 21, 20, 23, 22};
 
 // The SMPL joint a rig bone's skinning weights go to.
 int jointForBone(const std::string& bone) {

@@ -18,6 +18,8 @@ struct ZipFileCloser {
   void operator()(zip_file_t* f) const { zip_fclose(f); }
 };
 
+constexpr time_t kFixedMtime = 1577836800;  // 2020-01-01T00:00:00Z
+
 std::string zipErrorText(int code) {
   zip_error_t error;
   zip_error_init_with_code(&error, code);
@@ -106,6 +108,8 @@ void writeNpz(const std::filesystem::path& path, const NpzArchive& archive, bool
       }
       zip_set_file_compression(zip.get(), static_cast<zip_uint64_t>(index),
                                compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, 0);
+      // A fixed timestamp, so that the same arrays always give the same bytes.
+      zip_file_set_mtime(zip.get(), static_cast<zip_uint64_t>(index), kFixedMtime, 0);
     }
     if (zip_close(zip.get()) != 0) {
       throw IoError(fmt::format("{}: cannot write: {}", temp.string(), zip_strerror(zip.get())));

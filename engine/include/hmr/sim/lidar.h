@@ -1,0 +1,40 @@
+#pragma once
+// Simulated LiDAR returns: one ray per (beam, azimuth step) of a sensor, cast into a RayScene.
+// Occlusion comes from the ray casting itself. Points are in the sensor frame (x forward,
+// y left, z up, metres). Deterministic for a seed, whatever the thread count (every ray draws
+// its noise from a hash of the seed and its index).
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <vector>
+
+#include "hmr/sim/ray_scene.h"
+#include "hmr/sim/sensor.h"
+
+namespace hmr {
+
+struct LidarScan {
+  std::vector<Eigen::Vector3f> points;  // sensor frame
+  std::vector<float> intensity;         // [0, 1]
+  std::vector<int> object;              // RayScene object hit
+  std::vector<int> beam;
+  std::size_t size() const { return points.size(); }
+};
+
+struct ScanOptions {
+  bool noise = true;  // range noise and dropout
+  // Azimuth window in the sensor frame, degrees (a person crop needs only its own window).
+  double azimuth_min_deg = -180.0;
+  double azimuth_max_deg = 180.0;
+  double elevation_min_deg = -90.0;
+  double elevation_max_deg = 90.0;
+  int threads = 1;
+  std::vector<float> reflectivity;  // per object (default 0.5)
+};
+
+LidarScan scanScene(const RayScene& scene, const SensorModel& sensor, const Eigen::Isometry3d& world_from_sensor,
+                    std::uint64_t seed, const ScanOptions& options = {});
+
+// A 64-bit mix of two values (SplitMix64 finaliser), for per-item seeds.
+std::uint64_t mixSeed(std::uint64_t a, std::uint64_t b);
+
+}  // namespace hmr

@@ -1,0 +1,119 @@
+#pragma once
+// Synthetic training and test data: person crops and full LiDAR scenes.
+//
+// Person crops ("hmr-persons" dataset, version 1). A folder with `index.json` and shards
+// `train/shard_NNNNN.npz`, `val/shard_NNNNN.npz`. index.json: {"format": "hmr-persons",
+// "version": 1, "sensor": {sensor JSON}, "body_model": name, "seed", "count", "options": {...},
+// "splits": {"train": [{"file", "count"}...], "val": [...]}}. Each shard holds N samples:
+//   offsets (N+1) i8      points of sample i are rows offsets[i] .. offsets[i+1]-1
+//   points (P, 3) f4      sensor frame (x forward, y left, z up), metres
+//   centre (N, 3) f4      crop centre = bounding-box centre of the sample's points
+//   global_orient (N, 3), body_pose (N, 69), betas (N, 10), transl (N, 3)  f8, sensor frame
+//   joints (N, 24, 3) f4  SMPL-order joints, sensor frame
+//   vertices (N, V, 3) f4 optional (--vertices)
+//   distance (N) f4, occlusion (N) f4 (share of the person's returns hidden by occluders),
+//   activity (N) u1 (Activity enum), index (N) i8 (sample number, the per-sample seed input)
+// Person-centred points are points - centre. Sample i is drawn from seed mix(seed, i) alone,
+// so datasets are reproducible byte for byte and any shard can be regenerated on its own.
+//
+// Scenes: frame_NNNNNN.pcd (x y z intensity label; label 0 = background, k = person k) and
+// frame_NNNNNN.gt.json: {"frame", "sensor", "persons": [{"id", "box": {"center", "size",
+// "yaw"}, "num_points", "distance", "activity", "global_orient", "body_pose", "betas",
+// "transl", "joints"}]}, all in the sensor frame.
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hmr/body/body_model.h"
+#include "hmr/core/progress.h"
+#include "hmr/sim/pose_sampler.h"
+#include "hmr/sim/sensor.h"
+
+namespace hmr {
+
+struct PersonSynthOptions {
+  double min_distance_m = 5;
+  double max_distance_m = 25;
+  double occluder_probability = 0.3;
+  int min_points = 1;  // redraw (deterministically) samples with fewer returns
+  bool noise = true;
+  bool Check() const;
+};
+
+struct PersonSample {
+  std::vector<Eigen::Vector3f> points;  // sensor frame
+  Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+  BodyParams params;                    // sensor frame
+  JointPositions joints;                // sensor frame
+  Points3 vertices;                     // sensor frame
+  double distance = 0;
+  double occlusion = 0;
+  Activity activity = Activity::kStand;
+  std::string source;
+};
+
+// One person crop from `seed`. Deterministic.
+PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler, const SensorModel& sensor,
+                              const PersonSynthOptions& options, std::uint64_t seed);
+
+struct PersonDatasetOptions {
+  PersonSynthOptions person;
+  int count = 1000;
+  std::uint64_t seed = 1;
+  double val_fraction = 0.1;
+  int shard_size = 1000;
+  bool vertices = false;
+  int threads = 2;
+  bool Check() const;
+};
+
+struct DatasetSummary {
+  int train = 0, val = 0;
+  double seconds = 0;
+  std::vector<int> points_per_sample;
+};
+
+DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyModel& model, const PoseSampler& sampler,
+                                  const SensorModel& sensor, const PersonDatasetOptions& options,
+                                  const ProgressCallback& progress = {});
+
+// Reads a dataset written by writePersonDataset. Throws hmr::InputError naming the file.
+class PersonDataset {
+ public:
+  static PersonDataset open(const std::filesystem::path& dir);
+  PersonDataset(PersonDataset&&) noexcept;
+  PersonDataset& operator=(PersonDataset&&) noexcept;
+  ~PersonDataset();
+  std::size_t size(const std::string& split) const;
+  PersonSample get(const std::string& split, std::size_t i) const;  // without `source`
+  const SensorModel& sensor() const;
+
+ private:
+  PersonDataset();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct SceneSynthOptions {
+  int persons = 5;
+  int frames = 1;
+  std::uint64_t seed = 1;
+  double min_distance_m = 4;
+  double max_distance_m = 30;
+  int threads = 2;
+  bool noise = true;
+  bool Check() const;
+};
+
+struct SceneSummary {
+  int frames = 0;
+  std::vector<int> person_points;  // per frame and person
+  double seconds = 0;
+};
+
+SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model, const MotionLibrary* motions,
+                        const SensorModel& sensor, const SceneSynthOptions& options, const ProgressCallback& progress = {});
+
+}  // namespace hmr

@@ -1,0 +1,97 @@
+#include "hmr/sim/lidar.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <thread>
+
+namespace hmr {
+
+std::uint64_t mixSeed(std::uint64_t a, std::uint64_t b) {
+  std::uint64_t z = a + 0x9e3779b97f4a7c15ULL * (b + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+namespace {
+
+double unit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53; }
+
+struct Ray {
+  int beam;
+  int step;
+};
+
+}  // namespace
+
+LidarScan scanScene(const RayScene& scene, const SensorModel& sensor, const Eigen::Isometry3d& world_from_sensor,
+                    std::uint64_t seed, const ScanOptions& options) {
+  const double deg = std::numbers::pi / 180.0;
+  const int steps = sensor.azimuthSteps();
+  const double step_deg = 360.0 / steps;
+  // Azimuth steps inside the window (indices may wrap around 360 degrees).
+  const int first = static_cast<int>(std::floor(options.azimuth_min_deg / step_deg));
+  const int last = static_cast<int>(std::ceil(options.azimuth_max_deg / step_deg));
+  const int count = std::min(steps, std::max(0, last - first + 1));
+  std::vector<int> beams;
+  for (int b = 0; b < sensor.numBeams(); ++b) {
+    const double e = sensor.elevation_deg[static_cast<std::size_t>(b)];
+    if (e >= options.elevation_min_deg && e <= options.elevation_max_deg) beams.push_back(b);
+  }
+  const Eigen::Matrix3f rot = world_from_sensor.linear().cast<float>();
+  const Eigen::Vector3f origin = world_from_sensor.translation().cast<float>();
+  const Eigen::Matrix3f sensor_from_world_rot = rot.transpose();
+  const int threads = std::max(1, std::min(options.threads, static_cast<int>(beams.size())));
+  // One part per beam, merged in beam order: the output does not depend on the thread count.
+  std::vector<LidarScan> parts(beams.size());
+  auto work = [&](int t) {
+    for (std::size_t bi = static_cast<std::size_t>(t); bi < beams.size(); bi += static_cast<std::size_t>(threads)) {
+      LidarScan& out = parts[bi];
+      const int b = beams[bi];
+      const double e = sensor.elevation_deg[static_cast<std::size_t>(b)] * deg;
+      for (int k = 0; k < count; ++k) {
+        const int s = ((first + k) % steps + steps) % steps;
+        const double a = s * step_deg * deg;
+        const Eigen::Vector3f d_sensor(static_cast<float>(std::cos(e) * std::cos(a)), static_cast<float>(std::cos(e) * std::sin(a)),
+                                       static_cast<float>(std::sin(e)));
+        const Eigen::Vector3f d = rot * d_sensor;
+        const RayHit hit = scene.cast(origin, d, static_cast<float>(sensor.min_range_m), static_cast<float>(sensor.max_range_m));
+        if (!hit.hit) continue;
+        double range = hit.distance;
+        if (options.noise) {
+          const std::uint64_t h = mixSeed(seed, static_cast<std::uint64_t>(b) * 1000003ULL + static_cast<std::uint64_t>(s));
+          const double u1 = std::max(unit(h), 1e-300), u2 = unit(mixSeed(h, 1)), u3 = unit(mixSeed(h, 2));
+          const double rel = range / sensor.max_range_m, graze = 1.0 - hit.cos_incidence;
+          const double p_drop = sensor.dropout + sensor.dropout_far * rel * rel + sensor.dropout_grazing * graze * graze;
+          if (u3 < p_drop) continue;
+          range += sensor.range_noise_m * std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
+        }
+        const float refl = hit.object >= 0 && static_cast<std::size_t>(hit.object) < options.reflectivity.size()
+                               ? options.reflectivity[static_cast<std::size_t>(hit.object)]
+                               : 0.5f;
+        out.points.push_back(sensor_from_world_rot * (d * static_cast<float>(range)));
+        out.intensity.push_back(std::clamp(refl * hit.cos_incidence * static_cast<float>(std::exp(-range / 200.0)), 0.0f, 1.0f));
+        out.object.push_back(hit.object);
+        out.beam.push_back(b);
+      }
+    }
+  };
+  if (threads == 1) {
+    work(0);
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(work, t);
+    for (auto& th : pool) th.join();
+  }
+  LidarScan all;
+  for (auto& p : parts) {
+    all.points.insert(all.points.end(), p.points.begin(), p.points.end());
+    all.intensity.insert(all.intensity.end(), p.intensity.begin(), p.intensity.end());
+    all.object.insert(all.object.end(), p.object.begin(), p.object.end());
+    all.beam.insert(all.beam.end(), p.beam.begin(), p.beam.end());
+  }
+  return all;
+}
+
+}  // namespace hmr

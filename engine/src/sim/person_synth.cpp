@@ -1,0 +1,408 @@
+#include <fmt/format.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <thread>
+
+#include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
+#include "hmr/io/npy.h"
+#include "hmr/sim/lidar.h"
+#include "hmr/sim/synth.h"
+#include "hmr/sim/world.h"
+
+namespace hmr {
+namespace {
+
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
+}
+double unitOf(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+struct Box3 {
+  Eigen::Vector3d lo, hi;
+  bool contains(const Eigen::Vector3d& p) const { return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all(); }
+};
+
+// Azimuth/elevation window (sensor frame, degrees) covering a world-frame box.
+void windowFor(const Box3& box, const Eigen::Isometry3d& sensor_from_world, ScanOptions& o) {
+  double az_lo = 1e9, az_hi = -1e9, el_lo = 1e9, el_hi = -1e9;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d c((i & 1) ? box.hi.x() : box.lo.x(), (i & 2) ? box.hi.y() : box.lo.y(), (i & 4) ? box.hi.z() : box.lo.z());
+    const Eigen::Vector3d s = sensor_from_world * c;
+    const double az = std::atan2(s.y(), s.x()) * kRadToDeg, el = std::atan2(s.z(), s.head<2>().norm()) * kRadToDeg;
+    az_lo = std::min(az_lo, az);
+    az_hi = std::max(az_hi, az);
+    el_lo = std::min(el_lo, el);
+    el_hi = std::max(el_hi, el);
+  }
+  if (az_hi - az_lo > 180) {  // the box straddles the +-180 degree seam
+    std::swap(az_lo, az_hi);
+    az_hi += 360;
+  }
+  o.azimuth_min_deg = az_lo - 0.5;
+  o.azimuth_max_deg = az_hi + 0.5;
+  o.elevation_min_deg = el_lo - 0.5;
+  o.elevation_max_deg = el_hi + 0.5;
+}
+
+Box3 boundsOf(const Points3& v, double margin) {
+  Box3 b;
+  b.lo = v.colwise().minCoeff().transpose().array() - margin;
+  b.hi = v.colwise().maxCoeff().transpose().array() + margin;
+  return b;
+}
+
+}  // namespace
+
+bool PersonSynthOptions::Check() const {
+  if (!(min_distance_m > 0.5 && max_distance_m >= min_distance_m && max_distance_m <= 200)) {
+    throw InputError(fmt::format("--distance {}:{} must satisfy 0.5 < MIN <= MAX <= 200", min_distance_m, max_distance_m));
+  }
+  if (!(occluder_probability >= 0 && occluder_probability <= 1)) throw InputError("occluder probability must lie in [0, 1]");
+  if (min_points < 0) throw InputError("--min-points must be >= 0");
+  return true;
+}
+
+PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler, const SensorModel& sensor,
+                              const PersonSynthOptions& options, std::uint64_t seed) {
+  const Eigen::Isometry3d world_from_sensor = sensor.worldFromSensor();
+  const Eigen::Isometry3d sensor_from_world = world_from_sensor.inverse();
+  const Ground flat;
+  PersonSample s;
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    std::mt19937_64 rng(mixSeed(seed, static_cast<std::uint64_t>(attempt)));
+    const PoseSample pose = sampler.sample(rng);
+    const double distance = uniform(rng, options.min_distance_m, options.max_distance_m);
+    const double azimuth = uniform(rng, -std::numbers::pi, std::numbers::pi);
+    const double heading = uniform(rng, 0, 2 * std::numbers::pi);
+    const Eigen::Vector2d xy(distance * std::cos(azimuth), distance * std::sin(azimuth));
+    const BodyParams world = placeBody(model, pose.params, heading, xy, flat);
+    const BodyOutput body = model.forward(world);
+    RayScene scene;
+    const int person = scene.add(body.vertices, model.data().faces, true);  // a fast (low-quality) build: few rays
+    const TriangleSoup ground = flat.mesh(xy, 4.0, 4.0, 0);
+    scene.add(ground.vertices, ground.faces);
+    std::vector<int> occluders;
+    if (pose.activity == Activity::kSit) {  // a chair under the pelvis
+      const double seat = body.joints(0, 2) - 0.1;
+      if (seat > 0.15) {
+        const TriangleSoup chair = boxMesh(Eigen::Vector3d(body.joints(0, 0), body.joints(0, 1), 0), {0.45, 0.45, seat}, heading);
+        occluders.push_back(scene.add(chair.vertices, chair.faces));
+      }
+    }
+    if (uniform(rng, 0, 1) < options.occluder_probability) {
+      // Something between the sensor and the person: a car, a pole or a bush.
+      const double along = uniform(rng, 0.3, 0.9) * distance;
+      const double side = uniform(rng, -1.0, 1.0);
+      const Eigen::Vector2d dir = xy.normalized(), normal(-dir.y(), dir.x());
+      const Eigen::Vector2d at = along * dir + side * normal;
+      const int kind = static_cast<int>(rng() % 3);
+      const Eigen::Vector3d size = kind == 0   ? Eigen::Vector3d(uniform(rng, 3.8, 4.8), uniform(rng, 1.6, 1.9), uniform(rng, 1.3, 1.7))
+                                   : kind == 1 ? Eigen::Vector3d(0.15, 0.15, uniform(rng, 2.5, 5))
+                                               : Eigen::Vector3d(uniform(rng, 0.6, 1.5), uniform(rng, 0.6, 1.5), uniform(rng, 0.5, 1.1));
+      const TriangleSoup box = boxMesh(Eigen::Vector3d(at.x(), at.y(), 0), size, uniform(rng, 0, std::numbers::pi));
+      occluders.push_back(scene.add(box.vertices, box.faces));
+    }
+    scene.commit();
+    const Box3 crop = boundsOf(body.vertices, 0.2);
+    ScanOptions scan;
+    scan.noise = options.noise;
+    windowFor(crop, sensor_from_world, scan);
+    const std::uint64_t scan_seed = mixSeed(seed, 1000 + static_cast<std::uint64_t>(attempt));
+    const LidarScan hits = scanScene(scene, sensor, world_from_sensor, scan_seed, scan);
+    s.points.clear();
+    int on_person = 0;
+    for (std::size_t i = 0; i < hits.size(); ++i) {
+      const bool mine = hits.object[i] == person;
+      const bool clutter = std::find(occluders.begin(), occluders.end(), hits.object[i]) != occluders.end() &&
+                           crop.contains(world_from_sensor * hits.points[i].cast<double>());
+      if (mine || clutter) s.points.push_back(hits.points[i]);
+      on_person += mine ? 1 : 0;
+    }
+    s.occlusion = 0;
+    if (!occluders.empty()) {
+      for (const int o : occluders) scene.setEnabled(o, false);
+      scene.commit();
+      const LidarScan clear = scanScene(scene, sensor, world_from_sensor, scan_seed, scan);
+      const auto visible = std::count(clear.object.begin(), clear.object.end(), person);
+      s.occlusion = visible > 0 ? std::max(0.0, 1.0 - static_cast<double>(on_person) / static_cast<double>(visible)) : 0.0;
+    }
+    s.params = model.transformParams(world, sensor_from_world.linear(), sensor_from_world.translation());
+    const BodyOutput in_sensor = model.forward(s.params);
+    s.joints = in_sensor.joints;
+    s.vertices = in_sensor.vertices;
+    s.distance = distance;
+    s.activity = pose.activity;
+    s.source = pose.source;
+    if (!s.points.empty()) {
+      Eigen::Vector3f lo = s.points[0], hi = s.points[0];
+      for (const auto& p : s.points) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      s.centre = 0.5f * (lo + hi);
+    } else {
+      s.centre = s.joints.row(0).transpose().cast<float>();
+    }
+    if (on_person >= options.min_points) break;
+  }
+  return s;
+}
+
+bool PersonDatasetOptions::Check() const {
+  person.Check();
+  if (count < 1 || count > 100'000'000) throw InputError(fmt::format("--count {} must lie in [1, 1e8]", count));
+  if (!(val_fraction >= 0 && val_fraction <= 1)) throw InputError("the validation fraction must lie in [0, 1]");
+  if (shard_size < 1) throw InputError("the shard size must be >= 1");
+  if (threads < 1 || threads > 256) throw InputError("threads must lie in [1, 256]");
+  return true;
+}
+
+namespace {
+
+class ShardWriter {
+ public:
+  ShardWriter(std::filesystem::path dir, std::string split, bool vertices)
+      : dir_(std::move(dir)), split_(std::move(split)), vertices_(vertices) {}
+
+  void add(PersonSample s, std::int64_t index) {
+    samples_.push_back(std::move(s));
+    indices_.push_back(index);
+  }
+  std::size_t pending() const { return samples_.size(); }
+
+  // Writes the pending samples as the next shard; returns its index entry.
+  nlohmann::json flush() {
+    const std::size_t n = samples_.size();
+    std::vector<std::int64_t> offsets{0};
+    std::vector<float> points, centre, joints, vertices, distance, occlusion;
+    std::vector<double> orient, body, betas, transl;
+    std::vector<std::uint8_t> activity;
+    std::size_t v = 0;
+    for (const PersonSample& sample : samples_) {
+      const PersonSample* s = &sample;
+      for (const auto& p : s->points) points.insert(points.end(), {p.x(), p.y(), p.z()});
+      offsets.push_back(static_cast<std::int64_t>(points.size() / 3));
+      centre.insert(centre.end(), {s->centre.x(), s->centre.y(), s->centre.z()});
+      for (int c = 0; c < 3; ++c) orient.push_back(s->params.pose(0, c));
+      for (int k = 1; k < kNumJoints; ++k)
+        for (int c = 0; c < 3; ++c) body.push_back(s->params.pose(k, c));
+      for (int k = 0; k < 10; ++k) betas.push_back(k < s->params.betas.size() ? s->params.betas[k] : 0.0);
+      for (int c = 0; c < 3; ++c) transl.push_back(s->params.transl[c]);
+      for (int k = 0; k < kNumJoints; ++k)
+        for (int c = 0; c < 3; ++c) joints.push_back(static_cast<float>(s->joints(k, c)));
+      if (vertices_) {
+        v = static_cast<std::size_t>(s->vertices.rows());
+        for (Eigen::Index i = 0; i < s->vertices.size(); ++i) vertices.push_back(static_cast<float>(s->vertices.data()[i]));
+      }
+      distance.push_back(static_cast<float>(s->distance));
+      occlusion.push_back(static_cast<float>(s->occlusion));
+      activity.push_back(static_cast<std::uint8_t>(s->activity));
+    }
+    NpzArchive a;
+    a["offsets"] = NpyArray::fromValues<std::int64_t>({n + 1}, offsets);
+    a["points"] = NpyArray::fromValues<float>({points.size() / 3, 3}, points);
+    a["centre"] = NpyArray::fromValues<float>({n, 3}, centre);
+    a["global_orient"] = NpyArray::fromValues<double>({n, 3}, orient);
+    a["body_pose"] = NpyArray::fromValues<double>({n, 69}, body);
+    a["betas"] = NpyArray::fromValues<double>({n, 10}, betas);
+    a["transl"] = NpyArray::fromValues<double>({n, 3}, transl);
+    a["joints"] = NpyArray::fromValues<float>({n, kNumJoints, 3}, joints);
+    if (vertices_) a["vertices"] = NpyArray::fromValues<float>({n, v, 3}, vertices);
+    a["distance"] = NpyArray::fromValues<float>({n}, distance);
+    a["occlusion"] = NpyArray::fromValues<float>({n}, occlusion);
+    a["activity"] = NpyArray::fromValues<std::uint8_t>({n}, activity);
+    a["index"] = NpyArray::fromValues<std::int64_t>({n}, indices_);
+    const std::string file = fmt::format("{}/shard_{:05d}.npz", split_, shards_++);
+    writeNpz(dir_ / file, a, false);
+    samples_.clear();
+    indices_.clear();
+    return {{"file", file}, {"count", n}};
+  }
+
+ private:
+  std::filesystem::path dir_;
+  std::string split_;
+  bool vertices_;
+  int shards_ = 0;
+  std::vector<PersonSample> samples_;
+  std::vector<std::int64_t> indices_;
+};
+
+}  // namespace
+
+DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyModel& model, const PoseSampler& sampler,
+                                  const SensorModel& sensor, const PersonDatasetOptions& options,
+                                  const ProgressCallback& progress) {
+  options.Check();
+  sensor.Check();
+  const auto start = std::chrono::steady_clock::now();
+  std::filesystem::create_directories(dir);
+  DatasetSummary summary;
+  ShardWriter train(dir, "train", options.vertices), val(dir, "val", options.vertices);
+  nlohmann::json splits = {{"train", nlohmann::json::array()}, {"val", nlohmann::json::array()}};
+  const int block = std::max(64, options.threads * 16);
+  std::vector<PersonSample> samples;
+  for (int first = 0; first < options.count; first += block) {
+    const int n = std::min(block, options.count - first);
+    samples.assign(static_cast<std::size_t>(n), PersonSample{});
+    std::atomic<int> next{0};
+    auto work = [&] {
+      for (int i; (i = next++) < n;) {
+        samples[static_cast<std::size_t>(i)] =
+            synthesizePerson(model, sampler, sensor, options.person, mixSeed(options.seed, static_cast<std::uint64_t>(first + i)));
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < options.threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+    for (int i = 0; i < n; ++i) {
+      const std::int64_t index = first + i;
+      const bool is_val = unitOf(mixSeed(options.seed ^ 0x5eedULL, static_cast<std::uint64_t>(index))) < options.val_fraction;
+      ShardWriter& w = is_val ? val : train;
+      (is_val ? summary.val : summary.train) += 1;
+      summary.points_per_sample.push_back(static_cast<int>(samples[static_cast<std::size_t>(i)].points.size()));
+      w.add(std::move(samples[static_cast<std::size_t>(i)]), index);
+      if (static_cast<int>(w.pending()) >= options.shard_size) splits[is_val ? "val" : "train"].push_back(w.flush());
+    }
+    if (progress && !progress(Progress{static_cast<std::size_t>(first + n), static_cast<std::size_t>(options.count), "synthesizing persons"})) {
+      throw Error("cancelled");
+    }
+  }
+  if (train.pending() > 0) splits["train"].push_back(train.flush());
+  if (val.pending() > 0) splits["val"].push_back(val.flush());
+  const nlohmann::json index = {{"format", "hmr-persons"},
+                                {"version", 1},
+                                {"sensor", sensorToJson(sensor)},
+                                {"body_model", model.data().name},
+                                {"seed", options.seed},
+                                {"count", options.count},
+                                {"options",
+                                 {{"min_distance_m", options.person.min_distance_m},
+                                  {"max_distance_m", options.person.max_distance_m},
+                                  {"occluder_probability", options.person.occluder_probability},
+                                  {"min_points", options.person.min_points},
+                                  {"noise", options.person.noise},
+                                  {"val_fraction", options.val_fraction},
+                                  {"vertices", options.vertices}}},
+                                {"splits", splits}};
+  writeJsonFile(dir / "index.json", index);
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+struct PersonDataset::Impl {
+  std::filesystem::path dir;
+  SensorModel sensor;
+  std::map<std::string, std::vector<std::pair<std::string, std::size_t>>> shards;
+  mutable std::mutex mutex;
+  mutable std::string cached_file;
+  mutable NpzArchive cached;
+};
+
+PersonDataset::PersonDataset() : impl_(std::make_unique<Impl>()) {}
+PersonDataset::PersonDataset(PersonDataset&&) noexcept = default;
+PersonDataset& PersonDataset::operator=(PersonDataset&&) noexcept = default;
+PersonDataset::~PersonDataset() = default;
+
+PersonDataset PersonDataset::open(const std::filesystem::path& dir) {
+  const std::filesystem::path index_path = dir / "index.json";
+  const nlohmann::json index = readJsonFile(index_path);
+  PersonDataset d;
+  d.impl_->dir = dir;
+  try {
+    if (index.at("format") != "hmr-persons") throw InputError(index_path.string() + ": not an hmr-persons dataset");
+    if (index.at("version").get<int>() != 1) {
+      throw InputError(fmt::format("{}: dataset version {} is not supported (1)", index_path.string(), index.at("version").dump()));
+    }
+    d.impl_->sensor = sensorFromJson(index.at("sensor"), index_path.string());
+    for (const auto& [split, list] : index.at("splits").items()) {
+      for (const auto& s : list) d.impl_->shards[split].emplace_back(s.at("file").get<std::string>(), s.at("count").get<std::size_t>());
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(fmt::format("{}: malformed index: {}", index_path.string(), e.what()));
+  }
+  return d;
+}
+
+std::size_t PersonDataset::size(const std::string& split) const {
+  const auto it = impl_->shards.find(split);
+  if (it == impl_->shards.end()) return 0;
+  std::size_t n = 0;
+  for (const auto& s : it->second) n += s.second;
+  return n;
+}
+
+const SensorModel& PersonDataset::sensor() const { return impl_->sensor; }
+
+PersonSample PersonDataset::get(const std::string& split, std::size_t i) const {
+  const auto it = impl_->shards.find(split);
+  if (it == impl_->shards.end() || i >= size(split)) {
+    throw InputError(fmt::format("{}: no sample {} in split '{}' ({} samples)", impl_->dir.string(), i, split, size(split)));
+  }
+  std::size_t local = i;
+  std::string file;
+  for (const auto& [f, n] : it->second) {
+    if (local < n) {
+      file = f;
+      break;
+    }
+    local -= n;
+  }
+  std::lock_guard lock(impl_->mutex);
+  if (impl_->cached_file != file) {
+    impl_->cached = readNpz(impl_->dir / file);
+    impl_->cached_file = file;
+  }
+  const NpzArchive& a = impl_->cached;
+  const std::string where = (impl_->dir / file).string();
+  auto need = [&](const char* key) -> const NpyArray& {
+    const auto k = a.find(key);
+    if (k == a.end()) throw InputError(fmt::format("{}: missing key '{}'", where, key));
+    return k->second;
+  };
+  const auto offsets = need("offsets").values<std::int64_t>();
+  const auto points = need("points").values<float>();
+  if (local + 1 >= offsets.size() || offsets[local + 1] < offsets[local] || static_cast<std::size_t>(offsets[local + 1]) * 3 > points.size()) {
+    throw InputError(fmt::format("{}: offsets do not match the points", where));
+  }
+  PersonSample s;
+  for (auto r = offsets[local]; r < offsets[local + 1]; ++r) {
+    const auto q = static_cast<std::size_t>(r) * 3;
+    s.points.emplace_back(points[q], points[q + 1], points[q + 2]);
+  }
+  const auto centre = need("centre").values<float>();
+  const auto orient = need("global_orient").values<double>();
+  const auto body = need("body_pose").values<double>();
+  const auto betas = need("betas").values<double>();
+  const auto transl = need("transl").values<double>();
+  const auto joints = need("joints").values<float>();
+  s.centre = Eigen::Vector3f(centre[3 * local], centre[3 * local + 1], centre[3 * local + 2]);
+  for (int c = 0; c < 3; ++c) s.params.pose(0, c) = orient[3 * local + static_cast<std::size_t>(c)];
+  for (int k = 0; k < 69; ++k) s.params.pose(1 + k / 3, k % 3) = body[69 * local + static_cast<std::size_t>(k)];
+  s.params.betas = Eigen::Map<const Eigen::VectorXd>(betas.data() + 10 * local, 10);
+  s.params.transl = Eigen::Map<const Eigen::Vector3d>(transl.data() + 3 * local);
+  for (int k = 0; k < kNumJoints; ++k)
+    for (int c = 0; c < 3; ++c) s.joints(k, c) = joints[(local * kNumJoints + static_cast<std::size_t>(k)) * 3 + static_cast<std::size_t>(c)];
+  if (a.count("vertices") > 0) {
+    const NpyArray& va = a.at("vertices");
+    const auto v = static_cast<Eigen::Index>(va.shape.at(1));
+    const auto values = va.values<float>();
+    s.vertices.resize(v, 3);
+    for (Eigen::Index q = 0; q < v * 3; ++q) s.vertices.data()[q] = values[static_cast<std::size_t>(local) * static_cast<std::size_t>(v * 3) + static_cast<std::size_t>(q)];
+  }
+  s.distance = need("distance").values<float>()[local];
+  s.occlusion = need("occlusion").values<float>()[local];
+  s.activity = static_cast<Activity>(need("activity").values<std::uint8_t>()[local]);
+  return s;
+}
+
+}  // namespace hmr

@@ -1,0 +1,216 @@
+#include "hmr/sim/pose_sampler.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <numbers>
+
+#include "hmr/core/error.h"
+
+namespace hmr {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
+}
+double gauss(std::mt19937_64& rng, double sigma) {
+  const double u1 = std::max(uniform(rng, 0, 1), 1e-300), u2 = uniform(rng, 0, 1);
+  return sigma * std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
+}
+
+// Limits of the axis-angle components of left-side and centre joints, radians, SMPL local frame
+// (x left, y up, z forward at rest). Right joints use the mirror image.
+struct Limit {
+  Eigen::Vector3d lo, hi;
+};
+std::array<Limit, kNumJoints> leftLimits() {
+  std::array<Limit, kNumJoints> l;
+  const auto set = [&](int k, Eigen::Vector3d lo, Eigen::Vector3d hi) { l[static_cast<std::size_t>(k)] = {lo, hi}; };
+  const double inf = 10.0;
+  set(0, {-inf, -inf, -inf}, {inf, inf, inf});
+  set(1, {-2.3, -0.8, -0.5}, {0.6, 0.8, 1.0});     // hip: flexion is -x
+  set(4, {0.0, -0.15, -0.15}, {2.5, 0.15, 0.15});  // knee: flexion is +x
+  set(7, {-0.6, -0.4, -0.4}, {0.9, 0.4, 0.4});     // ankle
+  set(10, {-0.5, -0.2, -0.2}, {0.5, 0.2, 0.2});    // toes
+  for (const int k : {3, 6, 9}) set(k, {-0.35, -0.45, -0.3}, {0.75, 0.45, 0.3});  // spine: forward is +x
+  set(12, {-0.5, -0.7, -0.4}, {0.6, 0.7, 0.4});
+  set(15, {-0.5, -0.7, -0.4}, {0.6, 0.7, 0.4});
+  set(13, {-0.3, -0.4, -0.4}, {0.3, 0.4, 0.4});    // collar
+  set(16, {-1.6, -1.6, -1.6}, {1.6, 1.2, 1.3});    // shoulder: arm down is -z, forward is -y
+  set(18, {-0.4, -2.7, -0.3}, {0.4, 0.0, 0.3});    // elbow: flexion is -y
+  set(20, {-1.2, -0.6, -1.0}, {1.2, 0.6, 1.0});    // wrist
+  set(22, {-0.3, -0.3, -1.2}, {0.3, 0.3, 0.6});    // hand
+  for (int k = 0; k < kNumJoints; ++k) {
+    const int m = kMirrorJoint[static_cast<std::size_t>(k)];
+    if (m < k) {  // right joint: mirror image of the left one
+      const Limit& src = l[static_cast<std::size_t>(m)];
+      l[static_cast<std::size_t>(k)] = {{src.lo.x(), -src.hi.y(), -src.hi.z()}, {src.hi.x(), -src.lo.y(), -src.lo.z()}};
+    }
+  }
+  return l;
+}
+const std::array<Limit, kNumJoints> kLimits = leftLimits();
+
+void setLeftRight(BodyParams& p, int left, const Eigen::Vector3d& aa) {
+  p.pose.row(left) = aa.transpose();
+  p.pose.row(kMirrorJoint[static_cast<std::size_t>(left)]) << aa.x(), -aa.y(), -aa.z();
+}
+
+// Arms hanging with a slight elbow bend: the base of the procedural poses.
+BodyParams standing(std::mt19937_64& rng) {
+  BodyParams p;
+  setLeftRight(p, 16, {gauss(rng, 0.1), gauss(rng, 0.1), -1.25 + gauss(rng, 0.08)});
+  setLeftRight(p, 18, {0, -0.15 - std::abs(gauss(rng, 0.15)), 0});
+  p.pose.row(18).y() += gauss(rng, 0.05);
+  for (const int k : {3, 6, 9, 12, 15}) p.pose.row(k) += Eigen::RowVector3d(gauss(rng, 0.03), gauss(rng, 0.04), gauss(rng, 0.02));
+  return p;
+}
+
+}  // namespace
+
+const char* activityName(Activity a) {
+  switch (a) {
+    case Activity::kClip: return "clip";
+    case Activity::kStand: return "stand";
+    case Activity::kIdle: return "idle";
+    case Activity::kTurn: return "turn";
+    case Activity::kGesture: return "gesture";
+    case Activity::kPhone: return "phone";
+    case Activity::kCarry: return "carry";
+    case Activity::kBend: return "bend";
+    case Activity::kSit: return "sit";
+  }
+  return "?";
+}
+
+MotionLibrary MotionLibrary::load(const std::filesystem::path& dir, const BodyModel& model, std::vector<std::string>* skipped,
+                                  const ProgressCallback& progress) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) throw InputError(fmt::format("motion folder '{}' does not exist", dir.string()));
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir, ec)) {
+    if (e.is_regular_file() && e.path().extension() == ".bvh") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  MotionLibrary lib;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    if (progress && !progress(Progress{i, files.size(), "retargeting motions"})) throw Error("cancelled");
+    try {
+      lib.add(retargetBvh(readBvh(files[i]), model));
+    } catch (const InputError& e) {
+      if (skipped != nullptr) skipped->push_back(e.what());
+    }
+  }
+  if (lib.clips_.empty()) throw InputError(fmt::format("motion folder '{}' holds no usable .bvh clip", dir.string()));
+  return lib;
+}
+
+std::size_t MotionLibrary::totalFrames() const {
+  std::size_t n = 0;
+  for (const auto& c : clips_) n += c.frames.size();
+  return n;
+}
+
+PoseSampler::PoseSampler(const MotionLibrary* library, int num_betas, PoseSamplerOptions options)
+    : library_(library), num_betas_(num_betas), options_(options) {}
+
+void PoseSampler::applyJointLimits(BodyParams& params) {
+  for (int k = 1; k < kNumJoints; ++k) {
+    const Limit& l = kLimits[static_cast<std::size_t>(k)];
+    for (int c = 0; c < 3; ++c) params.pose(k, c) = std::clamp(params.pose(k, c), l.lo[c], l.hi[c]);
+  }
+}
+
+BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) const {
+  BodyParams p = standing(rng);
+  switch (activity) {
+    case Activity::kClip:
+    case Activity::kStand:
+      break;
+    case Activity::kIdle:  // weight on one leg, relaxed spine
+      p.pose.row(1) += Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.1), 0.08 + gauss(rng, 0.04));
+      p.pose.row(2) += Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.1), 0.04 + gauss(rng, 0.04));
+      p.pose.row(5).x() += std::abs(gauss(rng, 0.15));
+      p.pose.row(3) += Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.08), gauss(rng, 0.08));
+      break;
+    case Activity::kTurn: {  // torso twisted, one foot stepping round
+      const double twist = uniform(rng, -0.5, 0.5);
+      for (const int k : {3, 6, 9}) p.pose.row(k).y() += twist / 3;
+      p.pose.row(1) += Eigen::RowVector3d(-uniform(rng, 0.1, 0.4), twist, 0.1);
+      p.pose.row(4).x() += uniform(rng, 0.1, 0.5);
+      break;
+    }
+    case Activity::kGesture:  // one or both arms raised or pointing
+      for (const int side : {16, 17}) {
+        if (side == 17 && uniform(rng, 0, 1) < 0.5) continue;
+        const double s = side == 16 ? 1.0 : -1.0;
+        p.pose.row(side) << gauss(rng, 0.4), s * uniform(rng, -1.2, 0.4), s * uniform(rng, -1.3, 1.1);
+        p.pose.row(side + 2) << 0, s * -uniform(rng, 0.0, 2.2), 0;
+      }
+      break;
+    case Activity::kPhone:  // right hand at the ear
+      p.pose.row(17) << gauss(rng, 0.1), 0.35 + gauss(rng, 0.1), 0.95 + gauss(rng, 0.1);
+      p.pose.row(19) << 0, 2.3 + gauss(rng, 0.1), 0;
+      p.pose.row(21) << gauss(rng, 0.2), 0, gauss(rng, 0.2);
+      p.pose.row(15) << 0.15 + gauss(rng, 0.05), gauss(rng, 0.1), -0.1 + gauss(rng, 0.05);
+      break;
+    case Activity::kCarry:  // a box held in front, or a bag at the side
+      if (uniform(rng, 0, 1) < 0.5) {
+        setLeftRight(p, 16, {0, -0.5 + gauss(rng, 0.1), -1.0 + gauss(rng, 0.1)});
+        setLeftRight(p, 18, {0, -1.4 + gauss(rng, 0.15), 0});
+      } else {
+        p.pose.row(16) << 0, gauss(rng, 0.05), -1.45 + gauss(rng, 0.05);
+        p.pose.row(3).z() += 0.08;  // leaning away from the load
+      }
+      break;
+    case Activity::kBend: {  // bending over
+      const double bend = uniform(rng, 0.3, 1.0);
+      for (const int k : {3, 6, 9}) p.pose.row(k).x() += bend * uniform(rng, 0.3, 0.6);
+      const double hip = -bend * uniform(rng, 0.6, 1.3);
+      setLeftRight(p, 1, {hip, 0, 0.05});
+      setLeftRight(p, 4, {uniform(rng, 0.0, 0.5), 0, 0});
+      setLeftRight(p, 16, {0, -bend * 0.8, -1.2});
+      break;
+    }
+    case Activity::kSit: {  // on a chair, hands on the lap
+      const double hip = -uniform(rng, 1.3, 1.7), knee = uniform(rng, 1.3, 1.8);
+      setLeftRight(p, 1, {hip + gauss(rng, 0.08), gauss(rng, 0.1), 0.1 + gauss(rng, 0.05)});
+      setLeftRight(p, 4, {knee + gauss(rng, 0.08), 0, 0});
+      setLeftRight(p, 16, {0, -0.45 + gauss(rng, 0.1), -1.15 + gauss(rng, 0.1)});
+      setLeftRight(p, 18, {0, -0.9 + gauss(rng, 0.15), 0});
+      p.pose.row(3).x() += gauss(rng, 0.1);
+      break;
+    }
+  }
+  applyJointLimits(p);
+  return p;
+}
+
+PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
+  PoseSample s;
+  const bool clips = library_ != nullptr && !library_->clips().empty();
+  if (clips && uniform(rng, 0, 1) < options_.clip_fraction) {
+    const auto& all = library_->clips();
+    const PoseClip& clip = all[static_cast<std::size_t>(rng() % all.size())];
+    const std::size_t f = static_cast<std::size_t>(rng() % clip.frames.size());
+    s.params.pose = clip.frames[f].pose;
+    s.params.pose.row(0) = clip.frames[f].pose.row(0);
+    s.activity = Activity::kClip;
+    s.source = fmt::format("{}:{}", clip.name, f);
+  } else {
+    constexpr std::array<Activity, 8> kinds = {Activity::kStand, Activity::kIdle, Activity::kTurn, Activity::kGesture,
+                                               Activity::kPhone, Activity::kCarry, Activity::kBend, Activity::kSit};
+    s.activity = kinds[static_cast<std::size_t>(rng() % kinds.size())];
+    s.params = procedural(s.activity, rng);
+    s.source = activityName(s.activity);
+  }
+  if (uniform(rng, 0, 1) < options_.mirror_probability) s.params = mirrorParams(s.params);
+  s.params.transl.setZero();
+  s.params.betas.resize(num_betas_);
+  for (int k = 0; k < num_betas_; ++k) s.params.betas[k] = gauss(rng, options_.shape_sigma);
+  return s;
+}
+
+}  // namespace hmr

@@ -1,0 +1,234 @@
+#include <fmt/format.h>
+
+#include <Eigen/Geometry>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "hmr/body/rotation.h"
+#include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
+#include "hmr/io/point_cloud.h"
+#include "hmr/sim/lidar.h"
+#include "hmr/sim/synth.h"
+#include "hmr/sim/world.h"
+
+namespace hmr {
+namespace {
+
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
+}
+
+constexpr double kFrameTime = 0.1;  // 10 Hz, one revolution per frame
+
+// A person in the scene: walking along `heading` with a clip, or standing in a procedural pose.
+struct Walker {
+  const PoseClip* clip = nullptr;
+  Eigen::Matrix3d align = Eigen::Matrix3d::Identity();  // turns the clip's travel to +z
+  double speed = 0;                                      // m/s
+  double phase = 0;                                      // s into the clip at frame 0
+  bool mirror = false;
+  BodyParams still;                                      // pose when not walking
+  Activity activity = Activity::kStand;
+  Eigen::VectorXd betas;
+  double heading = 0;
+  Eigen::Vector2d start = Eigen::Vector2d::Zero();
+  int object = -1;
+
+  BodyParams poseAt(double t) const {
+    BodyParams p = still;
+    if (clip != nullptr) {
+      const auto n = static_cast<long>(clip->frames.size());
+      const long f = static_cast<long>(std::floor((t + phase) * clip->fps)) % n;
+      p = clip->frames[static_cast<std::size_t>(f)];
+      p.pose.row(0) = matrixToAxisAngle(align * axisAngleToMatrix(p.pose.row(0).transpose())).transpose();
+      if (mirror) p = mirrorParams(p);
+    }
+    p.transl.setZero();
+    p.betas = betas;
+    return p;
+  }
+  Eigen::Vector2d positionAt(double t) const { return start + speed * t * Eigen::Vector2d(std::cos(heading), std::sin(heading)); }
+};
+
+std::vector<const PoseClip*> travellingClips(const MotionLibrary* motions) {
+  std::vector<const PoseClip*> out;
+  if (motions == nullptr) return out;
+  for (const PoseClip& c : motions->clips()) {
+    const Eigen::Vector3d travel = c.frames.back().transl - c.frames.front().transl;
+    const double seconds = static_cast<double>(c.frames.size()) / c.fps;
+    if (c.frames.size() > 10 && Eigen::Vector2d(travel.x(), travel.z()).norm() / seconds > 0.4) out.push_back(&c);
+  }
+  return out;
+}
+
+}  // namespace
+
+bool SceneSynthOptions::Check() const {
+  if (persons < 0 || persons > 100) throw InputError(fmt::format("--persons {} must lie in [0, 100]", persons));
+  if (frames < 1 || frames > 100000) throw InputError(fmt::format("--frames {} must lie in [1, 100000]", frames));
+  if (!(min_distance_m > 1 && max_distance_m > min_distance_m && max_distance_m < 150)) {
+    throw InputError("scene distances must satisfy 1 < min < max < 150");
+  }
+  if (threads < 1 || threads > 256) throw InputError("threads must lie in [1, 256]");
+  return true;
+}
+
+SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model, const MotionLibrary* motions,
+                        const SensorModel& sensor, const SceneSynthOptions& options, const ProgressCallback& progress) {
+  options.Check();
+  sensor.Check();
+  const auto start_time = std::chrono::steady_clock::now();
+  std::filesystem::create_directories(dir);
+  std::mt19937_64 rng(mixSeed(options.seed, 77));
+  const Ground ground(rng, 0.03, 0.06, 0.02);
+  const Eigen::Isometry3d world_from_sensor = [&] {
+    Eigen::Isometry3d t = sensor.worldFromSensor();
+    t.translation().z() += ground.height(0, 0);
+    return t;
+  }();
+  const Eigen::Isometry3d sensor_from_world = world_from_sensor.inverse();
+
+  RayScene scene;
+  std::vector<float> reflectivity;
+  const TriangleSoup g = ground.mesh(Eigen::Vector2d::Zero(), 70.0, 2.0, mixSeed(options.seed, 5));
+  scene.add(g.vertices, g.faces);
+  reflectivity.push_back(0.3f);
+
+  // People first, so clutter can keep clear of them.
+  const auto clips = travellingClips(motions);
+  const PoseSampler still_sampler(nullptr, model.numBetas());
+  std::vector<Walker> walkers;
+  for (int k = 0; k < options.persons; ++k) {
+    Walker w;
+    for (int tries = 0; tries < 100; ++tries) {
+      const double d = uniform(rng, options.min_distance_m, options.max_distance_m), a = uniform(rng, -std::numbers::pi, std::numbers::pi);
+      w.start = Eigen::Vector2d(d * std::cos(a), d * std::sin(a));
+      bool clear = true;
+      for (const Walker& o : walkers) clear = clear && (o.start - w.start).norm() > 1.2;
+      if (clear) break;
+    }
+    w.heading = uniform(rng, 0, 2 * std::numbers::pi);
+    const PoseSample shape = still_sampler.sample(rng);
+    w.betas = shape.params.betas;
+    if (!clips.empty() && uniform(rng, 0, 1) < 0.7) {
+      w.clip = clips[static_cast<std::size_t>(rng() % clips.size())];
+      const Eigen::Vector3d travel = w.clip->frames.back().transl - w.clip->frames.front().transl;
+      const double seconds = static_cast<double>(w.clip->frames.size()) / w.clip->fps;
+      w.align = Eigen::AngleAxisd(-std::atan2(travel.x(), travel.z()), Eigen::Vector3d::UnitY()).toRotationMatrix();
+      w.speed = Eigen::Vector2d(travel.x(), travel.z()).norm() / seconds;
+      w.phase = uniform(rng, 0, seconds);
+      w.mirror = uniform(rng, 0, 1) < 0.5;
+      w.activity = Activity::kClip;
+    } else {
+      w.still = shape.params;
+      w.activity = shape.activity;
+    }
+    const BodyParams p = placeBody(model, w.poseAt(0), w.heading, w.start, ground);
+    w.object = scene.add(model.forward(p).vertices, model.data().faces, true);
+    reflectivity.push_back(0.5f);
+    walkers.push_back(std::move(w));
+  }
+  auto clearOfPeople = [&](const Eigen::Vector2d& at, double radius) {
+    for (const Walker& w : walkers) {
+      const Eigen::Vector2d end = w.positionAt(options.frames * kFrameTime);
+      if ((w.start - at).norm() < radius || (end - at).norm() < radius) return false;
+    }
+    return at.norm() > 3.0;
+  };
+  auto addBox = [&](const Eigen::Vector2d& at, const Eigen::Vector3d& size, double yaw, float refl) {
+    const TriangleSoup b = boxMesh(Eigen::Vector3d(at.x(), at.y(), ground.height(at.x(), at.y()) - 0.05), size, yaw);
+    scene.add(b.vertices, b.faces);
+    reflectivity.push_back(refl);
+  };
+  const int cars = 5 + static_cast<int>(rng() % 11), poles = 5 + static_cast<int>(rng() % 11), walls = 1 + static_cast<int>(rng() % 3);
+  for (int i = 0; i < cars + poles + walls; ++i) {
+    for (int tries = 0; tries < 50; ++tries) {
+      const bool car = i < cars, pole = !car && i < cars + poles;
+      const double d = uniform(rng, car ? 6 : 4, car ? 45 : 40), a = uniform(rng, -std::numbers::pi, std::numbers::pi);
+      const Eigen::Vector2d at(d * std::cos(a), d * std::sin(a));
+      if (!clearOfPeople(at, car ? 3.5 : 1.5)) continue;
+      if (car) {
+        addBox(at, {uniform(rng, 3.9, 4.9), uniform(rng, 1.7, 1.9), uniform(rng, 1.35, 1.7)}, uniform(rng, 0, std::numbers::pi), 0.7f);
+      } else if (pole) {
+        addBox(at, {0.2, 0.2, uniform(rng, 3, 7)}, 0, 0.4f);
+      } else {
+        addBox(at * (uniform(rng, 25, 45) / d), {uniform(rng, 10, 30), 0.3, uniform(rng, 2, 4)}, a + std::numbers::pi / 2, 0.35f);
+      }
+      break;
+    }
+  }
+
+  SceneSummary summary;
+  for (int f = 0; f < options.frames; ++f) {
+    const double t = f * kFrameTime;
+    std::vector<BodyParams> world_params;
+    std::vector<BodyOutput> bodies;
+    for (const Walker& w : walkers) {
+      world_params.push_back(placeBody(model, w.poseAt(t), w.heading, w.positionAt(t), ground));
+      bodies.push_back(model.forward(world_params.back()));
+      scene.update(w.object, bodies.back().vertices);
+    }
+    scene.commit();
+    ScanOptions scan;
+    scan.noise = options.noise;
+    scan.threads = options.threads;
+    scan.reflectivity = reflectivity;
+    const LidarScan hits = scanScene(scene, sensor, world_from_sensor, mixSeed(options.seed, 1000 + static_cast<std::uint64_t>(f)), scan);
+    PointCloud cloud;
+    cloud.points = hits.points;
+    cloud.intensity = hits.intensity;
+    cloud.label.resize(hits.size(), 0);
+    std::vector<int> counts(walkers.size(), 0);
+    for (std::size_t i = 0; i < hits.size(); ++i) {
+      for (std::size_t k = 0; k < walkers.size(); ++k) {
+        if (hits.object[i] == walkers[k].object) {
+          cloud.label[i] = static_cast<std::uint32_t>(k + 1);
+          ++counts[k];
+        }
+      }
+    }
+    nlohmann::json persons = nlohmann::json::array();
+    for (std::size_t k = 0; k < walkers.size(); ++k) {
+      const BodyParams in_sensor = model.transformParams(world_params[k], sensor_from_world.linear(), sensor_from_world.translation());
+      const BodyOutput out = model.forward(in_sensor);
+      // The box, aligned with the heading.
+      const Eigen::Matrix3d yaw = Eigen::AngleAxisd(walkers[k].heading, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const Points3 local = out.vertices * yaw;  // rows: yaw^T v
+      const Eigen::Vector3d lo = local.colwise().minCoeff().transpose(), hi = local.colwise().maxCoeff().transpose();
+      const Eigen::Vector3d centre = yaw * (0.5 * (lo + hi));
+      nlohmann::json j = bodyParamsToJson(in_sensor);
+      j["id"] = k + 1;
+      j["box"] = {{"center", {centre.x(), centre.y(), centre.z()}}, {"size", {hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z()}},
+                  {"yaw", walkers[k].heading}};
+      j["num_points"] = counts[k];
+      j["distance"] = out.joints.row(0).head<2>().norm();
+      j["activity"] = activityName(walkers[k].activity);
+      nlohmann::json joints = nlohmann::json::array();
+      for (int q = 0; q < kNumJoints; ++q) joints.push_back({out.joints(q, 0), out.joints(q, 1), out.joints(q, 2)});
+      j["joints"] = joints;
+      persons.push_back(j);
+      summary.person_points.push_back(counts[k]);
+    }
+    const std::string stem = fmt::format("frame_{:06d}", f);
+    writePcd(dir / (stem + ".pcd"), cloud);
+    writeJsonFile(dir / (stem + ".gt.json"), {{"frame", f}, {"sensor", sensor.name}, {"persons", persons}});
+    ++summary.frames;
+    if (progress && !progress(Progress{static_cast<std::size_t>(f + 1), static_cast<std::size_t>(options.frames), "synthesizing frames"})) {
+      throw Error("cancelled");
+    }
+  }
+  writeJsonFile(dir / "scene.json", {{"format", "hmr-scene"},
+                                     {"version", 1},
+                                     {"sensor", sensorToJson(sensor)},
+                                     {"seed", options.seed},
+                                     {"frames", options.frames},
+                                     {"persons", options.persons},
+                                     {"frame_time_s", kFrameTime}});
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  return summary;
+}
+
+}  // namespace hmr
