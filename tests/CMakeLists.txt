@@ -24,6 +24,10 @@ hmr_test(test_body LABELS unit
          DEPS hmr::body PkgConfig::LIBZIP)
 hmr_test(test_openbody LABELS integration SOURCES engine/body/openbody_test.cpp DEPS hmr::body hmr::metrics)
 add_dependencies(test_openbody openbody)
+hmr_test(test_sim LABELS unit SOURCES engine/sim/sensor_test.cpp engine/sim/bvh_test.cpp DEPS hmr::sim)
+hmr_test(test_sim_integration LABELS integration
+         SOURCES engine/sim/retarget_test.cpp engine/sim/lidar_test.cpp engine/sim/synth_test.cpp DEPS hmr::sim fmt::fmt)
+add_dependencies(test_sim_integration openbody)
 hmr_test(test_metrics LABELS unit SOURCES engine/metrics/metrics_test.cpp DEPS hmr::metrics)
 
 add_subdirectory(cli)

@@ -29,7 +29,8 @@ class Ground {
 
  private:
   Eigen::Vector2d slope_ = Eigen::Vector2d::Zero();
-  std::array<Eigen::Vector4d, 3> bumps_{};  // (kx, ky, phase, amplitude)
+  // (kx, ky, phase, amplitude); Eigen types are not zeroed by {}, so spell the zeros out.
+  std::array<Eigen::Vector4d, 3> bumps_ = {Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero()};
   double noise_m_ = 0;
 };
 

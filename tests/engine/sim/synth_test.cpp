@@ -1,0 +1,146 @@
+#include "hmr/sim/synth.h"
+
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include "hmr/body/model_npz.h"
+#include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
+#include "hmr/io/point_cloud.h"
+#include "test_util.h"
+
+namespace hmr {
+namespace {
+
+const BodyModel& openBody() {
+  static const BodyModel m = loadBodyModel(HMR_TEST_MODEL);
+  return m;
+}
+
+const MotionLibrary& motions() {
+  static const MotionLibrary lib = MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
+  return lib;
+}
+
+std::map<std::string, std::string> filesOf(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) out[std::filesystem::relative(e.path(), dir).string()] = test::readText(e.path());
+  }
+  return out;
+}
+
+TEST(PersonDataset, SameSeedSameBytesWhateverTheThreads) {
+  test::TempDir dir;
+  const PoseSampler sampler(&motions(), 10);
+  PersonDatasetOptions o;
+  o.count = 40;
+  o.shard_size = 16;
+  o.seed = 9;
+  o.threads = 2;
+  writePersonDataset(dir / "a", openBody(), sampler, builtinSensor("hdl64e"), o);
+  o.threads = 1;
+  writePersonDataset(dir / "b", openBody(), sampler, builtinSensor("hdl64e"), o);
+  const auto a = filesOf(dir / "a"), b = filesOf(dir / "b");
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_GE(a.size(), 4u);  // index + at least 3 shards
+  for (const auto& [name, bytes] : a) EXPECT_EQ(bytes, b.at(name)) << name;
+  o.seed = 10;
+  writePersonDataset(dir / "c", openBody(), sampler, builtinSensor("hdl64e"), o);
+  EXPECT_NE(filesOf(dir / "c").at("index.json"), a.at("index.json"));
+}
+
+TEST(PersonDataset, LoaderReturnsConsistentSamples) {
+  test::TempDir dir;
+  const PoseSampler sampler(&motions(), 10);
+  PersonDatasetOptions o;
+  o.count = 30;
+  o.seed = 4;
+  o.vertices = true;
+  o.val_fraction = 0.3;
+  o.person.noise = false;
+  o.person.occluder_probability = 0;
+  o.person.min_distance_m = 6;
+  o.person.max_distance_m = 12;
+  const DatasetSummary summary = writePersonDataset(dir.path(), openBody(), sampler, builtinSensor("hdl64e"), o);
+  const PersonDataset data = PersonDataset::open(dir.path());
+  EXPECT_EQ(data.size("train") + data.size("val"), 30u);
+  EXPECT_EQ(static_cast<int>(data.size("val")), summary.val);
+  EXPECT_GT(data.size("val"), 2u);
+  EXPECT_EQ(data.sensor().name, "hdl64e");
+  for (std::size_t i = 0; i < data.size("train"); ++i) {
+    const PersonSample s = data.get("train", i);
+    const BodyOutput out = openBody().forward(s.params);
+    EXPECT_TRUE(out.joints.isApprox(s.joints, 1e-4));
+    EXPECT_TRUE(out.vertices.isApprox(s.vertices, 1e-4));
+    EXPECT_GE(s.distance, 6.0 - 1e-6);
+    EXPECT_LE(s.distance, 12.0 + 1e-6);
+    ASSERT_GT(s.points.size(), 20u) << "sample " << i;
+    // Every return lies on the person (no noise, no occluders; a sitting person's chair returns
+    // are part of the crop): within 4 cm of a mesh vertex (the mesh's edges are 1-4 cm long).
+    for (std::size_t p = 0; s.activity != Activity::kSit && p < s.points.size(); p += 7) {
+      const double d = (s.vertices.rowwise() - s.points[p].cast<double>().transpose()).rowwise().norm().minCoeff();
+      EXPECT_LT(d, 0.04);
+    }
+    // The sensor sees the person's near side: the points are closer than the mesh centre.
+    EXPECT_LT(s.centre.head<2>().norm(), out.joints.row(0).head<2>().norm() + 0.05);
+  }
+  HMR_EXPECT_THROW_WITH(data.get("train", 999), InputError, "no sample 999 in split 'train'");
+}
+
+TEST(PersonDataset, BadInputsGiveClearErrors) {
+  test::TempDir dir;
+  HMR_EXPECT_THROW_WITH(PersonDataset::open(dir.path()), InputError, "index.json: cannot open");
+  test::writeText(dir / "index.json", R"({"format": "something-else", "version": 1})");
+  HMR_EXPECT_THROW_WITH(PersonDataset::open(dir.path()), InputError, "not an hmr-persons dataset");
+  PersonDatasetOptions o;
+  o.count = 0;
+  HMR_EXPECT_THROW_WITH(o.Check(), InputError, "--count 0");
+  o.count = 1;
+  o.person.min_distance_m = 30;
+  o.person.max_distance_m = 10;
+  HMR_EXPECT_THROW_WITH(o.Check(), InputError, "--distance 30:10");
+}
+
+TEST(Scene, FramesCarryLabelsMatchingTheGroundTruth) {
+  test::TempDir dir;
+  SceneSynthOptions o;
+  o.persons = 4;
+  o.frames = 2;
+  o.seed = 3;
+  o.noise = false;
+  const SceneSummary s = writeScene(dir.path(), openBody(), &motions(), builtinSensor("hdl64e"), o);
+  EXPECT_EQ(s.frames, 2);
+  for (int f = 0; f < 2; ++f) {
+    const PointCloud cloud = readPcd(dir / fmt::format("frame_{:06d}.pcd", f));
+    const nlohmann::json gt = readJsonFile(dir / fmt::format("frame_{:06d}.gt.json", f));
+    EXPECT_GT(cloud.size(), 50000u);
+    ASSERT_EQ(cloud.label.size(), cloud.size());
+    ASSERT_EQ(gt["persons"].size(), 4u);
+    for (const auto& person : gt["persons"]) {
+      const auto id = person["id"].get<std::uint32_t>();
+      int count = 0;
+      const Eigen::Vector3f centre(person["box"]["center"][0].get<float>(), person["box"]["center"][1].get<float>(),
+                                   person["box"]["center"][2].get<float>());
+      const float radius = 0.5f * Eigen::Vector3f(person["box"]["size"][0].get<float>(), person["box"]["size"][1].get<float>(),
+                                                  person["box"]["size"][2].get<float>()).norm();
+      for (std::size_t i = 0; i < cloud.size(); ++i) {
+        if (cloud.label[i] != id) continue;
+        ++count;
+        EXPECT_LT((cloud.points[i] - centre).norm(), radius + 0.01f);
+      }
+      EXPECT_EQ(count, person["num_points"].get<int>());
+      EXPECT_EQ(person["joints"].size(), 24u);
+      // The parameters reproduce the joints.
+      const BodyParams p = bodyParamsFromJson(person, "gt");
+      const BodyOutput out = openBody().forward(p);
+      EXPECT_NEAR(out.joints(0, 0), person["joints"][0][0].get<double>(), 1e-6);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hmr
