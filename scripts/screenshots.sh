@@ -2,13 +2,31 @@
 # Regenerates the images in screenshots/ from the built project (needs xvfb-run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+root=$(pwd)
+hmr="$root/build/bin/hmr"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-./build/bin/hmr demo --out "$out" > /dev/null
-root=$(pwd)
 render() { xvfb-run -a -s "-screen 0 2560x1440x24" "$root/build/bin/hmr-render-mesh" "$@"; }
-(cd "$out" && render rest.obj walk.obj sit.obj phone.obj beta0_-2.obj beta0_+2.obj beta1_-2.obj beta1_+2.obj \
+
+"$hmr" demo --out "$out" > /dev/null
+(cd "$out" && render rest.obj walk.obj sit.obj phone.obj beta0_minus2.obj beta0_plus2.obj beta1_minus2.obj beta1_plus2.obj \
    --size 360 --out "$root/screenshots/openbody_poses_shapes.png")
 (cd "$out" && render level0.obj level2.obj level4.obj level6.obj level8.obj level9.obj --edges --size 360 \
    --out "$root/screenshots/openbody_hierarchy.png")
-echo "wrote screenshots/openbody_poses_shapes.png screenshots/openbody_hierarchy.png"
+
+# Person crops (HDL-64E) at 8 m and 25 m, and behind occluders: returns over the true mesh.
+"$hmr" synth persons --count 20 --distance 8:8.01 --occluders 0 --seed 11 --out "$out/p8" --quiet > /dev/null
+"$hmr" synth persons --count 20 --distance 25:25.01 --occluders 0 --seed 11 --out "$out/p25" --quiet > /dev/null
+"$hmr" synth persons --count 40 --distance 10:15 --occluders 1 --seed 12 --out "$out/pocc" --quiet > /dev/null
+cols=()
+for spec in p8:0 p8:2 p25:0 p25:2 pocc:1 pocc:3; do
+  set="${spec%%:*}" i="${spec##*:}"
+  "$hmr" synth export --dataset "$out/$set" --index "$i" --out "$out/${set}_$i" > /dev/null
+  cols+=("$out/${set}_${i}_points.ply+$out/${set}_${i}_mesh.obj")
+done
+render "${cols[@]}" --zup --size 330 --out "$root/screenshots/synthetic_person_crops.png"
+
+# A full HDL-64E frame: five people (coloured) among cars, poles and walls.
+"$hmr" synth scene --persons 5 --frames 1 --seed 2 --out "$out/scene" --quiet > /dev/null
+render "$out/scene/frame_000000.pcd" --top --size 700 --zoom 3.5 --out "$root/screenshots/synthetic_scene.png"
+echo "wrote screenshots/*.png"

@@ -3,6 +3,8 @@
 #include <vtkActor.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
+#include <vtkPointData.h>
+#include <vtkUnsignedCharArray.h>
 #include <vtkNew.h>
 #include <vtkPNGWriter.h>
 #include <vtkPoints.h>
@@ -19,10 +21,12 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 #include "hmr/core/error.h"
 #include "hmr/io/mesh_io.h"
+#include "hmr/io/point_cloud.h"
 
 namespace {
 
@@ -42,19 +46,42 @@ vtkNew<vtkPolyData> toPolyData(const hmr::TriangleMesh& mesh) {
   return poly;
 }
 
+// A PCD as points coloured by label: grey background, one colour per labelled object.
+vtkNew<vtkPolyData> pcdPolyData(const std::string& file) {
+  const hmr::PointCloud cloud = hmr::readPcd(file);
+  vtkNew<vtkPoints> points;
+  vtkNew<vtkUnsignedCharArray> colours;
+  colours->SetNumberOfComponents(3);
+  colours->SetName("colours");
+  const unsigned char palette[6][3] = {{220, 40, 40}, {30, 140, 60}, {40, 80, 220}, {230, 140, 20}, {150, 40, 180}, {20, 170, 190}};
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    points->InsertNextPoint(cloud.points[i].x(), cloud.points[i].y(), cloud.points[i].z());
+    const std::uint32_t label = cloud.label.empty() ? 0 : cloud.label[i];
+    const unsigned char grey[3] = {150, 150, 150};
+    colours->InsertNextTypedTuple(label == 0 ? grey : palette[(label - 1) % 6]);
+  }
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(points);
+  poly->GetPointData()->SetScalars(colours);
+  return poly;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Render meshes to a PNG: one column per mesh, front view above, side view below"};
   std::vector<std::string> inputs;
   std::string out, title;
-  bool edges = false, zup = false;
+  bool edges = false, zup = false, top = false;
   int size = 420;
-  app.add_option("meshes", inputs, "OBJ or PLY meshes, one column each; A+B draws A and B in one column (points over a mesh)")->required();
+  double zoom = 1.1;
+  app.add_option("meshes", inputs, "OBJ/PLY meshes or PCD clouds, one column each; A+B draws A and B in one column (points over a mesh)")->required();
   app.add_option("--out", out, "Output PNG")->required();
   app.add_option("--title", title, "Caption");
   app.add_option("--size", size, "Pixels per view")->capture_default_str();
   app.add_flag("--edges", edges, "Draw triangle edges");
+  app.add_option("--zoom", zoom, "Camera zoom after fitting everything in view")->capture_default_str();
+  app.add_flag("--top", top, "Scenes (z up): a top view and an oblique view from behind the sensor");
   app.add_flag("--zup", zup, "Sensor-frame data (z up): view along the sensor's line of sight and from the side");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -64,16 +91,30 @@ int main(int argc, char** argv) {
     window->SetSize(size * cols, 2 * size);
     for (int c = 0; c < cols; ++c) {
       std::vector<std::string> group;
-      std::stringstream spec(inputs[static_cast<std::size_t>(c)]);
-      for (std::string part; std::getline(spec, part, '+');) group.push_back(part);
+      const std::string& arg = inputs[static_cast<std::size_t>(c)];
+      std::stringstream spec(arg);
+      if (std::filesystem::exists(arg)) {
+        group.push_back(arg);
+      } else {
+        for (std::string part; std::getline(spec, part, '+');) group.push_back(part);
+      }
       const bool overlay = group.size() > 1;
       for (int row = 0; row < 2; ++row) {
         vtkNew<vtkRenderer> renderer;
         for (const std::string& file : group) {
-          const hmr::TriangleMesh mesh = hmr::readMesh(file);
-          vtkNew<vtkPolyData> poly = toPolyData(mesh);
           vtkNew<vtkPolyDataMapper> mapper;
           vtkNew<vtkActor> actor;
+          if (file.size() > 4 && file.substr(file.size() - 4) == ".pcd") {
+            vtkNew<vtkVertexGlyphFilter> glyphs;
+            glyphs->SetInputData(pcdPolyData(file));
+            mapper->SetInputConnection(glyphs->GetOutputPort());
+            actor->GetProperty()->SetPointSize(2);
+            actor->SetMapper(mapper);
+            renderer->AddActor(actor);
+            continue;
+          }
+          const hmr::TriangleMesh mesh = hmr::readMesh(file);
+          vtkNew<vtkPolyData> poly = toPolyData(mesh);
           if (mesh.faces.rows() == 0) {  // a point cloud
             vtkNew<vtkVertexGlyphFilter> glyphs;
             glyphs->SetInputData(poly);
@@ -99,7 +140,11 @@ int main(int argc, char** argv) {
                               static_cast<double>(c + 1) / cols, row == 0 ? 1.0 : 0.5);
         renderer->SetBackground(1, 1, 1);
         vtkCamera* camera = renderer->GetActiveCamera();
-        if (zup) {  // sensor frame: z up; "front" looks from the sensor, "side" from the left
+        if (top) {  // sensor frame seen from above (top row) and obliquely from behind (bottom row)
+          camera->SetViewUp(row == 0 ? 1 : 0, 0, row == 0 ? 0 : 1);
+          camera->SetFocalPoint(0, 0, 0);
+          camera->SetPosition(row == 0 ? 0 : -1, 0, row == 0 ? 1 : 0.5);
+        } else if (zup) {  // sensor frame: z up; "front" looks from the sensor, "side" from the left
           camera->SetViewUp(0, 0, 1);
           camera->SetFocalPoint(0, 0, 0);
           camera->SetPosition(row == 0 ? -1 : 0, row == 0 ? 0 : 1, 0);
@@ -110,7 +155,7 @@ int main(int argc, char** argv) {
         }
         camera->ParallelProjectionOn();
         renderer->ResetCamera();
-        camera->Zoom(1.1);
+        camera->Zoom(zoom);
         if (row == 0) {
           vtkNew<vtkTextActor> label;
           std::string name = group.front();
