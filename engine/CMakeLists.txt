@@ -11,7 +11,7 @@ function(hmr_engine_library name)
 endfunction()
 
 hmr_engine_library(core
-  SOURCES src/core/error.cpp src/core/atomic_file.cpp src/core/progress.cpp
+  SOURCES src/core/error.cpp src/core/atomic_file.cpp src/core/progress.cpp src/core/random.cpp
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt)
 

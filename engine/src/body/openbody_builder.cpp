@@ -12,6 +12,7 @@
 #include "hmr/body/openbody.h"
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
+#include "hmr/core/random.h"
 #include "makehuman_assets.h"
 #include "nnls.h"
 
@@ -62,18 +63,12 @@ int jointForBone(const std::string& bone) {
   return -1;
 }
 
-// A deterministic uniform draw (std::uniform_real_distribution differs between libraries).
+// Draws through hmr/core/random.h: the same bytes on every standard library.
 class Uniform {
  public:
   explicit Uniform(unsigned seed) : engine_(seed) {}
-  double operator()(double lo, double hi) {
-    const double u = static_cast<double>(engine_() >> 11) * 0x1.0p-53;
-    return lo + (hi - lo) * u;
-  }
-  double normal(double mean, double sigma) {  // Box-Muller
-    const double u1 = std::max((*this)(0, 1), 1e-300), u2 = (*this)(0, 1);
-    return mean + sigma * std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
-  }
+  double operator()(double lo, double hi) { return uniformIn(engine_, lo, hi); }
+  double normal(double mean, double sigma) { return mean + gaussian(engine_, sigma); }
 
  private:
   std::mt19937_64 engine_;

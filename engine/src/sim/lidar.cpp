@@ -7,23 +7,6 @@
 
 namespace hmr {
 
-std::uint64_t mixSeed(std::uint64_t a, std::uint64_t b) {
-  std::uint64_t z = a + 0x9e3779b97f4a7c15ULL * (b + 1);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
-namespace {
-
-double unit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53; }
-
-struct Ray {
-  int beam;
-  int step;
-};
-
-}  // namespace
 
 LidarScan scanScene(const RayScene& scene, const SensorModel& sensor, const Eigen::Isometry3d& world_from_sensor,
                     std::uint64_t seed, const ScanOptions& options) {
@@ -61,7 +44,7 @@ LidarScan scanScene(const RayScene& scene, const SensorModel& sensor, const Eige
         double range = hit.distance;
         if (options.noise) {
           const std::uint64_t h = mixSeed(seed, static_cast<std::uint64_t>(b) * 1000003ULL + static_cast<std::uint64_t>(s));
-          const double u1 = std::max(unit(h), 1e-300), u2 = unit(mixSeed(h, 1)), u3 = unit(mixSeed(h, 2));
+          const double u1 = std::max(unitFromBits(h), 1e-300), u2 = unitFromBits(mixSeed(h, 1)), u3 = unitFromBits(mixSeed(h, 2));
           const double rel = range / sensor.max_range_m, graze = 1.0 - hit.cos_incidence;
           const double p_drop = sensor.dropout + sensor.dropout_far * rel * rel + sensor.dropout_grazing * graze * graze;
           if (u3 < p_drop) continue;

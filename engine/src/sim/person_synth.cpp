@@ -19,10 +19,7 @@
 namespace hmr {
 namespace {
 
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
-}
-double unitOf(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
+double uniform(std::mt19937_64& rng, double lo, double hi) { return uniformIn(rng, lo, hi); }
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 struct Box3 {
@@ -266,7 +263,7 @@ DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyMo
     for (auto& t : pool) t.join();
     for (int i = 0; i < n; ++i) {
       const std::int64_t index = first + i;
-      const bool is_val = unitOf(mixSeed(options.seed ^ 0x5eedULL, static_cast<std::uint64_t>(index))) < options.val_fraction;
+      const bool is_val = unitFromBits(mixSeed(options.seed ^ 0x5eedULL, static_cast<std::uint64_t>(index))) < options.val_fraction;
       ShardWriter& w = is_val ? val : train;
       (is_val ? summary.val : summary.train) += 1;
       summary.points_per_sample.push_back(static_cast<int>(samples[static_cast<std::size_t>(i)].points.size()));

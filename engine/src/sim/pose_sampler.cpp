@@ -6,19 +6,15 @@
 #include <numbers>
 
 #include "hmr/core/error.h"
+#include "hmr/core/random.h"
 
 namespace hmr {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
-}
-double gauss(std::mt19937_64& rng, double sigma) {
-  const double u1 = std::max(uniform(rng, 0, 1), 1e-300), u2 = uniform(rng, 0, 1);
-  return sigma * std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
-}
+double uniform(std::mt19937_64& rng, double lo, double hi) { return uniformIn(rng, lo, hi); }
+double gauss(std::mt19937_64& rng, double sigma) { return gaussian(rng, sigma); }
 
 // Limits of the axis-angle components of left-side and centre joints, radians, SMPL local frame
 // (x left, y up, z forward at rest). Right joints use the mirror image.

@@ -17,9 +17,7 @@
 namespace hmr {
 namespace {
 
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
-}
+double uniform(std::mt19937_64& rng, double lo, double hi) { return uniformIn(rng, lo, hi); }
 
 constexpr double kFrameTime = 0.1;  // 10 Hz, one revolution per frame
 

@@ -8,9 +8,7 @@
 namespace hmr {
 namespace {
 
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53);
-}
+double uniform(std::mt19937_64& rng, double lo, double hi) { return uniformIn(rng, lo, hi); }
 
 }  // namespace
 
@@ -50,7 +48,7 @@ TriangleSoup Ground::mesh(const Eigen::Vector2d& centre, double radius, double c
   for (int i = 0; i <= n; ++i) {
     for (int j = 0; j <= n; ++j) {
       const double x = centre.x() - radius + 2 * radius * i / n, y = centre.y() - radius + 2 * radius * j / n;
-      const double u = static_cast<double>(mixSeed(seed, static_cast<std::uint64_t>(i * (n + 1) + j)) >> 11) * 0x1.0p-53;
+      const double u = unitFromBits(mixSeed(seed, static_cast<std::uint64_t>(i * (n + 1) + j)));
       g.vertices.row(i * (n + 1) + j) << x, y, height(x, y) + noise_m_ * (2 * u - 1);
     }
   }

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "hmr/core/random.h"
 #include "hmr/sim/ray_scene.h"
 #include "hmr/sim/sensor.h"
 
@@ -33,8 +34,5 @@ struct ScanOptions {
 
 LidarScan scanScene(const RayScene& scene, const SensorModel& sensor, const Eigen::Isometry3d& world_from_sensor,
                     std::uint64_t seed, const ScanOptions& options = {});
-
-// A 64-bit mix of two values (SplitMix64 finaliser), for per-item seeds.
-std::uint64_t mixSeed(std::uint64_t a, std::uint64_t b);
 
 }  // namespace hmr
