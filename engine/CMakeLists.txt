@@ -44,3 +44,8 @@ hmr_engine_library(sim
           src/sim/pose_sampler.cpp src/sim/world.cpp src/sim/person_synth.cpp src/sim/scene_synth.cpp
   PUBLIC_DEPS hmr::body hmr::pointcloud
   PRIVATE_DEPS embree fmt::fmt)
+
+hmr_engine_library(solve
+  SOURCES src/solve/mesh_ik.cpp src/solve/lbs_jacobian.cpp
+  PUBLIC_DEPS hmr::body
+  PRIVATE_DEPS fmt::fmt)

@@ -28,6 +28,8 @@ hmr_test(test_sim LABELS unit SOURCES engine/sim/sensor_test.cpp engine/sim/bvh_
 hmr_test(test_sim_integration LABELS integration
          SOURCES engine/sim/retarget_test.cpp engine/sim/lidar_test.cpp engine/sim/synth_test.cpp DEPS hmr::sim fmt::fmt)
 add_dependencies(test_sim_integration openbody)
+hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
+add_dependencies(test_solve openbody)
 hmr_test(test_metrics LABELS unit SOURCES engine/metrics/metrics_test.cpp DEPS hmr::metrics)
 
 add_subdirectory(cli)

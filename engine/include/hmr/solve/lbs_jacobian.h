@@ -1,0 +1,55 @@
+#pragma once
+// First-order model of the body's forward pass, for Gauss-Newton solvers (MeshIK's polish and
+// the keypoint/point-cloud fit).
+//
+// Parameters (n = 72 + B + 3): per joint a rotation increment d_k in the world frame, applied
+// about the posed joint P_k to the whole subtree of k; then the betas; then the translation.
+// For a posed vertex v_i = sum_j w_ij T_j x_i:
+//   dv_i / d d_k  = -[u_ik]x,   u_ik = sum_{j in subtree(k)} w_ij (T_j x_i - P_k)
+//   dv_i / d b    = sum_j w_ij (R_j (S_i - dJ_j) + dP_j),  dP_j = dP_parent + R_parent (dJ_j - dJ_parent)
+//   dv_i / d t    = I
+// and for a posed joint P_m: dP_m / d d_k = -[P_m - P_k]x for proper ancestors k of m.
+// Pose blend shapes are not differentiated (OpenBody has none).
+#include <Eigen/Core>
+#include <vector>
+
+#include "hmr/body/body_model.h"
+
+namespace hmr {
+
+class LbsLinearization {
+ public:
+  explicit LbsLinearization(const BodyModel& model);
+  int numParams() const { return 72 + nb_ + 3; }
+  // Forward kinematics at `params` (rest shape, transforms, joint positions and their shape
+  // derivatives).
+  void setState(const BodyParams& params);
+  // Posed vertex i; `jac` (3 x numParams) receives its Jacobian. `active` (optional) receives
+  // the joints whose rotation columns are non-zero (the betas and translation always are).
+  Eigen::Vector3d vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, std::vector<int>* active = nullptr) const;
+  // Adds J^T J and J^T r of one 3-row residual to the normal equations, touching only the
+  // active columns (much cheaper than a dense update).
+  void accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, const std::vector<int>& active,
+                  const Eigen::Vector3d& r, double weight, Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const;
+  // Posed joint k and its Jacobian.
+  Eigen::Vector3d joint(int k, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac) const;
+  // Parameters after a step (rotation increments composed down the tree, betas and
+  // translation added).
+  BodyParams retract(const BodyParams& params, const Eigen::VectorXd& step) const;
+  const std::array<Eigen::Matrix3d, kNumJoints>& globalRotations() const { return global_; }
+
+ private:
+  const BodyModel& model_;
+  int nb_;
+  std::array<std::vector<int>, kNumJoints> ancestors_;  // self first, then up to the root
+  std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> joint_dirs_;  // dJ/db
+  // State.
+  Points3 rest_;
+  std::array<Eigen::Matrix3d, kNumJoints> global_;
+  std::array<Eigen::Vector3d, kNumJoints> posed_;
+  std::array<Eigen::Matrix<double, 3, 4>, kNumJoints> skin_;
+  std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> dposed_;  // dP/db
+  std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> rdj_;     // R_j dJ_j/db
+};
+
+}  // namespace hmr

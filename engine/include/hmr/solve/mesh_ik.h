@@ -1,0 +1,70 @@
+#pragma once
+// MeshIK: body-model parameters from a free-form mesh with the model's topology (LiDAR-HMR,
+// Algorithm 1), analytic and batched.
+//
+// Pose: joints are visited in kinematic order; joint k's global rotation is the weighted
+// orthogonal Procrustes solution (SVD, det fixed to +1) over the vertices whose skinning weight
+// for k exceeds 0.85 (lower thresholds if fewer than 8 vertices qualify), rotating
+// x - J_k (rest) onto y - P_k (target, P_k the joint position implied by the parent chain);
+// the root solves rotation and translation together. Before each solve, the other joints'
+// share of every vertex (sum over j != k of w_j T_j x) is removed from the target, using the
+// latest transforms; a few sweeps make the solution exact on meshes the model can produce.
+// Local rotation = parent_global^T global. Translation from the root joint.
+// Shape: closed-form least squares. With the rotations fixed the posed mesh is linear in the
+// betas and the translation (rest vertices and joints are linear in betas), so one small
+// linear solve (ridge lambda on the betas) gives both; pose and shape alternate. This needs no
+// training and is exact on model meshes (the reference's learned MLP head is not).
+// Rotations come from free rigid fits (rotation about the part's centroid), which wrong bone
+// lengths do not bias, so the first pose estimate is good before the shape is known.
+// Finally a few Gauss-Newton steps on all parameters at once (over a sample of each joint's
+// vertices) remove what the alternation leaves: pose and shape are coupled, and alternating
+// converges only linearly.
+// The re-posed mesh is smooth by construction (what lowers MPERE on network output).
+// Throws hmr::InputError when the mesh's vertex count differs from the model's.
+#include <vector>
+
+#include "hmr/body/body_model.h"
+#include "hmr/solve/lbs_jacobian.h"
+
+namespace hmr {
+
+struct MeshIkOptions {
+  double weight_threshold = 0.85;
+  int min_vertices = 8;
+  int pose_sweeps = 1;
+  int shape_rounds = 1;       // pose-shape alternations (0: keep the given betas)
+  int polish_iterations = 3;  // Gauss-Newton steps on all parameters at the end
+  int polish_vertices_per_joint = 8;
+  int threads = 2;            // for batches
+  double shape_ridge = 1e-6;  // lambda, in units of the normal matrix's mean beta diagonal
+  bool Check() const;
+};
+
+struct MeshIkResult {
+  BodyParams params;
+  Points3 vertices;       // the model's mesh for `params`
+  double rms_error_m = 0;  // RMS distance between `vertices` and the input
+};
+
+class MeshIk {
+ public:
+  explicit MeshIk(const BodyModel& model, MeshIkOptions options = {});
+  // `betas` (optional) starts the shape, or fixes it when shape_rounds == 0.
+  MeshIkResult solve(const Points3& mesh, const Eigen::VectorXd* betas = nullptr) const;
+  // A batch, on options.threads threads.
+  std::vector<MeshIkResult> solve(const std::vector<Points3>& meshes) const;
+  // Vertices that drive each joint's rotation.
+  const std::vector<int>& vertexSet(int joint) const { return sets_[static_cast<std::size_t>(joint)]; }
+
+ private:
+  const BodyModel& model_;
+  MeshIkOptions options_;
+  std::array<std::vector<int>, kNumJoints> sets_;
+  // Betas and translation for fixed global rotations (linear least squares).
+  void solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, const Points3& mesh, Eigen::VectorXd& betas,
+                  Eigen::Vector3d& root) const;
+  std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> joint_dirs_;  // dJ_k / d beta
+  std::vector<int> polish_vertices_;
+};
+
+}  // namespace hmr

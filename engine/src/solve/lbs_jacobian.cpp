@@ -1,0 +1,139 @@
+#include "hmr/solve/lbs_jacobian.h"
+
+#include <Eigen/Geometry>
+
+#include "hmr/body/rotation.h"
+
+namespace hmr {
+namespace {
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d s;
+  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return s;
+}
+
+}  // namespace
+
+LbsLinearization::LbsLinearization(const BodyModel& model) : model_(model), nb_(model.numBetas()) {
+  for (int k = 0; k < kNumJoints; ++k) {
+    for (int a = k; a >= 0; a = model.data().parents[static_cast<std::size_t>(a)]) ancestors_[static_cast<std::size_t>(k)].push_back(a);
+  }
+  const JointPositions j0 = model.restJoints(Eigen::VectorXd::Zero(nb_));
+  for (auto& d : joint_dirs_) d.resize(3, nb_);
+  for (int b = 0; b < nb_; ++b) {
+    const JointPositions jb = model.restJoints(Eigen::VectorXd::Unit(nb_, b));
+    for (int k = 0; k < kNumJoints; ++k) joint_dirs_[static_cast<std::size_t>(k)].col(b) = (jb.row(k) - j0.row(k)).transpose();
+  }
+}
+
+void LbsLinearization::setState(const BodyParams& params) {
+  rest_ = model_.shapedVertices(params.betas);
+  const JointPositions j = model_.restJoints(params.betas);
+  const auto& parents = model_.data().parents;
+  for (int k = 0; k < kNumJoints; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    const int p = parents[uk];
+    const Eigen::Matrix3d local = axisAngleToMatrix(params.pose.row(k).transpose());
+    if (p < 0) {
+      global_[uk] = local;
+      posed_[uk] = j.row(0).transpose() + params.transl;
+      dposed_[uk] = joint_dirs_[uk];
+    } else {
+      const auto up = static_cast<std::size_t>(p);
+      global_[uk] = global_[up] * local;
+      posed_[uk] = posed_[up] + global_[up] * (j.row(k) - j.row(p)).transpose();
+      dposed_[uk] = dposed_[up] + global_[up] * (joint_dirs_[uk] - joint_dirs_[up]);
+    }
+    skin_[uk] << global_[uk], posed_[uk] - global_[uk] * j.row(k).transpose();
+    rdj_[uk] = global_[uk] * joint_dirs_[uk];
+  }
+}
+
+Eigen::Vector3d LbsLinearization::vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, std::vector<int>* active) const {
+  jac.setZero(3, numParams());
+  if (active != nullptr) active->clear();
+  const Eigen::Vector3d x = rest_.row(i).transpose();
+  const auto& d = model_.data();
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  std::array<Eigen::Vector3d, kNumJoints> u;
+  std::array<bool, kNumJoints> touched{};
+  for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(d.weights, i); it; ++it) {
+    const auto uj = static_cast<std::size_t>(it.col());
+    const double w = it.value();
+    const Eigen::Vector3d tx = skin_[uj].leftCols<3>() * x + skin_[uj].col(3);
+    v += w * tx;
+    for (const int a : ancestors_[uj]) {
+      const auto ua = static_cast<std::size_t>(a);
+      if (!touched[ua]) {
+        u[ua].setZero();
+        touched[ua] = true;
+      }
+      u[ua] += w * (tx - posed_[ua]);
+    }
+    jac.middleCols(72, nb_).noalias() += w * (global_[uj] * d.shapedirs.middleRows(3 * i, 3));
+    jac.middleCols(72, nb_) += w * (dposed_[uj] - rdj_[uj]);
+  }
+  for (int k = 0; k < kNumJoints; ++k) {
+    if (!touched[static_cast<std::size_t>(k)]) continue;
+    jac.middleCols<3>(3 * k) = -skew(u[static_cast<std::size_t>(k)]);
+    if (active != nullptr) active->push_back(k);
+  }
+  jac.rightCols<3>().setIdentity();
+  return v;
+}
+
+void LbsLinearization::accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, const std::vector<int>& active,
+                                  const Eigen::Vector3d& r, double weight, Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const {
+  // Gather the non-zero columns, update the small dense block, scatter back.
+  thread_local std::vector<int> cols;
+  cols.clear();
+  for (const int k : active) cols.insert(cols.end(), {3 * k, 3 * k + 1, 3 * k + 2});
+  for (int c = 72; c < numParams(); ++c) cols.push_back(c);
+  const auto m = static_cast<Eigen::Index>(cols.size());
+  thread_local Eigen::Matrix<double, 3, Eigen::Dynamic> compact;
+  compact.resize(3, m);
+  for (Eigen::Index c = 0; c < m; ++c) compact.col(c) = jac.col(cols[static_cast<std::size_t>(c)]);
+  // Small products by hand: Eigen's general kernels cost more than the arithmetic here.
+  for (Eigen::Index a = 0; a < m; ++a) {
+    const auto ca = cols[static_cast<std::size_t>(a)];
+    const double j0 = compact(0, a), j1 = compact(1, a), j2 = compact(2, a);
+    jtr[ca] += weight * (j0 * r[0] + j1 * r[1] + j2 * r[2]);
+    double* column = jtj.data() + static_cast<Eigen::Index>(ca) * jtj.rows();
+    for (Eigen::Index b = 0; b < m; ++b) {
+      column[cols[static_cast<std::size_t>(b)]] += weight * (j0 * compact(0, b) + j1 * compact(1, b) + j2 * compact(2, b));
+    }
+  }
+}
+
+Eigen::Vector3d LbsLinearization::joint(int k, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac) const {
+  jac.setZero(3, numParams());
+  const auto uk = static_cast<std::size_t>(k);
+  for (const int a : ancestors_[uk]) {
+    if (a != k) jac.middleCols<3>(3 * a) = -skew(posed_[uk] - posed_[static_cast<std::size_t>(a)]);
+  }
+  jac.middleCols(72, nb_) = dposed_[uk];
+  jac.rightCols<3>().setIdentity();
+  return posed_[uk];
+}
+
+BodyParams LbsLinearization::retract(const BodyParams& params, const Eigen::VectorXd& step) const {
+  BodyParams out = params;
+  const auto& parents = model_.data().parents;
+  std::array<Eigen::Matrix3d, kNumJoints> updated;
+  for (int k = 0; k < kNumJoints; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    Eigen::Vector3d total = Eigen::Vector3d::Zero();
+    for (const int a : ancestors_[uk]) total += step.segment<3>(3 * a);
+    updated[uk] = axisAngleToMatrix(total) * global_[uk];
+    const int p = parents[uk];
+    const Eigen::Matrix3d local = p < 0 ? updated[0] : Eigen::Matrix3d(updated[static_cast<std::size_t>(p)].transpose() * updated[uk]);
+    out.pose.row(k) = matrixToAxisAngle(local).transpose();
+  }
+  out.betas = params.betas + step.segment(72, nb_);
+  // The root joint moves with the shape (P_0 = J_0(b) + t): keep the solved P_0 exact.
+  out.transl = params.transl + step.tail<3>();
+  return out;
+}
+
+}  // namespace hmr

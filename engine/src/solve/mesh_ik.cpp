@@ -1,0 +1,262 @@
+#include "hmr/solve/mesh_ik.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
+#include <Eigen/SVD>
+#include <atomic>
+#include <thread>
+
+#include "hmr/body/rotation.h"
+#include "hmr/core/error.h"
+
+namespace hmr {
+namespace {
+
+using Affine34 = Eigen::Matrix<double, 3, 4>;
+using SparseRow = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+
+// argmin_R sum w_i |R a_i - b_i|^2 over rotations, from H = sum w_i a_i b_i^T.
+Eigen::Matrix3d procrustes(const Eigen::Matrix3d& h) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Vector3d d(1, 1, 1);
+  if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) d[2] = -1;
+  return svd.matrixV() * d.asDiagonal() * svd.matrixU().transpose();
+}
+
+Eigen::Vector3d apply(const Affine34& t, const Eigen::Vector3d& x) { return t.leftCols<3>() * x + t.col(3); }
+
+}  // namespace
+
+bool MeshIkOptions::Check() const {
+  if (!(weight_threshold > 0 && weight_threshold <= 1)) throw InputError("MeshIK: weight_threshold must lie in (0, 1]");
+  if (min_vertices < 3) throw InputError("MeshIK: min_vertices must be >= 3");
+  if (pose_sweeps < 1 || shape_rounds < 0 || polish_iterations < 0) {
+    throw InputError("MeshIK: pose_sweeps >= 1, shape_rounds >= 0 and polish_iterations >= 0 needed");
+  }
+  if (threads < 1) throw InputError("MeshIK: threads must be >= 1");
+  if (!(shape_ridge >= 0)) throw InputError("MeshIK: shape_ridge must be >= 0");
+  return true;
+}
+
+MeshIk::MeshIk(const BodyModel& model, MeshIkOptions options) : model_(model), options_(options) {
+  options_.Check();
+  const SparseRow& w = model.data().weights;
+  for (int k = 0; k < kNumJoints; ++k) {
+    for (const double threshold : {options_.weight_threshold, 0.6, 0.4, 0.2}) {
+      auto& set = sets_[static_cast<std::size_t>(k)];
+      set.clear();
+      for (Eigen::Index i = 0; i < w.rows(); ++i) {
+        if (w.coeff(i, k) > threshold) set.push_back(static_cast<int>(i));
+      }
+      if (static_cast<int>(set.size()) >= options_.min_vertices) break;
+    }
+  }
+  const int nb = model.numBetas();
+  const JointPositions j0 = model.restJoints(Eigen::VectorXd::Zero(nb));
+  for (int k = 0; k < kNumJoints; ++k) joint_dirs_[static_cast<std::size_t>(k)].resize(3, nb);
+  for (int b = 0; b < nb; ++b) {
+    const JointPositions jb = model.restJoints(Eigen::VectorXd::Unit(nb, b));
+    for (int k = 0; k < kNumJoints; ++k) joint_dirs_[static_cast<std::size_t>(k)].col(b) = (jb.row(k) - j0.row(k)).transpose();
+  }
+  std::vector<bool> chosen(static_cast<std::size_t>(model.numVertices()), false);
+  for (const auto& set : sets_) {
+    const std::size_t n = set.size(), take = std::min<std::size_t>(n, static_cast<std::size_t>(options_.polish_vertices_per_joint));
+    for (std::size_t q = 0; q < take; ++q) chosen[static_cast<std::size_t>(set[q * n / take])] = true;
+  }
+  for (std::size_t i = 0; i < chosen.size(); ++i) {
+    if (chosen[i]) polish_vertices_.push_back(static_cast<int>(i));
+  }
+}
+
+void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, const Points3& mesh, Eigen::VectorXd& betas,
+                        Eigen::Vector3d& root) const {
+  const BodyModelData& d = model_.data();
+  const SparseRow& w = d.weights;
+  const int v = model_.numVertices();
+  const int nb = model_.numBetas();
+  const JointPositions j0 = model_.restJoints(Eigen::VectorXd::Zero(nb));
+  // Posed mesh for b = 0, t = 0, and per beta the derivative of every joint position.
+  std::array<Eigen::Vector3d, kNumJoints> p0;
+  std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> dp;
+  std::array<Affine34, kNumJoints> t0;
+  for (int k = 0; k < kNumJoints; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    const int p = d.parents[uk];
+    const Eigen::Matrix<double, 3, Eigen::Dynamic> dj = joint_dirs_[uk];
+    if (p < 0) {
+      p0[uk] = j0.row(0).transpose();
+      dp[uk] = dj;
+    } else {
+      const auto up = static_cast<std::size_t>(p);
+      p0[uk] = p0[up] + global[up] * (j0.row(k) - j0.row(p)).transpose();
+      dp[uk] = dp[up] + global[up] * (dj - joint_dirs_[up]);
+    }
+    t0[uk] << global[uk], p0[uk] - global[uk] * j0.row(k).transpose();
+  }
+  Eigen::MatrixXd ata = Eigen::MatrixXd::Zero(nb + 3, nb + 3);
+  Eigen::VectorXd atb = Eigen::VectorXd::Zero(nb + 3);
+  Eigen::Matrix<double, 3, Eigen::Dynamic> row(3, nb + 3);
+  for (int i = 0; i < v; i += 4) {  // a quarter of the vertices determines 13 unknowns well
+    Eigen::Vector3d base = Eigen::Vector3d::Zero();
+    row.setZero();
+    const Eigen::Vector3d x = d.v_template.row(i).transpose();
+    for (SparseRow::InnerIterator it(w, i); it; ++it) {
+      const auto uj = static_cast<std::size_t>(it.col());
+      base += it.value() * apply(t0[uj], x);
+      for (int k = 0; k < nb; ++k) {
+        const Eigen::Vector3d s = d.shapedirs.block<3, 1>(3 * i, k);
+        row.col(k) += it.value() * (global[uj] * (s - joint_dirs_[uj].col(k)) + dp[uj].col(k));
+      }
+    }
+    row.rightCols<3>().setIdentity();
+    const Eigen::Vector3d r = mesh.row(i).transpose() - base;
+    for (int a = 0; a < nb + 3; ++a) {
+      atb[a] += row.col(a).dot(r);
+      for (int b = a; b < nb + 3; ++b) ata(b, a) += row.col(a).dot(row.col(b));
+    }
+  }
+  ata.triangularView<Eigen::StrictlyUpper>() = ata.transpose();
+  const double mean_diag = ata.diagonal().head(nb).mean();
+  ata.diagonal().head(nb).array() += options_.shape_ridge * mean_diag;
+  const Eigen::VectorXd sol = ata.ldlt().solve(atb);
+  betas = sol.head(nb);
+  // The root joint of the new shape: t + J_0(b).
+  root = sol.tail<3>() + model_.restJoints(betas).row(0).transpose();
+}
+
+MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) const {
+  const int v = model_.numVertices();
+  if (mesh.rows() != v) throw InputError(fmt::format("MeshIK: mesh has {} vertices, the model {}", mesh.rows(), v));
+  if (!mesh.allFinite()) throw InputError("MeshIK: mesh holds non-finite coordinates");
+  const BodyModelData& d = model_.data();
+  const SparseRow& w = d.weights;
+  BodyParams params;
+  params.betas = Eigen::VectorXd::Zero(model_.numBetas());
+  if (betas != nullptr) params.betas.head(std::min<Eigen::Index>(betas->size(), model_.numBetas())) = betas->head(std::min<Eigen::Index>(betas->size(), model_.numBetas()));
+  std::array<Eigen::Matrix3d, kNumJoints> local, global;
+  local.fill(Eigen::Matrix3d::Identity());
+  std::array<Affine34, kNumJoints> t;
+  std::array<Eigen::Vector3d, kNumJoints> posed;
+  thread_local std::vector<Eigen::Vector3d> a_, b_;
+  thread_local std::vector<double> w_;
+  Eigen::Vector3d root = mesh.colwise().mean().transpose();  // the root joint's position
+
+  for (int round = 0; round <= options_.shape_rounds; ++round) {
+    const Points3 rest = model_.shapedVertices(params.betas);
+    const JointPositions j = model_.restJoints(params.betas);
+    // Start every sweep from the current transforms.
+    for (int k = 0; k < kNumJoints; ++k) {
+      const int p = d.parents[static_cast<std::size_t>(k)];
+      const auto uk = static_cast<std::size_t>(k);
+      global[uk] = p < 0 ? local[0] : Eigen::Matrix3d(global[static_cast<std::size_t>(p)] * local[uk]);
+      posed[uk] = p < 0 ? root : Eigen::Vector3d(global[static_cast<std::size_t>(p)] * (j.row(k) - j.row(p)).transpose() + posed[static_cast<std::size_t>(p)]);
+      t[uk] << global[uk], posed[uk] - global[uk] * j.row(k).transpose();
+    }
+    for (int sweep = 0; sweep < options_.pose_sweeps; ++sweep) {
+      for (int k = 0; k < kNumJoints; ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        const int p = d.parents[uk];
+        const Eigen::Vector3d jk = j.row(k).transpose();
+        const auto& set = sets_[uk];
+        if (set.empty()) {  // moves rigidly with its parent
+          global[uk] = p < 0 ? global[0] : global[static_cast<std::size_t>(p)];
+          const Eigen::Vector3d at = p < 0 ? Eigen::Vector3d(root) : apply(t[static_cast<std::size_t>(p)], jk);
+          t[uk] << global[uk], at - global[uk] * jk;
+          continue;
+        }
+        // Targets with the other joints' share removed. The first sweep of the first round has
+        // no transforms to remove yet: the plain Procrustes solve of the paper.
+        const bool remove = round > 0 || sweep > 0;
+        Eigen::Vector3d ma = Eigen::Vector3d::Zero(), mb = Eigen::Vector3d::Zero();
+        double sw = 0;
+        a_.clear();
+        b_.clear();
+        w_.clear();
+        for (const int i : set) {
+          const Eigen::Vector3d x = rest.row(i).transpose();
+          Eigen::Vector3d others = Eigen::Vector3d::Zero();
+          double wk = 0;
+          for (SparseRow::InnerIterator it(w, i); it; ++it) {
+            if (it.col() == k) {
+              wk = it.value();
+            } else if (remove) {
+              others += it.value() * apply(t[static_cast<std::size_t>(it.col())], x);
+            }
+          }
+          const Eigen::Vector3d y = mesh.row(i).transpose();
+          a_.push_back(x);
+          b_.push_back(remove ? Eigen::Vector3d((y - others) / wk) : y);
+          w_.push_back(wk);
+          ma += wk * x;
+          mb += wk * b_.back();
+          sw += wk;
+        }
+        ma /= sw;
+        mb /= sw;
+        // A free rigid fit (rotation about the centroids): the rotation does not depend on where
+        // the joint is, so wrong bone lengths (an unknown shape) do not bias it.
+        Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+        for (std::size_t q = 0; q < a_.size(); ++q) h += w_[q] * (a_[q] - ma) * (b_[q] - mb).transpose();
+        global[uk] = procrustes(h);
+        t[uk] << global[uk], mb - global[uk] * ma;
+        if (p < 0) root = apply(t[0], jk);
+      }
+    }
+    for (int k = 0; k < kNumJoints; ++k) {
+      const int p = d.parents[static_cast<std::size_t>(k)];
+      local[static_cast<std::size_t>(k)] = p < 0 ? global[0] : Eigen::Matrix3d(global[static_cast<std::size_t>(p)].transpose() * global[static_cast<std::size_t>(k)]);
+    }
+    if (round == options_.shape_rounds) break;
+    // Shape and translation: with the rotations fixed, the posed mesh is linear in (betas, t):
+    //   v_i = sum_j w_ij [R_j (x_i(b) - J_j(b)) + P_j(b)] + t,  P_j = P_parent + R_parent (J_j - J_parent),
+    // so one linear least-squares solve gives them (the free fits above would explain a shape
+    // change as motion; the chain cannot).
+    solveShape(global, mesh, params.betas, root);
+  }
+  for (int k = 0; k < kNumJoints; ++k) params.pose.row(k) = matrixToAxisAngle(local[static_cast<std::size_t>(k)]).transpose();
+  params.transl = root - model_.restJoints(params.betas).row(0).transpose();
+  if (options_.polish_iterations > 0) {
+    LbsLinearization lin(model_);
+    const int n = lin.numParams();
+    Eigen::Matrix<double, 3, Eigen::Dynamic> jac(3, n);
+    std::vector<int> active;
+    for (int it = 0; it < options_.polish_iterations; ++it) {
+      lin.setState(params);
+      Eigen::MatrixXd jtj = Eigen::MatrixXd::Zero(n, n);
+      Eigen::VectorXd jtr = Eigen::VectorXd::Zero(n);
+      for (const int i : polish_vertices_) {
+        const Eigen::Vector3d r = mesh.row(i).transpose() - lin.vertex(i, jac, &active);
+        lin.accumulate(jac, active, r, 1.0, jtj, jtr);
+      }
+      jtj.diagonal().array() += 1e-9 * jtj.diagonal().mean();
+      if (options_.shape_rounds == 0) {  // the shape is given: freeze the betas
+        jtj.block(72, 0, model_.numBetas(), n).setZero();
+        jtj.block(0, 72, n, model_.numBetas()).setZero();
+        jtj.block(72, 72, model_.numBetas(), model_.numBetas()).setIdentity();
+        jtr.segment(72, model_.numBetas()).setZero();
+      }
+      params = lin.retract(params, jtj.ldlt().solve(jtr));
+    }
+  }
+  MeshIkResult result;
+  result.params = params;
+  result.vertices = model_.forward(params).vertices;
+  result.rms_error_m = std::sqrt((result.vertices - mesh).rowwise().squaredNorm().mean());
+  return result;
+}
+
+std::vector<MeshIkResult> MeshIk::solve(const std::vector<Points3>& meshes) const {
+  std::vector<MeshIkResult> out(meshes.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i; (i = next++) < meshes.size();) out[i] = solve(meshes[i]);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < options_.threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  return out;
+}
+
+}  // namespace hmr

@@ -1,0 +1,102 @@
+#include "hmr/solve/mesh_ik.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "hmr/body/model_npz.h"
+#include "hmr/body/rotation.h"
+#include "hmr/core/error.h"
+#include "hmr/core/random.h"
+#include "hmr/metrics/metrics.h"
+#include "hmr/sim/pose_sampler.h"
+#include "test_util.h"
+
+namespace hmr {
+namespace {
+
+const BodyModel& openBody() {
+  static const BodyModel m = loadBodyModel(HMR_TEST_MODEL);
+  return m;
+}
+
+// Random plausible bodies: sampled poses (procedural, within joint limits, plus clip-like
+// perturbations), betas ~ N(0, I), random root orientation and translation.
+std::vector<BodyParams> randomBodies(int n, unsigned seed) {
+  const PoseSampler sampler(nullptr, 10);
+  std::mt19937_64 rng(seed);
+  std::vector<BodyParams> out;
+  for (int i = 0; i < n; ++i) {
+    BodyParams p = sampler.sample(rng).params;
+    for (int k = 1; k < kNumJoints; ++k) {
+      for (int c = 0; c < 3; ++c) p.pose(k, c) += gaussian(rng, 0.15);
+    }
+    PoseSampler::applyJointLimits(p);
+    p.pose.row(0) << gaussian(rng, 1.0), gaussian(rng, 1.0), gaussian(rng, 1.0);
+    p.transl << gaussian(rng, 5), gaussian(rng, 5), gaussian(rng, 1);
+    out.push_back(p);
+  }
+  return out;
+}
+
+TEST(MeshIk, EveryJointHasAVertexSet) {
+  const MeshIk ik(openBody());
+  for (int k = 0; k < kNumJoints; ++k) EXPECT_GE(ik.vertexSet(k).size(), 8u) << kSmplJointNames[static_cast<std::size_t>(k)];
+}
+
+TEST(MeshIk, RoundTripOf1000BodiesIsExact) {
+  const MeshIk ik(openBody());
+  double worst_vertex = 0, worst_angle = 0, worst_beta = 0;
+  const std::vector<BodyParams> bodies = randomBodies(1000, 1);
+  std::vector<Points3> meshes;
+  for (const BodyParams& b : bodies) meshes.push_back(openBody().forward(b).vertices);
+  const std::vector<MeshIkResult> results = ik.solve(meshes);  // the batch path
+  for (std::size_t q = 0; q < bodies.size(); ++q) {
+    const BodyParams& truth = bodies[q];
+    const MeshIkResult& r = results[q];
+    const BodyOutput mesh{meshes[q], {}, {}};
+    worst_vertex = std::max(worst_vertex, (r.vertices - mesh.vertices).rowwise().norm().maxCoeff());
+    for (int k = 0; k < kNumJoints; ++k) {
+      worst_angle = std::max(worst_angle, rotationAngleBetween(axisAngleToMatrix(r.params.pose.row(k).transpose()),
+                                                               axisAngleToMatrix(truth.pose.row(k).transpose())));
+    }
+    worst_beta = std::max(worst_beta, (r.params.betas - truth.betas).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst_vertex, 1e-3);                          // under 1 mm
+  EXPECT_LT(worst_angle, 0.5 * std::numbers::pi / 180);  // under 0.5 degrees
+  EXPECT_LT(worst_beta, 0.01);
+}
+
+TEST(MeshIk, NoisyMeshesComeBackSmooth) {
+  const MeshIk ik(openBody());
+  std::mt19937_64 rng(5);
+  double mpvpe_sum = 0, noisy_mpere = 0, fixed_mpere = 0;
+  const auto bodies = randomBodies(50, 2);
+  for (const BodyParams& truth : bodies) {
+    const Points3 clean = openBody().forward(truth).vertices;
+    Points3 noisy = clean;
+    for (Eigen::Index i = 0; i < noisy.size(); ++i) noisy.data()[i] += gaussian(rng, 0.01);
+    const MeshIkResult r = ik.solve(noisy);
+    mpvpe_sum += mpvpe(r.vertices, clean);
+    noisy_mpere += mpere(noisy, clean, openBody().data().faces).value;
+    fixed_mpere += mpere(r.vertices, clean, openBody().data().faces).value;
+  }
+  const double n = static_cast<double>(bodies.size());
+  EXPECT_LT(mpvpe_sum / n, 0.015);
+  EXPECT_LT(fixed_mpere, 0.5 * noisy_mpere);
+  std::printf("1 cm noise: MPVPE %.2f cm; MPERE %.3f noisy -> %.3f after MeshIK\n", 100 * mpvpe_sum / n, noisy_mpere / n, fixed_mpere / n);
+}
+
+TEST(MeshIk, BadInputIsAnError) {
+  const MeshIk ik(openBody());
+  HMR_EXPECT_THROW_WITH(ik.solve(Points3::Zero(10, 3)), InputError, "mesh has 10 vertices");
+  Points3 nan = openBody().data().v_template;
+  nan(3, 1) = std::numeric_limits<double>::quiet_NaN();
+  HMR_EXPECT_THROW_WITH(ik.solve(nan), InputError, "non-finite");
+  MeshIkOptions o;
+  o.weight_threshold = 2;
+  EXPECT_THROW(MeshIk(openBody(), o), InputError);
+}
+
+}  // namespace
+}  // namespace hmr
