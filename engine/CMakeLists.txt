@@ -45,7 +45,8 @@ hmr_engine_library(sim
   PUBLIC_DEPS hmr::body hmr::pointcloud
   PRIVATE_DEPS embree fmt::fmt)
 
+find_package(Ceres REQUIRED)
 hmr_engine_library(solve
-  SOURCES src/solve/mesh_ik.cpp src/solve/lbs_jacobian.cpp
-  PUBLIC_DEPS hmr::body
-  PRIVATE_DEPS fmt::fmt)
+  SOURCES src/solve/mesh_ik.cpp src/solve/lbs_jacobian.cpp src/solve/pose_prior.cpp src/solve/fit.cpp
+  PUBLIC_DEPS hmr::sim
+  PRIVATE_DEPS Ceres::ceres fmt::fmt)

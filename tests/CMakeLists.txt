@@ -4,7 +4,8 @@ add_library(hmr_test_support INTERFACE)
 target_include_directories(hmr_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(hmr_test_support INTERFACE GTest::gtest GTest::gtest_main)
 target_compile_definitions(hmr_test_support INTERFACE
-  HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}")
+  HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}"
+  HMR_TEST_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
 
 # hmr_test(name LABELS l... SOURCES s... DEPS d...): one GoogleTest executable per layer.
 function(hmr_test name)
@@ -28,7 +29,7 @@ hmr_test(test_sim LABELS unit SOURCES engine/sim/sensor_test.cpp engine/sim/bvh_
 hmr_test(test_sim_integration LABELS integration
          SOURCES engine/sim/retarget_test.cpp engine/sim/lidar_test.cpp engine/sim/synth_test.cpp DEPS hmr::sim fmt::fmt)
 add_dependencies(test_sim_integration openbody)
-hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
+hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp engine/solve/fit_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
 add_dependencies(test_solve openbody)
 hmr_test(test_metrics LABELS unit SOURCES engine/metrics/metrics_test.cpp DEPS hmr::metrics)
 

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   hmr::cli::addBuildModelCommand(app);
   hmr::cli::addDemoCommand(app);
   hmr::cli::addSynthCommand(app);
+  hmr::cli::addFitCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

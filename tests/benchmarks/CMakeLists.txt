@@ -9,5 +9,6 @@ target_compile_definitions(bench_sim PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL
 add_dependencies(bench_sim openbody)
 add_executable(bench_solve bench_solve.cpp)
 target_link_libraries(bench_solve PRIVATE hmr::solve benchmark::benchmark hmr_malloc hmr_warnings)
-target_compile_definitions(bench_solve PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}")
+target_compile_definitions(bench_solve PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}"
+                                               HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
 add_dependencies(bench_solve openbody)

@@ -18,9 +18,7 @@ double gauss(std::mt19937_64& rng, double sigma) { return gaussian(rng, sigma); 
 
 // Limits of the axis-angle components of left-side and centre joints, radians, SMPL local frame
 // (x left, y up, z forward at rest). Right joints use the mirror image.
-struct Limit {
-  Eigen::Vector3d lo, hi;
-};
+using Limit = JointLimit;
 std::array<Limit, kNumJoints> leftLimits() {
   std::array<Limit, kNumJoints> l;
   const auto set = [&](int k, Eigen::Vector3d lo, Eigen::Vector3d hi) { l[static_cast<std::size_t>(k)] = {lo, hi}; };
@@ -65,6 +63,8 @@ BodyParams standing(std::mt19937_64& rng) {
 }
 
 }  // namespace
+
+const std::array<JointLimit, kNumJoints>& jointLimits() { return kLimits; }
 
 const char* activityName(Activity a) {
   switch (a) {

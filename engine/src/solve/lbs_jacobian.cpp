@@ -83,6 +83,20 @@ Eigen::Vector3d LbsLinearization::vertex(int i, Eigen::Matrix<double, 3, Eigen::
   return v;
 }
 
+Eigen::Matrix3d LbsLinearization::localRotationJacobian(int k, const Eigen::Vector3d& w) const {
+  // local' = exp(G_parent^T d) local, so d omega = J_l^-1(omega) G_parent^T d.
+  const double theta = w.norm();
+  const Eigen::Matrix3d s = skew(w);
+  Eigen::Matrix3d jl_inv = Eigen::Matrix3d::Identity() - 0.5 * s;
+  if (theta > 1e-6) {
+    jl_inv += (1.0 / (theta * theta) - (1 + std::cos(theta)) / (2 * theta * std::sin(theta))) * s * s;
+  } else {
+    jl_inv += s * s / 12.0;
+  }
+  const int p = model_.data().parents[static_cast<std::size_t>(k)];
+  return p < 0 ? jl_inv : Eigen::Matrix3d(jl_inv * global_[static_cast<std::size_t>(p)].transpose());
+}
+
 void LbsLinearization::accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, const std::vector<int>& active,
                                   const Eigen::Vector3d& r, double weight, Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const {
   // Gather the non-zero columns, update the small dense block, scatter back.
@@ -120,12 +134,18 @@ Eigen::Vector3d LbsLinearization::joint(int k, Eigen::Matrix<double, 3, Eigen::D
 BodyParams LbsLinearization::retract(const BodyParams& params, const Eigen::VectorXd& step) const {
   BodyParams out = params;
   const auto& parents = model_.data().parents;
-  std::array<Eigen::Matrix3d, kNumJoints> updated;
+  std::array<Eigen::Matrix3d, kNumJoints> global, updated;
+  for (int k = 0; k < kNumJoints; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    const int p = parents[uk];
+    const Eigen::Matrix3d local = axisAngleToMatrix(params.pose.row(k).transpose());
+    global[uk] = p < 0 ? local : Eigen::Matrix3d(global[static_cast<std::size_t>(p)] * local);
+  }
   for (int k = 0; k < kNumJoints; ++k) {
     const auto uk = static_cast<std::size_t>(k);
     Eigen::Vector3d total = Eigen::Vector3d::Zero();
     for (const int a : ancestors_[uk]) total += step.segment<3>(3 * a);
-    updated[uk] = axisAngleToMatrix(total) * global_[uk];
+    updated[uk] = axisAngleToMatrix(total) * global[uk];
     const int p = parents[uk];
     const Eigen::Matrix3d local = p < 0 ? updated[0] : Eigen::Matrix3d(updated[static_cast<std::size_t>(p)].transpose() * updated[uk]);
     out.pose.row(k) = matrixToAxisAngle(local).transpose();

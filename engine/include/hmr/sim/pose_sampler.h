@@ -32,6 +32,13 @@ class MotionLibrary {
   std::vector<PoseClip> clips_;
 };
 
+// Per-joint limits on the axis-angle components of local rotations (radians, SMPL local frames);
+// the root is unlimited. Shared by the pose sampler and the fitting's limit term.
+struct JointLimit {
+  Eigen::Vector3d lo, hi;
+};
+const std::array<JointLimit, kNumJoints>& jointLimits();
+
 enum class Activity { kClip, kStand, kIdle, kTurn, kGesture, kPhone, kCarry, kBend, kSit };
 const char* activityName(Activity a);
 

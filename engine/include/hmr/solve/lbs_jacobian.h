@@ -34,8 +34,11 @@ class LbsLinearization {
   // Posed joint k and its Jacobian.
   Eigen::Vector3d joint(int k, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac) const;
   // Parameters after a step (rotation increments composed down the tree, betas and
-  // translation added).
+  // translation added). Uses only `params`, not the state.
   BodyParams retract(const BodyParams& params, const Eigen::VectorXd& step) const;
+  // d(local axis-angle of joint k) / d(world increment at k), at the state (3 x 3); a joint's
+  // local rotation does not depend on its ancestors' increments.
+  Eigen::Matrix3d localRotationJacobian(int k, const Eigen::Vector3d& local_axis_angle) const;
   const std::array<Eigen::Matrix3d, kNumJoints>& globalRotations() const { return global_; }
 
  private:
