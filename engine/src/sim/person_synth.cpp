@@ -88,11 +88,7 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
     scene.add(ground.vertices, ground.faces);
     std::vector<int> occluders;
     if (pose.activity == Activity::kSit) {  // a chair under the pelvis
-      const double seat = body.joints(0, 2) - 0.1;
-      if (seat > 0.15) {
-        const TriangleSoup chair = boxMesh(Eigen::Vector3d(body.joints(0, 0), body.joints(0, 1), 0), {0.45, 0.45, seat}, heading);
-        occluders.push_back(scene.add(chair.vertices, chair.faces));
-      }
+      if (const auto chair = chairFor(body, heading, flat)) occluders.push_back(scene.add(chair->vertices, chair->faces));
     }
     if (uniform(rng, 0, 1) < options.occluder_probability) {
       // Something between the sensor and the person: a car, a pole or a bush.

@@ -125,8 +125,15 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
       w.activity = shape.activity;
     }
     const BodyParams p = placeBody(model, w.poseAt(0), w.heading, w.start, ground);
-    w.object = scene.add(model.forward(p).vertices, model.data().faces, true);
+    const BodyOutput body = model.forward(p);
+    w.object = scene.add(body.vertices, model.data().faces, true);
     reflectivity.push_back(0.5f);
+    if (w.activity == Activity::kSit) {  // a seated person gets a chair (they do not move)
+      if (const auto chair = chairFor(body, w.heading, ground)) {
+        scene.add(chair->vertices, chair->faces);
+        reflectivity.push_back(0.4f);
+      }
+    }
     walkers.push_back(std::move(w));
   }
   auto clearOfPeople = [&](const Eigen::Vector2d& at, double radius) {

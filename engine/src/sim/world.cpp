@@ -64,6 +64,13 @@ TriangleSoup Ground::mesh(const Eigen::Vector2d& centre, double radius, double c
   return g;
 }
 
+std::optional<TriangleSoup> chairFor(const BodyOutput& body, double heading, const Ground& ground) {
+  const double floor = ground.height(body.joints(0, 0), body.joints(0, 1));
+  const double seat = body.joints(0, 2) - 0.1 - floor;
+  if (seat < 0.15) return std::nullopt;
+  return boxMesh(Eigen::Vector3d(body.joints(0, 0), body.joints(0, 1), floor - 0.05), {0.45, 0.45, seat + 0.05}, heading);
+}
+
 Eigen::Matrix3d worldFromModelRotation(double heading) {
   // Model (x left, y up, z forward) -> world with the body facing +x: forward -> +x, up -> +z,
   // left -> +y; then the heading about z.

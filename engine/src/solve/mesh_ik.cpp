@@ -138,8 +138,8 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
   local.fill(Eigen::Matrix3d::Identity());
   std::array<Affine34, kNumJoints> t;
   std::array<Eigen::Vector3d, kNumJoints> posed;
-  thread_local std::vector<Eigen::Vector3d> a_, b_;
-  thread_local std::vector<double> w_;
+  thread_local std::vector<Eigen::Vector3d> src, dst;  // rest points and targets of one joint
+  thread_local std::vector<double> wts;
   Eigen::Vector3d root = mesh.colwise().mean().transpose();  // the root joint's position
 
   for (int round = 0; round <= options_.shape_rounds; ++round) {
@@ -170,9 +170,9 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
         const bool remove = round > 0 || sweep > 0;
         Eigen::Vector3d ma = Eigen::Vector3d::Zero(), mb = Eigen::Vector3d::Zero();
         double sw = 0;
-        a_.clear();
-        b_.clear();
-        w_.clear();
+        src.clear();
+        dst.clear();
+        wts.clear();
         for (const int i : set) {
           const Eigen::Vector3d x = rest.row(i).transpose();
           Eigen::Vector3d others = Eigen::Vector3d::Zero();
@@ -185,11 +185,11 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
             }
           }
           const Eigen::Vector3d y = mesh.row(i).transpose();
-          a_.push_back(x);
-          b_.push_back(remove ? Eigen::Vector3d((y - others) / wk) : y);
-          w_.push_back(wk);
+          src.push_back(x);
+          dst.push_back(remove ? Eigen::Vector3d((y - others) / wk) : y);
+          wts.push_back(wk);
           ma += wk * x;
-          mb += wk * b_.back();
+          mb += wk * dst.back();
           sw += wk;
         }
         ma /= sw;
@@ -197,7 +197,7 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
         // A free rigid fit (rotation about the centroids): the rotation does not depend on where
         // the joint is, so wrong bone lengths (an unknown shape) do not bias it.
         Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-        for (std::size_t q = 0; q < a_.size(); ++q) h += w_[q] * (a_[q] - ma) * (b_[q] - mb).transpose();
+        for (std::size_t q = 0; q < src.size(); ++q) h += wts[q] * (src[q] - ma) * (dst[q] - mb).transpose();
         global[uk] = procrustes(h);
         t[uk] << global[uk], mb - global[uk] * ma;
         if (p < 0) root = apply(t[0], jk);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"

@@ -2,6 +2,7 @@
 // Building blocks of synthetic worlds (world frame: z up, metres, ground near z = 0).
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <random>
 
 #include "hmr/body/body_model.h"
@@ -33,6 +34,10 @@ class Ground {
   std::array<Eigen::Vector4d, 3> bumps_ = {Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero()};
   double noise_m_ = 0;
 };
+
+// A chair for a seated body (world frame): a box from the ground to just under the pelvis,
+// turned with the body; none when the pelvis is too low for one.
+std::optional<TriangleSoup> chairFor(const BodyOutput& body, double heading, const Ground& ground);
 
 // Rotation from the body model's frame (y up, z forward) to a z-up world where the body faces
 // `heading` (radians, counter-clockwise from +x).
