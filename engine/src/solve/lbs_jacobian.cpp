@@ -28,7 +28,8 @@ LbsLinearization::LbsLinearization(const BodyModel& model) : model_(model), nb_(
 }
 
 void LbsLinearization::setState(const BodyParams& params) {
-  rest_ = model_.shapedVertices(params.betas);
+  betas_ = Eigen::VectorXd::Zero(nb_);
+  betas_.head(std::min<Eigen::Index>(nb_, params.betas.size())) = params.betas.head(std::min<Eigen::Index>(nb_, params.betas.size()));
   const JointPositions j = model_.restJoints(params.betas);
   const auto& parents = model_.data().parents;
   for (int k = 0; k < kNumJoints; ++k) {
@@ -53,8 +54,10 @@ void LbsLinearization::setState(const BodyParams& params) {
 Eigen::Vector3d LbsLinearization::vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, std::vector<int>* active) const {
   jac.setZero(3, numParams());
   if (active != nullptr) active->clear();
-  const Eigen::Vector3d x = rest_.row(i).transpose();
   const auto& d = model_.data();
+  // The rest position of this vertex only (solvers touch a few hundred vertices).
+  Eigen::Vector3d x = d.v_template.row(i).transpose();
+  for (int b = 0; b < nb_; ++b) x += betas_[b] * Eigen::Vector3d(d.shapedirs(3 * i, b), d.shapedirs(3 * i + 1, b), d.shapedirs(3 * i + 2, b));
   Eigen::Vector3d v = Eigen::Vector3d::Zero();
   std::array<Eigen::Vector3d, kNumJoints> u;
   std::array<bool, kNumJoints> touched{};
@@ -71,8 +74,11 @@ Eigen::Vector3d LbsLinearization::vertex(int i, Eigen::Matrix<double, 3, Eigen::
       }
       u[ua] += w * (tx - posed_[ua]);
     }
-    jac.middleCols(72, nb_).noalias() += w * (global_[uj] * d.shapedirs.middleRows(3 * i, 3));
-    jac.middleCols(72, nb_) += w * (dposed_[uj] - rdj_[uj]);
+    const Eigen::Matrix3d wr = w * global_[uj];
+    for (int b = 0; b < nb_; ++b) {  // small fixed-size products, by column
+      const Eigen::Vector3d s(d.shapedirs(3 * i, b), d.shapedirs(3 * i + 1, b), d.shapedirs(3 * i + 2, b));
+      jac.col(72 + b) += wr * s + w * (dposed_[uj].col(b) - rdj_[uj].col(b));
+    }
   }
   for (int k = 0; k < kNumJoints; ++k) {
     if (!touched[static_cast<std::size_t>(k)]) continue;
@@ -114,7 +120,7 @@ void LbsLinearization::accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>
     const double j0 = compact(0, a), j1 = compact(1, a), j2 = compact(2, a);
     jtr[ca] += weight * (j0 * r[0] + j1 * r[1] + j2 * r[2]);
     double* column = jtj.data() + static_cast<Eigen::Index>(ca) * jtj.rows();
-    for (Eigen::Index b = 0; b < m; ++b) {
+    for (Eigen::Index b = a; b < m; ++b) {  // columns are ascending: this fills the lower triangle
       column[cols[static_cast<std::size_t>(b)]] += weight * (j0 * compact(0, b) + j1 * compact(1, b) + j2 * compact(2, b));
     }
   }

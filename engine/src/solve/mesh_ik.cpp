@@ -97,7 +97,7 @@ void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, c
   Eigen::MatrixXd ata = Eigen::MatrixXd::Zero(nb + 3, nb + 3);
   Eigen::VectorXd atb = Eigen::VectorXd::Zero(nb + 3);
   Eigen::Matrix<double, 3, Eigen::Dynamic> row(3, nb + 3);
-  for (int i = 0; i < v; i += 4) {  // a quarter of the vertices determines 13 unknowns well
+  for (int i = 0; i < v; i += 8) {  // an eighth of the vertices determines 13 unknowns well
     Eigen::Vector3d base = Eigen::Vector3d::Zero();
     row.setZero();
     const Eigen::Vector3d x = d.v_template.row(i).transpose();
@@ -229,6 +229,7 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
         const Eigen::Vector3d r = mesh.row(i).transpose() - lin.vertex(i, jac, &active);
         lin.accumulate(jac, active, r, 1.0, jtj, jtr);
       }
+      jtj.triangularView<Eigen::StrictlyUpper>() = jtj.transpose();
       jtj.diagonal().array() += 1e-9 * jtj.diagonal().mean();
       if (options_.shape_rounds == 0) {  // the shape is given: freeze the betas
         jtj.block(72, 0, model_.numBetas(), n).setZero();
@@ -236,7 +237,9 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
         jtj.block(72, 72, model_.numBetas(), model_.numBetas()).setIdentity();
         jtr.segment(72, model_.numBetas()).setZero();
       }
-      params = lin.retract(params, jtj.ldlt().solve(jtr));
+      const Eigen::VectorXd step = jtj.ldlt().solve(jtr);
+      params = lin.retract(params, step);
+      if (step.lpNorm<Eigen::Infinity>() < 1e-7) break;  // converged (Gauss-Newton is quadratic here)
     }
   }
   MeshIkResult result;

@@ -27,8 +27,8 @@ class LbsLinearization {
   // Posed vertex i; `jac` (3 x numParams) receives its Jacobian. `active` (optional) receives
   // the joints whose rotation columns are non-zero (the betas and translation always are).
   Eigen::Vector3d vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, std::vector<int>* active = nullptr) const;
-  // Adds J^T J and J^T r of one 3-row residual to the normal equations, touching only the
-  // active columns (much cheaper than a dense update).
+  // Adds J^T J (lower triangle only) and J^T r of one 3-row residual to the normal equations,
+  // touching only the active columns (much cheaper than a dense update).
   void accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, const std::vector<int>& active,
                   const Eigen::Vector3d& r, double weight, Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const;
   // Posed joint k and its Jacobian.
@@ -47,7 +47,7 @@ class LbsLinearization {
   std::array<std::vector<int>, kNumJoints> ancestors_;  // self first, then up to the root
   std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> joint_dirs_;  // dJ/db
   // State.
-  Points3 rest_;
+  Eigen::VectorXd betas_;
   std::array<Eigen::Matrix3d, kNumJoints> global_;
   std::array<Eigen::Vector3d, kNumJoints> posed_;
   std::array<Eigen::Matrix<double, 3, 4>, kNumJoints> skin_;

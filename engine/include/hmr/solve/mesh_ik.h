@@ -33,8 +33,8 @@ struct MeshIkOptions {
   int min_vertices = 8;
   int pose_sweeps = 1;
   int shape_rounds = 1;       // pose-shape alternations (0: keep the given betas)
-  int polish_iterations = 3;  // Gauss-Newton steps on all parameters at the end
-  int polish_vertices_per_joint = 8;
+  int polish_iterations = 3;  // Gauss-Newton steps on all parameters at the end (at most)
+  int polish_vertices_per_joint = 6;
   int threads = 2;            // for batches
   double shape_ridge = 1e-6;  // lambda, in units of the normal matrix's mean beta diagonal
   bool Check() const;
