@@ -11,10 +11,14 @@ void addBuildModelCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
 void addSynthCommand(CLI::App& app);
 void addFitCommand(CLI::App& app);  // fit and train-pose-prior
+// The pose prior ($HMR_POSE_PRIOR; default resources/pose_prior.npz).
 std::filesystem::path resolvePosePriorPath(const std::filesystem::path& explicit_path);
 
-// The body model to use: `explicit_path` if given, else $HMR_MODEL, else the OpenBody model
-// built with the project (next to the executable or in the build tree).
+// Resources: `explicit_path` if given, else the environment variable, else the file in
+// resources/ next to the executable's folder, else `fallback`; hmr::InputError(`missing`) if none.
+std::filesystem::path resolveResource(const std::filesystem::path& explicit_path, const char* env_var, const char* file_name,
+                                      const std::filesystem::path& fallback, const char* missing);
+// The body model ($HMR_MODEL; default the OpenBody model built with the project).
 std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path);
 std::filesystem::path defaultAssetsDir();
 

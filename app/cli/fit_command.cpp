@@ -32,20 +32,6 @@ std::vector<Eigen::Vector3f> readPoints(const std::filesystem::path& path) {
 
 }  // namespace
 
-std::filesystem::path resolvePosePriorPath(const std::filesystem::path& explicit_path) {
-  if (!explicit_path.empty()) return explicit_path;
-  if (const char* env = std::getenv("HMR_POSE_PRIOR"); env != nullptr && *env != '\0') return env;
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const std::filesystem::path beside = exe.parent_path().parent_path() / "resources" / "pose_prior.npz";
-    if (std::filesystem::is_regular_file(beside, ec)) return beside;
-  }
-  const std::filesystem::path shipped = HMR_SOURCE_RESOURCES "/pose_prior.npz";
-  if (std::filesystem::is_regular_file(shipped, ec)) return shipped;
-  throw InputError("no pose prior found: pass --prior FILE.npz or make one with `hmr train-pose-prior`");
-}
-
 void addFitCommand(CLI::App& app) {
   struct Args {
     std::filesystem::path points, keypoints, out, mesh, model, prior, init;

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <random>
 
 #include "hmr/body/model_npz.h"
@@ -23,29 +24,24 @@ TEST(LbsJacobian, MatchesFiniteDifferences) {
   const int n = lin.numParams();
   const double h = 1e-6;
   Eigen::Matrix<double, 3, Eigen::Dynamic> jac(3, n), unused(3, n);
-  for (const int i : {0, 1500, 3333, 5000, 6888}) {  // vertices on different body parts
-    lin.vertex(i, jac);
+  // `eval(lin, jacobian)` is a vertex or a joint; compare its Jacobian with central differences.
+  auto check = [&](const std::string& what, const std::function<Eigen::Vector3d(LbsLinearization&, Eigen::Matrix<double, 3, Eigen::Dynamic>&)>& eval) {
+    eval(lin, jac);
     for (int c = 0; c < n; ++c) {
       const Eigen::VectorXd step = Eigen::VectorXd::Unit(n, c) * h;
       LbsLinearization plus(model), minus(model);
       plus.setState(lin.retract(p, step));
       minus.setState(lin.retract(p, -step));
-      const Eigen::Vector3d fd = (plus.vertex(i, unused) - minus.vertex(i, unused)) / (2 * h);
+      const Eigen::Vector3d fd = (eval(plus, unused) - eval(minus, unused)) / (2 * h);
       ASSERT_TRUE(fd.isApprox(jac.col(c), 1e-5) || (fd - jac.col(c)).norm() < 1e-7)
-          << "vertex " << i << " parameter " << c << ": analytic " << jac.col(c).transpose() << " vs " << fd.transpose();
+          << what << " parameter " << c << ": analytic " << jac.col(c).transpose() << " vs " << fd.transpose();
     }
+  };
+  for (const int i : {0, 1500, 3333, 5000, 6888}) {  // vertices on different body parts
+    check("vertex " + std::to_string(i), [i](LbsLinearization& l, auto& j) { return l.vertex(i, j); });
   }
   for (const int k : {0, 4, 15, 22}) {
-    lin.joint(k, jac);
-    for (int c = 0; c < n; ++c) {
-      const Eigen::VectorXd step = Eigen::VectorXd::Unit(n, c) * h;
-      LbsLinearization plus(model), minus(model);
-      plus.setState(lin.retract(p, step));
-      minus.setState(lin.retract(p, -step));
-      const Eigen::Vector3d fd = (plus.joint(k, unused) - minus.joint(k, unused)) / (2 * h);
-      ASSERT_TRUE(fd.isApprox(jac.col(c), 1e-5) || (fd - jac.col(c)).norm() < 1e-7)
-          << "joint " << k << " parameter " << c << ": analytic " << jac.col(c).transpose() << " vs " << fd.transpose();
-    }
+    check("joint " + std::to_string(k), [k](LbsLinearization& l, auto& j) { return l.joint(k, j); });
   }
 }
 
