@@ -7,21 +7,29 @@
 
 namespace hmr::cli {
 
-std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path) {
+std::filesystem::path resolveResource(const std::filesystem::path& explicit_path, const char* env_var, const char* file_name,
+                                      const std::filesystem::path& fallback, const char* missing) {
   if (!explicit_path.empty()) return explicit_path;
-  if (const char* env = std::getenv("HMR_MODEL"); env != nullptr && *env != '\0') return env;
+  if (const char* env = std::getenv(env_var); env != nullptr && *env != '\0') return env;
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const std::filesystem::path beside =
-        exe.parent_path().parent_path() / "resources" / "openbody.npz";
+    const std::filesystem::path beside = exe.parent_path().parent_path() / "resources" / file_name;
     if (std::filesystem::is_regular_file(beside, ec)) return beside;
   }
-  const std::filesystem::path built = HMR_DEFAULT_MODEL;
-  if (std::filesystem::is_regular_file(built, ec)) return built;
-  throw InputError(
-      "no body model found: build the default OpenBody model with `cmake --build build --target "
-      "openbody` (or `hmr build-model --out FILE.npz`), or pass --model FILE.npz / set HMR_MODEL");
+  if (std::filesystem::is_regular_file(fallback, ec)) return fallback;
+  throw InputError(missing);
+}
+
+std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path) {
+  return resolveResource(explicit_path, "HMR_MODEL", "openbody.npz", HMR_DEFAULT_MODEL,
+                         "no body model found: build the default OpenBody model with `cmake --build build --target "
+                         "openbody` (or `hmr build-model --out FILE.npz`), or pass --model FILE.npz / set HMR_MODEL");
+}
+
+std::filesystem::path resolvePosePriorPath(const std::filesystem::path& explicit_path) {
+  return resolveResource(explicit_path, "HMR_POSE_PRIOR", "pose_prior.npz", HMR_SOURCE_RESOURCES "/pose_prior.npz",
+                         "no pose prior found: pass --prior FILE.npz or make one with `hmr train-pose-prior`");
 }
 
 std::filesystem::path defaultAssetsDir() {
