@@ -16,7 +16,8 @@ std::filesystem::path resolvePosePriorPath(const std::filesystem::path& explicit
 
 // Resources: `explicit_path` if given, else the environment variable, else the file in
 // resources/ next to the executable's folder, else `fallback`; hmr::InputError(`missing`) if none.
-std::filesystem::path resolveResource(const std::filesystem::path& explicit_path, const char* env_var, const char* file_name,
+std::filesystem::path resolveResource(const std::filesystem::path& explicit_path,
+                                      const char* env_var, const char* file_name,
                                       const std::filesystem::path& fallback, const char* missing);
 // The body model ($HMR_MODEL; default the OpenBody model built with the project).
 std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path);

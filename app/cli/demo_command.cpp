@@ -76,7 +76,8 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
       p.betas = Eigen::VectorXd::Zero(model.numBetas());
       p.betas[k] = s;
       const BodyOutput shaped = model.forward(p);
-      const auto file = fmt::format("beta{}_{}{:.0f}.obj", k, s < 0 ? "minus" : "plus", std::abs(s));
+      const auto file =
+          fmt::format("beta{}_{}{:.0f}.obj", k, s < 0 ? "minus" : "plus", std::abs(s));
       writeMesh(out_dir / file, shaped.vertices, faces);
       fmt::print("  {:<19} height {:.3f} m\n", file, standingHeight(shaped.vertices));
     }

@@ -24,10 +24,12 @@ std::vector<Eigen::Vector3f> readPoints(const std::filesystem::path& path) {
   if (ext == ".ply" || ext == ".obj") {
     const TriangleMesh m = readMesh(path);
     std::vector<Eigen::Vector3f> out;
-    for (Eigen::Index i = 0; i < m.vertices.rows(); ++i) out.push_back(m.vertices.row(i).transpose().cast<float>());
+    for (Eigen::Index i = 0; i < m.vertices.rows(); ++i)
+      out.push_back(m.vertices.row(i).transpose().cast<float>());
     return out;
   }
-  throw InputError(fmt::format("{}: unknown point-cloud format '{}' (use .pcd or .ply)", path.string(), ext));
+  throw InputError(
+      fmt::format("{}: unknown point-cloud format '{}' (use .pcd or .ply)", path.string(), ext));
 }
 
 }  // namespace
@@ -39,24 +41,36 @@ void addFitCommand(CLI::App& app) {
     bool no_prior = false;
   };
   auto a = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("fit", "Fit the body model to a person's points and 3D keypoints (Smplify-Cloud)");
+  CLI::App* cmd = app.add_subcommand(
+      "fit", "Fit the body model to a person's points and 3D keypoints (Smplify-Cloud)");
   cmd->add_option("--points", a->points, "Person crop (.pcd or .ply)")->check(CLI::ExistingFile);
-  cmd->add_option("--keypoints", a->keypoints, "Keypoints JSON: {\"joints\": [24 x [x,y,z] or null], \"weights\": [...]}")->check(CLI::ExistingFile);
+  cmd->add_option("--keypoints", a->keypoints,
+                  "Keypoints JSON: {\"joints\": [24 x [x,y,z] or null], \"weights\": [...]}")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--out", a->out, "Result JSON")->required();
   cmd->add_option("--mesh", a->mesh, "Also write the fitted mesh (.obj or .ply)");
-  cmd->add_option("--init", a->init, "Start from these parameters (JSON with smplx keys), e.g. to refit after an edit")->check(CLI::ExistingFile);
-  cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)")->check(CLI::ExistingFile);
-  cmd->add_option("--prior", a->prior, "Pose prior .npz (default: resources/pose_prior.npz)")->check(CLI::ExistingFile);
+  cmd->add_option("--init", a->init,
+                  "Start from these parameters (JSON with smplx keys), e.g. to refit after an edit")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--prior", a->prior, "Pose prior .npz (default: resources/pose_prior.npz)")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--no-prior", a->no_prior, "Fit without the pose prior");
-  cmd->add_option("--keypoint-sigma", a->options.keypoint_sigma_m, "Keypoint noise, metres")->capture_default_str();
-  cmd->add_option("--point-sigma", a->options.point_sigma_m, "Point noise, metres")->capture_default_str();
+  cmd->add_option("--keypoint-sigma", a->options.keypoint_sigma_m, "Keypoint noise, metres")
+      ->capture_default_str();
+  cmd->add_option("--point-sigma", a->options.point_sigma_m, "Point noise, metres")
+      ->capture_default_str();
   cmd->callback([a] {
-    if (a->points.empty() && a->keypoints.empty()) throw InputError("fit: give --points, --keypoints or both");
+    if (a->points.empty() && a->keypoints.empty())
+      throw InputError("fit: give --points, --keypoints or both");
     const BodyModel model = loadBodyModel(resolveModelPath(a->model));
     std::unique_ptr<PosePrior> prior;
-    if (!a->no_prior) prior = std::make_unique<PosePrior>(PosePrior::load(resolvePosePriorPath(a->prior)));
+    if (!a->no_prior)
+      prior = std::make_unique<PosePrior>(PosePrior::load(resolvePosePriorPath(a->prior)));
     KeypointSet kp;
-    if (!a->keypoints.empty()) kp = KeypointSet::fromJson(readJsonFile(a->keypoints), a->keypoints.string());
+    if (!a->keypoints.empty())
+      kp = KeypointSet::fromJson(readJsonFile(a->keypoints), a->keypoints.string());
     std::vector<Eigen::Vector3f> points;
     if (!a->points.empty()) {
       points = readPoints(a->points);
@@ -67,17 +81,24 @@ void addFitCommand(CLI::App& app) {
     const FitResult r = fitBody(model, prior.get(), kp, points, a->options, init.get());
     nlohmann::json out = bodyParamsToJson(r.params);
     nlohmann::json joints = nlohmann::json::array();
-    for (int k = 0; k < kNumJoints; ++k) joints.push_back({r.body.joints(k, 0), r.body.joints(k, 1), r.body.joints(k, 2)});
+    for (int k = 0; k < kNumJoints; ++k)
+      joints.push_back({r.body.joints(k, 0), r.body.joints(k, 1), r.body.joints(k, 2)});
     out["joints"] = joints;
-    out["summary"] = {{"converged", r.summary.converged}, {"termination", r.summary.termination}, {"message", r.summary.message},
-                      {"iterations", r.summary.iterations}, {"initial_cost", r.summary.initial_cost},
-                      {"final_cost", r.summary.final_cost}, {"points_used", r.summary.points_used},
-                      {"keypoints_used", r.summary.keypoints_used}, {"seconds", r.summary.seconds}};
+    out["summary"] = {{"converged", r.summary.converged},
+                      {"termination", r.summary.termination},
+                      {"message", r.summary.message},
+                      {"iterations", r.summary.iterations},
+                      {"initial_cost", r.summary.initial_cost},
+                      {"final_cost", r.summary.final_cost},
+                      {"points_used", r.summary.points_used},
+                      {"keypoints_used", r.summary.keypoints_used},
+                      {"seconds", r.summary.seconds}};
     out["body_model"] = model.data().name;
     writeJsonFile(a->out, out);
     if (!a->mesh.empty()) writeMesh(a->mesh, r.body.vertices, model.data().faces);
-    fmt::print("fit: {} ({} iterations, cost {:.4g} -> {:.4g}, {:.0f} ms) -> {}\n", r.summary.termination, r.summary.iterations,
-               r.summary.initial_cost, r.summary.final_cost, 1000 * r.summary.seconds, a->out.string());
+    fmt::print("fit: {} ({} iterations, cost {:.4g} -> {:.4g}, {:.0f} ms) -> {}\n",
+               r.summary.termination, r.summary.iterations, r.summary.initial_cost,
+               r.summary.final_cost, 1000 * r.summary.seconds, a->out.string());
   });
 
   auto motions = std::make_shared<std::filesystem::path>();
@@ -85,12 +106,15 @@ void addFitCommand(CLI::App& app) {
   auto model_path = std::make_shared<std::filesystem::path>();
   auto components = std::make_shared<int>(8);
   auto seed = std::make_shared<std::uint64_t>(1);
-  CLI::App* train = app.add_subcommand("train-pose-prior", "Train the Gaussian-mixture pose prior from motion clips and procedural poses");
+  CLI::App* train = app.add_subcommand(
+      "train-pose-prior",
+      "Train the Gaussian-mixture pose prior from motion clips and procedural poses");
   train->add_option("--motions", *motions, "Folder of BVH clips (default: the shared clips)");
   train->add_option("--out", *out, "Output .npz")->required();
   train->add_option("--components", *components, "Mixture components")->capture_default_str();
   train->add_option("--seed", *seed, "Seed")->capture_default_str();
-  train->add_option("--model", *model_path, "Body model the clips are retargeted to (default: OpenBody)");
+  train->add_option("--model", *model_path,
+                    "Body model the clips are retargeted to (default: OpenBody)");
   train->callback([=] {
     const BodyModel model = loadBodyModel(resolveModelPath(*model_path));
     const std::filesystem::path dir = motions->empty() ? defaultAssetsDir() / "motions" : *motions;
@@ -115,9 +139,11 @@ void addFitCommand(CLI::App& app) {
     const PosePrior prior = PosePrior::train(poses, *components, *seed, 40, 1e-3, bar.callback());
     bar.finish();
     prior.save(*out);
-    fmt::print("pose prior: {} components from {} poses ({} from {} clips, {} procedural); mean log-likelihood {:.2f} -> {}\n",
-               *components, poses.size(), clip_poses, lib.clips().size(), poses.size() - clip_poses, prior.meanLogLikelihood(poses),
-               out->string());
+    fmt::print(
+        "pose prior: {} components from {} poses ({} from {} clips, {} procedural); mean "
+        "log-likelihood {:.2f} -> {}\n",
+        *components, poses.size(), clip_poses, lib.clips().size(), poses.size() - clip_poses,
+        prior.meanLogLikelihood(poses), out->string());
   });
 }
 

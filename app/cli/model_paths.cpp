@@ -7,7 +7,8 @@
 
 namespace hmr::cli {
 
-std::filesystem::path resolveResource(const std::filesystem::path& explicit_path, const char* env_var, const char* file_name,
+std::filesystem::path resolveResource(const std::filesystem::path& explicit_path,
+                                      const char* env_var, const char* file_name,
                                       const std::filesystem::path& fallback, const char* missing) {
   if (!explicit_path.empty()) return explicit_path;
   if (const char* env = std::getenv(env_var); env != nullptr && *env != '\0') return env;
@@ -22,14 +23,16 @@ std::filesystem::path resolveResource(const std::filesystem::path& explicit_path
 }
 
 std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path) {
-  return resolveResource(explicit_path, "HMR_MODEL", "openbody.npz", HMR_DEFAULT_MODEL,
-                         "no body model found: build the default OpenBody model with `cmake --build build --target "
-                         "openbody` (or `hmr build-model --out FILE.npz`), or pass --model FILE.npz / set HMR_MODEL");
+  return resolveResource(
+      explicit_path, "HMR_MODEL", "openbody.npz", HMR_DEFAULT_MODEL,
+      "no body model found: build the default OpenBody model with `cmake --build build --target "
+      "openbody` (or `hmr build-model --out FILE.npz`), or pass --model FILE.npz / set HMR_MODEL");
 }
 
 std::filesystem::path resolvePosePriorPath(const std::filesystem::path& explicit_path) {
-  return resolveResource(explicit_path, "HMR_POSE_PRIOR", "pose_prior.npz", HMR_SOURCE_RESOURCES "/pose_prior.npz",
-                         "no pose prior found: pass --prior FILE.npz or make one with `hmr train-pose-prior`");
+  return resolveResource(
+      explicit_path, "HMR_POSE_PRIOR", "pose_prior.npz", HMR_SOURCE_RESOURCES "/pose_prior.npz",
+      "no pose prior found: pass --prior FILE.npz or make one with `hmr train-pose-prior`");
 }
 
 std::filesystem::path defaultAssetsDir() {

@@ -24,10 +24,14 @@ struct CommonArgs {
 };
 
 void addCommon(CLI::App* cmd, CommonArgs& a) {
-  cmd->add_option("--sensor", a.sensor, "Built-in sensor (hdl64e, vlp16, vls128, waymo64) or a JSON sensor file")->capture_default_str();
-  cmd->add_option("--motions", a.motions, "Folder of BVH clips (default: the shared CMU and MakeHuman clips)");
+  cmd->add_option("--sensor", a.sensor,
+                  "Built-in sensor (hdl64e, vlp16, vls128, waymo64) or a JSON sensor file")
+      ->capture_default_str();
+  cmd->add_option("--motions", a.motions,
+                  "Folder of BVH clips (default: the shared CMU and MakeHuman clips)");
   cmd->add_option("--model", a.model, "SMPL-layout .npz (default: the built OpenBody model)");
-  cmd->add_option("--seed", a.seed, "Random seed; the same seed gives the same bytes")->capture_default_str();
+  cmd->add_option("--seed", a.seed, "Random seed; the same seed gives the same bytes")
+      ->capture_default_str();
   cmd->add_option("--threads", a.threads, "Worker threads")->capture_default_str();
   cmd->add_option("--out", a.out, "Output folder")->required();
   cmd->add_flag("--quiet", a.quiet, "No progress bar");
@@ -44,7 +48,8 @@ MotionLibrary loadMotions(const CommonArgs& a, const BodyModel& model) {
   MotionLibrary lib = MotionLibrary::load(motionsDir(a), model, &skipped, bar.callback());
   bar.finish();
   for (const auto& s : skipped) fmt::print(stderr, "hmr synth: skipped a clip: {}\n", s);
-  fmt::print("motions: {} clips, {} frames from {}\n", lib.clips().size(), lib.totalFrames(), motionsDir(a).string());
+  fmt::print("motions: {} clips, {} frames from {}\n", lib.clips().size(), lib.totalFrames(),
+             motionsDir(a).string());
   return lib;
 }
 
@@ -61,19 +66,27 @@ std::pair<double, double> parseRange(const std::string& text) {
 }  // namespace
 
 void addSynthCommand(CLI::App& app) {
-  CLI::App* synth = app.add_subcommand("synth", "Synthetic LiDAR data: person crops or full scenes");
+  CLI::App* synth =
+      app.add_subcommand("synth", "Synthetic LiDAR data: person crops or full scenes");
   synth->require_subcommand(1);
 
   auto pa = std::make_shared<CommonArgs>();
   auto po = std::make_shared<PersonDatasetOptions>();
   auto distance = std::make_shared<std::string>("5:25");
-  CLI::App* persons = synth->add_subcommand("persons", "Person crops as the engine sees them, in shards with an index");
+  CLI::App* persons = synth->add_subcommand(
+      "persons", "Person crops as the engine sees them, in shards with an index");
   addCommon(persons, *pa);
   persons->add_option("--count", po->count, "Number of person samples")->capture_default_str();
-  persons->add_option("--distance", *distance, "Distance range MIN:MAX, metres")->capture_default_str();
-  persons->add_option("--occluders", po->person.occluder_probability, "Probability of an occluder in front")->capture_default_str();
-  persons->add_option("--min-points", po->person.min_points, "Redraw samples with fewer returns")->capture_default_str();
-  persons->add_option("--val-fraction", po->val_fraction, "Share of samples in the val split")->capture_default_str();
+  persons->add_option("--distance", *distance, "Distance range MIN:MAX, metres")
+      ->capture_default_str();
+  persons
+      ->add_option("--occluders", po->person.occluder_probability,
+                   "Probability of an occluder in front")
+      ->capture_default_str();
+  persons->add_option("--min-points", po->person.min_points, "Redraw samples with fewer returns")
+      ->capture_default_str();
+  persons->add_option("--val-fraction", po->val_fraction, "Share of samples in the val split")
+      ->capture_default_str();
   persons->add_option("--shard-size", po->shard_size, "Samples per shard")->capture_default_str();
   persons->add_flag("--vertices", po->vertices, "Store the ground-truth mesh vertices too");
   persons->callback([=] {
@@ -87,14 +100,18 @@ void addSynthCommand(CLI::App& app) {
     const MotionLibrary lib = loadMotions(*pa, model);
     const PoseSampler sampler(&lib, model.numBetas());
     ProgressBar bar(!pa->quiet);
-    const DatasetSummary s = writePersonDataset(pa->out, model, sampler, sensor, *po, bar.callback());
+    const DatasetSummary s =
+        writePersonDataset(pa->out, model, sampler, sensor, *po, bar.callback());
     bar.finish();
     std::vector<int> pts = s.points_per_sample;
     std::sort(pts.begin(), pts.end());
-    fmt::print("wrote {} samples ({} train, {} val) to {} in {:.1f} s ({:.0f} samples/s); points per sample: median {}, "
-               "10% {}, 90% {}\n",
-               s.train + s.val, s.train, s.val, pa->out.string(), s.seconds, (s.train + s.val) / std::max(s.seconds, 1e-9),
-               pts[pts.size() / 2], pts[pts.size() / 10], pts[pts.size() * 9 / 10]);
+    fmt::print(
+        "wrote {} samples ({} train, {} val) to {} in {:.1f} s ({:.0f} samples/s); points per "
+        "sample: median {}, "
+        "10% {}, 90% {}\n",
+        s.train + s.val, s.train, s.val, pa->out.string(), s.seconds,
+        (s.train + s.val) / std::max(s.seconds, 1e-9), pts[pts.size() / 2], pts[pts.size() / 10],
+        pts[pts.size() * 9 / 10]);
   });
 
   auto ex_dir = std::make_shared<std::filesystem::path>();
@@ -102,8 +119,11 @@ void addSynthCommand(CLI::App& app) {
   auto ex_split = std::make_shared<std::string>("train");
   auto ex_index = std::make_shared<std::size_t>(0);
   auto ex_model = std::make_shared<std::filesystem::path>();
-  CLI::App* exp = synth->add_subcommand("export", "Write one person sample as PREFIX_points.ply and PREFIX_mesh.obj");
-  exp->add_option("--dataset", *ex_dir, "Folder written by `hmr synth persons`")->required()->check(CLI::ExistingDirectory);
+  CLI::App* exp = synth->add_subcommand(
+      "export", "Write one person sample as PREFIX_points.ply and PREFIX_mesh.obj");
+  exp->add_option("--dataset", *ex_dir, "Folder written by `hmr synth persons`")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   exp->add_option("--split", *ex_split, "train or val")->capture_default_str();
   exp->add_option("--index", *ex_index, "Sample number within the split")->capture_default_str();
   exp->add_option("--model", *ex_model, "SMPL-layout .npz (default: the built OpenBody model)");
@@ -114,19 +134,27 @@ void addSynthCommand(CLI::App& app) {
     const BodyModel model = loadBodyModel(resolveModelPath(*ex_model));
     // Sensor frame turned about z so that the person lies on +x: viewing along +x is the
     // sensor's view.
-    const Eigen::Matrix3d turn = Eigen::AngleAxisd(-std::atan2(s.centre.y(), s.centre.x()), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d turn =
+        Eigen::AngleAxisd(-std::atan2(s.centre.y(), s.centre.x()), Eigen::Vector3d::UnitZ())
+            .toRotationMatrix();
     Points3 points(static_cast<Eigen::Index>(s.points.size()), 3);
-    for (std::size_t i = 0; i < s.points.size(); ++i) points.row(static_cast<Eigen::Index>(i)) = (turn * s.points[i].cast<double>()).transpose();
+    for (std::size_t i = 0; i < s.points.size(); ++i)
+      points.row(static_cast<Eigen::Index>(i)) = (turn * s.points[i].cast<double>()).transpose();
     const std::string prefix = ex_prefix->string();
     writeMesh(prefix + "_points.ply", points, Faces3(0, 3));
-    writeMesh(prefix + "_mesh.obj", model.forward(s.params).vertices * turn.transpose(), model.data().faces);
-    fmt::print("sample {} of '{}': {} points, distance {:.1f} m, occlusion {:.0f}%, activity {} -> {}_points.ply, {}_mesh.obj\n",
-               *ex_index, *ex_split, s.points.size(), s.distance, 100 * s.occlusion, activityName(s.activity), prefix, prefix);
+    writeMesh(prefix + "_mesh.obj", model.forward(s.params).vertices * turn.transpose(),
+              model.data().faces);
+    fmt::print(
+        "sample {} of '{}': {} points, distance {:.1f} m, occlusion {:.0f}%, activity {} -> "
+        "{}_points.ply, {}_mesh.obj\n",
+        *ex_index, *ex_split, s.points.size(), s.distance, 100 * s.occlusion,
+        activityName(s.activity), prefix, prefix);
   });
 
   auto sa = std::make_shared<CommonArgs>();
   auto so = std::make_shared<SceneSynthOptions>();
-  CLI::App* scene = synth->add_subcommand("scene", "Full LiDAR frames with people walking among cars, poles and walls");
+  CLI::App* scene = synth->add_subcommand(
+      "scene", "Full LiDAR frames with people walking among cars, poles and walls");
   addCommon(scene, *sa);
   scene->add_option("--persons", so->persons, "Persons in the scene")->capture_default_str();
   scene->add_option("--frames", so->frames, "Frames (10 Hz)")->capture_default_str();
@@ -143,8 +171,12 @@ void addSynthCommand(CLI::App& app) {
     bar.finish();
     int total = 0;
     for (const int n : s.person_points) total += n;
-    fmt::print("wrote {} frames with {} persons to {} in {:.1f} s; {:.0f} points per person on average\n", s.frames, so->persons,
-               sa->out.string(), s.seconds, s.person_points.empty() ? 0.0 : static_cast<double>(total) / static_cast<double>(s.person_points.size()));
+    fmt::print(
+        "wrote {} frames with {} persons to {} in {:.1f} s; {:.0f} points per person on average\n",
+        s.frames, so->persons, sa->out.string(), s.seconds,
+        s.person_points.empty()
+            ? 0.0
+            : static_cast<double>(total) / static_cast<double>(s.person_points.size()));
   });
 }
 

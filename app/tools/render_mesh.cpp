@@ -3,10 +3,9 @@
 #include <vtkActor.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
-#include <vtkPointData.h>
-#include <vtkUnsignedCharArray.h>
 #include <vtkNew.h>
 #include <vtkPNGWriter.h>
+#include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
@@ -16,6 +15,7 @@
 #include <vtkRenderer.h>
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
+#include <vtkUnsignedCharArray.h>
 #include <vtkVertexGlyphFilter.h>
 #include <vtkWindowToImageFilter.h>
 
@@ -53,7 +53,8 @@ vtkNew<vtkPolyData> pcdPolyData(const std::string& file) {
   vtkNew<vtkUnsignedCharArray> colours;
   colours->SetNumberOfComponents(3);
   colours->SetName("colours");
-  const unsigned char palette[6][3] = {{220, 40, 40}, {30, 140, 60}, {40, 80, 220}, {230, 140, 20}, {150, 40, 180}, {20, 170, 190}};
+  const unsigned char palette[6][3] = {{220, 40, 40},  {30, 140, 60},  {40, 80, 220},
+                                       {230, 140, 20}, {150, 40, 180}, {20, 170, 190}};
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     points->InsertNextPoint(cloud.points[i].x(), cloud.points[i].y(), cloud.points[i].z());
     const std::uint32_t label = cloud.label.empty() ? 0 : cloud.label[i];
@@ -75,14 +76,20 @@ int main(int argc, char** argv) {
   bool edges = false, zup = false, top = false;
   int size = 420;
   double zoom = 1.1;
-  app.add_option("meshes", inputs, "OBJ/PLY meshes or PCD clouds, one column each; A+B draws A and B in one column (points over a mesh)")->required();
+  app.add_option("meshes", inputs,
+                 "OBJ/PLY meshes or PCD clouds, one column each; A+B draws A and B in one column "
+                 "(points over a mesh)")
+      ->required();
   app.add_option("--out", out, "Output PNG")->required();
   app.add_option("--title", title, "Caption");
   app.add_option("--size", size, "Pixels per view")->capture_default_str();
   app.add_flag("--edges", edges, "Draw triangle edges");
-  app.add_option("--zoom", zoom, "Camera zoom after fitting everything in view")->capture_default_str();
-  app.add_flag("--top", top, "Scenes (z up): a top view and an oblique view from behind the sensor");
-  app.add_flag("--zup", zup, "Sensor-frame data (z up): view along the sensor's line of sight and from the side");
+  app.add_option("--zoom", zoom, "Camera zoom after fitting everything in view")
+      ->capture_default_str();
+  app.add_flag("--top", top,
+               "Scenes (z up): a top view and an oblique view from behind the sensor");
+  app.add_flag("--zup", zup,
+               "Sensor-frame data (z up): view along the sensor's line of sight and from the side");
   CLI11_PARSE(app, argc, argv);
   try {
     vtkNew<vtkRenderWindow> window;
@@ -144,7 +151,8 @@ int main(int argc, char** argv) {
           camera->SetViewUp(row == 0 ? 1 : 0, 0, row == 0 ? 0 : 1);
           camera->SetFocalPoint(0, 0, 0);
           camera->SetPosition(row == 0 ? 0 : -1, 0, row == 0 ? 1 : 0.5);
-        } else if (zup) {  // sensor frame: z up; "front" looks from the sensor, "side" from the left
+        } else if (zup) {  // sensor frame: z up; "front" looks from the sensor, "side" from the
+                           // left
           camera->SetViewUp(0, 0, 1);
           camera->SetFocalPoint(0, 0, 0);
           camera->SetPosition(row == 0 ? -1 : 0, row == 0 ? 0 : 1, 0);

@@ -17,7 +17,8 @@ const hmr::BodyModel& model() {
   return m;
 }
 const hmr::MotionLibrary& motions() {
-  static const hmr::MotionLibrary lib = hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", model());
+  static const hmr::MotionLibrary lib =
+      hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", model());
   return lib;
 }
 
@@ -33,7 +34,9 @@ void BM_PersonSamples(benchmark::State& state) {
     std::atomic<int> next{0};
     auto work = [&] {
       for (int i; (i = next++) < kBatch;) {
-        benchmark::DoNotOptimize(hmr::synthesizePerson(model(), sampler, sensor, options, seed + static_cast<std::uint64_t>(i)).points.size());
+        benchmark::DoNotOptimize(hmr::synthesizePerson(model(), sampler, sensor, options,
+                                                       seed + static_cast<std::uint64_t>(i))
+                                     .points.size());
       }
     };
     std::vector<std::thread> pool;
@@ -55,13 +58,15 @@ void BM_SceneFrame(benchmark::State& state) {
   const hmr::TriangleSoup g = ground.mesh(Eigen::Vector2d::Zero(), 70, 2, 1);
   scene.add(g.vertices, g.faces);
   for (int i = 0; i < 10; ++i) {
-    const hmr::TriangleSoup car = hmr::boxMesh(Eigen::Vector3d(8 + 3 * i, (i % 2 ? 6 : -6), 0), {4.5, 1.8, 1.5}, 0.2 * i);
+    const hmr::TriangleSoup car =
+        hmr::boxMesh(Eigen::Vector3d(8 + 3 * i, (i % 2 ? 6 : -6), 0), {4.5, 1.8, 1.5}, 0.2 * i);
     scene.add(car.vertices, car.faces);
   }
   const auto& clip = motions().clips().front();
   std::vector<int> ids;
   for (int k = 0; k < 5; ++k) {
-    const hmr::BodyParams p = hmr::placeBody(model(), clip.frames[0], k, Eigen::Vector2d(6 + 4 * k, 2 - k), ground);
+    const hmr::BodyParams p =
+        hmr::placeBody(model(), clip.frames[0], k, Eigen::Vector2d(6 + 4 * k, 2 - k), ground);
     ids.push_back(scene.add(model().forward(p).vertices, model().data().faces, true));
   }
   scene.commit();
@@ -70,8 +75,9 @@ void BM_SceneFrame(benchmark::State& state) {
   std::size_t frame = 0, points = 0;
   for (auto _ : state) {
     for (int k = 0; k < 5; ++k) {
-      const hmr::BodyParams p = hmr::placeBody(model(), clip.frames[(frame * 12 + static_cast<std::size_t>(k)) % clip.frames.size()], k,
-                                               Eigen::Vector2d(6 + 4 * k + 0.1 * static_cast<double>(frame), 2 - k), ground);
+      const hmr::BodyParams p = hmr::placeBody(
+          model(), clip.frames[(frame * 12 + static_cast<std::size_t>(k)) % clip.frames.size()], k,
+          Eigen::Vector2d(6 + 4 * k + 0.1 * static_cast<double>(frame), 2 - k), ground);
       scene.update(ids[static_cast<std::size_t>(k)], model().forward(p).vertices);
     }
     scene.commit();

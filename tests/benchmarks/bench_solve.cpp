@@ -5,9 +5,9 @@
 
 #include "hmr/body/model_npz.h"
 #include "hmr/core/random.h"
+#include "hmr/sim/synth.h"
 #include "hmr/solve/fit.h"
 #include "hmr/solve/mesh_ik.h"
-#include "hmr/sim/synth.h"
 
 namespace {
 
@@ -55,15 +55,19 @@ struct FitCase {
 };
 const std::vector<FitCase>& fitCases() {
   static const std::vector<FitCase> cases = [] {
-    const hmr::MotionLibrary lib = hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", model());
+    const hmr::MotionLibrary lib =
+        hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", model());
     const hmr::PoseSampler sampler(&lib, 10);
     std::mt19937_64 rng(3);
     std::vector<FitCase> out;
     for (int i = 0; i < 8; ++i) {
       FitCase c;
-      c.sample = hmr::synthesizePerson(model(), sampler, hmr::builtinSensor("hdl64e"), hmr::PersonSynthOptions{}, 500 + static_cast<std::uint64_t>(i));
+      c.sample =
+          hmr::synthesizePerson(model(), sampler, hmr::builtinSensor("hdl64e"),
+                                hmr::PersonSynthOptions{}, 500 + static_cast<std::uint64_t>(i));
       for (int k = 0; k < 24; ++k) {
-        for (int d = 0; d < 3; ++d) c.keypoints.positions(k, d) = c.sample.joints(k, d) + hmr::gaussian(rng, 0.02);
+        for (int d = 0; d < 3; ++d)
+          c.keypoints.positions(k, d) = c.sample.joints(k, d) + hmr::gaussian(rng, 0.02);
         c.keypoints.weight[static_cast<std::size_t>(k)] = 1;
       }
       c.near = c.sample.params;
@@ -83,7 +87,8 @@ void BM_FitColdStart(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state) {
     const FitCase& c = fitCases()[i++ % fitCases().size()];
-    benchmark::DoNotOptimize(hmr::fitBody(model(), &prior(), c.keypoints, c.sample.points).summary.final_cost);
+    benchmark::DoNotOptimize(
+        hmr::fitBody(model(), &prior(), c.keypoints, c.sample.points).summary.final_cost);
   }
 }
 BENCHMARK(BM_FitColdStart)->Unit(benchmark::kMillisecond);
@@ -92,7 +97,9 @@ void BM_FitRefit(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state) {
     const FitCase& c = fitCases()[i++ % fitCases().size()];
-    benchmark::DoNotOptimize(hmr::fitBody(model(), &prior(), c.keypoints, c.sample.points, {}, &c.near).summary.final_cost);
+    benchmark::DoNotOptimize(
+        hmr::fitBody(model(), &prior(), c.keypoints, c.sample.points, {}, &c.near)
+            .summary.final_cost);
   }
 }
 BENCHMARK(BM_FitRefit)->Unit(benchmark::kMillisecond);

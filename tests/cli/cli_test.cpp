@@ -4,11 +4,11 @@
 #include <array>
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
 #include "hmr/sim/synth.h"
-#include <nlohmann/json.hpp>
 #include "test_util.h"
 
 namespace hmr {
@@ -99,39 +99,51 @@ TEST(Cli, DemoWritesExamples) {
 
 TEST(Cli, FitRecoversASyntheticPerson) {
   test::TempDir dir;
-  CliRun r = runHmr("synth persons --count 3 --distance 8:12 --occluders 0 --seed 21 --quiet --out " + (dir / "data").string());
+  CliRun r =
+      runHmr("synth persons --count 3 --distance 8:12 --occluders 0 --seed 21 --quiet --out " +
+             (dir / "data").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const PersonDataset data = PersonDataset::open(dir / "data");
   const PersonSample s = data.get("train", 0);
   Points3 points(static_cast<Eigen::Index>(s.points.size()), 3);
-  for (std::size_t i = 0; i < s.points.size(); ++i) points.row(static_cast<Eigen::Index>(i)) = s.points[i].cast<double>().transpose();
+  for (std::size_t i = 0; i < s.points.size(); ++i)
+    points.row(static_cast<Eigen::Index>(i)) = s.points[i].cast<double>().transpose();
   writeMesh(dir / "crop.ply", points, Faces3(0, 3));
   nlohmann::json joints = nlohmann::json::array();
-  for (int k = 0; k < 24; ++k) joints.push_back({s.joints(k, 0) + 0.01, s.joints(k, 1) - 0.01, s.joints(k, 2)});
+  for (int k = 0; k < 24; ++k)
+    joints.push_back({s.joints(k, 0) + 0.01, s.joints(k, 1) - 0.01, s.joints(k, 2)});
   writeJsonFile(dir / "kp.json", {{"joints", joints}});
-  r = runHmr("fit --points " + (dir / "crop.ply").string() + " --keypoints " + (dir / "kp.json").string() + " --out " +
-             (dir / "fit.json").string() + " --mesh " + (dir / "fit.obj").string());
+  r = runHmr("fit --points " + (dir / "crop.ply").string() + " --keypoints " +
+             (dir / "kp.json").string() + " --out " + (dir / "fit.json").string() + " --mesh " +
+             (dir / "fit.obj").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json fit = readJsonFile(dir / "fit.json");
   EXPECT_EQ(fit["body_pose"].size(), 69u);
   EXPECT_TRUE(fit["summary"].contains("termination"));
   double err = 0;
   for (int k = 0; k < 24; ++k) {
-    err += (Eigen::Vector3d(fit["joints"][k][0], fit["joints"][k][1], fit["joints"][k][2]) - s.joints.row(k).transpose()).norm() / 24;
+    err += (Eigen::Vector3d(fit["joints"][k][0], fit["joints"][k][1], fit["joints"][k][2]) -
+            s.joints.row(k).transpose())
+               .norm() /
+           24;
   }
   EXPECT_LT(err, 0.03);
   EXPECT_EQ(readMesh(dir / "fit.obj").vertices.rows(), 6889);
   // Refit from the result (the studio's edit-then-refit).
-  r = runHmr("fit --points " + (dir / "crop.ply").string() + " --keypoints " + (dir / "kp.json").string() + " --init " +
-             (dir / "fit.json").string() + " --out " + (dir / "refit.json").string());
+  r = runHmr("fit --points " + (dir / "crop.ply").string() + " --keypoints " +
+             (dir / "kp.json").string() + " --init " + (dir / "fit.json").string() + " --out " +
+             (dir / "refit.json").string());
   EXPECT_EQ(r.status, 0) << r.output;
   // Bad input.
-  writeJsonFile(dir / "kp15.json", {{"joints", std::vector<std::vector<double>>(15, {0.0, 0.0, 0.0})}});
-  r = runHmr("fit --keypoints " + (dir / "kp15.json").string() + " --out " + (dir / "x.json").string());
+  writeJsonFile(dir / "kp15.json",
+                {{"joints", std::vector<std::vector<double>>(15, {0.0, 0.0, 0.0})}});
+  r = runHmr("fit --keypoints " + (dir / "kp15.json").string() + " --out " +
+             (dir / "x.json").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("\"joints\" has 15 entries, expected 24"), std::string::npos) << r.output;
   writeMesh(dir / "empty.ply", Points3(0, 3), Faces3(0, 3));
-  r = runHmr("fit --points " + (dir / "empty.ply").string() + " --out " + (dir / "x.json").string());
+  r = runHmr("fit --points " + (dir / "empty.ply").string() + " --out " +
+             (dir / "x.json").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("the point crop is empty"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.json"));
@@ -141,7 +153,8 @@ TEST(Cli, TrainPosePriorReproducesTheShippedPrior) {
   test::TempDir dir;
   const CliRun r = runHmr("train-pose-prior --out " + (dir / "prior.npz").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(test::readText(dir / "prior.npz"), test::readText(std::string(HMR_SOURCE_RESOURCES) + "/pose_prior.npz"))
+  EXPECT_EQ(test::readText(dir / "prior.npz"),
+            test::readText(std::string(HMR_SOURCE_RESOURCES) + "/pose_prior.npz"))
       << "resources/pose_prior.npz is not what `hmr train-pose-prior` makes now: regenerate it";
 }
 

@@ -163,10 +163,12 @@ Points3 skinVertices(const Points3& rest,
   return out;
 }
 
-BodyParams BodyModel::transformParams(const BodyParams& params, const Eigen::Matrix3d& r, const Eigen::Vector3d& t) const {
+BodyParams BodyModel::transformParams(const BodyParams& params, const Eigen::Matrix3d& r,
+                                      const Eigen::Vector3d& t) const {
   BodyParams out = params;
   const Eigen::Vector3d j0 = restJoints(params.betas).row(0).transpose();
-  out.pose.row(0) = matrixToAxisAngle(r * axisAngleToMatrix(params.pose.row(0).transpose())).transpose();
+  out.pose.row(0) =
+      matrixToAxisAngle(r * axisAngleToMatrix(params.pose.row(0).transpose())).transpose();
   out.transl = r * (j0 + params.transl) + t - j0;
   return out;
 }

@@ -6,7 +6,9 @@
 
 namespace hmr {
 
-double uniformIn(std::mt19937_64& rng, double lo, double hi) { return lo + (hi - lo) * unitFromBits(rng()); }
+double uniformIn(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * unitFromBits(rng());
+}
 
 double gaussian(std::mt19937_64& rng, double sigma) {
   const double u1 = std::max(unitFromBits(rng()), 1e-300), u2 = unitFromBits(rng());

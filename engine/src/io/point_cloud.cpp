@@ -32,13 +32,35 @@ const pcl::PCLPointField* field(const pcl::PCLPointCloud2& c, const char* name) 
 
 float readAsFloat(const std::uint8_t* p, std::uint8_t type) {
   switch (type) {
-    case pcl::PCLPointField::FLOAT32: { float v; std::memcpy(&v, p, 4); return v; }
-    case pcl::PCLPointField::FLOAT64: { double v; std::memcpy(&v, p, 8); return static_cast<float>(v); }
-    case pcl::PCLPointField::UINT8: return *p;
-    case pcl::PCLPointField::UINT16: { std::uint16_t v; std::memcpy(&v, p, 2); return v; }
-    case pcl::PCLPointField::UINT32: { std::uint32_t v; std::memcpy(&v, p, 4); return static_cast<float>(v); }
-    case pcl::PCLPointField::INT32: { std::int32_t v; std::memcpy(&v, p, 4); return static_cast<float>(v); }
-    default: return 0.0f;
+    case pcl::PCLPointField::FLOAT32: {
+      float v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    case pcl::PCLPointField::FLOAT64: {
+      double v;
+      std::memcpy(&v, p, 8);
+      return static_cast<float>(v);
+    }
+    case pcl::PCLPointField::UINT8:
+      return *p;
+    case pcl::PCLPointField::UINT16: {
+      std::uint16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case pcl::PCLPointField::UINT32: {
+      std::uint32_t v;
+      std::memcpy(&v, p, 4);
+      return static_cast<float>(v);
+    }
+    case pcl::PCLPointField::INT32: {
+      std::int32_t v;
+      std::memcpy(&v, p, 4);
+      return static_cast<float>(v);
+    }
+    default:
+      return 0.0f;
   }
 }
 
@@ -46,8 +68,10 @@ float readAsFloat(const std::uint8_t* p, std::uint8_t type) {
 
 void writePcd(const std::filesystem::path& path, const PointCloud& cloud) {
   const bool has_label = !cloud.label.empty();
-  if ((!cloud.intensity.empty() && cloud.intensity.size() != cloud.size()) || (has_label && cloud.label.size() != cloud.size())) {
-    throw InputError(fmt::format("{}: intensity/label counts differ from the point count", path.string()));
+  if ((!cloud.intensity.empty() && cloud.intensity.size() != cloud.size()) ||
+      (has_label && cloud.label.size() != cloud.size())) {
+    throw InputError(
+        fmt::format("{}: intensity/label counts differ from the point count", path.string()));
   }
   pcl::PCLPointCloud2 c;
   std::uint32_t offset = 0;
@@ -71,7 +95,8 @@ void writePcd(const std::filesystem::path& path, const PointCloud& cloud) {
   }
   writeFileAtomically(path, [&](const std::filesystem::path& temp) {
     pcl::PCDWriter writer;
-    if (writer.writeBinary(temp.string(), c) != 0) throw IoError(fmt::format("{}: PCL could not write the PCD", temp.string()));
+    if (writer.writeBinary(temp.string(), c) != 0)
+      throw IoError(fmt::format("{}: PCL could not write the PCD", temp.string()));
   });
 }
 
@@ -88,23 +113,28 @@ PointCloud readPcd(const std::filesystem::path& path) {
   } catch (const std::exception& e) {
     throw InputError(fmt::format("{}: not a readable PCD file: {}", file, e.what()));
   }
-  if (rc != 0) throw InputError(fmt::format("{}: not a readable PCD file (PCL error {})", file, rc));
+  if (rc != 0)
+    throw InputError(fmt::format("{}: not a readable PCD file (PCL error {})", file, rc));
   const auto* fx = field(c, "x");
   const auto* fy = field(c, "y");
   const auto* fz = field(c, "z");
-  if (fx == nullptr || fy == nullptr || fz == nullptr) throw InputError(file + ": PCD lacks x, y or z fields");
+  if (fx == nullptr || fy == nullptr || fz == nullptr)
+    throw InputError(file + ": PCD lacks x, y or z fields");
   const auto* fi = field(c, "intensity");
   const auto* fl = field(c, "label");
   const std::size_t n = static_cast<std::size_t>(c.width) * c.height;
-  if (c.data.size() < n * c.point_step) throw InputError(file + ": PCD data is shorter than its header says");
+  if (c.data.size() < n * c.point_step)
+    throw InputError(file + ": PCD data is shorter than its header says");
   PointCloud out;
   out.points.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t* p = c.data.data() + i * c.point_step;
-    out.points.emplace_back(readAsFloat(p + fx->offset, fx->datatype), readAsFloat(p + fy->offset, fy->datatype),
+    out.points.emplace_back(readAsFloat(p + fx->offset, fx->datatype),
+                            readAsFloat(p + fy->offset, fy->datatype),
                             readAsFloat(p + fz->offset, fz->datatype));
     if (fi != nullptr) out.intensity.push_back(readAsFloat(p + fi->offset, fi->datatype));
-    if (fl != nullptr) out.label.push_back(static_cast<std::uint32_t>(readAsFloat(p + fl->offset, fl->datatype)));
+    if (fl != nullptr)
+      out.label.push_back(static_cast<std::uint32_t>(readAsFloat(p + fl->offset, fl->datatype)));
   }
   return out;
 }

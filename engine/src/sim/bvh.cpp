@@ -53,18 +53,21 @@ class Tokens {
     const std::string t = next();
     double v = 0;
     const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-    if (ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(v)) failAt(pos_ - 1, fmt::format("expected a number, found '{}'", t));
+    if (ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(v))
+      failAt(pos_ - 1, fmt::format("expected a number, found '{}'", t));
     return v;
   }
   long integer() {
     const std::string t = next();
     long v = 0;
     const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-    if (ec != std::errc() || ptr != t.data() + t.size()) failAt(pos_ - 1, fmt::format("expected an integer, found '{}'", t));
+    if (ec != std::errc() || ptr != t.data() + t.size())
+      failAt(pos_ - 1, fmt::format("expected an integer, found '{}'", t));
     return v;
   }
   [[noreturn]] void fail(const std::string& why) const {
-    throw InputError(fmt::format("{}:{}: {}", what_, tokens_.empty() ? 0 : tokens_.back().second, why));
+    throw InputError(
+        fmt::format("{}:{}: {}", what_, tokens_.empty() ? 0 : tokens_.back().second, why));
   }
   [[noreturn]] void failAt(std::size_t index, const std::string& why) const {
     throw InputError(fmt::format("{}:{}: {}", what_, tokens_[index].second, why));
@@ -118,7 +121,9 @@ void parseJoint(Tokens& t, BvhMotion& m, int parent, int& channels, int depth) {
       for (int k = 0; k < 3; ++k) t.number();
       t.expect("}");
     } else {
-      t.failAt(t.position() - 1, fmt::format("expected JOINT, End Site or '}}' in joint '{}', found '{}'", j.name, word));
+      t.failAt(
+          t.position() - 1,
+          fmt::format("expected JOINT, End Site or '}}' in joint '{}', found '{}'", j.name, word));
     }
   }
   t.expect("}");
@@ -126,7 +131,7 @@ void parseJoint(Tokens& t, BvhMotion& m, int parent, int& channels, int depth) {
 
 Eigen::Matrix3d axisRotation(BvhChannel c, double degrees) {
   const double a = degrees * std::numbers::pi / 180.0;
-  const Eigen::Vector3d axis = c == BvhChannel::kXrot ? Eigen::Vector3d::UnitX()
+  const Eigen::Vector3d axis = c == BvhChannel::kXrot   ? Eigen::Vector3d::UnitX()
                                : c == BvhChannel::kYrot ? Eigen::Vector3d::UnitY()
                                                         : Eigen::Vector3d::UnitZ();
   return Eigen::AngleAxisd(a, axis).toRotationMatrix();
@@ -139,17 +144,20 @@ struct Convention {
 };
 const std::array<Convention, 2> kConventions = {{
     {"CMU MotionBuilder (Hips, LeftUpLeg, ...)",
-     {"Hips", "LeftUpLeg", "RightUpLeg", "LowerBack", "LeftLeg", "RightLeg", "Spine", "LeftFoot", "RightFoot",
-      "Spine1", "LeftToeBase", "RightToeBase", "Neck1", "LeftShoulder", "RightShoulder", "Head", "LeftArm",
-      "RightArm", "LeftForeArm", "RightForeArm", "LeftHand", "RightHand", "LeftFingerBase", "RightFingerBase"}},
+     {"Hips",        "LeftUpLeg",    "RightUpLeg",     "LowerBack",      "LeftLeg",
+      "RightLeg",    "Spine",        "LeftFoot",       "RightFoot",      "Spine1",
+      "LeftToeBase", "RightToeBase", "Neck1",          "LeftShoulder",   "RightShoulder",
+      "Head",        "LeftArm",      "RightArm",       "LeftForeArm",    "RightForeArm",
+      "LeftHand",    "RightHand",    "LeftFingerBase", "RightFingerBase"}},
     {"MakeHuman default (Root, UpLeg_L, ...)",
-     {"Root", "UpLeg_L", "UpLeg_R", "Spine1", "LoLeg_L", "LoLeg_R", "Spine2", "Foot_L", "Foot_R", "Spine3",
-      "Toe_L", "Toe_R", "Neck", "Clavicle_L", "Clavicle_R", "Head", "UpArm_L", "UpArm_R", "LoArm_L", "LoArm_R",
-      "Hand_L", "Hand_R", "Middle1_L", "Middle1_R"}},
+     {"Root",    "UpLeg_L",    "UpLeg_R",    "Spine1", "LoLeg_L",   "LoLeg_R",
+      "Spine2",  "Foot_L",     "Foot_R",     "Spine3", "Toe_L",     "Toe_R",
+      "Neck",    "Clavicle_L", "Clavicle_R", "Head",   "UpArm_L",   "UpArm_R",
+      "LoArm_L", "LoArm_R",    "Hand_L",     "Hand_R", "Middle1_L", "Middle1_R"}},
 }};
 
 // The child whose direction defines each joint's bone (-1: leaf or root).
-constexpr std::array<int, kNumJoints> kBoneChild = {-1, 4, 5, 6, 7, 8, 9, 10, 11, 12, -1, -1,
+constexpr std::array<int, kNumJoints> kBoneChild = {-1, 4,  5,  6,  7,  8,  9,  10, 11, 12, -1, -1,
                                                     15, 16, 17, -1, 18, 19, 20, 21, 22, 23, -1, -1};
 
 Eigen::Vector3d nearestAxis(const Eigen::Vector3d& v) {
@@ -169,7 +177,8 @@ int BvhMotion::find(const std::string& joint) const {
   return -1;
 }
 
-void BvhMotion::pose(int frame, std::vector<Eigen::Matrix3d>& rotation, std::vector<Eigen::Vector3d>& position) const {
+void BvhMotion::pose(int frame, std::vector<Eigen::Matrix3d>& rotation,
+                     std::vector<Eigen::Vector3d>& position) const {
   rotation.assign(joints.size(), Eigen::Matrix3d::Identity());
   position.assign(joints.size(), Eigen::Vector3d::Zero());
   for (std::size_t i = 0; i < joints.size(); ++i) {
@@ -180,10 +189,17 @@ void BvhMotion::pose(int frame, std::vector<Eigen::Matrix3d>& rotation, std::vec
       for (std::size_t c = 0; c < j.channels.size(); ++c) {
         const double v = frames(frame, j.first_channel + static_cast<int>(c));
         switch (j.channels[c]) {
-          case BvhChannel::kXpos: translation.x() = v; break;
-          case BvhChannel::kYpos: translation.y() = v; break;
-          case BvhChannel::kZpos: translation.z() = v; break;
-          default: local = local * axisRotation(j.channels[c], v);
+          case BvhChannel::kXpos:
+            translation.x() = v;
+            break;
+          case BvhChannel::kYpos:
+            translation.y() = v;
+            break;
+          case BvhChannel::kZpos:
+            translation.z() = v;
+            break;
+          default:
+            local = local * axisRotation(j.channels[c], v);
         }
       }
     }
@@ -214,11 +230,14 @@ BvhMotion parseBvh(const std::string& text, const std::string& what) {
   t.expect("Frame");
   t.expect("Time:");
   m.frame_time = t.number();
-  if (!(m.frame_time > 0 && m.frame_time < 10)) t.fail(fmt::format("frame time {} must lie in (0, 10) s", m.frame_time));
+  if (!(m.frame_time > 0 && m.frame_time < 10))
+    t.fail(fmt::format("frame time {} must lie in (0, 10) s", m.frame_time));
   m.frames.resize(frames, channels);
   for (long f = 0; f < frames; ++f) {
     for (int c = 0; c < channels; ++c) {
-      if (t.done()) t.fail(fmt::format("the file ends in frame {} of {} (each frame has {} values)", f, frames, channels));
+      if (t.done())
+        t.fail(fmt::format("the file ends in frame {} of {} (each frame has {} values)", f, frames,
+                           channels));
       m.frames(f, c) = t.number();
     }
   }
@@ -250,8 +269,11 @@ PoseClip retargetBvh(const BvhMotion& motion, const BodyModel& model) {
   }
   if (convention == nullptr) {
     std::string known;
-    for (const Convention& c : kConventions) known += fmt::format("{}'{}'", known.empty() ? "" : ", ", c.name);
-    throw InputError(fmt::format("{}: the skeleton's joint names match no known convention (known: {})", motion.name, known));
+    for (const Convention& c : kConventions)
+      known += fmt::format("{}'{}'", known.empty() ? "" : ", ", c.name);
+    throw InputError(
+        fmt::format("{}: the skeleton's joint names match no known convention (known: {})",
+                    motion.name, known));
   }
   std::vector<Eigen::Matrix3d> rest_rot, rot;
   std::vector<Eigen::Vector3d> rest_pos, pos;
@@ -268,8 +290,10 @@ PoseClip retargetBvh(const BvhMotion& motion, const BodyModel& model) {
   c.row(2) = fwd.transpose();
   const JointPositions target = model.restJoints(Eigen::VectorXd::Zero(model.numBetas()));
   auto length = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a - b).norm(); };
-  const double bvh_leg = length(rest_pos[src(1)], rest_pos[src(4)]) + length(rest_pos[src(4)], rest_pos[src(7)]);
-  const double model_leg = (target.row(1) - target.row(4)).norm() + (target.row(4) - target.row(7)).norm();
+  const double bvh_leg =
+      length(rest_pos[src(1)], rest_pos[src(4)]) + length(rest_pos[src(4)], rest_pos[src(7)]);
+  const double model_leg =
+      (target.row(1) - target.row(4)).norm() + (target.row(4) - target.row(7)).norm();
   if (!(bvh_leg > 0)) throw InputError(motion.name + ": the BVH skeleton has zero-length legs");
   const double scale = model_leg / bvh_leg;
   // Per joint: the rotation taking the model's rest bone direction to the BVH's.
@@ -278,13 +302,15 @@ PoseClip retargetBvh(const BvhMotion& motion, const BodyModel& model) {
     const int child = kBoneChild[static_cast<std::size_t>(k)];
     const int parent = kSmplParents[static_cast<std::size_t>(k)];
     if (child < 0) {
-      correction[static_cast<std::size_t>(k)] = parent < 0 ? Eigen::Matrix3d::Identity() : correction[static_cast<std::size_t>(parent)];
+      correction[static_cast<std::size_t>(k)] =
+          parent < 0 ? Eigen::Matrix3d::Identity() : correction[static_cast<std::size_t>(parent)];
       continue;
     }
     const Eigen::Vector3d d_bvh = c * (rest_pos[src(child)] - rest_pos[src(k)]);
     const Eigen::Vector3d d_model = (target.row(child) - target.row(k)).transpose();
-    correction[static_cast<std::size_t>(k)] = d_bvh.norm() > 1e-9 ? rotationBetween(d_model.normalized(), d_bvh.normalized())
-                                                                   : Eigen::Matrix3d::Identity();
+    correction[static_cast<std::size_t>(k)] =
+        d_bvh.norm() > 1e-9 ? rotationBetween(d_model.normalized(), d_bvh.normalized())
+                            : Eigen::Matrix3d::Identity();
   }
   PoseClip clip;
   clip.name = motion.name;
@@ -295,9 +321,13 @@ PoseClip retargetBvh(const BvhMotion& motion, const BodyModel& model) {
     std::array<Eigen::Matrix3d, kNumJoints> global;
     BodyParams p;
     for (int k = 0; k < kNumJoints; ++k) {
-      global[static_cast<std::size_t>(k)] = c * rot[src(k)] * c.transpose() * correction[static_cast<std::size_t>(k)];
+      global[static_cast<std::size_t>(k)] =
+          c * rot[src(k)] * c.transpose() * correction[static_cast<std::size_t>(k)];
       const int parent = kSmplParents[static_cast<std::size_t>(k)];
-      const Eigen::Matrix3d local = parent < 0 ? global[0] : Eigen::Matrix3d(global[static_cast<std::size_t>(parent)].transpose() * global[static_cast<std::size_t>(k)]);
+      const Eigen::Matrix3d local =
+          parent < 0 ? global[0]
+                     : Eigen::Matrix3d(global[static_cast<std::size_t>(parent)].transpose() *
+                                       global[static_cast<std::size_t>(k)]);
       p.pose.row(k) = matrixToAxisAngle(local).transpose();
     }
     const Eigen::Vector3d root = scale * (c * pos[src(0)]);

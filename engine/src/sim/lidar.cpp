@@ -7,9 +7,9 @@
 
 namespace hmr {
 
-
-LidarScan scanScene(const RayScene& scene, const SensorModel& sensor, const Eigen::Isometry3d& world_from_sensor,
-                    std::uint64_t seed, const ScanOptions& options) {
+LidarScan scanScene(const RayScene& scene, const SensorModel& sensor,
+                    const Eigen::Isometry3d& world_from_sensor, std::uint64_t seed,
+                    const ScanOptions& options) {
   const double deg = std::numbers::pi / 180.0;
   const int steps = sensor.azimuthSteps();
   const double step_deg = 360.0 / steps;
@@ -29,32 +29,41 @@ LidarScan scanScene(const RayScene& scene, const SensorModel& sensor, const Eige
   // One part per beam, merged in beam order: the output does not depend on the thread count.
   std::vector<LidarScan> parts(beams.size());
   auto work = [&](int t) {
-    for (std::size_t bi = static_cast<std::size_t>(t); bi < beams.size(); bi += static_cast<std::size_t>(threads)) {
+    for (std::size_t bi = static_cast<std::size_t>(t); bi < beams.size();
+         bi += static_cast<std::size_t>(threads)) {
       LidarScan& out = parts[bi];
       const int b = beams[bi];
       const double e = sensor.elevation_deg[static_cast<std::size_t>(b)] * deg;
       for (int k = 0; k < count; ++k) {
         const int s = ((first + k) % steps + steps) % steps;
         const double a = s * step_deg * deg;
-        const Eigen::Vector3f d_sensor(static_cast<float>(std::cos(e) * std::cos(a)), static_cast<float>(std::cos(e) * std::sin(a)),
+        const Eigen::Vector3f d_sensor(static_cast<float>(std::cos(e) * std::cos(a)),
+                                       static_cast<float>(std::cos(e) * std::sin(a)),
                                        static_cast<float>(std::sin(e)));
         const Eigen::Vector3f d = rot * d_sensor;
-        const RayHit hit = scene.cast(origin, d, static_cast<float>(sensor.min_range_m), static_cast<float>(sensor.max_range_m));
+        const RayHit hit = scene.cast(origin, d, static_cast<float>(sensor.min_range_m),
+                                      static_cast<float>(sensor.max_range_m));
         if (!hit.hit) continue;
         double range = hit.distance;
         if (options.noise) {
-          const std::uint64_t h = mixSeed(seed, static_cast<std::uint64_t>(b) * 1000003ULL + static_cast<std::uint64_t>(s));
-          const double u1 = std::max(unitFromBits(h), 1e-300), u2 = unitFromBits(mixSeed(h, 1)), u3 = unitFromBits(mixSeed(h, 2));
+          const std::uint64_t h = mixSeed(
+              seed, static_cast<std::uint64_t>(b) * 1000003ULL + static_cast<std::uint64_t>(s));
+          const double u1 = std::max(unitFromBits(h), 1e-300), u2 = unitFromBits(mixSeed(h, 1)),
+                       u3 = unitFromBits(mixSeed(h, 2));
           const double rel = range / sensor.max_range_m, graze = 1.0 - hit.cos_incidence;
-          const double p_drop = sensor.dropout + sensor.dropout_far * rel * rel + sensor.dropout_grazing * graze * graze;
+          const double p_drop = sensor.dropout + sensor.dropout_far * rel * rel +
+                                sensor.dropout_grazing * graze * graze;
           if (u3 < p_drop) continue;
-          range += sensor.range_noise_m * std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
+          range += sensor.range_noise_m * std::sqrt(-2 * std::log(u1)) *
+                   std::cos(2 * std::numbers::pi * u2);
         }
-        const float refl = hit.object >= 0 && static_cast<std::size_t>(hit.object) < options.reflectivity.size()
-                               ? options.reflectivity[static_cast<std::size_t>(hit.object)]
-                               : 0.5f;
+        const float refl =
+            hit.object >= 0 && static_cast<std::size_t>(hit.object) < options.reflectivity.size()
+                ? options.reflectivity[static_cast<std::size_t>(hit.object)]
+                : 0.5f;
         out.points.push_back(sensor_from_world_rot * (d * static_cast<float>(range)));
-        out.intensity.push_back(std::clamp(refl * hit.cos_incidence * static_cast<float>(std::exp(-range / 200.0)), 0.0f, 1.0f));
+        out.intensity.push_back(std::clamp(
+            refl * hit.cos_incidence * static_cast<float>(std::exp(-range / 200.0)), 0.0f, 1.0f));
         out.object.push_back(hit.object);
         out.beam.push_back(b);
       }

@@ -19,21 +19,27 @@
 namespace hmr {
 namespace {
 
-double uniform(std::mt19937_64& rng, double lo, double hi) { return uniformIn(rng, lo, hi); }
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return uniformIn(rng, lo, hi);
+}
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 struct Box3 {
   Eigen::Vector3d lo, hi;
-  bool contains(const Eigen::Vector3d& p) const { return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all(); }
+  bool contains(const Eigen::Vector3d& p) const {
+    return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+  }
 };
 
 // Azimuth/elevation window (sensor frame, degrees) covering a world-frame box.
 void windowFor(const Box3& box, const Eigen::Isometry3d& sensor_from_world, ScanOptions& o) {
   double az_lo = 1e9, az_hi = -1e9, el_lo = 1e9, el_hi = -1e9;
   for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d c((i & 1) ? box.hi.x() : box.lo.x(), (i & 2) ? box.hi.y() : box.lo.y(), (i & 4) ? box.hi.z() : box.lo.z());
+    const Eigen::Vector3d c((i & 1) ? box.hi.x() : box.lo.x(), (i & 2) ? box.hi.y() : box.lo.y(),
+                            (i & 4) ? box.hi.z() : box.lo.z());
     const Eigen::Vector3d s = sensor_from_world * c;
-    const double az = std::atan2(s.y(), s.x()) * kRadToDeg, el = std::atan2(s.z(), s.head<2>().norm()) * kRadToDeg;
+    const double az = std::atan2(s.y(), s.x()) * kRadToDeg,
+                 el = std::atan2(s.z(), s.head<2>().norm()) * kRadToDeg;
     az_lo = std::min(az_lo, az);
     az_hi = std::max(az_hi, az);
     el_lo = std::min(el_lo, el);
@@ -60,15 +66,18 @@ Box3 boundsOf(const Points3& v, double margin) {
 
 bool PersonSynthOptions::Check() const {
   if (!(min_distance_m > 0.5 && max_distance_m >= min_distance_m && max_distance_m <= 200)) {
-    throw InputError(fmt::format("--distance {}:{} must satisfy 0.5 < MIN <= MAX <= 200", min_distance_m, max_distance_m));
+    throw InputError(fmt::format("--distance {}:{} must satisfy 0.5 < MIN <= MAX <= 200",
+                                 min_distance_m, max_distance_m));
   }
-  if (!(occluder_probability >= 0 && occluder_probability <= 1)) throw InputError("occluder probability must lie in [0, 1]");
+  if (!(occluder_probability >= 0 && occluder_probability <= 1))
+    throw InputError("occluder probability must lie in [0, 1]");
   if (min_points < 0) throw InputError("--min-points must be >= 0");
   return true;
 }
 
-PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler, const SensorModel& sensor,
-                              const PersonSynthOptions& options, std::uint64_t seed) {
+PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler,
+                              const SensorModel& sensor, const PersonSynthOptions& options,
+                              std::uint64_t seed) {
   const Eigen::Isometry3d world_from_sensor = sensor.worldFromSensor();
   const Eigen::Isometry3d sensor_from_world = world_from_sensor.inverse();
   const Ground flat;
@@ -83,12 +92,14 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
     const BodyParams world = placeBody(model, pose.params, heading, xy, flat);
     const BodyOutput body = model.forward(world);
     RayScene scene;
-    const int person = scene.add(body.vertices, model.data().faces, true);  // a fast (low-quality) build: few rays
+    const int person =
+        scene.add(body.vertices, model.data().faces, true);  // a fast (low-quality) build: few rays
     const TriangleSoup ground = flat.mesh(xy, 4.0, 4.0, 0);
     scene.add(ground.vertices, ground.faces);
     std::vector<int> occluders;
     if (pose.activity == Activity::kSit) {  // a chair under the pelvis
-      if (const auto chair = chairFor(body, heading, flat)) occluders.push_back(scene.add(chair->vertices, chair->faces));
+      if (const auto chair = chairFor(body, heading, flat))
+        occluders.push_back(scene.add(chair->vertices, chair->faces));
     }
     if (uniform(rng, 0, 1) < options.occluder_probability) {
       // Something between the sensor and the person: a car, a pole or a bush.
@@ -97,10 +108,14 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
       const Eigen::Vector2d dir = xy.normalized(), normal(-dir.y(), dir.x());
       const Eigen::Vector2d at = along * dir + side * normal;
       const int kind = static_cast<int>(rng() % 3);
-      const Eigen::Vector3d size = kind == 0   ? Eigen::Vector3d(uniform(rng, 3.8, 4.8), uniform(rng, 1.6, 1.9), uniform(rng, 1.3, 1.7))
-                                   : kind == 1 ? Eigen::Vector3d(0.15, 0.15, uniform(rng, 2.5, 5))
-                                               : Eigen::Vector3d(uniform(rng, 0.6, 1.5), uniform(rng, 0.6, 1.5), uniform(rng, 0.5, 1.1));
-      const TriangleSoup box = boxMesh(Eigen::Vector3d(at.x(), at.y(), 0), size, uniform(rng, 0, std::numbers::pi));
+      const Eigen::Vector3d size =
+          kind == 0   ? Eigen::Vector3d(uniform(rng, 3.8, 4.8), uniform(rng, 1.6, 1.9),
+                                        uniform(rng, 1.3, 1.7))
+          : kind == 1 ? Eigen::Vector3d(0.15, 0.15, uniform(rng, 2.5, 5))
+                      : Eigen::Vector3d(uniform(rng, 0.6, 1.5), uniform(rng, 0.6, 1.5),
+                                        uniform(rng, 0.5, 1.1));
+      const TriangleSoup box =
+          boxMesh(Eigen::Vector3d(at.x(), at.y(), 0), size, uniform(rng, 0, std::numbers::pi));
       occluders.push_back(scene.add(box.vertices, box.faces));
     }
     scene.commit();
@@ -114,8 +129,9 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
     int on_person = 0;
     for (std::size_t i = 0; i < hits.size(); ++i) {
       const bool mine = hits.object[i] == person;
-      const bool clutter = std::find(occluders.begin(), occluders.end(), hits.object[i]) != occluders.end() &&
-                           crop.contains(world_from_sensor * hits.points[i].cast<double>());
+      const bool clutter =
+          std::find(occluders.begin(), occluders.end(), hits.object[i]) != occluders.end() &&
+          crop.contains(world_from_sensor * hits.points[i].cast<double>());
       if (mine || clutter) s.points.push_back(hits.points[i]);
       on_person += mine ? 1 : 0;
     }
@@ -125,9 +141,13 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
       scene.commit();
       const LidarScan clear = scanScene(scene, sensor, world_from_sensor, scan_seed, scan);
       const auto visible = std::count(clear.object.begin(), clear.object.end(), person);
-      s.occlusion = visible > 0 ? std::max(0.0, 1.0 - static_cast<double>(on_person) / static_cast<double>(visible)) : 0.0;
+      s.occlusion =
+          visible > 0
+              ? std::max(0.0, 1.0 - static_cast<double>(on_person) / static_cast<double>(visible))
+              : 0.0;
     }
-    s.params = model.transformParams(world, sensor_from_world.linear(), sensor_from_world.translation());
+    s.params =
+        model.transformParams(world, sensor_from_world.linear(), sensor_from_world.translation());
     const BodyOutput in_sensor = model.forward(s.params);
     s.joints = in_sensor.joints;
     s.vertices = in_sensor.vertices;
@@ -151,8 +171,10 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
 
 bool PersonDatasetOptions::Check() const {
   person.Check();
-  if (count < 1 || count > 100'000'000) throw InputError(fmt::format("--count {} must lie in [1, 1e8]", count));
-  if (!(val_fraction >= 0 && val_fraction <= 1)) throw InputError("the validation fraction must lie in [0, 1]");
+  if (count < 1 || count > 100'000'000)
+    throw InputError(fmt::format("--count {} must lie in [1, 1e8]", count));
+  if (!(val_fraction >= 0 && val_fraction <= 1))
+    throw InputError("the validation fraction must lie in [0, 1]");
   if (shard_size < 1) throw InputError("the shard size must be >= 1");
   if (threads < 1 || threads > 256) throw InputError("threads must lie in [1, 256]");
   return true;
@@ -187,13 +209,15 @@ class ShardWriter {
       for (int c = 0; c < 3; ++c) orient.push_back(s->params.pose(0, c));
       for (int k = 1; k < kNumJoints; ++k)
         for (int c = 0; c < 3; ++c) body.push_back(s->params.pose(k, c));
-      for (int k = 0; k < 10; ++k) betas.push_back(k < s->params.betas.size() ? s->params.betas[k] : 0.0);
+      for (int k = 0; k < 10; ++k)
+        betas.push_back(k < s->params.betas.size() ? s->params.betas[k] : 0.0);
       for (int c = 0; c < 3; ++c) transl.push_back(s->params.transl[c]);
       for (int k = 0; k < kNumJoints; ++k)
         for (int c = 0; c < 3; ++c) joints.push_back(static_cast<float>(s->joints(k, c)));
       if (vertices_) {
         v = static_cast<std::size_t>(s->vertices.rows());
-        for (Eigen::Index i = 0; i < s->vertices.size(); ++i) vertices.push_back(static_cast<float>(s->vertices.data()[i]));
+        for (Eigen::Index i = 0; i < s->vertices.size(); ++i)
+          vertices.push_back(static_cast<float>(s->vertices.data()[i]));
       }
       distance.push_back(static_cast<float>(s->distance));
       occlusion.push_back(static_cast<float>(s->occlusion));
@@ -231,8 +255,9 @@ class ShardWriter {
 
 }  // namespace
 
-DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyModel& model, const PoseSampler& sampler,
-                                  const SensorModel& sensor, const PersonDatasetOptions& options,
+DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyModel& model,
+                                  const PoseSampler& sampler, const SensorModel& sensor,
+                                  const PersonDatasetOptions& options,
                                   const ProgressCallback& progress) {
   options.Check();
   sensor.Check();
@@ -250,7 +275,8 @@ DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyMo
     auto work = [&] {
       for (int i; (i = next++) < n;) {
         samples[static_cast<std::size_t>(i)] =
-            synthesizePerson(model, sampler, sensor, options.person, mixSeed(options.seed, static_cast<std::uint64_t>(first + i)));
+            synthesizePerson(model, sampler, sensor, options.person,
+                             mixSeed(options.seed, static_cast<std::uint64_t>(first + i)));
       }
     };
     std::vector<std::thread> pool;
@@ -259,14 +285,20 @@ DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyMo
     for (auto& t : pool) t.join();
     for (int i = 0; i < n; ++i) {
       const std::int64_t index = first + i;
-      const bool is_val = unitFromBits(mixSeed(options.seed ^ 0x5eedULL, static_cast<std::uint64_t>(index))) < options.val_fraction;
+      const bool is_val =
+          unitFromBits(mixSeed(options.seed ^ 0x5eedULL, static_cast<std::uint64_t>(index))) <
+          options.val_fraction;
       ShardWriter& w = is_val ? val : train;
       (is_val ? summary.val : summary.train) += 1;
-      summary.points_per_sample.push_back(static_cast<int>(samples[static_cast<std::size_t>(i)].points.size()));
+      summary.points_per_sample.push_back(
+          static_cast<int>(samples[static_cast<std::size_t>(i)].points.size()));
       w.add(std::move(samples[static_cast<std::size_t>(i)]), index);
-      if (static_cast<int>(w.pending()) >= options.shard_size) splits[is_val ? "val" : "train"].push_back(w.flush());
+      if (static_cast<int>(w.pending()) >= options.shard_size)
+        splits[is_val ? "val" : "train"].push_back(w.flush());
     }
-    if (progress && !progress(Progress{static_cast<std::size_t>(first + n), static_cast<std::size_t>(options.count), "synthesizing persons"})) {
+    if (progress &&
+        !progress(Progress{static_cast<std::size_t>(first + n),
+                           static_cast<std::size_t>(options.count), "synthesizing persons"})) {
       throw Error("cancelled");
     }
   }
@@ -312,13 +344,17 @@ PersonDataset PersonDataset::open(const std::filesystem::path& dir) {
   PersonDataset d;
   d.impl_->dir = dir;
   try {
-    if (index.at("format") != "hmr-persons") throw InputError(index_path.string() + ": not an hmr-persons dataset");
+    if (index.at("format") != "hmr-persons")
+      throw InputError(index_path.string() + ": not an hmr-persons dataset");
     if (index.at("version").get<int>() != 1) {
-      throw InputError(fmt::format("{}: dataset version {} is not supported (1)", index_path.string(), index.at("version").dump()));
+      throw InputError(fmt::format("{}: dataset version {} is not supported (1)",
+                                   index_path.string(), index.at("version").dump()));
     }
     d.impl_->sensor = sensorFromJson(index.at("sensor"), index_path.string());
     for (const auto& [split, list] : index.at("splits").items()) {
-      for (const auto& s : list) d.impl_->shards[split].emplace_back(s.at("file").get<std::string>(), s.at("count").get<std::size_t>());
+      for (const auto& s : list)
+        d.impl_->shards[split].emplace_back(s.at("file").get<std::string>(),
+                                            s.at("count").get<std::size_t>());
     }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(fmt::format("{}: malformed index: {}", index_path.string(), e.what()));
@@ -334,12 +370,15 @@ std::size_t PersonDataset::size(const std::string& split) const {
   return n;
 }
 
-const SensorModel& PersonDataset::sensor() const { return impl_->sensor; }
+const SensorModel& PersonDataset::sensor() const {
+  return impl_->sensor;
+}
 
 PersonSample PersonDataset::get(const std::string& split, std::size_t i) const {
   const auto it = impl_->shards.find(split);
   if (it == impl_->shards.end() || i >= size(split)) {
-    throw InputError(fmt::format("{}: no sample {} in split '{}' ({} samples)", impl_->dir.string(), i, split, size(split)));
+    throw InputError(fmt::format("{}: no sample {} in split '{}' ({} samples)", impl_->dir.string(),
+                                 i, split, size(split)));
   }
   std::size_t local = i;
   std::string file;
@@ -364,7 +403,8 @@ PersonSample PersonDataset::get(const std::string& split, std::size_t i) const {
   };
   const auto offsets = need("offsets").values<std::int64_t>();
   const auto points = need("points").values<float>();
-  if (local + 1 >= offsets.size() || offsets[local + 1] < offsets[local] || static_cast<std::size_t>(offsets[local + 1]) * 3 > points.size()) {
+  if (local + 1 >= offsets.size() || offsets[local + 1] < offsets[local] ||
+      static_cast<std::size_t>(offsets[local + 1]) * 3 > points.size()) {
     throw InputError(fmt::format("{}: offsets do not match the points", where));
   }
   PersonSample s;
@@ -380,17 +420,23 @@ PersonSample PersonDataset::get(const std::string& split, std::size_t i) const {
   const auto joints = need("joints").values<float>();
   s.centre = Eigen::Vector3f(centre[3 * local], centre[3 * local + 1], centre[3 * local + 2]);
   for (int c = 0; c < 3; ++c) s.params.pose(0, c) = orient[3 * local + static_cast<std::size_t>(c)];
-  for (int k = 0; k < 69; ++k) s.params.pose(1 + k / 3, k % 3) = body[69 * local + static_cast<std::size_t>(k)];
+  for (int k = 0; k < 69; ++k)
+    s.params.pose(1 + k / 3, k % 3) = body[69 * local + static_cast<std::size_t>(k)];
   s.params.betas = Eigen::Map<const Eigen::VectorXd>(betas.data() + 10 * local, 10);
   s.params.transl = Eigen::Map<const Eigen::Vector3d>(transl.data() + 3 * local);
   for (int k = 0; k < kNumJoints; ++k)
-    for (int c = 0; c < 3; ++c) s.joints(k, c) = joints[(local * kNumJoints + static_cast<std::size_t>(k)) * 3 + static_cast<std::size_t>(c)];
+    for (int c = 0; c < 3; ++c)
+      s.joints(k, c) = joints[(local * kNumJoints + static_cast<std::size_t>(k)) * 3 +
+                              static_cast<std::size_t>(c)];
   if (a.count("vertices") > 0) {
     const NpyArray& va = a.at("vertices");
     const auto v = static_cast<Eigen::Index>(va.shape.at(1));
     const auto values = va.values<float>();
     s.vertices.resize(v, 3);
-    for (Eigen::Index q = 0; q < v * 3; ++q) s.vertices.data()[q] = values[static_cast<std::size_t>(local) * static_cast<std::size_t>(v * 3) + static_cast<std::size_t>(q)];
+    for (Eigen::Index q = 0; q < v * 3; ++q)
+      s.vertices.data()[q] =
+          values[static_cast<std::size_t>(local) * static_cast<std::size_t>(v * 3) +
+                 static_cast<std::size_t>(q)];
   }
   s.distance = need("distance").values<float>()[local];
   s.occlusion = need("occlusion").values<float>()[local];

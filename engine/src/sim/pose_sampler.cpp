@@ -13,34 +13,42 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-double uniform(std::mt19937_64& rng, double lo, double hi) { return uniformIn(rng, lo, hi); }
-double gauss(std::mt19937_64& rng, double sigma) { return gaussian(rng, sigma); }
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return uniformIn(rng, lo, hi);
+}
+double gauss(std::mt19937_64& rng, double sigma) {
+  return gaussian(rng, sigma);
+}
 
 // Limits of the axis-angle components of left-side and centre joints, radians, SMPL local frame
 // (x left, y up, z forward at rest). Right joints use the mirror image.
 using Limit = JointLimit;
 std::array<Limit, kNumJoints> leftLimits() {
   std::array<Limit, kNumJoints> l;
-  const auto set = [&](int k, Eigen::Vector3d lo, Eigen::Vector3d hi) { l[static_cast<std::size_t>(k)] = {lo, hi}; };
+  const auto set = [&](int k, Eigen::Vector3d lo, Eigen::Vector3d hi) {
+    l[static_cast<std::size_t>(k)] = {lo, hi};
+  };
   const double inf = 10.0;
   set(0, {-inf, -inf, -inf}, {inf, inf, inf});
   set(1, {-2.3, -0.8, -0.5}, {0.6, 0.8, 1.0});     // hip: flexion is -x
   set(4, {0.0, -0.15, -0.15}, {2.5, 0.15, 0.15});  // knee: flexion is +x
   set(7, {-0.6, -0.4, -0.4}, {0.9, 0.4, 0.4});     // ankle
   set(10, {-0.5, -0.2, -0.2}, {0.5, 0.2, 0.2});    // toes
-  for (const int k : {3, 6, 9}) set(k, {-0.35, -0.45, -0.3}, {0.75, 0.45, 0.3});  // spine: forward is +x
+  for (const int k : {3, 6, 9})
+    set(k, {-0.35, -0.45, -0.3}, {0.75, 0.45, 0.3});  // spine: forward is +x
   set(12, {-0.5, -0.7, -0.4}, {0.6, 0.7, 0.4});
   set(15, {-0.5, -0.7, -0.4}, {0.6, 0.7, 0.4});
-  set(13, {-0.3, -0.4, -0.4}, {0.3, 0.4, 0.4});    // collar
-  set(16, {-1.6, -1.6, -1.6}, {1.6, 1.2, 1.3});    // shoulder: arm down is -z, forward is -y
-  set(18, {-0.4, -2.7, -0.3}, {0.4, 0.0, 0.3});    // elbow: flexion is -y
-  set(20, {-1.2, -0.6, -1.0}, {1.2, 0.6, 1.0});    // wrist
-  set(22, {-0.3, -0.3, -1.2}, {0.3, 0.3, 0.6});    // hand
+  set(13, {-0.3, -0.4, -0.4}, {0.3, 0.4, 0.4});  // collar
+  set(16, {-1.6, -1.6, -1.6}, {1.6, 1.2, 1.3});  // shoulder: arm down is -z, forward is -y
+  set(18, {-0.4, -2.7, -0.3}, {0.4, 0.0, 0.3});  // elbow: flexion is -y
+  set(20, {-1.2, -0.6, -1.0}, {1.2, 0.6, 1.0});  // wrist
+  set(22, {-0.3, -0.3, -1.2}, {0.3, 0.3, 0.6});  // hand
   for (int k = 0; k < kNumJoints; ++k) {
     const int m = kMirrorJoint[static_cast<std::size_t>(k)];
     if (m < k) {  // right joint: mirror image of the left one
       const Limit& src = l[static_cast<std::size_t>(m)];
-      l[static_cast<std::size_t>(k)] = {{src.lo.x(), -src.hi.y(), -src.hi.z()}, {src.hi.x(), -src.lo.y(), -src.lo.z()}};
+      l[static_cast<std::size_t>(k)] = {{src.lo.x(), -src.hi.y(), -src.hi.z()},
+                                        {src.hi.x(), -src.lo.y(), -src.lo.z()}};
     }
   }
   return l;
@@ -58,33 +66,47 @@ BodyParams standing(std::mt19937_64& rng) {
   setLeftRight(p, 16, {gauss(rng, 0.1), gauss(rng, 0.1), -1.25 + gauss(rng, 0.08)});
   setLeftRight(p, 18, {0, -0.15 - std::abs(gauss(rng, 0.15)), 0});
   p.pose.row(18).y() += gauss(rng, 0.05);
-  for (const int k : {3, 6, 9, 12, 15}) p.pose.row(k) += Eigen::RowVector3d(gauss(rng, 0.03), gauss(rng, 0.04), gauss(rng, 0.02));
+  for (const int k : {3, 6, 9, 12, 15})
+    p.pose.row(k) += Eigen::RowVector3d(gauss(rng, 0.03), gauss(rng, 0.04), gauss(rng, 0.02));
   return p;
 }
 
 }  // namespace
 
-const std::array<JointLimit, kNumJoints>& jointLimits() { return kLimits; }
+const std::array<JointLimit, kNumJoints>& jointLimits() {
+  return kLimits;
+}
 
 const char* activityName(Activity a) {
   switch (a) {
-    case Activity::kClip: return "clip";
-    case Activity::kStand: return "stand";
-    case Activity::kIdle: return "idle";
-    case Activity::kTurn: return "turn";
-    case Activity::kGesture: return "gesture";
-    case Activity::kPhone: return "phone";
-    case Activity::kCarry: return "carry";
-    case Activity::kBend: return "bend";
-    case Activity::kSit: return "sit";
+    case Activity::kClip:
+      return "clip";
+    case Activity::kStand:
+      return "stand";
+    case Activity::kIdle:
+      return "idle";
+    case Activity::kTurn:
+      return "turn";
+    case Activity::kGesture:
+      return "gesture";
+    case Activity::kPhone:
+      return "phone";
+    case Activity::kCarry:
+      return "carry";
+    case Activity::kBend:
+      return "bend";
+    case Activity::kSit:
+      return "sit";
   }
   return "?";
 }
 
-MotionLibrary MotionLibrary::load(const std::filesystem::path& dir, const BodyModel& model, std::vector<std::string>* skipped,
+MotionLibrary MotionLibrary::load(const std::filesystem::path& dir, const BodyModel& model,
+                                  std::vector<std::string>* skipped,
                                   const ProgressCallback& progress) {
   std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec)) throw InputError(fmt::format("motion folder '{}' does not exist", dir.string()));
+  if (!std::filesystem::is_directory(dir, ec))
+    throw InputError(fmt::format("motion folder '{}' does not exist", dir.string()));
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::recursive_directory_iterator(dir, ec)) {
     if (e.is_regular_file() && e.path().extension() == ".bvh") files.push_back(e.path());
@@ -92,14 +114,16 @@ MotionLibrary MotionLibrary::load(const std::filesystem::path& dir, const BodyMo
   std::sort(files.begin(), files.end());
   MotionLibrary lib;
   for (std::size_t i = 0; i < files.size(); ++i) {
-    if (progress && !progress(Progress{i, files.size(), "retargeting motions"})) throw Error("cancelled");
+    if (progress && !progress(Progress{i, files.size(), "retargeting motions"}))
+      throw Error("cancelled");
     try {
       lib.add(retargetBvh(readBvh(files[i]), model));
     } catch (const InputError& e) {
       if (skipped != nullptr) skipped->push_back(e.what());
     }
   }
-  if (lib.clips_.empty()) throw InputError(fmt::format("motion folder '{}' holds no usable .bvh clip", dir.string()));
+  if (lib.clips_.empty())
+    throw InputError(fmt::format("motion folder '{}' holds no usable .bvh clip", dir.string()));
   return lib;
 }
 
@@ -126,8 +150,10 @@ BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) cons
     case Activity::kStand:
       break;
     case Activity::kIdle:  // weight on one leg, relaxed spine
-      p.pose.row(1) += Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.1), 0.08 + gauss(rng, 0.04));
-      p.pose.row(2) += Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.1), 0.04 + gauss(rng, 0.04));
+      p.pose.row(1) +=
+          Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.1), 0.08 + gauss(rng, 0.04));
+      p.pose.row(2) +=
+          Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.1), 0.04 + gauss(rng, 0.04));
       p.pose.row(5).x() += std::abs(gauss(rng, 0.15));
       p.pose.row(3) += Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.08), gauss(rng, 0.08));
       break;
@@ -142,7 +168,8 @@ BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) cons
       for (const int side : {16, 17}) {
         if (side == 17 && uniform(rng, 0, 1) < 0.5) continue;
         const double s = side == 16 ? 1.0 : -1.0;
-        p.pose.row(side) << gauss(rng, 0.4), s * uniform(rng, -1.2, 0.4), s * uniform(rng, -1.3, 1.1);
+        p.pose.row(side) << gauss(rng, 0.4), s * uniform(rng, -1.2, 0.4),
+            s * uniform(rng, -1.3, 1.1);
         p.pose.row(side + 2) << 0, s * -uniform(rng, 0.0, 2.2), 0;
       }
       break;
@@ -196,8 +223,9 @@ PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
     s.activity = Activity::kClip;
     s.source = fmt::format("{}:{}", clip.name, f);
   } else {
-    constexpr std::array<Activity, 8> kinds = {Activity::kStand, Activity::kIdle, Activity::kTurn, Activity::kGesture,
-                                               Activity::kPhone, Activity::kCarry, Activity::kBend, Activity::kSit};
+    constexpr std::array<Activity, 8> kinds = {
+        Activity::kStand, Activity::kIdle,  Activity::kTurn, Activity::kGesture,
+        Activity::kPhone, Activity::kCarry, Activity::kBend, Activity::kSit};
     s.activity = kinds[static_cast<std::size_t>(rng() % kinds.size())];
     s.params = procedural(s.activity, rng);
     s.source = activityName(s.activity);

@@ -58,7 +58,8 @@ RayScene::~RayScene() = default;
 
 int RayScene::add(const Points3& vertices, const Faces3& faces, bool dynamic) {
   if (vertices.rows() == 0 || faces.rows() == 0) throw InputError("RayScene::add: empty mesh");
-  if (faces.minCoeff() < 0 || faces.maxCoeff() >= vertices.rows()) throw InputError("RayScene::add: face index out of range");
+  if (faces.minCoeff() < 0 || faces.maxCoeff() >= vertices.rows())
+    throw InputError("RayScene::add: face index out of range");
   Impl::Object o;
   o.vertices = vertices.rows();
   o.scene = rtcNewScene(device());
@@ -66,13 +67,15 @@ int RayScene::add(const Points3& vertices, const Faces3& faces, bool dynamic) {
   if (dynamic) rtcSetSceneFlags(o.scene, RTC_SCENE_FLAG_DYNAMIC);
   o.mesh = rtcNewGeometry(device(), RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetGeometryBuildQuality(o.mesh, dynamic ? RTC_BUILD_QUALITY_REFIT : RTC_BUILD_QUALITY_HIGH);
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(o.mesh, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                        3 * sizeof(float), static_cast<std::size_t>(vertices.rows())));
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(o.mesh, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                        RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                        static_cast<std::size_t>(vertices.rows())));
   for (Eigen::Index i = 0; i < vertices.rows(); ++i) {
     for (int k = 0; k < 3; ++k) v[3 * i + k] = static_cast<float>(vertices(i, k));
   }
-  auto* f = static_cast<unsigned*>(rtcSetNewGeometryBuffer(o.mesh, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                           3 * sizeof(unsigned), static_cast<std::size_t>(faces.rows())));
+  auto* f = static_cast<unsigned*>(rtcSetNewGeometryBuffer(o.mesh, RTC_BUFFER_TYPE_INDEX, 0,
+                                                           RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                                           static_cast<std::size_t>(faces.rows())));
   for (Eigen::Index i = 0; i < faces.rows(); ++i) {
     for (int k = 0; k < 3; ++k) f[3 * i + k] = static_cast<unsigned>(faces(i, k));
   }
@@ -96,7 +99,8 @@ void RayScene::update(int object, const Points3& vertices) {
   check(object >= 0 && object < numObjects(), "RayScene::update: unknown object");
   Impl::Object& o = impl_->objects[static_cast<std::size_t>(object)];
   if (vertices.rows() != o.vertices) {
-    throw InputError(fmt::format("RayScene::update: {} vertices for an object of {}", vertices.rows(), o.vertices));
+    throw InputError(fmt::format("RayScene::update: {} vertices for an object of {}",
+                                 vertices.rows(), o.vertices));
   }
   auto* v = static_cast<float*>(rtcGetGeometryBufferData(o.mesh, RTC_BUFFER_TYPE_VERTEX, 0));
   for (Eigen::Index i = 0; i < vertices.rows(); ++i) {
@@ -130,7 +134,8 @@ void RayScene::commit() {
   impl_->top_dirty = false;
 }
 
-RayHit RayScene::cast(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float t_near, float t_far) const {
+RayHit RayScene::cast(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float t_near,
+                      float t_far) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
@@ -161,6 +166,8 @@ RayHit RayScene::cast(const Eigen::Vector3f& origin, const Eigen::Vector3f& dire
   return out;
 }
 
-int RayScene::numObjects() const { return static_cast<int>(impl_->objects.size()); }
+int RayScene::numObjects() const {
+  return static_cast<int>(impl_->objects.size());
+}
 
 }  // namespace hmr

@@ -17,7 +17,9 @@
 namespace hmr {
 namespace {
 
-double uniform(std::mt19937_64& rng, double lo, double hi) { return uniformIn(rng, lo, hi); }
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return uniformIn(rng, lo, hi);
+}
 
 constexpr double kFrameTime = 0.1;  // 10 Hz, one revolution per frame
 
@@ -25,10 +27,10 @@ constexpr double kFrameTime = 0.1;  // 10 Hz, one revolution per frame
 struct Walker {
   const PoseClip* clip = nullptr;
   Eigen::Matrix3d align = Eigen::Matrix3d::Identity();  // turns the clip's travel to +z
-  double speed = 0;                                      // m/s
-  double phase = 0;                                      // s into the clip at frame 0
+  double speed = 0;                                     // m/s
+  double phase = 0;                                     // s into the clip at frame 0
   bool mirror = false;
-  BodyParams still;                                      // pose when not walking
+  BodyParams still;  // pose when not walking
   Activity activity = Activity::kStand;
   Eigen::VectorXd betas;
   double heading = 0;
@@ -41,14 +43,17 @@ struct Walker {
       const auto n = static_cast<long>(clip->frames.size());
       const long f = static_cast<long>(std::floor((t + phase) * clip->fps)) % n;
       p = clip->frames[static_cast<std::size_t>(f)];
-      p.pose.row(0) = matrixToAxisAngle(align * axisAngleToMatrix(p.pose.row(0).transpose())).transpose();
+      p.pose.row(0) =
+          matrixToAxisAngle(align * axisAngleToMatrix(p.pose.row(0).transpose())).transpose();
       if (mirror) p = mirrorParams(p);
     }
     p.transl.setZero();
     p.betas = betas;
     return p;
   }
-  Eigen::Vector2d positionAt(double t) const { return start + speed * t * Eigen::Vector2d(std::cos(heading), std::sin(heading)); }
+  Eigen::Vector2d positionAt(double t) const {
+    return start + speed * t * Eigen::Vector2d(std::cos(heading), std::sin(heading));
+  }
 };
 
 std::vector<const PoseClip*> travellingClips(const MotionLibrary* motions) {
@@ -57,7 +62,8 @@ std::vector<const PoseClip*> travellingClips(const MotionLibrary* motions) {
   for (const PoseClip& c : motions->clips()) {
     const Eigen::Vector3d travel = c.frames.back().transl - c.frames.front().transl;
     const double seconds = static_cast<double>(c.frames.size()) / c.fps;
-    if (c.frames.size() > 10 && Eigen::Vector2d(travel.x(), travel.z()).norm() / seconds > 0.4) out.push_back(&c);
+    if (c.frames.size() > 10 && Eigen::Vector2d(travel.x(), travel.z()).norm() / seconds > 0.4)
+      out.push_back(&c);
   }
   return out;
 }
@@ -65,8 +71,10 @@ std::vector<const PoseClip*> travellingClips(const MotionLibrary* motions) {
 }  // namespace
 
 bool SceneSynthOptions::Check() const {
-  if (persons < 0 || persons > 100) throw InputError(fmt::format("--persons {} must lie in [0, 100]", persons));
-  if (frames < 1 || frames > 100000) throw InputError(fmt::format("--frames {} must lie in [1, 100000]", frames));
+  if (persons < 0 || persons > 100)
+    throw InputError(fmt::format("--persons {} must lie in [0, 100]", persons));
+  if (frames < 1 || frames > 100000)
+    throw InputError(fmt::format("--frames {} must lie in [1, 100000]", frames));
   if (!(min_distance_m > 1 && max_distance_m > min_distance_m && max_distance_m < 150)) {
     throw InputError("scene distances must satisfy 1 < min < max < 150");
   }
@@ -74,8 +82,9 @@ bool SceneSynthOptions::Check() const {
   return true;
 }
 
-SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model, const MotionLibrary* motions,
-                        const SensorModel& sensor, const SceneSynthOptions& options, const ProgressCallback& progress) {
+SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model,
+                        const MotionLibrary* motions, const SensorModel& sensor,
+                        const SceneSynthOptions& options, const ProgressCallback& progress) {
   options.Check();
   sensor.Check();
   const auto start_time = std::chrono::steady_clock::now();
@@ -102,7 +111,8 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
   for (int k = 0; k < options.persons; ++k) {
     Walker w;
     for (int tries = 0; tries < 100; ++tries) {
-      const double d = uniform(rng, options.min_distance_m, options.max_distance_m), a = uniform(rng, -std::numbers::pi, std::numbers::pi);
+      const double d = uniform(rng, options.min_distance_m, options.max_distance_m),
+                   a = uniform(rng, -std::numbers::pi, std::numbers::pi);
       w.start = Eigen::Vector2d(d * std::cos(a), d * std::sin(a));
       bool clear = true;
       for (const Walker& o : walkers) clear = clear && (o.start - w.start).norm() > 1.2;
@@ -115,7 +125,8 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
       w.clip = clips[static_cast<std::size_t>(rng() % clips.size())];
       const Eigen::Vector3d travel = w.clip->frames.back().transl - w.clip->frames.front().transl;
       const double seconds = static_cast<double>(w.clip->frames.size()) / w.clip->fps;
-      w.align = Eigen::AngleAxisd(-std::atan2(travel.x(), travel.z()), Eigen::Vector3d::UnitY()).toRotationMatrix();
+      w.align = Eigen::AngleAxisd(-std::atan2(travel.x(), travel.z()), Eigen::Vector3d::UnitY())
+                    .toRotationMatrix();
       w.speed = Eigen::Vector2d(travel.x(), travel.z()).norm() / seconds;
       w.phase = uniform(rng, 0, seconds);
       w.mirror = uniform(rng, 0, 1) < 0.5;
@@ -143,24 +154,30 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
     }
     return at.norm() > 3.0;
   };
-  auto addBox = [&](const Eigen::Vector2d& at, const Eigen::Vector3d& size, double yaw, float refl) {
-    const TriangleSoup b = boxMesh(Eigen::Vector3d(at.x(), at.y(), ground.height(at.x(), at.y()) - 0.05), size, yaw);
+  auto addBox = [&](const Eigen::Vector2d& at, const Eigen::Vector3d& size, double yaw,
+                    float refl) {
+    const TriangleSoup b =
+        boxMesh(Eigen::Vector3d(at.x(), at.y(), ground.height(at.x(), at.y()) - 0.05), size, yaw);
     scene.add(b.vertices, b.faces);
     reflectivity.push_back(refl);
   };
-  const int cars = 5 + static_cast<int>(rng() % 11), poles = 5 + static_cast<int>(rng() % 11), walls = 1 + static_cast<int>(rng() % 3);
+  const int cars = 5 + static_cast<int>(rng() % 11), poles = 5 + static_cast<int>(rng() % 11),
+            walls = 1 + static_cast<int>(rng() % 3);
   for (int i = 0; i < cars + poles + walls; ++i) {
     for (int tries = 0; tries < 50; ++tries) {
       const bool car = i < cars, pole = !car && i < cars + poles;
-      const double d = uniform(rng, car ? 6 : 4, car ? 45 : 40), a = uniform(rng, -std::numbers::pi, std::numbers::pi);
+      const double d = uniform(rng, car ? 6 : 4, car ? 45 : 40),
+                   a = uniform(rng, -std::numbers::pi, std::numbers::pi);
       const Eigen::Vector2d at(d * std::cos(a), d * std::sin(a));
       if (!clearOfPeople(at, car ? 3.5 : 1.5)) continue;
       if (car) {
-        addBox(at, {uniform(rng, 3.9, 4.9), uniform(rng, 1.7, 1.9), uniform(rng, 1.35, 1.7)}, uniform(rng, 0, std::numbers::pi), 0.7f);
+        addBox(at, {uniform(rng, 3.9, 4.9), uniform(rng, 1.7, 1.9), uniform(rng, 1.35, 1.7)},
+               uniform(rng, 0, std::numbers::pi), 0.7f);
       } else if (pole) {
         addBox(at, {0.2, 0.2, uniform(rng, 3, 7)}, 0, 0.4f);
       } else {
-        addBox(at * (uniform(rng, 25, 45) / d), {uniform(rng, 10, 30), 0.3, uniform(rng, 2, 4)}, a + std::numbers::pi / 2, 0.35f);
+        addBox(at * (uniform(rng, 25, 45) / d), {uniform(rng, 10, 30), 0.3, uniform(rng, 2, 4)},
+               a + std::numbers::pi / 2, 0.35f);
       }
       break;
     }
@@ -181,7 +198,9 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
     scan.noise = options.noise;
     scan.threads = options.threads;
     scan.reflectivity = reflectivity;
-    const LidarScan hits = scanScene(scene, sensor, world_from_sensor, mixSeed(options.seed, 1000 + static_cast<std::uint64_t>(f)), scan);
+    const LidarScan hits =
+        scanScene(scene, sensor, world_from_sensor,
+                  mixSeed(options.seed, 1000 + static_cast<std::uint64_t>(f)), scan);
     PointCloud cloud;
     cloud.points = hits.points;
     cloud.intensity = hits.intensity;
@@ -197,31 +216,39 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
     }
     nlohmann::json persons = nlohmann::json::array();
     for (std::size_t k = 0; k < walkers.size(); ++k) {
-      const BodyParams in_sensor = model.transformParams(world_params[k], sensor_from_world.linear(), sensor_from_world.translation());
+      const BodyParams in_sensor = model.transformParams(
+          world_params[k], sensor_from_world.linear(), sensor_from_world.translation());
       const BodyOutput out = model.forward(in_sensor);
       // The box, aligned with the heading.
-      const Eigen::Matrix3d yaw = Eigen::AngleAxisd(walkers[k].heading, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const Eigen::Matrix3d yaw =
+          Eigen::AngleAxisd(walkers[k].heading, Eigen::Vector3d::UnitZ()).toRotationMatrix();
       const Points3 local = out.vertices * yaw;  // rows: yaw^T v
-      const Eigen::Vector3d lo = local.colwise().minCoeff().transpose(), hi = local.colwise().maxCoeff().transpose();
+      const Eigen::Vector3d lo = local.colwise().minCoeff().transpose(),
+                            hi = local.colwise().maxCoeff().transpose();
       const Eigen::Vector3d centre = yaw * (0.5 * (lo + hi));
       nlohmann::json j = bodyParamsToJson(in_sensor);
       j["id"] = k + 1;
-      j["box"] = {{"center", {centre.x(), centre.y(), centre.z()}}, {"size", {hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z()}},
+      j["box"] = {{"center", {centre.x(), centre.y(), centre.z()}},
+                  {"size", {hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z()}},
                   {"yaw", walkers[k].heading}};
       j["num_points"] = counts[k];
       j["distance"] = out.joints.row(0).head<2>().norm();
       j["activity"] = activityName(walkers[k].activity);
       nlohmann::json joints = nlohmann::json::array();
-      for (int q = 0; q < kNumJoints; ++q) joints.push_back({out.joints(q, 0), out.joints(q, 1), out.joints(q, 2)});
+      for (int q = 0; q < kNumJoints; ++q)
+        joints.push_back({out.joints(q, 0), out.joints(q, 1), out.joints(q, 2)});
       j["joints"] = joints;
       persons.push_back(j);
       summary.person_points.push_back(counts[k]);
     }
     const std::string stem = fmt::format("frame_{:06d}", f);
     writePcd(dir / (stem + ".pcd"), cloud);
-    writeJsonFile(dir / (stem + ".gt.json"), {{"frame", f}, {"sensor", sensor.name}, {"persons", persons}});
+    writeJsonFile(dir / (stem + ".gt.json"),
+                  {{"frame", f}, {"sensor", sensor.name}, {"persons", persons}});
     ++summary.frames;
-    if (progress && !progress(Progress{static_cast<std::size_t>(f + 1), static_cast<std::size_t>(options.frames), "synthesizing frames"})) {
+    if (progress &&
+        !progress(Progress{static_cast<std::size_t>(f + 1),
+                           static_cast<std::size_t>(options.frames), "synthesizing frames"})) {
       throw Error("cancelled");
     }
   }
@@ -232,7 +259,8 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
                                      {"frames", options.frames},
                                      {"persons", options.persons},
                                      {"frame_time_s", kFrameTime}});
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   return summary;
 }
 

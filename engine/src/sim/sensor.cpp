@@ -14,7 +14,8 @@ namespace {
 
 std::vector<double> linspace(double from, double to, int n) {
   std::vector<double> v(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) v[static_cast<std::size_t>(i)] = n == 1 ? from : from + (to - from) * i / (n - 1);
+  for (int i = 0; i < n; ++i)
+    v[static_cast<std::size_t>(i)] = n == 1 ? from : from + (to - from) * i / (n - 1);
   return v;
 }
 
@@ -32,10 +33,13 @@ bool SensorModel::Check() const {
   };
   if (elevation_deg.empty()) fail("elevations_deg", "is empty");
   for (const double e : elevation_deg) {
-    if (!std::isfinite(e) || e < -89 || e > 89) fail("elevations_deg", fmt::format("holds {} (must lie in [-89, 89])", e));
+    if (!std::isfinite(e) || e < -89 || e > 89)
+      fail("elevations_deg", fmt::format("holds {} (must lie in [-89, 89])", e));
   }
-  if (!(azimuth_step_deg > 0.001 && azimuth_step_deg <= 10)) fail("azimuth_step_deg", "must lie in (0.001, 10]");
-  if (!(min_range_m >= 0 && max_range_m > min_range_m && max_range_m <= 1000)) fail("min/max_range_m", "must satisfy 0 <= min < max <= 1000");
+  if (!(azimuth_step_deg > 0.001 && azimuth_step_deg <= 10))
+    fail("azimuth_step_deg", "must lie in (0.001, 10]");
+  if (!(min_range_m >= 0 && max_range_m > min_range_m && max_range_m <= 1000))
+    fail("min/max_range_m", "must satisfy 0 <= min < max <= 1000");
   if (!(mount_height_m >= 0 && mount_height_m < 10)) fail("mount_height_m", "must lie in [0, 10)");
   if (!(range_noise_m >= 0 && range_noise_m < 1)) fail("range_noise_m", "must lie in [0, 1)");
   for (const double p : {dropout, dropout_far, dropout_grazing}) {
@@ -44,7 +48,9 @@ bool SensorModel::Check() const {
   return true;
 }
 
-int SensorModel::azimuthSteps() const { return static_cast<int>(std::lround(360.0 / azimuth_step_deg)); }
+int SensorModel::azimuthSteps() const {
+  return static_cast<int>(std::lround(360.0 / azimuth_step_deg));
+}
 
 Eigen::Isometry3d SensorModel::worldFromSensor() const {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
@@ -56,7 +62,9 @@ Eigen::Isometry3d SensorModel::worldFromSensor() const {
   return t;
 }
 
-std::vector<std::string> builtinSensorNames() { return {"hdl64e", "vlp16", "vls128", "waymo64"}; }
+std::vector<std::string> builtinSensorNames() {
+  return {"hdl64e", "vlp16", "vls128", "waymo64"};
+}
 
 SensorModel builtinSensor(const std::string& name) {
   SensorModel s;
@@ -99,7 +107,9 @@ SensorModel builtinSensor(const std::string& name) {
     s.mount_height_m = 2.2;
     s.range_noise_m = 0.02;
   } else {
-    throw InputError(fmt::format("unknown sensor '{}' (built-in sensors: {}; or give a JSON sensor file)", name, validNames()));
+    throw InputError(
+        fmt::format("unknown sensor '{}' (built-in sensors: {}; or give a JSON sensor file)", name,
+                    validNames()));
   }
   s.Check();
   return s;
@@ -115,7 +125,8 @@ SensorModel sensorFromJson(const nlohmann::json& j, const std::string& what) {
     } else if (j.contains("beams")) {
       const auto& b = j.at("beams");
       const int n = b.at("count").get<int>();
-      if (n < 1 || n > 1024) throw InputError(fmt::format("{}: beams.count {} must lie in [1, 1024]", what, n));
+      if (n < 1 || n > 1024)
+        throw InputError(fmt::format("{}: beams.count {} must lie in [1, 1024]", what, n));
       s.elevation_deg = linspace(b.at("max_deg").get<double>(), b.at("min_deg").get<double>(), n);
     } else {
       throw InputError(what + ": the sensor needs \"elevations_deg\" or \"beams\"");
@@ -158,9 +169,12 @@ nlohmann::json sensorToJson(const SensorModel& s) {
 
 SensorModel loadSensor(const std::string& name_or_path) {
   std::error_code ec;
-  if (std::filesystem::is_regular_file(name_or_path, ec)) return sensorFromJson(readJsonFile(name_or_path), name_or_path);
-  if (name_or_path.find('/') != std::string::npos || name_or_path.find(".json") != std::string::npos) {
-    throw InputError(fmt::format("sensor file '{}' does not exist (built-in sensors: {})", name_or_path, validNames()));
+  if (std::filesystem::is_regular_file(name_or_path, ec))
+    return sensorFromJson(readJsonFile(name_or_path), name_or_path);
+  if (name_or_path.find('/') != std::string::npos ||
+      name_or_path.find(".json") != std::string::npos) {
+    throw InputError(fmt::format("sensor file '{}' does not exist (built-in sensors: {})",
+                                 name_or_path, validNames()));
   }
   return builtinSensor(name_or_path);
 }

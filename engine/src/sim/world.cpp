@@ -8,7 +8,9 @@
 namespace hmr {
 namespace {
 
-double uniform(std::mt19937_64& rng, double lo, double hi) { return uniformIn(rng, lo, hi); }
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return uniformIn(rng, lo, hi);
+}
 
 }  // namespace
 
@@ -17,21 +19,25 @@ TriangleSoup boxMesh(const Eigen::Vector3d& base, const Eigen::Vector3d& size, d
   b.vertices.resize(8, 3);
   const Eigen::Matrix3d r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d local((i & 1 ? 0.5 : -0.5) * size.x(), (i & 2 ? 0.5 : -0.5) * size.y(), (i & 4 ? 1.0 : 0.0) * size.z());
+    const Eigen::Vector3d local((i & 1 ? 0.5 : -0.5) * size.x(), (i & 2 ? 0.5 : -0.5) * size.y(),
+                                (i & 4 ? 1.0 : 0.0) * size.z());
     b.vertices.row(i) = (base + r * local).transpose();
   }
   b.faces.resize(12, 3);
-  b.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
+  b.faces << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4,
+      6, 1, 3, 5, 3, 7, 5;
   return b;
 }
 
-Ground::Ground(std::mt19937_64& rng, double max_grade, double bump_m, double noise_m) : noise_m_(noise_m) {
+Ground::Ground(std::mt19937_64& rng, double max_grade, double bump_m, double noise_m)
+    : noise_m_(noise_m) {
   const double dir = uniform(rng, 0, 2 * std::numbers::pi), grade = uniform(rng, 0, max_grade);
   slope_ = grade * Eigen::Vector2d(std::cos(dir), std::sin(dir));
   for (auto& b : bumps_) {
     const double wavelength = uniform(rng, 8, 40), angle = uniform(rng, 0, 2 * std::numbers::pi);
-    b << 2 * std::numbers::pi / wavelength * std::cos(angle), 2 * std::numbers::pi / wavelength * std::sin(angle),
-        uniform(rng, 0, 2 * std::numbers::pi), uniform(rng, 0, bump_m);
+    b << 2 * std::numbers::pi / wavelength * std::cos(angle),
+        2 * std::numbers::pi / wavelength * std::sin(angle), uniform(rng, 0, 2 * std::numbers::pi),
+        uniform(rng, 0, bump_m);
   }
 }
 
@@ -41,13 +47,15 @@ double Ground::height(double x, double y) const {
   return z;
 }
 
-TriangleSoup Ground::mesh(const Eigen::Vector2d& centre, double radius, double cell, std::uint64_t seed) const {
+TriangleSoup Ground::mesh(const Eigen::Vector2d& centre, double radius, double cell,
+                          std::uint64_t seed) const {
   const int n = std::max(1, static_cast<int>(std::ceil(2 * radius / cell)));
   TriangleSoup g;
   g.vertices.resize((n + 1) * (n + 1), 3);
   for (int i = 0; i <= n; ++i) {
     for (int j = 0; j <= n; ++j) {
-      const double x = centre.x() - radius + 2 * radius * i / n, y = centre.y() - radius + 2 * radius * j / n;
+      const double x = centre.x() - radius + 2 * radius * i / n,
+                   y = centre.y() - radius + 2 * radius * j / n;
       const double u = unitFromBits(mixSeed(seed, static_cast<std::uint64_t>(i * (n + 1) + j)));
       g.vertices.row(i * (n + 1) + j) << x, y, height(x, y) + noise_m_ * (2 * u - 1);
     }
@@ -68,7 +76,8 @@ std::optional<TriangleSoup> chairFor(const BodyOutput& body, double heading, con
   const double floor = ground.height(body.joints(0, 0), body.joints(0, 1));
   const double seat = body.joints(0, 2) - 0.1 - floor;
   if (seat < 0.15) return std::nullopt;
-  return boxMesh(Eigen::Vector3d(body.joints(0, 0), body.joints(0, 1), floor - 0.05), {0.45, 0.45, seat + 0.05}, heading);
+  return boxMesh(Eigen::Vector3d(body.joints(0, 0), body.joints(0, 1), floor - 0.05),
+                 {0.45, 0.45, seat + 0.05}, heading);
 }
 
 Eigen::Matrix3d worldFromModelRotation(double heading) {
@@ -79,8 +88,8 @@ Eigen::Matrix3d worldFromModelRotation(double heading) {
   return Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()).toRotationMatrix() * facing_x;
 }
 
-BodyParams placeBody(const BodyModel& model, const BodyParams& model_params, double heading, const Eigen::Vector2d& xy,
-                     const Ground& ground) {
+BodyParams placeBody(const BodyModel& model, const BodyParams& model_params, double heading,
+                     const Eigen::Vector2d& xy, const Ground& ground) {
   const Eigen::Matrix3d r = worldFromModelRotation(heading);
   BodyParams centred = model_params;
   centred.transl.setZero();

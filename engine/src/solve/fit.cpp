@@ -58,7 +58,8 @@ struct Correspondence {
 };
 
 // Barycentric coordinates of the point of triangle abc closest to p (Ericson 5.1.5).
-Eigen::Vector3d closestBarycentric(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+Eigen::Vector3d closestBarycentric(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                   const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
   const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0) return {1, 0, 0};
@@ -90,14 +91,21 @@ Eigen::Vector3d closestBarycentric(const Eigen::Vector3d& p, const Eigen::Vector
 struct CloudAdaptor {
   const Points3& v;
   std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(v.rows()); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return v(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d)); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const {
+    return v(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d));
+  }
   template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
+  bool kdtree_get_bbox(B&) const {
+    return false;
+  }
 };
 
-std::vector<Correspondence> closestPoints(const Points3& mesh, const Faces3& faces, const std::vector<std::vector<int>>& vertex_faces,
+std::vector<Correspondence> closestPoints(const Points3& mesh, const Faces3& faces,
+                                          const std::vector<std::vector<int>>& vertex_faces,
                                           const std::vector<Eigen::Vector3d>& points) {
-  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>, CloudAdaptor, 3>;
+  using Tree =
+      nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>,
+                                          CloudAdaptor, 3>;
   const CloudAdaptor adaptor{mesh};
   Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   tree.buildIndex();
@@ -111,8 +119,11 @@ std::vector<Correspondence> closestPoints(const Points3& mesh, const Faces3& fac
     double best_d = std::numeric_limits<double>::infinity();
     for (const int f : vertex_faces[nearest]) {
       const std::array<int, 3> tri = {faces(f, 0), faces(f, 1), faces(f, 2)};
-      const Eigen::Vector3d bary = closestBarycentric(p, mesh.row(tri[0]), mesh.row(tri[1]), mesh.row(tri[2]));
-      const Eigen::Vector3d q = bary[0] * mesh.row(tri[0]).transpose() + bary[1] * mesh.row(tri[1]).transpose() + bary[2] * mesh.row(tri[2]).transpose();
+      const Eigen::Vector3d bary =
+          closestBarycentric(p, mesh.row(tri[0]), mesh.row(tri[1]), mesh.row(tri[2]));
+      const Eigen::Vector3d q = bary[0] * mesh.row(tri[0]).transpose() +
+                                bary[1] * mesh.row(tri[1]).transpose() +
+                                bary[2] * mesh.row(tri[2]).transpose();
       if ((q - p).squaredNorm() < best_d) {
         best_d = (q - p).squaredNorm();
         best = {p, tri, bary};
@@ -132,7 +143,8 @@ class TermCost : public ceres::CostFunction {
     set_num_residuals(residuals);
     mutable_parameter_block_sizes()->push_back(shared.n);
   }
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
     shared_.at(parameters[0]);
     if (jacobians == nullptr || jacobians[0] == nullptr) {
       fn_(shared_, residuals, nullptr);
@@ -158,7 +170,8 @@ class BodyManifold : public ceres::Manifold {
   int TangentSize() const override { return shared_.n; }
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
     const int nb = shared_.model.numBetas();
-    pack(shared_.lin.retract(unpack(x, nb), Eigen::Map<const Eigen::VectorXd>(delta, shared_.n)), nb, x_plus_delta);
+    pack(shared_.lin.retract(unpack(x, nb), Eigen::Map<const Eigen::VectorXd>(delta, shared_.n)),
+         nb, x_plus_delta);
     return true;
   }
   bool PlusJacobian(const double*, double* jacobian) const override {
@@ -191,8 +204,9 @@ struct Terms {
   }
 };
 
-Terms buildTerms(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints, const std::vector<Correspondence>& corr,
-                 const FitOptions& o, const BodyParams& at) {
+Terms buildTerms(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
+                 const std::vector<Correspondence>& corr, const FitOptions& o,
+                 const BodyParams& at) {
   Terms t;
   const int nb = model.numBetas();
   for (int k = 0; k < kNumJoints; ++k) {
@@ -200,27 +214,32 @@ Terms buildTerms(const BodyModel& model, const PosePrior* prior, const KeypointS
     if (w <= 0) continue;
     const Eigen::Vector3d target = keypoints.positions.row(k).transpose();
     const double s = std::sqrt(w) / o.keypoint_sigma_m;
-    t.add(fmt::format("keypoint {}", kSmplJointNames[static_cast<std::size_t>(k)]), 3, [k, target, s](Shared& sh, double* r, RowJacobian* j) {
-      Eigen::Matrix<double, 3, Eigen::Dynamic> jac(3, sh.n);
-      const Eigen::Vector3d p = sh.lin.joint(k, jac);
-      Eigen::Map<Eigen::Vector3d> out(r);
-      out = s * (p - target);
-      if (j != nullptr) *j = s * jac;
-    });
+    t.add(fmt::format("keypoint {}", kSmplJointNames[static_cast<std::size_t>(k)]), 3,
+          [k, target, s](Shared& sh, double* r, RowJacobian* j) {
+            Eigen::Matrix<double, 3, Eigen::Dynamic> jac(3, sh.n);
+            const Eigen::Vector3d p = sh.lin.joint(k, jac);
+            Eigen::Map<Eigen::Vector3d> out(r);
+            out = s * (p - target);
+            if (j != nullptr) *j = s * jac;
+          });
   }
   for (const Correspondence& c : corr) {
     const double s = 1.0 / o.point_sigma_m;
-    t.add("point", 3, [c, s](Shared& sh, double* r, RowJacobian* j) {
-      Eigen::Matrix<double, 3, Eigen::Dynamic> jac(3, sh.n), total = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, sh.n);
-      Eigen::Vector3d q = Eigen::Vector3d::Zero();
-      for (int k = 0; k < 3; ++k) {
-        q += c.bary[k] * sh.lin.vertex(c.vertex[static_cast<std::size_t>(k)], jac);
-        if (j != nullptr) total += c.bary[k] * jac;
-      }
-      Eigen::Map<Eigen::Vector3d> out(r);
-      out = s * (q - c.point);
-      if (j != nullptr) *j = s * total;
-    }, true);
+    t.add(
+        "point", 3,
+        [c, s](Shared& sh, double* r, RowJacobian* j) {
+          Eigen::Matrix<double, 3, Eigen::Dynamic> jac(3, sh.n),
+              total = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, sh.n);
+          Eigen::Vector3d q = Eigen::Vector3d::Zero();
+          for (int k = 0; k < 3; ++k) {
+            q += c.bary[k] * sh.lin.vertex(c.vertex[static_cast<std::size_t>(k)], jac);
+            if (j != nullptr) total += c.bary[k] * jac;
+          }
+          Eigen::Map<Eigen::Vector3d> out(r);
+          out = s * (q - c.point);
+          if (j != nullptr) *j = s * total;
+        },
+        true);
   }
   // Local axis-angle of joints 1..23 and its Jacobian (69 x n).
   auto bodyPose = [](Shared& sh, Eigen::VectorXd& theta, RowJacobian* dtheta) {
@@ -229,7 +248,8 @@ Terms buildTerms(const BodyModel& model, const PosePrior* prior, const KeypointS
     for (int k = 1; k < kNumJoints; ++k) {
       const Eigen::Vector3d w = sh.params.pose.row(k).transpose();
       theta.segment<3>(3 * (k - 1)) = w;
-      if (dtheta != nullptr) dtheta->block<3, 3>(3 * (k - 1), 3 * k) = sh.lin.localRotationJacobian(k, w);
+      if (dtheta != nullptr)
+        dtheta->block<3, 3>(3 * (k - 1), 3 * k) = sh.lin.localRotationJacobian(k, w);
     }
   };
   if (prior != nullptr && o.pose_prior_weight > 0) {
@@ -285,14 +305,16 @@ Terms buildTerms(const BodyModel& model, const PosePrior* prior, const KeypointS
 
 std::vector<Eigen::Vector3d> subsample(const std::vector<Eigen::Vector3f>& points, int max_points) {
   std::vector<Eigen::Vector3d> out;
-  const std::size_t n = points.size(), take = std::min<std::size_t>(n, static_cast<std::size_t>(max_points));
+  const std::size_t n = points.size(),
+                    take = std::min<std::size_t>(n, static_cast<std::size_t>(max_points));
   for (std::size_t q = 0; q < take; ++q) out.push_back(points[q * n / take].cast<double>());
   return out;
 }
 
 // The rest skeleton rigidly aligned to the torso keypoints (Kabsch), or facing the sensor at
 // the points' centroid when there are too few keypoints.
-BodyParams initialParams(const BodyModel& model, const KeypointSet& kp, const std::vector<Eigen::Vector3d>& points) {
+BodyParams initialParams(const BodyModel& model, const KeypointSet& kp,
+                         const std::vector<Eigen::Vector3d>& points) {
   BodyParams p;
   p.betas = Eigen::VectorXd::Zero(model.numBetas());
   const JointPositions rest = model.restJoints(p.betas);
@@ -310,7 +332,8 @@ BodyParams initialParams(const BodyModel& model, const KeypointSet& kp, const st
     ma /= static_cast<double>(torso.size());
     mb /= static_cast<double>(torso.size());
     Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-    for (const int k : torso) h += (rest.row(k).transpose() - ma) * (kp.positions.row(k).transpose() - mb).transpose();
+    for (const int k : torso)
+      h += (rest.row(k).transpose() - ma) * (kp.positions.row(k).transpose() - mb).transpose();
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
     Eigen::Vector3d d(1, 1, 1);
     if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) d[2] = -1;
@@ -326,7 +349,8 @@ BodyParams initialParams(const BodyModel& model, const KeypointSet& kp, const st
   const double heading = std::atan2(-c.y(), -c.x());
   Eigen::Matrix3d facing_x;
   facing_x << 0, 0, 1, 1, 0, 0, 0, 1, 0;
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()).toRotationMatrix() * facing_x;
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()).toRotationMatrix() * facing_x;
   p.pose.row(0) = matrixToAxisAngle(r).transpose();
   p.transl = c - j0;
   return p;
@@ -342,14 +366,18 @@ int KeypointSet::count() const {
 
 KeypointSet KeypointSet::fromJson(const nlohmann::json& json, const std::string& what) {
   KeypointSet kp;
-  if (!json.is_object() || !json.contains("joints")) throw InputError(what + ": expected an object with \"joints\"");
+  if (!json.is_object() || !json.contains("joints"))
+    throw InputError(what + ": expected an object with \"joints\"");
   const auto& joints = json.at("joints");
   auto readPoint = [&](const nlohmann::json& v, int k) {
     if (v.is_null()) return;
-    if (!v.is_array() || v.size() != 3) throw InputError(fmt::format("{}: joint {} must be [x, y, z] or null", what, k));
+    if (!v.is_array() || v.size() != 3)
+      throw InputError(fmt::format("{}: joint {} must be [x, y, z] or null", what, k));
     for (int c = 0; c < 3; ++c) {
-      if (!v[static_cast<std::size_t>(c)].is_number() || !std::isfinite(v[static_cast<std::size_t>(c)].get<double>())) {
-        throw InputError(fmt::format("{}: joint {} holds a non-finite or non-numeric coordinate", what, k));
+      if (!v[static_cast<std::size_t>(c)].is_number() ||
+          !std::isfinite(v[static_cast<std::size_t>(c)].get<double>())) {
+        throw InputError(
+            fmt::format("{}: joint {} holds a non-finite or non-numeric coordinate", what, k));
       }
       kp.positions(k, c) = v[static_cast<std::size_t>(c)].get<double>();
     }
@@ -357,7 +385,9 @@ KeypointSet KeypointSet::fromJson(const nlohmann::json& json, const std::string&
   };
   if (joints.is_array()) {
     if (joints.size() != kNumJoints) {
-      throw InputError(fmt::format("{}: \"joints\" has {} entries, expected 24 (SMPL order; null for missing ones)", what, joints.size()));
+      throw InputError(fmt::format(
+          "{}: \"joints\" has {} entries, expected 24 (SMPL order; null for missing ones)", what,
+          joints.size()));
     }
     for (int k = 0; k < kNumJoints; ++k) readPoint(joints[static_cast<std::size_t>(k)], k);
   } else if (joints.is_object()) {
@@ -366,7 +396,9 @@ KeypointSet KeypointSet::fromJson(const nlohmann::json& json, const std::string&
       for (int k = 0; k < kNumJoints; ++k) {
         if (name == kSmplJointNames[static_cast<std::size_t>(k)]) found = k;
       }
-      if (found < 0) throw InputError(fmt::format("{}: unknown joint name '{}' (use SMPL names: pelvis, left_hip, ...)", what, name));
+      if (found < 0)
+        throw InputError(fmt::format(
+            "{}: unknown joint name '{}' (use SMPL names: pelvis, left_hip, ...)", what, name));
       readPoint(v, found);
     }
   } else {
@@ -374,10 +406,12 @@ KeypointSet KeypointSet::fromJson(const nlohmann::json& json, const std::string&
   }
   if (json.contains("weights")) {
     const auto& w = json.at("weights");
-    if (!w.is_array() || w.size() != kNumJoints) throw InputError(what + ": \"weights\" must hold 24 numbers");
+    if (!w.is_array() || w.size() != kNumJoints)
+      throw InputError(what + ": \"weights\" must hold 24 numbers");
     for (int k = 0; k < kNumJoints; ++k) {
       const double v = w[static_cast<std::size_t>(k)].get<double>();
-      if (!(v >= 0) || !std::isfinite(v)) throw InputError(fmt::format("{}: weight {} must be finite and >= 0", what, k));
+      if (!(v >= 0) || !std::isfinite(v))
+        throw InputError(fmt::format("{}: weight {} must be finite and >= 0", what, k));
       if (kp.weight[static_cast<std::size_t>(k)] > 0) kp.weight[static_cast<std::size_t>(k)] = v;
     }
   }
@@ -385,14 +419,18 @@ KeypointSet KeypointSet::fromJson(const nlohmann::json& json, const std::string&
 }
 
 bool FitOptions::Check() const {
-  if (!(keypoint_sigma_m > 0 && point_sigma_m > 0 && point_robust_m > 0)) throw InputError("fit: sigmas must be > 0");
-  if (!(pose_prior_weight >= 0 && shape_weight >= 0 && limit_weight >= 0)) throw InputError("fit: prior weights must be >= 0");
-  if (max_points < 0 || rounds < 1 || iterations_per_round < 1) throw InputError("fit: max_points >= 0, rounds >= 1, iterations >= 1");
+  if (!(keypoint_sigma_m > 0 && point_sigma_m > 0 && point_robust_m > 0))
+    throw InputError("fit: sigmas must be > 0");
+  if (!(pose_prior_weight >= 0 && shape_weight >= 0 && limit_weight >= 0))
+    throw InputError("fit: prior weights must be >= 0");
+  if (max_points < 0 || rounds < 1 || iterations_per_round < 1)
+    throw InputError("fit: max_points >= 0, rounds >= 1, iterations >= 1");
   return true;
 }
 
-FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
-                          const std::vector<Eigen::Vector3f>& points, const FitOptions& options, const BodyParams& params,
+FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior,
+                          const KeypointSet& keypoints, const std::vector<Eigen::Vector3f>& points,
+                          const FitOptions& options, const BodyParams& params,
                           const BodyParams* correspondences_at) {
   Shared shared(model);
   std::vector<double> x(static_cast<std::size_t>(shared.n));
@@ -400,10 +438,13 @@ FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior, const 
   shared.at(x.data());
   std::vector<std::vector<int>> vertex_faces(static_cast<std::size_t>(model.numVertices()));
   for (Eigen::Index f = 0; f < model.data().faces.rows(); ++f) {
-    for (int k = 0; k < 3; ++k) vertex_faces[static_cast<std::size_t>(model.data().faces(f, k))].push_back(static_cast<int>(f));
+    for (int k = 0; k < 3; ++k)
+      vertex_faces[static_cast<std::size_t>(model.data().faces(f, k))].push_back(
+          static_cast<int>(f));
   }
   const BodyParams& anchor = correspondences_at != nullptr ? *correspondences_at : params;
-  const auto corr = closestPoints(model.forward(anchor).vertices, model.data().faces, vertex_faces, subsample(points, options.max_points));
+  const auto corr = closestPoints(model.forward(anchor).vertices, model.data().faces, vertex_faces,
+                                  subsample(points, options.max_points));
   const Terms terms = buildTerms(model, prior, keypoints, corr, options, anchor);
   FitTerms out;
   for (std::size_t i = 0; i < terms.fns.size(); ++i) {
@@ -418,10 +459,12 @@ FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior, const 
 }
 
 FitResult fitBody(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
-                  const std::vector<Eigen::Vector3f>& points, const FitOptions& options, const BodyParams* init) {
+                  const std::vector<Eigen::Vector3f>& points, const FitOptions& options,
+                  const BodyParams* init) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
-  if (keypoints.count() == 0 && points.empty()) throw InputError("fit: no keypoints and no points to fit");
+  if (keypoints.count() == 0 && points.empty())
+    throw InputError("fit: no keypoints and no points to fit");
   if (!keypoints.positions.allFinite()) throw InputError("fit: keypoints hold non-finite values");
   for (const auto& p : points) {
     if (!p.allFinite()) throw InputError("fit: the point cloud holds non-finite values");
@@ -429,10 +472,13 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
   const std::vector<Eigen::Vector3d> sample = subsample(points, options.max_points);
   std::vector<std::vector<int>> vertex_faces(static_cast<std::size_t>(model.numVertices()));
   for (Eigen::Index f = 0; f < model.data().faces.rows(); ++f) {
-    for (int k = 0; k < 3; ++k) vertex_faces[static_cast<std::size_t>(model.data().faces(f, k))].push_back(static_cast<int>(f));
+    for (int k = 0; k < 3; ++k)
+      vertex_faces[static_cast<std::size_t>(model.data().faces(f, k))].push_back(
+          static_cast<int>(f));
   }
   BodyParams params = init != nullptr ? *init : initialParams(model, keypoints, sample);
-  if (params.betas.size() != model.numBetas()) params.betas.conservativeResizeLike(Eigen::VectorXd::Zero(model.numBetas()));
+  if (params.betas.size() != model.numBetas())
+    params.betas.conservativeResizeLike(Eigen::VectorXd::Zero(model.numBetas()));
   Shared shared(model);
   std::vector<double> x(static_cast<std::size_t>(shared.n));
   FitResult result;
@@ -446,7 +492,9 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
   for (int round = 0; round < rounds; ++round) {
     const bool use_points = !(warmup && round == 0);
     std::vector<Correspondence> corr;
-    if (use_points && !sample.empty()) corr = closestPoints(model.forward(params).vertices, model.data().faces, vertex_faces, sample);
+    if (use_points && !sample.empty())
+      corr =
+          closestPoints(model.forward(params).vertices, model.data().faces, vertex_faces, sample);
     const Terms terms = buildTerms(model, prior, keypoints, corr, options, params);
     pack(params, model.numBetas(), x.data());
     shared.x.clear();
@@ -454,7 +502,9 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
     problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem problem(problem_options);
     for (std::size_t i = 0; i < terms.fns.size(); ++i) {
-      ceres::LossFunction* loss = terms.robust[i] ? new ceres::CauchyLoss(options.point_robust_m / options.point_sigma_m) : nullptr;
+      ceres::LossFunction* loss =
+          terms.robust[i] ? new ceres::CauchyLoss(options.point_robust_m / options.point_sigma_m)
+                          : nullptr;
       problem.AddResidualBlock(new TermCost(shared, terms.sizes[i], terms.fns[i]), loss, x.data());
     }
     problem.SetManifold(x.data(), new BodyManifold(shared));
@@ -481,11 +531,13 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
     result.summary.message = s.message;
     params = unpack(x.data(), model.numBetas());
   }
-  if (result.summary.termination.empty()) result.summary.termination = all_converged ? "converged" : "no_convergence";
+  if (result.summary.termination.empty())
+    result.summary.termination = all_converged ? "converged" : "no_convergence";
   result.summary.converged = all_converged;
   result.params = params;
   result.body = model.forward(params);
-  result.summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 

@@ -17,19 +17,22 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 
 LbsLinearization::LbsLinearization(const BodyModel& model) : model_(model), nb_(model.numBetas()) {
   for (int k = 0; k < kNumJoints; ++k) {
-    for (int a = k; a >= 0; a = model.data().parents[static_cast<std::size_t>(a)]) ancestors_[static_cast<std::size_t>(k)].push_back(a);
+    for (int a = k; a >= 0; a = model.data().parents[static_cast<std::size_t>(a)])
+      ancestors_[static_cast<std::size_t>(k)].push_back(a);
   }
   const JointPositions j0 = model.restJoints(Eigen::VectorXd::Zero(nb_));
   for (auto& d : joint_dirs_) d.resize(3, nb_);
   for (int b = 0; b < nb_; ++b) {
     const JointPositions jb = model.restJoints(Eigen::VectorXd::Unit(nb_, b));
-    for (int k = 0; k < kNumJoints; ++k) joint_dirs_[static_cast<std::size_t>(k)].col(b) = (jb.row(k) - j0.row(k)).transpose();
+    for (int k = 0; k < kNumJoints; ++k)
+      joint_dirs_[static_cast<std::size_t>(k)].col(b) = (jb.row(k) - j0.row(k)).transpose();
   }
 }
 
 void LbsLinearization::setState(const BodyParams& params) {
   betas_ = Eigen::VectorXd::Zero(nb_);
-  betas_.head(std::min<Eigen::Index>(nb_, params.betas.size())) = params.betas.head(std::min<Eigen::Index>(nb_, params.betas.size()));
+  betas_.head(std::min<Eigen::Index>(nb_, params.betas.size())) =
+      params.betas.head(std::min<Eigen::Index>(nb_, params.betas.size()));
   const JointPositions j = model_.restJoints(params.betas);
   const auto& parents = model_.data().parents;
   for (int k = 0; k < kNumJoints; ++k) {
@@ -51,13 +54,16 @@ void LbsLinearization::setState(const BodyParams& params) {
   }
 }
 
-Eigen::Vector3d LbsLinearization::vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, std::vector<int>* active) const {
+Eigen::Vector3d LbsLinearization::vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
+                                         std::vector<int>* active) const {
   jac.setZero(3, numParams());
   if (active != nullptr) active->clear();
   const auto& d = model_.data();
   // The rest position of this vertex only (solvers touch a few hundred vertices).
   Eigen::Vector3d x = d.v_template.row(i).transpose();
-  for (int b = 0; b < nb_; ++b) x += betas_[b] * Eigen::Vector3d(d.shapedirs(3 * i, b), d.shapedirs(3 * i + 1, b), d.shapedirs(3 * i + 2, b));
+  for (int b = 0; b < nb_; ++b)
+    x += betas_[b] * Eigen::Vector3d(d.shapedirs(3 * i, b), d.shapedirs(3 * i + 1, b),
+                                     d.shapedirs(3 * i + 2, b));
   Eigen::Vector3d v = Eigen::Vector3d::Zero();
   std::array<Eigen::Vector3d, kNumJoints> u;
   std::array<bool, kNumJoints> touched{};
@@ -76,7 +82,8 @@ Eigen::Vector3d LbsLinearization::vertex(int i, Eigen::Matrix<double, 3, Eigen::
     }
     const Eigen::Matrix3d wr = w * global_[uj];
     for (int b = 0; b < nb_; ++b) {  // small fixed-size products, by column
-      const Eigen::Vector3d s(d.shapedirs(3 * i, b), d.shapedirs(3 * i + 1, b), d.shapedirs(3 * i + 2, b));
+      const Eigen::Vector3d s(d.shapedirs(3 * i, b), d.shapedirs(3 * i + 1, b),
+                              d.shapedirs(3 * i + 2, b));
       jac.col(72 + b) += wr * s + w * (dposed_[uj].col(b) - rdj_[uj].col(b));
     }
   }
@@ -95,16 +102,19 @@ Eigen::Matrix3d LbsLinearization::localRotationJacobian(int k, const Eigen::Vect
   const Eigen::Matrix3d s = skew(w);
   Eigen::Matrix3d jl_inv = Eigen::Matrix3d::Identity() - 0.5 * s;
   if (theta > 1e-6) {
-    jl_inv += (1.0 / (theta * theta) - (1 + std::cos(theta)) / (2 * theta * std::sin(theta))) * s * s;
+    jl_inv +=
+        (1.0 / (theta * theta) - (1 + std::cos(theta)) / (2 * theta * std::sin(theta))) * s * s;
   } else {
     jl_inv += s * s / 12.0;
   }
   const int p = model_.data().parents[static_cast<std::size_t>(k)];
-  return p < 0 ? jl_inv : Eigen::Matrix3d(jl_inv * global_[static_cast<std::size_t>(p)].transpose());
+  return p < 0 ? jl_inv
+               : Eigen::Matrix3d(jl_inv * global_[static_cast<std::size_t>(p)].transpose());
 }
 
-void LbsLinearization::accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, const std::vector<int>& active,
-                                  const Eigen::Vector3d& r, double weight, Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const {
+void LbsLinearization::accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
+                                  const std::vector<int>& active, const Eigen::Vector3d& r,
+                                  double weight, Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const {
   // Gather the non-zero columns, update the small dense block, scatter back.
   thread_local std::vector<int> cols;
   cols.clear();
@@ -121,12 +131,14 @@ void LbsLinearization::accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>
     jtr[ca] += weight * (j0 * r[0] + j1 * r[1] + j2 * r[2]);
     double* column = jtj.data() + static_cast<Eigen::Index>(ca) * jtj.rows();
     for (Eigen::Index b = a; b < m; ++b) {  // columns are ascending: this fills the lower triangle
-      column[cols[static_cast<std::size_t>(b)]] += weight * (j0 * compact(0, b) + j1 * compact(1, b) + j2 * compact(2, b));
+      column[cols[static_cast<std::size_t>(b)]] +=
+          weight * (j0 * compact(0, b) + j1 * compact(1, b) + j2 * compact(2, b));
     }
   }
 }
 
-Eigen::Vector3d LbsLinearization::joint(int k, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac) const {
+Eigen::Vector3d LbsLinearization::joint(int k,
+                                        Eigen::Matrix<double, 3, Eigen::Dynamic>& jac) const {
   jac.setZero(3, numParams());
   const auto uk = static_cast<std::size_t>(k);
   for (const int a : ancestors_[uk]) {
@@ -153,7 +165,9 @@ BodyParams LbsLinearization::retract(const BodyParams& params, const Eigen::Vect
     for (const int a : ancestors_[uk]) total += step.segment<3>(3 * a);
     updated[uk] = axisAngleToMatrix(total) * global[uk];
     const int p = parents[uk];
-    const Eigen::Matrix3d local = p < 0 ? updated[0] : Eigen::Matrix3d(updated[static_cast<std::size_t>(p)].transpose() * updated[uk]);
+    const Eigen::Matrix3d local =
+        p < 0 ? updated[0]
+              : Eigen::Matrix3d(updated[static_cast<std::size_t>(p)].transpose() * updated[uk]);
     out.pose.row(k) = matrixToAxisAngle(local).transpose();
   }
   out.betas = params.betas + step.segment(72, nb_);

@@ -24,15 +24,19 @@ Eigen::Matrix3d procrustes(const Eigen::Matrix3d& h) {
   return svd.matrixV() * d.asDiagonal() * svd.matrixU().transpose();
 }
 
-Eigen::Vector3d apply(const Affine34& t, const Eigen::Vector3d& x) { return t.leftCols<3>() * x + t.col(3); }
+Eigen::Vector3d apply(const Affine34& t, const Eigen::Vector3d& x) {
+  return t.leftCols<3>() * x + t.col(3);
+}
 
 }  // namespace
 
 bool MeshIkOptions::Check() const {
-  if (!(weight_threshold > 0 && weight_threshold <= 1)) throw InputError("MeshIK: weight_threshold must lie in (0, 1]");
+  if (!(weight_threshold > 0 && weight_threshold <= 1))
+    throw InputError("MeshIK: weight_threshold must lie in (0, 1]");
   if (min_vertices < 3) throw InputError("MeshIK: min_vertices must be >= 3");
   if (pose_sweeps < 1 || shape_rounds < 0 || polish_iterations < 0) {
-    throw InputError("MeshIK: pose_sweeps >= 1, shape_rounds >= 0 and polish_iterations >= 0 needed");
+    throw InputError(
+        "MeshIK: pose_sweeps >= 1, shape_rounds >= 0 and polish_iterations >= 0 needed");
   }
   if (threads < 1) throw InputError("MeshIK: threads must be >= 1");
   if (!(shape_ridge >= 0)) throw InputError("MeshIK: shape_ridge must be >= 0");
@@ -57,20 +61,24 @@ MeshIk::MeshIk(const BodyModel& model, MeshIkOptions options) : model_(model), o
   for (int k = 0; k < kNumJoints; ++k) joint_dirs_[static_cast<std::size_t>(k)].resize(3, nb);
   for (int b = 0; b < nb; ++b) {
     const JointPositions jb = model.restJoints(Eigen::VectorXd::Unit(nb, b));
-    for (int k = 0; k < kNumJoints; ++k) joint_dirs_[static_cast<std::size_t>(k)].col(b) = (jb.row(k) - j0.row(k)).transpose();
+    for (int k = 0; k < kNumJoints; ++k)
+      joint_dirs_[static_cast<std::size_t>(k)].col(b) = (jb.row(k) - j0.row(k)).transpose();
   }
   std::vector<bool> chosen(static_cast<std::size_t>(model.numVertices()), false);
   for (const auto& set : sets_) {
-    const std::size_t n = set.size(), take = std::min<std::size_t>(n, static_cast<std::size_t>(options_.polish_vertices_per_joint));
-    for (std::size_t q = 0; q < take; ++q) chosen[static_cast<std::size_t>(set[q * n / take])] = true;
+    const std::size_t n = set.size(),
+                      take = std::min<std::size_t>(
+                          n, static_cast<std::size_t>(options_.polish_vertices_per_joint));
+    for (std::size_t q = 0; q < take; ++q)
+      chosen[static_cast<std::size_t>(set[q * n / take])] = true;
   }
   for (std::size_t i = 0; i < chosen.size(); ++i) {
     if (chosen[i]) polish_vertices_.push_back(static_cast<int>(i));
   }
 }
 
-void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, const Points3& mesh, Eigen::VectorXd& betas,
-                        Eigen::Vector3d& root) const {
+void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, const Points3& mesh,
+                        Eigen::VectorXd& betas, Eigen::Vector3d& root) const {
   const BodyModelData& d = model_.data();
   const SparseRow& w = d.weights;
   const int v = model_.numVertices();
@@ -127,13 +135,16 @@ void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, c
 
 MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) const {
   const int v = model_.numVertices();
-  if (mesh.rows() != v) throw InputError(fmt::format("MeshIK: mesh has {} vertices, the model {}", mesh.rows(), v));
+  if (mesh.rows() != v)
+    throw InputError(fmt::format("MeshIK: mesh has {} vertices, the model {}", mesh.rows(), v));
   if (!mesh.allFinite()) throw InputError("MeshIK: mesh holds non-finite coordinates");
   const BodyModelData& d = model_.data();
   const SparseRow& w = d.weights;
   BodyParams params;
   params.betas = Eigen::VectorXd::Zero(model_.numBetas());
-  if (betas != nullptr) params.betas.head(std::min<Eigen::Index>(betas->size(), model_.numBetas())) = betas->head(std::min<Eigen::Index>(betas->size(), model_.numBetas()));
+  if (betas != nullptr)
+    params.betas.head(std::min<Eigen::Index>(betas->size(), model_.numBetas())) =
+        betas->head(std::min<Eigen::Index>(betas->size(), model_.numBetas()));
   std::array<Eigen::Matrix3d, kNumJoints> local, global;
   local.fill(Eigen::Matrix3d::Identity());
   std::array<Affine34, kNumJoints> t;
@@ -149,8 +160,12 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
     for (int k = 0; k < kNumJoints; ++k) {
       const int p = d.parents[static_cast<std::size_t>(k)];
       const auto uk = static_cast<std::size_t>(k);
-      global[uk] = p < 0 ? local[0] : Eigen::Matrix3d(global[static_cast<std::size_t>(p)] * local[uk]);
-      posed[uk] = p < 0 ? root : Eigen::Vector3d(global[static_cast<std::size_t>(p)] * (j.row(k) - j.row(p)).transpose() + posed[static_cast<std::size_t>(p)]);
+      global[uk] =
+          p < 0 ? local[0] : Eigen::Matrix3d(global[static_cast<std::size_t>(p)] * local[uk]);
+      posed[uk] = p < 0 ? root
+                        : Eigen::Vector3d(global[static_cast<std::size_t>(p)] *
+                                              (j.row(k) - j.row(p)).transpose() +
+                                          posed[static_cast<std::size_t>(p)]);
       t[uk] << global[uk], posed[uk] - global[uk] * j.row(k).transpose();
     }
     for (int sweep = 0; sweep < options_.pose_sweeps; ++sweep) {
@@ -161,7 +176,8 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
         const auto& set = sets_[uk];
         if (set.empty()) {  // moves rigidly with its parent
           global[uk] = p < 0 ? global[0] : global[static_cast<std::size_t>(p)];
-          const Eigen::Vector3d at = p < 0 ? Eigen::Vector3d(root) : apply(t[static_cast<std::size_t>(p)], jk);
+          const Eigen::Vector3d at =
+              p < 0 ? Eigen::Vector3d(root) : apply(t[static_cast<std::size_t>(p)], jk);
           t[uk] << global[uk], at - global[uk] * jk;
           continue;
         }
@@ -197,7 +213,8 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
         // A free rigid fit (rotation about the centroids): the rotation does not depend on where
         // the joint is, so wrong bone lengths (an unknown shape) do not bias it.
         Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-        for (std::size_t q = 0; q < src.size(); ++q) h += wts[q] * (src[q] - ma) * (dst[q] - mb).transpose();
+        for (std::size_t q = 0; q < src.size(); ++q)
+          h += wts[q] * (src[q] - ma) * (dst[q] - mb).transpose();
         global[uk] = procrustes(h);
         t[uk] << global[uk], mb - global[uk] * ma;
         if (p < 0) root = apply(t[0], jk);
@@ -205,16 +222,21 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
     }
     for (int k = 0; k < kNumJoints; ++k) {
       const int p = d.parents[static_cast<std::size_t>(k)];
-      local[static_cast<std::size_t>(k)] = p < 0 ? global[0] : Eigen::Matrix3d(global[static_cast<std::size_t>(p)].transpose() * global[static_cast<std::size_t>(k)]);
+      local[static_cast<std::size_t>(k)] =
+          p < 0 ? global[0]
+                : Eigen::Matrix3d(global[static_cast<std::size_t>(p)].transpose() *
+                                  global[static_cast<std::size_t>(k)]);
     }
     if (round == options_.shape_rounds) break;
     // Shape and translation: with the rotations fixed, the posed mesh is linear in (betas, t):
-    //   v_i = sum_j w_ij [R_j (x_i(b) - J_j(b)) + P_j(b)] + t,  P_j = P_parent + R_parent (J_j - J_parent),
+    //   v_i = sum_j w_ij [R_j (x_i(b) - J_j(b)) + P_j(b)] + t,  P_j = P_parent + R_parent (J_j -
+    //   J_parent),
     // so one linear least-squares solve gives them (the free fits above would explain a shape
     // change as motion; the chain cannot).
     solveShape(global, mesh, params.betas, root);
   }
-  for (int k = 0; k < kNumJoints; ++k) params.pose.row(k) = matrixToAxisAngle(local[static_cast<std::size_t>(k)]).transpose();
+  for (int k = 0; k < kNumJoints; ++k)
+    params.pose.row(k) = matrixToAxisAngle(local[static_cast<std::size_t>(k)]).transpose();
   params.transl = root - model_.restJoints(params.betas).row(0).transpose();
   if (options_.polish_iterations > 0) {
     LbsLinearization lin(model_);
@@ -239,7 +261,8 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
       }
       const Eigen::VectorXd step = jtj.ldlt().solve(jtr);
       params = lin.retract(params, step);
-      if (step.lpNorm<Eigen::Infinity>() < 1e-7) break;  // converged (Gauss-Newton is quadratic here)
+      if (step.lpNorm<Eigen::Infinity>() < 1e-7)
+        break;  // converged (Gauss-Newton is quadratic here)
     }
   }
   MeshIkResult result;

@@ -17,7 +17,8 @@ namespace {
 
 // Lower-triangular L with L L^T = inverse(cov).
 Eigen::MatrixXd choleskyOfInverse(const Eigen::MatrixXd& cov) {
-  const Eigen::MatrixXd precision = cov.llt().solve(Eigen::MatrixXd::Identity(cov.rows(), cov.cols()));
+  const Eigen::MatrixXd precision =
+      cov.llt().solve(Eigen::MatrixXd::Identity(cov.rows(), cov.cols()));
   return precision.llt().matrixL();
 }
 
@@ -27,7 +28,8 @@ void PosePrior::finish() {
   log_norm_.clear();
   for (std::size_t k = 0; k < weights_.size(); ++k) {
     const double log_det = chol_[k].diagonal().array().log().sum();
-    log_norm_.push_back(std::log(weights_[k]) + log_det - 0.5 * kBodyPoseDims * std::log(2 * std::numbers::pi));
+    log_norm_.push_back(std::log(weights_[k]) + log_det -
+                        0.5 * kBodyPoseDims * std::log(2 * std::numbers::pi));
   }
 }
 
@@ -46,7 +48,8 @@ int PosePrior::bestComponent(const Eigen::VectorXd& pose, double* cost) const {
 }
 
 Eigen::VectorXd PosePrior::whitened(const Eigen::VectorXd& pose, int k) const {
-  return chol_[static_cast<std::size_t>(k)].transpose() * (pose - means_[static_cast<std::size_t>(k)]);
+  return chol_[static_cast<std::size_t>(k)].transpose() *
+         (pose - means_[static_cast<std::size_t>(k)]);
 }
 
 double PosePrior::meanLogLikelihood(const std::vector<Eigen::VectorXd>& poses) const {
@@ -55,7 +58,8 @@ double PosePrior::meanLogLikelihood(const std::vector<Eigen::VectorXd>& poses) c
     double best = -std::numeric_limits<double>::infinity(), total = 0;
     std::vector<double> l(weights_.size());
     for (int k = 0; k < numComponents(); ++k) {
-      l[static_cast<std::size_t>(k)] = log_norm_[static_cast<std::size_t>(k)] - 0.5 * whitened(p, k).squaredNorm();
+      l[static_cast<std::size_t>(k)] =
+          log_norm_[static_cast<std::size_t>(k)] - 0.5 * whitened(p, k).squaredNorm();
       best = std::max(best, l[static_cast<std::size_t>(k)]);
     }
     for (const double x : l) total += std::exp(x - best);
@@ -64,23 +68,29 @@ double PosePrior::meanLogLikelihood(const std::vector<Eigen::VectorXd>& poses) c
   return sum / static_cast<double>(poses.size());
 }
 
-PosePrior PosePrior::train(const std::vector<Eigen::VectorXd>& poses, int components, std::uint64_t seed, int iterations,
-                           double floor, const ProgressCallback& progress) {
+PosePrior PosePrior::train(const std::vector<Eigen::VectorXd>& poses, int components,
+                           std::uint64_t seed, int iterations, double floor,
+                           const ProgressCallback& progress) {
   const auto n = static_cast<int>(poses.size());
   if (components < 1 || n < components * 10) {
-    throw InputError(fmt::format("pose prior: {} poses are too few for {} components", n, components));
+    throw InputError(
+        fmt::format("pose prior: {} poses are too few for {} components", n, components));
   }
   for (const auto& p : poses) {
-    if (p.size() != kBodyPoseDims || !p.allFinite()) throw InputError("pose prior: every pose needs 69 finite values");
+    if (p.size() != kBodyPoseDims || !p.allFinite())
+      throw InputError("pose prior: every pose needs 69 finite values");
   }
   std::mt19937_64 rng(seed);
   // k-means++ seeding, then a few Lloyd steps.
-  std::vector<Eigen::VectorXd> centres{poses[static_cast<std::size_t>(rng() % static_cast<std::uint64_t>(n))]};
+  std::vector<Eigen::VectorXd> centres{
+      poses[static_cast<std::size_t>(rng() % static_cast<std::uint64_t>(n))]};
   std::vector<double> d2(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
   while (static_cast<int>(centres.size()) < components) {
     double total = 0;
     for (int i = 0; i < n; ++i) {
-      d2[static_cast<std::size_t>(i)] = std::min(d2[static_cast<std::size_t>(i)], (poses[static_cast<std::size_t>(i)] - centres.back()).squaredNorm());
+      d2[static_cast<std::size_t>(i)] =
+          std::min(d2[static_cast<std::size_t>(i)],
+                   (poses[static_cast<std::size_t>(i)] - centres.back()).squaredNorm());
       total += d2[static_cast<std::size_t>(i)];
     }
     double pick = uniformIn(rng, 0, total);
@@ -101,8 +111,11 @@ PosePrior PosePrior::train(const std::vector<Eigen::VectorXd>& poses, int compon
     for (int i = 0; i < n; ++i) {
       int best = 0;
       for (int k = 1; k < components; ++k) {
-        if ((poses[static_cast<std::size_t>(i)] - centres[static_cast<std::size_t>(k)]).squaredNorm() <
-            (poses[static_cast<std::size_t>(i)] - centres[static_cast<std::size_t>(best)]).squaredNorm()) best = k;
+        if ((poses[static_cast<std::size_t>(i)] - centres[static_cast<std::size_t>(k)])
+                .squaredNorm() <
+            (poses[static_cast<std::size_t>(i)] - centres[static_cast<std::size_t>(best)])
+                .squaredNorm())
+          best = k;
       }
       resp(i, best) = 1;
     }
@@ -138,12 +151,16 @@ PosePrior PosePrior::train(const std::vector<Eigen::VectorXd>& poses, int compon
     if (it == iterations) break;
     for (int i = 0; i < n; ++i) {
       Eigen::VectorXd l(components);
-      for (int k = 0; k < components; ++k) l[k] = prior.log_norm_[static_cast<std::size_t>(k)] - 0.5 * prior.whitened(poses[static_cast<std::size_t>(i)], k).squaredNorm();
+      for (int k = 0; k < components; ++k)
+        l[k] = prior.log_norm_[static_cast<std::size_t>(k)] -
+               0.5 * prior.whitened(poses[static_cast<std::size_t>(i)], k).squaredNorm();
       const double m = l.maxCoeff();
       const Eigen::VectorXd e = (l.array() - m).exp();
       resp.row(i) = (e / e.sum()).transpose();
     }
-    if (progress && !progress(Progress{static_cast<std::size_t>(it + 1), static_cast<std::size_t>(iterations), "training the pose prior"})) {
+    if (progress &&
+        !progress(Progress{static_cast<std::size_t>(it + 1), static_cast<std::size_t>(iterations),
+                           "training the pose prior"})) {
       throw Error("cancelled");
     }
   }
@@ -155,26 +172,33 @@ PosePrior PosePrior::load(const std::filesystem::path& path) {
   const std::string file = path.string();
   auto need = [&](const char* key) -> const NpyArray& {
     const auto it = a.find(key);
-    if (it == a.end()) throw InputError(fmt::format("{}: missing key '{}' (a pose prior has weights, means, precision_cholesky)", file, key));
+    if (it == a.end())
+      throw InputError(fmt::format(
+          "{}: missing key '{}' (a pose prior has weights, means, precision_cholesky)", file, key));
     return it->second;
   };
   const NpyArray& w = need("weights");
   const NpyArray& m = need("means");
   const NpyArray& c = need("precision_cholesky");
-  if (w.shape.size() != 1 || w.shape[0] == 0 || m.shape != std::vector<std::size_t>{w.shape[0], 69} ||
+  if (w.shape.size() != 1 || w.shape[0] == 0 ||
+      m.shape != std::vector<std::size_t>{w.shape[0], 69} ||
       c.shape != std::vector<std::size_t>{w.shape[0], 69, 69}) {
-    throw InputError(file + ": pose prior arrays have inconsistent shapes (K, K x 69, K x 69 x 69)");
+    throw InputError(file +
+                     ": pose prior arrays have inconsistent shapes (K, K x 69, K x 69 x 69)");
   }
   const auto wv = w.values<double>(), mv = m.values<double>(), cv = c.values<double>();
   PosePrior prior;
   for (std::size_t k = 0; k < w.shape[0]; ++k) {
-    if (!(wv[k] > 0)) throw InputError(fmt::format("{}: component {} has a non-positive weight", file, k));
+    if (!(wv[k] > 0))
+      throw InputError(fmt::format("{}: component {} has a non-positive weight", file, k));
     prior.weights_.push_back(wv[k]);
     prior.means_.push_back(Eigen::Map<const Eigen::VectorXd>(mv.data() + 69 * k, 69));
     Eigen::MatrixXd l(69, 69);
     for (int r = 0; r < 69; ++r)
       for (int q = 0; q < 69; ++q) l(r, q) = cv[k * 69 * 69 + static_cast<std::size_t>(r * 69 + q)];
-    if (!(l.diagonal().array() > 0).all()) throw InputError(fmt::format("{}: component {} has a non-positive Cholesky diagonal", file, k));
+    if (!(l.diagonal().array() > 0).all())
+      throw InputError(
+          fmt::format("{}: component {} has a non-positive Cholesky diagonal", file, k));
     prior.chol_.push_back(l);
   }
   prior.finish();

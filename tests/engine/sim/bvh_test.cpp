@@ -55,13 +55,15 @@ TEST(Bvh, ForwardKinematicsComposesChannelsInOrder) {
   // Root at (1, 2, 3) turned 90 degrees about z: the knee offset (0, -2, 0) becomes (2, 0, 0).
   EXPECT_TRUE(p[0].isApprox(Eigen::Vector3d(1, 2, 3)));
   EXPECT_TRUE(p[1].isApprox(Eigen::Vector3d(3, 2, 3), 1e-12));
-  const Eigen::Matrix3d expected = r[0] * Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d expected =
+      r[0] * Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
   EXPECT_TRUE(test::IsNearRotation(r[1], expected, 1e-12));
 }
 
 TEST(Bvh, MalformedFilesNameTheLine) {
   HMR_EXPECT_THROW_WITH(parseBvh("", "e.bvh"), InputError, "e.bvh: empty BVH file");
-  HMR_EXPECT_THROW_WITH(parseBvh("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 x\n", "o.bvh"), InputError, "o.bvh:4: expected a number, found 'x'");
+  HMR_EXPECT_THROW_WITH(parseBvh("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 x\n", "o.bvh"), InputError,
+                        "o.bvh:4: expected a number, found 'x'");
   std::string bad = kChain;
   bad.replace(bad.find("Zrotation Yrotation"), 9, "Qrotation");
   HMR_EXPECT_THROW_WITH(parseBvh(bad, "c.bvh"), InputError, "c.bvh:5: unknown channel 'Qrotation'");
@@ -71,7 +73,8 @@ TEST(Bvh, MalformedFilesNameTheLine) {
   std::string frames = kChain;
   frames.replace(frames.find("Frames: 2"), 9, "Frames: -4");
   HMR_EXPECT_THROW_WITH(parseBvh(frames, "f.bvh"), InputError, "implausible frame count -4");
-  HMR_EXPECT_THROW_WITH(parseBvh(std::string(kChain) + "7 7\n", "x.bvh"), InputError, "extra data after 2 frames");
+  HMR_EXPECT_THROW_WITH(parseBvh(std::string(kChain) + "7 7\n", "x.bvh"), InputError,
+                        "extra data after 2 frames");
   HMR_EXPECT_THROW_WITH(readBvh("/no/such.bvh"), InputError, "/no/such.bvh: cannot open");
 }
 

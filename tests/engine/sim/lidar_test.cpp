@@ -14,7 +14,8 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 // Distance from p to triangle abc (Ericson, Real-Time Collision Detection 5.1.5).
-double pointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+double pointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                             const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
   const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0) return (p - a).norm();
@@ -29,7 +30,8 @@ double pointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
   const double denom = 1.0 / (va + vb + vc);
   return (p - (a + ab * vb * denom + ac * vc * denom)).norm();
 }
@@ -56,7 +58,9 @@ TEST(Lidar, NoiseFreeHitsLieOnTheBodySurface) {
     const Eigen::Vector3d p = world_from_sensor * scan.points[i].cast<double>();
     double best = 1e9;
     for (Eigen::Index t = 0; t < f.rows(); ++t) {
-      best = std::min(best, pointTriangleDistance(p, body.vertices.row(f(t, 0)), body.vertices.row(f(t, 1)), body.vertices.row(f(t, 2))));
+      best = std::min(
+          best, pointTriangleDistance(p, body.vertices.row(f(t, 0)), body.vertices.row(f(t, 1)),
+                                      body.vertices.row(f(t, 2))));
     }
     worst = std::max(worst, best);
   }
@@ -74,7 +78,8 @@ std::pair<int, int> boardCounts(const SensorModel& sensor, double d) {
   o.noise = false;
   o.azimuth_min_deg = -10;
   o.azimuth_max_deg = 10;
-  const int measured = static_cast<int>(scanScene(scene, sensor, sensor.worldFromSensor(), 1, o).size());
+  const int measured =
+      static_cast<int>(scanScene(scene, sensor, sensor.worldFromSensor(), 1, o).size());
   int beams = 0;
   for (const double e : sensor.elevation_deg) {
     const double z = sensor.mount_height_m + d * std::tan(e * kDeg);

@@ -33,26 +33,34 @@ void expectWalkLooksRight(const PoseClip& clip) {
       bent += f.pose(knee, 0) > 0.35 ? 1 : 0;
     }
   }
-  EXPECT_GT(bent, static_cast<int>(clip.frames.size()) / 4) << clip.name << ": the knees hardly bend";
+  EXPECT_GT(bent, static_cast<int>(clip.frames.size()) / 4)
+      << clip.name << ": the knees hardly bend";
 }
 
 TEST(Retarget, CmuWalkKeepsFeetUnderHipsAndKneesBendingForward) {
   expectWalkLooksRight(retargetBvh(readBvh(kMotions + "/cmu/07_01.bvh"), openBody()));
 }
 
-TEST(Retarget, MakeHumanWalkToo) { expectWalkLooksRight(retargetBvh(readBvh(kMotions + "/walk1.bvh"), openBody())); }
+TEST(Retarget, MakeHumanWalkToo) {
+  expectWalkLooksRight(retargetBvh(readBvh(kMotions + "/walk1.bvh"), openBody()));
+}
 
 TEST(Retarget, WalksMoveForwardAtWalkingSpeed) {
   const PoseClip clip = retargetBvh(readBvh(kMotions + "/cmu/07_01.bvh"), openBody());
   const Eigen::Vector3d travel = clip.frames.back().transl - clip.frames.front().transl;
-  const double speed = Eigen::Vector2d(travel.x(), travel.z()).norm() / (static_cast<double>(clip.frames.size()) / clip.fps);
+  const double speed = Eigen::Vector2d(travel.x(), travel.z()).norm() /
+                       (static_cast<double>(clip.frames.size()) / clip.fps);
   EXPECT_GT(speed, 0.7);
   EXPECT_LT(speed, 2.0);
 }
 
 TEST(Retarget, UnknownSkeletonsListTheConventions) {
-  const BvhMotion m = parseBvh("HIERARCHY\nROOT Body\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n", "odd.bvh");
-  HMR_EXPECT_THROW_WITH(retargetBvh(m, openBody()), InputError, "match no known convention (known: 'CMU MotionBuilder");
+  const BvhMotion m = parseBvh(
+      "HIERARCHY\nROOT Body\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation "
+      "Zrotation\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n",
+      "odd.bvh");
+  HMR_EXPECT_THROW_WITH(retargetBvh(m, openBody()), InputError,
+                        "match no known convention (known: 'CMU MotionBuilder");
 }
 
 TEST(Retarget, MirroringTwiceIsTheIdentity) {
@@ -102,8 +110,10 @@ TEST(MotionLibrary, LoadsTheSharedClipsAndRejectsEmptyFolders) {
   EXPECT_GE(lib.clips().size(), 28u);
   EXPECT_GT(lib.totalFrames(), 10000u);
   test::TempDir dir;
-  HMR_EXPECT_THROW_WITH(MotionLibrary::load(dir.path(), openBody()), InputError, "holds no usable .bvh clip");
-  HMR_EXPECT_THROW_WITH(MotionLibrary::load(dir / "none", openBody()), InputError, "does not exist");
+  HMR_EXPECT_THROW_WITH(MotionLibrary::load(dir.path(), openBody()), InputError,
+                        "holds no usable .bvh clip");
+  HMR_EXPECT_THROW_WITH(MotionLibrary::load(dir / "none", openBody()), InputError,
+                        "does not exist");
 }
 
 }  // namespace

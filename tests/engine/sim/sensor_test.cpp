@@ -26,9 +26,11 @@ TEST(Sensor, BuiltinsMatchTheirSpecifications) {
 }
 
 TEST(Sensor, UnknownNamesListTheValidOnes) {
-  HMR_EXPECT_THROW_WITH(builtinSensor("hdl32"), InputError, "unknown sensor 'hdl32' (built-in sensors: hdl64e, vlp16, vls128, waymo64");
+  HMR_EXPECT_THROW_WITH(builtinSensor("hdl32"), InputError,
+                        "unknown sensor 'hdl32' (built-in sensors: hdl64e, vlp16, vls128, waymo64");
   HMR_EXPECT_THROW_WITH(loadSensor("hdl32"), InputError, "built-in sensors: hdl64e");
-  HMR_EXPECT_THROW_WITH(loadSensor("/no/such/sensor.json"), InputError, "sensor file '/no/such/sensor.json' does not exist");
+  HMR_EXPECT_THROW_WITH(loadSensor("/no/such/sensor.json"), InputError,
+                        "sensor file '/no/such/sensor.json' does not exist");
 }
 
 TEST(Sensor, JsonDefinitionsRoundTripAndAreChecked) {
@@ -38,16 +40,20 @@ TEST(Sensor, JsonDefinitionsRoundTripAndAreChecked) {
   const SensorModel b = loadSensor((dir / "s.json").string());
   EXPECT_EQ(b.elevation_deg, a.elevation_deg);
   EXPECT_EQ(b.azimuth_step_deg, a.azimuth_step_deg);
-  test::writeText(dir / "beams.json", R"({"name": "mine", "beams": {"count": 32, "min_deg": -30, "max_deg": 10}})");
+  test::writeText(dir / "beams.json",
+                  R"({"name": "mine", "beams": {"count": 32, "min_deg": -30, "max_deg": 10}})");
   const SensorModel c = loadSensor((dir / "beams.json").string());
   EXPECT_EQ(c.numBeams(), 32);
   EXPECT_NEAR(c.elevation_deg.back(), -30, 1e-12);
   test::writeText(dir / "bad.json", R"({"elevations_deg": [1, 2], "azimuth_step_deg": -1})");
-  HMR_EXPECT_THROW_WITH(loadSensor((dir / "bad.json").string()), InputError, "azimuth_step_deg must lie in");
+  HMR_EXPECT_THROW_WITH(loadSensor((dir / "bad.json").string()), InputError,
+                        "azimuth_step_deg must lie in");
   test::writeText(dir / "none.json", R"({"name": "x"})");
-  HMR_EXPECT_THROW_WITH(loadSensor((dir / "none.json").string()), InputError, "needs \"elevations_deg\" or \"beams\"");
+  HMR_EXPECT_THROW_WITH(loadSensor((dir / "none.json").string()), InputError,
+                        "needs \"elevations_deg\" or \"beams\"");
   test::writeText(dir / "type.json", R"({"elevations_deg": "many"})");
-  HMR_EXPECT_THROW_WITH(loadSensor((dir / "type.json").string()), InputError, "bad sensor definition");
+  HMR_EXPECT_THROW_WITH(loadSensor((dir / "type.json").string()), InputError,
+                        "bad sensor definition");
 }
 
 }  // namespace

@@ -1,8 +1,7 @@
 #include "hmr/sim/synth.h"
 
-#include <gtest/gtest.h>
-
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
@@ -21,14 +20,16 @@ const BodyModel& openBody() {
 }
 
 const MotionLibrary& motions() {
-  static const MotionLibrary lib = MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
+  static const MotionLibrary lib =
+      MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
   return lib;
 }
 
 std::map<std::string, std::string> filesOf(const std::filesystem::path& dir) {
   std::map<std::string, std::string> out;
   for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) out[std::filesystem::relative(e.path(), dir).string()] = test::readText(e.path());
+    if (e.is_regular_file())
+      out[std::filesystem::relative(e.path(), dir).string()] = test::readText(e.path());
   }
   return out;
 }
@@ -65,7 +66,8 @@ TEST(PersonDataset, LoaderReturnsConsistentSamples) {
   o.person.occluder_probability = 0;
   o.person.min_distance_m = 6;
   o.person.max_distance_m = 12;
-  const DatasetSummary summary = writePersonDataset(dir.path(), openBody(), sampler, builtinSensor("hdl64e"), o);
+  const DatasetSummary summary =
+      writePersonDataset(dir.path(), openBody(), sampler, builtinSensor("hdl64e"), o);
   const PersonDataset data = PersonDataset::open(dir.path());
   EXPECT_EQ(data.size("train") + data.size("val"), 30u);
   EXPECT_EQ(static_cast<int>(data.size("val")), summary.val);
@@ -82,7 +84,10 @@ TEST(PersonDataset, LoaderReturnsConsistentSamples) {
     // Every return lies on the person (no noise, no occluders; a sitting person's chair returns
     // are part of the crop): within 4 cm of a mesh vertex (the mesh's edges are 1-4 cm long).
     for (std::size_t p = 0; s.activity != Activity::kSit && p < s.points.size(); p += 7) {
-      const double d = (s.vertices.rowwise() - s.points[p].cast<double>().transpose()).rowwise().norm().minCoeff();
+      const double d = (s.vertices.rowwise() - s.points[p].cast<double>().transpose())
+                           .rowwise()
+                           .norm()
+                           .minCoeff();
       EXPECT_LT(d, 0.04);
     }
     // The sensor sees the person's near side: the points are closer than the mesh centre.
@@ -123,10 +128,13 @@ TEST(Scene, FramesCarryLabelsMatchingTheGroundTruth) {
     for (const auto& person : gt["persons"]) {
       const auto id = person["id"].get<std::uint32_t>();
       int count = 0;
-      const Eigen::Vector3f centre(person["box"]["center"][0].get<float>(), person["box"]["center"][1].get<float>(),
+      const Eigen::Vector3f centre(person["box"]["center"][0].get<float>(),
+                                   person["box"]["center"][1].get<float>(),
                                    person["box"]["center"][2].get<float>());
-      const float radius = 0.5f * Eigen::Vector3f(person["box"]["size"][0].get<float>(), person["box"]["size"][1].get<float>(),
-                                                  person["box"]["size"][2].get<float>()).norm();
+      const float radius = 0.5f * Eigen::Vector3f(person["box"]["size"][0].get<float>(),
+                                                  person["box"]["size"][1].get<float>(),
+                                                  person["box"]["size"][2].get<float>())
+                                      .norm();
       for (std::size_t i = 0; i < cloud.size(); ++i) {
         if (cloud.label[i] != id) continue;
         ++count;

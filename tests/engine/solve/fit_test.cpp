@@ -26,7 +26,8 @@ const PosePrior& prior() {
   return p;
 }
 const MotionLibrary& motions() {
-  static const MotionLibrary lib = MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
+  static const MotionLibrary lib =
+      MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
   return lib;
 }
 
@@ -61,22 +62,29 @@ TEST(Fit, EveryResidualMatchesFiniteDifferences) {
   const double h = 1e-6;
   std::vector<FitTerms> plus, minus;
   for (int c = 0; c < n; ++c) {
-    plus.push_back(evaluateFitTerms(openBody(), &prior(), kp, s.points, o, lin.retract(at, Eigen::VectorXd::Unit(n, c) * h), &at));
-    minus.push_back(evaluateFitTerms(openBody(), &prior(), kp, s.points, o, lin.retract(at, -Eigen::VectorXd::Unit(n, c) * h), &at));
+    plus.push_back(evaluateFitTerms(openBody(), &prior(), kp, s.points, o,
+                                    lin.retract(at, Eigen::VectorXd::Unit(n, c) * h), &at));
+    minus.push_back(evaluateFitTerms(openBody(), &prior(), kp, s.points, o,
+                                     lin.retract(at, -Eigen::VectorXd::Unit(n, c) * h), &at));
   }
   std::set<std::string> checked;
   for (std::size_t t = 0; t < base.names.size(); ++t) {
     for (int c = 0; c < n; ++c) {
-      if (plus[static_cast<std::size_t>(c)].residuals[t].size() != base.residuals[t].size()) continue;
-      const Eigen::VectorXd fd = (plus[static_cast<std::size_t>(c)].residuals[t] - minus[static_cast<std::size_t>(c)].residuals[t]) / (2 * h);
+      if (plus[static_cast<std::size_t>(c)].residuals[t].size() != base.residuals[t].size())
+        continue;
+      const Eigen::VectorXd fd = (plus[static_cast<std::size_t>(c)].residuals[t] -
+                                  minus[static_cast<std::size_t>(c)].residuals[t]) /
+                                 (2 * h);
       const Eigen::VectorXd an = base.jacobians[t].col(c);
       // Hinge terms have kinks: skip components that sit on one.
       ASSERT_TRUE((fd - an).norm() <= 1e-4 * (1 + an.norm()) || base.names[t] == "joint limits")
-          << base.names[t] << ", parameter " << c << ": analytic " << an.transpose() << " vs numeric " << fd.transpose();
+          << base.names[t] << ", parameter " << c << ": analytic " << an.transpose()
+          << " vs numeric " << fd.transpose();
     }
     checked.insert(base.names[t]);
   }
-  EXPECT_TRUE(checked.count("point") && checked.count("pose prior") && checked.count("shape prior") && checked.count("keypoint pelvis"));
+  EXPECT_TRUE(checked.count("point") && checked.count("pose prior") &&
+              checked.count("shape prior") && checked.count("keypoint pelvis"));
 }
 
 struct Scores {
@@ -92,14 +100,16 @@ Scores fitSyntheticPersons(int count, bool warm) {
   std::mt19937_64 rng(9);
   Scores s;
   for (int i = 0; i < count; ++i) {
-    const PersonSample p = synthesizePerson(openBody(), sampler, builtinSensor("hdl64e"), po, 100 + static_cast<std::uint64_t>(i));
+    const PersonSample p = synthesizePerson(openBody(), sampler, builtinSensor("hdl64e"), po,
+                                            100 + static_cast<std::uint64_t>(i));
     const KeypointSet kp = noisyKeypoints(p.joints, 0.02, rng);
     BodyParams near = p.params;
     if (warm) {  // the studio's edit-then-refit: start close to the answer
       for (int q = 0; q < 72; ++q) near.pose.data()[q] += gaussian(rng, 0.05);
       near.transl += Eigen::Vector3d(gaussian(rng, 0.03), gaussian(rng, 0.03), gaussian(rng, 0.03));
     }
-    const FitResult r = fitBody(openBody(), &prior(), kp, p.points, FitOptions{}, warm ? &near : nullptr);
+    const FitResult r =
+        fitBody(openBody(), &prior(), kp, p.points, FitOptions{}, warm ? &near : nullptr);
     s.mpjpe += mpjpe(evalJoints(r.body.joints), evalJoints(p.joints)) / count;
     s.mpvpe += mpvpe(r.body.vertices, p.vertices) / count;
     s.mpere += mpere(r.body.vertices, p.vertices, openBody().data().faces).value / count;
@@ -110,32 +120,44 @@ Scores fitSyntheticPersons(int count, bool warm) {
 
 TEST(Fit, MeetsTheAccuracyTargetsOnSyntheticPersons) {
   const Scores s = fitSyntheticPersons(24, false);
-  std::printf("Smplify-Cloud, HDL-64E 5-25 m, keypoints +- 2 cm: MPJPE %.2f cm, MPVPE %.2f cm, MPERE %.3f, %.0f ms per fit\n",
-              100 * s.mpjpe, 100 * s.mpvpe, s.mpere, 1000 * s.seconds);
+  std::printf(
+      "Smplify-Cloud, HDL-64E 5-25 m, keypoints +- 2 cm: MPJPE %.2f cm, MPVPE %.2f cm, MPERE %.3f, "
+      "%.0f ms per fit\n",
+      100 * s.mpjpe, 100 * s.mpvpe, s.mpere, 1000 * s.seconds);
   EXPECT_LE(s.mpjpe, 0.02);
   EXPECT_LE(s.mpvpe, 0.03);
   EXPECT_LE(s.mpere, 0.07);
 }
 
 TEST(Fit, SummariesAndBadInput) {
-  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &prior(), KeypointSet{}, {}), InputError, "no keypoints and no points");
+  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &prior(), KeypointSet{}, {}), InputError,
+                        "no keypoints and no points");
   KeypointSet kp;
   kp.weight[0] = 1;
   kp.positions(0, 1) = std::numeric_limits<double>::quiet_NaN();
-  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &prior(), kp, {}), InputError, "keypoints hold non-finite");
-  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &prior(), KeypointSet{}, {Eigen::Vector3f(1, NAN, 2)}), InputError, "non-finite");
-  HMR_EXPECT_THROW_WITH(KeypointSet::fromJson({{"joints", std::vector<std::vector<double>>(15, {0, 0, 0})}}, "kp.json"), InputError,
-                        "kp.json: \"joints\" has 15 entries, expected 24");
-  HMR_EXPECT_THROW_WITH(KeypointSet::fromJson({{"joints", {{"elbow", {0, 0, 0}}}}}, "kp.json"), InputError, "unknown joint name 'elbow'");
-  HMR_EXPECT_THROW_WITH(KeypointSet::fromJson({{"points", 1}}, "kp.json"), InputError, "expected an object with \"joints\"");
-  const KeypointSet named = KeypointSet::fromJson({{"joints", {{"pelvis", {1, 2, 3}}, {"head", {1, 2, 4}}}}}, "kp.json");
+  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &prior(), kp, {}), InputError,
+                        "keypoints hold non-finite");
+  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &prior(), KeypointSet{}, {Eigen::Vector3f(1, NAN, 2)}),
+                        InputError, "non-finite");
+  HMR_EXPECT_THROW_WITH(
+      KeypointSet::fromJson({{"joints", std::vector<std::vector<double>>(15, {0, 0, 0})}},
+                            "kp.json"),
+      InputError, "kp.json: \"joints\" has 15 entries, expected 24");
+  HMR_EXPECT_THROW_WITH(KeypointSet::fromJson({{"joints", {{"elbow", {0, 0, 0}}}}}, "kp.json"),
+                        InputError, "unknown joint name 'elbow'");
+  HMR_EXPECT_THROW_WITH(KeypointSet::fromJson({{"points", 1}}, "kp.json"), InputError,
+                        "expected an object with \"joints\"");
+  const KeypointSet named =
+      KeypointSet::fromJson({{"joints", {{"pelvis", {1, 2, 3}}, {"head", {1, 2, 4}}}}}, "kp.json");
   EXPECT_EQ(named.count(), 2);
   // One iteration cannot converge: a summary says so, nothing throws.
   FitOptions o;
   o.iterations_per_round = 1;
   o.rounds = 1;
   std::mt19937_64 rng(2);
-  const FitResult r = fitBody(openBody(), &prior(), noisyKeypoints(openBody().forward(BodyParams{}).joints, 0.05, rng), {}, o);
+  const FitResult r =
+      fitBody(openBody(), &prior(),
+              noisyKeypoints(openBody().forward(BodyParams{}).joints, 0.05, rng), {}, o);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_EQ(r.summary.termination, "no_convergence");
   EXPECT_GE(r.summary.iterations, 1);
@@ -147,7 +169,8 @@ TEST(PosePrior, ShippedPriorLoadsAndPrefersNaturalPoses) {
   const PoseSampler sampler(nullptr, 10);
   std::mt19937_64 rng(4);
   const BodyParams stand = sampler.procedural(Activity::kStand, rng);
-  for (int k = 1; k < kNumJoints; ++k) natural.segment<3>(3 * (k - 1)) = stand.pose.row(k).transpose();
+  for (int k = 1; k < kNumJoints; ++k)
+    natural.segment<3>(3 * (k - 1)) = stand.pose.row(k).transpose();
   broken = natural;
   broken.segment<3>(3 * 3) << -1.5, 0, 0;  // left knee bent backwards
   double c_natural = 0, c_broken = 0;

@@ -41,7 +41,8 @@ std::vector<BodyParams> randomBodies(int n, unsigned seed) {
 
 TEST(MeshIk, EveryJointHasAVertexSet) {
   const MeshIk ik(openBody());
-  for (int k = 0; k < kNumJoints; ++k) EXPECT_GE(ik.vertexSet(k).size(), 8u) << kSmplJointNames[static_cast<std::size_t>(k)];
+  for (int k = 0; k < kNumJoints; ++k)
+    EXPECT_GE(ik.vertexSet(k).size(), 8u) << kSmplJointNames[static_cast<std::size_t>(k)];
 }
 
 TEST(MeshIk, RoundTripOf1000BodiesIsExact) {
@@ -57,12 +58,13 @@ TEST(MeshIk, RoundTripOf1000BodiesIsExact) {
     const BodyOutput mesh{meshes[q], {}, {}};
     worst_vertex = std::max(worst_vertex, (r.vertices - mesh.vertices).rowwise().norm().maxCoeff());
     for (int k = 0; k < kNumJoints; ++k) {
-      worst_angle = std::max(worst_angle, rotationAngleBetween(axisAngleToMatrix(r.params.pose.row(k).transpose()),
-                                                               axisAngleToMatrix(truth.pose.row(k).transpose())));
+      worst_angle = std::max(
+          worst_angle, rotationAngleBetween(axisAngleToMatrix(r.params.pose.row(k).transpose()),
+                                            axisAngleToMatrix(truth.pose.row(k).transpose())));
     }
     worst_beta = std::max(worst_beta, (r.params.betas - truth.betas).cwiseAbs().maxCoeff());
   }
-  EXPECT_LT(worst_vertex, 1e-3);                          // under 1 mm
+  EXPECT_LT(worst_vertex, 1e-3);                         // under 1 mm
   EXPECT_LT(worst_angle, 0.5 * std::numbers::pi / 180);  // under 0.5 degrees
   EXPECT_LT(worst_beta, 0.01);
 }
@@ -84,7 +86,8 @@ TEST(MeshIk, NoisyMeshesComeBackSmooth) {
   const double n = static_cast<double>(bodies.size());
   EXPECT_LT(mpvpe_sum / n, 0.015);
   EXPECT_LT(fixed_mpere, 0.5 * noisy_mpere);
-  std::printf("1 cm noise: MPVPE %.2f cm; MPERE %.3f noisy -> %.3f after MeshIK\n", 100 * mpvpe_sum / n, noisy_mpere / n, fixed_mpere / n);
+  std::printf("1 cm noise: MPVPE %.2f cm; MPERE %.3f noisy -> %.3f after MeshIK\n",
+              100 * mpvpe_sum / n, noisy_mpere / n, fixed_mpere / n);
 }
 
 TEST(MeshIk, BadInputIsAnError) {

@@ -25,8 +25,8 @@ inline constexpr std::array<int, kNumJoints> kSmplParents = {
     -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
 extern const std::array<const char*, kNumJoints> kSmplJointNames;
 // The left/right counterpart of each joint.
-inline constexpr std::array<int, kNumJoints> kMirrorJoint = {0,  2,  1,  3,  5,  4,  6,  8,  7,  9,  11, 10,
-                                                             12, 14, 13, 15, 17, 16, 19, 18, 21, 20, 23, 22};
+inline constexpr std::array<int, kNumJoints> kMirrorJoint = {
+    0, 2, 1, 3, 5, 4, 6, 8, 7, 9, 11, 10, 12, 14, 13, 15, 17, 16, 19, 18, 21, 20, 23, 22};
 // The 15 joints LiDAR-HMR predicts and evaluates (Human-M3 order).
 inline constexpr std::array<int, 15> kEvalJoints = {0,  1,  2,  4,  5,  7,  8, 12,
                                                     15, 16, 17, 18, 19, 20, 21};
@@ -98,7 +98,8 @@ class BodyModel {
   JointPositions regressJoints(const Points3& vertices) const;
 
   // The parameters of the same body after the rigid motion x -> r x + t of its posed mesh.
-  BodyParams transformParams(const BodyParams& params, const Eigen::Matrix3d& r, const Eigen::Vector3d& t) const;
+  BodyParams transformParams(const BodyParams& params, const Eigen::Matrix3d& r,
+                             const Eigen::Vector3d& t) const;
 
   BodyOutput forward(const BodyParams& params, const ForwardOptions& options = {}) const;
   std::vector<BodyOutput> forward(const std::vector<BodyParams>& batch,

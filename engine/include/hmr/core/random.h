@@ -8,7 +8,9 @@
 namespace hmr {
 
 // A uniform double in [0, 1) from the top 53 bits of `bits`.
-inline double unitFromBits(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
+inline double unitFromBits(std::uint64_t bits) {
+  return static_cast<double>(bits >> 11) * 0x1.0p-53;
+}
 // Uniform in [lo, hi).
 double uniformIn(std::mt19937_64& rng, double lo, double hi);
 // Gaussian with mean 0 and standard deviation `sigma` (Box-Muller).

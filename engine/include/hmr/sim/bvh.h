@@ -29,12 +29,13 @@ struct BvhMotion {
   std::string name;
   std::vector<BvhJoint> joints;  // parents before children; End Sites are not joints
   double frame_time = 1.0 / 30;
-  Eigen::MatrixXd frames;        // frames x channels
+  Eigen::MatrixXd frames;  // frames x channels
 
   int numFrames() const { return static_cast<int>(frames.rows()); }
   int find(const std::string& joint) const;  // -1 if absent
   // Global rotations and positions of every joint at `frame` (-1: the rest pose, all zero).
-  void pose(int frame, std::vector<Eigen::Matrix3d>& rotation, std::vector<Eigen::Vector3d>& position) const;
+  void pose(int frame, std::vector<Eigen::Matrix3d>& rotation,
+            std::vector<Eigen::Vector3d>& position) const;
 };
 
 BvhMotion parseBvh(const std::string& text, const std::string& what);

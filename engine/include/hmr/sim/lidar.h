@@ -32,7 +32,8 @@ struct ScanOptions {
   std::vector<float> reflectivity;  // per object (default 0.5)
 };
 
-LidarScan scanScene(const RayScene& scene, const SensorModel& sensor, const Eigen::Isometry3d& world_from_sensor,
-                    std::uint64_t seed, const ScanOptions& options = {});
+LidarScan scanScene(const RayScene& scene, const SensorModel& sensor,
+                    const Eigen::Isometry3d& world_from_sensor, std::uint64_t seed,
+                    const ScanOptions& options = {});
 
 }  // namespace hmr

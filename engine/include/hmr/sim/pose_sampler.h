@@ -23,7 +23,8 @@ class MotionLibrary {
   // Reads and retargets every *.bvh under `dir` (sorted by path). Throws hmr::InputError if the
   // folder is missing or holds no usable clip; a clip that fails is reported in `skipped`.
   static MotionLibrary load(const std::filesystem::path& dir, const BodyModel& model,
-                            std::vector<std::string>* skipped = nullptr, const ProgressCallback& progress = {});
+                            std::vector<std::string>* skipped = nullptr,
+                            const ProgressCallback& progress = {});
   void add(PoseClip clip) { clips_.push_back(std::move(clip)); }
   const std::vector<PoseClip>& clips() const { return clips_; }
   std::size_t totalFrames() const;
@@ -49,9 +50,9 @@ struct PoseSample {
 };
 
 struct PoseSamplerOptions {
-  double clip_fraction = 0.6;   // share of motion-clip poses (when clips exist)
+  double clip_fraction = 0.6;  // share of motion-clip poses (when clips exist)
   double mirror_probability = 0.5;
-  double shape_sigma = 1.0;     // betas ~ N(0, sigma^2)
+  double shape_sigma = 1.0;  // betas ~ N(0, sigma^2)
 };
 
 class PoseSampler {

@@ -35,7 +35,8 @@ class RayScene {
   // Rebuilds what changed since the last commit; queries need a committed scene.
   void commit();
 
-  RayHit cast(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float t_near, float t_far) const;
+  RayHit cast(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction, float t_near,
+              float t_far) const;
   int numObjects() const;
 
  private:

@@ -45,9 +45,9 @@ struct PersonSynthOptions {
 struct PersonSample {
   std::vector<Eigen::Vector3f> points;  // sensor frame
   Eigen::Vector3f centre = Eigen::Vector3f::Zero();
-  BodyParams params;                    // sensor frame
-  JointPositions joints;                // sensor frame
-  Points3 vertices;                     // sensor frame
+  BodyParams params;      // sensor frame
+  JointPositions joints;  // sensor frame
+  Points3 vertices;       // sensor frame
   double distance = 0;
   double occlusion = 0;
   Activity activity = Activity::kStand;
@@ -55,8 +55,9 @@ struct PersonSample {
 };
 
 // One person crop from `seed`. Deterministic.
-PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler, const SensorModel& sensor,
-                              const PersonSynthOptions& options, std::uint64_t seed);
+PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler,
+                              const SensorModel& sensor, const PersonSynthOptions& options,
+                              std::uint64_t seed);
 
 struct PersonDatasetOptions {
   PersonSynthOptions person;
@@ -75,8 +76,9 @@ struct DatasetSummary {
   std::vector<int> points_per_sample;
 };
 
-DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyModel& model, const PoseSampler& sampler,
-                                  const SensorModel& sensor, const PersonDatasetOptions& options,
+DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyModel& model,
+                                  const PoseSampler& sampler, const SensorModel& sensor,
+                                  const PersonDatasetOptions& options,
                                   const ProgressCallback& progress = {});
 
 // Reads a dataset written by writePersonDataset. Throws hmr::InputError naming the file.
@@ -113,7 +115,8 @@ struct SceneSummary {
   double seconds = 0;
 };
 
-SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model, const MotionLibrary* motions,
-                        const SensorModel& sensor, const SceneSynthOptions& options, const ProgressCallback& progress = {});
+SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model,
+                        const MotionLibrary* motions, const SensorModel& sensor,
+                        const SceneSynthOptions& options, const ProgressCallback& progress = {});
 
 }  // namespace hmr

@@ -26,12 +26,14 @@ class Ground {
   Ground() = default;  // flat
   double height(double x, double y) const;
   // A square grid mesh of half-width `radius` around `centre` (x, y), cells of `cell` metres.
-  TriangleSoup mesh(const Eigen::Vector2d& centre, double radius, double cell, std::uint64_t seed) const;
+  TriangleSoup mesh(const Eigen::Vector2d& centre, double radius, double cell,
+                    std::uint64_t seed) const;
 
  private:
   Eigen::Vector2d slope_ = Eigen::Vector2d::Zero();
   // (kx, ky, phase, amplitude); Eigen types are not zeroed by {}, so spell the zeros out.
-  std::array<Eigen::Vector4d, 3> bumps_ = {Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero()};
+  std::array<Eigen::Vector4d, 3> bumps_ = {Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero(),
+                                           Eigen::Vector4d::Zero()};
   double noise_m_ = 0;
 };
 
@@ -45,7 +47,7 @@ Eigen::Matrix3d worldFromModelRotation(double heading);
 
 // Places a body in the world: heading about z, the pelvis above (x, y), the lowest vertex on
 // the ground. Returns parameters whose forward pass gives the world-frame mesh.
-BodyParams placeBody(const BodyModel& model, const BodyParams& model_params, double heading, const Eigen::Vector2d& xy,
-                     const Ground& ground);
+BodyParams placeBody(const BodyModel& model, const BodyParams& model_params, double heading,
+                     const Eigen::Vector2d& xy, const Ground& ground);
 
 }  // namespace hmr

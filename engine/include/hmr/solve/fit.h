@@ -42,8 +42,8 @@ struct FitOptions {
   double pose_prior_weight = 0.7;
   double shape_weight = 2.0;
   double limit_weight = 30.0;
-  int max_points = 500;           // points are subsampled evenly beyond this
-  int rounds = 4;                 // closest-point updates
+  int max_points = 500;  // points are subsampled evenly beyond this
+  int rounds = 4;        // closest-point updates
   int iterations_per_round = 30;
   bool Check() const;
 };
@@ -81,8 +81,9 @@ struct FitTerms {
 };
 // Closest points are taken on the mesh of `correspondences_at` (default: `params`), so that a
 // derivative check can hold them fixed.
-FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
-                          const std::vector<Eigen::Vector3f>& points, const FitOptions& options, const BodyParams& params,
+FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior,
+                          const KeypointSet& keypoints, const std::vector<Eigen::Vector3f>& points,
+                          const FitOptions& options, const BodyParams& params,
                           const BodyParams* correspondences_at = nullptr);
 
 }  // namespace hmr

@@ -6,8 +6,8 @@
 // about the posed joint P_k to the whole subtree of k; then the betas; then the translation.
 // For a posed vertex v_i = sum_j w_ij T_j x_i:
 //   dv_i / d d_k  = -[u_ik]x,   u_ik = sum_{j in subtree(k)} w_ij (T_j x_i - P_k)
-//   dv_i / d b    = sum_j w_ij (R_j (S_i - dJ_j) + dP_j),  dP_j = dP_parent + R_parent (dJ_j - dJ_parent)
-//   dv_i / d t    = I
+//   dv_i / d b    = sum_j w_ij (R_j (S_i - dJ_j) + dP_j),  dP_j = dP_parent + R_parent (dJ_j -
+//   dJ_parent) dv_i / d t    = I
 // and for a posed joint P_m: dP_m / d d_k = -[P_m - P_k]x for proper ancestors k of m.
 // Pose blend shapes are not differentiated (OpenBody has none).
 #include <Eigen/Core>
@@ -26,11 +26,13 @@ class LbsLinearization {
   void setState(const BodyParams& params);
   // Posed vertex i; `jac` (3 x numParams) receives its Jacobian. `active` (optional) receives
   // the joints whose rotation columns are non-zero (the betas and translation always are).
-  Eigen::Vector3d vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, std::vector<int>* active = nullptr) const;
+  Eigen::Vector3d vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
+                         std::vector<int>* active = nullptr) const;
   // Adds J^T J (lower triangle only) and J^T r of one 3-row residual to the normal equations,
   // touching only the active columns (much cheaper than a dense update).
-  void accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac, const std::vector<int>& active,
-                  const Eigen::Vector3d& r, double weight, Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const;
+  void accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
+                  const std::vector<int>& active, const Eigen::Vector3d& r, double weight,
+                  Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const;
   // Posed joint k and its Jacobian.
   Eigen::Vector3d joint(int k, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac) const;
   // Parameters after a step (rotation increments composed down the tree, betas and

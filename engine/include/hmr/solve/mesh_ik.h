@@ -42,7 +42,7 @@ struct MeshIkOptions {
 
 struct MeshIkResult {
   BodyParams params;
-  Points3 vertices;       // the model's mesh for `params`
+  Points3 vertices;        // the model's mesh for `params`
   double rms_error_m = 0;  // RMS distance between `vertices` and the input
 };
 
@@ -54,15 +54,17 @@ class MeshIk {
   // A batch, on options.threads threads.
   std::vector<MeshIkResult> solve(const std::vector<Points3>& meshes) const;
   // Vertices that drive each joint's rotation.
-  const std::vector<int>& vertexSet(int joint) const { return sets_[static_cast<std::size_t>(joint)]; }
+  const std::vector<int>& vertexSet(int joint) const {
+    return sets_[static_cast<std::size_t>(joint)];
+  }
 
  private:
   const BodyModel& model_;
   MeshIkOptions options_;
   std::array<std::vector<int>, kNumJoints> sets_;
   // Betas and translation for fixed global rotations (linear least squares).
-  void solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, const Points3& mesh, Eigen::VectorXd& betas,
-                  Eigen::Vector3d& root) const;
+  void solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, const Points3& mesh,
+                  Eigen::VectorXd& betas, Eigen::Vector3d& root) const;
   std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> joint_dirs_;  // dJ_k / d beta
   std::vector<int> polish_vertices_;
 };

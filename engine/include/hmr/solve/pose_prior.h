@@ -20,8 +20,9 @@ class PosePrior {
  public:
   // EM with k-means++ initialisation (deterministic for a seed); covariances get `floor` added
   // on the diagonal (radians^2).
-  static PosePrior train(const std::vector<Eigen::VectorXd>& poses, int components, std::uint64_t seed,
-                         int iterations = 40, double floor = 1e-3, const ProgressCallback& progress = {});
+  static PosePrior train(const std::vector<Eigen::VectorXd>& poses, int components,
+                         std::uint64_t seed, int iterations = 40, double floor = 1e-3,
+                         const ProgressCallback& progress = {});
   static PosePrior load(const std::filesystem::path& path);  // hmr::InputError naming the file
   void save(const std::filesystem::path& path) const;
 
@@ -29,7 +30,9 @@ class PosePrior {
   // The component with the lowest cost for `pose` (69 values), and that cost.
   int bestComponent(const Eigen::VectorXd& pose, double* cost = nullptr) const;
   Eigen::VectorXd whitened(const Eigen::VectorXd& pose, int component) const;  // L^T (theta - mu)
-  const Eigen::MatrixXd& precisionCholesky(int component) const { return chol_[static_cast<std::size_t>(component)]; }
+  const Eigen::MatrixXd& precisionCholesky(int component) const {
+    return chol_[static_cast<std::size_t>(component)];
+  }
   double meanLogLikelihood(const std::vector<Eigen::VectorXd>& poses) const;
 
  private:
