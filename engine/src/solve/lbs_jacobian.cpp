@@ -20,13 +20,8 @@ LbsLinearization::LbsLinearization(const BodyModel& model) : model_(model), nb_(
     for (int a = k; a >= 0; a = model.data().parents[static_cast<std::size_t>(a)])
       ancestors_[static_cast<std::size_t>(k)].push_back(a);
   }
-  const JointPositions j0 = model.restJoints(Eigen::VectorXd::Zero(nb_));
-  for (auto& d : joint_dirs_) d.resize(3, nb_);
-  for (int b = 0; b < nb_; ++b) {
-    const JointPositions jb = model.restJoints(Eigen::VectorXd::Unit(nb_, b));
-    for (int k = 0; k < kNumJoints; ++k)
-      joint_dirs_[static_cast<std::size_t>(k)].col(b) = (jb.row(k) - j0.row(k)).transpose();
-  }
+  for (int k = 0; k < kNumJoints; ++k)
+    joint_dirs_[static_cast<std::size_t>(k)] = model.jointShapeDirs().middleRows(3 * k, 3);
 }
 
 void LbsLinearization::setState(const BodyParams& params) {
@@ -55,7 +50,7 @@ void LbsLinearization::setState(const BodyParams& params) {
 }
 
 Eigen::Vector3d LbsLinearization::vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
-                                         std::vector<int>* active) const {
+                                         std::vector<int>* active, bool rotations) const {
   jac.setZero(3, numParams());
   if (active != nullptr) active->clear();
   const auto& d = model_.data();
@@ -73,6 +68,7 @@ Eigen::Vector3d LbsLinearization::vertex(int i, Eigen::Matrix<double, 3, Eigen::
     const Eigen::Vector3d tx = skin_[uj].leftCols<3>() * x + skin_[uj].col(3);
     v += w * tx;
     for (const int a : ancestors_[uj]) {
+      if (!rotations) break;
       const auto ua = static_cast<std::size_t>(a);
       if (!touched[ua]) {
         u[ua].setZero();

@@ -56,14 +56,6 @@ MeshIk::MeshIk(const BodyModel& model, MeshIkOptions options) : model_(model), o
       if (static_cast<int>(set.size()) >= options_.min_vertices) break;
     }
   }
-  const int nb = model.numBetas();
-  const JointPositions j0 = model.restJoints(Eigen::VectorXd::Zero(nb));
-  for (int k = 0; k < kNumJoints; ++k) joint_dirs_[static_cast<std::size_t>(k)].resize(3, nb);
-  for (int b = 0; b < nb; ++b) {
-    const JointPositions jb = model.restJoints(Eigen::VectorXd::Unit(nb, b));
-    for (int k = 0; k < kNumJoints; ++k)
-      joint_dirs_[static_cast<std::size_t>(k)].col(b) = (jb.row(k) - j0.row(k)).transpose();
-  }
   std::vector<bool> chosen(static_cast<std::size_t>(model.numVertices()), false);
   for (const auto& set : sets_) {
     const std::size_t n = set.size(),
@@ -79,58 +71,40 @@ MeshIk::MeshIk(const BodyModel& model, MeshIkOptions options) : model_(model), o
 
 void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, const Points3& mesh,
                         Eigen::VectorXd& betas, Eigen::Vector3d& root) const {
-  const BodyModelData& d = model_.data();
-  const SparseRow& w = d.weights;
-  const int v = model_.numVertices();
+  // With the rotations fixed the mesh is linear in (betas, t): one Gauss-Newton step on those
+  // columns of the linearization is the exact least-squares solution.
   const int nb = model_.numBetas();
-  const JointPositions j0 = model_.restJoints(Eigen::VectorXd::Zero(nb));
-  // Posed mesh for b = 0, t = 0, and per beta the derivative of every joint position.
-  std::array<Eigen::Vector3d, kNumJoints> p0;
-  std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> dp;
-  std::array<Affine34, kNumJoints> t0;
+  const auto& parents = model_.data().parents;
+  BodyParams p;
+  p.betas = betas;
   for (int k = 0; k < kNumJoints; ++k) {
-    const auto uk = static_cast<std::size_t>(k);
-    const int p = d.parents[uk];
-    const Eigen::Matrix<double, 3, Eigen::Dynamic> dj = joint_dirs_[uk];
-    if (p < 0) {
-      p0[uk] = j0.row(0).transpose();
-      dp[uk] = dj;
-    } else {
-      const auto up = static_cast<std::size_t>(p);
-      p0[uk] = p0[up] + global[up] * (j0.row(k) - j0.row(p)).transpose();
-      dp[uk] = dp[up] + global[up] * (dj - joint_dirs_[up]);
-    }
-    t0[uk] << global[uk], p0[uk] - global[uk] * j0.row(k).transpose();
+    const int q = parents[static_cast<std::size_t>(k)];
+    const Eigen::Matrix3d local =
+        q < 0 ? global[0]
+              : Eigen::Matrix3d(global[static_cast<std::size_t>(q)].transpose() *
+                                global[static_cast<std::size_t>(k)]);
+    p.pose.row(k) = matrixToAxisAngle(local).transpose();
   }
-  Eigen::MatrixXd ata = Eigen::MatrixXd::Zero(nb + 3, nb + 3);
-  Eigen::VectorXd atb = Eigen::VectorXd::Zero(nb + 3);
-  Eigen::Matrix<double, 3, Eigen::Dynamic> row(3, nb + 3);
-  for (int i = 0; i < v; i += 8) {  // an eighth of the vertices determines 13 unknowns well
-    Eigen::Vector3d base = Eigen::Vector3d::Zero();
-    row.setZero();
-    const Eigen::Vector3d x = d.v_template.row(i).transpose();
-    for (SparseRow::InnerIterator it(w, i); it; ++it) {
-      const auto uj = static_cast<std::size_t>(it.col());
-      base += it.value() * apply(t0[uj], x);
-      for (int k = 0; k < nb; ++k) {
-        const Eigen::Vector3d s = d.shapedirs.block<3, 1>(3 * i, k);
-        row.col(k) += it.value() * (global[uj] * (s - joint_dirs_[uj].col(k)) + dp[uj].col(k));
-      }
-    }
-    row.rightCols<3>().setIdentity();
-    const Eigen::Vector3d r = mesh.row(i).transpose() - base;
-    for (int a = 0; a < nb + 3; ++a) {
-      atb[a] += row.col(a).dot(r);
-      for (int b = a; b < nb + 3; ++b) ata(b, a) += row.col(a).dot(row.col(b));
-    }
+  p.transl = root - model_.restJoints(betas).row(0).transpose();
+  LbsLinearization lin(model_);
+  lin.setState(p);
+  const int m = nb + 3;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> jac(3, lin.numParams());
+  Eigen::MatrixXd ata = Eigen::MatrixXd::Zero(m, m);
+  Eigen::VectorXd atb = Eigen::VectorXd::Zero(m);
+  for (int i = 0; i < model_.numVertices(); i += 16) {  // 431 vertices are plenty for 13 unknowns
+    const Eigen::Vector3d r = mesh.row(i).transpose() - lin.vertex(i, jac, nullptr, false);
+    const auto j = jac.rightCols(m);
+    ata.noalias() += j.transpose() * j;
+    atb.noalias() += j.transpose() * r;
   }
-  ata.triangularView<Eigen::StrictlyUpper>() = ata.transpose();
-  const double mean_diag = ata.diagonal().head(nb).mean();
-  ata.diagonal().head(nb).array() += options_.shape_ridge * mean_diag;
-  const Eigen::VectorXd sol = ata.ldlt().solve(atb);
-  betas = sol.head(nb);
-  // The root joint of the new shape: t + J_0(b).
-  root = sol.tail<3>() + model_.restJoints(betas).row(0).transpose();
+  // Ridge towards betas = 0.
+  const double ridge = options_.shape_ridge * ata.diagonal().head(nb).mean();
+  ata.diagonal().head(nb).array() += ridge;
+  atb.head(nb) -= ridge * betas;
+  const Eigen::VectorXd step = ata.ldlt().solve(atb);
+  betas += step.head(nb);
+  root = p.transl + step.tail<3>() + model_.restJoints(betas).row(0).transpose();
 }
 
 MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) const {

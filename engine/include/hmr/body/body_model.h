@@ -94,6 +94,8 @@ class BodyModel {
   // Rest vertices for shape `betas` (extra betas beyond numBetas() are ignored, missing are 0).
   Points3 shapedVertices(const Eigen::VectorXd& betas) const;
   JointPositions restJoints(const Eigen::VectorXd& betas) const;
+  // d(rest joint)/d(betas): 72 x B, row 3 k + c is coordinate c of joint k.
+  const Eigen::MatrixXd& jointShapeDirs() const { return j_shapedirs_; }
   // Joints regressed from any mesh with this model's topology.
   JointPositions regressJoints(const Points3& vertices) const;
 

@@ -26,8 +26,9 @@ class LbsLinearization {
   void setState(const BodyParams& params);
   // Posed vertex i; `jac` (3 x numParams) receives its Jacobian. `active` (optional) receives
   // the joints whose rotation columns are non-zero (the betas and translation always are).
+  // `rotations` false leaves the rotation columns zero (for solves over betas and translation).
   Eigen::Vector3d vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
-                         std::vector<int>* active = nullptr) const;
+                         std::vector<int>* active = nullptr, bool rotations = true) const;
   // Adds J^T J (lower triangle only) and J^T r of one 3-row residual to the normal equations,
   // touching only the active columns (much cheaper than a dense update).
   void accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,

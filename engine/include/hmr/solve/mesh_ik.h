@@ -65,7 +65,6 @@ class MeshIk {
   // Betas and translation for fixed global rotations (linear least squares).
   void solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, const Points3& mesh,
                   Eigen::VectorXd& betas, Eigen::Vector3d& root) const;
-  std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> joint_dirs_;  // dJ_k / d beta
   std::vector<int> polish_vertices_;
 };
 
