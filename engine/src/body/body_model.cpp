@@ -114,6 +114,19 @@ JointPositions BodyModel::regressJoints(const Points3& vertices) const {
   return data_.j_regressor * vertices;
 }
 
+JointRotations localFromGlobal(const std::array<int, kNumJoints>& parents,
+                               const JointRotations& global) {
+  JointRotations local;
+  for (int k = 0; k < kNumJoints; ++k) {
+    const int p = parents[static_cast<std::size_t>(k)];
+    local[static_cast<std::size_t>(k)] =
+        p < 0 ? global[0]
+              : Eigen::Matrix3d(global[static_cast<std::size_t>(p)].transpose() *
+                                global[static_cast<std::size_t>(k)]);
+  }
+  return local;
+}
+
 BodyParams mirrorParams(const BodyParams& params) {
   BodyParams m = params;
   for (int k = 0; k < kNumJoints; ++k) {

@@ -198,7 +198,7 @@ Faces3 triangulateQuads(const std::vector<std::array<int, 4>>& quads, const Poin
 // The rest-pose change from MakeHuman's A-pose to SMPL's T-pose as local joint rotations:
 // arms along +-x with straight elbows and wrists, legs straight down with the feet kept level.
 std::array<Eigen::Matrix3d, kNumJoints> tPoseRotations(const JointPositions& j) {
-  std::array<Eigen::Matrix3d, kNumJoints> global, local;
+  std::array<Eigen::Matrix3d, kNumJoints> global;
   global.fill(Eigen::Matrix3d::Identity());
   auto dir = [&](int a, int b) {
     return Eigen::Vector3d((j.row(b) - j.row(a)).transpose().normalized());
@@ -216,14 +216,7 @@ std::array<Eigen::Matrix3d, kNumJoints> tPoseRotations(const JointPositions& j) 
     global[static_cast<std::size_t>(kMirrorJoint[static_cast<std::size_t>(k)])] =
         mirror * global[static_cast<std::size_t>(k)] * mirror;
   }
-  for (int k = 0; k < kNumJoints; ++k) {
-    const int p = kSmplParents[static_cast<std::size_t>(k)];
-    local[static_cast<std::size_t>(k)] =
-        p < 0 ? global[0]
-              : Eigen::Matrix3d(global[static_cast<std::size_t>(p)].transpose() *
-                                global[static_cast<std::size_t>(k)]);
-  }
-  return local;
+  return localFromGlobal(kSmplParents, global);
 }
 
 JointPositions jointsFromCubes(const Points3& all,

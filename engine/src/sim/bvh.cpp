@@ -323,13 +323,10 @@ PoseClip retargetBvh(const BvhMotion& motion, const BodyModel& model) {
     for (int k = 0; k < kNumJoints; ++k) {
       global[static_cast<std::size_t>(k)] =
           c * rot[src(k)] * c.transpose() * correction[static_cast<std::size_t>(k)];
-      const int parent = kSmplParents[static_cast<std::size_t>(k)];
-      const Eigen::Matrix3d local =
-          parent < 0 ? global[0]
-                     : Eigen::Matrix3d(global[static_cast<std::size_t>(parent)].transpose() *
-                                       global[static_cast<std::size_t>(k)]);
-      p.pose.row(k) = matrixToAxisAngle(local).transpose();
     }
+    const JointRotations local = localFromGlobal(kSmplParents, global);
+    for (int k = 0; k < kNumJoints; ++k)
+      p.pose.row(k) = matrixToAxisAngle(local[static_cast<std::size_t>(k)]).transpose();
     const Eigen::Vector3d root = scale * (c * pos[src(0)]);
     if (f == 0) start = root;
     p.transl = root - start;

@@ -160,12 +160,10 @@ BodyParams LbsLinearization::retract(const BodyParams& params, const Eigen::Vect
     Eigen::Vector3d total = Eigen::Vector3d::Zero();
     for (const int a : ancestors_[uk]) total += step.segment<3>(3 * a);
     updated[uk] = axisAngleToMatrix(total) * global[uk];
-    const int p = parents[uk];
-    const Eigen::Matrix3d local =
-        p < 0 ? updated[0]
-              : Eigen::Matrix3d(updated[static_cast<std::size_t>(p)].transpose() * updated[uk]);
-    out.pose.row(k) = matrixToAxisAngle(local).transpose();
   }
+  const JointRotations local = localFromGlobal(parents, updated);
+  for (int k = 0; k < kNumJoints; ++k)
+    out.pose.row(k) = matrixToAxisAngle(local[static_cast<std::size_t>(k)]).transpose();
   out.betas = params.betas + step.segment(72, nb_);
   // The root joint moves with the shape (P_0 = J_0(b) + t): keep the solved P_0 exact.
   out.transl = params.transl + step.tail<3>();

@@ -74,17 +74,11 @@ void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, c
   // With the rotations fixed the mesh is linear in (betas, t): one Gauss-Newton step on those
   // columns of the linearization is the exact least-squares solution.
   const int nb = model_.numBetas();
-  const auto& parents = model_.data().parents;
   BodyParams p;
   p.betas = betas;
-  for (int k = 0; k < kNumJoints; ++k) {
-    const int q = parents[static_cast<std::size_t>(k)];
-    const Eigen::Matrix3d local =
-        q < 0 ? global[0]
-              : Eigen::Matrix3d(global[static_cast<std::size_t>(q)].transpose() *
-                                global[static_cast<std::size_t>(k)]);
-    p.pose.row(k) = matrixToAxisAngle(local).transpose();
-  }
+  const JointRotations local = localFromGlobal(model_.data().parents, global);
+  for (int k = 0; k < kNumJoints; ++k)
+    p.pose.row(k) = matrixToAxisAngle(local[static_cast<std::size_t>(k)]).transpose();
   p.transl = root - model_.restJoints(betas).row(0).transpose();
   LbsLinearization lin(model_);
   lin.setState(p);
@@ -194,13 +188,7 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
         if (p < 0) root = apply(t[0], jk);
       }
     }
-    for (int k = 0; k < kNumJoints; ++k) {
-      const int p = d.parents[static_cast<std::size_t>(k)];
-      local[static_cast<std::size_t>(k)] =
-          p < 0 ? global[0]
-                : Eigen::Matrix3d(global[static_cast<std::size_t>(p)].transpose() *
-                                  global[static_cast<std::size_t>(k)]);
-    }
+    local = localFromGlobal(d.parents, global);
     if (round == options_.shape_rounds) break;
     // Shape and translation: with the rotations fixed, the posed mesh is linear in (betas, t):
     //   v_i = sum_j w_ij [R_j (x_i(b) - J_j(b)) + P_j(b)] + t,  P_j = P_parent + R_parent (J_j -

@@ -76,6 +76,11 @@ struct ForwardOptions {
   bool vertices = true;           // false: joints only (cheaper)
 };
 
+using JointRotations = std::array<Eigen::Matrix3d, kNumJoints>;
+// Local rotations (parent_global^T global; the root's is its global one) from global ones.
+JointRotations localFromGlobal(const std::array<int, kNumJoints>& parents,
+                               const JointRotations& global);
+
 // Mirrors parameters left/right (x -> -x in the model frame): left and right joints swap, each
 // axis-angle (x, y, z) becomes (x, -y, -z) and the translation's x changes sign.
 BodyParams mirrorParams(const BodyParams& params);
