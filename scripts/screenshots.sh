@@ -11,6 +11,8 @@ render() { xvfb-run -a -s "-screen 0 2560x1440x24" "$root/build/bin/hmr-render-m
 "$hmr" demo --out "$out" > /dev/null
 (cd "$out" && render rest.obj walk.obj sit.obj phone.obj beta0_minus2.obj beta0_plus2.obj beta1_minus2.obj beta1_plus2.obj \
    --size 360 --out "$root/screenshots/openbody_poses_shapes.png")
+(cd "$out" && render crop_points.ply+crop_truth.obj crop_points.ply+crop_fit.obj --zup --size 420 \
+   --out "$root/screenshots/fit_demo.png")
 (cd "$out" && render level0.obj level2.obj level4.obj level6.obj level8.obj level9.obj --edges --size 360 \
    --out "$root/screenshots/openbody_hierarchy.png")
 
