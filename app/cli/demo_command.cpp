@@ -9,9 +9,9 @@
 #include "commands.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/body/openbody.h"
+#include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
-#include "hmr/core/random.h"
 #include "hmr/metrics/metrics.h"
 #include "hmr/sim/synth.h"
 #include "hmr/solve/fit.h"
@@ -116,21 +116,27 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
   const PosePrior prior = PosePrior::load(resolvePosePriorPath({}));
   const FitResult fit = fitBody(model, &prior, keypoints, crop.points, FitOptions{});
   Points3 points(static_cast<Eigen::Index>(crop.points.size()), 3);
-  for (std::size_t i = 0; i < crop.points.size(); ++i) points.row(static_cast<Eigen::Index>(i)) = crop.points[i].cast<double>().transpose();
+  for (std::size_t i = 0; i < crop.points.size(); ++i)
+    points.row(static_cast<Eigen::Index>(i)) = crop.points[i].cast<double>().transpose();
   writeMesh(out_dir / "crop_points.ply", points, Faces3(0, 3));
   writeMesh(out_dir / "crop_truth.obj", crop.vertices, faces);
   writeMesh(out_dir / "crop_fit.obj", fit.body.vertices, faces);
-  fmt::print("  crop_*.ply/obj       HDL-64E crop at 10 m: {} points ({}); fit from points + keypoints (2 cm noise): "
-             "MPVPE {:.1f} cm, MPERE {:.3f}, {} in {:.0f} ms\n",
-             crop.points.size(), crop.source, 100 * mpvpe(fit.body.vertices, crop.vertices),
-             mpere(fit.body.vertices, crop.vertices, faces).value, fit.summary.termination, 1000 * fit.summary.seconds);
+  fmt::print(
+      "  crop_*.ply/obj       HDL-64E crop at 10 m: {} points ({}); fit from points + keypoints (2 "
+      "cm noise): "
+      "MPVPE {:.1f} cm, MPERE {:.3f}, {} in {:.0f} ms\n",
+      crop.points.size(), crop.source, 100 * mpvpe(fit.body.vertices, crop.vertices),
+      mpere(fit.body.vertices, crop.vertices, faces).value, fit.summary.termination,
+      1000 * fit.summary.seconds);
   // MeshIK on the true mesh with 1 cm noise: the parameters and a smooth mesh come back.
   Points3 noisy = crop.vertices;
   for (Eigen::Index i = 0; i < noisy.size(); ++i) noisy.data()[i] += gaussian(rng, 0.01);
   const MeshIkResult ik = MeshIk(model).solve(noisy);
-  fmt::print("  MeshIK               on that mesh with 1 cm noise: MPVPE {:.2f} cm, MPERE {:.3f} (noisy input {:.3f})\n",
-             100 * mpvpe(ik.vertices, crop.vertices), mpere(ik.vertices, crop.vertices, faces).value,
-             mpere(noisy, crop.vertices, faces).value);
+  fmt::print(
+      "  MeshIK               on that mesh with 1 cm noise: MPVPE {:.2f} cm, MPERE {:.3f} (noisy "
+      "input {:.3f})\n",
+      100 * mpvpe(ik.vertices, crop.vertices), mpere(ik.vertices, crop.vertices, faces).value,
+      mpere(noisy, crop.vertices, faces).value);
   fmt::print("wrote meshes to {}\n", out_dir.string());
 }
 

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "hmr/core/error.h"
+#include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/npy.h"
 #include "hmr/sim/lidar.h"
@@ -19,9 +20,6 @@
 namespace hmr {
 namespace {
 
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return uniformIn(rng, lo, hi);
-}
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 struct Box3 {
@@ -85,9 +83,9 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
   for (int attempt = 0; attempt < 64; ++attempt) {
     std::mt19937_64 rng(mixSeed(seed, static_cast<std::uint64_t>(attempt)));
     const PoseSample pose = sampler.sample(rng);
-    const double distance = uniform(rng, options.min_distance_m, options.max_distance_m);
-    const double azimuth = uniform(rng, -std::numbers::pi, std::numbers::pi);
-    const double heading = uniform(rng, 0, 2 * std::numbers::pi);
+    const double distance = uniformIn(rng, options.min_distance_m, options.max_distance_m);
+    const double azimuth = uniformIn(rng, -std::numbers::pi, std::numbers::pi);
+    const double heading = uniformIn(rng, 0, 2 * std::numbers::pi);
     const Eigen::Vector2d xy(distance * std::cos(azimuth), distance * std::sin(azimuth));
     const BodyParams world = placeBody(model, pose.params, heading, xy, flat);
     const BodyOutput body = model.forward(world);
@@ -101,21 +99,21 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
       if (const auto chair = chairFor(body, heading, flat))
         occluders.push_back(scene.add(chair->vertices, chair->faces));
     }
-    if (uniform(rng, 0, 1) < options.occluder_probability) {
+    if (uniformIn(rng, 0, 1) < options.occluder_probability) {
       // Something between the sensor and the person: a car, a pole or a bush.
-      const double along = uniform(rng, 0.3, 0.9) * distance;
-      const double side = uniform(rng, -1.0, 1.0);
+      const double along = uniformIn(rng, 0.3, 0.9) * distance;
+      const double side = uniformIn(rng, -1.0, 1.0);
       const Eigen::Vector2d dir = xy.normalized(), normal(-dir.y(), dir.x());
       const Eigen::Vector2d at = along * dir + side * normal;
       const int kind = static_cast<int>(rng() % 3);
       const Eigen::Vector3d size =
-          kind == 0   ? Eigen::Vector3d(uniform(rng, 3.8, 4.8), uniform(rng, 1.6, 1.9),
-                                        uniform(rng, 1.3, 1.7))
-          : kind == 1 ? Eigen::Vector3d(0.15, 0.15, uniform(rng, 2.5, 5))
-                      : Eigen::Vector3d(uniform(rng, 0.6, 1.5), uniform(rng, 0.6, 1.5),
-                                        uniform(rng, 0.5, 1.1));
+          kind == 0   ? Eigen::Vector3d(uniformIn(rng, 3.8, 4.8), uniformIn(rng, 1.6, 1.9),
+                                        uniformIn(rng, 1.3, 1.7))
+          : kind == 1 ? Eigen::Vector3d(0.15, 0.15, uniformIn(rng, 2.5, 5))
+                      : Eigen::Vector3d(uniformIn(rng, 0.6, 1.5), uniformIn(rng, 0.6, 1.5),
+                                        uniformIn(rng, 0.5, 1.1));
       const TriangleSoup box =
-          boxMesh(Eigen::Vector3d(at.x(), at.y(), 0), size, uniform(rng, 0, std::numbers::pi));
+          boxMesh(Eigen::Vector3d(at.x(), at.y(), 0), size, uniformIn(rng, 0, std::numbers::pi));
       occluders.push_back(scene.add(box.vertices, box.faces));
     }
     scene.commit();

@@ -13,13 +13,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return uniformIn(rng, lo, hi);
-}
-double gauss(std::mt19937_64& rng, double sigma) {
-  return gaussian(rng, sigma);
-}
-
 // Limits of the axis-angle components of left-side and centre joints, radians, SMPL local frame
 // (x left, y up, z forward at rest). Right joints use the mirror image.
 using Limit = JointLimit;
@@ -63,11 +56,12 @@ void setLeftRight(BodyParams& p, int left, const Eigen::Vector3d& aa) {
 // Arms hanging with a slight elbow bend: the base of the procedural poses.
 BodyParams standing(std::mt19937_64& rng) {
   BodyParams p;
-  setLeftRight(p, 16, {gauss(rng, 0.1), gauss(rng, 0.1), -1.25 + gauss(rng, 0.08)});
-  setLeftRight(p, 18, {0, -0.15 - std::abs(gauss(rng, 0.15)), 0});
-  p.pose.row(18).y() += gauss(rng, 0.05);
+  setLeftRight(p, 16, {gaussian(rng, 0.1), gaussian(rng, 0.1), -1.25 + gaussian(rng, 0.08)});
+  setLeftRight(p, 18, {0, -0.15 - std::abs(gaussian(rng, 0.15)), 0});
+  p.pose.row(18).y() += gaussian(rng, 0.05);
   for (const int k : {3, 6, 9, 12, 15})
-    p.pose.row(k) += Eigen::RowVector3d(gauss(rng, 0.03), gauss(rng, 0.04), gauss(rng, 0.02));
+    p.pose.row(k) +=
+        Eigen::RowVector3d(gaussian(rng, 0.03), gaussian(rng, 0.04), gaussian(rng, 0.02));
   return p;
 }
 
@@ -151,59 +145,61 @@ BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) cons
       break;
     case Activity::kIdle:  // weight on one leg, relaxed spine
       p.pose.row(1) +=
-          Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.1), 0.08 + gauss(rng, 0.04));
+          Eigen::RowVector3d(gaussian(rng, 0.05), gaussian(rng, 0.1), 0.08 + gaussian(rng, 0.04));
       p.pose.row(2) +=
-          Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.1), 0.04 + gauss(rng, 0.04));
-      p.pose.row(5).x() += std::abs(gauss(rng, 0.15));
-      p.pose.row(3) += Eigen::RowVector3d(gauss(rng, 0.05), gauss(rng, 0.08), gauss(rng, 0.08));
+          Eigen::RowVector3d(gaussian(rng, 0.05), gaussian(rng, 0.1), 0.04 + gaussian(rng, 0.04));
+      p.pose.row(5).x() += std::abs(gaussian(rng, 0.15));
+      p.pose.row(3) +=
+          Eigen::RowVector3d(gaussian(rng, 0.05), gaussian(rng, 0.08), gaussian(rng, 0.08));
       break;
     case Activity::kTurn: {  // torso twisted, one foot stepping round
-      const double twist = uniform(rng, -0.5, 0.5);
+      const double twist = uniformIn(rng, -0.5, 0.5);
       for (const int k : {3, 6, 9}) p.pose.row(k).y() += twist / 3;
-      p.pose.row(1) += Eigen::RowVector3d(-uniform(rng, 0.1, 0.4), twist, 0.1);
-      p.pose.row(4).x() += uniform(rng, 0.1, 0.5);
+      p.pose.row(1) += Eigen::RowVector3d(-uniformIn(rng, 0.1, 0.4), twist, 0.1);
+      p.pose.row(4).x() += uniformIn(rng, 0.1, 0.5);
       break;
     }
     case Activity::kGesture:  // one or both arms raised or pointing
       for (const int side : {16, 17}) {
-        if (side == 17 && uniform(rng, 0, 1) < 0.5) continue;
+        if (side == 17 && uniformIn(rng, 0, 1) < 0.5) continue;
         const double s = side == 16 ? 1.0 : -1.0;
-        p.pose.row(side) << gauss(rng, 0.4), s * uniform(rng, -1.2, 0.4),
-            s * uniform(rng, -1.3, 1.1);
-        p.pose.row(side + 2) << 0, s * -uniform(rng, 0.0, 2.2), 0;
+        p.pose.row(side) << gaussian(rng, 0.4), s * uniformIn(rng, -1.2, 0.4),
+            s * uniformIn(rng, -1.3, 1.1);
+        p.pose.row(side + 2) << 0, s * -uniformIn(rng, 0.0, 2.2), 0;
       }
       break;
     case Activity::kPhone:  // right hand at the ear
-      p.pose.row(17) << gauss(rng, 0.1), 0.35 + gauss(rng, 0.1), 0.95 + gauss(rng, 0.1);
-      p.pose.row(19) << 0, 2.3 + gauss(rng, 0.1), 0;
-      p.pose.row(21) << gauss(rng, 0.2), 0, gauss(rng, 0.2);
-      p.pose.row(15) << 0.15 + gauss(rng, 0.05), gauss(rng, 0.1), -0.1 + gauss(rng, 0.05);
+      p.pose.row(17) << gaussian(rng, 0.1), 0.35 + gaussian(rng, 0.1), 0.95 + gaussian(rng, 0.1);
+      p.pose.row(19) << 0, 2.3 + gaussian(rng, 0.1), 0;
+      p.pose.row(21) << gaussian(rng, 0.2), 0, gaussian(rng, 0.2);
+      p.pose.row(15) << 0.15 + gaussian(rng, 0.05), gaussian(rng, 0.1), -0.1 + gaussian(rng, 0.05);
       break;
     case Activity::kCarry:  // a box held in front, or a bag at the side
-      if (uniform(rng, 0, 1) < 0.5) {
-        setLeftRight(p, 16, {0, -0.5 + gauss(rng, 0.1), -1.0 + gauss(rng, 0.1)});
-        setLeftRight(p, 18, {0, -1.4 + gauss(rng, 0.15), 0});
+      if (uniformIn(rng, 0, 1) < 0.5) {
+        setLeftRight(p, 16, {0, -0.5 + gaussian(rng, 0.1), -1.0 + gaussian(rng, 0.1)});
+        setLeftRight(p, 18, {0, -1.4 + gaussian(rng, 0.15), 0});
       } else {
-        p.pose.row(16) << 0, gauss(rng, 0.05), -1.45 + gauss(rng, 0.05);
+        p.pose.row(16) << 0, gaussian(rng, 0.05), -1.45 + gaussian(rng, 0.05);
         p.pose.row(3).z() += 0.08;  // leaning away from the load
       }
       break;
     case Activity::kBend: {  // bending over
-      const double bend = uniform(rng, 0.3, 1.0);
-      for (const int k : {3, 6, 9}) p.pose.row(k).x() += bend * uniform(rng, 0.3, 0.6);
-      const double hip = -bend * uniform(rng, 0.6, 1.3);
+      const double bend = uniformIn(rng, 0.3, 1.0);
+      for (const int k : {3, 6, 9}) p.pose.row(k).x() += bend * uniformIn(rng, 0.3, 0.6);
+      const double hip = -bend * uniformIn(rng, 0.6, 1.3);
       setLeftRight(p, 1, {hip, 0, 0.05});
-      setLeftRight(p, 4, {uniform(rng, 0.0, 0.5), 0, 0});
+      setLeftRight(p, 4, {uniformIn(rng, 0.0, 0.5), 0, 0});
       setLeftRight(p, 16, {0, -bend * 0.8, -1.2});
       break;
     }
     case Activity::kSit: {  // on a chair, hands on the lap
-      const double hip = -uniform(rng, 1.3, 1.7), knee = uniform(rng, 1.3, 1.8);
-      setLeftRight(p, 1, {hip + gauss(rng, 0.08), gauss(rng, 0.1), 0.1 + gauss(rng, 0.05)});
-      setLeftRight(p, 4, {knee + gauss(rng, 0.08), 0, 0});
-      setLeftRight(p, 16, {0, -0.45 + gauss(rng, 0.1), -1.15 + gauss(rng, 0.1)});
-      setLeftRight(p, 18, {0, -0.9 + gauss(rng, 0.15), 0});
-      p.pose.row(3).x() += gauss(rng, 0.1);
+      const double hip = -uniformIn(rng, 1.3, 1.7), knee = uniformIn(rng, 1.3, 1.8);
+      setLeftRight(p, 1,
+                   {hip + gaussian(rng, 0.08), gaussian(rng, 0.1), 0.1 + gaussian(rng, 0.05)});
+      setLeftRight(p, 4, {knee + gaussian(rng, 0.08), 0, 0});
+      setLeftRight(p, 16, {0, -0.45 + gaussian(rng, 0.1), -1.15 + gaussian(rng, 0.1)});
+      setLeftRight(p, 18, {0, -0.9 + gaussian(rng, 0.15), 0});
+      p.pose.row(3).x() += gaussian(rng, 0.1);
       break;
     }
   }
@@ -214,7 +210,7 @@ BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) cons
 PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
   PoseSample s;
   const bool clips = library_ != nullptr && !library_->clips().empty();
-  if (clips && uniform(rng, 0, 1) < options_.clip_fraction) {
+  if (clips && uniformIn(rng, 0, 1) < options_.clip_fraction) {
     const auto& all = library_->clips();
     const PoseClip& clip = all[static_cast<std::size_t>(rng() % all.size())];
     const std::size_t f = static_cast<std::size_t>(rng() % clip.frames.size());
@@ -230,10 +226,10 @@ PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
     s.params = procedural(s.activity, rng);
     s.source = activityName(s.activity);
   }
-  if (uniform(rng, 0, 1) < options_.mirror_probability) s.params = mirrorParams(s.params);
+  if (uniformIn(rng, 0, 1) < options_.mirror_probability) s.params = mirrorParams(s.params);
   s.params.transl.setZero();
   s.params.betas.resize(num_betas_);
-  for (int k = 0; k < num_betas_; ++k) s.params.betas[k] = gauss(rng, options_.shape_sigma);
+  for (int k = 0; k < num_betas_; ++k) s.params.betas[k] = gaussian(rng, options_.shape_sigma);
   return s;
 }
 

@@ -8,6 +8,7 @@
 
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
+#include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/sim/lidar.h"
@@ -16,10 +17,6 @@
 
 namespace hmr {
 namespace {
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return uniformIn(rng, lo, hi);
-}
 
 constexpr double kFrameTime = 0.1;  // 10 Hz, one revolution per frame
 
@@ -111,25 +108,25 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
   for (int k = 0; k < options.persons; ++k) {
     Walker w;
     for (int tries = 0; tries < 100; ++tries) {
-      const double d = uniform(rng, options.min_distance_m, options.max_distance_m),
-                   a = uniform(rng, -std::numbers::pi, std::numbers::pi);
+      const double d = uniformIn(rng, options.min_distance_m, options.max_distance_m),
+                   a = uniformIn(rng, -std::numbers::pi, std::numbers::pi);
       w.start = Eigen::Vector2d(d * std::cos(a), d * std::sin(a));
       bool clear = true;
       for (const Walker& o : walkers) clear = clear && (o.start - w.start).norm() > 1.2;
       if (clear) break;
     }
-    w.heading = uniform(rng, 0, 2 * std::numbers::pi);
+    w.heading = uniformIn(rng, 0, 2 * std::numbers::pi);
     const PoseSample shape = still_sampler.sample(rng);
     w.betas = shape.params.betas;
-    if (!clips.empty() && uniform(rng, 0, 1) < 0.7) {
+    if (!clips.empty() && uniformIn(rng, 0, 1) < 0.7) {
       w.clip = clips[static_cast<std::size_t>(rng() % clips.size())];
       const Eigen::Vector3d travel = w.clip->frames.back().transl - w.clip->frames.front().transl;
       const double seconds = static_cast<double>(w.clip->frames.size()) / w.clip->fps;
       w.align = Eigen::AngleAxisd(-std::atan2(travel.x(), travel.z()), Eigen::Vector3d::UnitY())
                     .toRotationMatrix();
       w.speed = Eigen::Vector2d(travel.x(), travel.z()).norm() / seconds;
-      w.phase = uniform(rng, 0, seconds);
-      w.mirror = uniform(rng, 0, 1) < 0.5;
+      w.phase = uniformIn(rng, 0, seconds);
+      w.mirror = uniformIn(rng, 0, 1) < 0.5;
       w.activity = Activity::kClip;
     } else {
       w.still = shape.params;
@@ -166,18 +163,19 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
   for (int i = 0; i < cars + poles + walls; ++i) {
     for (int tries = 0; tries < 50; ++tries) {
       const bool car = i < cars, pole = !car && i < cars + poles;
-      const double d = uniform(rng, car ? 6 : 4, car ? 45 : 40),
-                   a = uniform(rng, -std::numbers::pi, std::numbers::pi);
+      const double d = uniformIn(rng, car ? 6 : 4, car ? 45 : 40),
+                   a = uniformIn(rng, -std::numbers::pi, std::numbers::pi);
       const Eigen::Vector2d at(d * std::cos(a), d * std::sin(a));
       if (!clearOfPeople(at, car ? 3.5 : 1.5)) continue;
       if (car) {
-        addBox(at, {uniform(rng, 3.9, 4.9), uniform(rng, 1.7, 1.9), uniform(rng, 1.35, 1.7)},
-               uniform(rng, 0, std::numbers::pi), 0.7f);
+        addBox(at, {uniformIn(rng, 3.9, 4.9), uniformIn(rng, 1.7, 1.9), uniformIn(rng, 1.35, 1.7)},
+               uniformIn(rng, 0, std::numbers::pi), 0.7f);
       } else if (pole) {
-        addBox(at, {0.2, 0.2, uniform(rng, 3, 7)}, 0, 0.4f);
+        addBox(at, {0.2, 0.2, uniformIn(rng, 3, 7)}, 0, 0.4f);
       } else {
-        addBox(at * (uniform(rng, 25, 45) / d), {uniform(rng, 10, 30), 0.3, uniform(rng, 2, 4)},
-               a + std::numbers::pi / 2, 0.35f);
+        addBox(at * (uniformIn(rng, 25, 45) / d),
+               {uniformIn(rng, 10, 30), 0.3, uniformIn(rng, 2, 4)}, a + std::numbers::pi / 2,
+               0.35f);
       }
       break;
     }

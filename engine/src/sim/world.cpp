@@ -3,16 +3,11 @@
 #include <cmath>
 #include <numbers>
 
+#include "hmr/core/random.h"
 #include "hmr/sim/lidar.h"
 
 namespace hmr {
-namespace {
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return uniformIn(rng, lo, hi);
-}
-
-}  // namespace
+namespace {}  // namespace
 
 TriangleSoup boxMesh(const Eigen::Vector3d& base, const Eigen::Vector3d& size, double yaw) {
   TriangleSoup b;
@@ -31,13 +26,14 @@ TriangleSoup boxMesh(const Eigen::Vector3d& base, const Eigen::Vector3d& size, d
 
 Ground::Ground(std::mt19937_64& rng, double max_grade, double bump_m, double noise_m)
     : noise_m_(noise_m) {
-  const double dir = uniform(rng, 0, 2 * std::numbers::pi), grade = uniform(rng, 0, max_grade);
+  const double dir = uniformIn(rng, 0, 2 * std::numbers::pi), grade = uniformIn(rng, 0, max_grade);
   slope_ = grade * Eigen::Vector2d(std::cos(dir), std::sin(dir));
   for (auto& b : bumps_) {
-    const double wavelength = uniform(rng, 8, 40), angle = uniform(rng, 0, 2 * std::numbers::pi);
+    const double wavelength = uniformIn(rng, 8, 40),
+                 angle = uniformIn(rng, 0, 2 * std::numbers::pi);
     b << 2 * std::numbers::pi / wavelength * std::cos(angle),
-        2 * std::numbers::pi / wavelength * std::sin(angle), uniform(rng, 0, 2 * std::numbers::pi),
-        uniform(rng, 0, bump_m);
+        2 * std::numbers::pi / wavelength * std::sin(angle),
+        uniformIn(rng, 0, 2 * std::numbers::pi), uniformIn(rng, 0, bump_m);
   }
 }
 

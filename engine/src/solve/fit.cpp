@@ -134,6 +134,17 @@ std::vector<Correspondence> closestPoints(const Points3& mesh, const Faces3& fac
   return out;
 }
 
+// The faces around each vertex.
+std::vector<std::vector<int>> vertexFaces(const BodyModel& model) {
+  std::vector<std::vector<int>> out(static_cast<std::size_t>(model.numVertices()));
+  const Faces3& faces = model.data().faces;
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    for (int k = 0; k < 3; ++k)
+      out[static_cast<std::size_t>(faces(f, k))].push_back(static_cast<int>(f));
+  }
+  return out;
+}
+
 // One term: residuals and (optionally) their Jacobian, at the shared state.
 using TermFn = std::function<void(Shared&, double* residuals, RowJacobian* jacobian)>;
 
@@ -436,12 +447,7 @@ FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior,
   std::vector<double> x(static_cast<std::size_t>(shared.n));
   pack(params, model.numBetas(), x.data());
   shared.at(x.data());
-  std::vector<std::vector<int>> vertex_faces(static_cast<std::size_t>(model.numVertices()));
-  for (Eigen::Index f = 0; f < model.data().faces.rows(); ++f) {
-    for (int k = 0; k < 3; ++k)
-      vertex_faces[static_cast<std::size_t>(model.data().faces(f, k))].push_back(
-          static_cast<int>(f));
-  }
+  const std::vector<std::vector<int>> vertex_faces = vertexFaces(model);
   const BodyParams& anchor = correspondences_at != nullptr ? *correspondences_at : params;
   const auto corr = closestPoints(model.forward(anchor).vertices, model.data().faces, vertex_faces,
                                   subsample(points, options.max_points));
@@ -470,12 +476,7 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
     if (!p.allFinite()) throw InputError("fit: the point cloud holds non-finite values");
   }
   const std::vector<Eigen::Vector3d> sample = subsample(points, options.max_points);
-  std::vector<std::vector<int>> vertex_faces(static_cast<std::size_t>(model.numVertices()));
-  for (Eigen::Index f = 0; f < model.data().faces.rows(); ++f) {
-    for (int k = 0; k < 3; ++k)
-      vertex_faces[static_cast<std::size_t>(model.data().faces(f, k))].push_back(
-          static_cast<int>(f));
-  }
+  const std::vector<std::vector<int>> vertex_faces = vertexFaces(model);
   BodyParams params = init != nullptr ? *init : initialParams(model, keypoints, sample);
   if (params.betas.size() != model.numBetas())
     params.betas.conservativeResizeLike(Eigen::VectorXd::Zero(model.numBetas()));
