@@ -69,6 +69,7 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(engine)
+add_subdirectory(plugins)  # readers; defines hmr_plugins
 add_subdirectory(resources)  # defines HMR_DEFAULT_MODEL_PATH for the app
 add_subdirectory(app)
 

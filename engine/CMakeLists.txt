@@ -1,5 +1,5 @@
 # Engine layers, bottom to top; a layer links only the layers below it.
-#   core -> io (+ pointcloud: PCD through PCL) -> body -> metrics, sim
+#   core -> io (+ pointcloud: PCD through PCL) -> body -> metrics, sim -> solve -> scene
 # No target here links Qt, ImGui or GLFW.
 function(hmr_engine_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
@@ -16,7 +16,7 @@ hmr_engine_library(core
   PRIVATE_DEPS fmt::fmt)
 
 hmr_engine_library(io
-  SOURCES src/io/npy.cpp src/io/npz.cpp src/io/mesh_io.cpp src/io/json_file.cpp
+  SOURCES src/io/npy.cpp src/io/npz.cpp src/io/ply.cpp src/io/mesh_io.cpp src/io/json_file.cpp
   PUBLIC_DEPS hmr::core nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::LIBZIP fmt::fmt)
 
@@ -32,7 +32,7 @@ hmr_engine_library(metrics
   PUBLIC_DEPS hmr::body Eigen3::Eigen)
 
 find_package(embree 3 REQUIRED)
-find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io search kdtree segmentation)
 hmr_engine_library(pointcloud
   SOURCES src/io/point_cloud.cpp
   PUBLIC_DEPS hmr::core Eigen3::Eigen
@@ -50,3 +50,11 @@ hmr_engine_library(solve
   SOURCES src/solve/mesh_ik.cpp src/solve/lbs_jacobian.cpp src/solve/pose_prior.cpp src/solve/fit.cpp
   PUBLIC_DEPS hmr::sim
   PRIVATE_DEPS Ceres::ceres fmt::fmt)
+
+# Finding people and running the engine on frames; readers register from plugins/.
+hmr_engine_library(scene
+  SOURCES src/scene/reader.cpp src/scene/localize.cpp src/scene/pipeline.cpp src/scene/batch.cpp
+  PUBLIC_DEPS hmr::solve hmr::metrics
+  PRIVATE_DEPS ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
+               ${PCL_SEGMENTATION_LIBRARIES} fmt::fmt)
+target_include_directories(hmr_scene SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

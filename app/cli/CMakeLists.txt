@@ -1,5 +1,5 @@
-add_executable(hmr main.cpp body_command.cpp build_model_command.cpp demo_command.cpp synth_command.cpp fit_command.cpp model_paths.cpp)
-target_link_libraries(hmr PRIVATE hmr::body hmr::metrics hmr::sim hmr::solve CLI11::CLI11 fmt::fmt hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
+add_executable(hmr main.cpp body_command.cpp build_model_command.cpp demo_command.cpp synth_command.cpp fit_command.cpp run_command.cpp model_paths.cpp)
+target_link_libraries(hmr PRIVATE hmr::body hmr::metrics hmr::sim hmr::solve hmr::scene hmr_plugins CLI11::CLI11 fmt::fmt hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
 target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                                        HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                        HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")

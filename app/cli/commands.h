@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 
+#include "hmr/scene/batch.h"
+
 namespace hmr::cli {
 
 void addBodyCommand(CLI::App& app);
@@ -11,6 +13,7 @@ void addBuildModelCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
 void addSynthCommand(CLI::App& app);
 void addFitCommand(CLI::App& app);  // fit and train-pose-prior
+void addRunCommand(CLI::App& app);
 // The pose prior ($HMR_POSE_PRIOR; default resources/pose_prior.npz).
 std::filesystem::path resolvePosePriorPath(const std::filesystem::path& explicit_path);
 
@@ -22,5 +25,12 @@ std::filesystem::path resolveResource(const std::filesystem::path& explicit_path
 // The body model ($HMR_MODEL; default the OpenBody model built with the project).
 std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path);
 std::filesystem::path defaultAssetsDir();
+
+// Runs the scene pipeline over `input` with a progress bar and prints the summary (hmr run and
+// the demo).
+BatchSummary runScene(const std::filesystem::path& input, const std::filesystem::path& out,
+                      const std::filesystem::path& model_path,
+                      const std::filesystem::path& prior_path, const BatchOptions& options,
+                      bool quiet);
 
 }  // namespace hmr::cli

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   hmr::cli::addDemoCommand(app);
   hmr::cli::addSynthCommand(app);
   hmr::cli::addFitCommand(app);
+  hmr::cli::addRunCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

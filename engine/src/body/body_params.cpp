@@ -44,10 +44,21 @@ std::vector<double> readKey(const nlohmann::json& json, const char* key, const s
 BodyParams bodyParamsFromJson(const nlohmann::json& json, const std::string& what) {
   if (!json.is_object()) throw InputError(what + ": expected a JSON object with body parameters");
   BodyParams p;
-  const auto orient = readKey(json, "global_orient", what, 3, false);
-  const auto body = readKey(json, "body_pose", what, 69, false);
-  const auto transl = readKey(json, "transl", what, 3, false);
-  const auto betas = readKey(json, "betas", what, 0, false);
+  // SMPL-style files (LiDARHuman26M, SLOPER4D) use "pose" (72), "trans" and "beta".
+  auto orient = readKey(json, "global_orient", what, 3, false);
+  auto body = readKey(json, "body_pose", what, 0, false);
+  if (!body.empty() && body.size() != 63 && body.size() != 69) {
+    throw InputError(
+        fmt::format("{}: key 'body_pose' has {} values, expected 69 (SMPL) or 63 (SMPL-X body)",
+                    what, body.size()));
+  }
+  if (orient.empty() && body.empty() && json.contains("pose")) {
+    body = readKey(json, "pose", what, 72, false);
+    orient.assign(body.begin(), body.begin() + 3);
+    body.erase(body.begin(), body.begin() + 3);
+  }
+  const auto transl = readKey(json, json.contains("transl") ? "transl" : "trans", what, 3, false);
+  const auto betas = readKey(json, json.contains("betas") ? "betas" : "beta", what, 0, false);
   for (std::size_t i = 0; i < orient.size(); ++i)
     p.pose(0, static_cast<Eigen::Index>(i)) = orient[i];
   for (std::size_t i = 0; i < body.size(); ++i) {

@@ -6,10 +6,13 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <span>
 #include <sstream>
 
 #include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
+#include "hmr/io/ply.h"
 
 namespace hmr {
 namespace {
@@ -88,109 +91,36 @@ std::vector<std::string_view> splitWhitespace(std::string_view line) {
 TriangleMesh readPly(const std::filesystem::path& path) {
   const std::string data = readWholeFile(path);
   const std::string file = path.string();
-  const std::size_t end = data.find("end_header\n");
-  if (data.rfind("ply", 0) != 0 || end == std::string::npos) {
-    throw InputError(fmt::format("{}: not a PLY file (no 'ply' magic or 'end_header')", file));
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(data.data()),
+                                            data.size());
+  const PlyHeader header = parsePlyHeader(bytes, file);
+  const PlyElement* vertex = header.find("vertex");
+  if (vertex == nullptr || vertex->find("x") < 0 || vertex->find("y") < 0 ||
+      vertex->find("z") < 0) {
+    throw InputError(fmt::format("{}: PLY has no vertex element with x, y, z", file));
   }
-  std::istringstream header(data.substr(0, end));
-  std::string line, format;
-  std::size_t vertex_count = 0, face_count = 0;
-  std::vector<std::string> vertex_props;
-  std::string current;
-  while (std::getline(header, line)) {
-    std::istringstream ls(line);
-    std::string word;
-    ls >> word;
-    if (word == "format") {
-      ls >> format;
-    } else if (word == "element") {
-      ls >> current;
-      std::size_t n = 0;
-      ls >> n;
-      if (current == "vertex") vertex_count = n;
-      if (current == "face") face_count = n;
-    } else if (word == "property" && current == "vertex") {
-      std::string type, name;
-      ls >> type >> name;
-      if (type != "float" && type != "float32") {
-        throw InputError(
-            fmt::format("{}: vertex property '{}' of type '{}' is not supported (float only)", file,
-                        name, type));
-      }
-      vertex_props.push_back(name);
-    }
-  }
-  if (vertex_props.size() < 3 || vertex_props[0] != "x" || vertex_props[1] != "y" ||
-      vertex_props[2] != "z") {
-    throw InputError(fmt::format("{}: vertex properties must start with float x, y, z", file));
-  }
+  const int ix = vertex->find("x"), iy = vertex->find("y"), iz = vertex->find("z");
   TriangleMesh mesh;
-  std::size_t offset = end + std::strlen("end_header\n");
-  const std::size_t stride = vertex_props.size() * 4;
-  if (format == "binary_little_endian") {
-    if (vertex_count > (data.size() - offset) / stride) {
-      throw InputError(fmt::format("{}: header declares {} vertices but the file ends at byte {}",
-                                   file, vertex_count, data.size()));
-    }
-    mesh.vertices.resize(static_cast<Eigen::Index>(vertex_count), 3);
-    for (std::size_t i = 0; i < vertex_count; ++i, offset += stride) {
-      for (int k = 0; k < 3; ++k) {
-        float x;
-        std::memcpy(&x, data.data() + offset + 4 * static_cast<std::size_t>(k), 4);
-        mesh.vertices(static_cast<Eigen::Index>(i), k) = x;
-      }
-    }
-    std::vector<int> faces;
-    for (std::size_t i = 0; i < face_count; ++i) {
-      if (offset + 1 > data.size()) {
-        throw InputError(
-            fmt::format("{}: truncated at byte {} (face {} of {})", file, offset, i, face_count));
-      }
-      const auto n = static_cast<unsigned char>(data[offset++]);
-      if (n < 3 || offset + 4u * n > data.size()) {
-        throw InputError(
-            fmt::format("{}: bad or truncated face {} at byte {}", file, i, offset - 1));
-      }
-      std::vector<std::int32_t> idx(n);
-      std::memcpy(idx.data(), data.data() + offset, 4u * n);
-      offset += 4u * n;
-      for (unsigned k = 1; k + 1 < n; ++k) faces.insert(faces.end(), {idx[0], idx[k], idx[k + 1]});
-    }
-    mesh.faces = Eigen::Map<Faces3>(faces.data(), static_cast<Eigen::Index>(faces.size() / 3), 3);
-  } else if (format == "ascii") {
-    std::istringstream body(data.substr(offset));
-    mesh.vertices.resize(static_cast<Eigen::Index>(vertex_count), 3);
-    std::vector<int> faces;
-    for (std::size_t i = 0; i < vertex_count; ++i) {
-      if (!std::getline(body, line))
-        throw InputError(fmt::format("{}: ends at vertex {} of {}", file, i, vertex_count));
-      const auto tokens = splitWhitespace(line);
-      for (int k = 0; k < 3; ++k) {
-        double x = 0;
-        if (tokens.size() < 3 || !parseDouble(tokens[static_cast<std::size_t>(k)], x)) {
-          throw InputError(fmt::format("{}: bad vertex {}: '{}'", file, i, line));
-        }
-        mesh.vertices(static_cast<Eigen::Index>(i), k) = x;
-      }
-    }
-    for (std::size_t i = 0; i < face_count; ++i) {
-      std::vector<int> idx;
-      if (!std::getline(body, line))
-        throw InputError(fmt::format("{}: ends at face {} of {}", file, i, face_count));
-      std::istringstream ls(line);
-      int n = 0;
-      ls >> n;
-      idx.resize(static_cast<std::size_t>(std::max(n, 0)));
-      for (int& x : idx) ls >> x;
-      if (n < 3 || !ls) throw InputError(fmt::format("{}: bad face {}: '{}'", file, i, line));
-      for (std::size_t k = 1; k + 1 < idx.size(); ++k)
-        faces.insert(faces.end(), {idx[0], idx[k], idx[k + 1]});
-    }
-    mesh.faces = Eigen::Map<Faces3>(faces.data(), static_cast<Eigen::Index>(faces.size() / 3), 3);
-  } else {
-    throw InputError(fmt::format(
-        "{}: PLY format '{}' is not supported (ascii, binary_little_endian)", file, format));
-  }
+  mesh.vertices.resize(static_cast<Eigen::Index>(vertex->count), 3);
+  std::vector<int> faces;
+  readPlyData(
+      bytes, file, header,
+      {{"vertex",
+        [&](std::uint64_t i, const double* s, const std::vector<std::int64_t>&) {
+          mesh.vertices.row(static_cast<Eigen::Index>(i)) << s[ix], s[iy], s[iz];
+        }},
+       {"face", [&](std::uint64_t i, const double*, const std::vector<std::int64_t>& idx) {
+          if (idx.size() < 3)
+            throw InputError(fmt::format("{}: face {} has {} vertices", file, i, idx.size()));
+          for (std::size_t k = 0; k < idx.size(); ++k) {
+            if (idx[k] < 0 || idx[k] > std::numeric_limits<int>::max())
+              throw InputError(fmt::format("{}: face {} has vertex index {}", file, i, idx[k]));
+          }
+          for (std::size_t k = 1; k + 1 < idx.size(); ++k)
+            faces.insert(faces.end(), {static_cast<int>(idx[0]), static_cast<int>(idx[k]),
+                                       static_cast<int>(idx[k + 1])});
+        }}});
+  mesh.faces = Eigen::Map<Faces3>(faces.data(), static_cast<Eigen::Index>(faces.size() / 3), 3);
   try {
     checkFaces(mesh.vertices, mesh.faces);
   } catch (const InputError& e) {

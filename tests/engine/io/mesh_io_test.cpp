@@ -69,7 +69,7 @@ TEST(MeshIo, BadInputIsReportedWithPlace) {
                   "x\nproperty float y\n"
                   "property float z\nelement face 0\nproperty list uchar int "
                   "vertex_indices\nend_header\n123456789012");
-  HMR_EXPECT_THROW_WITH(readMesh(dir / "lie.ply"), InputError, "declares 1000000 vertices");
+  HMR_EXPECT_THROW_WITH(readMesh(dir / "lie.ply"), InputError, "says 1000000 'vertex' items");
   test::writeText(dir / "noply.ply", "hello");
   HMR_EXPECT_THROW_WITH(readMesh(dir / "noply.ply"), InputError, "not a PLY file");
 }

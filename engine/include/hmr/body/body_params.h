@@ -1,8 +1,10 @@
 #pragma once
 // Body-model parameters in SMPL's layout, and their JSON form with smplx-style keys:
-//   "global_orient": 3 (axis-angle of joint 0), "body_pose": 69 (joints 1..23),
+//   "global_orient": 3 (axis-angle of joint 0), "body_pose": 69 (joints 1..23; 63, SMPL-X's
+//   body without the hands, is accepted),
 //   "betas": up to the model's shape count (missing ones are 0), "transl": 3 (metres).
-// Nested arrays ([[...]], as smplx writes batch-1 tensors) are flattened.
+// Nested arrays ([[...]], as smplx writes batch-1 tensors) are flattened. SMPL-style keys
+// "pose" (72, joint 0 first), "trans" and "beta" are read too.
 #include <Eigen/Core>
 #include <filesystem>
 #include <nlohmann/json_fwd.hpp>

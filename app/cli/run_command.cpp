@@ -1,0 +1,151 @@
+// hmr run INPUT --out DIR: find the people in every frame of a file, sequence or dataset folder
+// and reconstruct their bodies; one result JSON per frame (hmr/scene/batch.h).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <memory>
+
+#include "commands.h"
+#include "hmr/body/model_npz.h"
+#include "hmr/core/error.h"
+#include "hmr/scene/batch.h"
+
+namespace hmr::cli {
+namespace {
+
+struct RunArgs {
+  std::filesystem::path input, out, model, pose_prior;
+  std::string shard = "0/1", find = "clusters", crop = "box";
+  std::vector<std::string> seeds;
+  bool no_resume = false, no_keypoints = false, quiet = false;
+  BatchOptions options;
+};
+
+std::pair<int, int> parseShard(const std::string& text) {
+  const auto slash = text.find('/');
+  try {
+    if (slash != std::string::npos) {
+      std::size_t a = 0, b = 0;
+      const int i = std::stoi(text.substr(0, slash), &a);
+      const int n = std::stoi(text.substr(slash + 1), &b);
+      if (a == slash && b == text.size() - slash - 1) return {i, n};
+    }
+  } catch (const std::exception&) {
+  }
+  throw InputError(fmt::format("--shard '{}': expected i/N, e.g. 0/4 (0 <= i < N)", text));
+}
+
+Eigen::Vector3d parsePoint(const std::string& text) {
+  Eigen::Vector3d p;
+  char c1 = 0, c2 = 0;
+  int used = 0;
+  if (std::sscanf(text.c_str(), "%lf%c%lf%c%lf%n", &p.x(), &c1, &p.y(), &c2, &p.z(), &used) != 5 ||
+      c1 != ',' || c2 != ',' || used != static_cast<int>(text.size()) || !p.allFinite())
+    throw InputError(fmt::format("--seed '{}': expected x,y,z in metres (sensor frame)", text));
+  return p;
+}
+
+void printSummary(const BatchSummary& s, const std::filesystem::path& out) {
+  fmt::print(
+      "{} ({}): {} frames, {} in this shard: {} processed, {} already done, {} failed; {} "
+      "persons\n",
+      out.string(), s.layout, s.frames_total, s.frames_in_shard, s.processed, s.skipped_existing,
+      s.failed, s.persons);
+  for (std::size_t i = 0; i < std::min<std::size_t>(s.failures.size(), 10); ++i)
+    fmt::print("  skipped {}\n", s.failures[i]);
+  if (s.failures.size() > 10)
+    fmt::print("  ... and {} more (summary JSON)\n", s.failures.size() - 10);
+  if (!s.localize_ms.empty()) {
+    std::vector<double> t = s.localize_ms;
+    std::sort(t.begin(), t.end());
+    fmt::print("  localisation per frame: median {:.1f} ms, max {:.1f} ms; total {:.1f} s\n",
+               t[t.size() / 2], t.back(), s.seconds);
+  }
+  const Evaluation& e = s.evaluation;
+  if (e.frames == 0) return;
+  fmt::print("  against the ground truth of {} frames ({} persons):\n", e.frames, e.truth_persons);
+  for (const auto& b : e.bands) {
+    fmt::print("    {:>4.0f}-{:<4.0f} m  recall {:5.1f}%  ({} of {} persons with enough points)\n",
+               b.from_m, b.to_m, b.persons > 0 ? 100.0 * b.found / b.persons : 100.0, b.found,
+               b.persons);
+  }
+  fmt::print(
+      "    all        recall {:5.1f}%  ({} of {}); false positives {:.2f} per frame ({} of {} "
+      "detections)\n",
+      e.eligible() > 0 ? 100.0 * e.found() / e.eligible() : 100.0, e.found(), e.eligible(),
+      static_cast<double>(e.false_positives) / e.frames, e.false_positives, e.predictions);
+  if (e.bodies > 0) {
+    fmt::print(
+        "    bodies     MPJPE {:.1f} cm, PA-MPJPE {:.1f} cm, MPVPE {:.1f} cm over {} matched "
+        "persons\n",
+        100 * e.mpjpe_m, 100 * e.pa_mpjpe_m, 100 * e.mpvpe_m, e.bodies);
+  }
+}
+
+}  // namespace
+
+BatchSummary runScene(const std::filesystem::path& input, const std::filesystem::path& out,
+                      const std::filesystem::path& model_path,
+                      const std::filesystem::path& prior_path, const BatchOptions& options,
+                      bool quiet) {
+  const std::filesystem::path path = resolveModelPath(model_path);
+  const BodyModel model = loadBodyModel(path);
+  const PosePrior prior = PosePrior::load(resolvePosePriorPath(prior_path));
+  ProgressBar bar(!quiet);
+  const BatchSummary s =
+      runBatch(input, out, model, path.filename().string(), &prior, options, bar.callback());
+  bar.finish();
+  printSummary(s, out);
+  return s;
+}
+
+void addRunCommand(CLI::App& app) {
+  auto a = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "Find and reconstruct the people in a frame, a sequence folder or a dataset");
+  cmd->add_option("input", a->input, "A frame file, a folder of frames, or a dataset folder")
+      ->required();
+  cmd->add_option("--out", a->out, "Folder for the per-frame result JSON files")->required();
+  cmd->add_option("--shard", a->shard, "Process shard i of N (frames i, i+N, ...)")
+      ->capture_default_str();
+  cmd->add_flag("--no-resume", a->no_resume, "Redo frames whose result already exists");
+  cmd->add_option("--find", a->find,
+                  "How people are found: clusters (ground removal + clustering), boxes (the "
+                  "frame's label boxes), seeds (--seed points)")
+      ->check(CLI::IsMember({"clusters", "boxes", "seeds"}))
+      ->capture_default_str();
+  cmd->add_option("--seed", a->seeds,
+                  "A point on a person, x,y,z in the sensor frame (repeatable)");
+  cmd->add_option("--crop", a->crop, "box (box + 0.2 m) or cube (2 m around the centre)")
+      ->check(CLI::IsMember({"box", "cube"}))
+      ->capture_default_str();
+  cmd->add_flag("--no-keypoints", a->no_keypoints, "Ignore keypoints that come with the dataset");
+  cmd->add_option("--heading-starts", a->options.pipeline.heading_starts,
+                  "Starting headings of a points-only fit")
+      ->capture_default_str();
+  cmd->add_option("--threads", a->options.pipeline.threads, "Worker threads")
+      ->capture_default_str();
+  cmd->add_option("--max-points", a->options.read.max_points, "Refuse frames with more points")
+      ->capture_default_str();
+  cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)");
+  cmd->add_option("--pose-prior", a->pose_prior, "Pose prior .npz (default: resources/)");
+  cmd->add_flag("--quiet", a->quiet, "No progress bar");
+  cmd->callback([a] {
+    std::tie(a->options.shard, a->options.shards) = parseShard(a->shard);
+    a->options.resume = !a->no_resume;
+    a->options.pipeline.use_keypoints = !a->no_keypoints;
+    a->options.pipeline.localize.cube_crop = a->crop == "cube";
+    a->options.pipeline.finder = a->find == "boxes"   ? PersonFinder::kBoxes
+                                 : a->find == "seeds" ? PersonFinder::kSeeds
+                                                      : PersonFinder::kClusters;
+    for (const auto& s : a->seeds) a->options.pipeline.seeds.push_back(parsePoint(s));
+    if (!a->seeds.empty() && a->find != "seeds") throw InputError("--seed needs --find seeds");
+    a->options.Check();
+    const BatchSummary s =
+        runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet);
+    if (s.failed > 0 && s.processed + s.skipped_existing == 0)
+      throw InputError(fmt::format("no frame of {} could be processed", a->input.string()));
+  });
+}
+
+}  // namespace hmr::cli

@@ -1,0 +1,1 @@
+hmr_reader_plugin(kitti SOURCES kitti_reader.cpp)

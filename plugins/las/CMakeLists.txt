@@ -1,0 +1,1 @@
+hmr_reader_plugin(las SOURCES las_reader.cpp)

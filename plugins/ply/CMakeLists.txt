@@ -1,0 +1,1 @@
+hmr_reader_plugin(ply SOURCES ply_reader.cpp)
