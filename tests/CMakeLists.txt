@@ -37,3 +37,12 @@ add_subdirectory(cli)
 if(HMR_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+# The scene layer with every reader plugin linked in.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+hmr_test(test_readers LABELS unit SOURCES engine/scene/readers_test.cpp
+         DEPS hmr::scene hmr_plugins ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
+target_include_directories(test_readers SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+hmr_test(test_scene LABELS integration SOURCES engine/scene/scene_test.cpp
+         DEPS hmr::scene hmr_plugins)
+add_dependencies(test_scene openbody)

@@ -1,5 +1,7 @@
-// hmr demo: the headless main job. For now: load the default body model and write posed
-// example meshes, shape extremes and the coarse hierarchy levels, with a summary.
+// hmr demo: the headless main job. The scene demo: generate a few HDL-64E frames with people
+// among cars, poles and walls, find the people, reconstruct their bodies and print a summary
+// against the ground truth. Before it, the body model's examples (posed meshes, shape extremes,
+// hierarchy levels) and one crop fitted from points + keypoints, and MeshIK.
 #include <fmt/format.h>
 
 #include <memory>
@@ -12,6 +14,7 @@
 #include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
+#include "hmr/io/point_cloud.h"
 #include "hmr/metrics/metrics.h"
 #include "hmr/sim/synth.h"
 #include "hmr/solve/fit.h"
@@ -138,6 +141,44 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
       100 * mpvpe(ik.vertices, crop.vertices), mpere(ik.vertices, crop.vertices, faces).value,
       mpere(noisy, crop.vertices, faces).value);
   fmt::print("wrote meshes to {}\n", out_dir.string());
+
+  // The scene demo.
+  SceneSynthOptions scene;
+  scene.persons = 8;
+  scene.frames = 3;
+  scene.seed = 2;
+  const auto scene_dir = out_dir / "scene";
+  writeScene(scene_dir, model, &motions, builtinSensor("hdl64e"), scene);
+  fmt::print("\nscene: {} HDL-64E frames with {} people among cars, poles and walls in {}\n",
+             scene.frames, scene.persons, scene_dir.string());
+  BatchOptions run;
+  run.resume = false;
+  const auto results = out_dir / "results";
+  runScene(scene_dir, results, model_path, {}, run, true);
+  // Frame 0's points and reconstructed bodies, to look at.
+  const FrameResult first = frameResultFromJson(readJsonFile(results / "frame_000000.json"),
+                                                (results / "frame_000000.json").string());
+  std::vector<Points3> meshes;
+  Points3 all(0, 3);
+  Faces3 all_faces(0, 3);
+  for (const PersonResult& p : first.persons) {
+    if (!p.reconstructed) continue;
+    const Points3 v = model.forward(p.params).vertices;
+    Faces3 f = faces.array() + static_cast<int>(all.rows());
+    all.conservativeResize(all.rows() + v.rows(), 3);
+    all.bottomRows(v.rows()) = v;
+    all_faces.conservativeResize(all_faces.rows() + f.rows(), 3);
+    all_faces.bottomRows(f.rows()) = f;
+  }
+  writeMesh(out_dir / "scene_frame0_bodies.obj", all, all_faces);
+  const PointCloud cloud = readPcd(scene_dir / "frame_000000.pcd");
+  Points3 pts(static_cast<Eigen::Index>(cloud.size()), 3);
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    pts.row(static_cast<Eigen::Index>(i)) = cloud.points[i].cast<double>().transpose();
+  writeMesh(out_dir / "scene_frame0_points.ply", pts, Faces3(0, 3));
+  fmt::print("wrote per-frame results to {}, frame 0 as scene_frame0_points.ply + "
+             "scene_frame0_bodies.obj\n",
+             results.string());
 }
 
 }  // namespace

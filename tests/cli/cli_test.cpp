@@ -1,4 +1,5 @@
 // Runs the real `hmr` executable and checks the files it writes and the messages it prints.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <array>
@@ -95,6 +96,70 @@ TEST(Cli, DemoWritesExamples) {
        {"rest.obj", "walk.obj", "sit.obj", "phone.obj", "walk.json", "level9.obj"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "demo" / f)) << f;
   }
+}
+
+TEST(Cli, DemoRunsTheSceneDemo) {
+  test::TempDir dir;
+  const CliRun r = runHmr("demo --out " + (dir / "demo").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("(hmr-scene): 3 frames, 3 in this shard: 3 processed"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("recall"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "demo/results/frame_000002.json"));
+  EXPECT_GT(readMesh(dir / "demo/scene_frame0_bodies.obj").vertices.rows(), 6889 * 4);
+}
+
+TEST(Cli, RunWritesResultsResumesAndShards) {
+  test::TempDir dir;
+  CliRun r = runHmr("synth scene --persons 3 --frames 3 --seed 4 --quiet --out " + (dir / "s").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string run = "run " + (dir / "s").string() + " --quiet --heading-starts 1 --out " +
+                          (dir / "out").string();
+  r = runHmr(run + " --shard 1/2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("3 frames, 1 in this shard: 1 processed, 0 already done, 0 failed"),
+            std::string::npos)
+      << r.output;
+  r = runHmr(run);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("2 processed, 1 already done"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("against the ground truth of 3 frames (9 persons)"), std::string::npos)
+      << r.output;
+  const nlohmann::json j = readJsonFile(dir / "out/frame_000001.json");
+  EXPECT_EQ(j.at("format"), "hmr-run-frame");
+  EXPECT_EQ(j.at("version"), 1);
+  ASSERT_FALSE(j.at("persons").empty());
+  const auto& p = j.at("persons")[0];
+  for (const char* key : {"box", "num_points", "distance", "joints", "global_orient", "body_pose",
+                          "betas", "transl", "engine", "self_check_mpere", "seconds"})
+    EXPECT_TRUE(p.contains(key)) << key;
+  EXPECT_EQ(p.at("joints").size(), 24u);
+  // One frame file on its own, with a seed point on the first person.
+  const nlohmann::json gt = readJsonFile(dir / "s/frame_000000.gt.json");
+  const auto& pelvis = gt.at("persons")[0].at("joints")[0];
+  r = runHmr(fmt::format("run {} --quiet --find seeds --seed {},{},{} --out {}",
+                         (dir / "s/frame_000000.pcd").string(), pelvis[0].get<double>(),
+                         pelvis[1].get<double>(), pelvis[2].get<double>(), (dir / "one").string()));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(readJsonFile(dir / "one/frame_000000.json").at("persons").size(), 1u);
+}
+
+TEST(Cli, RunBadInputGivesClearMessages) {
+  test::TempDir dir;
+  CliRun r = runHmr("run " + (dir / "nothing").string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("nothing: no such file or folder"), std::string::npos) << r.output;
+  test::writeText(dir / "x.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 9\nPOINTS 9\nDATA binary\n");
+  r = runHmr("run " + (dir / "x.pcd").string() + " --quiet --out " + (dir / "o").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("skipped x: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no frame of"), std::string::npos) << r.output;
+  r = runHmr("run " + (dir / "x.pcd").string() + " --shard 2 --out " + (dir / "o").string());
+  EXPECT_NE(r.output.find("--shard '2': expected i/N"), std::string::npos) << r.output;
+  r = runHmr("run " + (dir / "x.pcd").string() + " --seed 1,2 --find seeds --out " + (dir / "o").string());
+  EXPECT_NE(r.output.find("--seed '1,2': expected x,y,z"), std::string::npos) << r.output;
+  r = runHmr("run " + (dir / "x.pcd").string() + " --seed 1,2,3 --out " + (dir / "o").string());
+  EXPECT_NE(r.output.find("--seed needs --find seeds"), std::string::npos) << r.output;
 }
 
 TEST(Cli, FitRecoversASyntheticPerson) {

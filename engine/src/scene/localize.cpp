@@ -120,16 +120,19 @@ Shape shapeOf(const PointCloud& cloud, const PersonCandidate& c) {
 // `fov_top` is the frame's highest beam elevation: an object cut off there (a pole, a wall)
 // shows only part of its height.
 bool looksLikePerson(const Shape& s, const LocalizeOptions& o, double fov_top) {
+  // Cut off by the top of the field of view: a close tall person (head above the sensor) or a
+  // pole; only a footprint as wide as a person's shoulders is kept.
   if (o.reject_fov_truncated &&
-      s.top_elevation > fov_top - o.fov_margin_deg * std::numbers::pi / 180)
+      s.top_elevation > fov_top - o.fov_margin_deg * std::numbers::pi / 180 &&
+      s.length < o.truncated_min_length_m)
     return false;
   return s.width >= std::max(o.min_width_m, o.min_flatness * s.length) && s.top >= o.min_top_m &&
          s.top <= o.max_top_m && s.bottom <= o.max_bottom_m && s.top - s.bottom >= o.min_extent_m &&
          s.length <= o.max_length_m && s.width <= o.max_width_m;
 }
 
-// Euclidean clusters (PCL) of the given points. Points are first binned into voxels (a fifth
-// of the tolerance) and the voxel centroids clustered: dense near-field objects then cost no
+// Euclidean clusters (PCL) of the given points. Points are first binned into voxels (tolerance /
+// 2.5 wide) and the voxel centroids clustered: dense near-field objects then cost no
 // more than sparse far ones. `min_points` counts the original points.
 std::vector<std::vector<int>> euclideanClusters(const PointCloud& cloud,
                                                 const std::vector<int>& indices, double tolerance,
@@ -248,24 +251,25 @@ GroundModel GroundModel::fit(const PointCloud& cloud, const LocalizeOptions& opt
     const double low = z[pts.size() / 50];  // robust minimum (range-noise outliers below)
     std::vector<Eigen::Vector3d> seeds;
     for (const auto& p : pts) {
-      if (p.z() < low + 0.3) seeds.push_back(p);
+      if (p.z() < low + 0.15) seeds.push_back(p);
     }
-    Eigen::Vector3d plane(0, 0, median([&] {
-                            std::vector<double> s;
-                            for (const auto& p : seeds) s.push_back(p.z());
-                            return s;
-                          }()));
+    std::vector<double> seed_z;
+    for (const auto& p : seeds) seed_z.push_back(p.z());
+    Eigen::Vector3d plane(0, 0, median(seed_z));
+    // Refit twice to the points near the plane: slopes bring back the high side's ground,
+    // objects standing on it drop out.
     Eigen::Vector3d fitted;
-    if (fitPlane(seeds, fitted)) {
+    bool ok = fitPlane(seeds, fitted);
+    for (int iter = 0; ok && iter < 2; ++iter) {
       std::vector<Eigen::Vector3d> inliers;
       for (const auto& p : pts) {
-        if (std::abs(p.z() - fitted.dot(Eigen::Vector3d(p.x(), p.y(), 1))) < 0.1)
+        if (std::abs(p.z() - fitted.dot(Eigen::Vector3d(p.x(), p.y(), 1))) < 0.08)
           inliers.push_back(p);
       }
       Eigen::Vector3d refit;
       if (fitPlane(inliers, refit)) fitted = refit;
-      if (fitted.head<2>().norm() < 0.35) plane = fitted;
     }
+    if (ok && fitted.head<2>().norm() < 0.35) plane = fitted;
     g.planes_[k] = plane;
     const double cx =
         g.x0_ + (static_cast<double>(k % static_cast<std::size_t>(g.nx_)) + 0.5) * g.cell_;

@@ -2,7 +2,7 @@
 // Finding people in a LiDAR frame (sensor frame, z up, metres).
 //
 // 1. Ground: the plane is fitted per square region (ground_cell_m) to the region's lowest
-//    points (least squares, refitted once to its inliers); a region whose plane lies far above
+//    points (least squares, refitted twice to its inliers); a region whose plane lies far above
 //    its neighbours' (only a car roof or a wall was seen there) takes their median instead.
 //    Points less than ground_band_m above their region's plane are ground.
 // 2. Euclidean clustering (PCL) of the other points within max_range_m.
@@ -10,7 +10,8 @@
 //    when the union still has a person's size.
 // 4. A size/shape filter: top 0.9-2.3 m above the ground, bottom within 1.6 m of it, at least
 //    0.35 m tall, footprint at most 1.5 x 1.1 m (walking strides and arms included) and at
-//    least 0.1 m and 0.15 x its length thick, and not cut off by the top of the field of view.
+//    least 0.1 m and 0.15 x its length thick; if cut off by the top of the field of view,
+//    at least 0.35 m long (not a pole).
 // Or the person is given: by a box (a label file) or a seed point (the studio's click-to-add).
 // Each person becomes a crop: the points in its box +- crop_margin_m (the reference's crop)
 // that are not ground, or those in a 2 m cube around its centre.
@@ -35,10 +36,12 @@ struct LocalizeOptions {
   // Thinner than this, or than min_flatness x its length, is a surface (a car side, a wall).
   double min_width_m = 0.1, min_flatness = 0.15;
   // Objects whose top reaches the highest beam (within fov_margin_deg) are cut off by the field
-  // of view: poles and walls seen up to the beam look person-high. Refused, which assumes the
-  // sensor sits above head height (vehicle roofs, tripods); turn off for low mounts.
+  // of view: poles seen up to the beam look person-high. Such an object is refused unless its
+  // footprint is at least truncated_min_length_m long (a close person whose head is above the
+  // top beam is; a 0.2 m pole is not).
   bool reject_fov_truncated = true;
   double fov_margin_deg = 0.4;
+  double truncated_min_length_m = 0.35;
   double crop_margin_m = 0.2;
   bool cube_crop = false;       // a 2 m cube around the centre instead of box + margin
   double foot_height_m = 0.06;  // crops keep points this far above the ground (feet)

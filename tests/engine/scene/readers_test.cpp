@@ -1,0 +1,447 @@
+// The frame readers (plugins/) on real files written here, good and bad.
+#include <gtest/gtest.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
+#include "hmr/io/point_cloud.h"
+#include "hmr/scene/reader.h"
+#include "test_util.h"
+
+namespace hmr {
+namespace {
+
+const ReaderRegistry& registry() { return ReaderRegistry::global(); }
+
+template <class T>
+void put(std::string& bytes, T v, std::size_t at) {
+  if (bytes.size() < at + sizeof(T)) bytes.resize(at + sizeof(T), '\0');
+  std::memcpy(bytes.data() + at, &v, sizeof(T));
+}
+
+// ---- PCD ----
+
+TEST(PcdReader, ReadsAsciiBinaryAndCompressed) {
+  test::TempDir dir;
+  test::writeText(dir / "a.pcd",
+                  "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\n"
+                  "COUNT 1 1 1 1\nWIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n"
+                  "1 2 3 0.5\nnan 0 0 1\n4 5 6 0.25\n");
+  const Frame a = registry().read(dir / "a.pcd");
+  EXPECT_EQ(a.reader, "pcd");
+  ASSERT_EQ(a.cloud.size(), 2u);
+  EXPECT_EQ(a.points_in_file, 3u);
+  EXPECT_EQ(a.dropped_non_finite, 1u);
+  EXPECT_FLOAT_EQ(a.cloud.points[1].z(), 6);
+  EXPECT_FLOAT_EQ(a.cloud.intensity[1], 0.25f);
+
+  PointCloud c;
+  c.points = {{1, 2, 3}, {-4, 5, -6}};
+  c.intensity = {0.1f, 0.2f};
+  c.label = {0, 7};
+  writePcd(dir / "b.pcd", c);
+  const Frame b = registry().read(dir / "b.pcd");
+  ASSERT_EQ(b.cloud.size(), 2u);
+  EXPECT_FLOAT_EQ(b.cloud.points[1].x(), -4);
+  ASSERT_EQ(b.cloud.label.size(), 2u);
+  EXPECT_EQ(b.cloud.label[1], 7u);
+
+  pcl::PointCloud<pcl::PointXYZI> pc;
+  for (int i = 0; i < 100; ++i) pc.push_back(pcl::PointXYZI(0.1f * i, 1, 2, 0.5f));
+  pcl::io::savePCDFileBinaryCompressed((dir / "c.pcd").string(), pc);
+  const Frame cc = registry().read(dir / "c.pcd");
+  ASSERT_EQ(cc.cloud.size(), 100u);
+  EXPECT_NEAR(cc.cloud.points[99].x(), 9.9, 1e-5);
+}
+
+std::string pcdHeader(const std::string& points, const std::string& width,
+                      const std::string& data) {
+  return "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " + width +
+         "\nHEIGHT 1\nPOINTS " + points + "\nDATA " + data + "\n";
+}
+
+TEST(PcdReader, LyingHeadersAndTruncationNameFileAndOffset) {
+  test::TempDir dir;
+  test::writeText(dir / "mismatch.pcd", pcdHeader("5", "3", "ascii") + "1 2 3\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "mismatch.pcd"), InputError,
+                        "mismatch.pcd: PCD header says POINTS 5 but WIDTH x HEIGHT is 3 x 1");
+  // Binary data shorter than the header promises: refused before PCL reads past the end.
+  std::string bin = pcdHeader("1000", "1000", "binary");
+  const std::size_t offset = bin.size();
+  bin += std::string(24, '\0');
+  test::writeText(dir / "short.pcd", bin);
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "short.pcd"), InputError,
+                        "short.pcd: PCD header says 1000 points (12000 bytes from offset " +
+                            std::to_string(offset) + ")");
+  test::writeText(dir / "lines.pcd", pcdHeader("3", "3", "ascii") + "1 2 3\n4 5 6\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "lines.pcd"), InputError,
+                        "says 3 points but the ascii data from offset");
+  test::writeText(dir / "count.pcd", pcdHeader("-4", "3", "ascii"));
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "count.pcd"), InputError,
+                        "PCD header field POINTS at offset");
+  test::writeText(dir / "nodata.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "nodata.pcd"), InputError, "has no DATA line");
+  std::string comp = pcdHeader("10", "10", "binary_compressed");
+  put<std::uint32_t>(comp, 1000, comp.size());
+  put<std::uint32_t>(comp, 120, comp.size());
+  test::writeText(dir / "comp.pcd", comp);
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "comp.pcd"), InputError,
+                        "truncated at offset");
+  // Zero points is an empty frame, not an error.
+  test::writeText(dir / "empty.pcd", pcdHeader("0", "0", "ascii"));
+  EXPECT_EQ(registry().read(dir / "empty.pcd").cloud.size(), 0u);
+}
+
+// ---- PLY ----
+
+TEST(PlyReader, ReadsAsciiAndBothEndiannesses) {
+  test::TempDir dir;
+  test::writeText(dir / "a.ply",
+                  "ply\nformat ascii 1.0\ncomment x\nelement vertex 3\nproperty float x\n"
+                  "property float y\nproperty float z\nproperty uchar intensity\n"
+                  "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                  "1 2 3 10\n4 5 6 20\ninf 0 0 0\n3 0 1 2\n");
+  const Frame a = registry().read(dir / "a.ply");
+  EXPECT_EQ(a.reader, "ply");
+  ASSERT_EQ(a.cloud.size(), 2u);
+  EXPECT_EQ(a.dropped_non_finite, 1u);
+  EXPECT_FLOAT_EQ(a.cloud.intensity[1], 20);
+  for (const bool big : {false, true}) {
+    std::string s = std::string("ply\nformat ") + (big ? "binary_big_endian" : "binary_little_endian") +
+                    " 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
+                    "property double z\nproperty ushort intensity\nend_header\n";
+    auto add = [&](auto v) {
+      using T = decltype(v);
+      char b[sizeof(T)];
+      std::memcpy(b, &v, sizeof(T));
+      if (big) std::reverse(b, b + sizeof(T));
+      s.append(b, sizeof(T));
+    };
+    add(1.5);
+    add(-2.5);
+    add(3.0);
+    add(std::uint16_t{300});
+    add(7.0);
+    add(8.0);
+    add(9.0);
+    add(std::uint16_t{5});
+    test::writeText(dir / "b.ply", s);
+    const Frame b = registry().read(dir / "b.ply");
+    ASSERT_EQ(b.cloud.size(), 2u) << big;
+    EXPECT_FLOAT_EQ(b.cloud.points[0].y(), -2.5f) << big;
+    EXPECT_FLOAT_EQ(b.cloud.intensity[0], 300) << big;
+    EXPECT_FLOAT_EQ(b.cloud.points[1].z(), 9) << big;
+  }
+}
+
+TEST(PlyReader, BadInputIsReported) {
+  test::TempDir dir;
+  const std::string head =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n";
+  test::writeText(dir / "lie.ply", head + std::string(24, '\0'));
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "lie.ply"), InputError,
+                        "lie.ply: PLY header says 4000000000 'vertex' items");
+  test::writeText(dir / "ascii.ply",
+                  "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                  "property float z\nend_header\n1 2 3\n4 five 6\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "ascii.ply"), InputError,
+                        "ascii.ply: ascii data line 2 (vertex item 1): not a number 'five'");
+  test::writeText(dir / "noxyz.ply",
+                  "ply\nformat ascii 1.0\nelement vertex 1\nproperty float u\nend_header\n1\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "noxyz.ply"), InputError,
+                        "no vertex element with x, y, z");
+  test::writeText(dir / "type.ply",
+                  "ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n1\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "type.ply"), InputError,
+                        "header line 4: bad property");
+  test::writeText(dir / "cut.ply", "ply\nformat ascii 1.0\nelement vertex 1\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "cut.ply"), InputError, "has no 'end_header'");
+}
+
+// ---- KITTI ----
+
+void writeKittiScan(const std::filesystem::path& file, const std::vector<std::array<float, 4>>& pts) {
+  std::string bytes;
+  for (const auto& p : pts) bytes.append(reinterpret_cast<const char*>(p.data()), 16);
+  test::writeText(file, bytes);
+}
+
+TEST(KittiReader, ReadsScanAndTurnsCameraBoxesIntoLidarBoxes) {
+  test::TempDir dir;
+  for (const char* sub : {"velodyne", "label_2", "calib"})
+    std::filesystem::create_directories(dir / sub);
+  writeKittiScan(dir / "velodyne/000007.bin", {{{10.27f, -1, -0.83f, 0.3f}},
+                                                {{std::nanf(""), 0, 0, 0}},
+                                                {{1, 2, 3, 0.9f}}});
+  // KITTI's usual extrinsics: x_cam = -y_velo, y_cam = -z_velo - 0.08, z_cam = x_velo - 0.27.
+  test::writeText(dir / "calib/000007.txt",
+                  "P0: 1 0 0 0 0 1 0 0 0 0 1 0\nR0_rect: 1 0 0 0 1 0 0 0 1\n"
+                  "Tr_velo_to_cam: 0 -1 0 0 0 0 -1 -0.08 1 0 0 -0.27\n");
+  test::writeText(dir / "label_2/000007.txt",
+                  "Car 0 0 0 0 0 0 0 1.5 1.6 3.9 5 1.6 20 0\n"
+                  "Pedestrian 0 0 0 0 0 0 0 1.7 0.6 0.8 1 1.6 10 0\n");
+  const Frame f = registry().read(dir / "velodyne/000007.bin");
+  EXPECT_EQ(f.reader, "kitti");
+  EXPECT_EQ(f.cloud.size(), 2u);
+  EXPECT_EQ(f.dropped_non_finite, 1u);
+  ASSERT_EQ(f.persons.size(), 1u);  // the car is not a person
+  const Box3& box = *f.persons[0].box;
+  // Bottom centre (1, 1.6, 10) in the camera, lifted by h/2 = 0.85.
+  EXPECT_NEAR(box.center.x(), 10.27, 1e-9);
+  EXPECT_NEAR(box.center.y(), -1.0, 1e-9);
+  EXPECT_NEAR(box.center.z(), -0.83, 1e-9);
+  EXPECT_NEAR(box.yaw, -M_PI / 2, 1e-9);  // ry = 0 runs along the camera's x = -y_velo
+  EXPECT_NEAR(box.size.x(), 0.8, 1e-12);
+  EXPECT_NEAR(box.size.z(), 1.7, 1e-12);
+  EXPECT_TRUE(box.contains(f.cloud.points[0].cast<double>()));
+}
+
+TEST(KittiReader, BadInputIsReported) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "velodyne");
+  std::filesystem::create_directories(dir / "label_2");
+  test::writeText(dir / "velodyne/odd.bin", std::string(17, '\0'));
+  // 17 bytes is not a KITTI scan: no reader takes it.
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "velodyne/odd.bin"), InputError,
+                        "no reader recognises this file");
+  writeKittiScan(dir / "velodyne/1.bin", {{{1, 2, 3, 0}}});
+  test::writeText(dir / "label_2/1.txt", "Pedestrian 0 0\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "velodyne/1.bin"), InputError,
+                        "labels need the calibration");
+  std::filesystem::create_directories(dir / "calib");
+  test::writeText(dir / "calib/1.txt", "R0_rect: 1 0 0 0 1 0 0 0 1\nTr_velo_to_cam: 1 2 3\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "velodyne/1.bin"), InputError,
+                        "1.txt: line 2: Tr_velo_to_cam needs 12 numbers, found 3");
+  test::writeText(dir / "calib/1.txt",
+                  "R0_rect: 1 0 0 0 1 0 0 0 1\nTr_velo_to_cam: 0 -1 0 0 0 0 -1 0 1 0 0 0\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "velodyne/1.bin"), InputError,
+                        "label_2/1.txt: line 1: a KITTI label needs a type and 14 numbers");
+}
+
+// ---- LAS ----
+
+// A minimal LAS file: `version_minor` 2 or 4, point format `format`, points in metres.
+std::string lasFile(int version_minor, int format, int record_length,
+                    const std::vector<std::array<double, 3>>& pts, std::uint64_t claimed = 0) {
+  const std::uint16_t header_size = version_minor == 4 ? 375 : 227;
+  std::string b(header_size, '\0');
+  std::memcpy(b.data(), "LASF", 4);
+  put<std::uint8_t>(b, 1, 24);
+  put<std::uint8_t>(b, static_cast<std::uint8_t>(version_minor), 25);
+  put<std::uint16_t>(b, header_size, 94);
+  put<std::uint32_t>(b, header_size, 96);
+  put<std::uint8_t>(b, static_cast<std::uint8_t>(format), 104);
+  put<std::uint16_t>(b, static_cast<std::uint16_t>(record_length), 105);
+  const std::uint64_t n = claimed > 0 ? claimed : pts.size();
+  put<std::uint32_t>(b, version_minor == 4 ? 0 : static_cast<std::uint32_t>(n), 107);
+  for (int k = 0; k < 3; ++k) {
+    put<double>(b, 0.001, 131 + 8 * static_cast<std::size_t>(k));
+    put<double>(b, k == 2 ? -2.0 : 100.0, 155 + 8 * static_cast<std::size_t>(k));
+  }
+  if (version_minor == 4) put<std::uint64_t>(b, n, 247);
+  for (const auto& p : pts) {
+    std::string rec(static_cast<std::size_t>(record_length), '\0');
+    for (int k = 0; k < 3; ++k) {
+      const double off = k == 2 ? -2.0 : 100.0;
+      put<std::int32_t>(rec, static_cast<std::int32_t>(std::lround((p[static_cast<std::size_t>(k)] - off) / 0.001)),
+                        4 * static_cast<std::size_t>(k));
+    }
+    put<std::uint16_t>(rec, 65535, 12);
+    b += rec;
+  }
+  return b;
+}
+
+TEST(LasReader, ReadsVersions12And14AllFormats) {
+  test::TempDir dir;
+  const int lengths[] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
+  for (int format = 0; format <= 10; ++format) {
+    const int minor = format <= 5 ? 2 : 4;
+    test::writeText(dir / "a.las", lasFile(minor, format, lengths[format] + 3,
+                                           {{{101.5, 99.25, -1.0}}, {{100, 100, 0.5}}}));
+    const Frame f = registry().read(dir / "a.las");
+    EXPECT_EQ(f.reader, "las");
+    ASSERT_EQ(f.cloud.size(), 2u) << format;
+    EXPECT_NEAR(f.cloud.points[0].x(), 101.5, 1e-4) << format;
+    EXPECT_NEAR(f.cloud.points[0].y(), 99.25, 1e-4) << format;
+    EXPECT_NEAR(f.cloud.points[0].z(), -1.0, 1e-4) << format;
+    EXPECT_FLOAT_EQ(f.cloud.intensity[1], 1.0f);
+  }
+}
+
+TEST(LasReader, BadInputIsReported) {
+  test::TempDir dir;
+  test::writeText(dir / "short.las", lasFile(2, 1, 20, {{{0, 0, 0}}}));
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "short.las"), InputError,
+                        "point record length 20 at offset 105 is shorter than format 1 needs (28)");
+  test::writeText(dir / "lie.las", lasFile(2, 0, 20, {{{0, 0, 0}}}, 1000000));
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "lie.las"), InputError,
+                        "header says 1000000 points of 20 bytes from offset 227");
+  std::string laz = lasFile(2, 0, 20, {{{0, 0, 0}}});
+  put<std::uint8_t>(laz, 0x80, 104);
+  test::writeText(dir / "laz.las", laz);
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "laz.las"), InputError, "compressed LAZ");
+  std::string v10 = lasFile(2, 0, 20, {{{0, 0, 0}}});
+  put<std::uint8_t>(v10, 0, 25);
+  test::writeText(dir / "v10.las", v10);
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "v10.las"), InputError, "LAS version 1.0 at offset 24");
+  test::writeText(dir / "cut.las", lasFile(2, 0, 20, {}).substr(0, 100));
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "cut.las"), InputError,
+                        "cut.las: truncated at offset 104: the point data format needs 1 bytes");
+}
+
+// ---- Registry, limits, sequences ----
+
+TEST(ReaderRegistry, ContentDecidesAndUnknownFilesListFormats) {
+  test::TempDir dir;
+  // A PLY under a .pcd name is still read as PLY.
+  test::writeText(dir / "x.pcd",
+                  "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                  "property float z\nend_header\n1 2 3\n");
+  EXPECT_EQ(registry().read(dir / "x.pcd").reader, "ply");
+  test::writeText(dir / "notes.txt", "hello");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "notes.txt"), InputError,
+                        "no reader recognises this file; known formats: ");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "notes.txt"), InputError, "las (.las)");
+  test::writeText(dir / "empty.pcd", "");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "empty.pcd"), InputError, "empty.pcd: the file is empty");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "missing.pcd"), InputError, "missing.pcd: no such file");
+}
+
+TEST(ReaderRegistry, CloudsOverThePointLimitAreRefusedUpFront) {
+  test::TempDir dir;
+  ReadOptions small;
+  small.max_points = 2;
+  writeKittiScan(dir / "k.bin", {{{1, 2, 3, 0}}, {{1, 2, 3, 0}}, {{1, 2, 3, 0}}});
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "k.bin", small), InputError,
+                        "k.bin: 3 points exceed the limit of 2 points");
+  test::writeText(dir / "p.pcd", pcdHeader("3", "3", "ascii") + "1 2 3\n4 5 6\n7 8 9\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "p.pcd", small), InputError, "exceed the limit");
+  test::writeText(dir / "l.las", lasFile(2, 0, 20, {{{0, 0, 0}}, {{0, 0, 0}}, {{0, 0, 0}}}));
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "l.las", small), InputError, "exceed the limit");
+  // A 50 M-point header on a small file is refused without allocating anything.
+  test::writeText(dir / "huge.pcd", pcdHeader("50000000", "50000000", "binary") + "xxxx");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "huge.pcd"), InputError,
+                        "50000000 points exceed the limit of 20000000");
+}
+
+TEST(Sequences, FoldersAreFramesInNaturalOrder) {
+  test::TempDir dir;
+  for (const char* name : {"frame10.pcd", "frame2.pcd", "frame1.bin", "readme.txt"})
+    test::writeText(dir / name, "x");
+  std::string layout;
+  const auto frames = enumerateFrames(dir.path(), &layout);
+  EXPECT_EQ(layout, "sequence");
+  ASSERT_EQ(frames.size(), 3u);
+  EXPECT_EQ(frames[0].id, "frame1");
+  EXPECT_EQ(frames[1].id, "frame2");
+  EXPECT_EQ(frames[2].id, "frame10");
+  EXPECT_TRUE(naturalLess("a9", "a10"));
+  EXPECT_FALSE(naturalLess("a010", "a9"));
+  test::TempDir empty;
+  HMR_EXPECT_THROW_WITH(enumerateFrames(empty.path()), InputError, "no readable frames");
+}
+
+// ---- Dataset layouts ----
+
+nlohmann::json smplJson(double tx) {
+  return {{"global_orient", {0, 0, 0}}, {"body_pose", std::vector<double>(63, 0.0)},
+          {"transl", {tx, 0, 0}}, {"betas", std::vector<double>(10, 0.0)}};
+}
+
+TEST(DatasetLayouts, HumanM3ScenesPairCloudsWithBodies) {
+  test::TempDir dir;
+  const auto scene = dir / "test/scene_a";
+  std::filesystem::create_directories(scene / "pointcloud");
+  std::filesystem::create_directories(scene / "smpl_estimated");
+  PointCloud c;
+  c.points = {{1, 2, 3}};
+  writePcd(scene / "pointcloud/000003.pcd", c);
+  writePcd(scene / "pointcloud/000004.pcd", c);
+  writeJsonFile(scene / "smpl_estimated/3.json", {{"7", smplJson(2.0)}});
+  std::string layout;
+  const auto frames = enumerateFrames(dir.path(), &layout);
+  EXPECT_EQ(layout, "human-m3");
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].id, "test/scene_a/000003");
+  Frame f = registry().read(frames[0].cloud);
+  ASSERT_TRUE(frames[0].annotate);
+  frames[0].annotate(f);
+  ASSERT_EQ(f.persons.size(), 1u);
+  EXPECT_EQ(f.persons[0].id, 7);
+  EXPECT_DOUBLE_EQ(f.persons[0].params->transl.x(), 2.0);
+  EXPECT_FALSE(frames[1].annotate);  // no annotation file for frame 4
+}
+
+TEST(DatasetLayouts, WaymoKeypointsBecomeSmplKeypoints) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "pointcloud");
+  std::filesystem::create_directories(dir / "keypoints_3d");
+  PointCloud c;
+  c.points = {{1, 2, 3}};
+  writePcd(dir / "pointcloud/1650000000.pcd", c);
+  writeJsonFile(dir / "keypoints_3d/1650000000.json",
+                {{"persons",
+                  {{{"id", 3},
+                    {"box", {{"center", {5, 0, 0}}, {"size", {0.8, 0.6, 1.8}}, {"yaw", 0.1}}},
+                    {"keypoints", {{"left_knee", {5, 0.1, -1.2}}, {"nose", {5, 0, 0}}}}}}}});
+  const auto frames = enumerateFrames(dir.path());
+  ASSERT_EQ(frames.size(), 1u);
+  Frame f = registry().read(frames[0].cloud);
+  frames[0].annotate(f);
+  ASSERT_EQ(f.persons.size(), 1u);
+  EXPECT_EQ(f.persons[0].keypoints.count(), 1);  // the nose has no SMPL joint
+  EXPECT_DOUBLE_EQ(f.persons[0].keypoints.positions(4, 2), -1.2);
+  EXPECT_NEAR(f.persons[0].box->yaw, 0.1, 1e-12);
+  writeJsonFile(dir / "keypoints_3d/1650000000.json",
+                {{"persons", {{{"keypoints", {{"left_toe", {5, 0.1, -1.2}}}}}}}});
+  Frame g = registry().read(frames[0].cloud);
+  HMR_EXPECT_THROW_WITH(frames[0].annotate(g), InputError, "person 1: unknown keypoint 'left_toe'");
+}
+
+TEST(DatasetLayouts, LidarHuman26MAndSloper4dAreSegmentedPersons) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "labels/3d/segment/24");
+  std::filesystem::create_directories(dir / "labels/3d/pose/24");
+  test::writeText(dir / "labels/3d/segment/24/5.ply",
+                  "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                  "property float z\nend_header\n1 2 3\n");
+  std::vector<double> pose(72, 0.0);
+  writeJsonFile(dir / "labels/3d/pose/24/5.json", {{"beta", std::vector<double>(10, 0.1)},
+                                                    {"pose", pose}, {"trans", {1, 2, 3}}});
+  std::string layout;
+  auto frames = enumerateFrames(dir.path(), &layout);
+  EXPECT_EQ(layout, "lidarhuman26m");
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].id, "24/5");
+  Frame f = registry().read(frames[0].cloud);
+  frames[0].annotate(f);
+  EXPECT_TRUE(f.single_person);
+  EXPECT_DOUBLE_EQ(f.persons.at(0).params->betas[3], 0.1);
+
+  test::TempDir s;
+  std::filesystem::create_directories(s / "points");
+  test::writeText(s / "points/0.ply", test::readText(dir / "labels/3d/segment/24/5.ply"));
+  nlohmann::json frame = {{"cloud", "points/0.ply"}, {"pose", pose}, {"trans", {0, 0, 1}},
+                          {"betas", std::vector<double>(10, 0.0)}};
+  writeJsonFile(s / "sloper4d.json", {{"format", "sloper4d-export"}, {"version", 1}, {"frames", {frame}}});
+  frames = enumerateFrames(s.path(), &layout);
+  EXPECT_EQ(layout, "sloper4d");
+  ASSERT_EQ(frames.size(), 1u);
+  Frame g = registry().read(frames[0].cloud);
+  frames[0].annotate(g);
+  EXPECT_TRUE(g.single_person);
+  EXPECT_DOUBLE_EQ(g.persons.at(0).params->transl.z(), 1);
+  writeJsonFile(s / "sloper4d.json", {{"format", "sloper4d-export"}, {"version", 1}, {"frames", {{{"pose", pose}}}}});
+  HMR_EXPECT_THROW_WITH(enumerateFrames(s.path()), InputError, "frames[0]: key 'cloud' (path) is missing");
+}
+
+}  // namespace
+}  // namespace hmr

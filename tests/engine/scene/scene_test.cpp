@@ -1,0 +1,238 @@
+// The scene pipeline end to end on generated HDL-64E scenes: localisation targets, the given
+// box / seed finders, per-frame results, and batch runs (shards, resume, bad frames).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "hmr/body/model_npz.h"
+#include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
+#include "hmr/io/point_cloud.h"
+#include "hmr/scene/batch.h"
+#include "hmr/sim/synth.h"
+#include "test_util.h"
+
+namespace hmr {
+namespace {
+
+const BodyModel& openBody() {
+  static const BodyModel m = loadBodyModel(HMR_TEST_MODEL);
+  return m;
+}
+const PosePrior& prior() {
+  static const PosePrior p = PosePrior::load(std::string(HMR_TEST_RESOURCES) + "/pose_prior.npz");
+  return p;
+}
+const MotionLibrary& motions() {
+  static const MotionLibrary lib =
+      MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
+  return lib;
+}
+
+void writeTestScene(const std::filesystem::path& dir, int persons, int frames, std::uint64_t seed) {
+  SceneSynthOptions o;
+  o.persons = persons;
+  o.frames = frames;
+  o.seed = seed;
+  writeScene(dir, openBody(), &motions(), builtinSensor("hdl64e"), o);
+}
+
+struct Labelled {
+  Frame frame;
+  std::vector<PersonAnnotation> truth;
+};
+
+Labelled readSceneFrame(const std::filesystem::path& dir, int index) {
+  const auto frames = enumerateFrames(dir);
+  const FrameRef& ref = frames.at(static_cast<std::size_t>(index));
+  Labelled l;
+  l.frame = ReaderRegistry::global().read(ref.cloud);
+  ref.annotate(l.frame);
+  l.truth = l.frame.persons;
+  return l;
+}
+
+// Localisation alone, scored like a batch run (boxes only, no bodies).
+TEST(Localize, MeetsRecallAndFalsePositiveTargetsOnGeneratedScenes) {
+  test::TempDir dir;
+  BatchOptions options;
+  Evaluation eval;
+  // Scenes not used while tuning the filter (tuning used seeds 3 and 11-13).
+  for (const std::uint64_t seed : {101, 102, 103, 104, 105, 106}) {
+    const auto scene = dir / std::to_string(seed);
+    writeTestScene(scene, 10, 2, seed);
+    for (int f = 0; f < 2; ++f) {
+      const Labelled l = readSceneFrame(scene, f);
+      const Localization loc = localizePersons(l.frame.cloud);
+      FrameResult r;
+      for (const auto& c : loc.persons) {
+        PersonResult p;
+        p.box = c.box;
+        r.persons.push_back(p);
+      }
+      evaluateFrame(r, l.truth, openBody(), options, eval);
+    }
+  }
+  ASSERT_GT(eval.eligible(), 80);
+  const double recall = static_cast<double>(eval.found()) / eval.eligible();
+  const double fp = static_cast<double>(eval.false_positives) / eval.frames;
+  EXPECT_GE(recall, 0.95) << eval.found() << " of " << eval.eligible();
+  EXPECT_LE(fp, 1.0) << eval.false_positives << " in " << eval.frames << " frames";
+  for (const auto& b : eval.bands) {
+    std::printf("  %2.0f-%2.0f m: %d of %d found\n", b.from_m, b.to_m, b.found, b.persons);
+  }
+  std::printf("  recall %.3f, false positives per frame %.2f\n", recall, fp);
+}
+
+TEST(Localize, GroundOnASlopeIsRemovedAndObjectsKept) {
+  PointCloud c;
+  // A plane rising 5 cm per metre, 1.7 m below the sensor, sampled on a grid...
+  for (double x = -45; x <= 45; x += 0.3) {
+    for (double y = -45; y <= 45; y += 0.3) c.points.emplace_back(x, y, 0.05 * x - 1.7);
+  }
+  const std::size_t ground_points = c.size();
+  // ... a 0.4 x 0.4 x 1.5 m post at (10, 5) ...
+  for (double z = 0.2; z < 1.7; z += 0.05) {
+    for (double t = -0.2; t <= 0.2; t += 0.05) {
+      c.points.emplace_back(10 + t, 5 - 0.2, 0.05 * 10 - 1.7 + z);
+      c.points.emplace_back(10 - 0.2, 5 + t, 0.05 * 10 - 1.7 + z);
+    }
+  }
+  // ... and the top beam on walls 40 m away (the field of view reaches above the post).
+  for (double a = 0; a < 6.28; a += 0.01) {
+    for (double h = 0.5; h < 3; h += 0.1) {
+      const double x = 40 * std::cos(a), y = 40 * std::sin(a);
+      c.points.emplace_back(x, y, 0.05 * x - 1.7 + h);
+    }
+  }
+  const Localization loc = localizePersons(c);
+  EXPECT_EQ(loc.stats.ground_points, ground_points);
+  EXPECT_NEAR(loc.ground.height(10, 5), -1.2, 0.02);
+  ASSERT_EQ(loc.persons.size(), 1u);  // the post has a person's size
+  EXPECT_NEAR(loc.persons[0].box.center.head<2>().norm(), std::hypot(9.9, 4.9), 0.15);
+  EXPECT_NEAR(loc.persons[0].ground_z, -1.2, 0.02);
+}
+
+TEST(Localize, GivenBoxesAndSeedsFindThePerson) {
+  test::TempDir dir;
+  writeTestScene(dir.path(), 4, 1, 7);
+  const Labelled l = readSceneFrame(dir.path(), 0);
+  const Localization ground = removeGround(l.frame.cloud);
+  for (std::size_t k = 0; k < l.truth.size(); ++k) {
+    const auto label = static_cast<std::uint32_t>(l.truth[k].id);
+    if (l.truth[k].num_points < 50) continue;
+    // A seed on the person: one of its own points.
+    Eigen::Vector3d seed;
+    for (std::size_t i = 0; i < l.frame.cloud.size(); ++i) {
+      if (l.frame.cloud.label[i] == label) seed = l.frame.cloud.points[i].cast<double>();
+    }
+    for (const PersonCandidate& c :
+         {personAtSeed(l.frame.cloud, ground, seed), personInBox(l.frame.cloud, ground, *l.truth[k].box)}) {
+      int own = 0;
+      for (const int i : c.indices) own += l.frame.cloud.label[static_cast<std::size_t>(i)] == label;
+      EXPECT_GE(own, 0.8 * l.truth[k].num_points) << "person " << label;
+      EXPECT_GE(own, 0.95 * static_cast<double>(c.indices.size())) << "person " << label;
+      const Crop crop = makeCrop(l.frame.cloud, ground, c);
+      EXPECT_GE(crop.points.size(), c.indices.size());
+    }
+  }
+  HMR_EXPECT_THROW_WITH(personAtSeed(l.frame.cloud, ground, Eigen::Vector3d(0, 0, 40)), InputError,
+                        "no points above the ground within 1 m of the seed");
+}
+
+TEST(Localize, ResampleKeepsOrPadsDeterministically) {
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 10; ++i) pts.emplace_back(static_cast<float>(i), 0, 0);
+  EXPECT_EQ(resamplePoints(pts, 4, 1, false).size(), 4u);
+  EXPECT_EQ(resamplePoints(pts, 4, 1, false), resamplePoints(pts, 4, 1, false));
+  EXPECT_EQ(resamplePoints(pts, 1024, 1, false).size(), 10u);
+  EXPECT_EQ(resamplePoints(pts, 1024, 1, true).size(), 1024u);
+}
+
+TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
+  test::TempDir dir;
+  writeTestScene(dir.path(), 3, 1, 9);
+  const Labelled l = readSceneFrame(dir.path(), 0);
+  PipelineOptions options;
+  options.heading_starts = 2;
+  const FrameResult r = processFrame(l.frame, openBody(), &prior(), options);
+  EXPECT_EQ(r.finder, "clusters");
+  ASSERT_FALSE(r.persons.empty());
+  for (const PersonResult& p : r.persons) {
+    ASSERT_TRUE(p.reconstructed);
+    EXPECT_EQ(p.engine, "smplify-cloud");
+    EXPECT_LT(p.self_check_mpere, 0.15);
+    EXPECT_GT(p.annotation_id, 0);  // matched to the generator's person
+    // The body stands where the points are.
+    EXPECT_LT((p.joints.row(0).transpose() - p.box.center).head<2>().norm(), 0.4);
+  }
+  const FrameResult back = frameResultFromJson(frameResultToJson(r), "r");
+  ASSERT_EQ(back.persons.size(), r.persons.size());
+  EXPECT_TRUE(back.persons[0].joints.isApprox(r.persons[0].joints));
+  EXPECT_TRUE(back.persons[0].params.pose.isApprox(r.persons[0].params.pose));
+  HMR_EXPECT_THROW_WITH(frameResultFromJson({{"format", "hmr-run-frame"}, {"version", 9}}, "x.json"),
+                        InputError, "x.json: result version 9 is not 1");
+  HMR_EXPECT_THROW_WITH(frameResultFromJson({{"format", "hmr-run-frame"}, {"version", 1}}, "x.json"),
+                        InputError, "x.json: malformed result");
+  // Given boxes: one person per annotated box, each matched to its annotation.
+  options.finder = PersonFinder::kBoxes;
+  const FrameResult boxes = processFrame(l.frame, openBody(), &prior(), options);
+  EXPECT_EQ(boxes.persons.size(), l.truth.size());
+  for (std::size_t k = 0; k < boxes.persons.size(); ++k)
+    EXPECT_EQ(boxes.persons[k].annotation_id, l.truth[k].id);
+}
+
+TEST(Batch, ShardsResumeAndSkipBadFrames) {
+  test::TempDir dir;
+  writeTestScene(dir / "scene", 2, 4, 5);
+  const BodyModel& model = openBody();
+  BatchOptions options;
+  options.pipeline.heading_starts = 1;
+  const auto out = dir / "out";
+  options.shards = 2;
+  options.shard = 1;
+  const BatchSummary s1 = runBatch(dir / "scene", out, model, "openbody", &prior(), options);
+  EXPECT_EQ(s1.layout, "hmr-scene");
+  EXPECT_EQ(s1.frames_total, 4u);
+  EXPECT_EQ(s1.processed, 2u);  // frames 1 and 3
+  EXPECT_TRUE(std::filesystem::exists(out / "frame_000001.json"));
+  EXPECT_FALSE(std::filesystem::exists(out / "frame_000000.json"));
+  options.shard = 0;
+  EXPECT_EQ(runBatch(dir / "scene", out, model, "openbody", &prior(), options).processed, 2u);
+  // Everything done: a rerun skips all frames, yet evaluates them all from the saved results.
+  options.shards = 1;
+  const BatchSummary again = runBatch(dir / "scene", out, model, "openbody", &prior(), options);
+  EXPECT_EQ(again.processed, 0u);
+  EXPECT_EQ(again.skipped_existing, 4u);
+  EXPECT_EQ(again.evaluation.frames, 4);
+  EXPECT_GT(again.evaluation.bodies, 0);
+  EXPECT_LT(again.evaluation.mpjpe_m, 0.4);
+  const nlohmann::json saved = readJsonFile(out / "summary_0_of_1.json");
+  EXPECT_EQ(saved.at("skipped_existing"), 4);
+  // A damaged result is redone.
+  test::writeText(out / "frame_000002.json", "{\"format\": \"hmr-run-frame\", \"vers");
+  EXPECT_EQ(runBatch(dir / "scene", out, model, "openbody", &prior(), options).processed, 1u);
+  EXPECT_EQ(readJsonFile(out / "frame_000002.json").at("id"), "frame_000002");
+
+  // A sequence with a truncated frame: reported and skipped, the others processed.
+  const auto seq = dir / "seq";
+  std::filesystem::create_directories(seq);
+  std::filesystem::copy_file(dir / "scene/frame_000000.pcd", seq / "a1.pcd");
+  const std::string bytes = test::readText(dir / "scene/frame_000001.pcd");
+  test::writeText(seq / "a2.pcd", bytes.substr(0, bytes.size() / 2));
+  std::filesystem::copy_file(dir / "scene/frame_000002.pcd", seq / "a3.pcd");
+  const BatchSummary s = runBatch(seq, dir / "seq_out", model, "openbody", &prior(), options);
+  EXPECT_EQ(s.layout, "sequence");
+  EXPECT_EQ(s.processed, 2u);
+  EXPECT_EQ(s.failed, 1u);
+  ASSERT_EQ(s.failures.size(), 1u);
+  EXPECT_NE(s.failures[0].find("a2: "), std::string::npos) << s.failures[0];
+  EXPECT_NE(s.failures[0].find("PCD header says"), std::string::npos) << s.failures[0];
+  options.shard = 3;
+  options.shards = 2;
+  HMR_EXPECT_THROW_WITH(runBatch(seq, dir / "x", model, "openbody", &prior(), options), InputError,
+                        "--shard 3/2");
+}
+
+}  // namespace
+}  // namespace hmr
