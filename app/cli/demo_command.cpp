@@ -176,9 +176,10 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
   for (std::size_t i = 0; i < cloud.size(); ++i)
     pts.row(static_cast<Eigen::Index>(i)) = cloud.points[i].cast<double>().transpose();
   writeMesh(out_dir / "scene_frame0_points.ply", pts, Faces3(0, 3));
-  fmt::print("wrote per-frame results to {}, frame 0 as scene_frame0_points.ply + "
-             "scene_frame0_bodies.obj\n",
-             results.string());
+  fmt::print(
+      "wrote per-frame results to {}, frame 0 as scene_frame0_points.ply + "
+      "scene_frame0_bodies.obj\n",
+      results.string());
 }
 
 }  // namespace

@@ -111,10 +111,11 @@ TEST(Cli, DemoRunsTheSceneDemo) {
 
 TEST(Cli, RunWritesResultsResumesAndShards) {
   test::TempDir dir;
-  CliRun r = runHmr("synth scene --persons 3 --frames 3 --seed 4 --quiet --out " + (dir / "s").string());
+  CliRun r =
+      runHmr("synth scene --persons 3 --frames 3 --seed 4 --quiet --out " + (dir / "s").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  const std::string run = "run " + (dir / "s").string() + " --quiet --heading-starts 1 --out " +
-                          (dir / "out").string();
+  const std::string run =
+      "run " + (dir / "s").string() + " --quiet --heading-starts 1 --out " + (dir / "out").string();
   r = runHmr(run + " --shard 1/2");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("3 frames, 1 in this shard: 1 processed, 0 already done, 0 failed"),
@@ -149,14 +150,17 @@ TEST(Cli, RunBadInputGivesClearMessages) {
   CliRun r = runHmr("run " + (dir / "nothing").string() + " --out " + (dir / "o").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("nothing: no such file or folder"), std::string::npos) << r.output;
-  test::writeText(dir / "x.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 9\nPOINTS 9\nDATA binary\n");
+  test::writeText(
+      dir / "x.pcd",
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 9\nPOINTS 9\nDATA binary\n");
   r = runHmr("run " + (dir / "x.pcd").string() + " --quiet --out " + (dir / "o").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("skipped x: "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("no frame of"), std::string::npos) << r.output;
   r = runHmr("run " + (dir / "x.pcd").string() + " --shard 2 --out " + (dir / "o").string());
   EXPECT_NE(r.output.find("--shard '2': expected i/N"), std::string::npos) << r.output;
-  r = runHmr("run " + (dir / "x.pcd").string() + " --seed 1,2 --find seeds --out " + (dir / "o").string());
+  r = runHmr("run " + (dir / "x.pcd").string() + " --seed 1,2 --find seeds --out " +
+             (dir / "o").string());
   EXPECT_NE(r.output.find("--seed '1,2': expected x,y,z"), std::string::npos) << r.output;
   r = runHmr("run " + (dir / "x.pcd").string() + " --seed 1,2,3 --out " + (dir / "o").string());
   EXPECT_NE(r.output.find("--seed needs --find seeds"), std::string::npos) << r.output;

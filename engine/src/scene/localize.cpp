@@ -93,6 +93,7 @@ PersonCandidate candidateFrom(const PointCloud& cloud, const GroundModel& ground
 struct Shape {
   double top = 0, bottom = 0, length = 0, width = 0;
   double top_elevation = 0;  // elevation angle of the highest point seen from the sensor
+  double top_extent = 0;     // horizontal extent of the points in the top 0.15 m
 };
 
 double elevation(const Eigen::Vector3f& p) {
@@ -110,6 +111,17 @@ Shape shapeOf(const PointCloud& cloud, const PersonCandidate& c) {
   for (const int i : c.indices)
     s.top_elevation =
         std::max(s.top_elevation, elevation(cloud.points[static_cast<std::size_t>(i)]));
+  Eigen::Vector2d lo(1e30, 1e30), hi(-1e30, -1e30);
+  const Eigen::Vector2d major(std::cos(c.box.yaw), std::sin(c.box.yaw));
+  for (const int i : c.indices) {
+    const Eigen::Vector3f& p = cloud.points[static_cast<std::size_t>(i)];
+    if (p.z() < zmax - 0.15) continue;
+    const Eigen::Vector2d q(p.head<2>().cast<double>().dot(major),
+                            p.head<2>().cast<double>().dot(Eigen::Vector2d(-major.y(), major.x())));
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  s.top_extent = (hi - lo).maxCoeff();
   s.top = zmax - c.ground_z;
   s.bottom = zmin - c.ground_z;
   s.length = c.box.size.x();
@@ -120,11 +132,12 @@ Shape shapeOf(const PointCloud& cloud, const PersonCandidate& c) {
 // `fov_top` is the frame's highest beam elevation: an object cut off there (a pole, a wall)
 // shows only part of its height.
 bool looksLikePerson(const Shape& s, const LocalizeOptions& o, double fov_top) {
-  // Cut off by the top of the field of view: a close tall person (head above the sensor) or a
-  // pole; only a footprint as wide as a person's shoulders is kept.
+  // Cut off by the top of the field of view: a close tall person (head above the sensor), a
+  // pole or a wall; kept when the footprint is as wide as a person's shoulders and the cut
+  // top as narrow as a head.
   if (o.reject_fov_truncated &&
       s.top_elevation > fov_top - o.fov_margin_deg * std::numbers::pi / 180 &&
-      s.length < o.truncated_min_length_m)
+      (s.length < o.truncated_min_length_m || s.top_extent > o.truncated_max_top_m))
     return false;
   return s.width >= std::max(o.min_width_m, o.min_flatness * s.length) && s.top >= o.min_top_m &&
          s.top <= o.max_top_m && s.bottom <= o.max_bottom_m && s.top - s.bottom >= o.min_extent_m &&
@@ -192,6 +205,18 @@ std::vector<std::vector<int>> euclideanClusters(const PointCloud& cloud,
   }
   return out;
 }
+
+// A cheap first test for box membership: the circle around the box's footprint.
+struct FootprintCircle {
+  FootprintCircle(const Box3& box, double margin)
+      : centre(box.center.head<2>().cast<float>()),
+        radius2(static_cast<float>(std::pow(0.5 * box.size.head<2>().norm() + margin * 1.5, 2))) {}
+  bool mayContain(const Eigen::Vector3f& p) const {
+    return (p.head<2>() - centre).squaredNorm() <= radius2;
+  }
+  Eigen::Vector2f centre;
+  float radius2;
+};
 
 double nearestGap(const PointCloud& cloud, const PersonCandidate& a, const PersonCandidate& b) {
   double best = 1e30;
@@ -407,8 +432,10 @@ Localization localizePersons(const PointCloud& cloud, const LocalizeOptions& opt
 PersonCandidate personInBox(const PointCloud& cloud, const Localization& ground, const Box3& box,
                             const LocalizeOptions& options) {
   std::vector<int> inside;
+  const FootprintCircle near(box, options.crop_margin_m);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    if (!ground.is_ground[i] && box.contains(cloud.points[i].cast<double>(), options.crop_margin_m))
+    if (!ground.is_ground[i] && near.mayContain(cloud.points[i]) &&
+        box.contains(cloud.points[i].cast<double>(), options.crop_margin_m))
       inside.push_back(static_cast<int>(i));
   }
   PersonCandidate c = candidateFrom(cloud, ground.ground, inside);
@@ -456,9 +483,10 @@ Crop makeCrop(const PointCloud& cloud, const Localization& ground, const PersonC
   }
   Crop crop;
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = Eigen::Vector3f::Constant(-1e30f);
+  const FootprintCircle near(region, margin);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f& p = cloud.points[i];
-    if (!region.contains(p.cast<double>(), margin)) continue;
+    if (!near.mayContain(p) || !region.contains(p.cast<double>(), margin)) continue;
     if (ground.ground.above(p) < options.foot_height_m) continue;
     crop.points.push_back(p);
     lo = lo.cwiseMin(p);

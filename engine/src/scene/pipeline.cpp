@@ -91,9 +91,20 @@ PersonResult reconstruct(const BodyModel& model, const PosePrior* prior, const J
     const Eigen::Vector3d j0 =
         model.restJoints(Eigen::VectorXd::Zero(model.numBetas())).row(0).transpose();
     const double facing = std::atan2(-c.y(), -c.x());
+    // Start from the prior's most common pose (arms down), not the T-pose: points only pull
+    // the surface towards them, so arms held out where no points are would stay out.
+    Eigen::VectorXd body_pose = Eigen::VectorXd::Zero(kBodyPoseDims);
+    if (prior != nullptr) {
+      int heaviest = 0;
+      for (int m = 1; m < prior->numComponents(); ++m) {
+        if (prior->weight(m) > prior->weight(heaviest)) heaviest = m;
+      }
+      body_pose = prior->mean(heaviest);
+    }
     for (int k = 0; k < options.heading_starts; ++k) {
       BodyParams init;
       init.betas = Eigen::VectorXd::Zero(model.numBetas());
+      for (int q = 0; q < kBodyPoseDims; ++q) init.pose(1 + q / 3, q % 3) = body_pose[q];
       const double heading = facing + 2 * std::numbers::pi * k / options.heading_starts;
       init.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
       init.transl = c - j0;

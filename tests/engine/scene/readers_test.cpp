@@ -17,7 +17,9 @@
 namespace hmr {
 namespace {
 
-const ReaderRegistry& registry() { return ReaderRegistry::global(); }
+const ReaderRegistry& registry() {
+  return ReaderRegistry::global();
+}
 
 template <class T>
 void put(std::string& bytes, T v, std::size_t at) {
@@ -29,10 +31,11 @@ void put(std::string& bytes, T v, std::size_t at) {
 
 TEST(PcdReader, ReadsAsciiBinaryAndCompressed) {
   test::TempDir dir;
-  test::writeText(dir / "a.pcd",
-                  "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\n"
-                  "COUNT 1 1 1 1\nWIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n"
-                  "1 2 3 0.5\nnan 0 0 1\n4 5 6 0.25\n");
+  test::writeText(
+      dir / "a.pcd",
+      "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\n"
+      "COUNT 1 1 1 1\nWIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n"
+      "1 2 3 0.5\nnan 0 0 1\n4 5 6 0.25\n");
   const Frame a = registry().read(dir / "a.pcd");
   EXPECT_EQ(a.reader, "pcd");
   ASSERT_EQ(a.cloud.size(), 2u);
@@ -91,8 +94,7 @@ TEST(PcdReader, LyingHeadersAndTruncationNameFileAndOffset) {
   put<std::uint32_t>(comp, 1000, comp.size());
   put<std::uint32_t>(comp, 120, comp.size());
   test::writeText(dir / "comp.pcd", comp);
-  HMR_EXPECT_THROW_WITH(registry().read(dir / "comp.pcd"), InputError,
-                        "truncated at offset");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "comp.pcd"), InputError, "truncated at offset");
   // Zero points is an empty frame, not an error.
   test::writeText(dir / "empty.pcd", pcdHeader("0", "0", "ascii"));
   EXPECT_EQ(registry().read(dir / "empty.pcd").cloud.size(), 0u);
@@ -113,7 +115,8 @@ TEST(PlyReader, ReadsAsciiAndBothEndiannesses) {
   EXPECT_EQ(a.dropped_non_finite, 1u);
   EXPECT_FLOAT_EQ(a.cloud.intensity[1], 20);
   for (const bool big : {false, true}) {
-    std::string s = std::string("ply\nformat ") + (big ? "binary_big_endian" : "binary_little_endian") +
+    std::string s = std::string("ply\nformat ") +
+                    (big ? "binary_big_endian" : "binary_little_endian") +
                     " 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
                     "property double z\nproperty ushort intensity\nend_header\n";
     auto add = [&](auto v) {
@@ -167,7 +170,8 @@ TEST(PlyReader, BadInputIsReported) {
 
 // ---- KITTI ----
 
-void writeKittiScan(const std::filesystem::path& file, const std::vector<std::array<float, 4>>& pts) {
+void writeKittiScan(const std::filesystem::path& file,
+                    const std::vector<std::array<float, 4>>& pts) {
   std::string bytes;
   for (const auto& p : pts) bytes.append(reinterpret_cast<const char*>(p.data()), 16);
   test::writeText(file, bytes);
@@ -177,9 +181,8 @@ TEST(KittiReader, ReadsScanAndTurnsCameraBoxesIntoLidarBoxes) {
   test::TempDir dir;
   for (const char* sub : {"velodyne", "label_2", "calib"})
     std::filesystem::create_directories(dir / sub);
-  writeKittiScan(dir / "velodyne/000007.bin", {{{10.27f, -1, -0.83f, 0.3f}},
-                                                {{std::nanf(""), 0, 0, 0}},
-                                                {{1, 2, 3, 0.9f}}});
+  writeKittiScan(dir / "velodyne/000007.bin",
+                 {{{10.27f, -1, -0.83f, 0.3f}}, {{std::nanf(""), 0, 0, 0}}, {{1, 2, 3, 0.9f}}});
   // KITTI's usual extrinsics: x_cam = -y_velo, y_cam = -z_velo - 0.08, z_cam = x_velo - 0.27.
   test::writeText(dir / "calib/000007.txt",
                   "P0: 1 0 0 0 0 1 0 0 0 0 1 0\nR0_rect: 1 0 0 0 1 0 0 0 1\n"
@@ -250,8 +253,10 @@ std::string lasFile(int version_minor, int format, int record_length,
     std::string rec(static_cast<std::size_t>(record_length), '\0');
     for (int k = 0; k < 3; ++k) {
       const double off = k == 2 ? -2.0 : 100.0;
-      put<std::int32_t>(rec, static_cast<std::int32_t>(std::lround((p[static_cast<std::size_t>(k)] - off) / 0.001)),
-                        4 * static_cast<std::size_t>(k));
+      put<std::int32_t>(
+          rec,
+          static_cast<std::int32_t>(std::lround((p[static_cast<std::size_t>(k)] - off) / 0.001)),
+          4 * static_cast<std::size_t>(k));
     }
     put<std::uint16_t>(rec, 65535, 12);
     b += rec;
@@ -291,7 +296,8 @@ TEST(LasReader, BadInputIsReported) {
   std::string v10 = lasFile(2, 0, 20, {{{0, 0, 0}}});
   put<std::uint8_t>(v10, 0, 25);
   test::writeText(dir / "v10.las", v10);
-  HMR_EXPECT_THROW_WITH(registry().read(dir / "v10.las"), InputError, "LAS version 1.0 at offset 24");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "v10.las"), InputError,
+                        "LAS version 1.0 at offset 24");
   test::writeText(dir / "cut.las", lasFile(2, 0, 20, {}).substr(0, 100));
   HMR_EXPECT_THROW_WITH(registry().read(dir / "cut.las"), InputError,
                         "cut.las: truncated at offset 104: the point data format needs 1 bytes");
@@ -311,8 +317,10 @@ TEST(ReaderRegistry, ContentDecidesAndUnknownFilesListFormats) {
                         "no reader recognises this file; known formats: ");
   HMR_EXPECT_THROW_WITH(registry().read(dir / "notes.txt"), InputError, "las (.las)");
   test::writeText(dir / "empty.pcd", "");
-  HMR_EXPECT_THROW_WITH(registry().read(dir / "empty.pcd"), InputError, "empty.pcd: the file is empty");
-  HMR_EXPECT_THROW_WITH(registry().read(dir / "missing.pcd"), InputError, "missing.pcd: no such file");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "empty.pcd"), InputError,
+                        "empty.pcd: the file is empty");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "missing.pcd"), InputError,
+                        "missing.pcd: no such file");
 }
 
 TEST(ReaderRegistry, CloudsOverThePointLimitAreRefusedUpFront) {
@@ -352,8 +360,10 @@ TEST(Sequences, FoldersAreFramesInNaturalOrder) {
 // ---- Dataset layouts ----
 
 nlohmann::json smplJson(double tx) {
-  return {{"global_orient", {0, 0, 0}}, {"body_pose", std::vector<double>(63, 0.0)},
-          {"transl", {tx, 0, 0}}, {"betas", std::vector<double>(10, 0.0)}};
+  return {{"global_orient", {0, 0, 0}},
+          {"body_pose", std::vector<double>(63, 0.0)},
+          {"transl", {tx, 0, 0}},
+          {"betas", std::vector<double>(10, 0.0)}};
 }
 
 TEST(DatasetLayouts, HumanM3ScenesPairCloudsWithBodies) {
@@ -414,8 +424,8 @@ TEST(DatasetLayouts, LidarHuman26MAndSloper4dAreSegmentedPersons) {
                   "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                   "property float z\nend_header\n1 2 3\n");
   std::vector<double> pose(72, 0.0);
-  writeJsonFile(dir / "labels/3d/pose/24/5.json", {{"beta", std::vector<double>(10, 0.1)},
-                                                    {"pose", pose}, {"trans", {1, 2, 3}}});
+  writeJsonFile(dir / "labels/3d/pose/24/5.json",
+                {{"beta", std::vector<double>(10, 0.1)}, {"pose", pose}, {"trans", {1, 2, 3}}});
   std::string layout;
   auto frames = enumerateFrames(dir.path(), &layout);
   EXPECT_EQ(layout, "lidarhuman26m");
@@ -429,9 +439,12 @@ TEST(DatasetLayouts, LidarHuman26MAndSloper4dAreSegmentedPersons) {
   test::TempDir s;
   std::filesystem::create_directories(s / "points");
   test::writeText(s / "points/0.ply", test::readText(dir / "labels/3d/segment/24/5.ply"));
-  nlohmann::json frame = {{"cloud", "points/0.ply"}, {"pose", pose}, {"trans", {0, 0, 1}},
+  nlohmann::json frame = {{"cloud", "points/0.ply"},
+                          {"pose", pose},
+                          {"trans", {0, 0, 1}},
                           {"betas", std::vector<double>(10, 0.0)}};
-  writeJsonFile(s / "sloper4d.json", {{"format", "sloper4d-export"}, {"version", 1}, {"frames", {frame}}});
+  writeJsonFile(s / "sloper4d.json",
+                {{"format", "sloper4d-export"}, {"version", 1}, {"frames", {frame}}});
   frames = enumerateFrames(s.path(), &layout);
   EXPECT_EQ(layout, "sloper4d");
   ASSERT_EQ(frames.size(), 1u);
@@ -439,8 +452,10 @@ TEST(DatasetLayouts, LidarHuman26MAndSloper4dAreSegmentedPersons) {
   frames[0].annotate(g);
   EXPECT_TRUE(g.single_person);
   EXPECT_DOUBLE_EQ(g.persons.at(0).params->transl.z(), 1);
-  writeJsonFile(s / "sloper4d.json", {{"format", "sloper4d-export"}, {"version", 1}, {"frames", {{{"pose", pose}}}}});
-  HMR_EXPECT_THROW_WITH(enumerateFrames(s.path()), InputError, "frames[0]: key 'cloud' (path) is missing");
+  writeJsonFile(s / "sloper4d.json",
+                {{"format", "sloper4d-export"}, {"version", 1}, {"frames", {{{"pose", pose}}}}});
+  HMR_EXPECT_THROW_WITH(enumerateFrames(s.path()), InputError,
+                        "frames[0]: key 'cloud' (path) is missing");
 }
 
 }  // namespace

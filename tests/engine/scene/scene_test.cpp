@@ -126,10 +126,11 @@ TEST(Localize, GivenBoxesAndSeedsFindThePerson) {
     for (std::size_t i = 0; i < l.frame.cloud.size(); ++i) {
       if (l.frame.cloud.label[i] == label) seed = l.frame.cloud.points[i].cast<double>();
     }
-    for (const PersonCandidate& c :
-         {personAtSeed(l.frame.cloud, ground, seed), personInBox(l.frame.cloud, ground, *l.truth[k].box)}) {
+    for (const PersonCandidate& c : {personAtSeed(l.frame.cloud, ground, seed),
+                                     personInBox(l.frame.cloud, ground, *l.truth[k].box)}) {
       int own = 0;
-      for (const int i : c.indices) own += l.frame.cloud.label[static_cast<std::size_t>(i)] == label;
+      for (const int i : c.indices)
+        own += l.frame.cloud.label[static_cast<std::size_t>(i)] == label;
       EXPECT_GE(own, 0.8 * l.truth[k].num_points) << "person " << label;
       EXPECT_GE(own, 0.95 * static_cast<double>(c.indices.size())) << "person " << label;
       const Crop crop = makeCrop(l.frame.cloud, ground, c);
@@ -170,10 +171,12 @@ TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
   ASSERT_EQ(back.persons.size(), r.persons.size());
   EXPECT_TRUE(back.persons[0].joints.isApprox(r.persons[0].joints));
   EXPECT_TRUE(back.persons[0].params.pose.isApprox(r.persons[0].params.pose));
-  HMR_EXPECT_THROW_WITH(frameResultFromJson({{"format", "hmr-run-frame"}, {"version", 9}}, "x.json"),
-                        InputError, "x.json: result version 9 is not 1");
-  HMR_EXPECT_THROW_WITH(frameResultFromJson({{"format", "hmr-run-frame"}, {"version", 1}}, "x.json"),
-                        InputError, "x.json: malformed result");
+  HMR_EXPECT_THROW_WITH(
+      frameResultFromJson({{"format", "hmr-run-frame"}, {"version", 9}}, "x.json"), InputError,
+      "x.json: result version 9 is not 1");
+  HMR_EXPECT_THROW_WITH(
+      frameResultFromJson({{"format", "hmr-run-frame"}, {"version", 1}}, "x.json"), InputError,
+      "x.json: malformed result");
   // Given boxes: one person per annotated box, each matched to its annotation.
   options.finder = PersonFinder::kBoxes;
   const FrameResult boxes = processFrame(l.frame, openBody(), &prior(), options);

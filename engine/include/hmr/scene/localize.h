@@ -11,7 +11,7 @@
 // 4. A size/shape filter: top 0.9-2.3 m above the ground, bottom within 1.6 m of it, at least
 //    0.35 m tall, footprint at most 1.5 x 1.1 m (walking strides and arms included) and at
 //    least 0.1 m and 0.15 x its length thick; if cut off by the top of the field of view,
-//    at least 0.35 m long (not a pole).
+//    at least 0.35 m long (not a pole) with a head-wide cut (not a wall).
 // Or the person is given: by a box (a label file) or a seed point (the studio's click-to-add).
 // Each person becomes a crop: the points in its box +- crop_margin_m (the reference's crop)
 // that are not ground, or those in a 2 m cube around its centre.
@@ -36,12 +36,13 @@ struct LocalizeOptions {
   // Thinner than this, or than min_flatness x its length, is a surface (a car side, a wall).
   double min_width_m = 0.1, min_flatness = 0.15;
   // Objects whose top reaches the highest beam (within fov_margin_deg) are cut off by the field
-  // of view: poles seen up to the beam look person-high. Such an object is refused unless its
-  // footprint is at least truncated_min_length_m long (a close person whose head is above the
-  // top beam is; a 0.2 m pole is not).
+  // of view: poles and walls seen up to the beam look person-high. Such an object is refused
+  // unless its footprint is at least truncated_min_length_m long and its top 0.15 m at most
+  // truncated_max_top_m wide (a close person whose head is above the top beam: a head-wide
+  // cut; a 0.2 m pole: too small; a wall: a wide cut).
   bool reject_fov_truncated = true;
   double fov_margin_deg = 0.4;
-  double truncated_min_length_m = 0.35;
+  double truncated_min_length_m = 0.35, truncated_max_top_m = 0.55;
   double crop_margin_m = 0.2;
   bool cube_crop = false;       // a 2 m cube around the centre instead of box + margin
   double foot_height_m = 0.06;  // crops keep points this far above the ground (feet)

@@ -27,6 +27,10 @@ class PosePrior {
   void save(const std::filesystem::path& path) const;
 
   int numComponents() const { return static_cast<int>(weights_.size()); }
+  double weight(int component) const { return weights_[static_cast<std::size_t>(component)]; }
+  const Eigen::VectorXd& mean(int component) const {
+    return means_[static_cast<std::size_t>(component)];
+  }
   // The component with the lowest cost for `pose` (69 values), and that cost.
   int bestComponent(const Eigen::VectorXd& pose, double* cost = nullptr) const;
   Eigen::VectorXd whitened(const Eigen::VectorXd& pose, int component) const;  // L^T (theta - mu)
