@@ -31,4 +31,11 @@ render "${cols[@]}" --zup --size 330 --out "$root/screenshots/synthetic_person_c
 # A full HDL-64E frame: five people (coloured) among cars, poles and walls.
 "$hmr" synth scene --persons 5 --frames 1 --seed 2 --out "$out/scene" --quiet > /dev/null
 render "$out/scene/frame_000000.pcd" --top --size 700 --zoom 3.5 --out "$root/screenshots/synthetic_scene.png"
+# The scene demo: four people found in frame 0; their points over the reconstruction and over
+# the true body, side by side.
+(cd "$out" && render scene_person0_points.ply+scene_person0_fit.obj scene_person0_points.ply+scene_person0_truth.obj \
+   scene_person1_points.ply+scene_person1_fit.obj scene_person1_points.ply+scene_person1_truth.obj \
+   scene_person2_points.ply+scene_person2_fit.obj scene_person2_points.ply+scene_person2_truth.obj \
+   scene_person3_points.ply+scene_person3_fit.obj scene_person3_points.ply+scene_person3_truth.obj \
+   --zup --size 300 --out "$root/screenshots/scene_demo_people.png")
 echo "wrote screenshots/*.png"

@@ -155,30 +155,39 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
   run.resume = false;
   const auto results = out_dir / "results";
   runScene(scene_dir, results, model_path, {}, run, true);
-  // Frame 0's points and reconstructed bodies, to look at.
+  // Frame 0's people, to look at: each person's points (box + 0.2 m) with the reconstructed
+  // and the true body, turned about z so that the sensor looks along +x at them.
   const FrameResult first = frameResultFromJson(readJsonFile(results / "frame_000000.json"),
                                                 (results / "frame_000000.json").string());
-  std::vector<Points3> meshes;
-  Points3 all(0, 3);
-  Faces3 all_faces(0, 3);
-  for (const PersonResult& p : first.persons) {
-    if (!p.reconstructed) continue;
-    const Points3 v = model.forward(p.params).vertices;
-    Faces3 f = faces.array() + static_cast<int>(all.rows());
-    all.conservativeResize(all.rows() + v.rows(), 3);
-    all.bottomRows(v.rows()) = v;
-    all_faces.conservativeResize(all_faces.rows() + f.rows(), 3);
-    all_faces.bottomRows(f.rows()) = f;
-  }
-  writeMesh(out_dir / "scene_frame0_bodies.obj", all, all_faces);
+  const nlohmann::json truth = readJsonFile(scene_dir / "frame_000000.gt.json");
   const PointCloud cloud = readPcd(scene_dir / "frame_000000.pcd");
-  Points3 pts(static_cast<Eigen::Index>(cloud.size()), 3);
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    pts.row(static_cast<Eigen::Index>(i)) = cloud.points[i].cast<double>().transpose();
-  writeMesh(out_dir / "scene_frame0_points.ply", pts, Faces3(0, 3));
+  int written = 0;
+  for (const PersonResult& p : first.persons) {
+    if (!p.reconstructed || p.annotation_id < 1 || written >= 4) continue;
+    const Eigen::Matrix3d turn =
+        Eigen::AngleAxisd(-std::atan2(p.box.center.y(), p.box.center.x()), Eigen::Vector3d::UnitZ())
+            .toRotationMatrix();
+    std::vector<Eigen::RowVector3d> rows;
+    for (const auto& q : cloud.points) {
+      if (p.box.contains(q.cast<double>(), 0.2))
+        rows.push_back((turn * q.cast<double>()).transpose());
+    }
+    Points3 pts(static_cast<Eigen::Index>(rows.size()), 3);
+    for (std::size_t i = 0; i < rows.size(); ++i) pts.row(static_cast<Eigen::Index>(i)) = rows[i];
+    const std::string stem = fmt::format("scene_person{}", written);
+    writeMesh(out_dir / (stem + "_points.ply"), pts, Faces3(0, 3));
+    writeMesh(out_dir / (stem + "_fit.obj"), model.forward(p.params).vertices * turn.transpose(),
+              faces);
+    for (const auto& t : truth.at("persons")) {
+      if (t.at("id") != p.annotation_id) continue;
+      writeMesh(out_dir / (stem + "_truth.obj"),
+                model.forward(bodyParamsFromJson(t, "truth")).vertices * turn.transpose(), faces);
+    }
+    ++written;
+  }
   fmt::print(
-      "wrote per-frame results to {}, frame 0 as scene_frame0_points.ply + "
-      "scene_frame0_bodies.obj\n",
+      "wrote per-frame results to {}; frame 0's people as scene_person*_points.ply with "
+      "_fit.obj and _truth.obj\n",
       results.string());
 }
 

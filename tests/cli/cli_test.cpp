@@ -106,7 +106,9 @@ TEST(Cli, DemoRunsTheSceneDemo) {
       << r.output;
   EXPECT_NE(r.output.find("recall"), std::string::npos) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "demo/results/frame_000002.json"));
-  EXPECT_GT(readMesh(dir / "demo/scene_frame0_bodies.obj").vertices.rows(), 6889 * 4);
+  EXPECT_EQ(readMesh(dir / "demo/scene_person0_fit.obj").vertices.rows(), 6889);
+  EXPECT_EQ(readMesh(dir / "demo/scene_person3_truth.obj").vertices.rows(), 6889);
+  EXPECT_GT(readMesh(dir / "demo/scene_person0_points.ply").vertices.rows(), 50);
 }
 
 TEST(Cli, RunWritesResultsResumesAndShards) {

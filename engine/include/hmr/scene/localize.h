@@ -8,7 +8,8 @@
 // 2. Euclidean clustering (PCL) of the other points within max_range_m.
 // 3. Merging of split persons: clusters whose footprints nearly touch (merge_gap_m) are merged
 //    when the union still has a person's size.
-// 4. A size/shape filter: top 0.9-2.3 m above the ground, bottom within 1.6 m of it, at least
+// 4. A size/shape filter: top 0.7-2.3 m above the ground (people bend), bottom within 1.6 m
+//    of it, at least
 //    0.35 m tall, footprint at most 1.5 x 1.1 m (walking strides and arms included) and at
 //    least 0.1 m and 0.15 x its length thick; if cut off by the top of the field of view,
 //    at least 0.35 m long (not a pole) with a head-wide cut (not a wall).
@@ -29,7 +30,7 @@ struct LocalizeOptions {
   int min_cluster_points = 8;
   double max_range_m = 60;
   double merge_gap_m = 0.35;
-  double min_top_m = 0.9, max_top_m = 2.3;
+  double min_top_m = 0.7, max_top_m = 2.3;
   double max_bottom_m = 1.6;
   double min_extent_m = 0.35;
   double max_length_m = 1.5, max_width_m = 1.1;
