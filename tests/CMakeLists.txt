@@ -46,3 +46,20 @@ target_include_directories(test_readers SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 hmr_test(test_scene LABELS integration SOURCES engine/scene/scene_test.cpp
          DEPS hmr::scene hmr_plugins)
 add_dependencies(test_scene openbody)
+hmr_test(test_bad_inputs LABELS unit SOURCES bad_inputs_test.cpp DEPS hmr::scene hmr_plugins)
+target_compile_definitions(test_bad_inputs PRIVATE HMR_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# Durability: SIGKILL a writer of every file kind at random moments.
+add_executable(durability_writer durability/durability_writer.cpp)
+target_link_libraries(durability_writer PRIVATE hmr::scene hmr_warnings hmr_malloc)
+hmr_test(test_durability LABELS integration SOURCES durability/durability_test.cpp DEPS hmr::scene fmt::fmt)
+target_compile_definitions(test_durability PRIVATE HMR_DURABILITY_WRITER="$<TARGET_FILE:durability_writer>")
+add_dependencies(test_durability durability_writer)
+
+# Resource bounds: peak memory of loading big frames, in a fresh process.
+add_executable(load_frame durability/load_frame.cpp)
+target_link_libraries(load_frame PRIVATE hmr::scene hmr_plugins hmr_warnings hmr_malloc)
+hmr_test(test_resource_bounds LABELS integration SOURCES durability/resource_bounds_test.cpp
+         DEPS hmr::pointcloud)
+target_compile_definitions(test_resource_bounds PRIVATE HMR_LOAD_FRAME="$<TARGET_FILE:load_frame>")
+add_dependencies(test_resource_bounds load_frame)

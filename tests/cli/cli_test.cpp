@@ -1,11 +1,17 @@
 // Runs the real `hmr` executable and checks the files it writes and the messages it prints.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <random>
+#include <thread>
 
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
@@ -145,6 +151,62 @@ TEST(Cli, RunWritesResultsResumesAndShards) {
                          pelvis[1].get<double>(), pelvis[2].get<double>(), (dir / "one").string()));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(readJsonFile(dir / "one/frame_000000.json").at("persons").size(), 1u);
+}
+
+// Strips what differs between runs (timings) from a result.
+nlohmann::json withoutTimings(nlohmann::json j) {
+  j.erase("timings_ms");
+  for (auto& p : j.at("persons")) p.erase("seconds");
+  return j;
+}
+
+TEST(Cli, RunSurvivesSigkillAndResumesToTheSameResults) {
+  test::TempDir dir;
+  CliRun r =
+      runHmr("synth scene --persons 2 --frames 6 --seed 8 --quiet --out " + (dir / "s").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string args = " --quiet --heading-starts 1 --threads 1";
+  r = runHmr("run " + (dir / "s").string() + args + " --out " + (dir / "ref").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  // Kill runs at random moments until one gets to finish by itself.
+  std::mt19937 rng(3);
+  int kills = 0;
+  for (int attempt = 0; attempt < 30; ++attempt) {
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const std::string cmd = std::string(HMR_EXE) + " run " + (dir / "s").string() + args +
+                              " --out " + (dir / "out").string() + " > /dev/null 2>&1";
+      execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    std::this_thread::sleep_for(
+        std::chrono::milliseconds(std::uniform_int_distribution<int>(50, 700)(rng)));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (WIFEXITED(status)) {
+      ASSERT_EQ(WEXITSTATUS(status), 0);
+      break;
+    }
+    ++kills;
+    // Whatever is on disk is complete: every result present parses.
+    for (const auto& e : std::filesystem::directory_iterator(dir / "out")) {
+      if (e.path().extension() == ".json" && e.path().string().find(".tmp.") == std::string::npos) {
+        EXPECT_NO_THROW(readJsonFile(e.path())) << e.path();
+      }
+    }
+  }
+  EXPECT_GT(kills, 0);
+  r = runHmr("run " + (dir / "s").string() + args + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (int f = 0; f < 6; ++f) {
+    const std::string name = fmt::format("frame_{:06d}.json", f);
+    EXPECT_EQ(withoutTimings(readJsonFile(dir / "out" / name)),
+              withoutTimings(readJsonFile(dir / "ref" / name)))
+        << name;
+  }
+  std::printf("  %d kills before a run finished\n", kills);
 }
 
 TEST(Cli, RunBadInputGivesClearMessages) {

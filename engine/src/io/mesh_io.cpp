@@ -201,7 +201,11 @@ ObjFile readObj(const std::filesystem::path& path) {
 
 TriangleMesh readMesh(const std::filesystem::path& path) {
   const std::string ext = lowerExtension(path);
-  if (ext == ".ply") return readPly(path);
+  if (ext == ".ply") {
+    TriangleMesh mesh = readPly(path);
+    if (mesh.vertices.rows() == 0) throw InputError(path.string() + ": the file has no vertices");
+    return mesh;
+  }
   if (ext != ".obj") {
     throw InputError(
         fmt::format("{}: unknown mesh format '{}' (use .obj or .ply)", path.string(), ext));
@@ -218,6 +222,12 @@ TriangleMesh readMesh(const std::filesystem::path& path) {
       faces.insert(faces.end(), {p[0], p[k], p[k + 1]});
   }
   mesh.faces = Eigen::Map<Faces3>(faces.data(), static_cast<Eigen::Index>(faces.size() / 3), 3);
+  if (mesh.vertices.rows() == 0) throw InputError(path.string() + ": the file has no vertices");
+  try {
+    checkFaces(mesh.vertices, mesh.faces);
+  } catch (const InputError& e) {
+    throw InputError(path.string() + ": " + e.what());
+  }
   return mesh;
 }
 

@@ -82,6 +82,13 @@ const FrameReader& ReaderRegistry::readerFor(const std::filesystem::path& path) 
                                known.empty() ? "none registered" : known));
 }
 
+const FrameReader* ReaderRegistry::find(const std::string& name) const {
+  for (const auto& r : readers_) {
+    if (r->name() == name) return r.get();
+  }
+  return nullptr;
+}
+
 bool ReaderRegistry::hasReaderFor(const std::filesystem::path& path) const {
   const std::string ext = lowerExtension(path);
   return std::any_of(readers_.begin(), readers_.end(),

@@ -11,8 +11,6 @@
 namespace hmr {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-
 // Limits of the axis-angle components of left-side and centre joints, radians, SMPL local frame
 // (x left, y up, z forward at rest). Right joints use the mirror image.
 using Limit = JointLimit;

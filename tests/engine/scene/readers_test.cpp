@@ -12,6 +12,7 @@
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/scene/reader.h"
+#include "las_writer.h"
 #include "test_util.h"
 
 namespace hmr {
@@ -19,12 +20,6 @@ namespace {
 
 const ReaderRegistry& registry() {
   return ReaderRegistry::global();
-}
-
-template <class T>
-void put(std::string& bytes, T v, std::size_t at) {
-  if (bytes.size() < at + sizeof(T)) bytes.resize(at + sizeof(T), '\0');
-  std::memcpy(bytes.data() + at, &v, sizeof(T));
 }
 
 // ---- PCD ----
@@ -91,8 +86,8 @@ TEST(PcdReader, LyingHeadersAndTruncationNameFileAndOffset) {
   test::writeText(dir / "nodata.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n");
   HMR_EXPECT_THROW_WITH(registry().read(dir / "nodata.pcd"), InputError, "has no DATA line");
   std::string comp = pcdHeader("10", "10", "binary_compressed");
-  put<std::uint32_t>(comp, 1000, comp.size());
-  put<std::uint32_t>(comp, 120, comp.size());
+  test::putLe<std::uint32_t>(comp, 1000, comp.size());
+  test::putLe<std::uint32_t>(comp, 120, comp.size());
   test::writeText(dir / "comp.pcd", comp);
   HMR_EXPECT_THROW_WITH(registry().read(dir / "comp.pcd"), InputError, "truncated at offset");
   // Zero points is an empty frame, not an error.
@@ -230,47 +225,13 @@ TEST(KittiReader, BadInputIsReported) {
 
 // ---- LAS ----
 
-// A minimal LAS file: `version_minor` 2 or 4, point format `format`, points in metres.
-std::string lasFile(int version_minor, int format, int record_length,
-                    const std::vector<std::array<double, 3>>& pts, std::uint64_t claimed = 0) {
-  const std::uint16_t header_size = version_minor == 4 ? 375 : 227;
-  std::string b(header_size, '\0');
-  std::memcpy(b.data(), "LASF", 4);
-  put<std::uint8_t>(b, 1, 24);
-  put<std::uint8_t>(b, static_cast<std::uint8_t>(version_minor), 25);
-  put<std::uint16_t>(b, header_size, 94);
-  put<std::uint32_t>(b, header_size, 96);
-  put<std::uint8_t>(b, static_cast<std::uint8_t>(format), 104);
-  put<std::uint16_t>(b, static_cast<std::uint16_t>(record_length), 105);
-  const std::uint64_t n = claimed > 0 ? claimed : pts.size();
-  put<std::uint32_t>(b, version_minor == 4 ? 0 : static_cast<std::uint32_t>(n), 107);
-  for (int k = 0; k < 3; ++k) {
-    put<double>(b, 0.001, 131 + 8 * static_cast<std::size_t>(k));
-    put<double>(b, k == 2 ? -2.0 : 100.0, 155 + 8 * static_cast<std::size_t>(k));
-  }
-  if (version_minor == 4) put<std::uint64_t>(b, n, 247);
-  for (const auto& p : pts) {
-    std::string rec(static_cast<std::size_t>(record_length), '\0');
-    for (int k = 0; k < 3; ++k) {
-      const double off = k == 2 ? -2.0 : 100.0;
-      put<std::int32_t>(
-          rec,
-          static_cast<std::int32_t>(std::lround((p[static_cast<std::size_t>(k)] - off) / 0.001)),
-          4 * static_cast<std::size_t>(k));
-    }
-    put<std::uint16_t>(rec, 65535, 12);
-    b += rec;
-  }
-  return b;
-}
-
 TEST(LasReader, ReadsVersions12And14AllFormats) {
   test::TempDir dir;
   const int lengths[] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
   for (int format = 0; format <= 10; ++format) {
     const int minor = format <= 5 ? 2 : 4;
-    test::writeText(dir / "a.las", lasFile(minor, format, lengths[format] + 3,
-                                           {{{101.5, 99.25, -1.0}}, {{100, 100, 0.5}}}));
+    test::writeText(dir / "a.las", test::lasFile(minor, format, lengths[format] + 3,
+                                                 {{{101.5, 99.25, -1.0}}, {{100, 100, 0.5}}}));
     const Frame f = registry().read(dir / "a.las");
     EXPECT_EQ(f.reader, "las");
     ASSERT_EQ(f.cloud.size(), 2u) << format;
@@ -283,22 +244,22 @@ TEST(LasReader, ReadsVersions12And14AllFormats) {
 
 TEST(LasReader, BadInputIsReported) {
   test::TempDir dir;
-  test::writeText(dir / "short.las", lasFile(2, 1, 20, {{{0, 0, 0}}}));
+  test::writeText(dir / "short.las", test::lasFile(2, 1, 20, {{{0, 0, 0}}}));
   HMR_EXPECT_THROW_WITH(registry().read(dir / "short.las"), InputError,
                         "point record length 20 at offset 105 is shorter than format 1 needs (28)");
-  test::writeText(dir / "lie.las", lasFile(2, 0, 20, {{{0, 0, 0}}}, 1000000));
+  test::writeText(dir / "lie.las", test::lasFile(2, 0, 20, {{{0, 0, 0}}}, 1000000));
   HMR_EXPECT_THROW_WITH(registry().read(dir / "lie.las"), InputError,
                         "header says 1000000 points of 20 bytes from offset 227");
-  std::string laz = lasFile(2, 0, 20, {{{0, 0, 0}}});
-  put<std::uint8_t>(laz, 0x80, 104);
+  std::string laz = test::lasFile(2, 0, 20, {{{0, 0, 0}}});
+  test::putLe<std::uint8_t>(laz, 0x80, 104);
   test::writeText(dir / "laz.las", laz);
   HMR_EXPECT_THROW_WITH(registry().read(dir / "laz.las"), InputError, "compressed LAZ");
-  std::string v10 = lasFile(2, 0, 20, {{{0, 0, 0}}});
-  put<std::uint8_t>(v10, 0, 25);
+  std::string v10 = test::lasFile(2, 0, 20, {{{0, 0, 0}}});
+  test::putLe<std::uint8_t>(v10, 0, 25);
   test::writeText(dir / "v10.las", v10);
   HMR_EXPECT_THROW_WITH(registry().read(dir / "v10.las"), InputError,
                         "LAS version 1.0 at offset 24");
-  test::writeText(dir / "cut.las", lasFile(2, 0, 20, {}).substr(0, 100));
+  test::writeText(dir / "cut.las", test::lasFile(2, 0, 20, {}).substr(0, 100));
   HMR_EXPECT_THROW_WITH(registry().read(dir / "cut.las"), InputError,
                         "cut.las: truncated at offset 104: the point data format needs 1 bytes");
 }
@@ -332,7 +293,7 @@ TEST(ReaderRegistry, CloudsOverThePointLimitAreRefusedUpFront) {
                         "k.bin: 3 points exceed the limit of 2 points");
   test::writeText(dir / "p.pcd", pcdHeader("3", "3", "ascii") + "1 2 3\n4 5 6\n7 8 9\n");
   HMR_EXPECT_THROW_WITH(registry().read(dir / "p.pcd", small), InputError, "exceed the limit");
-  test::writeText(dir / "l.las", lasFile(2, 0, 20, {{{0, 0, 0}}, {{0, 0, 0}}, {{0, 0, 0}}}));
+  test::writeText(dir / "l.las", test::lasFile(2, 0, 20, {{{0, 0, 0}}, {{0, 0, 0}}, {{0, 0, 0}}}));
   HMR_EXPECT_THROW_WITH(registry().read(dir / "l.las", small), InputError, "exceed the limit");
   // A 50 M-point header on a small file is refused without allocating anything.
   test::writeText(dir / "huge.pcd", pcdHeader("50000000", "50000000", "binary") + "xxxx");

@@ -9,10 +9,9 @@
 // 3. Merging of split persons: clusters whose footprints nearly touch (merge_gap_m) are merged
 //    when the union still has a person's size.
 // 4. A size/shape filter: top 0.7-2.3 m above the ground (people bend), bottom within 1.6 m
-//    of it, at least
-//    0.35 m tall, footprint at most 1.5 x 1.1 m (walking strides and arms included) and at
-//    least 0.1 m and 0.15 x its length thick; if cut off by the top of the field of view,
-//    at least 0.35 m long (not a pole) with a head-wide cut (not a wall).
+//    of it, at least 0.35 m tall, footprint at most 1.5 x 1.1 m (walking strides and arms
+//    included) and at least 0.1 m and 0.15 x its length thick; if cut off by the top of the field
+//    of view, at least 0.35 m long (not a pole) with a head-wide cut (not a wall).
 // Or the person is given: by a box (a label file) or a seed point (the studio's click-to-add).
 // Each person becomes a crop: the points in its box +- crop_margin_m (the reference's crop)
 // that are not ground, or those in a 2 m cube around its centre.

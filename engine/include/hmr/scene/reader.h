@@ -70,6 +70,7 @@ class ReaderRegistry {
 
   // The best reader for `path`; InputError listing the known formats when none can read it.
   const FrameReader& readerFor(const std::filesystem::path& path) const;
+  const FrameReader* find(const std::string& name) const;  // by name(), or null
   Frame read(const std::filesystem::path& path, const ReadOptions& options = {}) const;
   // The best layout for a folder, or null (then the folder is a plain sequence).
   const DatasetLayout* layoutFor(const std::filesystem::path& dir) const;

@@ -1,0 +1,22 @@
+// Configuration JSON: sensor definitions, body parameters, keypoints (files read by the CLI).
+#include <nlohmann/json.hpp>
+
+#include "fuzz_support.h"
+#include "hmr/body/body_params.h"
+#include "hmr/io/json_file.h"
+#include "hmr/sim/sensor.h"
+#include "hmr/solve/fit.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const auto path = hmr::fuzz::writeScratch("config.json", data, size);
+  nlohmann::json j;
+  try {
+    j = hmr::readJsonFile(path);
+  } catch (const hmr::InputError&) {
+    return 0;
+  }
+  hmr::fuzz::acceptBadInput([&] { hmr::sensorFromJson(j, "sensor.json").Check(); });
+  hmr::fuzz::acceptBadInput([&] { (void)hmr::bodyParamsFromJson(j, "pose.json"); });
+  hmr::fuzz::acceptBadInput([&] { (void)hmr::KeypointSet::fromJson(j, "keypoints.json"); });
+  return 0;
+}

@@ -1,0 +1,11 @@
+// .npz archives (zip of .npy entries), and the body model built on them.
+#include "fuzz_support.h"
+#include "hmr/body/model_npz.h"
+#include "hmr/io/npy.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const auto path = hmr::fuzz::writeScratch("fuzz.npz", data, size);
+  hmr::fuzz::acceptBadInput([&] { (void)hmr::readNpz(path, std::uint64_t{64} << 20); });
+  hmr::fuzz::acceptBadInput([&] { (void)hmr::loadBodyModel(path); });
+  return 0;
+}
