@@ -1,8 +1,9 @@
-// PCD frames (ascii, binary, binary_compressed), parsed by PCL after the header has been
-// checked here against the file: PCL trusts the header, so a lying one could make it read past
-// the end of the file.
+// PCD frames (ascii, binary, binary_compressed). The header is checked here against the file
+// first (PCL trusts it, so a lying one could make it read past the end); binary data is then
+// parsed by PCL, ascii data here (PCL's ascii reader crashes on malformed lines).
 #include <fmt/format.h>
 
+#include <charconv>
 #include <sstream>
 
 #include "hmr/core/error.h"
@@ -15,6 +16,7 @@ namespace {
 struct PcdHeader {
   std::vector<std::string> fields;
   std::vector<std::size_t> sizes, counts;
+  std::vector<std::string> types;
   std::uint64_t width = 0, height = 0, points = 0;
   std::string data;
   std::size_t data_offset = 0;  // first byte after the DATA line
@@ -79,7 +81,9 @@ PcdHeader parseHeader(const MappedFile& m) {
         throw InputError(
             fmt::format("{}: PCD DATA '{}' at offset {} is not ascii, binary or binary_compressed",
                         file, h.data, line_offset));
-    } else if (key != "VERSION" && key != "TYPE" && key != "VIEWPOINT") {
+    } else if (key == "TYPE") {
+      for (std::string t; in >> t;) h.types.push_back(t);
+    } else if (key != "VERSION" && key != "VIEWPOINT") {
       throw InputError(fmt::format("{}: unknown PCD header line at offset {}: '{}'", file,
                                    line_offset, line.substr(0, 60)));
     }
@@ -91,6 +95,23 @@ PcdHeader parseHeader(const MappedFile& m) {
   if (h.fields.empty() || h.sizes.size() != h.fields.size() || h.counts.size() != h.fields.size())
     throw InputError(fmt::format("{}: PCD header lists {} FIELDS, {} SIZE and {} COUNT entries",
                                  file, h.fields.size(), h.sizes.size(), h.counts.size()));
+  if (h.types.empty()) h.types.assign(h.fields.size(), "F");
+  if (h.types.size() != h.fields.size())
+    throw InputError(fmt::format("{}: PCD header lists {} FIELDS but {} TYPE entries", file,
+                                 h.fields.size(), h.types.size()));
+  for (std::size_t k = 0; k < h.fields.size(); ++k) {
+    const std::string& t = h.types[k];
+    const std::size_t sz = h.sizes[k];
+    const bool ok = (t == "F" && (sz == 4 || sz == 8)) ||
+                    ((t == "U" || t == "I") && (sz == 1 || sz == 2 || sz == 4 || sz == 8));
+    if (!ok)
+      throw InputError(
+          fmt::format("{}: PCD field '{}' has TYPE '{}' with SIZE {} (F 4/8, U or I 1/2/4/8)", file,
+                      h.fields[k], t.substr(0, 8), sz));
+    if (h.counts[k] < 1 || h.counts[k] > 4096)
+      throw InputError(
+          fmt::format("{}: PCD field '{}' has COUNT {} (1-4096)", file, h.fields[k], h.counts[k]));
+  }
   if (h.height == 0) h.height = 1;
   if (!have_points) h.points = h.width * h.height;
   if (h.points != h.width * h.height)
@@ -154,6 +175,7 @@ class PcdReader final : public FrameReader {
       const PcdHeader h = parseHeader(m);
       checkPointLimit(path, h.points, options);
       checkData(m, h);
+      if (h.data == "ascii") return readAscii(m, h, options);
       points = h.points;
     }
     const PointCloud raw = readPcd(path);
@@ -162,6 +184,68 @@ class PcdReader final : public FrameReader {
       const auto& p = raw.points[i];
       b.add(p.x(), p.y(), p.z(), raw.intensity.empty() ? 0.0f : raw.intensity[i],
             raw.label.empty() ? 0 : raw.label[i]);
+    }
+    return b.finish(name());
+  }
+
+ private:
+  // ASCII data is parsed here, not by PCL: PCL's ascii reader crashes on malformed lines
+  // (found by fuzzing). One line per point, every field's COUNT values.
+  Frame readAscii(const MappedFile& m, const PcdHeader& h, const ReadOptions& options) const {
+    const std::string file = m.path().string();
+    auto column = [&](const char* field) -> int {
+      int col = 0;
+      for (std::size_t k = 0; k < h.fields.size(); ++k) {
+        if (h.fields[k] == field) return col;
+        col += static_cast<int>(h.counts[k]);
+      }
+      return -1;
+    };
+    const int cx = column("x"), cy = column("y"), cz = column("z"), ci = column("intensity"),
+              cl = column("label");
+    if (cx < 0 || cy < 0 || cz < 0) throw InputError(file + ": PCD lacks x, y or z fields");
+    std::size_t width = 0;
+    for (const std::size_t c : h.counts) width += c;
+    CloudBuilder b(m.path(), static_cast<std::size_t>(h.points), options, ci >= 0, cl >= 0);
+    const char* text = reinterpret_cast<const char*>(m.data());
+    std::size_t pos = h.data_offset, line_no = 0;
+    std::vector<double> values(width);
+    for (std::uint64_t i = 0; i < h.points;) {
+      std::size_t end = pos;
+      while (end < m.size() && text[end] != '\n') ++end;
+      ++line_no;
+      std::size_t k = 0, q = pos;
+      bool blank = true;
+      while (q < end) {
+        while (q < end && (text[q] == ' ' || text[q] == '\t' || text[q] == '\r')) ++q;
+        if (q >= end) break;
+        std::size_t e = q;
+        while (e < end && text[e] != ' ' && text[e] != '\t' && text[e] != '\r') ++e;
+        blank = false;
+        double v = 0;
+        const auto r = std::from_chars(text + q, text + e, v);
+        if (k >= width || r.ptr != text + e)
+          throw InputError(
+              fmt::format("{}: PCD ascii data line {} (offset {}): expected {} numbers", file,
+                          line_no, pos, width));
+        values[k++] = v;
+        q = e;
+      }
+      pos = end + 1;
+      if (blank) {
+        if (end >= m.size()) break;
+        continue;
+      }
+      if (k != width)
+        throw InputError(
+            fmt::format("{}: PCD ascii data line {} (offset {}): {} numbers, expected {}", file,
+                        line_no, pos, k, width));
+      const double label = cl >= 0 ? values[static_cast<std::size_t>(cl)] : 0;
+      b.add(values[static_cast<std::size_t>(cx)], values[static_cast<std::size_t>(cy)],
+            values[static_cast<std::size_t>(cz)],
+            ci >= 0 ? values[static_cast<std::size_t>(ci)] : 0.0,
+            label >= 0 && label < 4.0e9 ? static_cast<std::uint32_t>(label) : 0u);
+      ++i;
     }
     return b.finish(name());
   }

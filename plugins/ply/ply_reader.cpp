@@ -34,7 +34,7 @@ class PlyReader final : public FrameReader {
     CloudBuilder b(path, static_cast<std::size_t>(vertex->count), options, ii >= 0);
     readPlyData(bytes, path.string(), header,
                 {{"vertex", [&](std::uint64_t, const double* s, const std::vector<std::int64_t>&) {
-                    b.add(s[ix], s[iy], s[iz], ii >= 0 ? static_cast<float>(s[ii]) : 0.0f);
+                    b.add(s[ix], s[iy], s[iz], ii >= 0 ? s[ii] : 0.0);
                   }}});
     return b.finish(name());
   }

@@ -21,6 +21,8 @@ nlohmann::json readJsonFile(const std::filesystem::path& path) {
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(
         fmt::format("{}: invalid JSON at byte {}: {}", path.string(), e.byte, e.what()));
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
+    throw InputError(fmt::format("{}: invalid JSON: {}", path.string(), e.what()));
   }
 }
 

@@ -102,6 +102,9 @@ PlyHeader parsePlyHeader(std::span<const std::uint8_t> data, const std::string& 
         throw InputError(
             fmt::format("{}: header line {}: bad element line '{}'", file, line_no, line));
       e.count = static_cast<std::uint64_t>(n);
+      if (h.find(e.name) != nullptr)
+        throw InputError(
+            fmt::format("{}: header line {}: element '{}' appears twice", file, line_no, e.name));
       h.elements.push_back(e);
     } else if (word == "property") {
       if (h.elements.empty())

@@ -5,7 +5,9 @@
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 
+#include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
@@ -40,6 +42,9 @@ float readAsFloat(const std::uint8_t* p, std::uint8_t type) {
     case pcl::PCLPointField::FLOAT64: {
       double v;
       std::memcpy(&v, p, 8);
+      // Beyond float's range is not a coordinate: infinity (dropped as non-finite).
+      if (std::abs(v) > std::numeric_limits<float>::max())
+        return std::numeric_limits<float>::infinity();
       return static_cast<float>(v);
     }
     case pcl::PCLPointField::UINT8:
@@ -133,8 +138,11 @@ PointCloud readPcd(const std::filesystem::path& path) {
                             readAsFloat(p + fy->offset, fy->datatype),
                             readAsFloat(p + fz->offset, fz->datatype));
     if (fi != nullptr) out.intensity.push_back(readAsFloat(p + fi->offset, fi->datatype));
-    if (fl != nullptr)
-      out.label.push_back(static_cast<std::uint32_t>(readAsFloat(p + fl->offset, fl->datatype)));
+    if (fl != nullptr) {
+      // Labels are whole non-negative numbers; anything else reads as 0 (background).
+      const float l = readAsFloat(p + fl->offset, fl->datatype);
+      out.label.push_back(l >= 0 && l < 4.0e9f ? static_cast<std::uint32_t>(l) : 0u);
+    }
   }
   return out;
 }

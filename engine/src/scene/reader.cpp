@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <map>
 
 #include "hmr/core/error.h"
@@ -188,15 +189,18 @@ CloudBuilder::CloudBuilder(const std::filesystem::path& path, std::size_t expect
   if (with_intensity) frame_.cloud.intensity.reserve(expected_points);
 }
 
-void CloudBuilder::add(double x, double y, double z, float intensity, std::uint32_t label) {
+void CloudBuilder::add(double x, double y, double z, double intensity, std::uint32_t label) {
   ++frame_.points_in_file;
-  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
+  constexpr double kMax = std::numeric_limits<float>::max();
+  if (!(std::abs(x) <= kMax && std::abs(y) <= kMax && std::abs(z) <= kMax)) {
     ++frame_.dropped_non_finite;
     return;
   }
   frame_.cloud.points.emplace_back(static_cast<float>(x), static_cast<float>(y),
                                    static_cast<float>(z));
-  if (with_intensity_) frame_.cloud.intensity.push_back(std::isfinite(intensity) ? intensity : 0);
+  if (with_intensity_)
+    frame_.cloud.intensity.push_back(std::abs(intensity) <= kMax ? static_cast<float>(intensity)
+                                                                 : 0.0f);
   if (with_label_) frame_.cloud.label.push_back(label);
 }
 

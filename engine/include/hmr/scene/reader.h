@@ -98,7 +98,8 @@ class CloudBuilder {
  public:
   CloudBuilder(const std::filesystem::path& path, std::size_t expected_points,
                const ReadOptions& options, bool with_intensity, bool with_label = false);
-  void add(double x, double y, double z, float intensity = 0.0f, std::uint32_t label = 0);
+  // Coordinates that are NaN, infinite or beyond float's range drop the point (counted).
+  void add(double x, double y, double z, double intensity = 0, std::uint32_t label = 0);
   Frame finish(std::string reader_name);
 
  private:
