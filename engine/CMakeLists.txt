@@ -16,7 +16,7 @@ hmr_engine_library(core
   PRIVATE_DEPS fmt::fmt)
 
 hmr_engine_library(io
-  SOURCES src/io/npy.cpp src/io/npz.cpp src/io/ply.cpp src/io/mesh_io.cpp src/io/json_file.cpp
+  SOURCES src/io/npy.cpp src/io/npz.cpp src/io/mapped_file.cpp src/io/ply.cpp src/io/mesh_io.cpp src/io/json_file.cpp
   PUBLIC_DEPS hmr::core nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::LIBZIP fmt::fmt)
 
@@ -35,7 +35,7 @@ find_package(embree 3 REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io search kdtree segmentation)
 hmr_engine_library(pointcloud
   SOURCES src/io/point_cloud.cpp
-  PUBLIC_DEPS hmr::core Eigen3::Eigen
+  PUBLIC_DEPS hmr::io Eigen3::Eigen
   PRIVATE_DEPS ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES} fmt::fmt)
 target_include_directories(hmr_pointcloud SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 

@@ -1,10 +1,6 @@
 #include "hmr/scene/reader.h"
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <sys/mman.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
@@ -16,6 +12,7 @@
 #include <map>
 
 #include "hmr/core/error.h"
+#include "hmr/io/point_cloud.h"
 
 namespace hmr {
 
@@ -172,12 +169,7 @@ std::uintmax_t fileSize(const std::filesystem::path& path) {
 
 void checkPointLimit(const std::filesystem::path& path, std::size_t count,
                      const ReadOptions& options) {
-  if (count > options.max_points) {
-    throw InputError(fmt::format(
-        "{}: {} points exceed the limit of {} points a frame (memory bound; raise it with "
-        "--max-points or split the file)",
-        path.string(), count, options.max_points));
-  }
+  checkPointLimit(path, count, options.max_points);
 }
 
 CloudBuilder::CloudBuilder(const std::filesystem::path& path, std::size_t expected_points,
@@ -207,39 +199,6 @@ void CloudBuilder::add(double x, double y, double z, double intensity, std::uint
 Frame CloudBuilder::finish(std::string reader_name) {
   frame_.reader = std::move(reader_name);
   return std::move(frame_);
-}
-
-MappedFile::MappedFile(const std::filesystem::path& path) : path_(path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0)
-    throw InputError(fmt::format("{}: cannot open: {}", path.string(), std::strerror(errno)));
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    throw InputError(path.string() + ": not a regular file");
-  }
-  size_ = static_cast<std::size_t>(st.st_size);
-  if (size_ > 0) {
-    void* p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
-    if (p == MAP_FAILED) {
-      ::close(fd);
-      throw IoError(fmt::format("{}: cannot map: {}", path.string(), std::strerror(errno)));
-    }
-    data_ = static_cast<const std::uint8_t*>(p);
-  }
-  ::close(fd);
-}
-
-MappedFile::~MappedFile() {
-  if (data_ != nullptr) ::munmap(const_cast<std::uint8_t*>(data_), size_);
-}
-
-void MappedFile::require(std::uint64_t offset, std::uint64_t bytes, std::string_view what) const {
-  if (offset > size_ || bytes > size_ - offset) {
-    throw InputError(
-        fmt::format("{}: truncated at offset {}: {} needs {} bytes there, the file has {} bytes",
-                    path_.string(), offset, what, bytes, size_));
-  }
 }
 
 bool naturalLess(const std::string& a, const std::string& b) {

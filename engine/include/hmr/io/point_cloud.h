@@ -2,9 +2,12 @@
 // Point clouds and PCD files (through PCL). Coordinates in metres in the sensor frame unless a
 // caller says otherwise. `label` is optional (empty or one per point): 0 background, k > 0 the
 // k-th annotated object.
-// writePcd writes binary PCD atomically with fields x y z intensity [label]; readPcd reads any
-// PCD that PCL reads (ascii, binary, binary_compressed) with fields x y z [intensity] [label].
-// Errors: hmr::InputError naming the file; hmr::IoError when writing fails.
+// writePcd writes binary PCD atomically (through PCL) with fields x y z intensity [label].
+// readPcd reads ascii, binary and binary_compressed PCD with fields x y z [intensity] [label] of
+// any PCD type: the header is checked against the file first (counts, sizes, types), data
+// decoded here, LZF by PCL. Values beyond float's range read as infinity; points are returned
+// as stored (NaN included). Errors: hmr::InputError naming the file and offset or line; a
+// cloud over `max_points` is refused before anything is allocated.
 #include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
@@ -20,6 +23,10 @@ struct PointCloud {
 };
 
 void writePcd(const std::filesystem::path& path, const PointCloud& cloud);
-PointCloud readPcd(const std::filesystem::path& path);
+PointCloud readPcd(const std::filesystem::path& path, std::uint64_t max_points = 20'000'000);
+
+// Throws InputError naming the file when `count` points exceed `max_points`.
+void checkPointLimit(const std::filesystem::path& path, std::uint64_t count,
+                     std::uint64_t max_points);
 
 }  // namespace hmr
