@@ -236,6 +236,16 @@ class Sloper4dLayout final : public DatasetLayout {
     return fs::is_regular_file(dir / "sloper4d.json", ec) ? 9 : 0;
   }
   std::vector<FrameRef> frames(const fs::path& dir) const override {
+    try {
+      return readIndex(dir);
+    } catch (const nlohmann::json::exception& e) {  // a value of the wrong JSON type
+      throw InputError(fmt::format("{}: unexpected JSON structure: {}",
+                                   (dir / "sloper4d.json").string(), e.what()));
+    }
+  }
+
+ private:
+  static std::vector<FrameRef> readIndex(const fs::path& dir) {
     const fs::path index = dir / "sloper4d.json";
     const nlohmann::json j = readJsonFile(index);
     if (j.value("format", "") != "sloper4d-export" || j.value("version", 0) != 1)

@@ -278,7 +278,7 @@ TEST(Cli, FitRecoversASyntheticPerson) {
   r = runHmr("fit --points " + (dir / "empty.ply").string() + " --out " +
              (dir / "x.json").string());
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("the point crop is empty"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("empty.ply: the file has no vertices"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.json"));
 }
 

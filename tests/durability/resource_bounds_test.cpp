@@ -58,7 +58,12 @@ TEST(ResourceBounds, TenMillionPointsLoadInBoundedMemory) {
   EXPECT_NE(r.output.find("points 10000000"), std::string::npos) << r.output;
   // The stated bound: under 1.2 GB for 10 M points (about 100 bytes a point at the peak:
   // PCL's blob, the parsed cloud and the frame).
-  EXPECT_LT(r.peak_mb, 1200) << r.output;
+#if defined(__SANITIZE_ADDRESS__)
+  const double bound = 3000;  // AddressSanitizer's shadow memory and redzones come on top
+#else
+  const double bound = 1200;
+#endif
+  EXPECT_LT(r.peak_mb, bound) << r.output;
   std::printf("  10 M points: peak %.0f MB\n", r.peak_mb);
 }
 
@@ -83,7 +88,11 @@ TEST(ResourceBounds, FiftyMillionPointFilesAreRefusedUpFront) {
     EXPECT_NE(r.output.find(std::string(name) + ": 50000000 points exceed the limit of 20000000"),
               std::string::npos)
         << r.output;
+#if defined(__SANITIZE_ADDRESS__)
+    EXPECT_LT(r.peak_mb, 600) << name << ": " << r.output;
+#else
     EXPECT_LT(r.peak_mb, 150) << name << ": " << r.output;
+#endif
   }
 }
 

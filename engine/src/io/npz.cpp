@@ -60,6 +60,17 @@ NpzArchive readNpz(const std::filesystem::path& path, std::uint64_t max_entry_by
       throw InputError(fmt::format("{}: entry of {} bytes exceeds the limit of {} bytes", what,
                                    st.size, max_entry_bytes));
     }
+    // Deflate expands at most ~1032:1; a larger claim is a corrupt entry (or a zip bomb), so
+    // nothing is allocated for it.
+    if ((st.valid & ZIP_STAT_COMP_SIZE) != 0) {
+      const bool stored = (st.valid & ZIP_STAT_COMP_METHOD) != 0 && st.comp_method == ZIP_CM_STORE;
+      const std::uint64_t most = stored ? st.comp_size : st.comp_size * 1032 + 65536;
+      if (st.size > most) {
+        throw InputError(
+            fmt::format("{}: entry claims {} bytes from {} compressed bytes (corrupt archive)",
+                        what, st.size, st.comp_size));
+      }
+    }
     std::unique_ptr<zip_file_t, ZipFileCloser> entry(
         zip_fopen_index(zip.get(), static_cast<zip_uint64_t>(i), 0));
     if (!entry) {

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "hmr/core/error.h"
 #include "hmr/io/point_cloud.h"
@@ -268,7 +269,14 @@ std::vector<FrameRef> pairedFrames(
     const auto it = by_key.find(numericKey(f.stem().string()));
     if (it != by_key.end()) {
       const std::filesystem::path ann = it->second;
-      ref.annotate = [annotate, ann](Frame& frame) { annotate(ann, frame); };
+      ref.annotate = [annotate, ann](Frame& frame) {
+        try {
+          annotate(ann, frame);
+        } catch (const nlohmann::json::exception& e) {  // a value of the wrong JSON type
+          throw InputError(
+              fmt::format("{}: unexpected JSON structure: {}", ann.string(), e.what()));
+        }
+      };
     }
     out.push_back(std::move(ref));
   }

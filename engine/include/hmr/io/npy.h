@@ -43,7 +43,7 @@ using NpzArchive = std::map<std::string, NpyArray>;
 // Reads every `*.npy` entry of an .npz; keys are the entry names without ".npy".
 // Entries larger than `max_entry_bytes` are refused (memory stays bounded).
 NpzArchive readNpz(const std::filesystem::path& path,
-                   std::uint64_t max_entry_bytes = std::uint64_t{4} << 30);
+                   std::uint64_t max_entry_bytes = std::uint64_t{1} << 30);
 
 // Writes an .npz atomically; `compress` deflates the entries (as numpy.savez_compressed).
 void writeNpz(const std::filesystem::path& path, const NpzArchive& archive, bool compress = false);
