@@ -10,24 +10,15 @@
 #include "hmr/io/point_cloud.h"
 #include "hmr/scene/batch.h"
 #include "hmr/sim/synth.h"
+#include "shared_assets.h"
 #include "test_util.h"
 
 namespace hmr {
 namespace {
 
-const BodyModel& openBody() {
-  static const BodyModel m = loadBodyModel(HMR_TEST_MODEL);
-  return m;
-}
-const PosePrior& prior() {
-  static const PosePrior p = PosePrior::load(std::string(HMR_TEST_RESOURCES) + "/pose_prior.npz");
-  return p;
-}
-const MotionLibrary& motions() {
-  static const MotionLibrary lib =
-      MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
-  return lib;
-}
+using test::openBody;
+const PosePrior& prior() { return test::shippedPosePrior(); }
+const MotionLibrary& motions() { return test::sharedMotions(); }
 
 void writeTestScene(const std::filesystem::path& dir, int persons, int frames, std::uint64_t seed) {
   SceneSynthOptions o;

@@ -12,24 +12,15 @@
 #include "hmr/metrics/metrics.h"
 #include "hmr/sim/synth.h"
 #include "hmr/solve/lbs_jacobian.h"
+#include "shared_assets.h"
 #include "test_util.h"
 
 namespace hmr {
 namespace {
 
-const BodyModel& openBody() {
-  static const BodyModel m = loadBodyModel(HMR_TEST_MODEL);
-  return m;
-}
-const PosePrior& prior() {
-  static const PosePrior p = PosePrior::load(std::string(HMR_TEST_RESOURCES) + "/pose_prior.npz");
-  return p;
-}
-const MotionLibrary& motions() {
-  static const MotionLibrary lib =
-      MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
-  return lib;
-}
+using test::openBody;
+const PosePrior& prior() { return test::shippedPosePrior(); }
+const MotionLibrary& motions() { return test::sharedMotions(); }
 
 KeypointSet noisyKeypoints(const JointPositions& truth, double sigma, std::mt19937_64& rng) {
   KeypointSet kp;

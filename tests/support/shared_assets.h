@@ -1,0 +1,26 @@
+#pragma once
+// The project's real assets for integration tests, loaded once per test program: the built
+// OpenBody model, the shipped pose prior and the shared motion clips (HMR_TEST_* from CMake).
+#include <string>
+
+#include "hmr/body/model_npz.h"
+#include "hmr/sim/pose_sampler.h"
+#include "hmr/solve/pose_prior.h"
+
+namespace hmr::test {
+
+inline const BodyModel& openBody() {
+  static const BodyModel m = loadBodyModel(HMR_TEST_MODEL);
+  return m;
+}
+inline const PosePrior& shippedPosePrior() {
+  static const PosePrior p = PosePrior::load(std::string(HMR_TEST_RESOURCES) + "/pose_prior.npz");
+  return p;
+}
+inline const MotionLibrary& sharedMotions() {
+  static const MotionLibrary lib =
+      MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
+  return lib;
+}
+
+}  // namespace hmr::test
