@@ -7,7 +7,6 @@
 
 #include <array>
 #include <cstdio>
-#include <regex>
 
 #include "hmr/io/point_cloud.h"
 #include "las_writer.h"
@@ -28,9 +27,8 @@ Load loadInFreshProcess(const std::filesystem::path& file) {
   std::array<char, 4096> buf{};
   while (fgets(buf.data(), buf.size(), pipe) != nullptr) r.output += buf.data();
   r.status = WEXITSTATUS(pclose(pipe));
-  std::smatch m;
-  if (std::regex_search(r.output, m, std::regex("peak_rss_mb ([0-9]+)")))
-    r.peak_mb = std::stod(m[1]);
+  const auto at = r.output.find("peak_rss_mb ");
+  if (at != std::string::npos) r.peak_mb = std::stod(r.output.substr(at + 12));
   return r;
 }
 

@@ -29,7 +29,7 @@ function(hmr_fuzzer name)
 endfunction()
 
 hmr_fuzzer(npy DEPS hmr::io)
-hmr_fuzzer(npz DEPS hmr::body)
+hmr_fuzzer(npz DEPS hmr::solve)
 hmr_fuzzer(pcd DEPS hmr::scene hmr_plugins)
 hmr_fuzzer(ply DEPS hmr::scene hmr_plugins)
 hmr_fuzzer(obj DEPS hmr::io)

@@ -126,6 +126,16 @@ int main(int argc, char** argv) {
   seed("config_json", bodyParamsToJson(params).dump());
   seed("config_json", R"({"joints": {"pelvis": [0, 0, 1], "left_knee": [0.1, 0, 0.5]}})");
   seed("config_json", R"({"joints": [[0,0,1], null, [1,2,3]], "weights": [1, 0, 2]})");
+  seed("config_json",
+       nlohmann::json{
+           {"format", "hmr-persons"},
+           {"version", 1},
+           {"sensor", sensorToJson(builtinSensor("vlp16"))},
+           {"body_model", "openbody"},
+           {"seed", 1},
+           {"count", 0},
+           {"splits", {{"train", nlohmann::json::array()}, {"val", nlohmann::json::array()}}}}
+           .dump());
   // Result JSON.
   FrameResult r;
   r.id = "frame_000001";

@@ -17,8 +17,12 @@ namespace hmr {
 namespace {
 
 using test::openBody;
-const PosePrior& prior() { return test::shippedPosePrior(); }
-const MotionLibrary& motions() { return test::sharedMotions(); }
+const PosePrior& prior() {
+  return test::shippedPosePrior();
+}
+const MotionLibrary& motions() {
+  return test::sharedMotions();
+}
 
 void writeTestScene(const std::filesystem::path& dir, int persons, int frames, std::uint64_t seed) {
   SceneSynthOptions o;

@@ -19,8 +19,12 @@ namespace hmr {
 namespace {
 
 using test::openBody;
-const PosePrior& prior() { return test::shippedPosePrior(); }
-const MotionLibrary& motions() { return test::sharedMotions(); }
+const PosePrior& prior() {
+  return test::shippedPosePrior();
+}
+const MotionLibrary& motions() {
+  return test::sharedMotions();
+}
 
 KeypointSet noisyKeypoints(const JointPositions& truth, double sigma, std::mt19937_64& rng) {
   KeypointSet kp;
