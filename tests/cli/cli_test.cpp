@@ -181,7 +181,7 @@ TEST(Cli, RunSurvivesSigkillAndResumesToTheSameResults) {
       _exit(127);
     }
     std::this_thread::sleep_for(
-        std::chrono::milliseconds(std::uniform_int_distribution<int>(50, 700)(rng)));
+        std::chrono::milliseconds(std::uniform_int_distribution<int>(50, 1500)(rng)));
     kill(pid, SIGKILL);
     int status = 0;
     waitpid(pid, &status, 0);
@@ -191,6 +191,7 @@ TEST(Cli, RunSurvivesSigkillAndResumesToTheSameResults) {
     }
     ++kills;
     // Whatever is on disk is complete: every result present parses.
+    if (!std::filesystem::exists(dir / "out")) continue;  // killed before it got that far
     for (const auto& e : std::filesystem::directory_iterator(dir / "out")) {
       if (e.path().extension() == ".json" && e.path().string().find(".tmp.") == std::string::npos) {
         EXPECT_NO_THROW(readJsonFile(e.path())) << e.path();

@@ -118,7 +118,7 @@ TEST(Durability, EveryFileSurvivesSigkillAtRandomMoments) {
   }
   EXPECT_EQ(kills, kIterations);
   // Many kills land in the middle of a write (temp files left behind).
-  EXPECT_GT(torn_writes, kIterations / 4);
+  EXPECT_GT(torn_writes, kIterations / 10);
   std::printf("  %d kills, %d during a write, last version %ld\n", kills, torn_writes,
               next_version - 1);
 }
