@@ -1,12 +1,6 @@
 // PCD frames (ascii, binary, binary_compressed) through hmr::readPcd (which checks the header
 // against the file before decoding; see hmr/io/point_cloud.h); NaN/Inf points are dropped and
 // counted here.
-#include <fmt/format.h>
-
-#include <charconv>
-#include <sstream>
-
-#include "hmr/core/error.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/scene/reader.h"
 

@@ -17,19 +17,13 @@ namespace hmr {
 namespace {
 
 using test::openBody;
-const PosePrior& prior() {
-  return test::shippedPosePrior();
-}
-const MotionLibrary& motions() {
-  return test::sharedMotions();
-}
 
 void writeTestScene(const std::filesystem::path& dir, int persons, int frames, std::uint64_t seed) {
   SceneSynthOptions o;
   o.persons = persons;
   o.frames = frames;
   o.seed = seed;
-  writeScene(dir, openBody(), &motions(), builtinSensor("hdl64e"), o);
+  writeScene(dir, openBody(), &test::sharedMotions(), builtinSensor("hdl64e"), o);
 }
 
 struct Labelled {
@@ -151,7 +145,7 @@ TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
   const Labelled l = readSceneFrame(dir.path(), 0);
   PipelineOptions options;
   options.heading_starts = 2;
-  const FrameResult r = processFrame(l.frame, openBody(), &prior(), options);
+  const FrameResult r = processFrame(l.frame, openBody(), &test::shippedPosePrior(), options);
   EXPECT_EQ(r.finder, "clusters");
   ASSERT_FALSE(r.persons.empty());
   int matched = 0, visible = 0;
@@ -178,7 +172,7 @@ TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
       "x.json: malformed result");
   // Given boxes: one person per annotated box, each matched to its annotation.
   options.finder = PersonFinder::kBoxes;
-  const FrameResult boxes = processFrame(l.frame, openBody(), &prior(), options);
+  const FrameResult boxes = processFrame(l.frame, openBody(), &test::shippedPosePrior(), options);
   EXPECT_EQ(boxes.persons.size(), l.truth.size());
   for (std::size_t k = 0; k < boxes.persons.size(); ++k)
     EXPECT_EQ(boxes.persons[k].annotation_id, l.truth[k].id);
@@ -193,17 +187,21 @@ TEST(Batch, ShardsResumeAndSkipBadFrames) {
   const auto out = dir / "out";
   options.shards = 2;
   options.shard = 1;
-  const BatchSummary s1 = runBatch(dir / "scene", out, model, "openbody", &prior(), options);
+  const BatchSummary s1 =
+      runBatch(dir / "scene", out, model, "openbody", &test::shippedPosePrior(), options);
   EXPECT_EQ(s1.layout, "hmr-scene");
   EXPECT_EQ(s1.frames_total, 4u);
   EXPECT_EQ(s1.processed, 2u);  // frames 1 and 3
   EXPECT_TRUE(std::filesystem::exists(out / "frame_000001.json"));
   EXPECT_FALSE(std::filesystem::exists(out / "frame_000000.json"));
   options.shard = 0;
-  EXPECT_EQ(runBatch(dir / "scene", out, model, "openbody", &prior(), options).processed, 2u);
+  EXPECT_EQ(
+      runBatch(dir / "scene", out, model, "openbody", &test::shippedPosePrior(), options).processed,
+      2u);
   // Everything done: a rerun skips all frames, yet evaluates them all from the saved results.
   options.shards = 1;
-  const BatchSummary again = runBatch(dir / "scene", out, model, "openbody", &prior(), options);
+  const BatchSummary again =
+      runBatch(dir / "scene", out, model, "openbody", &test::shippedPosePrior(), options);
   EXPECT_EQ(again.processed, 0u);
   EXPECT_EQ(again.skipped_existing, 4u);
   EXPECT_EQ(again.evaluation.frames, 4);
@@ -213,7 +211,9 @@ TEST(Batch, ShardsResumeAndSkipBadFrames) {
   EXPECT_EQ(saved.at("skipped_existing"), 4);
   // A damaged result is redone.
   test::writeText(out / "frame_000002.json", "{\"format\": \"hmr-run-frame\", \"vers");
-  EXPECT_EQ(runBatch(dir / "scene", out, model, "openbody", &prior(), options).processed, 1u);
+  EXPECT_EQ(
+      runBatch(dir / "scene", out, model, "openbody", &test::shippedPosePrior(), options).processed,
+      1u);
   EXPECT_EQ(readJsonFile(out / "frame_000002.json").at("id"), "frame_000002");
 
   // A sequence with a truncated frame: reported and skipped, the others processed.
@@ -223,7 +223,8 @@ TEST(Batch, ShardsResumeAndSkipBadFrames) {
   const std::string bytes = test::readText(dir / "scene/frame_000001.pcd");
   test::writeText(seq / "a2.pcd", bytes.substr(0, bytes.size() / 2));
   std::filesystem::copy_file(dir / "scene/frame_000002.pcd", seq / "a3.pcd");
-  const BatchSummary s = runBatch(seq, dir / "seq_out", model, "openbody", &prior(), options);
+  const BatchSummary s =
+      runBatch(seq, dir / "seq_out", model, "openbody", &test::shippedPosePrior(), options);
   EXPECT_EQ(s.layout, "sequence");
   EXPECT_EQ(s.processed, 2u);
   EXPECT_EQ(s.failed, 1u);
@@ -232,8 +233,9 @@ TEST(Batch, ShardsResumeAndSkipBadFrames) {
   EXPECT_NE(s.failures[0].find("PCD header says"), std::string::npos) << s.failures[0];
   options.shard = 3;
   options.shards = 2;
-  HMR_EXPECT_THROW_WITH(runBatch(seq, dir / "x", model, "openbody", &prior(), options), InputError,
-                        "--shard 3/2");
+  HMR_EXPECT_THROW_WITH(
+      runBatch(seq, dir / "x", model, "openbody", &test::shippedPosePrior(), options), InputError,
+      "--shard 3/2");
 }
 
 }  // namespace

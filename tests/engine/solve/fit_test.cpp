@@ -19,12 +19,6 @@ namespace hmr {
 namespace {
 
 using test::openBody;
-const PosePrior& prior() {
-  return test::shippedPosePrior();
-}
-const MotionLibrary& motions() {
-  return test::sharedMotions();
-}
 
 KeypointSet noisyKeypoints(const JointPositions& truth, double sigma, std::mt19937_64& rng) {
   KeypointSet kp;
@@ -43,7 +37,7 @@ Points3 evalJoints(const JointPositions& j) {
 
 TEST(Fit, EveryResidualMatchesFiniteDifferences) {
   std::mt19937_64 rng(1);
-  const PoseSampler sampler(&motions(), 10);
+  const PoseSampler sampler(&test::sharedMotions(), 10);
   PersonSynthOptions po;
   const PersonSample s = synthesizePerson(openBody(), sampler, builtinSensor("hdl64e"), po, 5);
   const KeypointSet kp = noisyKeypoints(s.joints, 0.02, rng);
@@ -51,15 +45,16 @@ TEST(Fit, EveryResidualMatchesFiniteDifferences) {
   o.max_points = 40;
   BodyParams at = s.params;
   for (int i = 3; i < 72; ++i) at.pose.data()[i] += gaussian(rng, 0.2);
-  const FitTerms base = evaluateFitTerms(openBody(), &prior(), kp, s.points, o, at);
+  const FitTerms base =
+      evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o, at);
   LbsLinearization lin(openBody());
   const int n = lin.numParams();
   const double h = 1e-6;
   std::vector<FitTerms> plus, minus;
   for (int c = 0; c < n; ++c) {
-    plus.push_back(evaluateFitTerms(openBody(), &prior(), kp, s.points, o,
+    plus.push_back(evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o,
                                     lin.retract(at, Eigen::VectorXd::Unit(n, c) * h), &at));
-    minus.push_back(evaluateFitTerms(openBody(), &prior(), kp, s.points, o,
+    minus.push_back(evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o,
                                      lin.retract(at, -Eigen::VectorXd::Unit(n, c) * h), &at));
   }
   std::set<std::string> checked;
@@ -87,7 +82,7 @@ struct Scores {
 };
 
 Scores fitSyntheticPersons(int count, bool warm) {
-  const PoseSampler sampler(&motions(), 10);
+  const PoseSampler sampler(&test::sharedMotions(), 10);
   PersonSynthOptions po;
   po.min_distance_m = 5;
   po.max_distance_m = 25;
@@ -103,8 +98,8 @@ Scores fitSyntheticPersons(int count, bool warm) {
       for (int q = 0; q < 72; ++q) near.pose.data()[q] += gaussian(rng, 0.05);
       near.transl += Eigen::Vector3d(gaussian(rng, 0.03), gaussian(rng, 0.03), gaussian(rng, 0.03));
     }
-    const FitResult r =
-        fitBody(openBody(), &prior(), kp, p.points, FitOptions{}, warm ? &near : nullptr);
+    const FitResult r = fitBody(openBody(), &test::shippedPosePrior(), kp, p.points, FitOptions{},
+                                warm ? &near : nullptr);
     s.mpjpe += mpjpe(evalJoints(r.body.joints), evalJoints(p.joints)) / count;
     s.mpvpe += mpvpe(r.body.vertices, p.vertices) / count;
     s.mpere += mpere(r.body.vertices, p.vertices, openBody().data().faces).value / count;
@@ -125,15 +120,16 @@ TEST(Fit, MeetsTheAccuracyTargetsOnSyntheticPersons) {
 }
 
 TEST(Fit, SummariesAndBadInput) {
-  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &prior(), KeypointSet{}, {}), InputError,
-                        "no keypoints and no points");
+  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &test::shippedPosePrior(), KeypointSet{}, {}),
+                        InputError, "no keypoints and no points");
   KeypointSet kp;
   kp.weight[0] = 1;
   kp.positions(0, 1) = std::numeric_limits<double>::quiet_NaN();
-  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &prior(), kp, {}), InputError,
+  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &test::shippedPosePrior(), kp, {}), InputError,
                         "keypoints hold non-finite");
-  HMR_EXPECT_THROW_WITH(fitBody(openBody(), &prior(), KeypointSet{}, {Eigen::Vector3f(1, NAN, 2)}),
-                        InputError, "non-finite");
+  HMR_EXPECT_THROW_WITH(
+      fitBody(openBody(), &test::shippedPosePrior(), KeypointSet{}, {Eigen::Vector3f(1, NAN, 2)}),
+      InputError, "non-finite");
   HMR_EXPECT_THROW_WITH(
       KeypointSet::fromJson({{"joints", std::vector<std::vector<double>>(15, {0, 0, 0})}},
                             "kp.json"),
@@ -151,7 +147,7 @@ TEST(Fit, SummariesAndBadInput) {
   o.rounds = 1;
   std::mt19937_64 rng(2);
   const FitResult r =
-      fitBody(openBody(), &prior(),
+      fitBody(openBody(), &test::shippedPosePrior(),
               noisyKeypoints(openBody().forward(BodyParams{}).joints, 0.05, rng), {}, o);
   EXPECT_FALSE(r.summary.converged);
   EXPECT_EQ(r.summary.termination, "no_convergence");
@@ -159,7 +155,7 @@ TEST(Fit, SummariesAndBadInput) {
 }
 
 TEST(PosePrior, ShippedPriorLoadsAndPrefersNaturalPoses) {
-  EXPECT_EQ(prior().numComponents(), 8);
+  EXPECT_EQ(test::shippedPosePrior().numComponents(), 8);
   Eigen::VectorXd natural = Eigen::VectorXd::Zero(69), broken = Eigen::VectorXd::Zero(69);
   const PoseSampler sampler(nullptr, 10);
   std::mt19937_64 rng(4);
@@ -169,8 +165,8 @@ TEST(PosePrior, ShippedPriorLoadsAndPrefersNaturalPoses) {
   broken = natural;
   broken.segment<3>(3 * 3) << -1.5, 0, 0;  // left knee bent backwards
   double c_natural = 0, c_broken = 0;
-  prior().bestComponent(natural, &c_natural);
-  prior().bestComponent(broken, &c_broken);
+  test::shippedPosePrior().bestComponent(natural, &c_natural);
+  test::shippedPosePrior().bestComponent(broken, &c_broken);
   EXPECT_LT(c_natural + 20, c_broken);
   test::TempDir dir;
   test::writeText(dir / "bad.npz", "nope");
