@@ -63,12 +63,12 @@ class HmrSceneLayout final : public DatasetLayout {
       if (!gt.contains("persons") || !gt["persons"].is_array())
         throw InputError(ann.string() + ": key 'persons' (array) is missing");
       for (const auto& p : gt["persons"]) {
-        const std::string what = fmt::format("{}: person {}", ann.string(), p.value("id", 0));
         PersonAnnotation a;
-        a.id = p.value("id", 0);
+        a.id = jsonInt(p, "id", 0, ann.string() + ": person");
+        const std::string what = fmt::format("{}: person {}", ann.string(), a.id);
         if (p.contains("box")) a.box = boxFromJson(p["box"], what);
         a.params = bodyParamsFromJson(p, what);
-        a.num_points = p.value("num_points", -1);
+        a.num_points = jsonInt(p, "num_points", -1, what);
         frame.persons.push_back(a);
       }
     });
@@ -196,7 +196,8 @@ class WaymoLayout final : public DatasetLayout {
             throw InputError(ann.string() + ": key 'persons' (array) is missing");
           for (const auto& p : j["persons"]) {
             PersonAnnotation a;
-            a.id = p.value("id", static_cast<int>(frame.persons.size()) + 1);
+            a.id = jsonInt(p, "id", static_cast<int>(frame.persons.size()) + 1,
+                           ann.string() + ": person");
             const std::string what = fmt::format("{}: person {}", ann.string(), a.id);
             if (p.contains("box")) a.box = boxFromJson(p["box"], what);
             if (p.contains("keypoints")) {
@@ -248,7 +249,7 @@ class Sloper4dLayout final : public DatasetLayout {
   static std::vector<FrameRef> readIndex(const fs::path& dir) {
     const fs::path index = dir / "sloper4d.json";
     const nlohmann::json j = readJsonFile(index);
-    if (j.value("format", "") != "sloper4d-export" || j.value("version", 0) != 1)
+    if (j.value("format", "") != "sloper4d-export" || jsonInt(j, "version", 0, index.string()) != 1)
       throw InputError(index.string() +
                        ": expected \"format\": \"sloper4d-export\", \"version\": 1");
     if (!j.contains("frames") || !j["frames"].is_array())

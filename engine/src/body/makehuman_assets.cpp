@@ -133,7 +133,7 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
     for (const auto& [bone, list] : weights.at("weights").items()) {
       auto& out = a.bone_weights[bone];
       for (const auto& e : list) {
-        const int v = e.at(0).get<int>();
+        const int v = jsonInt(e.at(0), weights_path.string() + ": vertex index");
         const double w = e.at(1).get<double>();
         if (v < 0 || v >= a.base.rows() || !(w >= 0)) {
           throw InputError(fmt::format("{}: bone '{}' has a bad entry [{}, {}]",

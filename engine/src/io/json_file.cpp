@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -10,6 +12,11 @@
 #include "hmr/core/error.h"
 
 namespace hmr {
+namespace {
+
+struct TooDeep {};
+
+}  // namespace
 
 nlohmann::json readJsonFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -17,7 +24,13 @@ nlohmann::json readJsonFile(const std::filesystem::path& path) {
   std::ostringstream ss;
   ss << in.rdbuf();
   try {
-    return nlohmann::json::parse(ss.str());
+    return nlohmann::json::parse(ss.str(), [](int depth, nlohmann::json::parse_event_t, auto&) {
+      if (depth > kMaxJsonDepth) throw TooDeep{};
+      return true;
+    });
+  } catch (const TooDeep&) {
+    throw InputError(
+        fmt::format("{}: JSON nested deeper than {} levels", path.string(), kMaxJsonDepth));
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(
         fmt::format("{}: invalid JSON at byte {}: {}", path.string(), e.byte, e.what()));
@@ -28,6 +41,42 @@ nlohmann::json readJsonFile(const std::filesystem::path& path) {
 
 void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& value) {
   writeFileAtomically(path, value.dump(2) + "\n");
+}
+
+std::int64_t jsonInteger(const nlohmann::json& v, const std::string& where, std::int64_t min,
+                         std::int64_t max) {
+  if (v.is_number_unsigned()) {
+    const std::uint64_t u = v.get<std::uint64_t>();
+    if (max >= 0 && u <= static_cast<std::uint64_t>(max)) return static_cast<std::int64_t>(u);
+  } else if (v.is_number_integer()) {
+    const std::int64_t i = v.get<std::int64_t>();
+    if (i >= min && i <= max) return i;
+  } else if (v.is_number_float()) {
+    const double d = v.get<double>();
+    if (d != std::floor(d))
+      throw InputError(fmt::format("{} must be an integer, found {}", where, d));
+    // Compared as doubles: min and max of interest (int, 2^53) are exact.
+    if (d >= static_cast<double>(min) && d <= static_cast<double>(max))
+      return static_cast<std::int64_t>(d);
+  } else {
+    throw InputError(fmt::format("{} must be an integer, found {}", where, v.type_name()));
+  }
+  throw InputError(fmt::format("{} = {} lies outside [{}, {}]", where, v.dump(), min, max));
+}
+
+int jsonInt(const nlohmann::json& v, const std::string& where) {
+  return static_cast<int>(
+      jsonInteger(v, where, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
+}
+
+std::size_t jsonCount(const nlohmann::json& v, const std::string& where) {
+  constexpr std::int64_t kMaxExact = std::int64_t{1} << 53;  // exact as a double too
+  return static_cast<std::size_t>(jsonInteger(v, where, 0, kMaxExact));
+}
+
+int jsonInt(const nlohmann::json& object, const char* key, int fallback, const std::string& what) {
+  if (!object.is_object() || !object.contains(key)) return fallback;
+  return jsonInt(object.at(key), fmt::format("{}: key '{}'", what, key));
 }
 
 }  // namespace hmr

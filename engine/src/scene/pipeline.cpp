@@ -13,6 +13,7 @@
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
+#include "hmr/io/json_file.h"
 #include "hmr/metrics/metrics.h"
 #include "hmr/sim/world.h"
 
@@ -285,9 +286,10 @@ nlohmann::json frameResultToJson(const FrameResult& r) {
 FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what) {
   if (!j.is_object() || j.value("format", "") != "hmr-run-frame")
     throw InputError(what + ": not an hmr-run-frame result (key 'format')");
-  if (j.value("version", 0) != kFrameResultVersion)
-    throw InputError(fmt::format("{}: result version {} is not {}", what, j.value("version", 0),
-                                 kFrameResultVersion));
+  const int version = jsonInt(j, "version", 0, what);
+  if (version != kFrameResultVersion)
+    throw InputError(
+        fmt::format("{}: result version {} is not {}", what, version, kFrameResultVersion));
   try {
     FrameResult r;
     r.id = j.at("id").get<std::string>();
@@ -295,25 +297,26 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
     r.reader = j.at("reader").get<std::string>();
     r.finder = j.at("finder").get<std::string>();
     r.body_model = j.value("body_model", "");
-    r.points = j.at("points").get<std::size_t>();
-    r.dropped_non_finite = j.at("dropped_non_finite").get<std::size_t>();
-    r.ground_points = j.at("ground_points").get<std::size_t>();
+    r.points = jsonCount(j.at("points"), what + ": key 'points'");
+    r.dropped_non_finite =
+        jsonCount(j.at("dropped_non_finite"), what + ": key 'dropped_non_finite'");
+    r.ground_points = jsonCount(j.at("ground_points"), what + ": key 'ground_points'");
     const auto& t = j.at("timings_ms");
     r.read_ms = t.at("read").get<double>();
     r.localize_ms = t.at("localize").get<double>();
     r.reconstruct_ms = t.at("reconstruct").get<double>();
     for (const auto& p : j.at("persons")) {
       PersonResult q;
-      q.id = p.at("id").get<int>();
+      q.id = jsonInt(p.at("id"), what + ": person key 'id'");
       for (int k = 0; k < 3; ++k) {
         q.box.center[k] = p.at("box").at("center").at(static_cast<std::size_t>(k)).get<double>();
         q.box.size[k] = p.at("box").at("size").at(static_cast<std::size_t>(k)).get<double>();
       }
       q.box.yaw = p.at("box").at("yaw").get<double>();
-      q.num_points = p.at("num_points").get<int>();
+      q.num_points = jsonInt(p.at("num_points"), what + ": person key 'num_points'");
       q.distance = p.at("distance").get<double>();
       q.engine = p.at("engine").get<std::string>();
-      q.annotation_id = p.at("annotation_id").get<int>();
+      q.annotation_id = jsonInt(p.at("annotation_id"), what + ": person key 'annotation_id'");
       q.seconds = p.at("seconds").get<double>();
       q.reconstructed = p.contains("joints");
       if (q.reconstructed) {
@@ -330,7 +333,7 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
         }
         q.self_check_mpere = p.at("self_check_mpere").get<double>();
         q.fit.termination = p.at("fit").at("termination").get<std::string>();
-        q.fit.iterations = p.at("fit").at("iterations").get<int>();
+        q.fit.iterations = jsonInt(p.at("fit").at("iterations"), what + ": key 'fit.iterations'");
         q.fit.final_cost = p.at("fit").at("final_cost").get<double>();
       }
       r.persons.push_back(q);

@@ -344,15 +344,16 @@ PersonDataset PersonDataset::open(const std::filesystem::path& dir) {
   try {
     if (index.at("format") != "hmr-persons")
       throw InputError(index_path.string() + ": not an hmr-persons dataset");
-    if (index.at("version").get<int>() != 1) {
+    if (jsonInt(index.at("version"), index_path.string() + ": key 'version'") != 1) {
       throw InputError(fmt::format("{}: dataset version {} is not supported (1)",
                                    index_path.string(), index.at("version").dump()));
     }
     d.impl_->sensor = sensorFromJson(index.at("sensor"), index_path.string());
     for (const auto& [split, list] : index.at("splits").items()) {
       for (const auto& s : list)
-        d.impl_->shards[split].emplace_back(s.at("file").get<std::string>(),
-                                            s.at("count").get<std::size_t>());
+        d.impl_->shards[split].emplace_back(
+            s.at("file").get<std::string>(),
+            jsonCount(s.at("count"), index_path.string() + ": shard count"));
     }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(fmt::format("{}: malformed index: {}", index_path.string(), e.what()));

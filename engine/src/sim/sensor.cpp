@@ -124,7 +124,7 @@ SensorModel sensorFromJson(const nlohmann::json& j, const std::string& what) {
       s.elevation_deg = j.at("elevations_deg").get<std::vector<double>>();
     } else if (j.contains("beams")) {
       const auto& b = j.at("beams");
-      const int n = b.at("count").get<int>();
+      const int n = jsonInt(b.at("count"), what + ": key 'beams.count'");
       if (n < 1 || n > 1024)
         throw InputError(fmt::format("{}: beams.count {} must lie in [1, 1024]", what, n));
       s.elevation_deg = linspace(b.at("max_deg").get<double>(), b.at("min_deg").get<double>(), n);

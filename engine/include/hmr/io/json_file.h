@@ -1,12 +1,31 @@
 #pragma once
-// JSON files. readJsonFile throws hmr::InputError naming the file and the byte offset of a
-// syntax error; writeJsonFile writes atomically (hmr::IoError on failure).
+// JSON files and checked values. readJsonFile throws hmr::InputError naming the file and the
+// byte offset of a syntax error, and refuses nesting deeper than kMaxJsonDepth (recursive
+// readers, and nlohmann's own copy and dump, would otherwise overflow the stack);
+// writeJsonFile writes atomically (hmr::IoError on failure).
+//
+// The integer readers check the range: get<int>() on a JSON number such as 1e300 is undefined
+// behaviour. `where` names the value in the message ("file: person 3: key 'id'").
+#include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <nlohmann/json_fwd.hpp>
+#include <string>
 
 namespace hmr {
 
+inline constexpr int kMaxJsonDepth = 64;
+
 nlohmann::json readJsonFile(const std::filesystem::path& path);
 void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& value);
+
+// An integral JSON number in [min, max] (an integral float such as 3.0 counts); min and max
+// lie within +-2^53, where doubles are exact.
+std::int64_t jsonInteger(const nlohmann::json& v, const std::string& where, std::int64_t min,
+                         std::int64_t max);
+int jsonInt(const nlohmann::json& v, const std::string& where);
+std::size_t jsonCount(const nlohmann::json& v, const std::string& where);  // >= 0
+// An optional integer key of an object: `fallback` when the key is absent.
+int jsonInt(const nlohmann::json& object, const char* key, int fallback, const std::string& what);
 
 }  // namespace hmr
