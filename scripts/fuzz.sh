@@ -5,6 +5,11 @@
 # harness finds a crash, a sanitizer report, a leak, a timeout or an out-of-memory; the
 # input is left in build-fuzz/findings/<name>/ (copy it to tests/fuzz/regressions/<name>/
 # once fixed). Usage: scripts/fuzz.sh [SECONDS] [HARNESS...]
+#
+# FUZZ_SEED (default 1) fixes libFuzzer's random seed, so a run is reproducible: CI, starting
+# from an empty corpus, explores the same inputs as any earlier run with that seed and at least
+# as much time. FUZZ_SEED=random draws a new seed per harness (a campaign, to find new bugs;
+# the seed is printed). The corpus in build-fuzz/corpus/ grows across local runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
@@ -19,20 +24,24 @@ if [ ${#names[@]} -eq 0 ]; then
   for f in build-fuzz/bin/fuzz_*; do names+=("${f##*/fuzz_}"); done
 fi
 run_one() {
-  local name=$1 seconds=$2
+  local name=$1 seconds=$2 seed=${FUZZ_SEED:-1}
+  [ "$seed" = random ] && seed=$(( (RANDOM << 15 | RANDOM) + 1 ))
   local corpus=build-fuzz/corpus/$name findings=build-fuzz/findings/$name
   mkdir -p "$corpus" "$findings" "build-fuzz/seeds/$name"
   local extra=()
   [ -d "tests/fuzz/regressions/$name" ] && extra+=("tests/fuzz/regressions/$name")
-  if build-fuzz/bin/fuzz_"$name" -max_total_time="$seconds" -rss_limit_mb=2560 -timeout=20 \
+  if build-fuzz/bin/fuzz_"$name" -seed="$seed" -max_total_time="$seconds" -rss_limit_mb=2560 -timeout=20 \
        -max_len=65536 -print_final_stats=1 -artifact_prefix="$findings/" \
        "$corpus" "build-fuzz/seeds/$name" "${extra[@]}" > "$findings.log" 2>&1; then
     local execs
     execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$findings.log" | grep -o '[0-9]*$' || echo 0)
-    echo "fuzz $name: ${seconds} s, $execs inputs, corpus $(ls "$corpus" | wc -l), no findings"
+    echo "fuzz $name: ${seconds} s, seed $seed, $execs inputs, corpus $(ls "$corpus" | wc -l), no findings"
   else
-    echo "fuzz $name: FINDING (log build-fuzz/findings/$name.log):"
-    grep -E "ERROR|SUMMARY|Test unit written" "$findings.log" | head -5
+    echo "fuzz $name: FINDING with seed $seed (log build-fuzz/findings/$name.log):"
+    # The report (CI keeps no files): from the first error line, with the stack.
+    grep -n -m1 -E "ERROR|runtime error|terminate called|deadly signal" "$findings.log" |
+      cut -d: -f1 | xargs -I{} tail -n +{} "$findings.log" | head -40
+    grep -E "Test unit written|^Base64" "$findings.log" | head -2
     return 1
   fi
 }

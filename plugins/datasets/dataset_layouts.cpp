@@ -34,8 +34,8 @@ bool isDir(const fs::path& p) {
 }
 
 Box3 boxFromJson(const nlohmann::json& j, const std::string& what) {
-  try {
-    Box3 b;
+  Box3 b;
+  withJsonErrors(what + ": box (center [3], size [3], yaw)", [&] {
     for (int k = 0; k < 3; ++k) {
       b.center[k] = j.at("center").at(static_cast<std::size_t>(k)).get<double>();
       b.size[k] = j.at("size").at(static_cast<std::size_t>(k)).get<double>();
@@ -43,10 +43,8 @@ Box3 boxFromJson(const nlohmann::json& j, const std::string& what) {
     b.yaw = j.value("yaw", 0.0);
     if (!b.center.allFinite() || !(b.size.array() > 0).all() || !std::isfinite(b.yaw))
       throw InputError(what + ": box centre/size/yaw must be finite, sizes positive");
-    return b;
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: box needs center [3], size [3], yaw: {}", what, e.what()));
-  }
+  });
+  return b;
 }
 
 // Our own synthetic scenes: ground truth boxes and bodies (never fed to the engine).
@@ -237,12 +235,9 @@ class Sloper4dLayout final : public DatasetLayout {
     return fs::is_regular_file(dir / "sloper4d.json", ec) ? 9 : 0;
   }
   std::vector<FrameRef> frames(const fs::path& dir) const override {
-    try {
-      return readIndex(dir);
-    } catch (const nlohmann::json::exception& e) {  // a value of the wrong JSON type
-      throw InputError(fmt::format("{}: unexpected JSON structure: {}",
-                                   (dir / "sloper4d.json").string(), e.what()));
-    }
+    std::vector<FrameRef> out;
+    withJsonErrors((dir / "sloper4d.json").string(), [&] { out = readIndex(dir); });
+    return out;
   }
 
  private:

@@ -94,7 +94,7 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
 
   const std::filesystem::path rig_path = requireFile(root, "rigs/standard/rig.game_engine.json");
   const nlohmann::json rig = readJsonFile(rig_path);
-  try {
+  withJsonErrors(rig_path.string(), [&] {
     for (const auto& [name, bone] : rig.items()) {
       MakeHumanBone b;
       b.name = name;
@@ -110,7 +110,8 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
         }
         b.head_vertices.assign(it->second.begin(), it->second.end());
       } else if (strategy == "MEAN" || strategy == "VERTEX") {
-        b.head_vertices = head.at("vertex_indices").get<std::vector<int>>();
+        for (const auto& v : head.at("vertex_indices"))
+          b.head_vertices.push_back(jsonInt(v, rig_path.string() + ": bone " + name));
       } else {
         throw InputError(fmt::format("{}: bone '{}' has unknown head strategy '{}'",
                                      rig_path.string(), name, strategy));
@@ -122,14 +123,12 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
       }
       a.bones.push_back(std::move(b));
     }
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: unexpected structure: {}", rig_path.string(), e.what()));
-  }
+  });
 
   const std::filesystem::path weights_path =
       requireFile(root, "rigs/standard/weights.game_engine.json");
   const nlohmann::json weights = readJsonFile(weights_path);
-  try {
+  withJsonErrors(weights_path.string(), [&] {
     for (const auto& [bone, list] : weights.at("weights").items()) {
       auto& out = a.bone_weights[bone];
       for (const auto& e : list) {
@@ -142,9 +141,7 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
         out.emplace_back(v, w);
       }
     }
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: unexpected structure: {}", weights_path.string(), e.what()));
-  }
+  });
   return a;
 }
 

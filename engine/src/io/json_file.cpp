@@ -43,6 +43,14 @@ void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& valu
   writeFileAtomically(path, value.dump(2) + "\n");
 }
 
+void withJsonErrors(const std::string& what, const std::function<void()>& read) {
+  try {
+    read();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(fmt::format("{}: unexpected JSON structure: {}", what, e.what()));
+  }
+}
+
 std::int64_t jsonInteger(const nlohmann::json& v, const std::string& where, std::int64_t min,
                          std::int64_t max) {
   if (v.is_number_unsigned()) {

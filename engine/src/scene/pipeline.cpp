@@ -284,14 +284,14 @@ nlohmann::json frameResultToJson(const FrameResult& r) {
 }
 
 FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what) {
-  if (!j.is_object() || j.value("format", "") != "hmr-run-frame")
+  if (!j.is_object() || !j.contains("format") || j.at("format") != "hmr-run-frame")
     throw InputError(what + ": not an hmr-run-frame result (key 'format')");
   const int version = jsonInt(j, "version", 0, what);
   if (version != kFrameResultVersion)
     throw InputError(
         fmt::format("{}: result version {} is not {}", what, version, kFrameResultVersion));
-  try {
-    FrameResult r;
+  FrameResult r;
+  withJsonErrors(what, [&] {
     r.id = j.at("id").get<std::string>();
     r.source = j.at("source").get<std::string>();
     r.reader = j.at("reader").get<std::string>();
@@ -338,10 +338,8 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
       }
       r.persons.push_back(q);
     }
-    return r;
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: malformed result: {}", what, e.what()));
-  }
+  });
+  return r;
 }
 
 }  // namespace hmr

@@ -10,9 +10,9 @@
 #include <fstream>
 #include <limits>
 #include <map>
-#include <nlohmann/json.hpp>
 
 #include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 
 namespace hmr {
@@ -270,12 +270,7 @@ std::vector<FrameRef> pairedFrames(
     if (it != by_key.end()) {
       const std::filesystem::path ann = it->second;
       ref.annotate = [annotate, ann](Frame& frame) {
-        try {
-          annotate(ann, frame);
-        } catch (const nlohmann::json::exception& e) {  // a value of the wrong JSON type
-          throw InputError(
-              fmt::format("{}: unexpected JSON structure: {}", ann.string(), e.what()));
-        }
+        withJsonErrors(ann.string(), [&] { annotate(ann, frame); });
       };
     }
     out.push_back(std::move(ref));

@@ -341,7 +341,7 @@ PersonDataset PersonDataset::open(const std::filesystem::path& dir) {
   const nlohmann::json index = readJsonFile(index_path);
   PersonDataset d;
   d.impl_->dir = dir;
-  try {
+  withJsonErrors(index_path.string(), [&] {
     if (index.at("format") != "hmr-persons")
       throw InputError(index_path.string() + ": not an hmr-persons dataset");
     if (jsonInt(index.at("version"), index_path.string() + ": key 'version'") != 1) {
@@ -355,9 +355,7 @@ PersonDataset PersonDataset::open(const std::filesystem::path& dir) {
             s.at("file").get<std::string>(),
             jsonCount(s.at("count"), index_path.string() + ": shard count"));
     }
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: malformed index: {}", index_path.string(), e.what()));
-  }
+  });
   return d;
 }
 

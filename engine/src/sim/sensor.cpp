@@ -118,7 +118,7 @@ SensorModel builtinSensor(const std::string& name) {
 SensorModel sensorFromJson(const nlohmann::json& j, const std::string& what) {
   if (!j.is_object()) throw InputError(what + ": a sensor definition must be a JSON object");
   SensorModel s;
-  try {
+  withJsonErrors(what, [&] {
     s.name = j.value("name", std::filesystem::path(what).stem().string());
     if (j.contains("elevations_deg")) {
       s.elevation_deg = j.at("elevations_deg").get<std::vector<double>>();
@@ -141,9 +141,7 @@ SensorModel sensorFromJson(const nlohmann::json& j, const std::string& what) {
     s.dropout = j.value("dropout", s.dropout);
     s.dropout_far = j.value("dropout_far", s.dropout_far);
     s.dropout_grazing = j.value("dropout_grazing", s.dropout_grazing);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: bad sensor definition: {}", what, e.what()));
-  }
+  });
   try {
     s.Check();
   } catch (const InputError& e) {

@@ -12,6 +12,7 @@
 
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
 #include "hmr/sim/pose_sampler.h"
 #include "hmr/solve/lbs_jacobian.h"
 
@@ -375,7 +376,9 @@ int KeypointSet::count() const {
   return n;
 }
 
-KeypointSet KeypointSet::fromJson(const nlohmann::json& json, const std::string& what) {
+namespace {
+
+KeypointSet keypointsFromJson(const nlohmann::json& json, const std::string& what) {
   KeypointSet kp;
   if (!json.is_object() || !json.contains("joints"))
     throw InputError(what + ": expected an object with \"joints\"");
@@ -426,6 +429,14 @@ KeypointSet KeypointSet::fromJson(const nlohmann::json& json, const std::string&
       if (kp.weight[static_cast<std::size_t>(k)] > 0) kp.weight[static_cast<std::size_t>(k)] = v;
     }
   }
+  return kp;
+}
+
+}  // namespace
+
+KeypointSet KeypointSet::fromJson(const nlohmann::json& json, const std::string& what) {
+  KeypointSet kp;
+  withJsonErrors(what, [&] { kp = keypointsFromJson(json, what); });
   return kp;
 }
 

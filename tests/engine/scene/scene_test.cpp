@@ -169,7 +169,7 @@ TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
       "x.json: result version 9 is not 1");
   HMR_EXPECT_THROW_WITH(
       frameResultFromJson({{"format", "hmr-run-frame"}, {"version", 1}}, "x.json"), InputError,
-      "x.json: malformed result");
+      "x.json: unexpected JSON structure");
   // Given boxes: one person per annotated box, each matched to its annotation.
   options.finder = PersonFinder::kBoxes;
   const FrameResult boxes = processFrame(l.frame, openBody(), &test::shippedPosePrior(), options);

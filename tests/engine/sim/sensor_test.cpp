@@ -53,7 +53,7 @@ TEST(Sensor, JsonDefinitionsRoundTripAndAreChecked) {
                         "needs \"elevations_deg\" or \"beams\"");
   test::writeText(dir / "type.json", R"({"elevations_deg": "many"})");
   HMR_EXPECT_THROW_WITH(loadSensor((dir / "type.json").string()), InputError,
-                        "bad sensor definition");
+                        "unexpected JSON structure");
 }
 
 }  // namespace

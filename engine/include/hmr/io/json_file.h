@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 
@@ -18,6 +19,10 @@ inline constexpr int kMaxJsonDepth = 64;
 
 nlohmann::json readJsonFile(const std::filesystem::path& path);
 void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& value);
+
+// Runs `read`, turning nlohmann's errors for a value of the wrong type or a missing key into
+// hmr::InputError "<what>: unexpected JSON structure: <detail>" (hmr::InputError passes as is).
+void withJsonErrors(const std::string& what, const std::function<void()>& read);
 
 // An integral JSON number in [min, max] (an integral float such as 3.0 counts); min and max
 // lie within +-2^53, where doubles are exact.
