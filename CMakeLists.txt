@@ -30,8 +30,11 @@ set(HMR_MAKEHUMAN_DIR "${HMR_MAKEHUMAN_DEFAULT}"
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
-  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  # Paths relative to the checkout, so that every clone (CI's fresh ones too) shares the cache.
+  set(HMR_CCACHE ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1
+      ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${HMR_CCACHE})
+  set(CMAKE_C_COMPILER_LAUNCHER ${HMR_CCACHE})
 endif()
 
 # Warnings for our own code only (third-party headers are included as SYSTEM).
