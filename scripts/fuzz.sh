@@ -39,8 +39,7 @@ run_one() {
   else
     echo "fuzz $name: FINDING with seed $seed (log build-fuzz/findings/$name.log):"
     # The report (CI keeps no files): from the first error line, with the stack.
-    grep -n -m1 -E "ERROR|runtime error|terminate called|deadly signal" "$findings.log" |
-      cut -d: -f1 | xargs -I{} tail -n +{} "$findings.log" | head -40
+    sed -n '/ERROR\|runtime error\|terminate called\|deadly signal/,$p' "$findings.log" | head -40
     grep -E "Test unit written|^Base64" "$findings.log" | head -2
     return 1
   fi

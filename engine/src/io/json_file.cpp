@@ -16,6 +16,27 @@ namespace {
 
 struct TooDeep {};
 
+// min and max lie within +-2^53, where doubles are exact.
+std::int64_t jsonInteger(const nlohmann::json& v, const std::string& where, std::int64_t min,
+                         std::int64_t max) {
+  if (v.is_number_unsigned()) {
+    const std::uint64_t u = v.get<std::uint64_t>();
+    if (max >= 0 && u <= static_cast<std::uint64_t>(max)) return static_cast<std::int64_t>(u);
+  } else if (v.is_number_integer()) {
+    const std::int64_t i = v.get<std::int64_t>();
+    if (i >= min && i <= max) return i;
+  } else if (v.is_number_float()) {
+    const double d = v.get<double>();
+    if (d != std::floor(d))
+      throw InputError(fmt::format("{} must be an integer, found {}", where, d));
+    if (d >= static_cast<double>(min) && d <= static_cast<double>(max))
+      return static_cast<std::int64_t>(d);
+  } else {
+    throw InputError(fmt::format("{} must be an integer, found {}", where, v.type_name()));
+  }
+  throw InputError(fmt::format("{} = {} lies outside [{}, {}]", where, v.dump(), min, max));
+}
+
 }  // namespace
 
 nlohmann::json readJsonFile(const std::filesystem::path& path) {
@@ -49,27 +70,6 @@ void withJsonErrors(const std::string& what, const std::function<void()>& read) 
   } catch (const nlohmann::json::exception& e) {
     throw InputError(fmt::format("{}: unexpected JSON structure: {}", what, e.what()));
   }
-}
-
-std::int64_t jsonInteger(const nlohmann::json& v, const std::string& where, std::int64_t min,
-                         std::int64_t max) {
-  if (v.is_number_unsigned()) {
-    const std::uint64_t u = v.get<std::uint64_t>();
-    if (max >= 0 && u <= static_cast<std::uint64_t>(max)) return static_cast<std::int64_t>(u);
-  } else if (v.is_number_integer()) {
-    const std::int64_t i = v.get<std::int64_t>();
-    if (i >= min && i <= max) return i;
-  } else if (v.is_number_float()) {
-    const double d = v.get<double>();
-    if (d != std::floor(d))
-      throw InputError(fmt::format("{} must be an integer, found {}", where, d));
-    // Compared as doubles: min and max of interest (int, 2^53) are exact.
-    if (d >= static_cast<double>(min) && d <= static_cast<double>(max))
-      return static_cast<std::int64_t>(d);
-  } else {
-    throw InputError(fmt::format("{} must be an integer, found {}", where, v.type_name()));
-  }
-  throw InputError(fmt::format("{} = {} lies outside [{}, {}]", where, v.dump(), min, max));
 }
 
 int jsonInt(const nlohmann::json& v, const std::string& where) {

@@ -7,7 +7,6 @@
 // The integer readers check the range: get<int>() on a JSON number such as 1e300 is undefined
 // behaviour. `where` names the value in the message ("file: person 3: key 'id'").
 #include <cstddef>
-#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json_fwd.hpp>
@@ -24,12 +23,9 @@ void writeJsonFile(const std::filesystem::path& path, const nlohmann::json& valu
 // hmr::InputError "<what>: unexpected JSON structure: <detail>" (hmr::InputError passes as is).
 void withJsonErrors(const std::string& what, const std::function<void()>& read);
 
-// An integral JSON number in [min, max] (an integral float such as 3.0 counts); min and max
-// lie within +-2^53, where doubles are exact.
-std::int64_t jsonInteger(const nlohmann::json& v, const std::string& where, std::int64_t min,
-                         std::int64_t max);
+// An integral JSON number (an integral float such as 3.0 counts) within the type's range.
 int jsonInt(const nlohmann::json& v, const std::string& where);
-std::size_t jsonCount(const nlohmann::json& v, const std::string& where);  // >= 0
+std::size_t jsonCount(const nlohmann::json& v, const std::string& where);  // 0 .. 2^53
 // An optional integer key of an object: `fallback` when the key is absent.
 int jsonInt(const nlohmann::json& object, const char* key, int fallback, const std::string& what);
 
