@@ -10,7 +10,7 @@ add_library(hmr_plugins INTERFACE)
 function(hmr_reader_plugin name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_library(hmr_plugin_${name} OBJECT ${ARG_SOURCES})
-  target_link_libraries(hmr_plugin_${name} PUBLIC hmr::scene PRIVATE hmr_warnings fmt::fmt ${ARG_DEPS})
+  target_link_libraries(hmr_plugin_${name} PUBLIC hmr::frame PRIVATE hmr_warnings fmt::fmt ${ARG_DEPS})
   target_link_libraries(hmr_plugins INTERFACE hmr_plugin_${name} $<TARGET_OBJECTS:hmr_plugin_${name}>)
 endfunction()
 

@@ -14,7 +14,7 @@
 #include "hmr/io/mesh_io.h"
 #include "hmr/io/npy.h"
 #include "hmr/scene/pipeline.h"
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 #include "hmr/sim/bvh.h"
 #include "hmr/sim/sensor.h"
 #include "test_util.h"

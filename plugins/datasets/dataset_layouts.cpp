@@ -21,7 +21,7 @@
 
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 
 namespace hmr {
 namespace {

@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "hmr/core/error.h"
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 
 namespace hmr {
 namespace {

@@ -9,7 +9,7 @@
 #include <cstring>
 
 #include "hmr/core/error.h"
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 
 namespace hmr {
 namespace {

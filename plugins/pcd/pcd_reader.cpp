@@ -2,7 +2,7 @@
 // against the file before decoding; see hmr/io/point_cloud.h); NaN/Inf points are dropped and
 // counted here.
 #include "hmr/io/point_cloud.h"
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 
 namespace hmr {
 namespace {

@@ -6,7 +6,7 @@
 
 #include "hmr/core/error.h"
 #include "hmr/io/ply.h"
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 
 namespace hmr {
 namespace {

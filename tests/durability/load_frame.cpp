@@ -4,7 +4,7 @@
 
 #include <cstdio>
 
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 
 int main(int argc, char** argv) {
   if (argc != 2) return 2;

@@ -4,7 +4,7 @@
 
 #include "fuzz_support.h"
 #include "hmr/io/point_cloud.h"
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 
 namespace {
 

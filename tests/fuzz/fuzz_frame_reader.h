@@ -1,7 +1,7 @@
 #pragma once
 // A harness body for one frame reader, found by name in the registry.
 #include "fuzz_support.h"
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 
 namespace hmr::fuzz {
 

@@ -11,7 +11,7 @@
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
-#include "hmr/scene/reader.h"
+#include "hmr/frame/reader.h"
 #include "las_writer.h"
 #include "test_util.h"
 

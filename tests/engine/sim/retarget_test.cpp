@@ -88,7 +88,7 @@ TEST(PoseSampler, ProceduralPosesRespectJointLimitsAndAreDeterministic) {
     std::mt19937_64 rng(a);
     const BodyParams p = sampler.procedural(static_cast<Activity>(a), rng);
     BodyParams clamped = p;
-    PoseSampler::applyJointLimits(clamped);
+    applyJointLimits(clamped);
     EXPECT_TRUE(clamped.pose.isApprox(p.pose)) << activityName(static_cast<Activity>(a));
     std::mt19937_64 again(a);
     EXPECT_EQ(sampler.procedural(static_cast<Activity>(a), again).pose, p.pose);

@@ -31,7 +31,7 @@ std::vector<BodyParams> randomBodies(int n, unsigned seed) {
     for (int k = 1; k < kNumJoints; ++k) {
       for (int c = 0; c < 3; ++c) p.pose(k, c) += gaussian(rng, 0.15);
     }
-    PoseSampler::applyJointLimits(p);
+    applyJointLimits(p);
     p.pose.row(0) << gaussian(rng, 1.0), gaussian(rng, 1.0), gaussian(rng, 1.0);
     p.transl << gaussian(rng, 5), gaussian(rng, 5), gaussian(rng, 1);
     out.push_back(p);

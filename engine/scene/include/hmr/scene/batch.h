@@ -1,0 +1,71 @@
+#pragma once
+// Batch runs: every frame of a file, sequence or dataset folder through the pipeline, one
+// result JSON per frame (hmr/scene/pipeline.h) at OUT/<frame id>.json, written atomically.
+//  - Sharding: shard i of N (0 <= i < N) takes frames i, i + N, i + 2N, ... of the ordered
+//    list, so N machines (GNU parallel, Slurm array jobs) split a dataset without coordinating.
+//  - Resumable: a frame whose result file exists and parses is skipped; a killed run is simply
+//    started again. Bad frames are reported and skipped (no result is written for them, so a
+//    later run retries them).
+//  - Evaluation: when the dataset carries ground truth (hmr-scene, Human-M3, LiDARHuman26M,
+//    SLOPER4D), results are compared with it: recall per distance band of the persons with at
+//    least `eval_min_points` returns, false positives per frame, and MPJPE / PA-MPJPE / MPVPE of
+//    the matched bodies (a prediction matches the nearest unmatched true person within 0.6 m).
+//  - OUT/summary_<i>_of_<N>.json holds the summary below.
+#include <filesystem>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <vector>
+
+#include "hmr/core/progress.h"
+#include "hmr/scene/pipeline.h"
+#include "hmr/frame/reader.h"
+
+namespace hmr {
+
+struct BatchOptions {
+  PipelineOptions pipeline;
+  ReadOptions read;
+  int shard = 0, shards = 1;
+  bool resume = true;
+  int eval_min_points = 50;
+  double eval_max_distance_m = 30;
+  bool Check() const;
+};
+
+struct DistanceBand {
+  double from_m = 0, to_m = 0;
+  int persons = 0, found = 0;
+};
+
+struct Evaluation {
+  int frames = 0;         // frames with ground truth
+  int truth_persons = 0;  // all annotated persons
+  int predictions = 0;
+  int false_positives = 0;          // predictions matching no annotated person
+  std::vector<DistanceBand> bands;  // eligible persons (>= min points, <= max distance)
+  int bodies = 0;                   // matched persons with a true body and a reconstruction
+  double mpjpe_m = 0, pa_mpjpe_m = 0, mpvpe_m = 0;  // means over `bodies`
+  int eligible() const;
+  int found() const;
+};
+
+// Adds one frame's comparison to `eval` (running means).
+void evaluateFrame(const FrameResult& result, const std::vector<PersonAnnotation>& truth,
+                   const BodyModel& model, const BatchOptions& options, Evaluation& eval);
+
+struct BatchSummary {
+  std::string layout;
+  std::size_t frames_total = 0, frames_in_shard = 0, processed = 0, skipped_existing = 0,
+              failed = 0, persons = 0;
+  std::vector<std::string> failures;  // "frame id: message"
+  std::vector<double> localize_ms;    // per processed frame
+  double seconds = 0;
+  Evaluation evaluation;
+};
+nlohmann::json batchSummaryToJson(const BatchSummary& summary);
+
+BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem::path& out_dir,
+                      const BodyModel& model, const std::string& model_name, const PosePrior* prior,
+                      const BatchOptions& options, const ProgressCallback& progress = {});
+
+}  // namespace hmr

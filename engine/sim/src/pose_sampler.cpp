@@ -1,0 +1,191 @@
+#include "hmr/sim/pose_sampler.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <numbers>
+
+#include "hmr/core/error.h"
+#include "hmr/core/random.h"
+
+namespace hmr {
+namespace {
+
+
+void setLeftRight(BodyParams& p, int left, const Eigen::Vector3d& aa) {
+  p.pose.row(left) = aa.transpose();
+  p.pose.row(kMirrorJoint[static_cast<std::size_t>(left)]) << aa.x(), -aa.y(), -aa.z();
+}
+
+// Arms hanging with a slight elbow bend: the base of the procedural poses.
+BodyParams standing(std::mt19937_64& rng) {
+  BodyParams p;
+  setLeftRight(p, 16, {gaussian(rng, 0.1), gaussian(rng, 0.1), -1.25 + gaussian(rng, 0.08)});
+  setLeftRight(p, 18, {0, -0.15 - std::abs(gaussian(rng, 0.15)), 0});
+  p.pose.row(18).y() += gaussian(rng, 0.05);
+  for (const int k : {3, 6, 9, 12, 15})
+    p.pose.row(k) +=
+        Eigen::RowVector3d(gaussian(rng, 0.03), gaussian(rng, 0.04), gaussian(rng, 0.02));
+  return p;
+}
+
+}  // namespace
+
+
+const char* activityName(Activity a) {
+  switch (a) {
+    case Activity::kClip:
+      return "clip";
+    case Activity::kStand:
+      return "stand";
+    case Activity::kIdle:
+      return "idle";
+    case Activity::kTurn:
+      return "turn";
+    case Activity::kGesture:
+      return "gesture";
+    case Activity::kPhone:
+      return "phone";
+    case Activity::kCarry:
+      return "carry";
+    case Activity::kBend:
+      return "bend";
+    case Activity::kSit:
+      return "sit";
+  }
+  return "?";
+}
+
+MotionLibrary MotionLibrary::load(const std::filesystem::path& dir, const BodyModel& model,
+                                  std::vector<std::string>* skipped,
+                                  const ProgressCallback& progress) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec))
+    throw InputError(fmt::format("motion folder '{}' does not exist", dir.string()));
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir, ec)) {
+    if (e.is_regular_file() && e.path().extension() == ".bvh") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  MotionLibrary lib;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    if (progress && !progress(Progress{i, files.size(), "retargeting motions"}))
+      throw Error("cancelled");
+    try {
+      lib.add(retargetBvh(readBvh(files[i]), model));
+    } catch (const InputError& e) {
+      if (skipped != nullptr) skipped->push_back(e.what());
+    }
+  }
+  if (lib.clips_.empty())
+    throw InputError(fmt::format("motion folder '{}' holds no usable .bvh clip", dir.string()));
+  return lib;
+}
+
+std::size_t MotionLibrary::totalFrames() const {
+  std::size_t n = 0;
+  for (const auto& c : clips_) n += c.frames.size();
+  return n;
+}
+
+PoseSampler::PoseSampler(const MotionLibrary* library, int num_betas, PoseSamplerOptions options)
+    : library_(library), num_betas_(num_betas), options_(options) {}
+
+
+BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) const {
+  BodyParams p = standing(rng);
+  switch (activity) {
+    case Activity::kClip:
+    case Activity::kStand:
+      break;
+    case Activity::kIdle:  // weight on one leg, relaxed spine
+      p.pose.row(1) +=
+          Eigen::RowVector3d(gaussian(rng, 0.05), gaussian(rng, 0.1), 0.08 + gaussian(rng, 0.04));
+      p.pose.row(2) +=
+          Eigen::RowVector3d(gaussian(rng, 0.05), gaussian(rng, 0.1), 0.04 + gaussian(rng, 0.04));
+      p.pose.row(5).x() += std::abs(gaussian(rng, 0.15));
+      p.pose.row(3) +=
+          Eigen::RowVector3d(gaussian(rng, 0.05), gaussian(rng, 0.08), gaussian(rng, 0.08));
+      break;
+    case Activity::kTurn: {  // torso twisted, one foot stepping round
+      const double twist = uniformIn(rng, -0.5, 0.5);
+      for (const int k : {3, 6, 9}) p.pose.row(k).y() += twist / 3;
+      p.pose.row(1) += Eigen::RowVector3d(-uniformIn(rng, 0.1, 0.4), twist, 0.1);
+      p.pose.row(4).x() += uniformIn(rng, 0.1, 0.5);
+      break;
+    }
+    case Activity::kGesture:  // one or both arms raised or pointing
+      for (const int side : {16, 17}) {
+        if (side == 17 && uniformIn(rng, 0, 1) < 0.5) continue;
+        const double s = side == 16 ? 1.0 : -1.0;
+        p.pose.row(side) << gaussian(rng, 0.4), s * uniformIn(rng, -1.2, 0.4),
+            s * uniformIn(rng, -1.3, 1.1);
+        p.pose.row(side + 2) << 0, s * -uniformIn(rng, 0.0, 2.2), 0;
+      }
+      break;
+    case Activity::kPhone:  // right hand at the ear
+      p.pose.row(17) << gaussian(rng, 0.1), 0.35 + gaussian(rng, 0.1), 0.95 + gaussian(rng, 0.1);
+      p.pose.row(19) << 0, 2.3 + gaussian(rng, 0.1), 0;
+      p.pose.row(21) << gaussian(rng, 0.2), 0, gaussian(rng, 0.2);
+      p.pose.row(15) << 0.15 + gaussian(rng, 0.05), gaussian(rng, 0.1), -0.1 + gaussian(rng, 0.05);
+      break;
+    case Activity::kCarry:  // a box held in front, or a bag at the side
+      if (uniformIn(rng, 0, 1) < 0.5) {
+        setLeftRight(p, 16, {0, -0.5 + gaussian(rng, 0.1), -1.0 + gaussian(rng, 0.1)});
+        setLeftRight(p, 18, {0, -1.4 + gaussian(rng, 0.15), 0});
+      } else {
+        p.pose.row(16) << 0, gaussian(rng, 0.05), -1.45 + gaussian(rng, 0.05);
+        p.pose.row(3).z() += 0.08;  // leaning away from the load
+      }
+      break;
+    case Activity::kBend: {  // bending over
+      const double bend = uniformIn(rng, 0.3, 1.0);
+      for (const int k : {3, 6, 9}) p.pose.row(k).x() += bend * uniformIn(rng, 0.3, 0.6);
+      const double hip = -bend * uniformIn(rng, 0.6, 1.3);
+      setLeftRight(p, 1, {hip, 0, 0.05});
+      setLeftRight(p, 4, {uniformIn(rng, 0.0, 0.5), 0, 0});
+      setLeftRight(p, 16, {0, -bend * 0.8, -1.2});
+      break;
+    }
+    case Activity::kSit: {  // on a chair, hands on the lap
+      const double hip = -uniformIn(rng, 1.3, 1.7), knee = uniformIn(rng, 1.3, 1.8);
+      setLeftRight(p, 1,
+                   {hip + gaussian(rng, 0.08), gaussian(rng, 0.1), 0.1 + gaussian(rng, 0.05)});
+      setLeftRight(p, 4, {knee + gaussian(rng, 0.08), 0, 0});
+      setLeftRight(p, 16, {0, -0.45 + gaussian(rng, 0.1), -1.15 + gaussian(rng, 0.1)});
+      setLeftRight(p, 18, {0, -0.9 + gaussian(rng, 0.15), 0});
+      p.pose.row(3).x() += gaussian(rng, 0.1);
+      break;
+    }
+  }
+  applyJointLimits(p);
+  return p;
+}
+
+PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
+  PoseSample s;
+  const bool clips = library_ != nullptr && !library_->clips().empty();
+  if (clips && uniformIn(rng, 0, 1) < options_.clip_fraction) {
+    const auto& all = library_->clips();
+    const PoseClip& clip = all[static_cast<std::size_t>(rng() % all.size())];
+    const std::size_t f = static_cast<std::size_t>(rng() % clip.frames.size());
+    s.params.pose = clip.frames[f].pose;
+    s.params.pose.row(0) = clip.frames[f].pose.row(0);
+    s.activity = Activity::kClip;
+    s.source = fmt::format("{}:{}", clip.name, f);
+  } else {
+    constexpr std::array<Activity, 8> kinds = {
+        Activity::kStand, Activity::kIdle,  Activity::kTurn, Activity::kGesture,
+        Activity::kPhone, Activity::kCarry, Activity::kBend, Activity::kSit};
+    s.activity = kinds[static_cast<std::size_t>(rng() % kinds.size())];
+    s.params = procedural(s.activity, rng);
+    s.source = activityName(s.activity);
+  }
+  if (uniformIn(rng, 0, 1) < options_.mirror_probability) s.params = mirrorParams(s.params);
+  s.params.transl.setZero();
+  s.params.betas.resize(num_betas_);
+  for (int k = 0; k < num_betas_; ++k) s.params.betas[k] = gaussian(rng, options_.shape_sigma);
+  return s;
+}
+
+}  // namespace hmr
