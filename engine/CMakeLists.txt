@@ -19,8 +19,9 @@ endfunction()
 
 hmr_engine_library(core
   SOURCES error.cpp atomic_file.cpp progress.cpp random.cpp executor.cpp control.cpp
-  PUBLIC_DEPS Eigen3::Eigen Threads::Threads
-  PRIVATE_DEPS fmt::fmt spdlog::spdlog)
+          procrustes.cpp log.cpp
+  PUBLIC_DEPS Eigen3::Eigen Threads::Threads spdlog::spdlog  # hmr/core/log.h is spdlog's logger
+  PRIVATE_DEPS fmt::fmt)
 
 hmr_engine_library(io
   SOURCES npy.cpp npz.cpp mapped_file.cpp ply.cpp mesh_io.cpp json_file.cpp

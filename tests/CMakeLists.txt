@@ -5,7 +5,8 @@ target_include_directories(hmr_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(hmr_test_support INTERFACE GTest::gtest GTest::gtest_main)
 target_compile_definitions(hmr_test_support INTERFACE
   HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}"
-  HMR_TEST_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
+  HMR_TEST_RESOURCES="${CMAKE_SOURCE_DIR}/resources"
+  HMR_TEST_FIXTURES="${CMAKE_SOURCE_DIR}/../shared/fixtures")
 
 # hmr_test(name LABELS l... SOURCES s... DEPS d...): one GoogleTest executable per layer.
 function(hmr_test name)
@@ -16,6 +17,8 @@ function(hmr_test name)
 endfunction()
 
 hmr_test(test_core LABELS unit SOURCES engine/core/atomic_file_test.cpp engine/core/progress_test.cpp
+                                       engine/core/procrustes_test.cpp engine/core/random_test.cpp
+                                       engine/core/executor_test.cpp
          DEPS hmr::core)
 hmr_test(test_io LABELS unit SOURCES engine/io/npy_test.cpp engine/io/mesh_io_test.cpp engine/io/json_file_test.cpp
          DEPS hmr::io PkgConfig::LIBZIP)
@@ -31,7 +34,15 @@ hmr_test(test_sim_integration LABELS integration
 add_dependencies(test_sim_integration openbody)
 hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp engine/solve/fit_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
 add_dependencies(test_solve openbody)
-hmr_test(test_metrics LABELS unit SOURCES engine/metrics/metrics_test.cpp DEPS hmr::metrics)
+hmr_test(test_metrics LABELS unit SOURCES engine/metrics/metrics_test.cpp DEPS hmr::metrics hmr::body)
+hmr_test(test_options LABELS unit SOURCES engine/io/options_json_test.cpp
+         DEPS hmr::scene hmr::sim)
+
+# Layering: no engine layer includes or links a layer above it (tests/layering).
+add_test(NAME Layering.EngineIncludesAndLinks
+         COMMAND ${CMAKE_COMMAND} -DENGINE_DIR=${CMAKE_SOURCE_DIR}/engine
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.cmake)
+set_tests_properties(Layering.EngineIncludesAndLinks PROPERTIES LABELS unit)
 
 add_subdirectory(cli)
 if(HMR_BUILD_BENCHMARKS)
@@ -43,16 +54,16 @@ find_package(PCL 1.13 REQUIRED COMPONENTS common io)
 hmr_test(test_readers LABELS unit SOURCES engine/scene/readers_test.cpp
          DEPS hmr::scene hmr_plugins ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
 target_include_directories(test_readers SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-hmr_test(test_scene LABELS integration SOURCES engine/scene/scene_test.cpp
-         DEPS hmr::scene hmr_plugins)
+hmr_test(test_scene LABELS integration SOURCES engine/scene/scene_test.cpp engine/scene/engine_api_test.cpp
+         DEPS hmr::scene hmr::sim hmr_plugins)
 add_dependencies(test_scene openbody)
-hmr_test(test_bad_inputs LABELS unit SOURCES bad_inputs_test.cpp DEPS hmr::scene hmr_plugins)
+hmr_test(test_bad_inputs LABELS unit SOURCES bad_inputs_test.cpp DEPS hmr::scene hmr::sim hmr_plugins)
 target_compile_definitions(test_bad_inputs PRIVATE HMR_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Durability: SIGKILL a writer of every file kind at random moments.
 add_executable(durability_writer durability/durability_writer.cpp)
-target_link_libraries(durability_writer PRIVATE hmr::scene hmr_warnings hmr_malloc)
-hmr_test(test_durability LABELS integration SOURCES durability/durability_test.cpp DEPS hmr::scene fmt::fmt)
+target_link_libraries(durability_writer PRIVATE hmr::scene hmr::sim hmr_warnings hmr_malloc)
+hmr_test(test_durability LABELS integration SOURCES durability/durability_test.cpp DEPS hmr::scene hmr::sim fmt::fmt)
 target_compile_definitions(test_durability PRIVATE HMR_DURABILITY_WRITER="$<TARGET_FILE:durability_writer>")
 add_dependencies(test_durability durability_writer)
 

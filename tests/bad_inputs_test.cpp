@@ -17,6 +17,7 @@
 #include "hmr/frame/reader.h"
 #include "hmr/sim/bvh.h"
 #include "hmr/sim/sensor.h"
+#include "builtin_readers_env.h"
 #include "test_util.h"
 
 namespace hmr {
@@ -35,7 +36,7 @@ std::size_t parse(const std::string& kind, const std::filesystem::path& file, Fr
   if (kind == "bvh") return readBvh(file).frames.size();
   const nlohmann::json j = readJsonFile(file);
   if (kind == "pose") (void)bodyParamsFromJson(j, file.string());
-  if (kind == "sensor") sensorFromJson(j, file.string()).Check();
+  if (kind == "sensor") (void)sensorFromJson(j, file.string());
   if (kind == "keypoints") (void)KeypointSet::fromJson(j, file.string());
   if (kind == "result") (void)frameResultFromJson(j, file.string());
   return 0;

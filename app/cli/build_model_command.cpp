@@ -26,6 +26,9 @@ void addBuildModelCommand(CLI::App& app) {
   cmd->add_flag("--quiet", *quiet, "No progress bar");
   cmd->callback([=] {
     if (options->assets_dir.empty()) options->assets_dir = defaultAssetsDir();
+    requireValidOptions(options->Check(), {{"assets_dir", "--assets"},
+                                           {"target_vertices", "--vertices"},
+                                           {"shape_samples", "--samples"}});
     ProgressBar bar(!*quiet);
     OpenBodyReport r;
     const BodyModelData model = buildOpenBody(*options, &r, bar.callback());

@@ -3,7 +3,10 @@
 // failures throw hmr::Error, which main() reports.
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <map>
+#include <string>
 
+#include "hmr/core/error.h"
 #include "hmr/scene/batch.h"
 
 namespace hmr::cli {
@@ -31,6 +34,18 @@ std::filesystem::path defaultAssetsDir();
 BatchSummary runScene(const std::filesystem::path& input, const std::filesystem::path& out,
                       const std::filesystem::path& model_path,
                       const std::filesystem::path& prior_path, const BatchOptions& options,
-                      bool quiet);
+                      bool quiet, int threads = 2, const FrameCallback& on_frame = {});
+
+// Throws hmr::InputError for the problem an options struct's Check() found (hmr/core/error.h),
+// naming the flag that sets the field: `flags` maps fields, as Check() names them
+// ("person.min_distance_m"), to flags ("--distance").
+inline void requireValidOptions(const std::string& problem,
+                                const std::map<std::string, std::string>& flags) {
+  if (problem.empty()) return;
+  std::string field = problem.substr(0, problem.find(' '));
+  field = field.substr(0, field.find('['));  // "seeds[2]": "seeds"
+  const auto it = flags.find(field);
+  throw InputError(it == flags.end() ? problem : it->second + ": " + problem);
+}
 
 }  // namespace hmr::cli

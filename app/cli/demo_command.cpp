@@ -7,10 +7,13 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 
 #include "commands.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/body/openbody.h"
+#include "hmr/core/atomic_file.h"
+#include "hmr/core/error.h"
 #include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
@@ -63,7 +66,7 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
   const BodyModel model = loadBodyModel(path);
   fmt::print("body model {}: {} vertices, {} faces, {} shape components\n", path.string(),
              model.numVertices(), model.data().faces.rows(), model.numBetas());
-  std::filesystem::create_directories(out_dir);
+  createDirectories(out_dir);
   const Faces3& faces = model.data().faces;
   const BodyOutput rest = model.forward(BodyParams{});
   writeMesh(out_dir / "rest.obj", rest.vertices, faces);
@@ -129,7 +132,7 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
       "cm noise): "
       "MPVPE {:.1f} cm, MPERE {:.3f}, {} in {:.0f} ms\n",
       crop.points.size(), crop.source, 100 * mpvpe(fit.body.vertices, crop.vertices),
-      mpere(fit.body.vertices, crop.vertices, faces).value, fit.summary.termination,
+      mpere(fit.body.vertices, crop.vertices, faces).value, terminationName(fit.summary.termination),
       1000 * fit.summary.seconds);
   // MeshIK on the true mesh with 1 cm noise: the parameters and a smooth mesh come back.
   Points3 noisy = crop.vertices;
@@ -154,15 +157,20 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
   BatchOptions run;
   run.resume = false;
   const auto results = out_dir / "results";
-  runScene(scene_dir, results, model_path, {}, run, true);
   // Frame 0's people, to look at: each person's points (box + 0.2 m) with the reconstructed
   // and the true body, turned about z so that the sensor looks along +x at them.
-  const FrameResult first = frameResultFromJson(readJsonFile(results / "frame_000000.json"),
-                                                (results / "frame_000000.json").string());
-  const nlohmann::json truth = readJsonFile(scene_dir / "frame_000000.gt.json");
-  const PointCloud cloud = readPcd(scene_dir / "frame_000000.pcd");
+  std::optional<FrameResult> first;
+  std::vector<PersonAnnotation> truth;
+  PointCloud cloud;
+  runScene(scene_dir, results, model_path, {}, run, true, 2, [&](const FrameOutcome& o) {
+    if (o.ref.id != "frame_000000" || o.frame == nullptr) return;
+    first = o.result;
+    truth = o.truth;
+    cloud = o.frame->cloud;
+  });
+  if (!first) throw Error("demo: frame 0 of the generated scene was not processed");
   int written = 0;
-  for (const PersonResult& p : first.persons) {
+  for (const PersonResult& p : first->persons) {
     if (!p.reconstructed || p.annotation_id < 1 || written >= 4) continue;
     const Eigen::Matrix3d turn =
         Eigen::AngleAxisd(-std::atan2(p.box.center.y(), p.box.center.x()), Eigen::Vector3d::UnitZ())
@@ -178,10 +186,10 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
     writeMesh(out_dir / (stem + "_points.ply"), pts, Faces3(0, 3));
     writeMesh(out_dir / (stem + "_fit.obj"), model.forward(p.params).vertices * turn.transpose(),
               faces);
-    for (const auto& t : truth.at("persons")) {
-      if (t.at("id") != p.annotation_id) continue;
+    for (const PersonAnnotation& t : truth) {
+      if (t.id != p.annotation_id || !t.params) continue;
       writeMesh(out_dir / (stem + "_truth.obj"),
-                model.forward(bodyParamsFromJson(t, "truth")).vertices * turn.transpose(), faces);
+                model.forward(*t.params).vertices * turn.transpose(), faces);
     }
     ++written;
   }

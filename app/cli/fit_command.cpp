@@ -8,28 +8,24 @@
 #include "commands.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
+#include "hmr/frame/reader.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
-#include "hmr/io/point_cloud.h"
 #include "hmr/sim/pose_sampler.h"
 #include "hmr/solve/fit.h"
 
 namespace hmr::cli {
 namespace {
 
+// The crop through the reader registry: any format it reads, told by the content (a PLY named
+// .dat is still a PLY). The fit works in the file's coordinates.
 std::vector<Eigen::Vector3f> readPoints(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".pcd") return readPcd(path).points;
-  if (ext == ".ply" || ext == ".obj") {
-    const TriangleMesh m = readMesh(path);
-    std::vector<Eigen::Vector3f> out;
-    for (Eigen::Index i = 0; i < m.vertices.rows(); ++i)
-      out.push_back(m.vertices.row(i).transpose().cast<float>());
-    return out;
+  const Frame frame = ReaderRegistry::global().read(path);
+  std::vector<Eigen::Vector3f> out = frame.cloud.points;
+  if (!frame.cloud.origin.isZero()) {
+    for (Eigen::Vector3f& p : out) p = (frame.cloud.origin + p.cast<double>()).cast<float>();
   }
-  throw InputError(
-      fmt::format("{}: unknown point-cloud format '{}' (use .pcd or .ply)", path.string(), ext));
+  return out;
 }
 
 }  // namespace
@@ -43,7 +39,8 @@ void addFitCommand(CLI::App& app) {
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
       "fit", "Fit the body model to a person's points and 3D keypoints (Smplify-Cloud)");
-  cmd->add_option("--points", a->points, "Person crop (.pcd or .ply)")->check(CLI::ExistingFile);
+  cmd->add_option("--points", a->points, "Person crop (a point cloud: PCD, PLY, LAS, ...)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--keypoints", a->keypoints,
                   "Keypoints JSON: {\"joints\": [24 x [x,y,z] or null], \"weights\": [...]}")
       ->check(CLI::ExistingFile);
@@ -64,6 +61,8 @@ void addFitCommand(CLI::App& app) {
   cmd->callback([a] {
     if (a->points.empty() && a->keypoints.empty())
       throw InputError("fit: give --points, --keypoints or both");
+    requireValidOptions(a->options.Check(), {{"keypoint_sigma_m", "--keypoint-sigma"},
+                                             {"point_sigma_m", "--point-sigma"}});
     const BodyModel model = loadBodyModel(resolveModelPath(a->model));
     std::unique_ptr<PosePrior> prior;
     if (!a->no_prior)
@@ -80,24 +79,13 @@ void addFitCommand(CLI::App& app) {
     if (!a->init.empty()) init = std::make_unique<BodyParams>(readBodyParams(a->init));
     const FitResult r = fitBody(model, prior.get(), kp, points, a->options, init.get());
     nlohmann::json out = bodyParamsToJson(r.params);
-    nlohmann::json joints = nlohmann::json::array();
-    for (int k = 0; k < kNumJoints; ++k)
-      joints.push_back({r.body.joints(k, 0), r.body.joints(k, 1), r.body.joints(k, 2)});
-    out["joints"] = joints;
-    out["summary"] = {{"converged", r.summary.converged},
-                      {"termination", r.summary.termination},
-                      {"message", r.summary.message},
-                      {"iterations", r.summary.iterations},
-                      {"initial_cost", r.summary.initial_cost},
-                      {"final_cost", r.summary.final_cost},
-                      {"points_used", r.summary.points_used},
-                      {"keypoints_used", r.summary.keypoints_used},
-                      {"seconds", r.summary.seconds}};
+    out["joints"] = jointsToJson(r.body.joints);
+    out["summary"] = fitSummaryToJson(r.summary);
     out["body_model"] = model.data().name;
     writeJsonFile(a->out, out);
     if (!a->mesh.empty()) writeMesh(a->mesh, r.body.vertices, model.data().faces);
     fmt::print("fit: {} ({} iterations, cost {:.4g} -> {:.4g}, {:.0f} ms) -> {}\n",
-               r.summary.termination, r.summary.iterations, r.summary.initial_cost,
+               terminationName(r.summary.termination), r.summary.iterations, r.summary.initial_cost,
                r.summary.final_cost, 1000 * r.summary.seconds, a->out.string());
   });
 

@@ -18,6 +18,7 @@ struct RunArgs {
   std::string shard = "0/1", find = "clusters", crop = "box";
   std::vector<std::string> seeds;
   bool no_resume = false, no_keypoints = false, quiet = false;
+  int threads = 2;
   BatchOptions options;
 };
 
@@ -28,9 +29,14 @@ std::pair<int, int> parseShard(const std::string& text) {
       std::size_t a = 0, b = 0;
       const int i = std::stoi(text.substr(0, slash), &a);
       const int n = std::stoi(text.substr(slash + 1), &b);
-      if (a == slash && b == text.size() - slash - 1) return {i, n};
+      if (a == slash && b == text.size() - slash - 1) {
+        if (n < 1 || i < 0 || i >= n)
+          throw InputError(fmt::format("--shard {}: need 0 <= i < N", text));
+        return {i, n};
+      }
     }
-  } catch (const std::exception&) {
+  } catch (const std::invalid_argument&) {
+  } catch (const std::out_of_range&) {
   }
   throw InputError(fmt::format("--shard '{}': expected i/N, e.g. 0/4 (0 <= i < N)", text));
 }
@@ -87,13 +93,14 @@ void printSummary(const BatchSummary& s, const std::filesystem::path& out) {
 BatchSummary runScene(const std::filesystem::path& input, const std::filesystem::path& out,
                       const std::filesystem::path& model_path,
                       const std::filesystem::path& prior_path, const BatchOptions& options,
-                      bool quiet) {
+                      bool quiet, int threads, const FrameCallback& on_frame) {
   const std::filesystem::path path = resolveModelPath(model_path);
   const BodyModel model = loadBodyModel(path);
   const PosePrior prior = PosePrior::load(resolvePosePriorPath(prior_path));
   ProgressBar bar(!quiet);
-  const BatchSummary s =
-      runBatch(input, out, model, path.filename().string(), &prior, options, bar.callback());
+  Executor pool(threads);
+  const BatchSummary s = runBatch(input, out, model, path.filename().string(), &prior, options,
+                                  Control{&pool, nullptr, bar.callback()}, on_frame);
   bar.finish();
   printSummary(s, out);
   return s;
@@ -123,7 +130,8 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--heading-starts", a->options.pipeline.heading_starts,
                   "Starting headings of a points-only fit")
       ->capture_default_str();
-  cmd->add_option("--threads", a->options.pipeline.threads, "Worker threads")
+  cmd->add_option("--threads", a->threads, "Worker threads")
+      ->check(CLI::Range(1, 256))
       ->capture_default_str();
   cmd->add_option("--max-points", a->options.read.max_points, "Refuse frames with more points")
       ->capture_default_str();
@@ -140,9 +148,15 @@ void addRunCommand(CLI::App& app) {
                                                       : PersonFinder::kClusters;
     for (const auto& s : a->seeds) a->options.pipeline.seeds.push_back(parsePoint(s));
     if (!a->seeds.empty() && a->find != "seeds") throw InputError("--seed needs --find seeds");
-    a->options.Check();
+    if (a->find == "seeds" && a->seeds.empty())
+      throw InputError("--find seeds needs at least one --seed x,y,z");
+    requireValidOptions(a->options.Check(), {{"shard", "--shard"},
+                                             {"shards", "--shard"},
+                                             {"pipeline.seeds", "--seed"},
+                                             {"pipeline.heading_starts", "--heading-starts"},
+                                             {"read.max_points", "--max-points"}});
     const BatchSummary s =
-        runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet);
+        runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet, a->threads);
     if (s.failed > 0 && s.processed + s.skipped_existing == 0)
       throw InputError(fmt::format("no frame of {} could be processed", a->input.string()));
   });

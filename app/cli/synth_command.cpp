@@ -43,11 +43,9 @@ std::filesystem::path motionsDir(const CommonArgs& a) {
 }
 
 MotionLibrary loadMotions(const CommonArgs& a, const BodyModel& model) {
-  std::vector<std::string> skipped;
   ProgressBar bar(!a.quiet);
-  MotionLibrary lib = MotionLibrary::load(motionsDir(a), model, &skipped, bar.callback());
+  MotionLibrary lib = MotionLibrary::load(motionsDir(a), model, bar.callback());
   bar.finish();
-  for (const auto& s : skipped) fmt::print(stderr, "hmr synth: skipped a clip: {}\n", s);
   fmt::print("motions: {} clips, {} frames from {}\n", lib.clips().size(), lib.totalFrames(),
              motionsDir(a).string());
   return lib;
@@ -92,16 +90,22 @@ void addSynthCommand(CLI::App& app) {
   persons->callback([=] {
     std::tie(po->person.min_distance_m, po->person.max_distance_m) = parseRange(*distance);
     po->seed = pa->seed;
-    po->threads = pa->threads;
     po->person.noise = !pa->no_noise;
-    po->Check();
+    requireValidOptions(po->Check(), {{"count", "--count"},
+                                      {"person.min_distance_m", "--distance"},
+                                      {"person.max_distance_m", "--distance"},
+                                      {"person.occluder_probability", "--occluders"},
+                                      {"person.min_points", "--min-points"},
+                                      {"val_fraction", "--val-fraction"},
+                                      {"shard_size", "--shard-size"}});
     const SensorModel sensor = loadSensor(pa->sensor);
     const BodyModel model = loadBodyModel(resolveModelPath(pa->model));
     const MotionLibrary lib = loadMotions(*pa, model);
     const PoseSampler sampler(&lib, model.numBetas());
     ProgressBar bar(!pa->quiet);
-    const DatasetSummary s =
-        writePersonDataset(pa->out, model, sampler, sensor, *po, bar.callback());
+    Executor pool(pa->threads);
+    const DatasetSummary s = writePersonDataset(pa->out, model, sampler, sensor, *po,
+                                                Control{&pool, nullptr, bar.callback()});
     bar.finish();
     std::vector<int> pts = s.points_per_sample;
     std::sort(pts.begin(), pts.end());
@@ -160,14 +164,15 @@ void addSynthCommand(CLI::App& app) {
   scene->add_option("--frames", so->frames, "Frames (10 Hz)")->capture_default_str();
   scene->callback([=] {
     so->seed = sa->seed;
-    so->threads = sa->threads;
     so->noise = !sa->no_noise;
-    so->Check();
+    requireValidOptions(so->Check(), {{"persons", "--persons"}, {"frames", "--frames"}});
     const SensorModel sensor = loadSensor(sa->sensor);
     const BodyModel model = loadBodyModel(resolveModelPath(sa->model));
     const MotionLibrary lib = loadMotions(*sa, model);
     ProgressBar bar(!sa->quiet);
-    const SceneSummary s = writeScene(sa->out, model, &lib, sensor, *so, bar.callback());
+    Executor pool(sa->threads);
+    const SceneSummary s =
+        writeScene(sa->out, model, &lib, sensor, *so, Control{&pool, nullptr, bar.callback()});
     bar.finish();
     int total = 0;
     for (const int n : s.person_points) total += n;

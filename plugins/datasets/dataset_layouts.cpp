@@ -19,9 +19,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hmr/body/keypoints.h"
 #include "hmr/core/error.h"
-#include "hmr/io/json_file.h"
 #include "hmr/frame/reader.h"
+#include "hmr/io/json_file.h"
 
 namespace hmr {
 namespace {
@@ -31,20 +32,6 @@ namespace fs = std::filesystem;
 bool isDir(const fs::path& p) {
   std::error_code ec;
   return fs::is_directory(p, ec);
-}
-
-Box3 boxFromJson(const nlohmann::json& j, const std::string& what) {
-  Box3 b;
-  withJsonErrors(what + ": box (center [3], size [3], yaw)", [&] {
-    for (int k = 0; k < 3; ++k) {
-      b.center[k] = j.at("center").at(static_cast<std::size_t>(k)).get<double>();
-      b.size[k] = j.at("size").at(static_cast<std::size_t>(k)).get<double>();
-    }
-    b.yaw = j.value("yaw", 0.0);
-    if (!b.center.allFinite() || !(b.size.array() > 0).all() || !std::isfinite(b.yaw))
-      throw InputError(what + ": box centre/size/yaw must be finite, sizes positive");
-  });
-  return b;
 }
 
 // Our own synthetic scenes: ground truth boxes and bodies (never fed to the engine).
@@ -209,15 +196,9 @@ class WaymoLayout final : public DatasetLayout {
                 if (joint == nullptr)
                   throw InputError(fmt::format("{}: unknown keypoint '{}'", what, key));
                 if (joint->smpl < 0) continue;
-                if (!value.is_array() || value.size() != 3)
-                  throw InputError(fmt::format("{}: keypoint '{}' must be [x, y, z]", what, key));
-                for (int k = 0; k < 3; ++k) {
-                  const auto& c = value[static_cast<std::size_t>(k)];
-                  if (!c.is_number() || !std::isfinite(c.get<double>()))
-                    throw InputError(
-                        fmt::format("{}: keypoint '{}' has a non-numeric coordinate", what, key));
-                  a.keypoints.positions(joint->smpl, k) = c.get<double>();
-                }
+                a.keypoints.positions.row(joint->smpl) =
+                    keypointFromJson(value, fmt::format("{}: keypoint '{}'", what, key))
+                        .transpose();
                 a.keypoints.weight[static_cast<std::size_t>(joint->smpl)] = joint->weight;
               }
             }
@@ -271,10 +252,13 @@ class Sloper4dLayout final : public DatasetLayout {
 };
 
 }  // namespace
-}  // namespace hmr
 
-HMR_REGISTER_LAYOUT(hmr::HmrSceneLayout)
-HMR_REGISTER_LAYOUT(hmr::HumanM3Layout)
-HMR_REGISTER_LAYOUT(hmr::LidarHuman26MLayout)
-HMR_REGISTER_LAYOUT(hmr::WaymoLayout)
-HMR_REGISTER_LAYOUT(hmr::Sloper4dLayout)
+void registerPlugin_datasets(ReaderRegistry& registry) {
+  registry.add(std::make_unique<HmrSceneLayout>());
+  registry.add(std::make_unique<HumanM3Layout>());
+  registry.add(std::make_unique<LidarHuman26MLayout>());
+  registry.add(std::make_unique<WaymoLayout>());
+  registry.add(std::make_unique<Sloper4dLayout>());
+}
+
+}  // namespace hmr

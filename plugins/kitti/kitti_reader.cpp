@@ -144,6 +144,9 @@ class KittiReader final : public FrameReader {
 };
 
 }  // namespace
-}  // namespace hmr
 
-HMR_REGISTER_READER(hmr::KittiReader)
+void registerPlugin_kitti(ReaderRegistry& registry) {
+  registry.add(std::make_unique<KittiReader>());
+}
+
+}  // namespace hmr

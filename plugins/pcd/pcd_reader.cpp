@@ -20,8 +20,9 @@ class PcdReader final : public FrameReader {
   Frame read(const std::filesystem::path& path, const ReadOptions& options) const override {
     const PointCloud raw = readPcd(path, options.max_points);
     CloudBuilder b(path, raw.size(), options, !raw.intensity.empty(), !raw.label.empty());
+    b.setOrigin(raw.origin);  // readPcd chose it (VIEWPOINT or automatic)
     for (std::size_t i = 0; i < raw.size(); ++i) {
-      const auto& p = raw.points[i];
+      const Eigen::Vector3d p = raw.origin + raw.points[i].cast<double>();
       b.add(p.x(), p.y(), p.z(), raw.intensity.empty() ? 0.0f : raw.intensity[i],
             raw.label.empty() ? 0 : raw.label[i]);
     }
@@ -30,6 +31,9 @@ class PcdReader final : public FrameReader {
 };
 
 }  // namespace
-}  // namespace hmr
 
-HMR_REGISTER_READER(hmr::PcdReader)
+void registerPlugin_pcd(ReaderRegistry& registry) {
+  registry.add(std::make_unique<PcdReader>());
+}
+
+}  // namespace hmr

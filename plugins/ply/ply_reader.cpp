@@ -41,6 +41,9 @@ class PlyReader final : public FrameReader {
 };
 
 }  // namespace
-}  // namespace hmr
 
-HMR_REGISTER_READER(hmr::PlyReader)
+void registerPlugin_ply(ReaderRegistry& registry) {
+  registry.add(std::make_unique<PlyReader>());
+}
+
+}  // namespace hmr

@@ -8,11 +8,11 @@ target_link_libraries(bench_sim PRIVATE hmr::sim benchmark::benchmark hmr_malloc
 target_compile_definitions(bench_sim PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}")
 add_dependencies(bench_sim openbody)
 add_executable(bench_solve bench_solve.cpp)
-target_link_libraries(bench_solve PRIVATE hmr::solve benchmark::benchmark hmr_malloc hmr_warnings)
+target_link_libraries(bench_solve PRIVATE hmr::solve hmr::sim benchmark::benchmark hmr_malloc hmr_warnings)
 target_compile_definitions(bench_solve PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                                HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
 add_dependencies(bench_solve openbody)
 add_executable(bench_scene bench_scene.cpp)
-target_link_libraries(bench_scene PRIVATE hmr::scene benchmark::benchmark hmr_malloc hmr_warnings)
+target_link_libraries(bench_scene PRIVATE hmr::scene hmr::sim benchmark::benchmark hmr_malloc hmr_warnings)
 target_compile_definitions(bench_scene PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}")
 add_dependencies(bench_scene openbody)

@@ -27,22 +27,14 @@ void BM_PersonSamples(benchmark::State& state) {
   const hmr::PoseSampler sampler(&motions(), 10);
   const hmr::SensorModel sensor = hmr::builtinSensor("hdl64e");
   const hmr::PersonSynthOptions options;
-  const int threads = static_cast<int>(state.range(0));
+  hmr::Executor pool(static_cast<int>(state.range(0)));
   constexpr int kBatch = 64;
   std::uint64_t seed = 0;
   for (auto _ : state) {
-    std::atomic<int> next{0};
-    auto work = [&] {
-      for (int i; (i = next++) < kBatch;) {
-        benchmark::DoNotOptimize(hmr::synthesizePerson(model(), sampler, sensor, options,
-                                                       seed + static_cast<std::uint64_t>(i))
-                                     .points.size());
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& t : pool) t.join();
+    pool.parallelFor(kBatch, [&](std::size_t i) {
+      benchmark::DoNotOptimize(
+          hmr::synthesizePerson(model(), sampler, sensor, options, seed + i).points.size());
+    });
     seed += kBatch;
   }
   state.SetItemsProcessed(state.iterations() * kBatch);
@@ -71,7 +63,8 @@ void BM_SceneFrame(benchmark::State& state) {
   }
   scene.commit();
   hmr::ScanOptions o;
-  o.threads = static_cast<int>(state.range(0));
+  hmr::Executor scan_pool(static_cast<int>(state.range(0)));
+  o.executor = &scan_pool;
   std::size_t frame = 0, points = 0;
   for (auto _ : state) {
     for (int k = 0; k < 5; ++k) {

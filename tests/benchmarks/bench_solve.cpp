@@ -38,10 +38,9 @@ BENCHMARK(BM_MeshIkOnePerson)->Unit(benchmark::kMillisecond);
 
 void BM_MeshIkBatch(benchmark::State& state) {
   const auto m = meshes(64);
-  hmr::MeshIkOptions o;
-  o.threads = static_cast<int>(state.range(0));
-  const hmr::MeshIk ik(model(), o);
-  for (auto _ : state) benchmark::DoNotOptimize(ik.solve(m).data());
+  hmr::Executor pool(static_cast<int>(state.range(0)));
+  const hmr::MeshIk ik(model());
+  for (auto _ : state) benchmark::DoNotOptimize(ik.solve(m, &pool).data());
   state.SetItemsProcessed(state.iterations() * 64);
 }
 BENCHMARK(BM_MeshIkBatch)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();

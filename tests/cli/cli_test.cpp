@@ -231,6 +231,33 @@ TEST(Cli, RunBadInputGivesClearMessages) {
   EXPECT_NE(r.output.find("--seed needs --find seeds"), std::string::npos) << r.output;
 }
 
+TEST(Cli, InvalidOptionsNameTheFlag) {
+  // The engine's Check() names the option field; the CLI adds the flag that sets it.
+  test::TempDir dir;
+  const std::string out = " --quiet --out " + (dir / "o").string();
+  CliRun r = runHmr("synth persons --count 0" + out);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("--count: count must lie in [1, 100000000] (got 0)"), std::string::npos)
+      << r.output;
+  r = runHmr("synth persons --distance 30:10" + out);
+  EXPECT_NE(r.output.find("--distance: person.max_distance_m must lie in"), std::string::npos)
+      << r.output;
+  r = runHmr("synth scene --frames 0" + out);
+  EXPECT_NE(r.output.find("--frames: frames must lie in [1, 100000] (got 0)"), std::string::npos)
+      << r.output;
+  test::writeText(dir / "kp.json", R"({"joints": [[0, 0, 1]]})");
+  r = runHmr("fit --keypoints " + (dir / "kp.json").string() + " --keypoint-sigma -1 --out " +
+             (dir / "r.json").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("--keypoint-sigma: keypoint_sigma_m must be > 0 (got -1)"),
+            std::string::npos)
+      << r.output;
+  r = runHmr("run " + (dir / "none.pcd").string() + " --heading-starts 0" + out);
+  EXPECT_NE(r.output.find("--heading-starts: pipeline.heading_starts must lie in [1, 16] (got 0)"),
+            std::string::npos)
+      << r.output;
+}
+
 TEST(Cli, FitRecoversASyntheticPerson) {
   test::TempDir dir;
   CliRun r =
@@ -268,6 +295,23 @@ TEST(Cli, FitRecoversASyntheticPerson) {
              (dir / "kp.json").string() + " --init " + (dir / "fit.json").string() + " --out " +
              (dir / "refit.json").string());
   EXPECT_EQ(r.status, 0) << r.output;
+  // The crop is read by its content, not its name: the same PLY as crop.dat fits the same.
+  std::filesystem::copy_file(dir / "crop.ply", dir / "crop.dat");
+  r = runHmr("fit --points " + (dir / "crop.dat").string() + " --keypoints " +
+             (dir / "kp.json").string() + " --out " + (dir / "dat.json").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json dat = readJsonFile(dir / "dat.json");
+  EXPECT_EQ(dat["summary"]["points_used"], fit["summary"]["points_used"]);
+  for (int k = 0; k < 24; ++k) {
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(dat["joints"][k][c].get<double>(), fit["joints"][k][c].get<double>(), 1e-3);
+  }
+  test::writeText(dir / "crop.txt", "not a point cloud\n");
+  r = runHmr("fit --points " + (dir / "crop.txt").string() + " --out " +
+             (dir / "x.json").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("crop.txt: no reader recognises this file"), std::string::npos)
+      << r.output;
   // Bad input.
   writeJsonFile(dir / "kp15.json",
                 {{"joints", std::vector<std::vector<double>>(15, {0.0, 0.0, 0.0})}});
@@ -279,7 +323,7 @@ TEST(Cli, FitRecoversASyntheticPerson) {
   r = runHmr("fit --points " + (dir / "empty.ply").string() + " --out " +
              (dir / "x.json").string());
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("empty.ply: the file has no vertices"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("empty.ply: the point crop is empty"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.json"));
 }
 

@@ -4,7 +4,7 @@
 
 #include <cstdio>
 
-#include "hmr/frame/reader.h"
+#include "hmr/plugins/builtin_readers.h"
 
 int main(int argc, char** argv) {
   if (argc != 2) return 2;
@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
     return static_cast<double>(u.ru_maxrss) / 1024.0;  // kB -> MB
   };
   try {
-    const hmr::Frame f = hmr::ReaderRegistry::global().read(argv[1]);
+    const hmr::Frame f = hmr::builtinReaders().read(argv[1]);
     std::printf("points %zu dropped %zu peak_rss_mb %.0f\n", f.cloud.size(), f.dropped_non_finite,
                 peak());
     return 0;

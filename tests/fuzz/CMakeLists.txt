@@ -36,7 +36,7 @@ hmr_fuzzer(obj DEPS hmr::io)
 hmr_fuzzer(kitti DEPS hmr::scene hmr_plugins)
 hmr_fuzzer(las DEPS hmr::scene hmr_plugins)
 hmr_fuzzer(bvh DEPS hmr::sim)
-hmr_fuzzer(config_json DEPS hmr::solve)
+hmr_fuzzer(config_json DEPS hmr::solve hmr::sim)
 hmr_fuzzer(result_json DEPS hmr::scene)
 hmr_fuzzer(dataset_json DEPS hmr::scene hmr_plugins)
 
@@ -44,7 +44,7 @@ if(HMR_BUILD_TESTS)
   # Seed corpora, written with the project's writers (scripts/fuzz.sh runs it).
   find_package(PCL 1.13 REQUIRED COMPONENTS common io)
   add_executable(make_fuzz_seeds make_seeds.cpp)
-  target_link_libraries(make_fuzz_seeds PRIVATE hmr::scene hmr_test_support hmr_warnings
+  target_link_libraries(make_fuzz_seeds PRIVATE hmr::scene hmr::sim hmr_test_support hmr_warnings
                         ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
   target_include_directories(make_fuzz_seeds SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 endif()

@@ -20,7 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const hmr::InputError&) {
     return 0;
   }
-  hmr::fuzz::acceptBadInput([&] { hmr::sensorFromJson(j, "sensor.json").Check(); });
+  hmr::fuzz::acceptBadInput([&] { (void)hmr::sensorFromJson(j, "sensor.json"); });
   hmr::fuzz::acceptBadInput([&] { (void)hmr::bodyParamsFromJson(j, "pose.json"); });
   hmr::fuzz::acceptBadInput([&] { (void)hmr::KeypointSet::fromJson(j, "keypoints.json"); });
   return 0;

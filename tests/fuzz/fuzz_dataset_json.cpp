@@ -4,7 +4,7 @@
 
 #include "fuzz_support.h"
 #include "hmr/io/point_cloud.h"
-#include "hmr/frame/reader.h"
+#include "hmr/plugins/builtin_readers.h"
 
 namespace {
 
@@ -31,6 +31,7 @@ void annotateAll(const std::filesystem::path& dir) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  hmr::builtinReaders();  // enumerateFrames finds the layouts in ReaderRegistry::global()
   namespace fs = std::filesystem;
   const fs::path root = hmr::fuzz::scratchDir() / "datasets";
   const std::pair<const char*, const char*> layouts[] = {

@@ -17,6 +17,42 @@ std::optional<int> smplJointIndex(std::string_view name) {
   return std::nullopt;
 }
 
+nlohmann::json jointsToJson(const JointPositions& joints) {
+  nlohmann::json out = nlohmann::json::array();
+  for (int q = 0; q < kNumJoints; ++q) out.push_back({joints(q, 0), joints(q, 1), joints(q, 2)});
+  return out;
+}
+
+JointPositions jointsFromJson(const nlohmann::json& json, const std::string& what) {
+  JointPositions joints;
+  if (!json.is_array() || json.size() != kNumJoints)
+    throw InputError(what + ": 'joints' must hold 24 [x, y, z]");
+  for (int a = 0; a < kNumJoints; ++a) {
+    const auto& p = json[static_cast<std::size_t>(a)];
+    if (!p.is_array() || p.size() != 3)
+      throw InputError(fmt::format("{}: joint {} must be [x, y, z]", what, a));
+    for (int b = 0; b < 3; ++b) {
+      const auto& v = p[static_cast<std::size_t>(b)];
+      if (!v.is_number() || !std::isfinite(v.get<double>()))
+        throw InputError(fmt::format("{}: joint {} holds a non-finite or non-numeric value", what, a));
+      joints(a, b) = v.get<double>();
+    }
+  }
+  return joints;
+}
+
+Eigen::Vector3d keypointFromJson(const nlohmann::json& value, const std::string& what) {
+  if (!value.is_array() || value.size() != 3) throw InputError(what + " must be [x, y, z]");
+  Eigen::Vector3d p;
+  for (int c = 0; c < 3; ++c) {
+    const auto& v = value[static_cast<std::size_t>(c)];
+    if (!v.is_number() || !std::isfinite(v.get<double>()))
+      throw InputError(what + " holds a non-finite or non-numeric coordinate");
+    p[c] = v.get<double>();
+  }
+  return p;
+}
+
 int KeypointSet::count() const {
   int n = 0;
   for (const double w : weight) n += w > 0 ? 1 : 0;
@@ -31,16 +67,7 @@ KeypointSet KeypointSet::fromJson(const nlohmann::json& json, const std::string&
     const auto& joints = json.at("joints");
     auto readPoint = [&](const nlohmann::json& v, int k) {
       if (v.is_null()) return;
-      if (!v.is_array() || v.size() != 3)
-        throw InputError(fmt::format("{}: joint {} must be [x, y, z] or null", what, k));
-      for (int c = 0; c < 3; ++c) {
-        if (!v[static_cast<std::size_t>(c)].is_number() ||
-            !std::isfinite(v[static_cast<std::size_t>(c)].get<double>())) {
-          throw InputError(
-              fmt::format("{}: joint {} holds a non-finite or non-numeric coordinate", what, k));
-        }
-        kp.positions(k, c) = v[static_cast<std::size_t>(c)].get<double>();
-      }
+      kp.positions.row(k) = keypointFromJson(v, fmt::format("{}: joint {}", what, k)).transpose();
       kp.weight[static_cast<std::size_t>(k)] = 1.0;
     };
     if (joints.is_array()) {

@@ -22,7 +22,8 @@ std::filesystem::path requireFile(const std::filesystem::path& root, const std::
     throw InputError(fmt::format(
         "MakeHuman assets at '{}' are incomplete: '{}' is missing (expected the asset set "
         "described "
-        "in shared/makehuman/README.md; set the folder with --assets or -DHMR_MAKEHUMAN_DIR)",
+        "in shared/makehuman/README.md; give the folder as the option assets_dir or "
+        "configure with -DHMR_MAKEHUMAN_DIR)",
         root.string(), relative));
   }
   return p;
@@ -57,7 +58,8 @@ MakeHumanAssets loadMakeHumanAssets(const std::filesystem::path& root) {
   if (!std::filesystem::is_directory(root, ec)) {
     throw InputError(fmt::format(
         "MakeHuman asset folder '{}' does not exist (the default body model is built from the CC0 "
-        "assets in shared/makehuman; pass --assets DIR or configure with -DHMR_MAKEHUMAN_DIR=DIR)",
+        "assets in shared/makehuman; give their folder as the option assets_dir or "
+        "configure with -DHMR_MAKEHUMAN_DIR=DIR)",
         root.string()));
   }
   MakeHumanAssets a;

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <set>
+
 #include "hmr/core/error.h"
 #include "hmr/io/npy.h"
 
@@ -10,21 +12,29 @@ namespace {
 
 using SparseRow = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
+// The keys loadBodyModel uses (see model_npz.h).
+bool isModelKey(const std::string& key) {
+  static const std::set<std::string> kKeys = {"v_template",    "f",       "shapedirs",
+                                              "posedirs",      "weights", "J_regressor",
+                                              "kintree_table", "mirror"};
+  return kKeys.count(key) > 0 || key.rfind("hierarchy_parent_", 0) == 0 ||
+         key.rfind("hierarchy_faces_", 0) == 0;
+}
+
 class Reader {
  public:
-  Reader(const std::filesystem::path& path) : file_(path.string()), archive_(readNpz(path)) {}
+  // Only the keys a body model uses are read: official SMPL+H / SMPL-X files also carry 0-d
+  // unicode strings (bs_style, bs_type, gender), pickled objects (part2num) and hand or
+  // expression arrays, which are skipped unparsed.
+  Reader(const std::filesystem::path& path)
+      : file_(path.string()), archive_(readNpz(path, isModelKey)) {}
 
   bool has(const std::string& key) const { return archive_.count(key) > 0; }
 
   const NpyArray& get(const std::string& key, std::vector<long> shape) const {
-    const auto it = archive_.find(key);
-    if (it == archive_.end()) {
-      throw InputError(fmt::format(
-          "{}: missing key '{}' (an SMPL-layout .npz has v_template, f, shapedirs, J_regressor, "
-          "weights, kintree_table)",
-          file_, key));
-    }
-    const NpyArray& a = it->second;
+    const NpyArray& a = requireKey(
+        archive_, key, file_,
+        "an SMPL-layout .npz has v_template, f, shapedirs, J_regressor, weights, kintree_table");
     bool ok = a.shape.size() == shape.size();
     for (std::size_t i = 0; ok && i < shape.size(); ++i) {
       ok = shape[i] < 0 || a.shape[i] == static_cast<std::size_t>(shape[i]);

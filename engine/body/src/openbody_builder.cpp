@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <random>
 
@@ -13,6 +14,7 @@
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
+#include "hmr/io/json_file.h"
 #include "makehuman_assets.h"
 #include "nnls.h"
 
@@ -22,13 +24,37 @@ using detail::MakeHumanAssets;
 using detail::ShapeTarget;
 using SparseRow = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
-bool OpenBodyOptions::Check() const {
-  if (assets_dir.empty()) throw InputError("OpenBody: no MakeHuman asset folder given");
-  if (target_vertices < 100)
-    throw InputError(fmt::format("OpenBody: target_vertices {} is below 100", target_vertices));
-  if (shape_samples < 20)
-    throw InputError(fmt::format("OpenBody: shape_samples {} is below 20", shape_samples));
-  return true;
+std::string OpenBodyOptions::Check() const {
+  return OptionCheck()
+      .require(!assets_dir.empty(), "assets_dir", "name the MakeHuman asset folder",
+               assets_dir.string())
+      .require(target_vertices >= 100, "target_vertices", "be >= 100", target_vertices)
+      .require(shape_samples >= 20, "shape_samples", "be >= 20", shape_samples)
+      .problem();
+}
+
+namespace {
+
+const JsonFields<OpenBodyOptions>& openBodyOptionsFields() {
+  static const JsonFields<OpenBodyOptions> fields =
+      JsonFields<OpenBodyOptions>()
+          .add("assets_dir", &OpenBodyOptions::assets_dir)
+          .add("target_vertices", &OpenBodyOptions::target_vertices)
+          .add("shape_samples", &OpenBodyOptions::shape_samples)
+          .add("seed", &OpenBodyOptions::seed);
+  return fields;
+}
+
+}  // namespace
+
+nlohmann::json toJson(const OpenBodyOptions& options) {
+  nlohmann::json j;
+  openBodyOptionsFields().write(options, j);
+  return j;
+}
+
+OpenBodyOptions openBodyOptionsFromJson(const nlohmann::json& json, const std::string& what) {
+  return readOptionsJson(openBodyOptionsFields(), json, what);
 }
 
 double standingHeight(const Points3& vertices) {
@@ -345,7 +371,7 @@ bool report(const ProgressCallback& progress, std::size_t done, std::size_t tota
 
 BodyModelData buildOpenBody(const OpenBodyOptions& options, OpenBodyReport* out_report,
                             const ProgressCallback& progress) {
-  options.Check();
+  requireValid(options.Check(), "OpenBody options");
   const auto start = std::chrono::steady_clock::now();
   OpenBodyReport rep;
   report(progress, 0, 1, "reading MakeHuman assets");

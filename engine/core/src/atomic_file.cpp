@@ -68,4 +68,10 @@ void writeFileAtomically(const std::filesystem::path& path, std::string_view byt
   });
 }
 
+void createDirectories(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError(dir.string() + ": cannot create the folder: " + ec.message());
+}
+
 }  // namespace hmr

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
@@ -17,6 +18,27 @@
 
 namespace hmr {
 
+std::string ReadOptions::Check() const {
+  return OptionCheck()
+      .require(max_points >= 1, "max_points", "be >= 1", static_cast<double>(max_points))
+      .problem();
+}
+
+const JsonFields<ReadOptions>& readOptionsFields() {
+  static const JsonFields<ReadOptions> fields =
+      JsonFields<ReadOptions>().add("max_points", &ReadOptions::max_points);
+  return fields;
+}
+
+nlohmann::json toJson(const ReadOptions& options) {
+  nlohmann::json j;
+  readOptionsFields().write(options, j);
+  return j;
+}
+
+ReadOptions readOptionsFromJson(const nlohmann::json& json, const std::string& what) {
+  return readOptionsJson(readOptionsFields(), json, what);
+}
 
 ReaderRegistry& ReaderRegistry::global() {
   static ReaderRegistry registry;
@@ -72,7 +94,7 @@ const FrameReader& ReaderRegistry::readerFor(const std::filesystem::path& path) 
   }
   if (head.empty()) throw InputError(file + ": the file is empty");
   throw InputError(fmt::format("{}: no reader recognises this file; known formats: {}", file,
-                               known.empty() ? "none registered" : known));
+                               known.empty() ? "none registered (hmr::builtinReaders())" : known));
 }
 
 const FrameReader* ReaderRegistry::find(const std::string& name) const {
@@ -162,23 +184,39 @@ std::uintmax_t fileSize(const std::filesystem::path& path) {
   return size;
 }
 
-void checkPointLimit(const std::filesystem::path& path, std::size_t count,
-                     const ReadOptions& options) {
-  checkPointLimit(path, count, options.max_points);
-}
-
 CloudBuilder::CloudBuilder(const std::filesystem::path& path, std::size_t expected_points,
                            const ReadOptions& options, bool with_intensity, bool with_label)
     : with_intensity_(with_intensity), with_label_(with_label) {
-  checkPointLimit(path, expected_points, options);
+  checkPointLimit(path, expected_points, options.max_points);
   frame_.source = path;
   frame_.cloud.points.reserve(expected_points);
   if (with_intensity) frame_.cloud.intensity.reserve(expected_points);
 }
 
+void CloudBuilder::setOrigin(const Eigen::Vector3d& origin) {
+  check(frame_.points_in_file == 0, "CloudBuilder::setOrigin after the first point");
+  check(origin.allFinite(), "CloudBuilder::setOrigin: the origin must be finite");
+  frame_.cloud.origin = origin;
+  origin_chosen_ = true;
+}
+
 void CloudBuilder::add(double x, double y, double z, double intensity, std::uint32_t label) {
   ++frame_.points_in_file;
   constexpr double kMax = std::numeric_limits<float>::max();
+  if (!origin_chosen_) {
+    if (const auto origin = automaticOrigin({x, y, z})) {
+      // Points kept before the first plausible one (beyond 1e9 m) move to the origin too.
+      for (auto& p : frame_.cloud.points)
+        for (int k = 0; k < 3; ++k)
+          p[k] = static_cast<float>(std::clamp(p[k] - (*origin)[k], -kMax, kMax));
+      frame_.cloud.origin = *origin;
+      origin_chosen_ = true;
+    }
+  }
+  const Eigen::Vector3d& o = frame_.cloud.origin;
+  x -= o.x();
+  y -= o.y();
+  z -= o.z();
   if (!(std::abs(x) <= kMax && std::abs(y) <= kMax && std::abs(z) <= kMax)) {
     ++frame_.dropped_non_finite;
     return;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <bit>
 #include <cctype>
 #include <cstring>
@@ -123,25 +124,45 @@ class HeaderParser {
   std::size_t pos_ = 0;
 };
 
-DType parseDescr(const std::string& descr, const std::string& what) {
-  if (descr == "|O" || descr == "O" || descr == "<O") {
+struct Descr {
+  DType dtype = DType::kFloat64;
+  bool big_endian = false;
+};
+
+// numpy's type string: byte order ('<' little, '>' big, '=' native, '|' not applicable) and
+// type code, e.g. '<f8', '>i4', '|u1'.
+Descr parseDescr(const std::string& descr, const std::string& what) {
+  if (descr == "|O" || descr == "O" || descr == "<O" || descr == ">O") {
     throw InputError(fmt::format(
         "{} is an object array (a pickled Python object such as a scipy sparse matrix), which "
         "cannot be read safely; convert it to a dense numeric array first, e.g. "
         "np.savez(out, key=np.asarray(m.todense(), dtype=np.float64))",
         what));
   }
-  if (descr == "<f4") return DType::kFloat32;
-  if (descr == "<f8") return DType::kFloat64;
-  if (descr == "<i4") return DType::kInt32;
-  if (descr == "<i8") return DType::kInt64;
-  if (descr == "<u4") return DType::kUInt32;
-  if (descr == "<u8") return DType::kUInt64;
-  if (descr == "|u1") return DType::kUInt8;
-  if (descr == "|b1") return DType::kBool;
+  static constexpr std::pair<std::string_view, DType> kCodes[] = {
+      {"f4", DType::kFloat32}, {"f8", DType::kFloat64}, {"i1", DType::kInt8},
+      {"i2", DType::kInt16},   {"i4", DType::kInt32},   {"i8", DType::kInt64},
+      {"u1", DType::kUInt8},   {"u2", DType::kUInt16},  {"u4", DType::kUInt32},
+      {"u8", DType::kUInt64},  {"b1", DType::kBool}};
+  const char order = descr.empty() ? '\0' : descr[0];
+  const std::string_view code = std::string_view(descr).substr(descr.empty() ? 0 : 1);
+  for (const auto& [name, dtype] : kCodes) {
+    if (code != name) continue;
+    const bool single = dtypeSize(dtype) == 1;
+    if (order == '<' || order == '=' || (single && (order == '|' || order == '>')))
+      return {dtype, false};
+    if (order == '>') return {dtype, true};
+  }
   throw InputError(
-      fmt::format("{}: unsupported element type '{}' (supported: <f4 <f8 <i4 <i8 <u4 <u8 |u1 |b1)",
+      fmt::format("{}: unsupported element type '{}' (supported: f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1 "
+                  "in either byte order, e.g. '<f8')",
                   what, descr));
+}
+
+void swapBytes(std::vector<std::byte>& bytes, std::size_t item) {
+  for (std::size_t at = 0; at + item <= bytes.size(); at += item)
+    std::reverse(bytes.begin() + static_cast<std::ptrdiff_t>(at),
+                 bytes.begin() + static_cast<std::ptrdiff_t>(at + item));
 }
 
 std::size_t checkedElementCount(const std::vector<std::size_t>& shape, std::size_t item,
@@ -205,6 +226,12 @@ constexpr DType dtypeOf() {
     return DType::kUInt64;
   else if constexpr (std::is_same_v<T, std::uint8_t>)
     return DType::kUInt8;
+  else if constexpr (std::is_same_v<T, std::int8_t>)
+    return DType::kInt8;
+  else if constexpr (std::is_same_v<T, std::int16_t>)
+    return DType::kInt16;
+  else if constexpr (std::is_same_v<T, std::uint16_t>)
+    return DType::kUInt16;
   else
     static_assert(sizeof(T) == 0, "unsupported npy element type");
 }
@@ -221,7 +248,11 @@ std::size_t dtypeSize(DType dtype) {
     case DType::kInt64:
     case DType::kUInt64:
       return 8;
+    case DType::kInt16:
+    case DType::kUInt16:
+      return 2;
     case DType::kUInt8:
+    case DType::kInt8:
     case DType::kBool:
       return 1;
   }
@@ -246,6 +277,12 @@ const char* dtypeDescr(DType dtype) {
       return "|u1";
     case DType::kBool:
       return "|b1";
+    case DType::kInt8:
+      return "|i1";
+    case DType::kInt16:
+      return "<i2";
+    case DType::kUInt16:
+      return "<u2";
   }
   return "?";
 }
@@ -282,6 +319,15 @@ std::vector<T> NpyArray::values() const {
     case DType::kBool:
       convertAll<std::uint8_t>(bytes, out);
       break;
+    case DType::kInt8:
+      convertAll<std::int8_t>(bytes, out);
+      break;
+    case DType::kInt16:
+      convertAll<std::int16_t>(bytes, out);
+      break;
+    case DType::kUInt16:
+      convertAll<std::uint16_t>(bytes, out);
+      break;
   }
   return out;
 }
@@ -307,6 +353,9 @@ HMR_NPY_INSTANTIATE(std::int64_t)
 HMR_NPY_INSTANTIATE(std::uint32_t)
 HMR_NPY_INSTANTIATE(std::uint64_t)
 HMR_NPY_INSTANTIATE(std::uint8_t)
+HMR_NPY_INSTANTIATE(std::int8_t)
+HMR_NPY_INSTANTIATE(std::int16_t)
+HMR_NPY_INSTANTIATE(std::uint16_t)
 #undef HMR_NPY_INSTANTIATE
 
 NpyArray parseNpy(std::string_view data, const std::string& what) {
@@ -332,7 +381,8 @@ NpyArray parseNpy(std::string_view data, const std::string& what) {
   }
   const Header header = HeaderParser(data.substr(header_start, header_len), what).parse();
   NpyArray array;
-  array.dtype = parseDescr(header.descr, what);
+  const Descr descr = parseDescr(header.descr, what);
+  array.dtype = descr.dtype;
   array.shape = header.shape;
   const std::size_t item = dtypeSize(array.dtype);
   const std::size_t count = checkedElementCount(array.shape, item, what);
@@ -349,6 +399,7 @@ NpyArray parseNpy(std::string_view data, const std::string& what) {
   } else {
     array.bytes.assign(src, src + count * item);
   }
+  if (descr.big_endian) swapBytes(array.bytes, item);
   return array;
 }
 

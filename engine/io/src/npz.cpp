@@ -31,6 +31,11 @@ std::string zipErrorText(int code) {
 }  // namespace
 
 NpzArchive readNpz(const std::filesystem::path& path, std::uint64_t max_entry_bytes) {
+  return readNpz(path, NpzKeyFilter(), max_entry_bytes);
+}
+
+NpzArchive readNpz(const std::filesystem::path& path, const NpzKeyFilter& wanted,
+                   std::uint64_t max_entry_bytes) {
   const std::string file = path.string();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
@@ -54,6 +59,7 @@ NpzArchive readNpz(const std::filesystem::path& path, std::uint64_t max_entry_by
     std::string name = st.name != nullptr ? st.name : "";
     if (name.size() < 5 || name.substr(name.size() - 4) != ".npy") continue;
     const std::string key = name.substr(0, name.size() - 4);
+    if (wanted && !wanted(key)) continue;
     const std::string what = fmt::format("{}, key '{}'", file, key);
     if ((st.valid & ZIP_STAT_SIZE) == 0) throw InputError(what + ": entry has no size");
     if (st.size > max_entry_bytes) {
@@ -94,6 +100,16 @@ NpzArchive readNpz(const std::filesystem::path& path, std::uint64_t max_entry_by
     archive[key] = parseNpy(bytes, what);
   }
   return archive;
+}
+
+const NpyArray& requireKey(const NpzArchive& archive, const std::string& key,
+                           const std::string& file, std::string_view contents) {
+  const auto it = archive.find(key);
+  if (it == archive.end()) {
+    throw InputError(fmt::format("{}: missing key '{}'{}", file, key,
+                                 contents.empty() ? "" : fmt::format(" ({})", contents)));
+  }
+  return it->second;
 }
 
 void writeNpz(const std::filesystem::path& path, const NpzArchive& archive, bool compress) {

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "hmr/core/error.h"
+#include "hmr/core/procrustes.h"
 
 namespace hmr {
 namespace {
@@ -35,14 +36,11 @@ SimilarityTransform alignSimilarity(const Points3& from, const Points3& to) {
   checkSameShape(from, to, "alignSimilarity");
   const Eigen::RowVector3d mf = from.colwise().mean(), mt = to.colwise().mean();
   const Points3 a = from.rowwise() - mf, b = to.rowwise() - mt;
-  const Eigen::Matrix3d cov = b.transpose() * a;  // sum of to_i from_i^T
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Vector3d fix(1, 1, 1);
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) fix[2] = -1;  // no reflection
+  const Eigen::Matrix3d h = a.transpose() * b;  // sum of from_i to_i^T
   SimilarityTransform t;
-  t.rotation = svd.matrixU() * fix.asDiagonal() * svd.matrixV().transpose();
+  t.rotation = procrustesRotation(h);
   const double var = a.squaredNorm();
-  t.scale = var > 0 ? svd.singularValues().dot(fix) / var : 1.0;
+  t.scale = var > 0 ? (t.rotation * h).trace() / var : 1.0;
   t.translation = mt.transpose() - t.scale * t.rotation * mf.transpose();
   return t;
 }

@@ -9,7 +9,9 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -41,6 +43,8 @@ struct PcdHeader {
   std::uint64_t width = 0, height = 0, points = 0;
   std::string data;
   std::size_t data_offset = 0;  // first byte after the DATA line
+  // The VIEWPOINT translation when its rotation is the identity, else zero.
+  Eigen::Vector3d viewpoint = Eigen::Vector3d::Zero();
   std::size_t pointStep() const {
     std::size_t s = 0;
     for (std::size_t i = 0; i < sizes.size(); ++i) s += sizes[i] * counts[i];
@@ -60,6 +64,25 @@ std::uint64_t parseCount(const std::string& file, const std::string& key, std::i
   }
   throw InputError(fmt::format("{}: PCD header field {} at offset {} is not a count: '{}'", file,
                                key, offset, token));
+}
+
+// VIEWPOINT tx ty tz qw qx qy qz: the translation when the rotation is the identity (the points
+// are then relative to it), else zero (a rotated viewpoint does not move the points).
+Eigen::Vector3d parseViewpoint(const std::string& file, std::istringstream& in,
+                               std::size_t offset) {
+  double v[7];
+  for (double& x : v) {
+    std::string token;
+    in >> token;
+    const auto r = std::from_chars(token.data(), token.data() + token.size(), x);
+    if (token.empty() || r.ec != std::errc() || r.ptr != token.data() + token.size() ||
+        !std::isfinite(x))
+      throw InputError(fmt::format(
+          "{}: PCD VIEWPOINT at offset {} is not 7 finite numbers (tx ty tz qw qx qy qz)", file,
+          offset));
+  }
+  if (v[3] != 1 || v[4] != 0 || v[5] != 0 || v[6] != 0) return Eigen::Vector3d::Zero();
+  return {v[0], v[1], v[2]};
 }
 
 PcdHeader parseHeader(const MappedFile& m) {
@@ -104,7 +127,9 @@ PcdHeader parseHeader(const MappedFile& m) {
                         file, h.data, line_offset));
     } else if (key == "TYPE") {
       for (std::string t; in >> t;) h.types.push_back(t);
-    } else if (key != "VERSION" && key != "VIEWPOINT") {
+    } else if (key == "VIEWPOINT") {
+      h.viewpoint = parseViewpoint(file, in, line_offset);
+    } else if (key != "VERSION") {
       throw InputError(fmt::format("{}: unknown PCD header line at offset {}: '{}'", file,
                                    line_offset, line.substr(0, 60)));
     }
@@ -212,6 +237,8 @@ void writePcd(const std::filesystem::path& path, const PointCloud& cloud) {
     throw InputError(
         fmt::format("{}: intensity/label counts differ from the point count", path.string()));
   }
+  if (!cloud.origin.allFinite())
+    throw InputError(fmt::format("{}: the cloud's origin is not finite", path.string()));
   pcl::PCLPointCloud2 c;
   std::uint32_t offset = 0;
   addField(c, "x", pcl::PCLPointField::FLOAT32, offset);
@@ -232,19 +259,40 @@ void writePcd(const std::filesystem::path& path, const PointCloud& cloud) {
     std::memcpy(p, v, sizeof(v));
     if (has_label) std::memcpy(p + 16, &cloud.label[i], 4);
   }
+  // PCL's header, with the origin as the VIEWPOINT translation: PCL would write it in float
+  // (6 cm near 637 km), so it is written here with every digit a double needs.
+  std::string header = pcl::PCDWriter().generateHeaderBinary(c, Eigen::Vector4f::Zero(),
+                                                             Eigen::Quaternionf::Identity());
+  const std::string identity = "VIEWPOINT 0 0 0 1 0 0 0";
+  const std::size_t at = header.find(identity);
+  check(at != std::string::npos, "writePcd: PCL's PCD header has no identity VIEWPOINT line");
+  header.replace(at, identity.size(),
+                 fmt::format("VIEWPOINT {} {} {} 1 0 0 0", cloud.origin.x(), cloud.origin.y(),
+                             cloud.origin.z()));
+  header += "DATA binary\n";
   writeFileAtomically(path, [&](const std::filesystem::path& temp) {
-    pcl::PCDWriter writer;
-    if (writer.writeBinary(temp.string(), c) != 0)
-      throw IoError(fmt::format("{}: PCL could not write the PCD", temp.string()));
+    std::ofstream out(temp, std::ios::binary);
+    out.write(header.data(), static_cast<std::streamsize>(header.size()));
+    out.write(reinterpret_cast<const char*>(c.data.data()),
+              static_cast<std::streamsize>(c.data.size()));
+    out.close();
+    if (!out) throw IoError(fmt::format("{}: cannot write the PCD", temp.string()));
   });
+}
+
+std::optional<Eigen::Vector3d> automaticOrigin(const Eigen::Vector3d& p) {
+  constexpr double kImplausible = 1e9;
+  if (!(p.array().abs() <= kImplausible).all()) return std::nullopt;  // NaN fails too
+  if ((p.array().abs() <= kAutomaticOriginAbove).all()) return Eigen::Vector3d::Zero();
+  return Eigen::Vector3d(p.array().round().matrix());
 }
 
 void checkPointLimit(const std::filesystem::path& path, std::uint64_t count,
                      std::uint64_t max_points) {
   if (count > max_points) {
     throw InputError(fmt::format(
-        "{}: {} points exceed the limit of {} points a frame (memory bound; raise it with "
-        "--max-points or split the file)",
+        "{}: {} points exceed the limit of {} points a frame (memory bound; raise the "
+        "read option max_points or split the file)",
         path.string(), count, max_points));
   }
 }
@@ -286,8 +334,24 @@ PointCloud readPcd(const std::filesystem::path& path, std::uint64_t max_points) 
   out.points.reserve(n);
   if (fi.index >= 0) out.intensity.reserve(n);
   if (fl.index >= 0) out.label.reserve(n);
+  // Points are stored relative to the origin (see PointCloud): a VIEWPOINT origin's points are
+  // relative in the file already; an automatic origin is subtracted here, in double.
+  out.origin = h.viewpoint;
+  std::optional<Eigen::Vector3d> origin;  // what is subtracted, once decided
+  if (!h.viewpoint.isZero()) origin = Eigen::Vector3d::Zero();
   auto add = [&](double x, double y, double z, double intensity, double label) {
-    out.points.emplace_back(toFloat(x), toFloat(y), toFloat(z));
+    if (!origin) {
+      origin = automaticOrigin({x, y, z});
+      if (origin) {
+        out.origin = *origin;
+        // Points before the first plausible one (NaN, beyond 1e9 m) move to the origin too.
+        for (auto& p : out.points)
+          p = Eigen::Vector3f(toFloat(p.x() - origin->x()), toFloat(p.y() - origin->y()),
+                              toFloat(p.z() - origin->z()));
+      }
+    }
+    const Eigen::Vector3d o = origin.value_or(Eigen::Vector3d::Zero());
+    out.points.emplace_back(toFloat(x - o.x()), toFloat(y - o.y()), toFloat(z - o.z()));
     if (fi.index >= 0) out.intensity.push_back(toFloat(intensity));
     // Labels are whole non-negative numbers; anything else reads as 0 (background).
     if (fl.index >= 0)

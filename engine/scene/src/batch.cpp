@@ -8,6 +8,7 @@
 #include <optional>
 #include <tuple>
 
+#include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
 #include "hmr/metrics/metrics.h"
@@ -34,13 +35,43 @@ std::optional<FrameResult> finishedResult(const std::filesystem::path& file) {
 
 }  // namespace
 
-bool BatchOptions::Check() const {
-  pipeline.Check();
-  if (shards < 1 || shard < 0 || shard >= shards)
-    throw InputError(fmt::format("--shard {}/{}: need 0 <= i < N", shard, shards));
-  if (eval_min_points < 0 || !(eval_max_distance_m > 0))
-    throw InputError("evaluation limits must be non-negative");
-  return true;
+std::string BatchOptions::Check() const {
+  return OptionCheck()
+      .nested("pipeline", pipeline.Check())
+      .nested("read", read.Check())
+      .require(shards >= 1, "shards", "be >= 1", shards)
+      .require(shard >= 0 && shard < shards, "shard",
+               fmt::format("lie in [0, shards) with shards = {}", shards), shard)
+      .require(eval_min_points >= 0, "eval_min_points", "be >= 0", eval_min_points)
+      .require(eval_max_distance_m > 0, "eval_max_distance_m", "be > 0", eval_max_distance_m)
+      .problem();
+}
+
+namespace {
+
+const JsonFields<BatchOptions>& batchOptionsFields() {
+  using B = BatchOptions;
+  static const JsonFields<B> fields = JsonFields<B>()
+                                          .addObject("pipeline", &B::pipeline, pipelineOptionsFields())
+                                          .addObject("read", &B::read, readOptionsFields())
+                                          .add("shard", &B::shard)
+                                          .add("shards", &B::shards)
+                                          .add("resume", &B::resume)
+                                          .add("eval_min_points", &B::eval_min_points)
+                                          .add("eval_max_distance_m", &B::eval_max_distance_m);
+  return fields;
+}
+
+}  // namespace
+
+nlohmann::json toJson(const BatchOptions& options) {
+  nlohmann::json j;
+  batchOptionsFields().write(options, j);
+  return j;
+}
+
+BatchOptions batchOptionsFromJson(const nlohmann::json& json, const std::string& what) {
+  return readOptionsJson(batchOptionsFields(), json, what);
 }
 
 int Evaluation::eligible() const {
@@ -136,7 +167,8 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
                         {"failed", s.failed},
                         {"failures", s.failures},
                         {"persons", s.persons},
-                        {"seconds", s.seconds}};
+                        {"seconds", s.seconds},
+                        {"termination", terminationName(s.termination)}};
   if (e.frames > 0) {
     out["evaluation"] = {
         {"frames", e.frames},
@@ -156,26 +188,37 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
   return out;
 }
 
-BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem::path& out_dir,
-                      const BodyModel& model, const std::string& model_name, const PosePrior* prior,
-                      const BatchOptions& options, const ProgressCallback& progress) {
-  options.Check();
+namespace {
+
+// The loop shared by both forms: `cached` gives an earlier run's result of a frame (or none),
+// `store` keeps a new one.
+BatchSummary runFrames(
+    const std::vector<FrameRef>& frames, const BodyModel& model, const std::string& model_name,
+    const PosePrior* prior, const BatchOptions& options, const Control& control,
+    const std::function<std::optional<FrameResult>(const FrameRef&)>& cached,
+    const std::function<void(const FrameRef&, const FrameResult&)>& store,
+    const FrameCallback& on_frame) {
+  requireValid(options.Check(), "batch options");
   const auto start = Clock::now();
   BatchSummary summary;
-  const std::vector<FrameRef> frames = enumerateFrames(input, &summary.layout);
   summary.frames_total = frames.size();
   std::vector<const FrameRef*> mine;
   for (std::size_t i = static_cast<std::size_t>(options.shard); i < frames.size();
        i += static_cast<std::size_t>(options.shards))
     mine.push_back(&frames[i]);
   summary.frames_in_shard = mine.size();
-  std::filesystem::create_directories(out_dir);
+  // Frames cancel through the same token; the batch's own progress is per frame.
+  const Control inner = control.quiet();
   std::size_t done = 0;
   for (const FrameRef* ref : mine) {
-    const std::filesystem::path file = out_dir / (ref->id + ".json");
+    if (control.report(Progress{done, mine.size(), "frames"})) {
+      summary.termination = Termination::kCancelled;
+      break;
+    }
     try {
-      std::optional<FrameResult> result = options.resume ? finishedResult(file) : std::nullopt;
+      std::optional<FrameResult> result = cached ? cached(*ref) : std::nullopt;
       std::vector<PersonAnnotation> truth;
+      std::optional<Frame> frame;
       if (result) {
         ++summary.skipped_existing;
         if (ref->annotate) {
@@ -185,32 +228,69 @@ BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem:
         }
       } else {
         const auto read_start = Clock::now();
-        Frame frame = ReaderRegistry::global().read(ref->cloud, options.read);
-        if (ref->annotate) ref->annotate(frame);
+        frame = ReaderRegistry::global().read(ref->cloud, options.read);
+        if (ref->annotate) ref->annotate(*frame);
         const double read_ms = 1000 * seconds(read_start);
-        result = processFrame(frame, model, prior, options.pipeline);
+        result = processFrame(*frame, model, prior, options.pipeline, inner);
         result->id = ref->id;
         result->body_model = model_name;
         result->read_ms = read_ms;
-        std::filesystem::create_directories(file.parent_path());
-        writeJsonFile(file, frameResultToJson(*result));
+        if (result->termination == Termination::kCancelled) {
+          summary.termination = Termination::kCancelled;
+          break;  // an incomplete frame is neither kept nor counted
+        }
+        if (store) store(*ref, *result);
         ++summary.processed;
         summary.localize_ms.push_back(result->localize_ms);
-        truth = frame.persons;
+        truth = frame->persons;
       }
       summary.persons += result->persons.size();
       const bool has_truth = std::any_of(truth.begin(), truth.end(), [](const auto& a) {
         return a.params.has_value() || a.box.has_value();
       });
       if (has_truth) evaluateFrame(*result, truth, model, options, summary.evaluation);
+      if (on_frame) on_frame(FrameOutcome{*ref, *result, frame ? &*frame : nullptr, truth});
     } catch (const InputError& e) {
       ++summary.failed;
       summary.failures.push_back(fmt::format("{}: {}", ref->id, e.what()));
     }
     ++done;
-    if (progress && !progress(Progress{done, mine.size(), "frames"})) throw Error("cancelled");
   }
+  if (summary.termination != Termination::kCancelled)
+    control.report(Progress{done, mine.size(), "frames"});
   summary.seconds = seconds(start);
+  return summary;
+}
+
+}  // namespace
+
+BatchSummary runBatch(const std::vector<FrameRef>& frames, const BodyModel& model,
+                      const std::string& model_name, const PosePrior* prior,
+                      const BatchOptions& options, const FrameCallback& on_frame,
+                      const Control& control) {
+  return runFrames(frames, model, model_name, prior, options, control, {}, {}, on_frame);
+}
+
+BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem::path& out_dir,
+                      const BodyModel& model, const std::string& model_name, const PosePrior* prior,
+                      const BatchOptions& options, const Control& control,
+                      const FrameCallback& on_frame) {
+  requireValid(options.Check(), "batch options");
+  std::string layout;
+  const std::vector<FrameRef> frames = enumerateFrames(input, &layout);
+  createDirectories(out_dir);
+  const auto fileOf = [&](const FrameRef& ref) { return out_dir / (ref.id + ".json"); };
+  BatchSummary summary = runFrames(
+      frames, model, model_name, prior, options, control,
+      [&](const FrameRef& ref) {
+        return options.resume ? finishedResult(fileOf(ref)) : std::nullopt;
+      },
+      [&](const FrameRef& ref, const FrameResult& result) {
+        createDirectories(fileOf(ref).parent_path());
+        writeJsonFile(fileOf(ref), frameResultToJson(result));
+      },
+      on_frame);
+  summary.layout = layout;
   writeJsonFile(out_dir / fmt::format("summary_{}_of_{}.json", options.shard, options.shards),
                 batchSummaryToJson(summary));
   return summary;

@@ -10,12 +10,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <random>
 #include <unordered_map>
 
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
+#include "hmr/io/json_file.h"
 
 namespace hmr {
 namespace {
@@ -232,18 +234,74 @@ double nearestGap(const PointCloud& cloud, const PersonCandidate& a, const Perso
 
 }  // namespace
 
-bool LocalizeOptions::Check() const {
-  if (!(ground_cell_m >= 0.5 && ground_cell_m <= 20))
-    throw InputError(fmt::format("ground cell {} m must lie in [0.5, 20]", ground_cell_m));
-  if (!(cluster_tolerance_m > 0.05 && cluster_tolerance_m < 2))
-    throw InputError(
-        fmt::format("cluster tolerance {} m must lie in (0.05, 2)", cluster_tolerance_m));
-  if (!(max_range_m > 1 && max_range_m <= 500))
-    throw InputError(fmt::format("max range {} m must lie in (1, 500]", max_range_m));
-  if (min_cluster_points < 1) throw InputError("min cluster points must be at least 1");
-  if (!(crop_margin_m >= 0 && crop_margin_m <= 2))
-    throw InputError(fmt::format("crop margin {} m must lie in [0, 2]", crop_margin_m));
-  return true;
+std::string LocalizeOptions::Check() const {
+  return OptionCheck()
+      .require(ground_cell_m >= 0.5 && ground_cell_m <= 20, "ground_cell_m", "lie in [0.5, 20]",
+               ground_cell_m)
+      .require(ground_band_m >= 0 && ground_band_m <= 2, "ground_band_m", "lie in [0, 2]",
+               ground_band_m)
+      .require(cluster_tolerance_m > 0.05 && cluster_tolerance_m < 2, "cluster_tolerance_m",
+               "lie in (0.05, 2)", cluster_tolerance_m)
+      .require(min_cluster_points >= 1, "min_cluster_points", "be >= 1", min_cluster_points)
+      .require(max_range_m > 1 && max_range_m <= 500, "max_range_m", "lie in (1, 500]",
+               max_range_m)
+      .require(merge_gap_m >= 0 && merge_gap_m <= 2, "merge_gap_m", "lie in [0, 2]", merge_gap_m)
+      .require(min_top_m >= 0, "min_top_m", "be >= 0", min_top_m)
+      .require(max_top_m >= min_top_m, "max_top_m", fmt::format("be >= min_top_m = {}", min_top_m),
+               max_top_m)
+      .require(max_bottom_m >= 0, "max_bottom_m", "be >= 0", max_bottom_m)
+      .require(min_extent_m >= 0, "min_extent_m", "be >= 0", min_extent_m)
+      .require(max_length_m > 0, "max_length_m", "be > 0", max_length_m)
+      .require(max_width_m > 0, "max_width_m", "be > 0", max_width_m)
+      .require(min_width_m >= 0, "min_width_m", "be >= 0", min_width_m)
+      .require(min_flatness >= 0 && min_flatness <= 1, "min_flatness", "lie in [0, 1]",
+               min_flatness)
+      .require(fov_margin_deg >= 0 && fov_margin_deg <= 10, "fov_margin_deg", "lie in [0, 10]",
+               fov_margin_deg)
+      .require(truncated_min_length_m >= 0, "truncated_min_length_m", "be >= 0",
+               truncated_min_length_m)
+      .require(truncated_max_top_m >= 0, "truncated_max_top_m", "be >= 0", truncated_max_top_m)
+      .require(crop_margin_m >= 0 && crop_margin_m <= 2, "crop_margin_m", "lie in [0, 2]",
+               crop_margin_m)
+      .require(std::isfinite(foot_height_m), "foot_height_m", "be finite", foot_height_m)
+      .problem();
+}
+
+const JsonFields<LocalizeOptions>& localizeOptionsFields() {
+  using L = LocalizeOptions;
+  static const JsonFields<L> fields = JsonFields<L>()
+                                          .add("ground_cell_m", &L::ground_cell_m)
+                                          .add("ground_band_m", &L::ground_band_m)
+                                          .add("cluster_tolerance_m", &L::cluster_tolerance_m)
+                                          .add("min_cluster_points", &L::min_cluster_points)
+                                          .add("max_range_m", &L::max_range_m)
+                                          .add("merge_gap_m", &L::merge_gap_m)
+                                          .add("min_top_m", &L::min_top_m)
+                                          .add("max_top_m", &L::max_top_m)
+                                          .add("max_bottom_m", &L::max_bottom_m)
+                                          .add("min_extent_m", &L::min_extent_m)
+                                          .add("max_length_m", &L::max_length_m)
+                                          .add("max_width_m", &L::max_width_m)
+                                          .add("min_width_m", &L::min_width_m)
+                                          .add("min_flatness", &L::min_flatness)
+                                          .add("reject_fov_truncated", &L::reject_fov_truncated)
+                                          .add("fov_margin_deg", &L::fov_margin_deg)
+                                          .add("truncated_min_length_m", &L::truncated_min_length_m)
+                                          .add("truncated_max_top_m", &L::truncated_max_top_m)
+                                          .add("crop_margin_m", &L::crop_margin_m)
+                                          .add("cube_crop", &L::cube_crop)
+                                          .add("foot_height_m", &L::foot_height_m);
+  return fields;
+}
+
+nlohmann::json toJson(const LocalizeOptions& options) {
+  nlohmann::json j;
+  localizeOptionsFields().write(options, j);
+  return j;
+}
+
+LocalizeOptions localizeOptionsFromJson(const nlohmann::json& json, const std::string& what) {
+  return readOptionsJson(localizeOptionsFields(), json, what);
 }
 
 GroundModel GroundModel::fit(const PointCloud& cloud, const LocalizeOptions& options) {
@@ -339,7 +397,7 @@ double GroundModel::height(double x, double y) const {
 }
 
 Localization removeGround(const PointCloud& cloud, const LocalizeOptions& options) {
-  options.Check();
+  requireValid(options.Check(), "localize options");
   const auto start = Clock::now();
   Localization out;
   out.ground = GroundModel::fit(cloud, options);
@@ -420,6 +478,7 @@ Localization localizePersons(const PointCloud& cloud, const LocalizeOptions& opt
     }
   }
   for (std::size_t k = 0; k < parts.size(); ++k) {
+    out.clusters.push_back(parts[k].indices);
     if (looksLikePerson(shapes[k], options, fov_top)) out.persons.push_back(std::move(parts[k]));
   }
   std::sort(out.persons.begin(), out.persons.end(),
@@ -482,17 +541,21 @@ Crop makeCrop(const PointCloud& cloud, const Localization& ground, const PersonC
     margin = 0;
   }
   Crop crop;
+  crop.cloud.origin = cloud.origin;
+  crop.box = person.box;
+  crop.distance = person.distance;
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = Eigen::Vector3f::Constant(-1e30f);
   const FootprintCircle near(region, margin);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f& p = cloud.points[i];
     if (!near.mayContain(p) || !region.contains(p.cast<double>(), margin)) continue;
     if (ground.ground.above(p) < options.foot_height_m) continue;
-    crop.points.push_back(p);
+    crop.cloud.points.push_back(p);
+    if (!cloud.intensity.empty()) crop.cloud.intensity.push_back(cloud.intensity[i]);
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  if (!crop.points.empty()) crop.centre = 0.5f * (lo + hi);
+  if (!crop.cloud.empty()) crop.centre = 0.5f * (lo + hi);
   return crop;
 }
 
@@ -502,7 +565,7 @@ std::vector<Eigen::Vector3f> resamplePoints(const std::vector<Eigen::Vector3f>& 
   std::mt19937_64 rng(seed);
   std::vector<std::size_t> order(points.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::shuffle(order.begin(), order.end(), rng);
+  deterministicShuffle(order.begin(), order.end(), rng);
   std::vector<Eigen::Vector3f> out;
   const std::size_t keep = std::min(count, points.size());
   std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(keep));

@@ -5,17 +5,18 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <mutex>
+#include <unordered_map>
 #include <nlohmann/json.hpp>
 #include <numbers>
-#include <thread>
 
+#include "hmr/body/keypoints.h"
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
 #include "hmr/metrics/metrics.h"
-#include "hmr/body/rotation.h"
 
 namespace hmr {
 namespace {
@@ -55,35 +56,153 @@ int matchAnnotation(const Frame& frame, const PersonCandidate& c) {
   return best;
 }
 
-struct Job {
-  PersonCandidate candidate;
-  std::vector<Eigen::Vector3f> points;
-  const PersonAnnotation* annotation = nullptr;
-  int annotation_index = -1;
-};
+// Seed of a crop's resampling, from its content: the same crop gives the same body wherever
+// it is reconstructed (hmr run, the studio).
+std::uint64_t cropSeed(const PointCloud& crop) {
+  std::uint64_t h = mixSeed(crop.size(), 11);
+  const std::size_t step = std::max<std::size_t>(1, crop.size() / 16);
+  for (std::size_t i = 0; i < crop.size(); i += step) {
+    for (int c = 0; c < 3; ++c) {
+      std::uint32_t bits;
+      std::memcpy(&bits, &crop.points[i][c], sizeof bits);
+      h = mixSeed(h, bits);
+    }
+  }
+  return h;
+}
 
-PersonResult reconstruct(const BodyModel& model, const PosePrior* prior, const Job& job,
-                         const PipelineOptions& options, int id) {
+// Share of `points` within `radius` of a vertex of `vertices`.
+double explainedShare(const std::vector<Eigen::Vector3f>& points, const Points3& vertices,
+                      double radius) {
+  if (points.empty() || vertices.rows() == 0) return 0;
+  // A hash grid of the vertices with cells of `radius`: a point's near vertices lie in the 27
+  // cells around its own.
+  const auto key = [&](const Eigen::Vector3d& p, int dx, int dy, int dz) {
+    const auto q = [&](double v, int d) {
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / radius)) + d +
+                                        (1 << 20));
+    };
+    return (q(p.x(), dx) << 42) ^ (q(p.y(), dy) << 21) ^ q(p.z(), dz);
+  };
+  std::unordered_map<std::uint64_t, std::vector<int>> grid;
+  for (Eigen::Index v = 0; v < vertices.rows(); ++v)
+    grid[key(vertices.row(v).transpose(), 0, 0, 0)].push_back(static_cast<int>(v));
+  std::size_t near = 0;
+  for (const auto& pf : points) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    bool hit = false;
+    for (int dx = -1; dx <= 1 && !hit; ++dx)
+      for (int dy = -1; dy <= 1 && !hit; ++dy)
+        for (int dz = -1; dz <= 1 && !hit; ++dz) {
+          const auto it = grid.find(key(p, dx, dy, dz));
+          if (it == grid.end()) continue;
+          for (const int v : it->second) {
+            if ((vertices.row(v).transpose() - p).squaredNorm() <= radius * radius) {
+              hit = true;
+              break;
+            }
+          }
+        }
+    near += hit ? 1 : 0;
+  }
+  return static_cast<double>(near) / static_cast<double>(points.size());
+}
+
+}  // namespace
+
+std::string PipelineOptions::Check() const {
+  OptionCheck c;
+  c.nested("localize", localize.Check())
+      .require(finder != PersonFinder::kSeeds || !seeds.empty(), "seeds",
+               "hold at least one point for finder 'seeds'", static_cast<double>(seeds.size()));
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    c.require(seeds[i].allFinite(), fmt::format("seeds[{}]", i), "be finite",
+              fmt::format("{}, {}, {}", seeds[i].x(), seeds[i].y(), seeds[i].z()));
+  }
+  return c.nested("fit", fit.Check())
+      .require(heading_starts >= 1 && heading_starts <= 16, "heading_starts", "lie in [1, 16]",
+               heading_starts)
+      .require(engine_points >= 16 && engine_points <= 100000, "engine_points",
+               "lie in [16, 100000]", engine_points)
+      .require(min_points >= 0, "min_points", "be >= 0", min_points)
+      .problem();
+}
+
+const JsonFields<PipelineOptions>& pipelineOptionsFields() {
+  using P = PipelineOptions;
+  static const JsonFields<P> fields =
+      JsonFields<P>()
+          .addObject("localize", &P::localize, localizeOptionsFields())
+          .addEnum("finder", &P::finder,
+                   {{PersonFinder::kClusters, "clusters"},
+                    {PersonFinder::kBoxes, "boxes"},
+                    {PersonFinder::kSeeds, "seeds"}})
+          .addCustom(
+              "seeds",  // [[x, y, z], ...]
+              [](const P& o, nlohmann::json& v) {
+                v = nlohmann::json::array();
+                for (const auto& s : o.seeds) v.push_back({s.x(), s.y(), s.z()});
+              },
+              [](const nlohmann::json& v, P& o, const std::string& what, const std::string& path) {
+                const auto bad = [&] {
+                  return InputError(
+                      fmt::format("{}: key '{}' must be a list of [x, y, z] points", what, path));
+                };
+                if (!v.is_array()) throw bad();
+                o.seeds.clear();
+                for (const auto& p : v) {
+                  if (!p.is_array() || p.size() != 3) throw bad();
+                  Eigen::Vector3d s;
+                  for (int k = 0; k < 3; ++k) {
+                    if (!p[static_cast<std::size_t>(k)].is_number()) throw bad();
+                    s[k] = p[static_cast<std::size_t>(k)].get<double>();
+                  }
+                  o.seeds.push_back(s);
+                }
+              })
+          .addObject("fit", &P::fit, fitOptionsFields())
+          .add("heading_starts", &P::heading_starts)
+          .add("engine_points", &P::engine_points)
+          .add("min_points", &P::min_points)
+          .add("use_keypoints", &P::use_keypoints);
+  return fields;
+}
+
+nlohmann::json toJson(const PipelineOptions& options) {
+  nlohmann::json j;
+  pipelineOptionsFields().write(options, j);
+  return j;
+}
+
+PipelineOptions pipelineOptionsFromJson(const nlohmann::json& json, const std::string& what) {
+  return readOptionsJson(pipelineOptionsFields(), json, what);
+}
+
+PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, const Crop& crop,
+                               const PersonAnnotation* annotation, const BodyParams* init,
+                               const PipelineOptions& options, const Control& control) {
+  requireValid(options.Check(), "pipeline options");
   const auto start = Clock::now();
   PersonResult r;
-  r.id = id;
-  r.box = job.candidate.box;
-  r.num_points = static_cast<int>(job.points.size());
-  r.distance = job.candidate.distance;
-  r.annotation_id = job.annotation != nullptr ? job.annotation->id : -1;
+  r.box = crop.box;
+  r.num_points = static_cast<int>(crop.cloud.size());
+  r.distance = crop.distance;
+  r.crop = crop.cloud;
+  r.annotation_id = annotation != nullptr ? annotation->id : -1;
   if (r.num_points < options.min_points) {
     r.engine = "none (too few points)";
     return r;
   }
-  const std::vector<Eigen::Vector3f> points =
-      resamplePoints(job.points, static_cast<std::size_t>(options.engine_points),
-                     mixSeed(static_cast<std::uint64_t>(id), 11), false);
+  const std::vector<Eigen::Vector3f> points = resamplePoints(
+      crop.cloud.points, static_cast<std::size_t>(options.engine_points), cropSeed(crop.cloud),
+      false);
   KeypointSet keypoints;
-  if (options.use_keypoints && job.annotation != nullptr) keypoints = job.annotation->keypoints;
+  if (options.use_keypoints && annotation != nullptr) keypoints = annotation->keypoints;
+  const Control inner = control.quiet();
   FitResult best;
   bool have = false;
-  if (keypoints.count() >= 5) {
-    best = fitBody(model, prior, keypoints, points, options.fit);
+  if (init != nullptr || keypoints.count() >= 5) {
+    best = fitBody(model, prior, keypoints, points, options.fit, init, inner);
     have = true;
   } else {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
@@ -103,83 +222,67 @@ PersonResult reconstruct(const BodyModel& model, const PosePrior* prior, const J
       body_pose = prior->mean(heaviest);
     }
     for (int k = 0; k < options.heading_starts; ++k) {
-      BodyParams init;
-      init.betas = Eigen::VectorXd::Zero(model.numBetas());
-      for (int q = 0; q < kBodyPoseDims; ++q) init.pose(1 + q / 3, q % 3) = body_pose[q];
+      BodyParams start_params;
+      start_params.betas = Eigen::VectorXd::Zero(model.numBetas());
+      for (int q = 0; q < kBodyPoseDims; ++q)
+        start_params.pose(1 + q / 3, q % 3) = body_pose[q];
       const double heading = facing + 2 * std::numbers::pi * k / options.heading_starts;
-      init.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
-      init.transl = c - j0;
-      FitResult f = fitBody(model, prior, keypoints, points, options.fit, &init);
+      start_params.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
+      start_params.transl = c - j0;
+      FitResult f = fitBody(model, prior, keypoints, points, options.fit, &start_params, inner);
+      const bool cancelled = f.summary.termination == Termination::kCancelled;
       if (!have || f.summary.final_cost < best.summary.final_cost) best = std::move(f);
       have = true;
+      if (cancelled) {
+        best.summary.termination = Termination::kCancelled;
+        break;
+      }
     }
   }
   r.reconstructed = true;
   r.params = best.params;
   r.joints = best.body.joints;
+  r.vertices = best.body.vertices;
   r.fit = best.summary;
   r.engine = keypoints.count() > 0 ? "smplify-cloud+keypoints" : "smplify-cloud";
   BodyParams rest;
   rest.betas = best.params.betas;
   r.self_check_mpere =
       mpere(best.body.vertices, model.forward(rest).vertices, model.data().faces).value;
+  r.person_score = explainedShare(crop.cloud.points, best.body.vertices, 0.05);
   r.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return r;
 }
 
-nlohmann::json boxToJson(const Box3& b) {
-  return {{"center", {b.center.x(), b.center.y(), b.center.z()}},
-          {"size", {b.size.x(), b.size.y(), b.size.z()}},
-          {"yaw", b.yaw}};
-}
-
-}  // namespace
-
-bool PipelineOptions::Check() const {
-  localize.Check();
-  fit.Check();
-  if (heading_starts < 1 || heading_starts > 16)
-    throw InputError(fmt::format("heading starts {} must lie in [1, 16]", heading_starts));
-  if (engine_points < 16 || engine_points > 100000)
-    throw InputError(fmt::format("engine points {} must lie in [16, 100000]", engine_points));
-  if (threads < 1 || threads > 256) throw InputError("threads must lie in [1, 256]");
-  if (finder == PersonFinder::kSeeds && seeds.empty())
-    throw InputError("the seed finder needs at least one seed point");
-  return true;
-}
-
 FrameResult processFrame(const Frame& frame, const BodyModel& model, const PosePrior* prior,
-                         const PipelineOptions& options) {
-  options.Check();
+                         const PipelineOptions& options, const Control& control) {
+  requireValid(options.Check(), "pipeline options");
   FrameResult out;
   out.source = frame.source.string();
   out.reader = frame.reader;
   out.points = frame.cloud.size();
   out.dropped_non_finite = frame.dropped_non_finite;
+  out.origin = frame.cloud.origin;
   const auto start = Clock::now();
-  std::vector<Job> jobs;
+  std::vector<Crop> crops;
+  std::vector<int> annotations;  // per crop: index into frame.persons, or -1
   if (frame.single_person) {
     out.finder = "segmented";
-    Job job;
-    job.candidate.indices.resize(frame.cloud.size());
-    for (std::size_t i = 0; i < frame.cloud.size(); ++i)
-      job.candidate.indices[i] = static_cast<int>(i);
+    Crop crop;
+    crop.cloud = frame.cloud;
     Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
     for (const auto& p : frame.cloud.points) {
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
-    if (!frame.cloud.points.empty()) {
-      job.candidate.box.center = (0.5f * (lo + hi)).cast<double>();
-      job.candidate.box.size = (hi - lo).cast<double>();
-      job.candidate.distance = job.candidate.box.center.head<2>().norm();
+    if (!frame.cloud.empty()) {
+      crop.centre = 0.5f * (lo + hi);
+      crop.box.center = crop.centre.cast<double>();
+      crop.box.size = (hi - lo).cast<double>();
+      crop.distance = crop.box.center.head<2>().norm();
     }
-    job.points = frame.cloud.points;
-    if (!frame.persons.empty()) {
-      job.annotation = &frame.persons.front();
-      job.annotation_index = 0;
-    }
-    jobs.push_back(std::move(job));
+    crops.push_back(std::move(crop));
+    annotations.push_back(frame.persons.empty() ? -1 : 0);
   } else {
     Localization loc;
     std::vector<PersonCandidate> found;
@@ -197,54 +300,58 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
         given_annotation.push_back(static_cast<int>(k));
       }
       if (found.empty())
-        throw InputError(out.source + ": --find boxes, but the frame has no person boxes");
+        throw InputError(out.source + ": the person finder is 'boxes', but the frame has no person boxes");
     } else {
       out.finder = "seeds";
       loc = removeGround(frame.cloud, options.localize);
       for (const auto& s : options.seeds)
-        found.push_back(personAtSeed(frame.cloud, loc, s, options.localize));
+        found.push_back(personAtSeed(frame.cloud, loc, s - frame.cloud.origin, options.localize));
     }
     out.ground_points = loc.stats.ground_points;
     for (std::size_t k = 0; k < found.size(); ++k) {
-      Job job;
-      job.candidate = found[k];
-      job.annotation_index =
-          given_annotation.empty() ? matchAnnotation(frame, found[k]) : given_annotation[k];
-      if (job.annotation_index >= 0)
-        job.annotation = &frame.persons[static_cast<std::size_t>(job.annotation_index)];
-      job.points = makeCrop(frame.cloud, loc, found[k], options.localize).points;
-      jobs.push_back(std::move(job));
+      annotations.push_back(given_annotation.empty() ? matchAnnotation(frame, found[k])
+                                                     : given_annotation[k]);
+      crops.push_back(makeCrop(frame.cloud, loc, found[k], options.localize));
     }
+    out.is_ground = std::move(loc.is_ground);
+    out.clusters = std::move(loc.clusters);
   }
   out.localize_ms = msSince(start);
   const auto rec_start = Clock::now();
-  out.persons.resize(jobs.size());
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto worker = [&] {
-    for (std::size_t k; (k = next++) < jobs.size();) {
-      try {
-        out.persons[k] = reconstruct(model, prior, jobs[k], options, static_cast<int>(k) + 1);
-      } catch (...) {
-        const std::lock_guard lock(failure_mutex);
-        failure = std::current_exception();
-      }
+  out.persons.resize(crops.size());
+  std::mutex progress_mutex;
+  std::size_t done = 0;
+  std::atomic<bool> stop{control.report({0, crops.size(), "reconstructing persons"})};
+  control.pool().parallelFor(crops.size(), [&](std::size_t k) {
+    PersonResult& r = out.persons[k];
+    const int a = annotations[k];
+    if (stop) {
+      r.box = crops[k].box;
+      r.num_points = static_cast<int>(crops[k].cloud.size());
+      r.distance = crops[k].distance;
+      r.engine = "none (cancelled)";
+    } else {
+      r = reconstructPerson(model, prior, crops[k],
+                            a >= 0 ? &frame.persons[static_cast<std::size_t>(a)] : nullptr,
+                            nullptr, options, control);
+      if (r.fit.termination == Termination::kCancelled) stop = true;
     }
-  };
-  std::vector<std::thread> pool;
-  const int n = std::min<int>(options.threads, static_cast<int>(jobs.size()));
-  for (int t = 1; t < n; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+    r.id = static_cast<int>(k) + 1;
+    const std::lock_guard lock(progress_mutex);
+    if (control.report({++done, crops.size(), "reconstructing persons"})) stop = true;
+  });
+  if (stop || control.cancelled()) out.termination = Termination::kCancelled;
   out.reconstruct_ms = msSince(rec_start);
   return out;
 }
 
 nlohmann::json frameResultToJson(const FrameResult& r) {
   nlohmann::json persons = nlohmann::json::array();
-  for (const PersonResult& p : r.persons) {
+  for (PersonResult p : r.persons) {
+    // To the file's coordinates.
+    p.box.center += r.origin;
+    p.joints.rowwise() += r.origin.transpose();
+    p.params.transl += r.origin;
     nlohmann::json j = {{"id", p.id},
                         {"box", boxToJson(p.box)},
                         {"num_points", p.num_points},
@@ -254,14 +361,10 @@ nlohmann::json frameResultToJson(const FrameResult& r) {
                         {"seconds", p.seconds}};
     if (p.reconstructed) {
       j.update(bodyParamsToJson(p.params));
-      nlohmann::json joints = nlohmann::json::array();
-      for (int q = 0; q < kNumJoints; ++q)
-        joints.push_back({p.joints(q, 0), p.joints(q, 1), p.joints(q, 2)});
-      j["joints"] = joints;
+      j["joints"] = jointsToJson(p.joints);
       j["self_check_mpere"] = p.self_check_mpere;
-      j["fit"] = {{"termination", p.fit.termination},
-                  {"iterations", p.fit.iterations},
-                  {"final_cost", p.fit.final_cost}};
+      j["person_score"] = p.person_score;
+      j["fit"] = fitSummaryToJson(p.fit);
     }
     persons.push_back(j);
   }
@@ -272,6 +375,8 @@ nlohmann::json frameResultToJson(const FrameResult& r) {
           {"reader", r.reader},
           {"finder", r.finder},
           {"body_model", r.body_model},
+          {"termination", terminationName(r.termination)},
+          {"origin", {r.origin.x(), r.origin.y(), r.origin.z()}},
           {"points", r.points},
           {"dropped_non_finite", r.dropped_non_finite},
           {"ground_points", r.ground_points},
@@ -297,6 +402,16 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
     r.reader = j.at("reader").get<std::string>();
     r.finder = j.at("finder").get<std::string>();
     r.body_model = j.value("body_model", "");
+    if (j.contains("origin")) {
+      const auto& o = j.at("origin");
+      if (!o.is_array() || o.size() != 3) throw InputError(what + ": 'origin' must be [x, y, z]");
+      for (int c = 0; c < 3; ++c) r.origin[c] = o.at(static_cast<std::size_t>(c)).get<double>();
+    }
+    if (j.contains("termination")) {
+      const std::string t = j.at("termination").get<std::string>();
+      if (!terminationFromName(t)) throw InputError(what + ": unknown termination '" + t + "'");
+      r.termination = *terminationFromName(t);
+    }
     r.points = jsonCount(j.at("points"), what + ": key 'points'");
     r.dropped_non_finite =
         jsonCount(j.at("dropped_non_finite"), what + ": key 'dropped_non_finite'");
@@ -308,11 +423,7 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
     for (const auto& p : j.at("persons")) {
       PersonResult q;
       q.id = jsonInt(p.at("id"), what + ": person key 'id'");
-      for (int k = 0; k < 3; ++k) {
-        q.box.center[k] = p.at("box").at("center").at(static_cast<std::size_t>(k)).get<double>();
-        q.box.size[k] = p.at("box").at("size").at(static_cast<std::size_t>(k)).get<double>();
-      }
-      q.box.yaw = p.at("box").at("yaw").get<double>();
+      q.box = boxFromJson(p.at("box"), fmt::format("{}: person {}", what, q.id));
       q.num_points = jsonInt(p.at("num_points"), what + ": person key 'num_points'");
       q.distance = p.at("distance").get<double>();
       q.engine = p.at("engine").get<std::string>();
@@ -321,21 +432,15 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
       q.reconstructed = p.contains("joints");
       if (q.reconstructed) {
         q.params = bodyParamsFromJson(p, fmt::format("{}: person {}", what, q.id));
-        const auto& joints = p.at("joints");
-        if (!joints.is_array() || joints.size() != kNumJoints)
-          throw InputError(
-              fmt::format("{}: person {}: 'joints' must hold 24 [x, y, z]", what, q.id));
-        for (int a = 0; a < kNumJoints; ++a) {
-          for (int b = 0; b < 3; ++b)
-            q.joints(a, b) = joints.at(static_cast<std::size_t>(a))
-                                 .at(static_cast<std::size_t>(b))
-                                 .get<double>();
-        }
+        q.joints = jointsFromJson(p.at("joints"), fmt::format("{}: person {}", what, q.id));
         q.self_check_mpere = p.at("self_check_mpere").get<double>();
-        q.fit.termination = p.at("fit").at("termination").get<std::string>();
-        q.fit.iterations = jsonInt(p.at("fit").at("iterations"), what + ": key 'fit.iterations'");
-        q.fit.final_cost = p.at("fit").at("final_cost").get<double>();
+        q.person_score = p.value("person_score", 0.0);
+        q.fit = fitSummaryFromJson(p.at("fit"), what + ": key 'fit'");
       }
+      // Back to the frame's origin.
+      q.box.center -= r.origin;
+      q.joints.rowwise() -= r.origin.transpose();
+      q.params.transl -= r.origin;
       r.persons.push_back(q);
     }
   });

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <thread>
 
 namespace hmr {
 
@@ -25,12 +24,10 @@ LidarScan scanScene(const RayScene& scene, const SensorModel& sensor,
   const Eigen::Matrix3f rot = world_from_sensor.linear().cast<float>();
   const Eigen::Vector3f origin = world_from_sensor.translation().cast<float>();
   const Eigen::Matrix3f sensor_from_world_rot = rot.transpose();
-  const int threads = std::max(1, std::min(options.threads, static_cast<int>(beams.size())));
   // One part per beam, merged in beam order: the output does not depend on the thread count.
   std::vector<LidarScan> parts(beams.size());
-  auto work = [&](int t) {
-    for (std::size_t bi = static_cast<std::size_t>(t); bi < beams.size();
-         bi += static_cast<std::size_t>(threads)) {
+  auto work = [&](std::size_t bi) {
+    {
       LidarScan& out = parts[bi];
       const int b = beams[bi];
       const double e = sensor.elevation_deg[static_cast<std::size_t>(b)] * deg;
@@ -69,12 +66,10 @@ LidarScan scanScene(const RayScene& scene, const SensorModel& sensor,
       }
     }
   };
-  if (threads == 1) {
-    work(0);
+  if (options.executor == nullptr) {
+    for (std::size_t bi = 0; bi < beams.size(); ++bi) work(bi);
   } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(work, t);
-    for (auto& th : pool) th.join();
+    options.executor->parallelFor(beams.size(), work);
   }
   LidarScan all;
   for (auto& p : parts) {

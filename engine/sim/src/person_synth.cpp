@@ -9,6 +9,7 @@
 #include <numbers>
 #include <thread>
 
+#include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
@@ -62,15 +63,15 @@ Box3 boundsOf(const Points3& v, double margin) {
 
 }  // namespace
 
-bool PersonSynthOptions::Check() const {
-  if (!(min_distance_m > 0.5 && max_distance_m >= min_distance_m && max_distance_m <= 200)) {
-    throw InputError(fmt::format("--distance {}:{} must satisfy 0.5 < MIN <= MAX <= 200",
-                                 min_distance_m, max_distance_m));
-  }
-  if (!(occluder_probability >= 0 && occluder_probability <= 1))
-    throw InputError("occluder probability must lie in [0, 1]");
-  if (min_points < 0) throw InputError("--min-points must be >= 0");
-  return true;
+std::string PersonSynthOptions::Check() const {
+  return OptionCheck()
+      .require(min_distance_m > 0.5, "min_distance_m", "be > 0.5", min_distance_m)
+      .require(max_distance_m >= min_distance_m && max_distance_m <= 200, "max_distance_m",
+               fmt::format("lie in [min_distance_m = {}, 200]", min_distance_m), max_distance_m)
+      .require(occluder_probability >= 0 && occluder_probability <= 1, "occluder_probability",
+               "lie in [0, 1]", occluder_probability)
+      .require(min_points >= 0, "min_points", "be >= 0", min_points)
+      .problem();
 }
 
 PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler,
@@ -167,15 +168,59 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
   return s;
 }
 
-bool PersonDatasetOptions::Check() const {
-  person.Check();
-  if (count < 1 || count > 100'000'000)
-    throw InputError(fmt::format("--count {} must lie in [1, 1e8]", count));
-  if (!(val_fraction >= 0 && val_fraction <= 1))
-    throw InputError("the validation fraction must lie in [0, 1]");
-  if (shard_size < 1) throw InputError("the shard size must be >= 1");
-  if (threads < 1 || threads > 256) throw InputError("threads must lie in [1, 256]");
-  return true;
+std::string PersonDatasetOptions::Check() const {
+  return OptionCheck()
+      .nested("person", person.Check())
+      .require(count >= 1 && count <= 100'000'000, "count", "lie in [1, 100000000]", count)
+      .require(val_fraction >= 0 && val_fraction <= 1, "val_fraction", "lie in [0, 1]",
+               val_fraction)
+      .require(shard_size >= 1, "shard_size", "be >= 1", shard_size)
+      .problem();
+}
+
+const JsonFields<PersonSynthOptions>& personSynthOptionsFields() {
+  static const JsonFields<PersonSynthOptions> fields =
+      JsonFields<PersonSynthOptions>()
+          .add("min_distance_m", &PersonSynthOptions::min_distance_m)
+          .add("max_distance_m", &PersonSynthOptions::max_distance_m)
+          .add("occluder_probability", &PersonSynthOptions::occluder_probability)
+          .add("min_points", &PersonSynthOptions::min_points)
+          .add("noise", &PersonSynthOptions::noise);
+  return fields;
+}
+
+const JsonFields<PersonDatasetOptions>& personDatasetOptionsFields() {
+  static const JsonFields<PersonDatasetOptions> fields =
+      JsonFields<PersonDatasetOptions>()
+          .addObject("person", &PersonDatasetOptions::person, personSynthOptionsFields())
+          .add("count", &PersonDatasetOptions::count)
+          .add("seed", &PersonDatasetOptions::seed)
+          .add("val_fraction", &PersonDatasetOptions::val_fraction)
+          .add("shard_size", &PersonDatasetOptions::shard_size)
+          .add("vertices", &PersonDatasetOptions::vertices);
+  return fields;
+}
+
+nlohmann::json toJson(const PersonSynthOptions& options) {
+  nlohmann::json j;
+  personSynthOptionsFields().write(options, j);
+  return j;
+}
+
+PersonSynthOptions personSynthOptionsFromJson(const nlohmann::json& json,
+                                              const std::string& what) {
+  return readOptionsJson(personSynthOptionsFields(), json, what);
+}
+
+nlohmann::json toJson(const PersonDatasetOptions& options) {
+  nlohmann::json j;
+  personDatasetOptionsFields().write(options, j);
+  return j;
+}
+
+PersonDatasetOptions personDatasetOptionsFromJson(const nlohmann::json& json,
+                                                  const std::string& what) {
+  return readOptionsJson(personDatasetOptionsFields(), json, what);
 }
 
 namespace {
@@ -255,32 +300,31 @@ class ShardWriter {
 
 DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyModel& model,
                                   const PoseSampler& sampler, const SensorModel& sensor,
-                                  const PersonDatasetOptions& options,
-                                  const ProgressCallback& progress) {
-  options.Check();
-  sensor.Check();
+                                  const PersonDatasetOptions& options, const Control& control) {
+  requireValid(options.Check(), "person dataset options");
+  requireValid(sensor.Check(), fmt::format("sensor '{}'", sensor.name));
   const auto start = std::chrono::steady_clock::now();
-  std::filesystem::create_directories(dir);
+  createDirectories(dir);
   DatasetSummary summary;
   ShardWriter train(dir, "train", options.vertices), val(dir, "val", options.vertices);
   nlohmann::json splits = {{"train", nlohmann::json::array()}, {"val", nlohmann::json::array()}};
-  const int block = std::max(64, options.threads * 16);
+  Executor& pool = control.pool();
+  const int block = std::max(64, pool.threads() * 16);
   std::vector<PersonSample> samples;
+  int written = 0;
   for (int first = 0; first < options.count; first += block) {
+    if (control.report(Progress{static_cast<std::size_t>(first),
+                                static_cast<std::size_t>(options.count), "synthesizing persons"})) {
+      summary.termination = Termination::kCancelled;
+      break;
+    }
     const int n = std::min(block, options.count - first);
     samples.assign(static_cast<std::size_t>(n), PersonSample{});
-    std::atomic<int> next{0};
-    auto work = [&] {
-      for (int i; (i = next++) < n;) {
-        samples[static_cast<std::size_t>(i)] =
-            synthesizePerson(model, sampler, sensor, options.person,
-                             mixSeed(options.seed, static_cast<std::uint64_t>(first + i)));
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < options.threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& t : pool) t.join();
+    pool.parallelFor(static_cast<std::size_t>(n), [&](std::size_t i) {
+      samples[i] = synthesizePerson(model, sampler, sensor, options.person,
+                                    mixSeed(options.seed, static_cast<std::uint64_t>(first) + i));
+    });
+    written = first + n;
     for (int i = 0; i < n; ++i) {
       const std::int64_t index = first + i;
       const bool is_val =
@@ -294,12 +338,10 @@ DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyMo
       if (static_cast<int>(w.pending()) >= options.shard_size)
         splits[is_val ? "val" : "train"].push_back(w.flush());
     }
-    if (progress &&
-        !progress(Progress{static_cast<std::size_t>(first + n),
-                           static_cast<std::size_t>(options.count), "synthesizing persons"})) {
-      throw Error("cancelled");
-    }
   }
+  if (summary.termination != Termination::kCancelled)
+    control.report(Progress{static_cast<std::size_t>(written),
+                            static_cast<std::size_t>(options.count), "synthesizing persons"});
   if (train.pending() > 0) splits["train"].push_back(train.flush());
   if (val.pending() > 0) splits["val"].push_back(val.flush());
   const nlohmann::json index = {{"format", "hmr-persons"},
@@ -307,7 +349,7 @@ DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyMo
                                 {"sensor", sensorToJson(sensor)},
                                 {"body_model", model.data().name},
                                 {"seed", options.seed},
-                                {"count", options.count},
+                                {"count", written},
                                 {"options",
                                  {{"min_distance_m", options.person.min_distance_m},
                                   {"max_distance_m", options.person.max_distance_m},
@@ -322,13 +364,75 @@ DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyMo
   return summary;
 }
 
+namespace {
+
+// One shard, decoded once into typed arrays (a training loop reads samples thousands of times
+// a second; get() only indexes these).
+struct DecodedShard {
+  std::string file;
+  std::vector<std::int64_t> offsets;
+  std::vector<float> points, centre, joints, vertices, distance, occlusion;
+  std::vector<double> orient, body, betas, transl;
+  std::vector<std::uint8_t> activity;
+  std::size_t count = 0, num_vertices = 0;
+};
+
+DecodedShard decodeShard(const std::filesystem::path& path, const std::string& file) {
+  const NpzArchive a = readNpz(path);
+  const std::string where = path.string();
+  auto need = [&](const char* key) -> const NpyArray& { return requireKey(a, key, where); };
+  DecodedShard d;
+  d.file = file;
+  d.offsets = need("offsets").values<std::int64_t>();
+  d.points = need("points").values<float>();
+  if (d.offsets.empty()) throw InputError(where + ": key 'offsets' is empty");
+  d.count = d.offsets.size() - 1;
+  for (std::size_t i = 0; i < d.count; ++i) {
+    if (d.offsets[i] < 0 || d.offsets[i + 1] < d.offsets[i] ||
+        static_cast<std::size_t>(d.offsets[i + 1]) * 3 > d.points.size())
+      throw InputError(fmt::format("{}: offsets do not match the points", where));
+  }
+  d.centre = need("centre").values<float>();
+  d.orient = need("global_orient").values<double>();
+  d.body = need("body_pose").values<double>();
+  d.betas = need("betas").values<double>();
+  d.transl = need("transl").values<double>();
+  d.joints = need("joints").values<float>();
+  d.distance = need("distance").values<float>();
+  d.occlusion = need("occlusion").values<float>();
+  d.activity = need("activity").values<std::uint8_t>();
+  if (a.count("vertices") > 0) {
+    const NpyArray& va = a.at("vertices");
+    if (va.shape.size() != 3 || va.shape[0] != d.count || va.shape[2] != 3)
+      throw InputError(where + ": key 'vertices' must be (N, V, 3)");
+    d.num_vertices = va.shape[1];
+    d.vertices = va.values<float>();
+  }
+  const auto sized = [&](const char* key, std::size_t have, std::size_t per_sample) {
+    if (have != d.count * per_sample)
+      throw InputError(fmt::format("{}: key '{}' holds {} values, expected {} x {}", where, key,
+                                   have, d.count, per_sample));
+  };
+  sized("centre", d.centre.size(), 3);
+  sized("global_orient", d.orient.size(), 3);
+  sized("body_pose", d.body.size(), 69);
+  sized("betas", d.betas.size(), 10);
+  sized("transl", d.transl.size(), 3);
+  sized("joints", d.joints.size(), kNumJoints * 3);
+  sized("distance", d.distance.size(), 1);
+  sized("occlusion", d.occlusion.size(), 1);
+  sized("activity", d.activity.size(), 1);
+  return d;
+}
+
+}  // namespace
+
 struct PersonDataset::Impl {
   std::filesystem::path dir;
   SensorModel sensor;
   std::map<std::string, std::vector<std::pair<std::string, std::size_t>>> shards;
   mutable std::mutex mutex;
-  mutable std::string cached_file;
-  mutable NpzArchive cached;
+  mutable std::shared_ptr<const DecodedShard> cached;
 };
 
 PersonDataset::PersonDataset() : impl_(std::make_unique<Impl>()) {}
@@ -386,58 +490,41 @@ PersonSample PersonDataset::get(const std::string& split, std::size_t i) const {
     }
     local -= n;
   }
-  std::lock_guard lock(impl_->mutex);
-  if (impl_->cached_file != file) {
-    impl_->cached = readNpz(impl_->dir / file);
-    impl_->cached_file = file;
+  std::shared_ptr<const DecodedShard> shard;
+  {
+    std::lock_guard lock(impl_->mutex);
+    if (!impl_->cached || impl_->cached->file != file)
+      impl_->cached = std::make_shared<const DecodedShard>(decodeShard(impl_->dir / file, file));
+    shard = impl_->cached;
   }
-  const NpzArchive& a = impl_->cached;
-  const std::string where = (impl_->dir / file).string();
-  auto need = [&](const char* key) -> const NpyArray& {
-    const auto k = a.find(key);
-    if (k == a.end()) throw InputError(fmt::format("{}: missing key '{}'", where, key));
-    return k->second;
-  };
-  const auto offsets = need("offsets").values<std::int64_t>();
-  const auto points = need("points").values<float>();
-  if (local + 1 >= offsets.size() || offsets[local + 1] < offsets[local] ||
-      static_cast<std::size_t>(offsets[local + 1]) * 3 > points.size()) {
-    throw InputError(fmt::format("{}: offsets do not match the points", where));
-  }
+  const DecodedShard& d = *shard;
+  if (local >= d.count)
+    throw InputError(fmt::format("{}: holds {} samples, the index says more",
+                                 (impl_->dir / file).string(), d.count));
   PersonSample s;
-  for (auto r = offsets[local]; r < offsets[local + 1]; ++r) {
-    const auto q = static_cast<std::size_t>(r) * 3;
-    s.points.emplace_back(points[q], points[q + 1], points[q + 2]);
-  }
-  const auto centre = need("centre").values<float>();
-  const auto orient = need("global_orient").values<double>();
-  const auto body = need("body_pose").values<double>();
-  const auto betas = need("betas").values<double>();
-  const auto transl = need("transl").values<double>();
-  const auto joints = need("joints").values<float>();
-  s.centre = Eigen::Vector3f(centre[3 * local], centre[3 * local + 1], centre[3 * local + 2]);
-  for (int c = 0; c < 3; ++c) s.params.pose(0, c) = orient[3 * local + static_cast<std::size_t>(c)];
+  const auto first = static_cast<std::size_t>(d.offsets[local]),
+             last = static_cast<std::size_t>(d.offsets[local + 1]);
+  s.points.reserve(last - first);
+  for (std::size_t r = first; r < last; ++r)
+    s.points.emplace_back(Eigen::Map<const Eigen::Vector3f>(d.points.data() + 3 * r));
+  s.centre = Eigen::Map<const Eigen::Vector3f>(d.centre.data() + 3 * local);
+  for (int c = 0; c < 3; ++c) s.params.pose(0, c) = d.orient[3 * local + static_cast<std::size_t>(c)];
   for (int k = 0; k < 69; ++k)
-    s.params.pose(1 + k / 3, k % 3) = body[69 * local + static_cast<std::size_t>(k)];
-  s.params.betas = Eigen::Map<const Eigen::VectorXd>(betas.data() + 10 * local, 10);
-  s.params.transl = Eigen::Map<const Eigen::Vector3d>(transl.data() + 3 * local);
-  for (int k = 0; k < kNumJoints; ++k)
-    for (int c = 0; c < 3; ++c)
-      s.joints(k, c) = joints[(local * kNumJoints + static_cast<std::size_t>(k)) * 3 +
-                              static_cast<std::size_t>(c)];
-  if (a.count("vertices") > 0) {
-    const NpyArray& va = a.at("vertices");
-    const auto v = static_cast<Eigen::Index>(va.shape.at(1));
-    const auto values = va.values<float>();
-    s.vertices.resize(v, 3);
-    for (Eigen::Index q = 0; q < v * 3; ++q)
-      s.vertices.data()[q] =
-          values[static_cast<std::size_t>(local) * static_cast<std::size_t>(v * 3) +
-                 static_cast<std::size_t>(q)];
+    s.params.pose(1 + k / 3, k % 3) = d.body[69 * local + static_cast<std::size_t>(k)];
+  s.params.betas = Eigen::Map<const Eigen::VectorXd>(d.betas.data() + 10 * local, 10);
+  s.params.transl = Eigen::Map<const Eigen::Vector3d>(d.transl.data() + 3 * local);
+  s.joints = Eigen::Map<const Eigen::Matrix<float, kNumJoints, 3, Eigen::RowMajor>>(
+                 d.joints.data() + kNumJoints * 3 * local)
+                 .cast<double>();
+  if (d.num_vertices > 0) {
+    const auto v = static_cast<Eigen::Index>(d.num_vertices);
+    s.vertices = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>(
+                     d.vertices.data() + d.num_vertices * 3 * local, v, 3)
+                     .cast<double>();
   }
-  s.distance = need("distance").values<float>()[local];
-  s.occlusion = need("occlusion").values<float>()[local];
-  s.activity = static_cast<Activity>(need("activity").values<std::uint8_t>()[local]);
+  s.distance = d.distance[local];
+  s.occlusion = d.occlusion[local];
+  s.activity = static_cast<Activity>(d.activity[local]);
   return s;
 }
 

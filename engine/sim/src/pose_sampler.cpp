@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "hmr/core/error.h"
+#include "hmr/core/log.h"
 #include "hmr/core/random.h"
 
 namespace hmr {
@@ -57,7 +58,6 @@ const char* activityName(Activity a) {
 }
 
 MotionLibrary MotionLibrary::load(const std::filesystem::path& dir, const BodyModel& model,
-                                  std::vector<std::string>* skipped,
                                   const ProgressCallback& progress) {
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec))
@@ -74,7 +74,7 @@ MotionLibrary MotionLibrary::load(const std::filesystem::path& dir, const BodyMo
     try {
       lib.add(retargetBvh(readBvh(files[i]), model));
     } catch (const InputError& e) {
-      if (skipped != nullptr) skipped->push_back(e.what());
+      logger().warn("skipped a motion clip: {}", e.what());
     }
   }
   if (lib.clips_.empty())

@@ -6,9 +6,12 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "hmr/body/keypoints.h"
 #include "hmr/body/rotation.h"
+#include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
+#include "hmr/frame/frame.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/sim/lidar.h"
@@ -67,25 +70,45 @@ std::vector<const PoseClip*> travellingClips(const MotionLibrary* motions) {
 
 }  // namespace
 
-bool SceneSynthOptions::Check() const {
-  if (persons < 0 || persons > 100)
-    throw InputError(fmt::format("--persons {} must lie in [0, 100]", persons));
-  if (frames < 1 || frames > 100000)
-    throw InputError(fmt::format("--frames {} must lie in [1, 100000]", frames));
-  if (!(min_distance_m > 1 && max_distance_m > min_distance_m && max_distance_m < 150)) {
-    throw InputError("scene distances must satisfy 1 < min < max < 150");
-  }
-  if (threads < 1 || threads > 256) throw InputError("threads must lie in [1, 256]");
-  return true;
+std::string SceneSynthOptions::Check() const {
+  return OptionCheck()
+      .require(persons >= 0 && persons <= 100, "persons", "lie in [0, 100]", persons)
+      .require(frames >= 1 && frames <= 100000, "frames", "lie in [1, 100000]", frames)
+      .require(min_distance_m > 1, "min_distance_m", "be > 1", min_distance_m)
+      .require(max_distance_m > min_distance_m && max_distance_m < 150, "max_distance_m",
+               fmt::format("lie in (min_distance_m = {}, 150)", min_distance_m), max_distance_m)
+      .problem();
+}
+
+const JsonFields<SceneSynthOptions>& sceneSynthOptionsFields() {
+  static const JsonFields<SceneSynthOptions> fields =
+      JsonFields<SceneSynthOptions>()
+          .add("persons", &SceneSynthOptions::persons)
+          .add("frames", &SceneSynthOptions::frames)
+          .add("seed", &SceneSynthOptions::seed)
+          .add("min_distance_m", &SceneSynthOptions::min_distance_m)
+          .add("max_distance_m", &SceneSynthOptions::max_distance_m)
+          .add("noise", &SceneSynthOptions::noise);
+  return fields;
+}
+
+nlohmann::json toJson(const SceneSynthOptions& options) {
+  nlohmann::json j;
+  sceneSynthOptionsFields().write(options, j);
+  return j;
+}
+
+SceneSynthOptions sceneSynthOptionsFromJson(const nlohmann::json& json, const std::string& what) {
+  return readOptionsJson(sceneSynthOptionsFields(), json, what);
 }
 
 SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model,
                         const MotionLibrary* motions, const SensorModel& sensor,
-                        const SceneSynthOptions& options, const ProgressCallback& progress) {
-  options.Check();
-  sensor.Check();
+                        const SceneSynthOptions& options, const Control& control) {
+  requireValid(options.Check(), "scene options");
+  requireValid(sensor.Check(), fmt::format("sensor '{}'", sensor.name));
   const auto start_time = std::chrono::steady_clock::now();
-  std::filesystem::create_directories(dir);
+  createDirectories(dir);
   std::mt19937_64 rng(mixSeed(options.seed, 77));
   const Ground ground(rng, 0.03, 0.06, 0.02);
   const Eigen::Isometry3d world_from_sensor = [&] {
@@ -194,7 +217,7 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
     scene.commit();
     ScanOptions scan;
     scan.noise = options.noise;
-    scan.threads = options.threads;
+    scan.executor = &control.pool();
     scan.reflectivity = reflectivity;
     const LidarScan hits =
         scanScene(scene, sensor, world_from_sensor,
@@ -223,19 +246,17 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
       const Points3 local = out.vertices * yaw;  // rows: yaw^T v
       const Eigen::Vector3d lo = local.colwise().minCoeff().transpose(),
                             hi = local.colwise().maxCoeff().transpose();
-      const Eigen::Vector3d centre = yaw * (0.5 * (lo + hi));
+      Box3 box;
+      box.center = yaw * (0.5 * (lo + hi));
+      box.size = hi - lo;
+      box.yaw = walkers[k].heading;
       nlohmann::json j = bodyParamsToJson(in_sensor);
       j["id"] = k + 1;
-      j["box"] = {{"center", {centre.x(), centre.y(), centre.z()}},
-                  {"size", {hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z()}},
-                  {"yaw", walkers[k].heading}};
+      j["box"] = boxToJson(box);
       j["num_points"] = counts[k];
       j["distance"] = out.joints.row(0).head<2>().norm();
       j["activity"] = activityName(walkers[k].activity);
-      nlohmann::json joints = nlohmann::json::array();
-      for (int q = 0; q < kNumJoints; ++q)
-        joints.push_back({out.joints(q, 0), out.joints(q, 1), out.joints(q, 2)});
-      j["joints"] = joints;
+      j["joints"] = jointsToJson(out.joints);
       persons.push_back(j);
       summary.person_points.push_back(counts[k]);
     }
@@ -244,17 +265,17 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
     writeJsonFile(dir / (stem + ".gt.json"),
                   {{"frame", f}, {"sensor", sensor.name}, {"persons", persons}});
     ++summary.frames;
-    if (progress &&
-        !progress(Progress{static_cast<std::size_t>(f + 1),
-                           static_cast<std::size_t>(options.frames), "synthesizing frames"})) {
-      throw Error("cancelled");
+    if (control.report(Progress{static_cast<std::size_t>(f + 1),
+                                static_cast<std::size_t>(options.frames), "synthesizing frames"})) {
+      if (f + 1 < options.frames) summary.termination = Termination::kCancelled;
+      break;
     }
   }
   writeJsonFile(dir / "scene.json", {{"format", "hmr-scene"},
                                      {"version", 1},
                                      {"sensor", sensorToJson(sensor)},
                                      {"seed", options.seed},
-                                     {"frames", options.frames},
+                                     {"frames", summary.frames},
                                      {"persons", options.persons},
                                      {"frame_time_s", kFrameTime}});
   summary.seconds =

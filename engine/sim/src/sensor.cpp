@@ -27,25 +27,29 @@ std::string validNames() {
 
 }  // namespace
 
-bool SensorModel::Check() const {
-  auto fail = [&](const std::string& field, const std::string& why) {
-    throw InputError(fmt::format("sensor '{}': {} {}", name, field, why));
-  };
-  if (elevation_deg.empty()) fail("elevations_deg", "is empty");
-  for (const double e : elevation_deg) {
-    if (!std::isfinite(e) || e < -89 || e > 89)
-      fail("elevations_deg", fmt::format("holds {} (must lie in [-89, 89])", e));
+std::string SensorModel::Check() const {
+  OptionCheck c;
+  c.require(!elevation_deg.empty(), "elevations_deg", "hold at least one beam",
+            static_cast<double>(elevation_deg.size()));
+  for (std::size_t i = 0; i < elevation_deg.size(); ++i) {
+    const double e = elevation_deg[i];
+    c.require(std::isfinite(e) && e >= -89 && e <= 89, fmt::format("elevations_deg[{}]", i),
+              "lie in [-89, 89]", e);
   }
-  if (!(azimuth_step_deg > 0.001 && azimuth_step_deg <= 10))
-    fail("azimuth_step_deg", "must lie in (0.001, 10]");
-  if (!(min_range_m >= 0 && max_range_m > min_range_m && max_range_m <= 1000))
-    fail("min/max_range_m", "must satisfy 0 <= min < max <= 1000");
-  if (!(mount_height_m >= 0 && mount_height_m < 10)) fail("mount_height_m", "must lie in [0, 10)");
-  if (!(range_noise_m >= 0 && range_noise_m < 1)) fail("range_noise_m", "must lie in [0, 1)");
-  for (const double p : {dropout, dropout_far, dropout_grazing}) {
-    if (!(p >= 0 && p <= 1)) fail("dropout", "probabilities must lie in [0, 1]");
-  }
-  return true;
+  return c.require(azimuth_step_deg > 0.001 && azimuth_step_deg <= 10, "azimuth_step_deg",
+                   "lie in (0.001, 10]", azimuth_step_deg)
+      .require(min_range_m >= 0, "min_range_m", "be >= 0", min_range_m)
+      .require(max_range_m > min_range_m && max_range_m <= 1000, "max_range_m",
+               fmt::format("lie in (min_range_m = {}, 1000]", min_range_m), max_range_m)
+      .require(mount_height_m >= 0 && mount_height_m < 10, "mount_height_m", "lie in [0, 10)",
+               mount_height_m)
+      .require(range_noise_m >= 0 && range_noise_m < 1, "range_noise_m", "lie in [0, 1)",
+               range_noise_m)
+      .require(dropout >= 0 && dropout <= 1, "dropout", "lie in [0, 1]", dropout)
+      .require(dropout_far >= 0 && dropout_far <= 1, "dropout_far", "lie in [0, 1]", dropout_far)
+      .require(dropout_grazing >= 0 && dropout_grazing <= 1, "dropout_grazing", "lie in [0, 1]",
+               dropout_grazing)
+      .problem();
 }
 
 int SensorModel::azimuthSteps() const {
@@ -111,58 +115,68 @@ SensorModel builtinSensor(const std::string& name) {
         fmt::format("unknown sensor '{}' (built-in sensors: {}; or give a JSON sensor file)", name,
                     validNames()));
   }
-  s.Check();
+  requireValid(s.Check(), fmt::format("sensor '{}'", name));
   return s;
 }
 
+namespace {
+
+const JsonFields<SensorModel>& sensorFields() {
+  static const JsonFields<SensorModel> fields =
+      JsonFields<SensorModel>()
+          .add("name", &SensorModel::name)
+          .addCustom(
+              "elevations_deg",
+              [](const SensorModel& s, nlohmann::json& v) { v = s.elevation_deg; },
+              [](const nlohmann::json& v, SensorModel& s, const std::string&, const std::string&) {
+                s.elevation_deg = v.get<std::vector<double>>();
+              })
+          .addCustom(  // an input form only: `count` beams evenly from max_deg down to min_deg
+              "beams", {},
+              [](const nlohmann::json& b, SensorModel& s, const std::string& what,
+                 const std::string& path) {
+                if (!b.is_object())
+                  throw InputError(fmt::format("{}: key 'beams' must be an object", what));
+                rejectUnknownKeys(b, {"count", "min_deg", "max_deg"}, what, path);
+                const int n = jsonInt(b.at("count"), what + ": key 'beams.count'");
+                if (n < 1 || n > 1024)
+                  throw InputError(fmt::format("{}: beams.count {} must lie in [1, 1024]", what, n));
+                s.elevation_deg =
+                    linspace(b.at("max_deg").get<double>(), b.at("min_deg").get<double>(), n);
+              })
+          .add("azimuth_step_deg", &SensorModel::azimuth_step_deg)
+          .add("min_range_m", &SensorModel::min_range_m)
+          .add("max_range_m", &SensorModel::max_range_m)
+          .add("mount_height_m", &SensorModel::mount_height_m)
+          .add("mount_pitch_deg", &SensorModel::mount_pitch_deg)
+          .add("mount_roll_deg", &SensorModel::mount_roll_deg)
+          .add("range_noise_m", &SensorModel::range_noise_m)
+          .add("dropout", &SensorModel::dropout)
+          .add("dropout_far", &SensorModel::dropout_far)
+          .add("dropout_grazing", &SensorModel::dropout_grazing);
+  return fields;
+}
+
+}  // namespace
+
 SensorModel sensorFromJson(const nlohmann::json& j, const std::string& what) {
   if (!j.is_object()) throw InputError(what + ": a sensor definition must be a JSON object");
-  SensorModel s;
-  withJsonErrors(what, [&] {
-    s.name = j.value("name", std::filesystem::path(what).stem().string());
-    if (j.contains("elevations_deg")) {
-      s.elevation_deg = j.at("elevations_deg").get<std::vector<double>>();
-    } else if (j.contains("beams")) {
-      const auto& b = j.at("beams");
-      const int n = jsonInt(b.at("count"), what + ": key 'beams.count'");
-      if (n < 1 || n > 1024)
-        throw InputError(fmt::format("{}: beams.count {} must lie in [1, 1024]", what, n));
-      s.elevation_deg = linspace(b.at("max_deg").get<double>(), b.at("min_deg").get<double>(), n);
-    } else {
-      throw InputError(what + ": the sensor needs \"elevations_deg\" or \"beams\"");
-    }
-    s.azimuth_step_deg = j.value("azimuth_step_deg", s.azimuth_step_deg);
-    s.min_range_m = j.value("min_range_m", s.min_range_m);
-    s.max_range_m = j.value("max_range_m", s.max_range_m);
-    s.mount_height_m = j.value("mount_height_m", s.mount_height_m);
-    s.mount_pitch_deg = j.value("mount_pitch_deg", s.mount_pitch_deg);
-    s.mount_roll_deg = j.value("mount_roll_deg", s.mount_roll_deg);
-    s.range_noise_m = j.value("range_noise_m", s.range_noise_m);
-    s.dropout = j.value("dropout", s.dropout);
-    s.dropout_far = j.value("dropout_far", s.dropout_far);
-    s.dropout_grazing = j.value("dropout_grazing", s.dropout_grazing);
-  });
-  try {
-    s.Check();
-  } catch (const InputError& e) {
-    throw InputError(what + ": " + e.what());
+  const bool elevations = j.contains("elevations_deg"), beams = j.contains("beams");
+  if (elevations == beams) {
+    throw InputError(what + (elevations ? ": give \"elevations_deg\" or \"beams\", not both"
+                                        : ": the sensor needs \"elevations_deg\" or \"beams\""));
   }
+  SensorModel s;
+  s.name = std::filesystem::path(what).stem().string();
+  withJsonErrors(what, [&] { sensorFields().read(j, s, what); });
+  requireValid(s.Check(), what);
   return s;
 }
 
 nlohmann::json sensorToJson(const SensorModel& s) {
-  return {{"name", s.name},
-          {"elevations_deg", s.elevation_deg},
-          {"azimuth_step_deg", s.azimuth_step_deg},
-          {"min_range_m", s.min_range_m},
-          {"max_range_m", s.max_range_m},
-          {"mount_height_m", s.mount_height_m},
-          {"mount_pitch_deg", s.mount_pitch_deg},
-          {"mount_roll_deg", s.mount_roll_deg},
-          {"range_noise_m", s.range_noise_m},
-          {"dropout", s.dropout},
-          {"dropout_far", s.dropout_far},
-          {"dropout_grazing", s.dropout_grazing}};
+  nlohmann::json j;
+  sensorFields().write(s, j);
+  return j;
 }
 
 SensorModel loadSensor(const std::string& name_or_path) {

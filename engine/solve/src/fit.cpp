@@ -9,9 +9,11 @@
 #include <functional>
 #include <nanoflann.hpp>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
+#include "hmr/core/procrustes.h"
 #include "hmr/io/json_file.h"
 #include "hmr/body/joint_limits.h"
 #include "hmr/solve/lbs_jacobian.h"
@@ -346,10 +348,7 @@ BodyParams initialParams(const BodyModel& model, const KeypointSet& kp,
     Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
     for (const int k : torso)
       h += (rest.row(k).transpose() - ma) * (kp.positions.row(k).transpose() - mb).transpose();
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Vector3d d(1, 1, 1);
-    if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) d[2] = -1;
-    const Eigen::Matrix3d r = svd.matrixV() * d.asDiagonal() * svd.matrixU().transpose();
+    const Eigen::Matrix3d r = procrustesRotation(h);
     p.pose.row(0) = matrixToAxisAngle(r).transpose();
     p.transl = mb - r * ma + r * j0 - j0;
     return p;
@@ -370,14 +369,74 @@ BodyParams initialParams(const BodyModel& model, const KeypointSet& kp,
 
 }  // namespace
 
-bool FitOptions::Check() const {
-  if (!(keypoint_sigma_m > 0 && point_sigma_m > 0 && point_robust_m > 0))
-    throw InputError("fit: sigmas must be > 0");
-  if (!(pose_prior_weight >= 0 && shape_weight >= 0 && limit_weight >= 0))
-    throw InputError("fit: prior weights must be >= 0");
-  if (max_points < 0 || rounds < 1 || iterations_per_round < 1)
-    throw InputError("fit: max_points >= 0, rounds >= 1, iterations >= 1");
-  return true;
+nlohmann::json fitSummaryToJson(const FitSummary& s) {
+  return {{"termination", terminationName(s.termination)},
+          {"converged", s.converged()},
+          {"message", s.message},
+          {"iterations", s.iterations},
+          {"initial_cost", s.initial_cost},
+          {"final_cost", s.final_cost},
+          {"points_used", s.points_used},
+          {"keypoints_used", s.keypoints_used},
+          {"seconds", s.seconds}};
+}
+
+FitSummary fitSummaryFromJson(const nlohmann::json& j, const std::string& what) {
+  FitSummary s;
+  withJsonErrors(what, [&] {
+    if (!j.is_object()) throw InputError(what + ": the fit summary must be an object");
+    const std::string name = j.at("termination").get<std::string>();
+    const std::optional<Termination> t = terminationFromName(name);
+    if (!t) throw InputError(fmt::format("{}: unknown termination '{}'", what, name));
+    s.termination = *t;
+    s.message = j.value("message", "");
+    s.iterations = jsonInt(j, "iterations", 0, what);
+    s.initial_cost = j.value("initial_cost", 0.0);
+    s.final_cost = j.value("final_cost", 0.0);
+    s.points_used = jsonInt(j, "points_used", 0, what);
+    s.keypoints_used = jsonInt(j, "keypoints_used", 0, what);
+    s.seconds = j.value("seconds", 0.0);
+  });
+  return s;
+}
+
+std::string FitOptions::Check() const {
+  return OptionCheck()
+      .require(keypoint_sigma_m > 0, "keypoint_sigma_m", "be > 0", keypoint_sigma_m)
+      .require(point_sigma_m > 0, "point_sigma_m", "be > 0", point_sigma_m)
+      .require(point_robust_m > 0, "point_robust_m", "be > 0", point_robust_m)
+      .require(pose_prior_weight >= 0, "pose_prior_weight", "be >= 0", pose_prior_weight)
+      .require(shape_weight >= 0, "shape_weight", "be >= 0", shape_weight)
+      .require(limit_weight >= 0, "limit_weight", "be >= 0", limit_weight)
+      .require(max_points >= 0, "max_points", "be >= 0", max_points)
+      .require(rounds >= 1, "rounds", "be >= 1", rounds)
+      .require(iterations_per_round >= 1, "iterations_per_round", "be >= 1", iterations_per_round)
+      .problem();
+}
+
+const JsonFields<FitOptions>& fitOptionsFields() {
+  static const JsonFields<FitOptions> fields =
+      JsonFields<FitOptions>()
+          .add("keypoint_sigma_m", &FitOptions::keypoint_sigma_m)
+          .add("point_sigma_m", &FitOptions::point_sigma_m)
+          .add("point_robust_m", &FitOptions::point_robust_m)
+          .add("pose_prior_weight", &FitOptions::pose_prior_weight)
+          .add("shape_weight", &FitOptions::shape_weight)
+          .add("limit_weight", &FitOptions::limit_weight)
+          .add("max_points", &FitOptions::max_points)
+          .add("rounds", &FitOptions::rounds)
+          .add("iterations_per_round", &FitOptions::iterations_per_round);
+  return fields;
+}
+
+nlohmann::json toJson(const FitOptions& options) {
+  nlohmann::json j;
+  fitOptionsFields().write(options, j);
+  return j;
+}
+
+FitOptions fitOptionsFromJson(const nlohmann::json& json, const std::string& what) {
+  return readOptionsJson(fitOptionsFields(), json, what);
 }
 
 FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior,
@@ -405,10 +464,30 @@ FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior,
   return out;
 }
 
+namespace {
+
+// Stops Ceres at the next iteration once the job is cancelled (the parameters keep the last
+// accepted step).
+class CancelCallback final : public ceres::IterationCallback {
+ public:
+  explicit CancelCallback(const Control& control) : control_(control) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    if (!control_.cancelled()) return ceres::SOLVER_CONTINUE;
+    cancelled = true;
+    return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+  }
+  bool cancelled = false;
+
+ private:
+  const Control& control_;
+};
+
+}  // namespace
+
 FitResult fitBody(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
                   const std::vector<Eigen::Vector3f>& points, const FitOptions& options,
-                  const BodyParams* init) {
-  options.Check();
+                  const BodyParams* init, const Control& control) {
+  requireValid(options.Check(), "fit options");
   const auto start = std::chrono::steady_clock::now();
   if (keypoints.count() == 0 && points.empty())
     throw InputError("fit: no keypoints and no points to fit");
@@ -431,7 +510,12 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
   const bool warmup = init == nullptr && keypoints.count() >= 5 && !sample.empty();
   const int rounds = options.rounds + (warmup ? 1 : 0);
   bool all_converged = true;
+  std::optional<Termination> stopped;
   for (int round = 0; round < rounds; ++round) {
+    if (control.report({static_cast<std::size_t>(round), static_cast<std::size_t>(rounds), "fit"})) {
+      stopped = Termination::kCancelled;
+      break;
+    }
     const bool use_points = !(warmup && round == 0);
     std::vector<Correspondence> corr;
     if (use_points && !sample.empty())
@@ -458,24 +542,29 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
     so.function_tolerance = 1e-7;
     so.gradient_tolerance = 1e-10;
     so.parameter_tolerance = 1e-9;
+    CancelCallback cancel(control);
+    so.callbacks.push_back(&cancel);
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
     if (round == 0) result.summary.initial_cost = s.initial_cost;
     result.summary.final_cost = s.final_cost;
     result.summary.iterations += static_cast<int>(s.iterations.size()) - 1;
     if (s.termination_type == ceres::FAILURE || s.termination_type == ceres::USER_FAILURE) {
-      result.summary.termination = "failure";
+      stopped = Termination::kFailure;
       result.summary.message = s.message;
-      all_converged = false;
       break;
     }
     all_converged = all_converged && s.termination_type == ceres::CONVERGENCE;
     result.summary.message = s.message;
     params = unpack(x.data(), model.numBetas());
+    if (cancel.cancelled) {
+      stopped = Termination::kCancelled;
+      break;
+    }
   }
-  if (result.summary.termination.empty())
-    result.summary.termination = all_converged ? "converged" : "no_convergence";
-  result.summary.converged = all_converged;
+  if (stopped == Termination::kCancelled) result.summary.message = "cancelled";
+  result.summary.termination =
+      stopped ? *stopped : (all_converged ? Termination::kConverged : Termination::kNoConvergence);
   result.params = params;
   result.body = model.forward(params);
   result.summary.seconds =

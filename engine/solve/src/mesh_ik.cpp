@@ -3,12 +3,12 @@
 #include <fmt/format.h>
 
 #include <Eigen/Dense>
-#include <Eigen/SVD>
-#include <atomic>
-#include <thread>
+#include <nlohmann/json.hpp>
 
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
+#include "hmr/core/procrustes.h"
+#include "hmr/io/json_file.h"
 
 namespace hmr {
 namespace {
@@ -16,36 +16,56 @@ namespace {
 using Affine34 = Eigen::Matrix<double, 3, 4>;
 using SparseRow = Eigen::SparseMatrix<double, Eigen::RowMajor>;
 
-// argmin_R sum w_i |R a_i - b_i|^2 over rotations, from H = sum w_i a_i b_i^T.
-Eigen::Matrix3d procrustes(const Eigen::Matrix3d& h) {
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Vector3d d(1, 1, 1);
-  if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) d[2] = -1;
-  return svd.matrixV() * d.asDiagonal() * svd.matrixU().transpose();
-}
-
 Eigen::Vector3d apply(const Affine34& t, const Eigen::Vector3d& x) {
   return t.leftCols<3>() * x + t.col(3);
 }
 
 }  // namespace
 
-bool MeshIkOptions::Check() const {
-  if (!(weight_threshold > 0 && weight_threshold <= 1))
-    throw InputError("MeshIK: weight_threshold must lie in (0, 1]");
-  if (min_vertices < 3) throw InputError("MeshIK: min_vertices must be >= 3");
-  if (pose_sweeps < 1 || shape_rounds < 0 || polish_iterations < 0) {
-    throw InputError(
-        "MeshIK: pose_sweeps >= 1, shape_rounds >= 0 and polish_iterations >= 0 needed");
-  }
-  if (threads < 1) throw InputError("MeshIK: threads must be >= 1");
-  if (!(shape_ridge >= 0)) throw InputError("MeshIK: shape_ridge must be >= 0");
-  return true;
+std::string MeshIkOptions::Check() const {
+  return OptionCheck()
+      .require(weight_threshold > 0 && weight_threshold <= 1, "weight_threshold", "lie in (0, 1]",
+               weight_threshold)
+      .require(min_vertices >= 3, "min_vertices", "be >= 3", min_vertices)
+      .require(pose_sweeps >= 1, "pose_sweeps", "be >= 1", pose_sweeps)
+      .require(shape_rounds >= 0, "shape_rounds", "be >= 0", shape_rounds)
+      .require(polish_iterations >= 0, "polish_iterations", "be >= 0", polish_iterations)
+      .require(polish_vertices_per_joint >= 0, "polish_vertices_per_joint", "be >= 0",
+               polish_vertices_per_joint)
+      .require(shape_ridge >= 0, "shape_ridge", "be >= 0", shape_ridge)
+      .problem();
 }
 
-MeshIk::MeshIk(const BodyModel& model, MeshIkOptions options) : model_(model), options_(options) {
-  options_.Check();
-  const SparseRow& w = model.data().weights;
+const JsonFields<MeshIkOptions>& meshIkOptionsFields() {
+  static const JsonFields<MeshIkOptions> fields =
+      JsonFields<MeshIkOptions>()
+          .add("weight_threshold", &MeshIkOptions::weight_threshold)
+          .add("min_vertices", &MeshIkOptions::min_vertices)
+          .add("pose_sweeps", &MeshIkOptions::pose_sweeps)
+          .add("shape_rounds", &MeshIkOptions::shape_rounds)
+          .add("polish_iterations", &MeshIkOptions::polish_iterations)
+          .add("polish_vertices_per_joint", &MeshIkOptions::polish_vertices_per_joint)
+          .add("shape_ridge", &MeshIkOptions::shape_ridge);
+  return fields;
+}
+
+nlohmann::json toJson(const MeshIkOptions& options) {
+  nlohmann::json j;
+  meshIkOptionsFields().write(options, j);
+  return j;
+}
+
+MeshIkOptions meshIkOptionsFromJson(const nlohmann::json& json, const std::string& what) {
+  return readOptionsJson(meshIkOptionsFields(), json, what);
+}
+
+MeshIk::MeshIk(const BodyModel& model, MeshIkOptions options)
+    : MeshIk(std::make_shared<const BodyModel>(model), options) {}
+
+MeshIk::MeshIk(std::shared_ptr<const BodyModel> model, MeshIkOptions options)
+    : owned_(std::move(model)), model_(*owned_), options_(options) {
+  requireValid(options_.Check(), "MeshIK options");
+  const SparseRow& w = model_.data().weights;
   for (int k = 0; k < kNumJoints; ++k) {
     for (const double threshold : {options_.weight_threshold, 0.6, 0.4, 0.2}) {
       auto& set = sets_[static_cast<std::size_t>(k)];
@@ -56,7 +76,7 @@ MeshIk::MeshIk(const BodyModel& model, MeshIkOptions options) : model_(model), o
       if (static_cast<int>(set.size()) >= options_.min_vertices) break;
     }
   }
-  std::vector<bool> chosen(static_cast<std::size_t>(model.numVertices()), false);
+  std::vector<bool> chosen(static_cast<std::size_t>(model_.numVertices()), false);
   for (const auto& set : sets_) {
     const std::size_t n = set.size(),
                       take = std::min<std::size_t>(
@@ -183,7 +203,7 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
         Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
         for (std::size_t q = 0; q < src.size(); ++q)
           h += wts[q] * (src[q] - ma) * (dst[q] - mb).transpose();
-        global[uk] = procrustes(h);
+        global[uk] = procrustesRotation(h);
         t[uk] << global[uk], mb - global[uk] * ma;
         if (p < 0) root = apply(t[0], jk);
       }
@@ -234,16 +254,10 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
   return result;
 }
 
-std::vector<MeshIkResult> MeshIk::solve(const std::vector<Points3>& meshes) const {
+std::vector<MeshIkResult> MeshIk::solve(const std::vector<Points3>& meshes,
+                                         Executor* executor) const {
   std::vector<MeshIkResult> out(meshes.size());
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t i; (i = next++) < meshes.size();) out[i] = solve(meshes[i]);
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < options_.threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
+  executorOr(executor).parallelFor(meshes.size(), [&](std::size_t i) { out[i] = solve(meshes[i]); });
   return out;
 }
 

@@ -171,11 +171,7 @@ PosePrior PosePrior::load(const std::filesystem::path& path) {
   const NpzArchive a = readNpz(path);
   const std::string file = path.string();
   auto need = [&](const char* key) -> const NpyArray& {
-    const auto it = a.find(key);
-    if (it == a.end())
-      throw InputError(fmt::format(
-          "{}: missing key '{}' (a pose prior has weights, means, precision_cholesky)", file, key));
-    return it->second;
+    return requireKey(a, key, file, "a pose prior has weights, means, precision_cholesky");
   };
   const NpyArray& w = need("weights");
   const NpyArray& m = need("means");

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include "fixtures.h"
 #include "hmr/core/error.h"
+#include "hmr/io/npy.h"
 #include "synthetic_model.h"
 #include "test_util.h"
 #include "zip_writer.h"
@@ -138,6 +140,53 @@ TEST(ModelNpz, ObjectArrayRegressorIsRejectedWithAdvice) {
     EXPECT_NE(msg.find("obj.npz, key 'J_regressor' is an object array"), std::string::npos) << msg;
     EXPECT_NE(msg.find("dense"), std::string::npos) << msg;
   }
+}
+
+// SMPL-layout models as numpy wrote them (../shared/fixtures/npz-from-numpy, see expected.json):
+// stored, deflated, and with the keys official SMPL+H / SMPL-X files add (0-d unicode strings,
+// hand components, Fortran-order arrays), which the loader skips.
+TEST(ModelNpzFromNumpy, OfficialLayoutsLoadWithTheValuesNumpyWrote) {
+  HMR_LOAD_FIXTURES_OR_SKIP(expected, "npz-from-numpy");
+  const std::filesystem::path dir = test::fixtureDir("npz-from-numpy");
+  const NpzArchive raw = readNpz(dir / "smpl_layout_stored.npz");
+  const auto vt = raw.at("v_template").values<double>();
+  const auto sd = raw.at("shapedirs").values<double>();
+  const auto pd = raw.at("posedirs").values<double>();
+  const auto jr = raw.at("J_regressor").values<double>();
+  const auto w = raw.at("weights").values<double>();
+  const auto f = raw.at("f").values<std::int64_t>();
+  for (const char* name :
+       {"smpl_layout_stored.npz", "smpl_layout_deflated.npz", "smpl_layout_with_extras.npz"}) {
+    SCOPED_TRACE(name);
+    ASSERT_TRUE(expected.contains(name));
+    const BodyModel m = loadBodyModel(dir / name);
+    const BodyModelData& d = m.data();
+    ASSERT_EQ(m.numVertices(), 40);
+    EXPECT_EQ(m.numBetas(), 10);
+    EXPECT_TRUE(m.hasPoseBlendShapes());
+    EXPECT_EQ(d.parents[0], -1);  // kintree_table's 4294967295
+    for (int k = 0; k < 40; ++k)
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_EQ(d.v_template(k, c), vt[static_cast<std::size_t>(3 * k + c)]);
+        for (int b = 0; b < 10; ++b)
+          EXPECT_EQ(d.shapedirs(3 * k + c, b), sd[static_cast<std::size_t>((3 * k + c) * 10 + b)]);
+        EXPECT_EQ(d.posedirs(3 * k + c, 206),
+                  pd[static_cast<std::size_t>((3 * k + c) * 207 + 206)]);
+      }
+    ASSERT_EQ(d.faces.rows(), 60);
+    for (int r = 0; r < 60; ++r)
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(d.faces(r, c), f[static_cast<std::size_t>(3 * r + c)]);
+    for (int j = 0; j < kNumJoints; ++j)
+      for (int v = 0; v < 40; ++v) {
+        EXPECT_EQ(d.j_regressor.coeff(j, v), jr[static_cast<std::size_t>(j * 40 + v)]);
+        EXPECT_EQ(d.weights.coeff(v, j), w[static_cast<std::size_t>(v * kNumJoints + j)]);
+      }
+  }
+  // Neither of the other fixtures is a body model; the pickled one is refused without unpickling.
+  HMR_EXPECT_THROW_WITH(loadBodyModel(dir / "dtypes.npz"), InputError,
+                        "dtypes.npz: missing key 'v_template'");
+  HMR_EXPECT_THROW_WITH(loadBodyModel(dir / "object_array.npz"), InputError,
+                        "object_array.npz: missing key 'v_template'");
 }
 
 }  // namespace

@@ -3,8 +3,10 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
+#include <iostream>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -12,6 +14,8 @@
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/frame/reader.h"
+#include "builtin_readers_env.h"
+#include "fixtures.h"
 #include "las_writer.h"
 #include "test_util.h"
 
@@ -56,6 +60,37 @@ TEST(PcdReader, ReadsAsciiBinaryAndCompressed) {
   const Frame cc = registry().read(dir / "c.pcd");
   ASSERT_EQ(cc.cloud.size(), 100u);
   EXPECT_NEAR(cc.cloud.points[99].x(), 9.9, 1e-5);
+}
+
+TEST(PcdReader, OriginSurvivesWriteAndRead) {
+  test::TempDir dir;
+  PointCloud c;
+  c.origin = {637177.98, 849393.95, 411.19};  // not whole metres: written with every digit
+  c.points = {{0, 0, 0}, {1.5f, -2.25f, 0.125f}};
+  writePcd(dir / "geo.pcd", c);
+  const PointCloud r = readPcd(dir / "geo.pcd");
+  EXPECT_EQ(r.origin, c.origin);
+  EXPECT_EQ(r.points, c.points);
+  const Frame f = registry().read(dir / "geo.pcd");
+  EXPECT_EQ(f.cloud.origin, c.origin);
+  EXPECT_EQ(f.cloud.points, c.points);
+  // A PCD of other tools with large double coordinates and no viewpoint: an automatic origin.
+  test::writeText(dir / "big.pcd",
+                  "VERSION 0.7\nFIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\n"
+                  "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n"
+                  "637177.981 849393.952 411.193\n636001.764 848935.207 406.262\n");
+  const Frame b = registry().read(dir / "big.pcd");
+  ASSERT_EQ(b.cloud.size(), 2u);
+  EXPECT_EQ(b.cloud.origin, Eigen::Vector3d(637178, 849394, 411));
+  const Eigen::Vector3d second = b.cloud.origin + b.cloud.points[1].cast<double>();
+  EXPECT_NEAR(second.x(), 636001.764, 1e-3);
+  EXPECT_NEAR(second.y(), 848935.207, 1e-3);
+  EXPECT_NEAR(second.z(), 406.262, 1e-3);
+  test::writeText(dir / "vp.pcd",
+                  "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\n"
+                  "HEIGHT 1\nVIEWPOINT 0 0 nan 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2 3\n");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "vp.pcd"), InputError,
+                        "vp.pcd: PCD VIEWPOINT at offset 76 is not 7 finite numbers");
 }
 
 std::string pcdHeader(const std::string& points, const std::string& width,
@@ -254,14 +289,108 @@ TEST(LasReader, BadInputIsReported) {
   test::putLe<std::uint8_t>(laz, 0x80, 104);
   test::writeText(dir / "laz.las", laz);
   HMR_EXPECT_THROW_WITH(registry().read(dir / "laz.las"), InputError, "compressed LAZ");
-  std::string v10 = test::lasFile(2, 0, 20, {{{0, 0, 0}}});
-  test::putLe<std::uint8_t>(v10, 0, 25);
-  test::writeText(dir / "v10.las", v10);
-  HMR_EXPECT_THROW_WITH(registry().read(dir / "v10.las"), InputError,
-                        "LAS version 1.0 at offset 24");
+  std::string v15 = test::lasFile(2, 0, 20, {{{0, 0, 0}}});
+  test::putLe<std::uint8_t>(v15, 5, 25);
+  test::writeText(dir / "v15.las", v15);
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "v15.las"), InputError,
+                        "v15.las: LAS version 1.5 at offset 24 is not supported (1.0-1.4)");
   test::writeText(dir / "cut.las", test::lasFile(2, 0, 20, {}).substr(0, 100));
   HMR_EXPECT_THROW_WITH(registry().read(dir / "cut.las"), InputError,
                         "cut.las: truncated at offset 104: the point data format needs 1 bytes");
+}
+
+TEST(LasReader, ReadsVersions10And11) {
+  test::TempDir dir;
+  for (const int minor : {0, 1}) {
+    for (const int format : {0, 1}) {
+      std::string las = test::lasFile(2, format, format == 0 ? 20 : 28,
+                                      {{{101.5, 99.25, -1.0}}, {{100, 100, 0.5}}});
+      test::putLe<std::uint8_t>(las, static_cast<std::uint8_t>(minor), 25);
+      test::writeText(dir / "a.las", las);
+      const Frame f = registry().read(dir / "a.las");
+      ASSERT_EQ(f.cloud.size(), 2u) << minor << format;
+      EXPECT_NEAR(f.cloud.points[0].x(), 101.5, 1e-4);
+      EXPECT_NEAR(f.cloud.points[1].z(), 0.5, 1e-4);
+    }
+  }
+}
+
+// File coordinates of point i (double), as the reader promises them: origin + point.
+Eigen::Vector3d fileXyz(const PointCloud& c, std::size_t i) {
+  return c.origin + c.points[i].cast<double>();
+}
+
+TEST(LasReader, GeoreferencedCoordinatesKeepMillimetres) {
+  test::TempDir dir;
+  const std::vector<std::array<double, 3>> pts = {{{637177.981, 849393.952, 411.193}},
+                                                  {{636001.764, 848935.207, 406.262}}};
+  // Header bounds left zero: CloudBuilder picks the origin from the first point.
+  test::writeText(dir / "a.las", test::lasFile(2, 1, 28, pts));
+  // Header bounds given: their centre, rounded to metres.
+  std::string bounded = test::lasFile(2, 1, 28, pts);
+  const double bounds[6] = {637177.981, 636001.764, 849393.952, 848935.207, 411.193, 406.262};
+  for (int k = 0; k < 6; ++k) test::putLe<double>(bounded, bounds[k], 179 + 8 * std::size_t(k));
+  test::writeText(dir / "b.las", bounded);
+  for (const char* name : {"a.las", "b.las"}) {
+    SCOPED_TRACE(name);
+    const Frame f = registry().read(dir / name);
+    ASSERT_EQ(f.cloud.size(), 2u);
+    EXPECT_EQ(f.cloud.origin, f.cloud.origin.array().round().matrix());  // whole metres
+    EXPECT_GT(f.cloud.origin.x(), 6e5);
+    for (std::size_t i = 0; i < 2; ++i)
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(fileXyz(f.cloud, i)[k], pts[i][std::size_t(k)], 1e-3);
+  }
+  EXPECT_EQ(registry().read(dir / "a.las").cloud.origin, Eigen::Vector3d(637178, 849394, 411));
+  EXPECT_EQ(registry().read(dir / "b.las").cloud.origin, Eigen::Vector3d(636590, 849165, 409));
+}
+
+// ---- Files written by PDAL's test suite (../shared/fixtures/las-from-pdal, see expected.json):
+// point count, first point and bounds, in the file's coordinates, to 1 mm. ----
+
+TEST(LasFromPdal, EveryFixtureReadsAsExpectedJsonSays) {
+  HMR_LOAD_FIXTURES_OR_SKIP(expected, "las-from-pdal");
+  const std::filesystem::path dir = test::fixtureDir("las-from-pdal");
+  int read = 0, refused = 0;
+  for (const auto& [name, want] : expected.items()) {
+    SCOPED_TRACE(name);
+    if (want.contains("error")) {  // the files a reader must refuse, clearly
+      HMR_EXPECT_THROW_WITH(registry().read(dir / name), InputError,
+                            name + ": " + want.at("error").get<std::string>());
+      ++refused;
+      continue;
+    }
+    const Frame f = registry().read(dir / name);
+    ++read;
+    EXPECT_EQ(f.reader, "las");
+    const auto count = want.at("points").get<std::size_t>();
+    EXPECT_EQ(f.points_in_file, count);
+    ASSERT_EQ(f.cloud.size(), count);
+    if (count == 0) continue;
+    Eigen::Vector3d lo = fileXyz(f.cloud, 0), hi = lo;
+    for (std::size_t i = 1; i < f.cloud.size(); ++i) {
+      lo = lo.cwiseMin(fileXyz(f.cloud, i));
+      hi = hi.cwiseMax(fileXyz(f.cloud, i));
+    }
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(fileXyz(f.cloud, 0)[k], want.at("first_xyz").at(k).get<double>(), 1e-3) << k;
+      EXPECT_NEAR(lo[k], want.at("min_xyz").at(k).get<double>(), 1e-3) << k;
+      EXPECT_NEAR(hi[k], want.at("max_xyz").at(k).get<double>(), 1e-3) << k;
+    }
+  }
+  EXPECT_EQ(read + refused, static_cast<int>(expected.size()));
+  std::cout << "LAS files from PDAL: " << read << " read, " << refused << " refused\n";
+}
+
+TEST(LasFromPdal, AutzenKeepsMillimetresNear637km) {
+  HMR_LOAD_FIXTURES_OR_SKIP(expected, "las-from-pdal");
+  const nlohmann::json& want = expected.at("autzen_trim_7.las");
+  const Frame f = registry().read(test::fixtureDir("las-from-pdal") / "autzen_trim_7.las");
+  ASSERT_EQ(f.cloud.size(), want.at("points").get<std::size_t>());
+  EXPECT_GT(f.cloud.origin.norm(), 1e5);  // a float alone would quantise to 6 cm here
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(fileXyz(f.cloud, 0)[k], want.at("first_xyz").at(k).get<double>(), 1e-3);
+  // Points relative to the origin stay small, so float holds them to well under 1 mm.
+  for (const auto& p : f.cloud.points) ASSERT_LT(p.cwiseAbs().maxCoeff(), 1000.0f);
 }
 
 // ---- Registry, limits, sequences ----
@@ -375,6 +504,51 @@ TEST(DatasetLayouts, WaymoKeypointsBecomeSmplKeypoints) {
                 {{"persons", {{{"keypoints", {{"left_toe", {5, 0.1, -1.2}}}}}}}});
   Frame g = registry().read(frames[0].cloud);
   HMR_EXPECT_THROW_WITH(frames[0].annotate(g), InputError, "person 1: unknown keypoint 'left_toe'");
+  // Points and boxes go through the shared readers (keypointFromJson, boxFromJson).
+  writeJsonFile(dir / "keypoints_3d/1650000000.json",
+                {{"persons", {{{"keypoints", {{"left_knee", {5, "x", -1.2}}}}}}}});
+  HMR_EXPECT_THROW_WITH(frames[0].annotate(g), InputError,
+                        "person 1: keypoint 'left_knee' holds a non-finite or non-numeric");
+  writeJsonFile(dir / "keypoints_3d/1650000000.json",
+                {{"persons", {{{"box", {{"center", {5, 0, 0}}, {"size", {0.8, -1, 1.8}}}}}}}});
+  HMR_EXPECT_THROW_WITH(frames[0].annotate(g), InputError, "person 1: box centre/size/yaw");
+}
+
+TEST(Box3, JsonRoundTripsAndRefusesBadValues) {
+  Box3 b;
+  b.center = {1.5, -2, 0.25};
+  b.size = {0.8, 0.6, 0};  // a flat box is still a box
+  b.yaw = -0.3;
+  const Box3 c = boxFromJson(boxToJson(b), "t");
+  EXPECT_EQ(c.center, b.center);
+  EXPECT_EQ(c.size, b.size);
+  EXPECT_EQ(c.yaw, b.yaw);
+  auto box = [](const char* text) { return boxFromJson(nlohmann::json::parse(text), "f"); };
+  EXPECT_EQ(box(R"({"center": [0, 0, 0], "size": [1, 1, 1]})").yaw, 0.0);
+  HMR_EXPECT_THROW_WITH(box(R"({"center": [0, 0], "size": [1, 1, 1]})"), InputError,
+                        "f: box 'center' and 'size' must each hold 3 numbers");
+  HMR_EXPECT_THROW_WITH(box(R"({"center": [0, 0, 0], "size": [1, 1, 1], "yaw": "a"})"),
+                        InputError, "f: box (center [3], size [3], yaw): unexpected JSON");
+  HMR_EXPECT_THROW_WITH(box(R"({"size": [1, 1, 1]})"), InputError, "unexpected JSON structure");
+  HMR_EXPECT_THROW_WITH(box(R"({"center": [0, 0, 0], "size": [1, -1, 1]})"), InputError,
+                        "f: box centre/size/yaw must be finite, sizes >= 0");
+}
+
+TEST(ReaderRegistry, BuiltinReadersAreRegisteredOnceInPluginOrder) {
+  ReaderRegistry& r = builtinReaders();
+  EXPECT_EQ(&builtinReaders(), &r);  // later calls add nothing
+  EXPECT_EQ(&r, &ReaderRegistry::global());
+  std::vector<std::string> readers, layouts;
+  for (const auto& x : r.readers()) readers.push_back(x->name());
+  for (const auto& x : r.layouts()) layouts.push_back(x->name());
+  EXPECT_EQ(readers, (std::vector<std::string>{"pcd", "ply", "kitti", "las"}));
+  EXPECT_EQ(layouts, (std::vector<std::string>{"hmr-scene", "human-m3", "lidarhuman26m", "waymo",
+                                               "sloper4d"}));
+  ReaderRegistry fresh;  // an empty registry of one's own gets the same
+  EXPECT_TRUE(fresh.readers().empty());
+  registerBuiltinReaders(fresh);
+  EXPECT_EQ(fresh.readers().size(), readers.size());
+  EXPECT_EQ(fresh.layouts().size(), layouts.size());
 }
 
 TEST(DatasetLayouts, LidarHuman26MAndSloper4dAreSegmentedPersons) {

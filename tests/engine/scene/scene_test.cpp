@@ -10,6 +10,7 @@
 #include "hmr/io/point_cloud.h"
 #include "hmr/scene/batch.h"
 #include "hmr/sim/synth.h"
+#include "builtin_readers_env.h"
 #include "shared_assets.h"
 #include "test_util.h"
 
@@ -123,7 +124,7 @@ TEST(Localize, GivenBoxesAndSeedsFindThePerson) {
       EXPECT_GE(own, 0.8 * l.truth[k].num_points) << "person " << label;
       EXPECT_GE(own, 0.95 * static_cast<double>(c.indices.size())) << "person " << label;
       const Crop crop = makeCrop(l.frame.cloud, ground, c);
-      EXPECT_GE(crop.points.size(), c.indices.size());
+      EXPECT_GE(crop.cloud.size(), c.indices.size());
     }
   }
   HMR_EXPECT_THROW_WITH(personAtSeed(l.frame.cloud, ground, Eigen::Vector3d(0, 0, 40)), InputError,
@@ -235,7 +236,7 @@ TEST(Batch, ShardsResumeAndSkipBadFrames) {
   options.shards = 2;
   HMR_EXPECT_THROW_WITH(
       runBatch(seq, dir / "x", model, "openbody", &test::shippedPosePrior(), options), InputError,
-      "--shard 3/2");
+      "batch options: shard must lie in [0, shards) with shards = 2 (got 3)");
 }
 
 }  // namespace

@@ -114,7 +114,8 @@ TEST(Lidar, DeterministicWhateverTheThreadCount) {
   scene.add(car.vertices, car.faces);
   scene.commit();
   ScanOptions one, two;
-  two.threads = 2;
+  Executor pool(2);
+  two.executor = &pool;
   const LidarScan a = scanScene(scene, sensor, sensor.worldFromSensor(), 42, one);
   const LidarScan b = scanScene(scene, sensor, sensor.worldFromSensor(), 42, two);
   ASSERT_EQ(a.size(), b.size());

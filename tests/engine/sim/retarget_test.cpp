@@ -1,8 +1,12 @@
 // Retargeting the shared motion clips onto OpenBody.
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+
+#include <sstream>
 
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
+#include "hmr/core/log.h"
 #include "hmr/sim/bvh.h"
 #include "hmr/sim/pose_sampler.h"
 #include "test_util.h"
@@ -105,8 +109,7 @@ TEST(PoseSampler, ProceduralPosesRespectJointLimitsAndAreDeterministic) {
 }
 
 TEST(MotionLibrary, LoadsTheSharedClipsAndRejectsEmptyFolders) {
-  std::vector<std::string> skipped;
-  const MotionLibrary lib = MotionLibrary::load(kMotions, openBody(), &skipped);
+  const MotionLibrary lib = MotionLibrary::load(kMotions, openBody());
   EXPECT_GE(lib.clips().size(), 28u);
   EXPECT_GT(lib.totalFrames(), 10000u);
   test::TempDir dir;
@@ -114,6 +117,19 @@ TEST(MotionLibrary, LoadsTheSharedClipsAndRejectsEmptyFolders) {
                         "holds no usable .bvh clip");
   HMR_EXPECT_THROW_WITH(MotionLibrary::load(dir / "none", openBody()), InputError,
                         "does not exist");
+}
+
+TEST(MotionLibrary, SkipsABadClipWithAWarningOnTheLog) {
+  test::TempDir dir;
+  std::filesystem::copy_file(kMotions + "/walk1.bvh", dir / "walk1.bvh");
+  test::writeText(dir / "broken.bvh", "HIERARCHY\nROOT\n");
+  std::ostringstream log;
+  logger().sinks().push_back(std::make_shared<spdlog::sinks::ostream_sink_mt>(log));
+  const MotionLibrary lib = MotionLibrary::load(dir.path(), openBody());
+  logger().sinks().pop_back();
+  EXPECT_EQ(lib.clips().size(), 1u);
+  EXPECT_NE(log.str().find("skipped a motion clip: "), std::string::npos) << log.str();
+  EXPECT_NE(log.str().find("broken.bvh"), std::string::npos) << log.str();
 }
 
 }  // namespace

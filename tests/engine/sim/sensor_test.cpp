@@ -22,7 +22,7 @@ TEST(Sensor, BuiltinsMatchTheirSpecifications) {
   EXPECT_EQ(waymo.numBeams(), 64);
   EXPECT_EQ(waymo.azimuthSteps(), 2650);
   EXPECT_NEAR(waymo.elevation_deg.back(), -17.6, 1e-9);
-  for (const auto& name : builtinSensorNames()) EXPECT_TRUE(builtinSensor(name).Check());
+  for (const auto& name : builtinSensorNames()) EXPECT_EQ(builtinSensor(name).Check(), "");
 }
 
 TEST(Sensor, UnknownNamesListTheValidOnes) {

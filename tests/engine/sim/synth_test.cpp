@@ -41,10 +41,9 @@ TEST(PersonDataset, SameSeedSameBytesWhateverTheThreads) {
   o.count = 40;
   o.shard_size = 16;
   o.seed = 9;
-  o.threads = 2;
-  writePersonDataset(dir / "a", openBody(), sampler, builtinSensor("hdl64e"), o);
-  o.threads = 1;
-  writePersonDataset(dir / "b", openBody(), sampler, builtinSensor("hdl64e"), o);
+  Executor two(2), one(1);
+  writePersonDataset(dir / "a", openBody(), sampler, builtinSensor("hdl64e"), o, Control{&two});
+  writePersonDataset(dir / "b", openBody(), sampler, builtinSensor("hdl64e"), o, Control{&one});
   const auto a = filesOf(dir / "a"), b = filesOf(dir / "b");
   ASSERT_EQ(a.size(), b.size());
   EXPECT_GE(a.size(), 4u);  // index + at least 3 shards
@@ -103,11 +102,11 @@ TEST(PersonDataset, BadInputsGiveClearErrors) {
   HMR_EXPECT_THROW_WITH(PersonDataset::open(dir.path()), InputError, "not an hmr-persons dataset");
   PersonDatasetOptions o;
   o.count = 0;
-  HMR_EXPECT_THROW_WITH(o.Check(), InputError, "--count 0");
+  EXPECT_EQ(o.Check(), "count must lie in [1, 100000000] (got 0)");
   o.count = 1;
   o.person.min_distance_m = 30;
   o.person.max_distance_m = 10;
-  HMR_EXPECT_THROW_WITH(o.Check(), InputError, "--distance 30:10");
+  EXPECT_EQ(o.Check(), "person.max_distance_m must lie in [min_distance_m = 30, 200] (got 10)");
 }
 
 TEST(Scene, FramesCarryLabelsMatchingTheGroundTruth) {

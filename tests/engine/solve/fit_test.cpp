@@ -149,8 +149,8 @@ TEST(Fit, SummariesAndBadInput) {
   const FitResult r =
       fitBody(openBody(), &test::shippedPosePrior(),
               noisyKeypoints(openBody().forward(BodyParams{}).joints, 0.05, rng), {}, o);
-  EXPECT_FALSE(r.summary.converged);
-  EXPECT_EQ(r.summary.termination, "no_convergence");
+  EXPECT_FALSE(r.summary.converged());
+  EXPECT_EQ(r.summary.termination, Termination::kNoConvergence);
   EXPECT_GE(r.summary.iterations, 1);
 }
 

@@ -18,6 +18,7 @@
 //     mirrored left to right;
 //  6. the vertex hierarchy (10 levels) and the mirror map are stored with the model.
 #include <filesystem>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 
 #include "hmr/body/body_model.h"
@@ -30,8 +31,13 @@ struct OpenBodyOptions {
   int target_vertices = 6890;
   int shape_samples = 400;
   unsigned seed = 20240601;
-  bool Check() const;  // throws hmr::InputError naming the bad option
+  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  bool operator==(const OpenBodyOptions&) const = default;
 };
+// As JSON, every field by its name; reading starts from the defaults, takes the keys present and
+// checks the result (hmr::InputError naming `what` and the key; unknown keys are refused).
+nlohmann::json toJson(const OpenBodyOptions& options);
+OpenBodyOptions openBodyOptionsFromJson(const nlohmann::json& json, const std::string& what);
 
 struct OpenBodyReport {
   int input_vertices = 0;

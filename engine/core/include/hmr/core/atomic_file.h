@@ -10,6 +10,9 @@
 
 namespace hmr {
 
+// Creates `dir` and its parents (nothing when it exists); IoError naming it when refused.
+void createDirectories(const std::filesystem::path& dir);
+
 // Writes `bytes` to `path` atomically.
 void writeFileAtomically(const std::filesystem::path& path, std::string_view bytes);
 

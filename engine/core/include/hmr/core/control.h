@@ -8,6 +8,7 @@
 #include <atomic>
 #include <optional>
 #include <string_view>
+#include <utility>
 
 #include "hmr/core/executor.h"
 #include "hmr/core/progress.h"
@@ -26,16 +27,20 @@ class CancelToken {
 };
 
 struct Control {
-  Executor* executor = nullptr;       // null: Executor::shared()
+  Control() = default;
+  explicit Control(Executor* pool, const CancelToken* token = nullptr, ProgressCallback report = {})
+      : executor(pool), cancel(token), progress(std::move(report)) {}
+
+  Executor* executor = nullptr;         // null: Executor::shared()
   const CancelToken* cancel = nullptr;  // may be null
-  ProgressCallback progress;          // may be empty; returning false cancels
+  ProgressCallback progress;            // may be empty; returning false cancels
 
   Executor& pool() const { return executorOr(executor); }
   bool cancelled() const { return cancel != nullptr && cancel->cancelled(); }
   // Reports progress; true when the operation should stop (token set or callback said so).
   bool report(const Progress& p) const;
   // The same Control without progress reports (for the inner steps of a reported job).
-  Control quiet() const { return Control{executor, cancel, {}}; }
+  Control quiet() const { return Control(executor, cancel); }
 };
 
 // How a solver, a frame or a batch ended (as Ceres' TerminationType).

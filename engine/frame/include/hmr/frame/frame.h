@@ -4,6 +4,7 @@
 // parameters). Readers (plugins/) produce frames; the pipeline finds and reconstructs people.
 #include <Eigen/Core>
 #include <filesystem>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,6 +23,12 @@ struct Box3 {
   double yaw = 0;
   bool contains(const Eigen::Vector3d& p, double margin = 0) const;
 };
+
+// A box as JSON, the one form results, generated scenes and dataset annotations use:
+// {"center": [x, y, z], "size": [l, w, h], "yaw": radians}. Reading takes a missing "yaw" as 0
+// and throws InputError naming `what` unless the values are finite and the sizes >= 0.
+nlohmann::json boxToJson(const Box3& box);
+Box3 boxFromJson(const nlohmann::json& json, const std::string& what);
 
 // One annotated person. Keypoints feed the engine (the fit uses them); body parameters and
 // joints are ground truth, used only to evaluate.

@@ -6,9 +6,11 @@
 // uses the extension only to break ties). A DatasetLayout turns a dataset folder into an
 // ordered list of frames with their annotation files.
 //
-// Readers live in plugins/<name>/ and register themselves with HMR_REGISTER_READER or
-// HMR_REGISTER_LAYOUT in their .cpp; plugins/CMakeLists.txt adds each folder with one
-// `hmr_reader_plugin(...)` line. See plugins/README.md.
+// Readers live in plugins/<name>/; each defines `void registerPlugin_<name>(ReaderRegistry&)`
+// adding its readers and layouts, and the generated hmr::registerBuiltinReaders() calls them
+// all (hmr/plugins/builtin_readers.h, library hmr_plugins). Registration is explicit, never a
+// static initialiser that a static link may drop: programs call hmr::builtinReaders() once
+// before reading through ReaderRegistry::global(). See plugins/README.md.
 //
 // Bad input is normal: readers throw hmr::InputError naming the file and the byte offset or
 // field; points with NaN/Inf coordinates are dropped and counted; a cloud over
@@ -18,6 +20,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -28,11 +31,21 @@
 
 namespace hmr {
 
+template <class T>
+class JsonFields;  // hmr/io/json_file.h
+
 struct ReadOptions {
   // Clouds with more points are refused (memory stays bounded: about 40 bytes a point while
   // reading, so 20 M points stay under 1 GB).
   std::size_t max_points = 20'000'000;
+  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  bool operator==(const ReadOptions&) const = default;
 };
+// As JSON ({"max_points"}); reading starts from the defaults, takes the keys present and checks
+// the result (hmr::InputError naming `what` and the key; unknown keys are refused).
+nlohmann::json toJson(const ReadOptions& options);
+ReadOptions readOptionsFromJson(const nlohmann::json& json, const std::string& what);
+const JsonFields<ReadOptions>& readOptionsFields();
 
 class FrameReader {
  public:
@@ -63,6 +76,7 @@ class DatasetLayout {
 
 class ReaderRegistry {
  public:
+  // The registry enumerateFrames and batch runs use; it starts empty (see the top of this file).
   static ReaderRegistry& global();
   void add(std::unique_ptr<FrameReader> reader);
   void add(std::unique_ptr<DatasetLayout> layout);
@@ -94,23 +108,29 @@ std::vector<FrameRef> enumerateFrames(const std::filesystem::path& input,
 std::string readFileHead(const std::filesystem::path& path, std::size_t bytes = 4096);
 std::uintmax_t fileSize(const std::filesystem::path& path);  // InputError when missing
 
-// Builds a Frame's cloud: refuses counts over the limit up front, drops non-finite points.
+// Builds a Frame's cloud: refuses counts over the limit up front (checkPointLimit, in
+// hmr/io/point_cloud.h, with ReadOptions::max_points), drops non-finite points, and keeps exact
+// coordinates: points are stored relative to the cloud's origin, the difference taken in double
+// (file coordinates = origin + point, see PointCloud). A reader that knows a good origin (the LAS
+// reader: the centre of the header's bounds) sets it before the first add(); otherwise the first
+// plausible point chooses it (automaticOrigin: that point rounded to whole metres when a
+// coordinate exceeds 1e4 m, else zero), so large coordinates keep millimetres from any reader.
 class CloudBuilder {
  public:
   CloudBuilder(const std::filesystem::path& path, std::size_t expected_points,
                const ReadOptions& options, bool with_intensity, bool with_label = false);
-  // Coordinates that are NaN, infinite or beyond float's range drop the point (counted).
+  // Before the first add() only (a programming error otherwise).
+  void setOrigin(const Eigen::Vector3d& origin);
+  // File coordinates. Non-finite ones, or ones whose offset from the origin is beyond float's
+  // range, drop the point (counted).
   void add(double x, double y, double z, double intensity = 0, std::uint32_t label = 0);
   Frame finish(std::string reader_name);
 
  private:
   Frame frame_;
   bool with_intensity_, with_label_;
+  bool origin_chosen_ = false;
 };
-
-// Throws InputError when `count` points exceed the limit, naming the file.
-void checkPointLimit(const std::filesystem::path& path, std::size_t count,
-                     const ReadOptions& options);
 
 // Frames of layouts that keep clouds in one folder and per-frame annotation files in another:
 // `clouds/<stem>.<any readable extension>` paired with `annotations/<stem><annotation_ext>`
@@ -126,17 +146,3 @@ bool naturalLess(const std::string& a, const std::string& b);
 
 }  // namespace hmr
 
-#define HMR_REGISTER_CONCAT_(a, b) a##b
-#define HMR_REGISTER_NAME_(a, b) HMR_REGISTER_CONCAT_(a, b)
-// Registers a reader or layout class with the global registry at program start.
-#define HMR_REGISTER_READER(Type)                                                                 \
-  namespace {                                                                                     \
-  const bool HMR_REGISTER_NAME_(hmr_registered_, __LINE__) =                                      \
-      (::hmr::ReaderRegistry::global().add(std::unique_ptr<::hmr::FrameReader>(new Type)), true); \
-  }
-#define HMR_REGISTER_LAYOUT(Type)                                                            \
-  namespace {                                                                                \
-  const bool HMR_REGISTER_NAME_(hmr_registered_, __LINE__) =                                 \
-      (::hmr::ReaderRegistry::global().add(std::unique_ptr<::hmr::DatasetLayout>(new Type)), \
-       true);                                                                                \
-  }

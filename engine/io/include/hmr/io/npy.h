@@ -1,12 +1,16 @@
 #pragma once
 // NumPy .npy arrays and .npz archives (a zip of .npy entries, stored or deflated).
-// Supported element types: f4, f8, i4, i8, u4, u8, u1, b1, little-endian, C or Fortran order
-// (Fortran data is reordered to C order on read). Object arrays ('|O', pickled Python objects)
-// are rejected with a message naming the key. All readers throw hmr::InputError naming the file
-// (and the key) on malformed input; writers throw hmr::IoError.
+// Supported element types: f4, f8, i1, i2, i4, i8, u1, u2, u4, u8, b1, either byte order
+// (big-endian data is swapped on read), C or Fortran order (Fortran data is reordered to C order
+// on read). Other types (unicode strings '<U3', object arrays '|O' holding pickled Python objects)
+// are refused with a message naming the key and the type; objects are never unpickled. Readers
+// that need only some keys (a body model from an SMPL+H / SMPL-X file that also carries strings
+// and pickled objects) pass a key filter: other entries are skipped unparsed. All readers throw
+// hmr::InputError naming the file (and the key) on malformed input; writers throw hmr::IoError.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <string_view>
@@ -14,7 +18,19 @@
 
 namespace hmr {
 
-enum class DType { kFloat32, kFloat64, kInt32, kInt64, kUInt32, kUInt64, kUInt8, kBool };
+enum class DType {
+  kFloat32,
+  kFloat64,
+  kInt32,
+  kInt64,
+  kUInt32,
+  kUInt64,
+  kUInt8,
+  kBool,
+  kInt8,
+  kInt16,
+  kUInt16
+};
 
 std::size_t dtypeSize(DType dtype);
 const char* dtypeDescr(DType dtype);  // e.g. "<f8"
@@ -44,6 +60,17 @@ using NpzArchive = std::map<std::string, NpyArray>;
 // Entries larger than `max_entry_bytes` are refused (memory stays bounded).
 NpzArchive readNpz(const std::filesystem::path& path,
                    std::uint64_t max_entry_bytes = std::uint64_t{1} << 30);
+
+// Reads only the entries whose key `wanted` accepts; the others are neither decompressed nor
+// parsed (whatever they hold: strings, pickled objects, unsupported types).
+using NpzKeyFilter = std::function<bool(const std::string& key)>;
+NpzArchive readNpz(const std::filesystem::path& path, const NpzKeyFilter& wanted,
+                   std::uint64_t max_entry_bytes = std::uint64_t{1} << 30);
+
+// The array under `key`. A missing key throws InputError "<file>: missing key '<key>'", followed
+// by " (<contents>)" when given, e.g. "a pose prior has weights, means, precision_cholesky".
+const NpyArray& requireKey(const NpzArchive& archive, const std::string& key,
+                           const std::string& file, std::string_view contents = {});
 
 // Writes an .npz atomically; `compress` deflates the entries (as numpy.savez_compressed).
 void writeNpz(const std::filesystem::path& path, const NpzArchive& archive, bool compress = false);

@@ -12,11 +12,12 @@
 //    the matched bodies (a prediction matches the nearest unmatched true person within 0.6 m).
 //  - OUT/summary_<i>_of_<N>.json holds the summary below.
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
-#include "hmr/core/progress.h"
+#include "hmr/core/control.h"
 #include "hmr/scene/pipeline.h"
 #include "hmr/frame/reader.h"
 
@@ -29,8 +30,14 @@ struct BatchOptions {
   bool resume = true;
   int eval_min_points = 50;
   double eval_max_distance_m = 30;
-  bool Check() const;
+  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  bool operator==(const BatchOptions&) const = default;
 };
+// As JSON, every field by its name, "pipeline" and "read" nested as objects; reading starts
+// from the defaults, takes the keys present and checks the result (hmr::InputError naming
+// `what` and the key; unknown keys are refused).
+nlohmann::json toJson(const BatchOptions& options);
+BatchOptions batchOptionsFromJson(const nlohmann::json& json, const std::string& what);
 
 struct DistanceBand {
   double from_m = 0, to_m = 0;
@@ -61,11 +68,35 @@ struct BatchSummary {
   std::vector<double> localize_ms;    // per processed frame
   double seconds = 0;
   Evaluation evaluation;
+  // kConverged when every frame of the shard was handled, kCancelled when the run was
+  // cancelled (the summary then covers the frames handled before).
+  Termination termination = Termination::kConverged;
 };
 nlohmann::json batchSummaryToJson(const BatchSummary& summary);
 
+// What a batch run tells of each frame as soon as it is done (on the calling thread).
+struct FrameOutcome {
+  const FrameRef& ref;
+  const FrameResult& result;
+  const Frame* frame;  // the frame as read; null when the result came from an earlier run
+  const std::vector<PersonAnnotation>& truth;  // the dataset's annotations (may be empty)
+};
+using FrameCallback = std::function<void(const FrameOutcome&)>;
+
+// In memory: the shard's frames through the pipeline, each result handed to `on_frame`; no
+// file is written. Frames are processed one after another, the persons of a frame in
+// parallel on control's pool; progress counts frames; cancelling stops after the current
+// frame's persons (summary.termination == kCancelled).
+BatchSummary runBatch(const std::vector<FrameRef>& frames, const BodyModel& model,
+                      const std::string& model_name, const PosePrior* prior,
+                      const BatchOptions& options, const FrameCallback& on_frame,
+                      const Control& control = {});
+
+// To files: enumerateFrames(input), results in out_dir as described above, the summary
+// written also when the run is cancelled.
 BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem::path& out_dir,
                       const BodyModel& model, const std::string& model_name, const PosePrior* prior,
-                      const BatchOptions& options, const ProgressCallback& progress = {});
+                      const BatchOptions& options, const Control& control = {},
+                      const FrameCallback& on_frame = {});
 
 }  // namespace hmr

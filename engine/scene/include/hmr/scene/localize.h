@@ -16,11 +16,16 @@
 // Each person becomes a crop: the points in its box +- crop_margin_m (the reference's crop)
 // that are not ground, or those in a 2 m cube around its centre.
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
 #include <vector>
 
 #include "hmr/frame/frame.h"
 
 namespace hmr {
+
+template <class T>
+class JsonFields;  // hmr/io/json_file.h
 
 struct LocalizeOptions {
   double ground_cell_m = 2.0;
@@ -46,8 +51,14 @@ struct LocalizeOptions {
   double crop_margin_m = 0.2;
   bool cube_crop = false;       // a 2 m cube around the centre instead of box + margin
   double foot_height_m = 0.06;  // crops keep points this far above the ground (feet)
-  bool Check() const;
+  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  bool operator==(const LocalizeOptions&) const = default;
 };
+// As JSON, every field by its name; reading starts from the defaults, takes the keys present and
+// checks the result (hmr::InputError naming `what` and the key; unknown keys are refused).
+nlohmann::json toJson(const LocalizeOptions& options);
+LocalizeOptions localizeOptionsFromJson(const nlohmann::json& json, const std::string& what);
+const JsonFields<LocalizeOptions>& localizeOptionsFields();
 
 // The ground model of a frame.
 class GroundModel {
@@ -82,6 +93,9 @@ struct Localization {
   GroundModel ground;
   std::vector<char> is_ground;  // per point
   std::vector<PersonCandidate> persons;
+  // Every cluster after merging, persons and refused objects alike (point indices; empty for
+  // given boxes or seeds): a viewer shows them, click-to-add picks one.
+  std::vector<std::vector<int>> clusters;
   LocalizeStats stats;
 };
 
@@ -99,8 +113,12 @@ PersonCandidate personInBox(const PointCloud& cloud, const Localization& ground,
 PersonCandidate personAtSeed(const PointCloud& cloud, const Localization& ground,
                              const Eigen::Vector3d& seed, const LocalizeOptions& options = {});
 
+// A person's crop as the engine takes it: its points (relative to the frame's origin, which
+// `cloud.origin` repeats), its box and its horizontal distance from the sensor.
 struct Crop {
-  std::vector<Eigen::Vector3f> points;               // sensor frame
+  PointCloud cloud;
+  Box3 box;
+  double distance = 0;
   Eigen::Vector3f centre = Eigen::Vector3f::Zero();  // bounding-box centre of the points
 };
 Crop makeCrop(const PointCloud& cloud, const Localization& ground, const PersonCandidate& person,

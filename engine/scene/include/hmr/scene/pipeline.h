@@ -12,7 +12,9 @@
 //                                      a perfect articulated body; large = distorted mesh),
 //                 "fit": {"termination", "iterations", "final_cost"}, "annotation_id",
 //                 "seconds"}]}
-// All coordinates in the frame's sensor frame (metres, z up).
+// All coordinates in the file's own coordinates (metres, z up): the engine works relative to
+// the frame's origin (PointCloud::origin) and the JSON adds it back, so georeferenced scans
+// keep millimetres. The JSON also holds "origin" ([x, y, z]); reading subtracts it again.
 //
 // Engine: until the learned engine lands, Smplify-Cloud (hmr/solve/fit.h) from the crop's
 // points, plus the annotation's keypoints when the dataset has them. A points-only fit cannot
@@ -23,6 +25,7 @@
 #include <vector>
 
 #include "hmr/body/body_model.h"
+#include "hmr/core/control.h"
 #include "hmr/scene/localize.h"
 #include "hmr/solve/fit.h"
 #include "hmr/solve/pose_prior.h"
@@ -34,16 +37,24 @@ enum class PersonFinder { kClusters, kBoxes, kSeeds };
 struct PipelineOptions {
   LocalizeOptions localize;
   PersonFinder finder = PersonFinder::kClusters;
-  std::vector<Eigen::Vector3d> seeds;  // for kSeeds
+  std::vector<Eigen::Vector3d> seeds;  // for kSeeds, in the file's coordinates
   FitOptions fit;
   int heading_starts = 4;
   int engine_points = 1024;   // crops are resampled to this many points (no padding for the fit)
   int min_points = 10;        // persons with fewer points are reported without a body
   bool use_keypoints = true;  // fit the annotation's keypoints when present
-  int threads = 2;
-  bool Check() const;
+  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  bool operator==(const PipelineOptions&) const = default;
 };
+// As JSON, every field by its name: "localize" and "fit" nested as objects, "finder" as
+// "clusters" | "boxes" | "seeds", "seeds" as [[x, y, z], ...]. Reading starts from the
+// defaults, takes the keys present and checks the result (hmr::InputError naming `what` and
+// the key; unknown keys are refused).
+nlohmann::json toJson(const PipelineOptions& options);
+PipelineOptions pipelineOptionsFromJson(const nlohmann::json& json, const std::string& what);
+const JsonFields<PipelineOptions>& pipelineOptionsFields();
 
+// One person. Coordinates relative to the frame's origin (`crop.origin`).
 struct PersonResult {
   int id = 0;
   Box3 box;
@@ -52,22 +63,46 @@ struct PersonResult {
   bool reconstructed = false;
   BodyParams params;
   JointPositions joints = JointPositions::Zero();
+  Points3 vertices;  // the body mesh (empty unless reconstructed; not in the JSON)
   std::string engine;
   double self_check_mpere = 0;
+  // Share of the crop's points within 5 cm of the body's surface vertices: near 1 when the body
+  // explains the points, low for a pole or a bush fitted as a person.
+  double person_score = 0;
   FitSummary fit;
   int annotation_id = -1;
   double seconds = 0;
+  PointCloud crop;  // the points the engine saw (not in the JSON)
 };
 
 struct FrameResult {
   std::string id, source, reader, finder, body_model;
   std::size_t points = 0, dropped_non_finite = 0, ground_points = 0;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // the frame's origin (file coordinates)
   std::vector<PersonResult> persons;
   double read_ms = 0, localize_ms = 0, reconstruct_ms = 0;
+  // kConverged when every person was processed; kCancelled when the job was cancelled (the
+  // persons not reached have reconstructed == false).
+  Termination termination = Termination::kConverged;
+  // For viewers (not in the JSON): the frame's ground mask (one per point; empty for a
+  // segmented single person) and every cluster found (point indices), persons or not.
+  std::vector<char> is_ground;
+  std::vector<std::vector<int>> clusters;
 };
 
+// The engine on one person's crop (the studio's click-to-add and refit): Smplify-Cloud from
+// the points, plus `annotation`'s keypoints when it has at least 5 and options.use_keypoints;
+// from `init` when given (a refit), else from options.heading_starts headings. The id, box and
+// distance come from the crop; the result is the same as hmr run's for that person. Cancelling
+// ends the fit early (fit.termination == kCancelled).
+PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, const Crop& crop,
+                               const PersonAnnotation* annotation, const BodyParams* init,
+                               const PipelineOptions& options, const Control& control = {});
+
+// Finds and reconstructs every person of a frame, persons in parallel on control's pool.
+// Progress: persons done of persons found. Exceptions from workers reach the caller.
 FrameResult processFrame(const Frame& frame, const BodyModel& model, const PosePrior* prior,
-                         const PipelineOptions& options);
+                         const PipelineOptions& options, const Control& control = {});
 
 inline constexpr int kFrameResultVersion = 1;
 nlohmann::json frameResultToJson(const FrameResult& result);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "hmr/core/executor.h"
 #include "hmr/core/random.h"
 #include "hmr/sim/ray_scene.h"
 #include "hmr/sim/sensor.h"
@@ -28,7 +29,7 @@ struct ScanOptions {
   double azimuth_max_deg = 180.0;
   double elevation_min_deg = -90.0;
   double elevation_max_deg = 90.0;
-  int threads = 1;
+  Executor* executor = nullptr;  // beams in parallel on this pool; null: on the calling thread
   std::vector<float> reflectivity;  // per object (default 0.5)
 };
 

@@ -22,9 +22,9 @@ namespace hmr {
 class MotionLibrary {
  public:
   // Reads and retargets every *.bvh under `dir` (sorted by path). Throws hmr::InputError if the
-  // folder is missing or holds no usable clip; a clip that fails is reported in `skipped`.
+  // folder is missing or holds no usable clip; a clip that fails is skipped with a warning on
+  // hmr::logger().
   static MotionLibrary load(const std::filesystem::path& dir, const BodyModel& model,
-                            std::vector<std::string>* skipped = nullptr,
                             const ProgressCallback& progress = {});
   void add(PoseClip clip) { clips_.push_back(std::move(clip)); }
   const std::vector<PoseClip>& clips() const { return clips_; }

@@ -7,7 +7,7 @@
 // dropped with probability dropout + dropout_far (r / max_range)^2 + dropout_grazing (1 - cos i)^2
 // (i the incidence angle).
 //
-// JSON definition (all keys but "elevations_deg" or "beams" optional):
+// JSON definition (all keys but "elevations_deg" or "beams" optional; other keys are refused):
 //   {"name": "my-sensor", "elevations_deg": [2.0, 1.6, ...] | "beams": {"count": 32,
 //    "min_deg": -25, "max_deg": 15}, "azimuth_step_deg": 0.2, "min_range_m": 0.5,
 //    "max_range_m": 100, "mount_height_m": 1.8, "mount_pitch_deg": 0, "mount_roll_deg": 0,
@@ -34,8 +34,9 @@ struct SensorModel {
   double dropout_far = 0.2;
   double dropout_grazing = 0.3;
 
-  // Throws hmr::InputError naming the bad field.
-  bool Check() const;
+  // "" when valid, else what is wrong, naming the field by its JSON key (hmr/core/error.h).
+  std::string Check() const;
+  bool operator==(const SensorModel&) const = default;
   int numBeams() const { return static_cast<int>(elevation_deg.size()); }
   int azimuthSteps() const;
   // The sensor's pose above the ground origin (world z up, ground at z = 0).

@@ -23,15 +23,19 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
 #include "hmr/body/body_model.h"
-#include "hmr/core/progress.h"
+#include "hmr/core/control.h"
 #include "hmr/sim/pose_sampler.h"
 #include "hmr/sim/sensor.h"
 
 namespace hmr {
+
+template <class T>
+class JsonFields;  // hmr/io/json_file.h
 
 struct PersonSynthOptions {
   double min_distance_m = 5;
@@ -39,7 +43,8 @@ struct PersonSynthOptions {
   double occluder_probability = 0.3;
   int min_points = 1;  // redraw (deterministically) samples with fewer returns
   bool noise = true;
-  bool Check() const;
+  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  bool operator==(const PersonSynthOptions&) const = default;
 };
 
 struct PersonSample {
@@ -66,20 +71,25 @@ struct PersonDatasetOptions {
   double val_fraction = 0.1;
   int shard_size = 1000;
   bool vertices = false;
-  int threads = 2;
-  bool Check() const;
+  std::string Check() const;
+  bool operator==(const PersonDatasetOptions&) const = default;
 };
 
 struct DatasetSummary {
   int train = 0, val = 0;
   double seconds = 0;
   std::vector<int> points_per_sample;
+  // kCancelled: generation stopped early; the folder holds a complete, smaller dataset
+  // (index.json's count says how many samples).
+  Termination termination = Termination::kConverged;
 };
 
+// Samples in parallel on control's pool (the output does not depend on the thread count);
+// progress counts samples.
 DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyModel& model,
                                   const PoseSampler& sampler, const SensorModel& sensor,
                                   const PersonDatasetOptions& options,
-                                  const ProgressCallback& progress = {});
+                                  const Control& control = {});
 
 // Reads a dataset written by writePersonDataset. Throws hmr::InputError naming the file.
 class PersonDataset {
@@ -104,19 +114,35 @@ struct SceneSynthOptions {
   std::uint64_t seed = 1;
   double min_distance_m = 4;
   double max_distance_m = 30;
-  int threads = 2;
   bool noise = true;
-  bool Check() const;
+  std::string Check() const;
+  bool operator==(const SceneSynthOptions&) const = default;
 };
+
+// The options as JSON, every field by its name (the person options nested as "person");
+// reading starts from the defaults, takes the keys present and checks the result
+// (hmr::InputError naming `what` and the key; unknown keys are refused).
+nlohmann::json toJson(const PersonSynthOptions& options);
+PersonSynthOptions personSynthOptionsFromJson(const nlohmann::json& json, const std::string& what);
+const JsonFields<PersonSynthOptions>& personSynthOptionsFields();
+nlohmann::json toJson(const PersonDatasetOptions& options);
+PersonDatasetOptions personDatasetOptionsFromJson(const nlohmann::json& json,
+                                                  const std::string& what);
+const JsonFields<PersonDatasetOptions>& personDatasetOptionsFields();
+nlohmann::json toJson(const SceneSynthOptions& options);
+SceneSynthOptions sceneSynthOptionsFromJson(const nlohmann::json& json, const std::string& what);
+const JsonFields<SceneSynthOptions>& sceneSynthOptionsFields();
 
 struct SceneSummary {
   int frames = 0;
   std::vector<int> person_points;  // per frame and person
   double seconds = 0;
+  // kCancelled: stopped early; the folder holds the frames written (scene.json says how many).
+  Termination termination = Termination::kConverged;
 };
 
 SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model,
                         const MotionLibrary* motions, const SensorModel& sensor,
-                        const SceneSynthOptions& options, const ProgressCallback& progress = {});
+                        const SceneSynthOptions& options, const Control& control = {});
 
 }  // namespace hmr

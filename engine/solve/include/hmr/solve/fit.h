@@ -15,6 +15,8 @@
 //   limits      l_limit^2 sum (hinge outside the joint limits)^2
 // Initialisation: the rest skeleton aligned to the torso keypoints (Kabsch), or `init`
 // (the studio's edit-then-refit). Non-convergence is reported in the summary, not thrown.
+// Cancelling (control's token or progress callback, checked every Ceres iteration) ends the
+// fit with Termination::kCancelled and the parameters reached so far.
 // Frames: keypoints and points in one frame (e.g. the sensor's); the result is in that frame.
 #include <array>
 #include <nlohmann/json_fwd.hpp>
@@ -23,9 +25,13 @@
 
 #include "hmr/body/body_model.h"
 #include "hmr/body/keypoints.h"
+#include "hmr/core/control.h"
 #include "hmr/solve/pose_prior.h"
 
 namespace hmr {
+
+template <class T>
+class JsonFields;  // hmr/io/json_file.h
 
 struct FitOptions {
   double keypoint_sigma_m = 0.02;
@@ -37,12 +43,18 @@ struct FitOptions {
   int max_points = 500;  // points are subsampled evenly beyond this
   int rounds = 4;        // closest-point updates
   int iterations_per_round = 30;
-  bool Check() const;
+  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  bool operator==(const FitOptions&) const = default;
 };
+// As JSON, every field by its name; reading starts from the defaults, takes the keys present and
+// checks the result (hmr::InputError naming `what` and the key; unknown keys are refused).
+nlohmann::json toJson(const FitOptions& options);
+FitOptions fitOptionsFromJson(const nlohmann::json& json, const std::string& what);
+const JsonFields<FitOptions>& fitOptionsFields();  // for structs holding FitOptions
 
 struct FitSummary {
-  bool converged = false;
-  std::string termination;  // "converged", "no_convergence" or "failure"
+  Termination termination = Termination::kFailure;
+  bool converged() const { return termination == Termination::kConverged; }
   std::string message;
   int iterations = 0;
   double initial_cost = 0;
@@ -62,7 +74,12 @@ struct FitResult {
 // input holds non-finite values.
 FitResult fitBody(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
                   const std::vector<Eigen::Vector3f>& points, const FitOptions& options = {},
-                  const BodyParams* init = nullptr);
+                  const BodyParams* init = nullptr, const Control& control = {});
+// The summary as JSON: {"termination", "converged", "message", "iterations", "initial_cost",
+// "final_cost", "points_used", "keypoints_used", "seconds"}; fitSummaryFromJson reads it back
+// (missing keys keep their defaults; an unknown termination is an InputError naming `what`).
+nlohmann::json fitSummaryToJson(const FitSummary& summary);
+FitSummary fitSummaryFromJson(const nlohmann::json& json, const std::string& what);
 
 // The fit's residual terms at `params`, with their Jacobians with respect to the solver's
 // tangent parameters (LbsLinearization's), for derivative checks and diagnostics.

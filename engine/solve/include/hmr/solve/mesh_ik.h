@@ -21,12 +21,19 @@
 // converges only linearly.
 // The re-posed mesh is smooth by construction (what lowers MPERE on network output).
 // Throws hmr::InputError when the mesh's vertex count differs from the model's.
+#include <memory>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
 #include <vector>
 
 #include "hmr/body/body_model.h"
+#include "hmr/core/executor.h"
 #include "hmr/solve/lbs_jacobian.h"
 
 namespace hmr {
+
+template <class T>
+class JsonFields;  // hmr/io/json_file.h
 
 struct MeshIkOptions {
   double weight_threshold = 0.85;
@@ -35,10 +42,15 @@ struct MeshIkOptions {
   int shape_rounds = 1;       // pose-shape alternations (0: keep the given betas)
   int polish_iterations = 3;  // Gauss-Newton steps on all parameters at the end (at most)
   int polish_vertices_per_joint = 6;
-  int threads = 2;            // for batches
   double shape_ridge = 1e-6;  // lambda, in units of the normal matrix's mean beta diagonal
-  bool Check() const;
+  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  bool operator==(const MeshIkOptions&) const = default;
 };
+// As JSON, every field by its name; reading starts from the defaults, takes the keys present and
+// checks the result (hmr::InputError naming `what` and the key; unknown keys are refused).
+nlohmann::json toJson(const MeshIkOptions& options);
+MeshIkOptions meshIkOptionsFromJson(const nlohmann::json& json, const std::string& what);
+const JsonFields<MeshIkOptions>& meshIkOptionsFields();
 
 struct MeshIkResult {
   BodyParams params;
@@ -46,20 +58,26 @@ struct MeshIkResult {
   double rms_error_m = 0;  // RMS distance between `vertices` and the input
 };
 
+// MeshIk shares ownership of its model (a copy when given a reference), so reloading the
+// caller's model never leaves it dangling.
 class MeshIk {
  public:
+  explicit MeshIk(std::shared_ptr<const BodyModel> model, MeshIkOptions options = {});
   explicit MeshIk(const BodyModel& model, MeshIkOptions options = {});
   // `betas` (optional) starts the shape, or fixes it when shape_rounds == 0.
   MeshIkResult solve(const Points3& mesh, const Eigen::VectorXd* betas = nullptr) const;
-  // A batch, on options.threads threads.
-  std::vector<MeshIkResult> solve(const std::vector<Points3>& meshes) const;
+  // A batch, in parallel on `executor` (null: the shared pool); a worker's exception reaches
+  // the caller.
+  std::vector<MeshIkResult> solve(const std::vector<Points3>& meshes,
+                                  Executor* executor = nullptr) const;
   // Vertices that drive each joint's rotation.
   const std::vector<int>& vertexSet(int joint) const {
     return sets_[static_cast<std::size_t>(joint)];
   }
 
  private:
-  const BodyModel& model_;
+  std::shared_ptr<const BodyModel> owned_;
+  const BodyModel& model_;  // *owned_
   MeshIkOptions options_;
   std::array<std::vector<int>, kNumJoints> sets_;
   // Betas and translation for fixed global rotations (linear least squares).

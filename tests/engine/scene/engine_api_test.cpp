@@ -1,0 +1,255 @@
+// The engine as an application calls it: per-person reconstruction, in-memory batches,
+// progress and cancel for fits, frames, batches and dataset generation, and errors from
+// worker threads that reach the caller instead of ending the process.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <nlohmann/json.hpp>
+
+#include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
+#include "hmr/scene/batch.h"
+#include "hmr/sim/synth.h"
+#include "hmr/solve/mesh_ik.h"
+#include "builtin_readers_env.h"
+#include "shared_assets.h"
+#include "test_util.h"
+
+namespace hmr {
+namespace {
+
+using test::openBody;
+
+std::filesystem::path sceneOf(const test::TempDir& dir, int persons, int frames,
+                              std::uint64_t seed) {
+  SceneSynthOptions o;
+  o.persons = persons;
+  o.frames = frames;
+  o.seed = seed;
+  const auto scene = dir / "scene";
+  writeScene(scene, openBody(), &test::sharedMotions(), builtinSensor("hdl64e"), o);
+  return scene;
+}
+
+Frame readFrame(const FrameRef& ref) {
+  Frame f = ReaderRegistry::global().read(ref.cloud);
+  if (ref.annotate) ref.annotate(f);
+  return f;
+}
+
+TEST(EngineApi, ReconstructPersonGivesTheBodyOfTheFramePipeline) {
+  test::TempDir dir;
+  const auto frames = enumerateFrames(sceneOf(dir, 3, 1, 9));
+  const Frame frame = readFrame(frames.at(0));
+  PipelineOptions options;
+  options.heading_starts = 2;
+  Executor one(1);
+  const FrameResult r =
+      processFrame(frame, openBody(), &test::shippedPosePrior(), options, Control{&one});
+  ASSERT_FALSE(r.persons.empty());
+  // The viewer's data comes with the result.
+  EXPECT_EQ(r.is_ground.size(), frame.cloud.size());
+  EXPECT_GE(r.clusters.size(), r.persons.size());
+  // The studio's path: the crop made independently, then one person.
+  const Localization loc = localizePersons(frame.cloud, options.localize);
+  ASSERT_EQ(loc.persons.size(), r.persons.size());
+  for (std::size_t k = 0; k < r.persons.size(); ++k) {
+    const PersonResult& p = r.persons[k];
+    ASSERT_TRUE(p.reconstructed);
+    EXPECT_EQ(p.vertices.rows(), openBody().numVertices());
+    EXPECT_EQ(p.crop.size(), static_cast<std::size_t>(p.num_points));
+    EXPECT_EQ(p.fit.termination == Termination::kConverged ||
+                  p.fit.termination == Termination::kNoConvergence,
+              true);
+    const Crop crop = makeCrop(frame.cloud, loc, loc.persons[k], options.localize);
+    const PersonAnnotation* a = nullptr;
+    for (const auto& q : frame.persons) {
+      if (q.id == p.annotation_id) a = &q;
+    }
+    const PersonResult one_person =
+        reconstructPerson(openBody(), &test::shippedPosePrior(), crop, a, nullptr, options);
+    EXPECT_TRUE(one_person.params.pose.isApprox(p.params.pose, 1e-9)) << "person " << k;
+    EXPECT_TRUE(one_person.joints.isApprox(p.joints, 1e-9)) << "person " << k;
+    EXPECT_DOUBLE_EQ(one_person.person_score, p.person_score);
+    // A real person is explained by its body; the score is a share.
+    if (p.annotation_id >= 0 && p.num_points >= 100) {
+      EXPECT_GT(p.person_score, 0.8);
+    }
+    EXPECT_LE(p.person_score, 1.0);
+  }
+  // A refit from the result stays where it was.
+  const Crop crop = makeCrop(frame.cloud, loc, loc.persons[0], options.localize);
+  const PersonResult refit = reconstructPerson(openBody(), &test::shippedPosePrior(), crop,
+                                               nullptr, &r.persons[0].params, options);
+  EXPECT_LT((refit.joints - r.persons[0].joints).rowwise().norm().maxCoeff(), 0.05);
+}
+
+TEST(EngineApi, InMemoryBatchWritesNoFilesAndReportsEveryFrame) {
+  test::TempDir dir;
+  const auto scene = sceneOf(dir, 2, 3, 5);
+  const auto before = std::distance(std::filesystem::directory_iterator(scene), {});
+  BatchOptions options;
+  options.pipeline.heading_starts = 1;
+  std::vector<std::string> seen;
+  std::vector<Progress> progress;
+  const BatchSummary s = runBatch(
+      enumerateFrames(scene), openBody(), "openbody", &test::shippedPosePrior(), options,
+      [&](const FrameOutcome& o) {
+        seen.push_back(o.ref.id);
+        ASSERT_NE(o.frame, nullptr);
+        EXPECT_EQ(o.result.points, o.frame->cloud.size());
+        EXPECT_EQ(o.truth.size(), 2u);
+      },
+      Control{nullptr, nullptr, [&](const Progress& p) {
+                progress.push_back(p);
+                return true;
+              }});
+  EXPECT_EQ(seen, (std::vector<std::string>{"frame_000000", "frame_000001", "frame_000002"}));
+  EXPECT_EQ(s.processed, 3u);
+  EXPECT_EQ(s.termination, Termination::kConverged);
+  EXPECT_GT(s.evaluation.frames, 0);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(scene), {}), before);
+  ASSERT_FALSE(progress.empty());
+  EXPECT_EQ(progress.back().done, 3u);
+  EXPECT_EQ(progress.back().total, 3u);
+}
+
+TEST(EngineApi, CancelEndsAFitWithCancelledAndItsParameters) {
+  test::TempDir dir;
+  const Frame frame = readFrame(enumerateFrames(sceneOf(dir, 1, 1, 9)).at(0));
+  std::vector<Eigen::Vector3f> points;
+  for (std::size_t i = 0; i < frame.cloud.size(); ++i) {
+    if (frame.cloud.label[i] == 1) points.push_back(frame.cloud.points[i]);
+  }
+  ASSERT_GT(points.size(), 50u);
+  FitOptions options;
+  options.rounds = 6;
+  // Stop when the second round starts: the first round's result comes back.
+  int rounds_seen = 0;
+  const Control stop_at_second{nullptr, nullptr, [&](const Progress& p) {
+                                 ++rounds_seen;
+                                 return p.done < 1;
+                               }};
+  const FitResult r = fitBody(openBody(), &test::shippedPosePrior(), KeypointSet{}, points,
+                              options, nullptr, stop_at_second);
+  EXPECT_EQ(r.summary.termination, Termination::kCancelled);
+  EXPECT_FALSE(r.summary.converged());
+  EXPECT_EQ(rounds_seen, 2);
+  EXPECT_GT(r.summary.iterations, 0);
+  EXPECT_LT(r.summary.final_cost, r.summary.initial_cost);
+  // A token cancelled before the start: nothing is solved, nothing is thrown.
+  CancelToken token;
+  token.cancel();
+  const FitResult none = fitBody(openBody(), &test::shippedPosePrior(), KeypointSet{}, points,
+                                 options, nullptr, Control{nullptr, &token});
+  EXPECT_EQ(none.summary.termination, Termination::kCancelled);
+  EXPECT_EQ(none.summary.iterations, 0);
+  // A token cancelled from another thread while Ceres iterates.
+  CancelToken late;
+  std::thread canceller([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    late.cancel();
+  });
+  options.rounds = 200;
+  const FitResult later = fitBody(openBody(), &test::shippedPosePrior(), KeypointSet{}, points,
+                                  options, nullptr, Control{nullptr, &late});
+  canceller.join();
+  EXPECT_EQ(later.summary.termination, Termination::kCancelled);
+  const nlohmann::json j = fitSummaryToJson(later.summary);
+  EXPECT_EQ(j["termination"], "cancelled");
+  EXPECT_EQ(fitSummaryFromJson(j, "s").termination, Termination::kCancelled);
+}
+
+TEST(EngineApi, CancelEndsAFrameAndABatchWithAWrittenSummary) {
+  test::TempDir dir;
+  const auto scene = sceneOf(dir, 6, 3, 12);
+  const Frame frame = readFrame(enumerateFrames(scene).at(0));
+  PipelineOptions options;
+  options.heading_starts = 1;
+  Executor one(1);
+  // Frame: stop after the first person.
+  const FrameResult r = processFrame(frame, openBody(), &test::shippedPosePrior(), options,
+                                     Control{&one, nullptr, [](const Progress& p) {
+                                               return p.done < 1;
+                                             }});
+  ASSERT_GE(r.persons.size(), 2u);
+  EXPECT_EQ(r.termination, Termination::kCancelled);
+  EXPECT_TRUE(r.persons[0].reconstructed);
+  EXPECT_FALSE(r.persons.back().reconstructed);
+  EXPECT_EQ(r.persons.back().engine, "none (cancelled)");
+  EXPECT_EQ(frameResultFromJson(frameResultToJson(r), "r").termination, Termination::kCancelled);
+  // Batch: the token is cancelled once the first frame is done.
+  BatchOptions batch;
+  batch.pipeline = options;
+  CancelToken token;
+  const auto out = dir / "out";
+  const BatchSummary s =
+      runBatch(scene, out, openBody(), "openbody", &test::shippedPosePrior(), batch,
+               Control{&one, &token, [&](const Progress& p) {
+                         if (p.done >= 1) token.cancel();
+                         return true;
+                       }});
+  EXPECT_EQ(s.termination, Termination::kCancelled);
+  EXPECT_EQ(s.processed, 1u);
+  EXPECT_TRUE(std::filesystem::exists(out / "frame_000000.json"));
+  EXPECT_FALSE(std::filesystem::exists(out / "frame_000001.json"));
+  const nlohmann::json summary = readJsonFile(out / "summary_0_of_1.json");
+  EXPECT_EQ(summary["termination"], "cancelled");
+  EXPECT_EQ(summary["processed"], 1);
+  // The next run finishes what is missing.
+  const BatchSummary rest =
+      runBatch(scene, out, openBody(), "openbody", &test::shippedPosePrior(), batch);
+  EXPECT_EQ(rest.termination, Termination::kConverged);
+  EXPECT_EQ(rest.processed, 2u);
+  EXPECT_EQ(rest.skipped_existing, 1u);
+}
+
+TEST(EngineApi, CancelledGenerationLeavesACompleteSmallerDataset) {
+  test::TempDir dir;
+  const MotionLibrary& motions = test::sharedMotions();
+  const PoseSampler sampler(&motions, openBody().numBetas());
+  PersonDatasetOptions o;
+  o.count = 400;
+  const DatasetSummary s =
+      writePersonDataset(dir / "persons", openBody(), sampler, builtinSensor("hdl64e"), o,
+                         Control{nullptr, nullptr, [](const Progress& p) { return p.done < 64; }});
+  EXPECT_EQ(s.termination, Termination::kCancelled);
+  EXPECT_EQ(s.train + s.val, 64);
+  const PersonDataset d = PersonDataset::open(dir / "persons");
+  EXPECT_EQ(d.size("train") + d.size("val"), 64u);
+}
+
+TEST(EngineApi, WorkerErrorsReachTheCaller) {
+  // A person whose keypoints hold NaN: the fit throws inside a pool worker.
+  test::TempDir dir;
+  Frame frame = readFrame(enumerateFrames(sceneOf(dir, 1, 1, 9)).at(0));
+  frame.single_person = true;
+  PersonAnnotation bad;
+  for (int k = 0; k < kNumJoints; ++k) bad.keypoints.weight[static_cast<std::size_t>(k)] = 1;
+  bad.keypoints.positions(3, 1) = std::numeric_limits<double>::quiet_NaN();
+  frame.persons = {bad};
+  Executor pool(2);
+  HMR_EXPECT_THROW_WITH(
+      processFrame(frame, openBody(), &test::shippedPosePrior(), PipelineOptions{}, Control{&pool}),
+      InputError, "non-finite");
+  // MeshIK's batch: a mesh of the wrong size among good ones.
+  const MeshIk ik(openBody());
+  std::vector<Points3> meshes(6, openBody().forward(BodyParams{}).vertices);
+  meshes[4] = Points3::Zero(10, 3);
+  HMR_EXPECT_THROW_WITH(ik.solve(meshes, &pool), InputError, "vertices");
+}
+
+TEST(EngineApi, MeshIkOwnsItsModel) {
+  std::optional<MeshIk> ik;
+  {
+    const BodyModel reloaded = openBody();  // a model that goes away, as on a reload
+    ik.emplace(reloaded);
+  }
+  BodyParams p;
+  p.pose(18, 1) = -1.0;
+  const Points3 mesh = openBody().forward(p).vertices;
+  EXPECT_LT(ik->solve(mesh).rms_error_m, 1e-3);
+}
+
+}  // namespace
+}  // namespace hmr
