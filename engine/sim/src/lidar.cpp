@@ -58,8 +58,8 @@ LidarScan scanScene(const RayScene& scene, const SensorModel& sensor,
             hit.object >= 0 && static_cast<std::size_t>(hit.object) < options.reflectivity.size()
                 ? options.reflectivity[static_cast<std::size_t>(hit.object)]
                 : 0.5f;
-        out.points.push_back(sensor_from_world_rot * (d * static_cast<float>(range)));
-        out.intensity.push_back(std::clamp(
+        out.cloud.points.push_back(sensor_from_world_rot * (d * static_cast<float>(range)));
+        out.cloud.intensity.push_back(std::clamp(
             refl * hit.cos_incidence * static_cast<float>(std::exp(-range / 200.0)), 0.0f, 1.0f));
         out.object.push_back(hit.object);
         out.beam.push_back(b);
@@ -73,8 +73,9 @@ LidarScan scanScene(const RayScene& scene, const SensorModel& sensor,
   }
   LidarScan all;
   for (auto& p : parts) {
-    all.points.insert(all.points.end(), p.points.begin(), p.points.end());
-    all.intensity.insert(all.intensity.end(), p.intensity.begin(), p.intensity.end());
+    all.cloud.points.insert(all.cloud.points.end(), p.cloud.points.begin(), p.cloud.points.end());
+    all.cloud.intensity.insert(all.cloud.intensity.end(), p.cloud.intensity.begin(),
+                               p.cloud.intensity.end());
     all.object.insert(all.object.end(), p.object.begin(), p.object.end());
     all.beam.insert(all.beam.end(), p.beam.begin(), p.beam.end());
   }

@@ -130,8 +130,8 @@ PersonSample synthesizePerson(const BodyModel& model, const PoseSampler& sampler
       const bool mine = hits.object[i] == person;
       const bool clutter =
           std::find(occluders.begin(), occluders.end(), hits.object[i]) != occluders.end() &&
-          crop.contains(world_from_sensor * hits.points[i].cast<double>());
-      if (mine || clutter) s.points.push_back(hits.points[i]);
+          crop.contains(world_from_sensor * hits.cloud.points[i].cast<double>());
+      if (mine || clutter) s.points.push_back(hits.cloud.points[i]);
       on_person += mine ? 1 : 0;
     }
     s.occlusion = 0;

@@ -219,15 +219,12 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
     scan.noise = options.noise;
     scan.executor = &control.pool();
     scan.reflectivity = reflectivity;
-    const LidarScan hits =
-        scanScene(scene, sensor, world_from_sensor,
-                  mixSeed(options.seed, 1000 + static_cast<std::uint64_t>(f)), scan);
-    PointCloud cloud;
-    cloud.points = hits.points;
-    cloud.intensity = hits.intensity;
-    cloud.label.resize(hits.size(), 0);
+    LidarScan hits = scanScene(scene, sensor, world_from_sensor,
+                               mixSeed(options.seed, 1000 + static_cast<std::uint64_t>(f)), scan);
+    PointCloud cloud = std::move(hits.cloud);
+    cloud.label.resize(cloud.size(), 0);
     std::vector<int> counts(walkers.size(), 0);
-    for (std::size_t i = 0; i < hits.size(); ++i) {
+    for (std::size_t i = 0; i < hits.object.size(); ++i) {
       for (std::size_t k = 0; k < walkers.size(); ++k) {
         if (hits.object[i] == walkers[k].object) {
           cloud.label[i] = static_cast<std::uint32_t>(k + 1);

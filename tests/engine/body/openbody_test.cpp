@@ -190,7 +190,8 @@ TEST(OpenBody, MissingOrBrokenAssetsGiveOneClearError) {
   o.assets_dir = dir.path();
   HMR_EXPECT_THROW_WITH(buildOpenBody(o), InputError, "'3dobjs/base.obj' is missing");
   o.shape_samples = 3;
-  HMR_EXPECT_THROW_WITH(buildOpenBody(o), InputError, "shape_samples 3");
+  HMR_EXPECT_THROW_WITH(buildOpenBody(o), InputError,
+                        "OpenBody options: shape_samples must be >= 20 (got 3)");
 }
 
 }  // namespace

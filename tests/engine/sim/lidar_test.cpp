@@ -55,7 +55,7 @@ TEST(Lidar, NoiseFreeHitsLieOnTheBodySurface) {
   double worst = 0;
   for (std::size_t i = 0; i < scan.size(); i += 3) {
     EXPECT_EQ(scan.object[i], person);
-    const Eigen::Vector3d p = world_from_sensor * scan.points[i].cast<double>();
+    const Eigen::Vector3d p = world_from_sensor * scan.cloud.points[i].cast<double>();
     double best = 1e9;
     for (Eigen::Index t = 0; t < f.rows(); ++t) {
       best = std::min(
@@ -120,9 +120,9 @@ TEST(Lidar, DeterministicWhateverTheThreadCount) {
   const LidarScan b = scanScene(scene, sensor, sensor.worldFromSensor(), 42, two);
   ASSERT_EQ(a.size(), b.size());
   EXPECT_GT(a.size(), 5000u);
-  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.points[i], b.points[i]);
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.cloud.points[i], b.cloud.points[i]);
   const LidarScan c = scanScene(scene, sensor, sensor.worldFromSensor(), 43, one);
-  EXPECT_NE(a.points.size() == c.points.size() && a.points == c.points, true);
+  EXPECT_NE(a.cloud.points.size() == c.cloud.points.size() && a.cloud.points == c.cloud.points, true);
 }
 
 TEST(Lidar, DynamicObjectsMoveAndCanBeHidden) {

@@ -9,17 +9,17 @@
 
 #include "hmr/core/executor.h"
 #include "hmr/core/random.h"
+#include "hmr/io/point_cloud.h"
 #include "hmr/sim/ray_scene.h"
 #include "hmr/sim/sensor.h"
 
 namespace hmr {
 
 struct LidarScan {
-  std::vector<Eigen::Vector3f> points;  // sensor frame
-  std::vector<float> intensity;         // [0, 1]
-  std::vector<int> object;              // RayScene object hit
-  std::vector<int> beam;
-  std::size_t size() const { return points.size(); }
+  PointCloud cloud;         // sensor frame; intensity in [0, 1]
+  std::vector<int> object;  // per point: RayScene object hit
+  std::vector<int> beam;    // per point
+  std::size_t size() const { return cloud.size(); }
 };
 
 struct ScanOptions {
