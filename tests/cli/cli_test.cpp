@@ -156,7 +156,10 @@ TEST(Cli, RunWritesResultsResumesAndShards) {
 // Strips what differs between runs (timings) from a result.
 nlohmann::json withoutTimings(nlohmann::json j) {
   j.erase("timings_ms");
-  for (auto& p : j.at("persons")) p.erase("seconds");
+  for (auto& p : j.at("persons")) {
+    p.erase("seconds");
+    if (p.contains("fit")) p["fit"].erase("seconds");
+  }
   return j;
 }
 
@@ -307,8 +310,7 @@ TEST(Cli, FitRecoversASyntheticPerson) {
       EXPECT_NEAR(dat["joints"][k][c].get<double>(), fit["joints"][k][c].get<double>(), 1e-3);
   }
   test::writeText(dir / "crop.txt", "not a point cloud\n");
-  r = runHmr("fit --points " + (dir / "crop.txt").string() + " --out " +
-             (dir / "x.json").string());
+  r = runHmr("fit --points " + (dir / "crop.txt").string() + " --out " + (dir / "x.json").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("crop.txt: no reader recognises this file"), std::string::npos)
       << r.output;

@@ -94,10 +94,9 @@ void rejectUnknownKeys(const nlohmann::json& object, const std::vector<std::stri
   if (!object.is_object()) return;
   for (const auto& item : object.items()) {
     if (std::find(keys.begin(), keys.end(), item.key()) != keys.end()) continue;
-    throw InputError(fmt::format("{}: unknown key '{}{}' (valid keys{}: {})", what,
-                                 path.empty() ? "" : path + ".", item.key(),
-                                 path.empty() ? "" : fmt::format(" in '{}'", path),
-                                 fmt::join(keys, ", ")));
+    throw InputError(fmt::format(
+        "{}: unknown key '{}{}' (valid keys{}: {})", what, path.empty() ? "" : path + ".",
+        item.key(), path.empty() ? "" : fmt::format(" in '{}'", path), fmt::join(keys, ", ")));
   }
 }
 
@@ -160,16 +159,32 @@ std::size_t jsonChoice(const nlohmann::json& v, const std::vector<std::string>& 
   return static_cast<std::size_t>(it - names.begin());
 }
 
-void jsonPut(nlohmann::json& v, double x) { v = x; }
-void jsonPut(nlohmann::json& v, bool x) { v = x; }
-void jsonPut(nlohmann::json& v, const std::string& x) { v = x; }
-void jsonPut(nlohmann::json& v, const std::filesystem::path& x) { v = x.generic_string(); }
-void jsonPutSigned(nlohmann::json& v, std::int64_t x) { v = x; }
-void jsonPutUnsigned(nlohmann::json& v, std::uint64_t x) { v = x; }
+void jsonPut(nlohmann::json& v, double x) {
+  v = x;
+}
+void jsonPut(nlohmann::json& v, bool x) {
+  v = x;
+}
+void jsonPut(nlohmann::json& v, const std::string& x) {
+  v = x;
+}
+void jsonPut(nlohmann::json& v, const std::filesystem::path& x) {
+  v = x.generic_string();
+}
+void jsonPutSigned(nlohmann::json& v, std::int64_t x) {
+  v = x;
+}
+void jsonPutUnsigned(nlohmann::json& v, std::uint64_t x) {
+  v = x;
+}
 
-void jsonMakeObject(nlohmann::json& object) { object = nlohmann::json::object(); }
+void jsonMakeObject(nlohmann::json& object) {
+  object = nlohmann::json::object();
+}
 
-nlohmann::json& jsonSlot(nlohmann::json& object, const std::string& key) { return object[key]; }
+nlohmann::json& jsonSlot(nlohmann::json& object, const std::string& key) {
+  return object[key];
+}
 
 const nlohmann::json* jsonFind(const nlohmann::json& object, const std::string& key) {
   const auto it = object.find(key);

@@ -51,14 +51,15 @@ namespace {
 
 const JsonFields<BatchOptions>& batchOptionsFields() {
   using B = BatchOptions;
-  static const JsonFields<B> fields = JsonFields<B>()
-                                          .addObject("pipeline", &B::pipeline, pipelineOptionsFields())
-                                          .addObject("read", &B::read, readOptionsFields())
-                                          .add("shard", &B::shard)
-                                          .add("shards", &B::shards)
-                                          .add("resume", &B::resume)
-                                          .add("eval_min_points", &B::eval_min_points)
-                                          .add("eval_max_distance_m", &B::eval_max_distance_m);
+  static const JsonFields<B> fields =
+      JsonFields<B>()
+          .addObject("pipeline", &B::pipeline, pipelineOptionsFields())
+          .addObject("read", &B::read, readOptionsFields())
+          .add("shard", &B::shard)
+          .add("shards", &B::shards)
+          .add("resume", &B::resume)
+          .add("eval_min_points", &B::eval_min_points)
+          .add("eval_max_distance_m", &B::eval_max_distance_m);
   return fields;
 }
 

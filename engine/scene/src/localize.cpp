@@ -243,8 +243,7 @@ std::string LocalizeOptions::Check() const {
       .require(cluster_tolerance_m > 0.05 && cluster_tolerance_m < 2, "cluster_tolerance_m",
                "lie in (0.05, 2)", cluster_tolerance_m)
       .require(min_cluster_points >= 1, "min_cluster_points", "be >= 1", min_cluster_points)
-      .require(max_range_m > 1 && max_range_m <= 500, "max_range_m", "lie in (1, 500]",
-               max_range_m)
+      .require(max_range_m > 1 && max_range_m <= 500, "max_range_m", "lie in (1, 500]", max_range_m)
       .require(merge_gap_m >= 0 && merge_gap_m <= 2, "merge_gap_m", "lie in [0, 2]", merge_gap_m)
       .require(min_top_m >= 0, "min_top_m", "be >= 0", min_top_m)
       .require(max_top_m >= min_top_m, "max_top_m", fmt::format("be >= min_top_m = {}", min_top_m),

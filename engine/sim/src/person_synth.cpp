@@ -207,8 +207,7 @@ nlohmann::json toJson(const PersonSynthOptions& options) {
   return j;
 }
 
-PersonSynthOptions personSynthOptionsFromJson(const nlohmann::json& json,
-                                              const std::string& what) {
+PersonSynthOptions personSynthOptionsFromJson(const nlohmann::json& json, const std::string& what) {
   return readOptionsJson(personSynthOptionsFields(), json, what);
 }
 

@@ -36,8 +36,9 @@ std::string SensorModel::Check() const {
     c.require(std::isfinite(e) && e >= -89 && e <= 89, fmt::format("elevations_deg[{}]", i),
               "lie in [-89, 89]", e);
   }
-  return c.require(azimuth_step_deg > 0.001 && azimuth_step_deg <= 10, "azimuth_step_deg",
-                   "lie in (0.001, 10]", azimuth_step_deg)
+  return c
+      .require(azimuth_step_deg > 0.001 && azimuth_step_deg <= 10, "azimuth_step_deg",
+               "lie in (0.001, 10]", azimuth_step_deg)
       .require(min_range_m >= 0, "min_range_m", "be >= 0", min_range_m)
       .require(max_range_m > min_range_m && max_range_m <= 1000, "max_range_m",
                fmt::format("lie in (min_range_m = {}, 1000]", min_range_m), max_range_m)
@@ -140,7 +141,8 @@ const JsonFields<SensorModel>& sensorFields() {
                 rejectUnknownKeys(b, {"count", "min_deg", "max_deg"}, what, path);
                 const int n = jsonInt(b.at("count"), what + ": key 'beams.count'");
                 if (n < 1 || n > 1024)
-                  throw InputError(fmt::format("{}: beams.count {} must lie in [1, 1024]", what, n));
+                  throw InputError(
+                      fmt::format("{}: beams.count {} must lie in [1, 1024]", what, n));
                 s.elevation_deg =
                     linspace(b.at("max_deg").get<double>(), b.at("min_deg").get<double>(), n);
               })

@@ -78,8 +78,8 @@ TEST(JsonFields, RefusesUnknownKeysWrongTypesAndInvalidValues) {
   HMR_EXPECT_THROW_WITH(readOptionsJson(toyFields(), {{"y", 1}}, "t.json"), InputError,
                         "t.json: unknown key 'y' (valid keys: x, seed, name, kind, inner, "
                         "double_x)");
-  HMR_EXPECT_THROW_WITH(readOptionsJson(toyFields(), {{"inner", {{"m", 1}}}}, "t.json"),
-                        InputError, "t.json: unknown key 'inner.m' (valid keys in 'inner': n)");
+  HMR_EXPECT_THROW_WITH(readOptionsJson(toyFields(), {{"inner", {{"m", 1}}}}, "t.json"), InputError,
+                        "t.json: unknown key 'inner.m' (valid keys in 'inner': n)");
   HMR_EXPECT_THROW_WITH(readOptionsJson(toyFields(), {{"inner", {{"n", true}}}}, "t.json"),
                         InputError, "t.json: key 'inner.n' must be an integer, found boolean");
   HMR_EXPECT_THROW_WITH(readOptionsJson(toyFields(), {{"seed", -1}}, "t.json"), InputError,

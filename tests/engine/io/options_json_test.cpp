@@ -194,10 +194,10 @@ TEST(OptionsJson, UnknownKeysAreNamedWithTheValidOnes) {
                         "fit.json: unknown key 'keypoint_sigma' (valid keys: keypoint_sigma_m, "
                         "point_sigma_m, point_robust_m, pose_prior_weight, shape_weight, "
                         "limit_weight, max_points, rounds, iterations_per_round)");
-  HMR_EXPECT_THROW_WITH(
-      batchOptionsFromJson({{"pipeline", {{"fit", {{"sigma", 1}}}}}}, "run.json"), InputError,
-      "run.json: unknown key 'pipeline.fit.sigma' (valid keys in 'pipeline.fit': "
-      "keypoint_sigma_m, point_sigma_m,");
+  HMR_EXPECT_THROW_WITH(batchOptionsFromJson({{"pipeline", {{"fit", {{"sigma", 1}}}}}}, "run.json"),
+                        InputError,
+                        "run.json: unknown key 'pipeline.fit.sigma' (valid keys in 'pipeline.fit': "
+                        "keypoint_sigma_m, point_sigma_m,");
   // Threads are the executor's, not an option.
   HMR_EXPECT_THROW_WITH(pipelineOptionsFromJson({{"threads", 2}}, "p.json"), InputError,
                         "p.json: unknown key 'threads' (valid keys: localize, finder, seeds, fit, "
@@ -210,11 +210,11 @@ TEST(OptionsJson, UnknownKeysAreNamedWithTheValidOnes) {
       personDatasetOptionsFromJson({{"person", {{"occluders", 0.1}}}}, "d.json"), InputError,
       "d.json: unknown key 'person.occluders' (valid keys in 'person': min_distance_m, "
       "max_distance_m, occluder_probability, min_points, noise)");
-  HMR_EXPECT_THROW_WITH(sensorFromJson({{"elevations_deg", {0, -1}}, {"range_noise_sigma_m", 0.1}},
-                                       "s.json"),
-                        InputError,
-                        "s.json: unknown key 'range_noise_sigma_m' (valid keys: name, "
-                        "elevations_deg, beams, azimuth_step_deg,");
+  HMR_EXPECT_THROW_WITH(
+      sensorFromJson({{"elevations_deg", {0, -1}}, {"range_noise_sigma_m", 0.1}}, "s.json"),
+      InputError,
+      "s.json: unknown key 'range_noise_sigma_m' (valid keys: name, "
+      "elevations_deg, beams, azimuth_step_deg,");
 }
 
 TEST(OptionsJson, WrongTypesNameTheField) {
@@ -239,7 +239,8 @@ TEST(OptionsJson, WrongTypesNameTheField) {
                         "p.json: key 'seeds' must be a list of [x, y, z] points");
   HMR_EXPECT_THROW_WITH(
       batchOptionsFromJson({{"pipeline", {{"localize", {{"cube_crop", "yes"}}}}}}, "run.json"),
-      InputError, "run.json: key 'pipeline.localize.cube_crop' must be true or false, found string");
+      InputError,
+      "run.json: key 'pipeline.localize.cube_crop' must be true or false, found string");
   HMR_EXPECT_THROW_WITH(batchOptionsFromJson({{"read", {{"max_points", -1}}}}, "run.json"),
                         InputError, "run.json: key 'read.max_points' = -1 lies outside [0,");
   HMR_EXPECT_THROW_WITH(openBodyOptionsFromJson({{"assets_dir", 1}}, "b.json"), InputError,

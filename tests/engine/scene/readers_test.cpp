@@ -10,11 +10,11 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "builtin_readers_env.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/frame/reader.h"
-#include "builtin_readers_env.h"
 #include "fixtures.h"
 #include "las_writer.h"
 #include "test_util.h"
@@ -527,8 +527,8 @@ TEST(Box3, JsonRoundTripsAndRefusesBadValues) {
   EXPECT_EQ(box(R"({"center": [0, 0, 0], "size": [1, 1, 1]})").yaw, 0.0);
   HMR_EXPECT_THROW_WITH(box(R"({"center": [0, 0], "size": [1, 1, 1]})"), InputError,
                         "f: box 'center' and 'size' must each hold 3 numbers");
-  HMR_EXPECT_THROW_WITH(box(R"({"center": [0, 0, 0], "size": [1, 1, 1], "yaw": "a"})"),
-                        InputError, "f: box (center [3], size [3], yaw): unexpected JSON");
+  HMR_EXPECT_THROW_WITH(box(R"({"center": [0, 0, 0], "size": [1, 1, 1], "yaw": "a"})"), InputError,
+                        "f: box (center [3], size [3], yaw): unexpected JSON");
   HMR_EXPECT_THROW_WITH(box(R"({"size": [1, 1, 1]})"), InputError, "unexpected JSON structure");
   HMR_EXPECT_THROW_WITH(box(R"({"center": [0, 0, 0], "size": [1, -1, 1]})"), InputError,
                         "f: box centre/size/yaw must be finite, sizes >= 0");

@@ -145,7 +145,8 @@ class JsonFields {
   template <class S>
   JsonFields& addObject(std::string key, S T::*member, const JsonFields<S>& fields) {
     return addCustom(
-        std::move(key), [member, fields](const T& t, nlohmann::json& v) { fields.write(t.*member, v); },
+        std::move(key),
+        [member, fields](const T& t, nlohmann::json& v) { fields.write(t.*member, v); },
         [member, fields](const nlohmann::json& v, T& t, const std::string& what,
                          const std::string& path) { fields.read(v, t.*member, what, path); });
   }
@@ -184,7 +185,8 @@ class JsonFields {
 // Options from JSON: the defaults, changed by the keys present (JsonFields::read), then
 // requireValid(options.Check(), what).
 template <class T>
-T readOptionsJson(const JsonFields<T>& fields, const nlohmann::json& json, const std::string& what) {
+T readOptionsJson(const JsonFields<T>& fields, const nlohmann::json& json,
+                  const std::string& what) {
   T options;
   withJsonErrors(what, [&] { fields.read(json, options, what); });
   requireValid(options.Check(), what);

@@ -1,0 +1,84 @@
+#pragma once
+// Draws a SceneData (scene.h) through VTK into panels of one image: headless (a Mesa
+// surfaceless EGL context, no X server) or into the caller's current OpenGL context (a GLFW
+// window). VTK stays inside widgets/src; this header names none of it.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hmr/widgets/image.h"
+#include "hmr/widgets/scene.h"
+
+namespace hmr::widgets {
+
+enum class ColourMode { kHeight, kIntensity, kRange, kSegment };
+// "height" | "intensity" | "range" | "segment"; hmr::InputError for any other name.
+ColourMode colourModeFromName(const std::string& name);
+
+enum class CameraPreset {
+  kSceneBehind,  // the whole scene from behind and above the sensor
+  kSceneTop,     // the whole scene from above
+  kPersonFront,  // one person, auto-framed, looking at the body's front
+  kPersonSide,   // the same, 90 degrees to its left
+  kPersonTop,    // the same, from above
+};
+
+struct LayerOptions {
+  ColourMode colour = ColourMode::kHeight;
+  float point_size = 2;
+  bool points = true;
+  bool ground = true;  // draw ground points
+  bool meshes = true;
+  double mesh_opacity = 1;
+  bool wireframe = false;
+  bool mpere_colours = false;  // colour meshes by per-face error (with a colour bar)
+  double mpere_max = 0.25;     // top of the colour scale
+  bool skeletons = false;
+  bool joint_names = false;
+  bool boxes = true;
+  bool labels = true;  // person ids beside boxes
+};
+
+// One viewport of the image, in normalised coordinates (0,0 bottom left).
+struct Panel {
+  double x0 = 0, y0 = 0, x1 = 1, y1 = 1;
+  CameraPreset camera = CameraPreset::kSceneBehind;
+  int person = -1;  // index into SceneData::persons for person cameras (only that person drawn)
+  std::string caption;
+  LayerOptions layers;
+};
+
+class Renderer {
+ public:
+  // Headless: a surfaceless EGL context of its own. Throws hmr::IoError when none can be made.
+  Renderer(int width, int height);
+  // Into the OpenGL context current on this thread (a GLFW window); the caller swaps buffers.
+  struct CurrentContext {};
+  Renderer(CurrentContext, int width, int height);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  void resize(int width, int height);
+  // Replaces what is drawn.
+  void setPanels(const SceneData& scene, const std::vector<Panel>& panels);
+  void render();
+  Image capture();  // the last render, top row first
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Panel layouts of `hmr render --view ...` (the light viewer uses the same ones).
+std::vector<Panel> scenePanels(const SceneData& scene, const LayerOptions& layers);
+std::vector<Panel> personPanels(const SceneData& scene, std::size_t person,
+                                const LayerOptions& layers);  // front, side, top
+std::vector<Panel> mperePanels(const SceneData& scene, std::size_t person,
+                               const LayerOptions& layers);  // front, side, MPERE colours
+// Grid of persons (all reconstructed ones), each front + side with MPERE colours and metrics;
+// columns x rows cells chosen for the image's aspect; `cols` and `rows` receive the grid.
+std::vector<Panel> sheetPanels(const SceneData& scene, const LayerOptions& layers, int width,
+                               int height, int* cols = nullptr, int* rows = nullptr);
+
+}  // namespace hmr::widgets

@@ -1,0 +1,59 @@
+#pragma once
+// The scene layer's data: what the studio, the light viewer (hmr-view) and `hmr render` draw,
+// built from engine data (a frame, its results, the body model). No VTK, Qt or GLFW here; the
+// drawing is in renderer.h.
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hmr/body/body_model.h"
+#include "hmr/frame/frame.h"
+#include "hmr/scene/pipeline.h"
+
+namespace hmr::widgets {
+
+// Metrics shown beside a person. Distances in metres.
+struct PersonMetrics {
+  int points = 0;
+  double distance = 0;
+  bool has_truth = false;  // ground truth found (annotation_id matched an annotation with params)
+  double mpjpe = 0, mpvpe = 0, mpere = 0;  // against ground truth (when has_truth)
+  double self_mpere = 0;                   // against the body's own rest-pose edges
+};
+
+// One person as drawn, in the frame's coordinates (relative to the cloud's origin).
+struct PersonLayer {
+  int id = 0;
+  Box3 box;
+  bool reconstructed = false;
+  Points3 vertices;  // the body mesh (empty unless reconstructed)
+  JointPositions joints = JointPositions::Zero();
+  Eigen::Vector3d facing = Eigen::Vector3d::UnitX();  // horizontal unit direction of the front
+  // Per-face relative edge error (MPERE per face): against ground truth when the frame has it,
+  // else against the body model's rest-pose edges for the same betas. NaN: not measured.
+  std::vector<double> face_error;
+  bool face_error_from_truth = false;
+  std::vector<int> points;  // indices of the frame's points that belong to this person
+  PersonMetrics metrics;
+};
+
+struct SceneData {
+  PointCloud cloud;
+  std::vector<char> is_ground;   // per point (empty: unknown)
+  std::vector<int> point_owner;  // per point: index into persons, -1 for none
+  std::vector<PersonLayer> persons;
+  Faces3 faces;  // the body model's faces
+};
+
+// Builds the scene from a frame and its results (from processFrame or a results folder:
+// vertices missing there are recomputed with the model; a missing ground mask is recomputed).
+SceneData buildScene(Frame frame, const FrameResult& result, const BodyModel& model);
+
+// Index into scene.persons of the person with `id`; hmr::InputError listing the ids otherwise.
+std::size_t personIndex(const SceneData& scene, int id);
+
+// "12 pts, 8.3 m | MPJPE 2.1 cm MPVPE 2.4 cm MPERE 0.051" (truth) or "... | self-MPERE 0.02".
+std::string metricsText(const PersonLayer& person);
+
+}  // namespace hmr::widgets

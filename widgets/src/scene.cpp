@@ -1,0 +1,118 @@
+// Scene data from engine data: meshes, per-face errors, point ownership, metrics.
+#include "hmr/widgets/scene.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "hmr/core/error.h"
+#include "hmr/metrics/metrics.h"
+#include "hmr/scene/localize.h"
+
+namespace hmr::widgets {
+namespace {
+
+double meanFinite(const std::vector<double>& values) {
+  double sum = 0;
+  int n = 0;
+  for (double v : values) {
+    if (std::isfinite(v)) {
+      sum += v;
+      ++n;
+    }
+  }
+  return n ? sum / n : 0;
+}
+
+Points3 jointsAsPoints(const JointPositions& joints) {
+  Points3 p(joints.rows(), 3);
+  for (Eigen::Index i = 0; i < joints.rows(); ++i) p.row(i) = joints.row(i);
+  return p;
+}
+
+}  // namespace
+
+SceneData buildScene(Frame frame, const FrameResult& result, const BodyModel& model) {
+  SceneData scene;
+  scene.cloud = std::move(frame.cloud);
+  scene.faces = model.data().faces;
+  scene.is_ground = result.is_ground.size() == scene.cloud.size()
+                        ? result.is_ground
+                        : removeGround(scene.cloud).is_ground;
+  scene.point_owner.assign(scene.cloud.size(), -1);
+  for (const PersonResult& r : result.persons) {
+    PersonLayer p;
+    p.id = r.id;
+    p.box = r.box;
+    p.reconstructed = r.reconstructed;
+    p.joints = r.joints;
+    p.metrics.points = r.num_points;
+    p.metrics.distance = r.distance;
+    p.metrics.self_mpere = r.self_check_mpere;
+    if (r.reconstructed) {
+      const BodyOutput body = model.forward(r.params);
+      p.vertices = r.vertices.rows() == body.vertices.rows() ? r.vertices : body.vertices;
+      Eigen::Vector3d front = body.rotations[0].col(2);
+      front.z() = 0;
+      if (front.norm() > 1e-6) p.facing = front.normalized();
+      const PersonAnnotation* truth = nullptr;
+      for (const PersonAnnotation& a : frame.persons) {
+        if (a.id == r.annotation_id && a.params) truth = &a;
+      }
+      if (truth != nullptr) {
+        const BodyOutput t = model.forward(*truth->params);
+        p.face_error = perFaceEdgeError(p.vertices, t.vertices, scene.faces);
+        p.face_error_from_truth = true;
+        p.metrics.has_truth = true;
+        p.metrics.mpjpe = mpjpe(jointsAsPoints(body.joints), jointsAsPoints(t.joints));
+        p.metrics.mpvpe = mpvpe(p.vertices, t.vertices);
+        p.metrics.mpere = meanFinite(p.face_error);
+      } else {
+        BodyParams rest;
+        rest.betas = r.params.betas;
+        const BodyOutput t = model.forward(rest);
+        p.face_error = perFaceEdgeError(p.vertices, t.vertices, scene.faces);
+        p.metrics.self_mpere = meanFinite(p.face_error);
+      }
+    }
+    scene.persons.push_back(std::move(p));
+  }
+  // Ownership: the non-ground points in a person's box (+5 cm).
+  for (std::size_t k = 0; k < scene.persons.size(); ++k) {
+    PersonLayer& p = scene.persons[k];
+    const double reach = 0.5 * p.box.size.head<2>().norm() + 0.05;
+    for (std::size_t i = 0; i < scene.cloud.size(); ++i) {
+      const Eigen::Vector3d q = scene.cloud.points[i].cast<double>();
+      if (std::abs(q.x() - p.box.center.x()) > reach || std::abs(q.y() - p.box.center.y()) > reach)
+        continue;
+      if (!scene.is_ground.empty() && scene.is_ground[i]) continue;
+      if (!p.box.contains(q, 0.05)) continue;
+      p.points.push_back(static_cast<int>(i));
+      if (scene.point_owner[i] < 0) scene.point_owner[i] = static_cast<int>(k);
+    }
+  }
+  return scene;
+}
+
+std::size_t personIndex(const SceneData& scene, int id) {
+  std::string ids;
+  for (std::size_t k = 0; k < scene.persons.size(); ++k) {
+    if (scene.persons[k].id == id) return k;
+    ids += (ids.empty() ? "" : ", ") + std::to_string(scene.persons[k].id);
+  }
+  throw InputError(fmt::format("--person {}: no such person in this frame ({})", id,
+                               ids.empty() ? "it has none" : "persons: " + ids));
+}
+
+std::string metricsText(const PersonLayer& p) {
+  std::string text = fmt::format("person {}: {} pts, {:.1f} m", p.id, p.metrics.points,
+                                 p.metrics.distance);
+  if (!p.reconstructed) return text + " | no body";
+  if (p.metrics.has_truth) {
+    return text + fmt::format("\nMPJPE {:.1f} cm  MPVPE {:.1f} cm  MPERE {:.3f}",
+                              100 * p.metrics.mpjpe, 100 * p.metrics.mpvpe, p.metrics.mpere);
+  }
+  return text + fmt::format("\nself-MPERE {:.3f} (no ground truth)", p.metrics.self_mpere);
+}
+
+}  // namespace hmr::widgets
