@@ -45,6 +45,7 @@ struct Panel {
   CameraPreset camera = CameraPreset::kSceneBehind;
   int person = -1;  // index into SceneData::persons for person cameras (only that person drawn)
   std::string caption;
+  bool colour_bar = false;  // the MPERE colour bar (with layers.mpere_colours)
   LayerOptions layers;
 };
 
