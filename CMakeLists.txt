@@ -81,6 +81,7 @@ find_package(Threads REQUIRED)
 add_subdirectory(engine)
 add_subdirectory(plugins)  # readers; defines hmr_plugins
 add_subdirectory(resources)  # defines HMR_DEFAULT_MODEL_PATH for the app
+add_subdirectory(widgets)  # the scene layer (VTK, no Qt); sets HMR_HAVE_WIDGETS
 add_subdirectory(app)
 
 if(HMR_BUILD_TESTS)

@@ -3,3 +3,9 @@ target_link_libraries(hmr PRIVATE hmr::body hmr::metrics hmr::sim hmr::solve hmr
 target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                                        HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                        HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
+# hmr render: the scene layer (VTK) is linked only here, through render_command.cpp.
+if(HMR_HAVE_WIDGETS)
+  target_sources(hmr PRIVATE render_command.cpp)
+  target_link_libraries(hmr PRIVATE hmr::widgets)
+  target_compile_definitions(hmr PRIVATE HMR_HAVE_RENDER)
+endif()

@@ -35,6 +35,7 @@ void addFitCommand(CLI::App& app) {
     std::filesystem::path points, keypoints, out, mesh, model, prior, init;
     FitOptions options;
     bool no_prior = false;
+    int heading_starts = 4;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -54,6 +55,11 @@ void addFitCommand(CLI::App& app) {
   cmd->add_option("--prior", a->prior, "Pose prior .npz (default: resources/pose_prior.npz)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--no-prior", a->no_prior, "Fit without the pose prior");
+  cmd->add_option("--heading-starts", a->heading_starts,
+                  "Starting headings of a cold start from points (fewer than 5 keypoints), as in "
+                  "hmr run")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
   cmd->add_option("--keypoint-sigma", a->options.keypoint_sigma_m, "Keypoint noise, metres")
       ->capture_default_str();
   cmd->add_option("--point-sigma", a->options.point_sigma_m, "Point noise, metres")
@@ -77,7 +83,9 @@ void addFitCommand(CLI::App& app) {
     }
     std::unique_ptr<BodyParams> init;
     if (!a->init.empty()) init = std::make_unique<BodyParams>(readBodyParams(a->init));
-    const FitResult r = fitBody(model, prior.get(), kp, points, a->options, init.get());
+    const FitResult r =
+        init ? fitBody(model, prior.get(), kp, points, a->options, init.get())
+             : fitFromColdStart(model, prior.get(), kp, points, a->options, a->heading_starts);
     nlohmann::json out = bodyParamsToJson(r.params);
     out["joints"] = jointsToJson(r.body.joints);
     out["summary"] = fitSummaryToJson(r.summary);

@@ -28,15 +28,9 @@ JointPositions jointsFromJson(const nlohmann::json& json, const std::string& wha
   if (!json.is_array() || json.size() != kNumJoints)
     throw InputError(what + ": 'joints' must hold 24 [x, y, z]");
   for (int a = 0; a < kNumJoints; ++a) {
-    const auto& p = json[static_cast<std::size_t>(a)];
-    if (!p.is_array() || p.size() != 3)
-      throw InputError(fmt::format("{}: joint {} must be [x, y, z]", what, a));
-    for (int b = 0; b < 3; ++b) {
-      const auto& v = p[static_cast<std::size_t>(b)];
-      if (!v.is_number() || !std::isfinite(v.get<double>()))
-        throw InputError(fmt::format("{}: joint {} holds a non-finite or non-numeric value", what, a));
-      joints(a, b) = v.get<double>();
-    }
+    joints.row(a) = keypointFromJson(json[static_cast<std::size_t>(a)],
+                                     fmt::format("{}: joint {}", what, a))
+                        .transpose();
   }
   return joints;
 }

@@ -155,7 +155,8 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
                      {"to_m", b.to_m},
                      {"persons", b.persons},
                      {"found", b.found},
-                     {"recall", b.persons > 0 ? static_cast<double>(b.found) / b.persons : 1.0}});
+                     {"recall", b.persons > 0 ? nlohmann::json(static_cast<double>(b.found) / b.persons)
+                                                : nlohmann::json(nullptr)}});
   }
   const Evaluation& e = s.evaluation;
   nlohmann::json out = {{"format", "hmr-run-summary"},
@@ -179,7 +180,8 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
         {"false_positives_per_frame", static_cast<double>(e.false_positives) / e.frames},
         {"eligible", e.eligible()},
         {"found", e.found()},
-        {"recall", e.eligible() > 0 ? static_cast<double>(e.found()) / e.eligible() : 1.0},
+        {"recall", e.eligible() > 0 ? nlohmann::json(static_cast<double>(e.found()) / e.eligible())
+                                     : nlohmann::json(nullptr)},
         {"bands", bands},
         {"bodies", e.bodies},
         {"mpjpe_m", e.mpjpe_m},

@@ -199,46 +199,11 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
   KeypointSet keypoints;
   if (options.use_keypoints && annotation != nullptr) keypoints = annotation->keypoints;
   const Control inner = control.quiet();
-  FitResult best;
-  bool have = false;
-  if (init != nullptr || keypoints.count() >= 5) {
-    best = fitBody(model, prior, keypoints, points, options.fit, init, inner);
-    have = true;
-  } else {
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (const auto& p : points) c += p.cast<double>();
-    c /= static_cast<double>(points.size());
-    const Eigen::Vector3d j0 =
-        model.restJoints(Eigen::VectorXd::Zero(model.numBetas())).row(0).transpose();
-    const double facing = std::atan2(-c.y(), -c.x());
-    // Start from the prior's most common pose (arms down), not the T-pose: points only pull
-    // the surface towards them, so arms held out where no points are would stay out.
-    Eigen::VectorXd body_pose = Eigen::VectorXd::Zero(kBodyPoseDims);
-    if (prior != nullptr) {
-      int heaviest = 0;
-      for (int m = 1; m < prior->numComponents(); ++m) {
-        if (prior->weight(m) > prior->weight(heaviest)) heaviest = m;
-      }
-      body_pose = prior->mean(heaviest);
-    }
-    for (int k = 0; k < options.heading_starts; ++k) {
-      BodyParams start_params;
-      start_params.betas = Eigen::VectorXd::Zero(model.numBetas());
-      for (int q = 0; q < kBodyPoseDims; ++q)
-        start_params.pose(1 + q / 3, q % 3) = body_pose[q];
-      const double heading = facing + 2 * std::numbers::pi * k / options.heading_starts;
-      start_params.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
-      start_params.transl = c - j0;
-      FitResult f = fitBody(model, prior, keypoints, points, options.fit, &start_params, inner);
-      const bool cancelled = f.summary.termination == Termination::kCancelled;
-      if (!have || f.summary.final_cost < best.summary.final_cost) best = std::move(f);
-      have = true;
-      if (cancelled) {
-        best.summary.termination = Termination::kCancelled;
-        break;
-      }
-    }
-  }
+  const FitResult best =
+      init != nullptr
+          ? fitBody(model, prior, keypoints, points, options.fit, init, inner)
+          : fitFromColdStart(model, prior, keypoints, points, options.fit, options.heading_starts,
+                             inner);
   r.reconstructed = true;
   r.params = best.params;
   r.joints = best.body.joints;
@@ -299,8 +264,6 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
         found.push_back(personInBox(frame.cloud, loc, *frame.persons[k].box, options.localize));
         given_annotation.push_back(static_cast<int>(k));
       }
-      if (found.empty())
-        throw InputError(out.source + ": the person finder is 'boxes', but the frame has no person boxes");
     } else {
       out.finder = "seeds";
       loc = removeGround(frame.cloud, options.localize);

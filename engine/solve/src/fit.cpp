@@ -9,6 +9,7 @@
 #include <functional>
 #include <nanoflann.hpp>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <optional>
 
 #include "hmr/body/rotation.h"
@@ -570,6 +571,48 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
   result.summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+
+FitResult fitFromColdStart(const BodyModel& model, const PosePrior* prior,
+                           const KeypointSet& keypoints, const std::vector<Eigen::Vector3f>& points,
+                           const FitOptions& options, int heading_starts, const Control& control) {
+  if (keypoints.count() >= 5 || points.empty())
+    return fitBody(model, prior, keypoints, points, options, nullptr, control);
+  if (heading_starts < 1 || heading_starts > 16)
+    throw InputError(fmt::format("fit: heading starts {} must lie in [1, 16]", heading_starts));
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : points) c += p.cast<double>();
+  c /= static_cast<double>(points.size());
+  const Eigen::Vector3d j0 =
+      model.restJoints(Eigen::VectorXd::Zero(model.numBetas())).row(0).transpose();
+  const double facing = std::atan2(-c.y(), -c.x());
+  // Start from the prior's most common pose (arms down), not the T-pose: points only pull
+  // the surface towards them, so arms held out where no points are would stay out.
+  Eigen::VectorXd body_pose = Eigen::VectorXd::Zero(kBodyPoseDims);
+  if (prior != nullptr) {
+    int heaviest = 0;
+    for (int m = 1; m < prior->numComponents(); ++m) {
+      if (prior->weight(m) > prior->weight(heaviest)) heaviest = m;
+    }
+    body_pose = prior->mean(heaviest);
+  }
+  FitResult best;
+  for (int k = 0; k < heading_starts; ++k) {
+    BodyParams start;
+    start.betas = Eigen::VectorXd::Zero(model.numBetas());
+    for (int q = 0; q < kBodyPoseDims; ++q) start.pose(1 + q / 3, q % 3) = body_pose[q];
+    const double heading = facing + 2 * std::numbers::pi * k / heading_starts;
+    start.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
+    start.transl = c - j0;
+    FitResult f = fitBody(model, prior, keypoints, points, options, &start, control);
+    const bool cancelled = f.summary.termination == Termination::kCancelled;
+    if (k == 0 || f.summary.final_cost < best.summary.final_cost) best = std::move(f);
+    if (cancelled) {
+      best.summary.termination = Termination::kCancelled;
+      break;
+    }
+  }
+  return best;
 }
 
 }  // namespace hmr

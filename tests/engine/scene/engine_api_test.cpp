@@ -239,6 +239,36 @@ TEST(EngineApi, WorkerErrorsReachTheCaller) {
   HMR_EXPECT_THROW_WITH(ik.solve(meshes, &pool), InputError, "vertices");
 }
 
+TEST(EngineApi, BoxFinderOnAFrameWithoutBoxesFindsNobody) {
+  test::TempDir dir;
+  Frame frame = readFrame(enumerateFrames(sceneOf(dir, 2, 1, 9)).at(0));
+  frame.persons.clear();  // a KITTI frame whose labels hold no pedestrian
+  PipelineOptions options;
+  options.finder = PersonFinder::kBoxes;
+  const FrameResult r = processFrame(frame, openBody(), &test::shippedPosePrior(), options);
+  EXPECT_TRUE(r.persons.empty());
+  EXPECT_EQ(r.termination, Termination::kConverged);
+  EXPECT_EQ(r.finder, "boxes");
+}
+
+TEST(EngineApi, ColdStartTriesHeadingsAndKeepsTheBest) {
+  test::TempDir dir;
+  const Frame frame = readFrame(enumerateFrames(sceneOf(dir, 1, 1, 9)).at(0));
+  std::vector<Eigen::Vector3f> points;
+  for (std::size_t i = 0; i < frame.cloud.size(); ++i) {
+    if (frame.cloud.label[i] == 1) points.push_back(frame.cloud.points[i]);
+  }
+  FitOptions options;
+  const FitResult one =
+      fitFromColdStart(openBody(), &test::shippedPosePrior(), {}, points, options, 1);
+  const FitResult four =
+      fitFromColdStart(openBody(), &test::shippedPosePrior(), {}, points, options, 4);
+  EXPECT_LE(four.summary.final_cost, one.summary.final_cost);
+  HMR_EXPECT_THROW_WITH(
+      fitFromColdStart(openBody(), &test::shippedPosePrior(), {}, points, options, 0), InputError,
+      "heading starts 0 must lie in [1, 16]");
+}
+
 TEST(EngineApi, MeshIkOwnsItsModel) {
   std::optional<MeshIk> ik;
   {

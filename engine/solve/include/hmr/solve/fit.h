@@ -75,6 +75,16 @@ struct FitResult {
 FitResult fitBody(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
                   const std::vector<Eigen::Vector3f>& points, const FitOptions& options = {},
                   const BodyParams* init = nullptr, const Control& control = {});
+// A cold start from the points when the keypoints cannot place the body (fewer than 5): the
+// body starts upright (z up) in the prior's most common pose, facing the sensor (the origin)
+// and turned by `heading_starts` equally spaced headings; the lowest cost wins (a points-only
+// fit cannot tell front from back by itself). With 5 or more keypoints: one fitBody. This is
+// what `hmr run` and `hmr fit --points` do.
+FitResult fitFromColdStart(const BodyModel& model, const PosePrior* prior,
+                           const KeypointSet& keypoints, const std::vector<Eigen::Vector3f>& points,
+                           const FitOptions& options, int heading_starts,
+                           const Control& control = {});
+
 // The summary as JSON: {"termination", "converged", "message", "iterations", "initial_cost",
 // "final_cost", "points_used", "keypoints_used", "seconds"}; fitSummaryFromJson reads it back
 // (missing keys keep their defaults; an unknown termination is an InputError naming `what`).

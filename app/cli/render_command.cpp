@@ -1,0 +1,195 @@
+// hmr render INPUT --out FILE.png: a frame (any reader), its people and their bodies drawn
+// headless through the scene layer (widgets/), with no X server.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <memory>
+
+#include "commands.h"
+#include "hmr/body/model_npz.h"
+#include "hmr/core/error.h"
+#include "hmr/core/executor.h"
+#include <nlohmann/json.hpp>
+
+#include "hmr/io/json_file.h"
+#include "hmr/scene/batch.h"
+#include "hmr/widgets/renderer.h"
+
+namespace hmr::cli {
+namespace {
+
+struct RenderArgs {
+  std::filesystem::path input, out, results, model, pose_prior;
+  std::string frame, view = "scene", size, colour = "height";
+  int person = -1;
+  bool person_given = false, no_ground = false, no_meshes = false, skeletons = false,
+       wireframe = false, no_boxes = false, quiet = false;
+  float point_size = 0;
+  double opacity = 1, mpere_max = 0.25;
+  int heading_starts = 4, threads = 2;
+};
+
+std::pair<int, int> parseSize(const std::string& text, const std::string& view) {
+  if (text.empty()) {  // defaults per view
+    if (view == "person") return {1500, 700};
+    if (view == "mpere") return {1200, 800};
+    return {1920, 1080};
+  }
+  int w = 0, h = 0, used = 0;
+  if (std::sscanf(text.c_str(), "%dx%d%n", &w, &h, &used) != 2 ||
+      used != static_cast<int>(text.size()) || w < 16 || h < 16 || w > 8192 || h > 8192)
+    throw InputError(fmt::format("--size '{}': expected WxH, 16 to 8192 pixels each", text));
+  return {w, h};
+}
+
+// The frame to draw: INPUT a frame file (its dataset's annotations found through its folder
+// when the folder has a known layout) or a folder (--frame ID, else the first frame).
+FrameRef pickFrame(const std::filesystem::path& input, const std::string& id) {
+  if (!std::filesystem::exists(input))
+    throw InputError(fmt::format("{}: no such file or folder", input.string()));
+  if (std::filesystem::is_directory(input)) {
+    const std::vector<FrameRef> refs = enumerateFrames(input);
+    if (id.empty()) return refs.front();
+    for (const FrameRef& r : refs)
+      if (r.id == id) return r;
+    throw InputError(fmt::format("--frame {}: no such frame in {} (first: {})", id,
+                                 input.string(), refs.front().id));
+  }
+  try {  // a file inside a dataset folder: take its annotations too
+    const std::vector<FrameRef> refs = enumerateFrames(input.parent_path());
+    for (const FrameRef& r : refs) {
+      std::error_code ec;
+      if (std::filesystem::equivalent(r.cloud, input, ec)) return r;
+    }
+  } catch (const InputError&) {
+  }
+  return enumerateFrames(input).front();
+}
+
+void renderCommand(const RenderArgs& a) {
+  const auto start = std::chrono::steady_clock::now();
+  if (a.view != "scene" && a.view != "person" && a.view != "mpere" && a.view != "sheet")
+    throw InputError(
+        fmt::format("--view '{}': expected scene, person, mpere or sheet", a.view));
+  const auto [width, height] = parseSize(a.size, a.view);
+  widgets::LayerOptions layers;
+  layers.colour = widgets::colourModeFromName(a.colour);
+  layers.point_size = a.point_size > 0 ? a.point_size : (a.view == "scene" ? 2.0f : 4.0f);
+  layers.ground = !a.no_ground;
+  layers.meshes = !a.no_meshes;
+  layers.skeletons = a.skeletons;
+  layers.wireframe = a.wireframe;
+  layers.boxes = !a.no_boxes;
+  layers.mesh_opacity = a.opacity;
+  layers.mpere_max = a.mpere_max;
+  if (a.out.extension() != ".png")
+    throw InputError(fmt::format("--out {}: expected a .png file", a.out.string()));
+
+  const FrameRef ref = pickFrame(a.input, a.frame);
+  Frame frame = ReaderRegistry::global().read(ref.cloud);
+  if (ref.annotate) ref.annotate(frame);
+  const BodyModel model = loadBodyModel(resolveModelPath(a.model));
+  FrameResult result;
+  if (!a.results.empty()) {
+    const std::filesystem::path file = a.results / (ref.id + ".json");
+    if (!std::filesystem::exists(file))
+      throw InputError(fmt::format("--results {}: no result for frame {} ({} is missing)",
+                                   a.results.string(), ref.id, file.filename().string()));
+    result = frameResultFromJson(readJsonFile(file), file.string());
+  } else {
+    const PosePrior prior = PosePrior::load(resolvePosePriorPath(a.pose_prior));
+    PipelineOptions options;
+    options.heading_starts = a.heading_starts;
+    requireValidOptions(options.Check(), {{"heading_starts", "--heading-starts"}});
+    Executor pool(a.threads);
+    result = processFrame(frame, model, &prior, options, Control{&pool});
+  }
+  const widgets::SceneData scene = widgets::buildScene(std::move(frame), result, model);
+
+  std::size_t person = 0;
+  if (a.view == "person" || a.view == "mpere") {
+    if (a.person_given) {
+      person = widgets::personIndex(scene, a.person);
+    } else {
+      std::size_t k = 0;
+      while (k < scene.persons.size() && !scene.persons[k].reconstructed) ++k;
+      if (k == scene.persons.size())
+        throw InputError(fmt::format("{}: no reconstructed person to draw (--view {})",
+                                     ref.id, a.view));
+      person = k;
+    }
+  } else if (a.person_given) {
+    widgets::personIndex(scene, a.person);  // refuses an id not in the frame
+  }
+  std::vector<widgets::Panel> panels;
+  if (a.view == "scene") {
+    panels = widgets::scenePanels(scene, layers);
+    panels.front().caption = fmt::format("{}: {} points, {} persons", ref.id, scene.cloud.size(),
+                                         scene.persons.size());
+  } else if (a.view == "person") {
+    panels = widgets::personPanels(scene, person, layers);
+  } else if (a.view == "mpere") {
+    panels = widgets::mperePanels(scene, person, layers);
+  } else {
+    panels = widgets::sheetPanels(scene, layers, width, height);
+    if (panels.empty()) throw InputError(ref.id + ": no reconstructed person for the sheet");
+  }
+  widgets::Renderer renderer(width, height);
+  renderer.setPanels(scene, panels);
+  renderer.render();
+  widgets::writePng(a.out, renderer.capture());
+  if (!a.quiet) {
+    fmt::print("wrote {} ({}x{}, view {}, {} persons) in {:.2f} s\n", a.out.string(), width,
+               height, a.view, scene.persons.size(),
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+}
+
+}  // namespace
+
+void addRenderCommand(CLI::App& app) {
+  auto a = std::make_shared<RenderArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "render", "Render a frame, its people and bodies to a PNG, headless (no X server)");
+  cmd->add_option("input", a->input, "A frame file, or a sequence or dataset folder")->required();
+  cmd->add_option("--out", a->out, "Output PNG")->required();
+  cmd->add_option("--results", a->results,
+                  "Results folder of hmr run (default: run the engine on the frame)");
+  cmd->add_option("--frame", a->frame, "Frame id in a folder (default: the first)");
+  cmd->add_option("--view", a->view, "scene, person (front, side, top), mpere or sheet")
+      ->capture_default_str();
+  cmd->add_option("--person", a->person, "Person id (person and mpere views; default: first)");
+  cmd->add_option("--size", a->size, "Image size WxH (default 1920x1080; person 1500x700)");
+  cmd->add_option("--colour", a->colour, "Points: height, intensity, range or segment")
+      ->capture_default_str();
+  cmd->add_option("--point-size", a->point_size, "Point size in pixels");
+  cmd->add_option("--opacity", a->opacity, "Mesh opacity")->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--mpere-max", a->mpere_max, "Top of the edge-error colour scale")
+      ->capture_default_str();
+  cmd->add_flag("--no-ground", a->no_ground, "Hide ground points");
+  cmd->add_flag("--no-meshes", a->no_meshes, "Hide body meshes");
+  cmd->add_flag("--no-boxes", a->no_boxes, "Hide person boxes");
+  cmd->add_flag("--skeletons", a->skeletons, "Draw skeletons");
+  cmd->add_flag("--wireframe", a->wireframe, "Meshes as wireframes");
+  cmd->add_option("--heading-starts", a->heading_starts,
+                  "Without --results: starting headings of the points-only fit")
+      ->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Worker threads (without --results)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)");
+  cmd->add_option("--pose-prior", a->pose_prior, "Pose prior .npz (default: resources/)");
+  cmd->add_flag("--quiet", a->quiet, "Print nothing on success");
+  cmd->callback([a, cmd] {
+    a->person_given = cmd->count("--person") > 0;
+    try {
+      renderCommand(*a);
+    } catch (const InputError& e) {
+      // Bad input: one line and exit status 2 (CLI11 prints nothing for RuntimeError).
+      std::fprintf(stderr, "hmr render: error: %s\n", e.what());
+      throw CLI::RuntimeError(2);
+    }
+  });
+}
+
+}  // namespace hmr::cli

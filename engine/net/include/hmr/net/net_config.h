@@ -1,0 +1,84 @@
+#pragma once
+// Sizes of the LiDAR-HMR network (PRN + MRN + MeshIK) and of its training run. Plain types only:
+// libtorch stays inside engine/net/src.
+//
+// JSON: every field by its name; reading starts from the defaults, takes the keys present and
+// checks the result (hmr::InputError naming `what` and the key; unknown keys are refused).
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <vector>
+
+#include "hmr/body/body_model.h"
+
+namespace hmr {
+
+inline constexpr int kNetJoints = 15;  // kEvalJoints (hmr/body/body_model.h)
+
+struct NetConfig {
+  int num_points = 1024;    // points per crop after resampling
+  int point_tokens = 128;   // point features that join the refinement and MRN attention
+  std::vector<int> channels = {32, 64, 96};  // PRN backbone stages (full res, pooled, pooled)
+  std::vector<double> grid_m = {0.1, 0.2};   // grid-pooling cell between stages
+  int neighbours = 16;      // k of the grouped vector attention
+  int groups = 4;           // attention groups (divides every channel count)
+  int token_dim = 64;       // refinement / MRN token width
+  int heads = 4;            // divides token_dim
+  int attention_max_vertices = 600;  // MRN levels with more vertices skip attention
+  int embed_max_vertices = 2000;     // levels up to this size get a learned vertex embedding
+  double vote_keep = 0.6;   // a point votes when p_background < keep and max p > keep
+  double vote_min_mass = 0.5;  // a joint with less total vote weight counts as not voted
+  std::string Check() const;
+  bool operator==(const NetConfig&) const = default;
+};
+
+nlohmann::json toJson(const NetConfig& config);
+NetConfig netConfigFromJson(const nlohmann::json& json, const std::string& what);
+
+// Sensor augmentation and crop making for training (the app's data source reads these).
+struct TrainDataConfig {
+  std::vector<std::string> sensors = {"hdl64e", "vlp16", "vls128", "waymo64"};
+  double min_distance_m = 3, max_distance_m = 35;
+  double perturb_beams_deg = 0.3;     // per-beam elevation jitter (uniform +-)
+  double perturb_azimuth = 0.3;       // azimuth step scaled by 1 +- this
+  double perturb_mount_m = 0.3;       // mount height +- this
+  double max_dropout = 0.5;           // random point dropout in [0, max]
+  double occluder_probability = 0.3;
+  double ground_points = 0.5;         // probability of adding ground remnants to the crop
+  int min_points = 5;
+  std::string Check() const;
+  bool operator==(const TrainDataConfig&) const = default;
+};
+
+struct TrainConfig {
+  NetConfig net;
+  TrainDataConfig data;
+  std::uint64_t seed = 1;
+  int threads = 2;
+  int prn_steps = 2000;      // stage 1: PRN pretraining
+  int e2e_steps = 4000;      // stage 2: end to end
+  int prn_batch = 16;
+  int e2e_batch = 4;
+  double lr = 5e-4;
+  std::vector<double> lr_halve_at = {0.2, 0.4};  // fractions of the e2e stage
+  int checkpoint_steps = 200;
+  double checkpoint_minutes = 10;
+  int log_steps = 10;
+  int val_steps = 200;       // validation every this many steps (and at the end)
+  int val_samples = 32;
+  std::string Check() const;
+  bool operator==(const TrainConfig&) const = default;
+};
+
+nlohmann::json toJson(const TrainConfig& config);
+TrainConfig trainConfigFromJson(const nlohmann::json& json, const std::string& what);
+
+// A hash of the body model's template vertices and faces (16 hex digits); weights record it.
+std::string bodyModelHash(const BodyModel& model);
+
+// `count` indices into a crop of `n` points (n >= 1): a random subset when n >= count, else
+// every point once plus random duplicates. Deterministic in `seed`.
+std::vector<int> resampleIndices(std::size_t n, std::size_t count, std::uint64_t seed);
+
+}  // namespace hmr

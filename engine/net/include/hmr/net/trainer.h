@@ -1,0 +1,86 @@
+#pragma once
+// Training the LiDAR-HMR network: stage 1 pretrains the PRN (joints, votes, offsets,
+// segmentation), stage 2 trains everything end to end (plus vertices at every hierarchy level,
+// normals, edges, joints from the mesh, MeshIK consistency and the MeshIK mesh).
+//
+// Data come from a SampleSource, a function of the sample number alone (the app draws crops
+// from the person generator with seed mix(seed, i)), so a run is deterministic given the seed
+// and the thread count, and resuming needs only the step and sample counters.
+// Checkpoints (out/checkpoint.pt: weights, Adam state, counters, config) are written
+// atomically every checkpoint_steps steps or checkpoint_minutes; out/train.log gets one JSON
+// line per logged step and validation; out/weights.pt is the final weights file.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hmr/body/body_model.h"
+#include "hmr/core/control.h"
+#include "hmr/net/net_config.h"
+
+namespace hmr {
+
+struct TrainSample {
+  std::vector<Eigen::Vector3f> points;  // the crop, sensor frame
+  BodyParams params;                    // ground truth, sensor frame
+  JointPositions joints;
+  Points3 vertices;
+};
+using SampleSource = std::function<TrainSample(std::uint64_t index)>;
+
+struct TrainStep {
+  int step = 0;  // 1-based, over both stages
+  std::string stage;  // "prn" or "e2e"
+  double loss = 0;
+  std::map<std::string, double> terms;
+  double seconds = 0;
+};
+
+struct TrainValidation {
+  int step = 0;
+  double prn_mpjpe_cm = 0;  // refined PRN joints (15)
+  double mrn_mpvpe_cm = 0;  // MRN full mesh (stage 2 only)
+  double ik_mpvpe_cm = 0;   // MeshIK mesh (stage 2 only)
+};
+
+struct TrainSummary {
+  int steps = 0;
+  double seconds = 0;
+  Termination termination = Termination::kConverged;
+  std::vector<TrainStep> log;  // the steps run by this call
+  std::vector<TrainValidation> validations;
+};
+
+class Trainer {
+ public:
+  Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config,
+          std::filesystem::path out_dir, SampleSource train, SampleSource val);
+  Trainer(Trainer&&) noexcept;
+  Trainer& operator=(Trainer&&) noexcept;
+  ~Trainer();
+
+  // Loads out_dir/checkpoint.pt when it exists (true); refuses one made with another config
+  // or body model (hmr::InputError).
+  bool resume();
+  TrainStep step();  // one optimiser step
+  TrainValidation validate();
+  void saveCheckpoint();
+  void saveWeights(const std::filesystem::path& path) const;
+  // Runs until the configured steps are done (or `max_steps` more steps, when >= 0), with
+  // progress (done = step, stage "train prn" / "train e2e") and cancelling through `control`;
+  // checkpoints on the way and at the end, weights at the end of the run.
+  TrainSummary run(const Control& control = {}, int max_steps = -1);
+
+  int stepsDone() const;
+  int totalSteps() const;
+  const TrainConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace hmr

@@ -1,0 +1,784 @@
+// The LiDAR-HMR network, its losses and the differentiable MeshIK (libtorch).
+#include "network.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/SparseCore>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "hmr/core/error.h"
+
+namespace hmr::net {
+namespace {
+
+using torch::indexing::Slice;
+constexpr const char* kWeightsFormat = "hmr-lidar-hmr-weights/1";
+
+torch::Tensor denseOf(const Eigen::SparseMatrix<double, Eigen::RowMajor>& m) {
+  torch::Tensor t = torch::zeros({m.rows(), m.cols()}, torch::kDouble);
+  auto a = t.accessor<double, 2>();
+  for (Eigen::Index r = 0; r < m.outerSize(); ++r) {
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(m, r); it; ++it)
+      a[it.row()][it.col()] = it.value();
+  }
+  return t;
+}
+
+torch::Tensor longOf(const std::vector<std::int64_t>& v) {
+  return torch::tensor(v, torch::kLong);
+}
+
+// Weighted orthogonal Procrustes: R maps the rows `a` onto `b` for H = sum w a b^T (B x 3 x 3).
+torch::Tensor procrustes(const torch::Tensor& h) {
+  auto [u, s, vh] = torch::linalg_svd(h, /*full_matrices=*/false, c10::nullopt);
+  const torch::Tensor v = vh.transpose(1, 2);
+  torch::Tensor d;
+  {
+    torch::NoGradGuard guard;
+    d = torch::sign(torch::linalg_det(torch::matmul(v, u.transpose(1, 2))));
+    d = torch::where(d == 0, torch::ones_like(d), d);
+  }
+  torch::Tensor diag = torch::ones({h.size(0), 3}, h.options());
+  diag = torch::cat({diag.index({Slice(), Slice(0, 2)}), d.unsqueeze(1)}, 1);
+  return torch::matmul(v * diag.unsqueeze(1), u.transpose(1, 2));
+}
+
+// k nearest neighbours within each sample of B x N x 3: flat indices into the B*N rows.
+torch::Tensor knnDense(const torch::Tensor& points, int k) {
+  torch::NoGradGuard guard;
+  const int64_t b = points.size(0), n = points.size(1);
+  const int64_t kk = std::min<int64_t>(k, n);
+  torch::Tensor idx = std::get<1>(torch::cdist(points, points).topk(kk, -1, false, true));
+  if (kk < k) idx = torch::cat({idx, idx.index({Slice(), Slice(), Slice(0, 1)}).expand({b, n, k - kk})}, 2);
+  idx = idx + (torch::arange(b, torch::kLong) * n).view({b, 1, 1});
+  return idx.reshape({b * n, k});
+}
+
+// k nearest neighbours of flat points whose samples are contiguous (counts per sample).
+torch::Tensor knnFlat(const torch::Tensor& pos, const torch::Tensor& counts, int k) {
+  torch::NoGradGuard guard;
+  std::vector<torch::Tensor> parts;
+  int64_t start = 0;
+  const auto c = counts.accessor<int64_t, 1>();
+  for (int64_t b = 0; b < counts.size(0); ++b) {
+    const int64_t n = c[b];
+    if (n == 0) continue;
+    const torch::Tensor sub = pos.narrow(0, start, n);
+    const int64_t kk = std::min<int64_t>(k, n);
+    torch::Tensor idx = std::get<1>(torch::cdist(sub, sub).topk(kk, -1, false, true));
+    if (kk < k) idx = torch::cat({idx, idx.index({Slice(), Slice(0, 1)}).expand({n, k - kk})}, 1);
+    parts.push_back(idx + start);
+    start += n;
+  }
+  return torch::cat(parts, 0);
+}
+
+struct Pooled {
+  torch::Tensor pos, batch, counts, inverse;  // pooled positions, sample ids, per-sample counts
+};
+
+Pooled gridPool(const torch::Tensor& pos, const torch::Tensor& batch, double grid, int64_t b) {
+  torch::NoGradGuard guard;
+  const torch::Tensor cell = torch::floor(pos / grid).to(torch::kLong).clamp(-32000, 32000) + 32768;
+  const torch::Tensor key = (((batch * 65536 + cell.select(1, 0)) * 65536 + cell.select(1, 1)) *
+                             65536) + cell.select(1, 2);
+  auto [uniq, inverse] = at::_unique(key, /*sorted=*/true, /*return_inverse=*/true);
+  const int64_t m = uniq.size(0);
+  Pooled p;
+  p.inverse = inverse;
+  const torch::Tensor ones = torch::ones({pos.size(0)}, pos.options());
+  const torch::Tensor count = torch::zeros({m}, pos.options()).index_add_(0, inverse, ones);
+  p.pos = torch::zeros({m, 3}, pos.options()).index_add_(0, inverse, pos) / count.unsqueeze(1);
+  p.batch = torch::div(uniq, int64_t{65536} * 65536 * 65536, "floor");
+  p.counts = torch::bincount(p.batch, {}, b);
+  return p;
+}
+
+torch::nn::Sequential mlp(int in, int hidden, int out) {
+  return torch::nn::Sequential(torch::nn::Linear(in, hidden), torch::nn::ReLU(),
+                               torch::nn::Linear(hidden, out));
+}
+
+}  // namespace
+
+torch::Tensor toTensor(const Points3& p) {
+  return torch::from_blob(const_cast<double*>(p.data()), {p.rows(), 3}, torch::kDouble).clone();
+}
+
+Points3 toPoints(const torch::Tensor& t) {
+  const torch::Tensor d = t.detach().to(torch::kDouble).contiguous().view({-1, 3});
+  Points3 out(d.size(0), 3);
+  std::memcpy(out.data(), d.data_ptr<double>(), sizeof(double) * static_cast<std::size_t>(d.numel()));
+  return out;
+}
+
+BodyTensors makeBodyTensors(const BodyModel& model) {
+  const BodyModelData& d = model.data();
+  BodyTensors b;
+  b.num_vertices = model.numVertices();
+  b.num_betas = model.numBetas();
+  const int64_t v = b.num_vertices;
+  b.v_template = toTensor(d.v_template);
+  b.shapedirs = torch::from_blob(const_cast<double*>(d.shapedirs.data()),
+                                 {d.shapedirs.cols(), d.shapedirs.rows()}, torch::kDouble)
+                    .t()
+                    .contiguous()
+                    .view({v, 3, b.num_betas});  // Eigen is column-major
+  if (d.posedirs.size() > 0) {
+    b.posedirs = torch::from_blob(const_cast<double*>(d.posedirs.data()),
+                                  {d.posedirs.cols(), d.posedirs.rows()}, torch::kDouble)
+                     .t()
+                     .contiguous()
+                     .view({v, 3, d.posedirs.cols()});
+  }
+  b.j_regressor = denseOf(d.j_regressor);
+  b.weights = denseOf(d.weights);
+  b.faces = torch::from_blob(const_cast<int*>(d.faces.data()), {d.faces.rows(), 3}, torch::kInt)
+                .to(torch::kLong);
+  b.parents.assign(d.parents.begin(), d.parents.end());
+  // MeshIK vertex sets: as MeshIk (weight > 0.85, lower thresholds below 8 vertices).
+  for (int k = 0; k < kNumJoints; ++k) {
+    std::vector<std::int64_t> set;
+    for (const double threshold : {0.85, 0.6, 0.4, 0.2}) {
+      set.clear();
+      for (Eigen::Index i = 0; i < d.weights.rows(); ++i) {
+        if (d.weights.coeff(i, k) > threshold) set.push_back(i);
+      }
+      if (set.size() >= 8) break;
+    }
+    const torch::Tensor idx = longOf(set);
+    b.ik_sets.push_back(idx);
+    b.ik_weights.push_back(b.weights.index_select(0, idx));
+  }
+  b.shape_rows = torch::arange(0, v, 16, torch::kLong);
+  const MeshHierarchy& h = d.hierarchy;
+  for (int l = 0; l < h.numLevels(); ++l) {
+    const HierarchyLevel& lv = h.level(l);
+    BodyTensors::Level L;
+    L.num_vertices = lv.num_vertices;
+    if (l > 0) {
+      std::vector<std::int64_t> parent(lv.parent.begin(), lv.parent.end()), slot(parent.size());
+      std::vector<int> seen(static_cast<std::size_t>(lv.num_vertices), 0);
+      for (std::size_t i = 0; i < parent.size(); ++i)
+        slot[i] = std::min(1, seen[static_cast<std::size_t>(parent[i])]++);
+      L.parent = longOf(parent);
+      L.child_slot = longOf(slot);
+      std::vector<double> count(seen.begin(), seen.end());
+      L.child_count = torch::tensor(count, torch::kDouble);
+    }
+    const auto a = h.normalizedAdjacency(l);
+    std::vector<std::int64_t> rows, cols;
+    std::vector<float> vals;
+    for (Eigen::Index r = 0; r < a.outerSize(); ++r) {
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(a, r); it; ++it) {
+        rows.push_back(it.row());
+        cols.push_back(it.col());
+        vals.push_back(static_cast<float>(it.value()));
+      }
+    }
+    L.adjacency = torch::sparse_coo_tensor(torch::stack({longOf(rows), longOf(cols)}),
+                                           torch::tensor(vals, torch::kFloat),
+                                           {lv.num_vertices, lv.num_vertices})
+                      .coalesce();
+    std::set<std::pair<int, int>> edges;
+    std::vector<std::int64_t> f;
+    for (Eigen::Index i = 0; i < lv.faces.rows(); ++i) {
+      for (int c = 0; c < 3; ++c) {
+        const int p = lv.faces(i, c), q = lv.faces(i, (c + 1) % 3);
+        if (p != q) edges.emplace(std::min(p, q), std::max(p, q));
+        f.push_back(lv.faces(i, c));
+      }
+    }
+    std::vector<std::int64_t> e;
+    for (const auto& [p, q] : edges) {
+      e.push_back(p);
+      e.push_back(q);
+    }
+    L.edges = longOf(e).view({-1, 2});
+    L.faces = longOf(f).view({-1, 3});
+    b.levels.push_back(L);
+  }
+  check(!b.levels.empty(), "body model without a vertex hierarchy");
+  return b;
+}
+
+std::vector<torch::Tensor> coarsenLevels(const BodyTensors& body, const torch::Tensor& level0) {
+  std::vector<torch::Tensor> out{level0};
+  for (std::size_t l = 1; l < body.levels.size(); ++l) {
+    const auto& L = body.levels[l];
+    const torch::Tensor sum = torch::zeros({level0.size(0), L.num_vertices, 3}, level0.options())
+                                  .index_add_(1, L.parent, out.back());
+    out.push_back(sum / L.child_count.to(level0.dtype()).view({1, -1, 1}));
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- blocks
+
+AttentionBlockImpl::AttentionBlockImpl(int dim, int heads) : dim_(dim), heads_(heads) {
+  n1 = register_module("n1", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim})));
+  n2 = register_module("n2", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim})));
+  qkv = register_module("qkv", torch::nn::Linear(dim, 3 * dim));
+  proj = register_module("proj", torch::nn::Linear(dim, dim));
+  ff1 = register_module("ff1", torch::nn::Linear(dim, 2 * dim));
+  ff2 = register_module("ff2", torch::nn::Linear(2 * dim, dim));
+}
+
+torch::Tensor AttentionBlockImpl::forward(const torch::Tensor& x) {
+  const int64_t b = x.size(0), s = x.size(1), hd = dim_ / heads_;
+  const torch::Tensor q3 = qkv(n1(x)).view({b, s, 3, heads_, hd}).permute({2, 0, 3, 1, 4});
+  const torch::Tensor att =
+      torch::softmax(torch::matmul(q3[0], q3[1].transpose(-2, -1)) / std::sqrt(double(hd)), -1);
+  const torch::Tensor o = torch::matmul(att, q3[2]).transpose(1, 2).reshape({b, s, dim_});
+  torch::Tensor y = x + proj(o);
+  return y + ff2(torch::gelu(ff1(n2(y))));
+}
+
+GvaBlockImpl::GvaBlockImpl(int channels, int groups) : c_(channels), g_(groups) {
+  n1 = register_module("n1", torch::nn::LayerNorm(torch::nn::LayerNormOptions({channels})));
+  n2 = register_module("n2", torch::nn::LayerNorm(torch::nn::LayerNormOptions({channels})));
+  q = register_module("q", torch::nn::Linear(channels, channels));
+  k = register_module("k", torch::nn::Linear(channels, channels));
+  v = register_module("v", torch::nn::Linear(channels, channels));
+  pe1 = register_module("pe1", torch::nn::Linear(3, channels));
+  pe2 = register_module("pe2", torch::nn::Linear(channels, channels));
+  w1 = register_module("w1", torch::nn::Linear(channels, groups));
+  w2 = register_module("w2", torch::nn::Linear(groups, groups));
+  proj = register_module("proj", torch::nn::Linear(channels, channels));
+  ff1 = register_module("ff1", torch::nn::Linear(channels, 2 * channels));
+  ff2 = register_module("ff2", torch::nn::Linear(2 * channels, channels));
+}
+
+torch::Tensor GvaBlockImpl::forward(const torch::Tensor& x, const torch::Tensor& pos,
+                                    const torch::Tensor& nbr) {
+  const int64_t m = x.size(0), kn = nbr.size(1);
+  const torch::Tensor h = n1(x), flat = nbr.reshape({-1});
+  const torch::Tensor qi = q(h).unsqueeze(1);
+  const torch::Tensor kj = k(h).index_select(0, flat).view({m, kn, c_});
+  const torch::Tensor vj = v(h).index_select(0, flat).view({m, kn, c_});
+  const torch::Tensor rel = pos.index_select(0, flat).view({m, kn, 3}) - pos.unsqueeze(1);
+  const torch::Tensor pe = pe2(torch::relu(pe1(rel)));
+  const torch::Tensor w = torch::softmax(w2(torch::relu(w1(qi - kj + pe))), 1);  // M x K x G
+  const torch::Tensor val = (vj + pe).view({m, kn, g_, c_ / g_});
+  const torch::Tensor o = (w.unsqueeze(-1) * val).sum(1).reshape({m, c_});
+  torch::Tensor y = x + proj(o);
+  return y + ff2(torch::gelu(ff1(n2(y))));
+}
+
+GraphConvImpl::GraphConvImpl(int dim) {
+  norm = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim})));
+  l1 = register_module("l1", torch::nn::Linear(dim, dim));
+  l2 = register_module("l2", torch::nn::Linear(dim, dim));
+}
+
+torch::Tensor GraphConvImpl::forward(const torch::Tensor& x, const torch::Tensor& adjacency) {
+  const int64_t b = x.size(0), n = x.size(1), d = x.size(2);
+  const torch::Tensor h = l1(norm(x)).permute({1, 0, 2}).reshape({n, b * d});
+  const torch::Tensor g = torch::mm(adjacency, h).view({n, b, d}).permute({1, 0, 2});
+  return x + l2(torch::relu(g));
+}
+
+// ---------------------------------------------------------------- the network
+
+LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensors& body)
+    : cfg(config), body_(&body) {
+  const auto& ch = cfg.channels;
+  const int c0 = ch[0], d = cfg.token_dim;
+  embed = register_module("embed", torch::nn::Linear(3, c0));
+  for (std::size_t s = 0; s < ch.size(); ++s) {
+    enc.push_back(register_module(fmt::format("enc{}", s), GvaBlock(ch[s], cfg.groups)));
+    if (s > 0) {
+      down.push_back(register_module(fmt::format("down{}", s), torch::nn::Linear(ch[s - 1], ch[s])));
+      up.push_back(register_module(fmt::format("up{}", s), torch::nn::Linear(ch[s], ch[s - 1])));
+      dec.push_back(register_module(fmt::format("dec{}", s), GvaBlock(ch[s - 1], cfg.groups)));
+    }
+  }
+  offset_head = register_module("offset_head", mlp(3 * c0, 64, 3));
+  seg_head = register_module("seg_head", mlp(3 * c0, 64, kNetJoints + 1));
+  joint_in = register_module("joint_in", torch::nn::Linear(4, d));
+  point_in = register_module("point_in", torch::nn::Linear(c0 + 3, d));
+  joint_embed = register_parameter("joint_embed", torch::randn({kNetJoints, d}) * 0.02);
+  for (int i = 0; i < 2; ++i)
+    refine.push_back(register_module(fmt::format("refine{}", i), AttentionBlock(d, cfg.heads)));
+  refine_out = register_module("refine_out", mlp(d, d, 3));
+  // MRN
+  const int top = static_cast<int>(body.levels.size()) - 1;
+  for (const auto& L : body.levels) level_sizes.push_back(L.num_vertices);
+  start_tokens = register_module("start_tokens", torch::nn::Linear(3 * kNetJoints, level_sizes[top] * d));
+  start_pos = register_module("start_pos", torch::nn::Linear(3 * kNetJoints, level_sizes[top] * 3));
+  mrn_points = register_module("mrn_points", torch::nn::Linear(d, d));
+  for (int l = 0; l <= top; ++l) {
+    const int n = level_sizes[static_cast<std::size_t>(l)];
+    if (n <= cfg.attention_max_vertices) {
+      attention_index.push_back(static_cast<int>(level_attention.size()));
+      level_attention.push_back(
+          register_module(fmt::format("level{}_attention", l), AttentionBlock(d, cfg.heads)));
+    } else {
+      attention_index.push_back(-1);
+    }
+    level_gcn.push_back(register_module(fmt::format("level{}_gcn", l), GraphConv(d)));
+    level_embed.push_back(n <= cfg.embed_max_vertices
+                              ? register_parameter(fmt::format("level{}_embed", l),
+                                                   torch::randn({n, d}) * 0.02)
+                              : torch::Tensor());
+  }
+  child0 = register_module("child0", torch::nn::Linear(d, d));
+  child1 = register_module("child1", torch::nn::Linear(d, d));
+  decoder = register_module("decoder", mlp(d, 32, 3));
+}
+
+PrnOutput LidarHmrModuleImpl::prn(const torch::Tensor& points) {
+  const int64_t b = points.size(0), n = points.size(1);
+  const int k = cfg.neighbours;
+  const std::size_t stages = cfg.channels.size();
+  std::vector<torch::Tensor> pos{points.reshape({b * n, 3})}, nbr{knnDense(points, k)}, inv{{}};
+  std::vector<torch::Tensor> skip;
+  torch::Tensor batch = torch::arange(b, torch::kLong).repeat_interleave(n);
+  torch::Tensor x = enc[0](embed(pos[0]), pos[0], nbr[0]);
+  for (std::size_t s = 1; s < stages; ++s) {
+    skip.push_back(x);
+    const Pooled p = gridPool(pos.back(), batch, cfg.grid_m[s - 1], b);
+    const torch::Tensor f = down[s - 1](x);
+    x = torch::zeros({p.pos.size(0), f.size(1)}, f.options())
+            .scatter_reduce(0, p.inverse.unsqueeze(1).expand({-1, f.size(1)}), f, "amax", false);
+    pos.push_back(p.pos);
+    inv.push_back(p.inverse);
+    nbr.push_back(knnFlat(p.pos, p.counts, k));
+    batch = p.batch;
+    x = enc[s](x, pos.back(), nbr.back());
+  }
+  for (std::size_t s = stages - 1; s >= 1; --s) {
+    x = skip[s - 1] + up[s - 1](x).index_select(0, inv[s]);
+    x = dec[s - 1](x, pos[s - 1], nbr[s - 1]);
+  }
+  PrnOutput out;
+  out.features = x.view({b, n, -1});
+  const torch::Tensor g = torch::cat(
+      {out.features, std::get<0>(out.features.max(1, true)).expand_as(out.features),
+       out.features.mean(1, true).expand_as(out.features)},
+      2);
+  out.offsets = offset_head->forward(g);
+  out.seg_logits = seg_head->forward(g);
+  const torch::Tensor prob = torch::softmax(out.seg_logits, -1);
+  const torch::Tensor fg = prob.index({Slice(), Slice(), Slice(0, kNetJoints)});
+  torch::Tensor keep;
+  {
+    torch::NoGradGuard guard;
+    keep = ((prob.select(2, kNetJoints) < cfg.vote_keep) &
+            (std::get<0>(fg.max(-1)) > cfg.vote_keep))
+               .to(points.dtype());
+  }
+  const torch::Tensor w = fg * keep.unsqueeze(-1);                // B x N x 15
+  const torch::Tensor cand = points + out.offsets;                 // B x N x 3
+  const torch::Tensor mass = w.sum(1);                             // B x 15
+  out.voted_mask = (mass > cfg.vote_min_mass).detach();
+  const torch::Tensor maskf = out.voted_mask.to(points.dtype()).unsqueeze(-1);
+  out.voted = torch::einsum("bnj,bnc->bjc", {w, cand}) / (mass.unsqueeze(-1) + 1e-6) * maskf;
+  // Refinement: joint tokens (vote or "missing") with the first point tokens.
+  const int64_t t = cfg.point_tokens;
+  torch::Tensor z = torch::cat(
+      {joint_in(torch::cat({out.voted, 1 - maskf}, 2)) + joint_embed.unsqueeze(0),
+       point_in(torch::cat({out.features.index({Slice(), Slice(0, t)}),
+                            points.index({Slice(), Slice(0, t)})},
+                           2))},
+      1);
+  for (auto& blk : refine) z = blk(z);
+  out.joints = out.voted + refine_out->forward(z.index({Slice(), Slice(0, kNetJoints)}));
+  out.point_tokens = z.index({Slice(), Slice(kNetJoints, torch::indexing::None)});
+  return out;
+}
+
+MrnOutput LidarHmrModuleImpl::mrn(const PrnOutput& prn) {
+  const BodyTensors& body = *body_;
+  const int top = static_cast<int>(level_sizes.size()) - 1;
+  const int64_t b = prn.joints.size(0), d = cfg.token_dim;
+  const torch::Tensor pose = prn.joints.reshape({b, 3 * kNetJoints});
+  torch::Tensor tokens = start_tokens(pose).view({b, level_sizes[top], d});
+  if (level_embed[top].defined()) tokens = tokens + level_embed[top].unsqueeze(0);
+  torch::Tensor pos = start_pos(pose).view({b, level_sizes[top], 3});
+  torch::Tensor pts = mrn_points(prn.point_tokens);
+  MrnOutput out;
+  out.levels.resize(level_sizes.size());
+  for (int l = top; l >= 0; --l) {
+    const auto ul = static_cast<std::size_t>(l);
+    const int64_t n = level_sizes[ul];
+    if (attention_index[ul] >= 0) {
+      const torch::Tensor z =
+          level_attention[static_cast<std::size_t>(attention_index[ul])](torch::cat({tokens, pts}, 1));
+      tokens = z.index({Slice(), Slice(0, n)});
+      pts = z.index({Slice(), Slice(n, torch::indexing::None)});
+    }
+    tokens = level_gcn[ul](tokens, body.levels[ul].adjacency);
+    pos = pos + decoder->forward(tokens);
+    out.levels[ul] = pos;
+    if (l > 0) {
+      const auto& L = body.levels[ul];
+      const torch::Tensor both =
+          torch::stack({tokens + child0(tokens), tokens + child1(tokens)}, 2).view({b, 2 * n, d});
+      tokens = both.index_select(1, L.parent * 2 + L.child_slot);
+      pos = pos.index_select(1, L.parent);
+      if (level_embed[ul - 1].defined()) tokens = tokens + level_embed[ul - 1].unsqueeze(0);
+    }
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- MeshIK and skinning
+
+namespace {
+
+std::vector<torch::Tensor> unstackJoints(const torch::Tensor& t) {
+  std::vector<torch::Tensor> v;
+  for (int k = 0; k < kNumJoints; ++k) v.push_back(t.select(1, k));
+  return v;
+}
+
+// Chain positions: P_0 = root, P_k = P_p + G_p (J_k - J_p).
+std::vector<torch::Tensor> chain(const std::vector<int>& parents, const std::vector<torch::Tensor>& g,
+                                 const torch::Tensor& j, const torch::Tensor& root) {
+  std::vector<torch::Tensor> p(kNumJoints);
+  for (int k = 0; k < kNumJoints; ++k) {
+    const int q = parents[static_cast<std::size_t>(k)];
+    p[static_cast<std::size_t>(k)] =
+        q < 0 ? root
+              : p[static_cast<std::size_t>(q)] +
+                    torch::matmul(g[static_cast<std::size_t>(q)],
+                                  (j.select(1, k) - j.select(1, q)).unsqueeze(-1))
+                        .squeeze(-1);
+  }
+  return p;
+}
+
+torch::Tensor localFromGlobalT(const std::vector<int>& parents, const std::vector<torch::Tensor>& g) {
+  std::vector<torch::Tensor> l;
+  for (int k = 0; k < kNumJoints; ++k) {
+    const int q = parents[static_cast<std::size_t>(k)];
+    l.push_back(q < 0 ? g[0]
+                      : torch::matmul(g[static_cast<std::size_t>(q)].transpose(1, 2),
+                                      g[static_cast<std::size_t>(k)]));
+  }
+  return torch::stack(l, 1);
+}
+
+// Betas and the posed root for fixed global rotations: linear least squares (ridge on betas).
+void solveShape(const BodyTensors& body, const std::vector<torch::Tensor>& g,
+                const torch::Tensor& mesh, double ridge_factor, torch::Tensor& betas,
+                torch::Tensor& root) {
+  const auto opt = mesh.options();
+  const int64_t b = mesh.size(0), nb = body.num_betas;
+  const torch::Tensor rows = body.shape_rows;
+  const torch::Tensor vt = body.v_template.to(opt), sd = body.shapedirs.to(opt);
+  const torch::Tensor jr = body.j_regressor.to(opt);
+  const torch::Tensor ws = body.weights.to(opt).index_select(0, rows);
+  const torch::Tensor x0 = vt.index_select(0, rows), ss = sd.index_select(0, rows);
+  const torch::Tensor j0 = torch::matmul(jr, vt);                   // 24 x 3
+  const torch::Tensor js = torch::einsum("jv,vck->jck", {jr, sd});  // 24 x 3 x nb
+  std::vector<torch::Tensor> pc(kNumJoints), pb(kNumJoints);
+  for (int k = 0; k < kNumJoints; ++k) {
+    const int q = body.parents[static_cast<std::size_t>(k)];
+    const auto uk = static_cast<std::size_t>(k);
+    if (q < 0) {
+      pc[uk] = j0[0].expand({b, 3});
+      pb[uk] = js[0].expand({b, 3, nb});
+    } else {
+      const auto uq = static_cast<std::size_t>(q);
+      pc[uk] = pc[uq] + torch::matmul(g[uq], (j0[k] - j0[q]).view({1, 3, 1})).squeeze(-1);
+      pb[uk] = pb[uq] + torch::matmul(g[uq], js[k] - js[q]);
+    }
+  }
+  const torch::Tensor gg = torch::stack(g, 1);                       // B x 24 x 3 x 3
+  const torch::Tensor pcs = torch::stack(pc, 1), pbs = torch::stack(pb, 1);
+  const torch::Tensor gx = torch::einsum("bjcd,vd->bvjc", {gg, x0});
+  const torch::Tensor gj = torch::einsum("bjcd,jd->bjc", {gg, j0});
+  const torch::Tensor c =
+      torch::einsum("vj,bvjc->bvc", {ws, gx}) - torch::einsum("vj,bjc->bvc", {ws, gj - pcs});
+  const torch::Tensor gs = torch::einsum("bjcd,vdk->bvjck", {gg, ss});
+  const torch::Tensor gjs = torch::einsum("bjcd,jdk->bjck", {gg, js});
+  const torch::Tensor a = torch::einsum("vj,bvjck->bvck", {ws, gs}) -
+                          torch::einsum("vj,bjck->bvck", {ws, gjs - pbs});  // B x ns x 3 x nb
+  const int64_t ns = rows.size(0);
+  const torch::Tensor eye = torch::eye(3, opt).view({1, 1, 3, 3}).expand({b, ns, 3, 3});
+  const torch::Tensor m = torch::cat({a, eye}, 3).reshape({b, 3 * ns, nb + 3});
+  const torch::Tensor r = (mesh.index_select(1, rows) - c).reshape({b, 3 * ns, 1});
+  torch::Tensor ata = torch::matmul(m.transpose(1, 2), m);
+  const torch::Tensor atb = torch::matmul(m.transpose(1, 2), r);
+  const torch::Tensor diag = torch::diagonal(ata, 0, 1, 2).index({Slice(), Slice(0, nb)});
+  const torch::Tensor ridge = (ridge_factor * diag.mean(1)).detach();  // B
+  torch::Tensor reg = torch::zeros({b, nb + 3}, opt);
+  reg.index_put_({Slice(), Slice(0, nb)}, ridge.unsqueeze(1).expand({b, nb}));
+  ata = ata + torch::diag_embed(reg);
+  const torch::Tensor u = torch::linalg_solve(ata, atb, true).squeeze(-1);
+  betas = u.index({Slice(), Slice(0, nb)});
+  root = u.index({Slice(), Slice(nb, nb + 3)}) + j0[0].unsqueeze(0) +
+         torch::einsum("ck,bk->bc", {js[0], betas});
+}
+
+}  // namespace
+
+IkOutput skin(const BodyTensors& body, const torch::Tensor& global, const torch::Tensor& betas,
+              const torch::Tensor& root) {
+  const auto opt = global.options();
+  const int64_t b = global.size(0);
+  torch::Tensor rest = body.v_template.to(opt).unsqueeze(0) +
+                       torch::einsum("vck,bk->bvc", {body.shapedirs.to(opt), betas});
+  const torch::Tensor j = torch::einsum("jv,bvc->bjc", {body.j_regressor.to(opt), rest});
+  const std::vector<torch::Tensor> g = unstackJoints(global);
+  IkOutput out;
+  out.local = localFromGlobalT(body.parents, g);
+  if (body.posedirs.defined()) {
+    const torch::Tensor eye = torch::eye(3, opt);
+    const torch::Tensor feat =
+        (out.local.index({Slice(), Slice(1, torch::indexing::None)}) - eye).reshape({b, -1});
+    rest = rest + torch::einsum("vck,bk->bvc", {body.posedirs.to(opt), feat});
+  }
+  const torch::Tensor p = torch::stack(chain(body.parents, g, j, root), 1);  // B x 24 x 3
+  const torch::Tensor t = p - torch::matmul(global, j.unsqueeze(-1)).squeeze(-1);
+  const torch::Tensor w = body.weights.to(opt);
+  const torch::Tensor mv = torch::matmul(w, global.reshape({b, kNumJoints, 9})).view({b, -1, 3, 3});
+  out.vertices = torch::matmul(mv, rest.unsqueeze(-1)).squeeze(-1) + torch::matmul(w, t);
+  out.joints = p;
+  out.global = global;
+  out.betas = betas;
+  out.root = root;
+  return out;
+}
+
+IkOutput meshIk(const BodyTensors& body, const torch::Tensor& mesh, const IkSettings& s) {
+  const auto opt = mesh.options();
+  const int64_t b = mesh.size(0);
+  check(mesh.size(1) == body.num_vertices, "meshIk: vertex count differs from the model's");
+  const torch::Tensor vt = body.v_template.to(opt), sd = body.shapedirs.to(opt);
+  const torch::Tensor jr = body.j_regressor.to(opt);
+  torch::Tensor betas = torch::zeros({b, body.num_betas}, opt);
+  const torch::Tensor eye = torch::eye(3, opt).unsqueeze(0).expand({b, 3, 3});
+  std::vector<torch::Tensor> local(kNumJoints, eye), g(kNumJoints), rot(kNumJoints),
+      tr(kNumJoints);
+  torch::Tensor root = mesh.mean(1);
+  for (int round = 0; round <= s.shape_rounds; ++round) {
+    const torch::Tensor rest = vt.unsqueeze(0) + torch::einsum("vck,bk->bvc", {sd, betas});
+    const torch::Tensor j = torch::einsum("jv,bvc->bjc", {jr, rest});
+    for (int k = 0; k < kNumJoints; ++k) {
+      const int q = body.parents[static_cast<std::size_t>(k)];
+      const auto uk = static_cast<std::size_t>(k);
+      g[uk] = q < 0 ? local[0] : torch::matmul(g[static_cast<std::size_t>(q)], local[uk]);
+    }
+    const std::vector<torch::Tensor> p = chain(body.parents, g, j, root);
+    for (int k = 0; k < kNumJoints; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      rot[uk] = g[uk];
+      tr[uk] = p[uk] - torch::matmul(g[uk], j.select(1, k).unsqueeze(-1)).squeeze(-1);
+    }
+    for (int sweep = 0; sweep < s.pose_sweeps; ++sweep) {
+      for (int k = 0; k < kNumJoints; ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        const int q = body.parents[uk];
+        const torch::Tensor jk = j.select(1, k);
+        const torch::Tensor& set = body.ik_sets[uk];
+        if (set.size(0) == 0) {  // moves rigidly with its parent
+          const auto uq = static_cast<std::size_t>(std::max(q, 0));
+          g[uk] = q < 0 ? g[0] : g[uq];
+          const torch::Tensor at =
+              q < 0 ? root : torch::matmul(rot[uq], jk.unsqueeze(-1)).squeeze(-1) + tr[uq];
+          rot[uk] = g[uk];
+          tr[uk] = at - torch::matmul(g[uk], jk.unsqueeze(-1)).squeeze(-1);
+          continue;
+        }
+        const torch::Tensor wrow = body.ik_weights[uk].to(opt);  // n x 24
+        const torch::Tensor wk = wrow.select(1, k);
+        const torch::Tensor x = rest.index_select(1, set), y = mesh.index_select(1, set);
+        torch::Tensor dst = y;
+        if (round > 0 || sweep > 0) {
+          const torch::Tensor ra = torch::stack(rot, 1), ta = torch::stack(tr, 1);
+          const torch::Tensor app = torch::einsum("bjcd,bnd->bnjc", {ra, x}) + ta.unsqueeze(1);
+          torch::Tensor wo = wrow.clone();
+          wo.select(1, k).zero_();
+          dst = (y - torch::einsum("nj,bnjc->bnc", {wo, app})) / wk.view({1, -1, 1});
+        }
+        const torch::Tensor sw = wk.sum();
+        const torch::Tensor ww = wk.view({1, -1, 1});
+        const torch::Tensor ma = (ww * x).sum(1) / sw, mb = (ww * dst).sum(1) / sw;
+        const torch::Tensor h = torch::einsum(
+            "n,bni,bnj->bij", {wk, x - ma.unsqueeze(1), dst - mb.unsqueeze(1)});
+        g[uk] = procrustes(h);
+        rot[uk] = g[uk];
+        tr[uk] = mb - torch::matmul(g[uk], ma.unsqueeze(-1)).squeeze(-1);
+        if (q < 0) root = torch::matmul(g[0], jk.unsqueeze(-1)).squeeze(-1) + tr[0];
+      }
+    }
+    const torch::Tensor l = localFromGlobalT(body.parents, g);
+    for (int k = 0; k < kNumJoints; ++k) local[static_cast<std::size_t>(k)] = l.select(1, k);
+    if (round == s.shape_rounds) break;
+    solveShape(body, g, mesh, s.shape_ridge, betas, root);
+  }
+  return skin(body, torch::stack(g, 1), betas, root);
+}
+
+// ---------------------------------------------------------------- losses
+
+torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::string, double>& terms) {
+  const torch::Tensor lj = (out.joints - t.joints15).norm(2, -1).mean();
+  const torch::Tensor maskf = out.voted_mask.to(lj.dtype());
+  const torch::Tensor lv =
+      ((out.voted - t.joints15).norm(2, -1) * maskf).sum() / maskf.sum().clamp_min(1.0);
+  torch::Tensor label, fg;
+  {
+    torch::NoGradGuard guard;
+    auto [dist, nearest] = torch::cdist(t.points, t.joints15).min(-1);
+    label = torch::where(dist < 0.25, nearest, torch::full_like(nearest, kNetJoints));
+    fg = (label < kNetJoints).to(lj.dtype());
+  }
+  const torch::Tensor lq = torch::nn::functional::cross_entropy(
+      out.seg_logits.reshape({-1, kNetJoints + 1}), label.reshape({-1}));
+  const torch::Tensor target = torch::gather(
+      t.joints15, 1, label.clamp_max(kNetJoints - 1).unsqueeze(-1).expand({-1, -1, 3}));
+  const torch::Tensor lmu =
+      ((t.points + out.offsets - target).norm(2, -1) * fg).sum() / fg.sum().clamp_min(1.0);
+  terms["joints"] = lj.item<double>();
+  terms["votes"] = lv.item<double>();
+  terms["seg"] = lq.item<double>();
+  terms["offsets"] = lmu.item<double>();
+  return lj + lv + lq + lmu;
+}
+
+namespace {
+
+torch::Tensor l1Vertices(const torch::Tensor& a, const torch::Tensor& b) {
+  return (a - b).abs().sum(-1).mean();
+}
+
+torch::Tensor edgeLengths(const torch::Tensor& v, const torch::Tensor& edges) {
+  return (v.index_select(1, edges.select(1, 0)) - v.index_select(1, edges.select(1, 1))).norm(2, -1);
+}
+
+// L_F of Pose2Mesh / the reference: L1 vertices + L1 joints + 0.1 normals + 20 edges.
+torch::Tensor finalMeshLoss(const BodyTensors& body, const torch::Tensor& v, const torch::Tensor& joints,
+                            const Targets& t, const std::string& prefix,
+                            std::map<std::string, double>& terms) {
+  const auto& L = body.levels[0];
+  const torch::Tensor lv = l1Vertices(v, t.vertices);
+  const torch::Tensor lj = l1Vertices(joints, t.joints24);
+  const torch::Tensor f0 = L.faces.select(1, 0), f1 = L.faces.select(1, 1), f2 = L.faces.select(1, 2);
+  torch::Tensor n;
+  {
+    torch::NoGradGuard guard;
+    const torch::Tensor g0 = t.vertices.index_select(1, f0);
+    n = torch::nn::functional::normalize(
+        torch::cross(t.vertices.index_select(1, f1) - g0, t.vertices.index_select(1, f2) - g0, -1),
+        torch::nn::functional::NormalizeFuncOptions().dim(-1));
+  }
+  const auto unit = [](const torch::Tensor& e) {
+    return torch::nn::functional::normalize(e, torch::nn::functional::NormalizeFuncOptions().dim(-1));
+  };
+  const torch::Tensor p0 = v.index_select(1, f0), p1 = v.index_select(1, f1), p2 = v.index_select(1, f2);
+  const torch::Tensor ln = ((unit(p1 - p0) * n).sum(-1).abs() + (unit(p2 - p0) * n).sum(-1).abs() +
+                            (unit(p2 - p1) * n).sum(-1).abs())
+                               .mean() /
+                           3;
+  const torch::Tensor le = (edgeLengths(v, L.edges) - edgeLengths(t.vertices, L.edges)).abs().mean();
+  terms[prefix + "vertices"] = lv.item<double>();
+  terms[prefix + "mesh_joints"] = lj.item<double>();
+  terms[prefix + "normals"] = ln.item<double>();
+  terms[prefix + "edges"] = le.item<double>();
+  return lv + lj + 0.1 * ln + 20 * le;
+}
+
+}  // namespace
+
+torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOutput& ik,
+                       const Targets& t, std::map<std::string, double>& terms) {
+  const std::vector<torch::Tensor> gt = coarsenLevels(body, t.vertices);
+  torch::Tensor inter = torch::zeros({}, t.vertices.options());
+  for (std::size_t l = 1; l < gt.size(); ++l) inter = inter + l1Vertices(mrn.levels[l], gt[l]);
+  terms["levels"] = inter.item<double>();
+  const torch::Tensor mesh_joints =
+      torch::einsum("jv,bvc->bjc", {body.j_regressor.to(t.vertices.dtype()), mrn.levels[0]});
+  torch::Tensor loss = inter + finalMeshLoss(body, mrn.levels[0], mesh_joints, t, "mrn_", terms);
+  const torch::Tensor consistency = (mrn.levels[0] - ik.vertices).pow(2).sum(-1).mean();
+  terms["ik_consistency"] = consistency.item<double>();
+  loss = loss + consistency + finalMeshLoss(body, ik.vertices, ik.joints, t, "ik_", terms);
+  return loss;
+}
+
+// ---------------------------------------------------------------- weights and FLOPs
+
+void writeModule(torch::serialize::OutputArchive& archive, LidarHmrModule& module,
+                 const NetConfig& config, const std::string& model_hash) {
+  archive.write("format", c10::IValue(std::string(kWeightsFormat)));
+  archive.write("body_model_hash", c10::IValue(model_hash));
+  archive.write("config", c10::IValue(toJson(config).dump()));
+  torch::serialize::OutputArchive sub;
+  module->save(sub);
+  archive.write("model", sub);
+}
+
+NetConfig readWeightsHeader(torch::serialize::InputArchive& archive, const std::string& model_hash,
+                            const std::string& what) {
+  c10::IValue format, hash, config;
+  if (!archive.try_read("format", format) || !format.isString() ||
+      format.toStringRef() != kWeightsFormat)
+    throw InputError(fmt::format("{}: not a LiDAR-HMR weights file (format '{}' expected)", what,
+                                 kWeightsFormat));
+  if (!archive.try_read("body_model_hash", hash) || !hash.isString() ||
+      !archive.try_read("config", config) || !config.isString())
+    throw InputError(fmt::format("{}: weights file without body_model_hash or config", what));
+  if (hash.toStringRef() != model_hash)
+    throw InputError(fmt::format(
+        "{}: these weights were trained for another body model (hash {}, the loaded body model's "
+        "is {}); load the body model they were made for or retrain with `hmr train`",
+        what, hash.toStringRef(), model_hash));
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(config.toStringRef());
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(fmt::format("{}: unreadable config: {}", what, e.what()));
+  }
+  return netConfigFromJson(j, what + ": config");
+}
+
+FlopCount countFlops(const NetConfig& c, const BodyTensors& body) {
+  FlopCount f;
+  const double n = c.num_points, k = c.neighbours, g = c.groups, d = c.token_dim;
+  const auto gva = [&](double m, double ch) {
+    return 2 * m * (3 * ch * ch + ch * ch + 4 * ch * ch) +     // q k v, proj, feed-forward
+           2 * m * k * (3 * ch + ch * ch + ch * g + g * g + ch);  // pos enc, weights, sum
+  };
+  const auto attention = [&](double s) {
+    return 2 * s * (3 * d * d + d * d + 4 * d * d) + 4 * s * s * d;
+  };
+  double m = n, prev = 0;
+  f.prn += 2 * n * 3 * c.channels[0] + 6 * n * n;  // embed, kNN distances
+  for (std::size_t s = 0; s < c.channels.size(); ++s) {
+    const double ch = c.channels[s];
+    if (s > 0) {
+      m /= 4;  // a grid pool keeps about a quarter of the points (measured on synthetic crops)
+      f.prn += 2 * m * 4 * prev * ch + 6 * m * m + 2 * 2 * m * ch * prev;  // down, kNN, up
+      f.prn += gva(m * 4, prev);                                         // decoder block
+    }
+    f.prn += gva(m, ch);
+    prev = ch;
+  }
+  const double c0 = c.channels[0];
+  f.prn += 2 * n * (3 * c0 * 64 * 2 + 64 * 3 + 64 * 16);  // heads
+  f.prn += 2 * n * kNetJoints * 3 * 2;                     // votes
+  f.prn += 2 * attention(kNetJoints + c.point_tokens) + 2 * kNetJoints * (4 * d + 2 * d * d);
+  const int top = static_cast<int>(body.levels.size()) - 1;
+  f.mrn += 2 * 45 * body.levels[static_cast<std::size_t>(top)].num_vertices * (d + 3);
+  for (int l = top; l >= 0; --l) {
+    const auto& L = body.levels[static_cast<std::size_t>(l)];
+    const double nv = L.num_vertices;
+    if (nv <= c.attention_max_vertices) f.mrn += attention(nv + c.point_tokens);
+    f.mrn += 2 * nv * 2 * d * d + 2 * static_cast<double>(L.adjacency._nnz()) * d;  // gcn
+    f.mrn += 2 * nv * (d * 32 + 32 * 3);                                             // decoder
+    if (l > 0) f.mrn += 2 * 2 * nv * d * d;                                          // children
+  }
+  const double v = body.num_vertices, nb = body.num_betas;
+  f.mesh_ik = 2 * v * 24 * 12 * 2 +                       // sets, removal of the other joints
+              2 * (v / 16) * 24 * 3 * 3 * nb * 2 +          // shape design matrix
+              2 * (3 * v / 16) * (nb + 3) * (nb + 3) +      // normal equations
+              2 * v * (24 * 9 + 9 + 3 * nb + 24 * 3);       // skinning
+  return f;
+}
+
+}  // namespace hmr::net

@@ -1,0 +1,165 @@
+#pragma once
+// The LiDAR-HMR network in libtorch (private to engine/net; included by network.cpp,
+// lidar_hmr.cpp and trainer.cpp only, the three translation units that pay for torch.h).
+#include <torch/torch.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "hmr/body/body_model.h"
+#include "hmr/net/net_config.h"
+
+namespace hmr::net {
+
+// Body-model constants as tensors (double; cast to the input's dtype where used).
+struct BodyTensors {
+  int num_vertices = 0, num_betas = 0;
+  torch::Tensor v_template;  // V x 3
+  torch::Tensor shapedirs;   // V x 3 x B
+  torch::Tensor posedirs;    // V x 3 x 207 or undefined
+  torch::Tensor j_regressor; // 24 x V (dense)
+  torch::Tensor weights;     // V x 24 (dense)
+  torch::Tensor faces;       // F x 3 (long)
+  std::vector<int> parents;
+  // MeshIK: per joint the vertex set and its V x 24 weight rows.
+  std::vector<torch::Tensor> ik_sets, ik_weights;  // long (n_k), double (n_k x 24)
+  torch::Tensor shape_rows;  // vertices used by the shape solve (every 16th)
+  struct Level {
+    int num_vertices = 0;
+    torch::Tensor parent;      // long, per vertex of the next finer level (level > 0)
+    torch::Tensor child_slot;  // long, 0 or 1, per vertex of the next finer level
+    torch::Tensor child_count; // double, per vertex of this level
+    torch::Tensor adjacency;   // sparse, row-normalised (I + A), float
+    torch::Tensor edges;       // long E x 2
+    torch::Tensor faces;       // long F x 3
+  };
+  std::vector<Level> levels;  // 0: full mesh
+};
+BodyTensors makeBodyTensors(const BodyModel& model);
+
+// Ground-truth mesh at every level (recursive mean of children), from B x V x 3.
+std::vector<torch::Tensor> coarsenLevels(const BodyTensors& body, const torch::Tensor& level0);
+
+// Pre-norm multi-head self-attention + feed-forward over B x S x D.
+struct AttentionBlockImpl : torch::nn::Module {
+  AttentionBlockImpl(int dim, int heads);
+  torch::Tensor forward(const torch::Tensor& x);
+  int dim_, heads_;
+  torch::nn::LayerNorm n1{nullptr}, n2{nullptr};
+  torch::nn::Linear qkv{nullptr}, proj{nullptr}, ff1{nullptr}, ff2{nullptr};
+};
+TORCH_MODULE(AttentionBlock);
+
+// Point Transformer v2 grouped vector attention over k neighbours, with a feed-forward.
+struct GvaBlockImpl : torch::nn::Module {
+  GvaBlockImpl(int channels, int groups);
+  // x: M x C, pos: M x 3, nbr: M x K (indices into the M rows).
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& pos, const torch::Tensor& nbr);
+  int c_, g_;
+  torch::nn::LayerNorm n1{nullptr}, n2{nullptr};
+  torch::nn::Linear q{nullptr}, k{nullptr}, v{nullptr}, pe1{nullptr}, pe2{nullptr}, w1{nullptr},
+      w2{nullptr}, proj{nullptr}, ff1{nullptr}, ff2{nullptr};
+};
+TORCH_MODULE(GvaBlock);
+
+// Residual graph convolution over B x n x D with a sparse n x n adjacency.
+struct GraphConvImpl : torch::nn::Module {
+  explicit GraphConvImpl(int dim);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& adjacency);
+  torch::nn::LayerNorm norm{nullptr};
+  torch::nn::Linear l1{nullptr}, l2{nullptr};
+};
+TORCH_MODULE(GraphConv);
+
+struct PrnOutput {
+  torch::Tensor features;    // B x N x C0
+  torch::Tensor offsets;     // B x N x 3
+  torch::Tensor seg_logits;  // B x N x 16 (background last)
+  torch::Tensor voted;       // B x 15 x 3 (0 where not voted)
+  torch::Tensor voted_mask;  // B x 15 bool
+  torch::Tensor joints;      // B x 15 x 3, refined
+  torch::Tensor point_tokens;  // B x T x D
+};
+
+struct MrnOutput {
+  std::vector<torch::Tensor> levels;  // B x n_l x 3, level 0 first
+};
+
+struct IkOutput {
+  torch::Tensor global;    // B x 24 x 3 x 3
+  torch::Tensor local;     // B x 24 x 3 x 3
+  torch::Tensor betas;     // B x nb
+  torch::Tensor root;      // B x 3, posed root joint
+  torch::Tensor vertices;  // B x V x 3
+  torch::Tensor joints;    // B x 24 x 3
+};
+
+struct IkSettings {
+  int pose_sweeps = 1;
+  int shape_rounds = 1;
+  double shape_ridge = 1e-6;
+};
+// MeshIK as a differentiable layer (solve layer's MeshIk without its Gauss-Newton polish).
+IkOutput meshIk(const BodyTensors& body, const torch::Tensor& mesh, const IkSettings& s = {});
+// LBS of the model for global rotations (B x 24 x 3 x 3), betas and the posed root.
+IkOutput skin(const BodyTensors& body, const torch::Tensor& global, const torch::Tensor& betas,
+              const torch::Tensor& root);
+
+struct LidarHmrModuleImpl : torch::nn::Module {
+  LidarHmrModuleImpl(const NetConfig& config, const BodyTensors& body);
+  // points: B x N x 3, person-centred.
+  PrnOutput prn(const torch::Tensor& points);
+  MrnOutput mrn(const PrnOutput& prn);
+
+  NetConfig cfg;
+  std::vector<int> level_sizes;
+  // PRN
+  torch::nn::Linear embed{nullptr};
+  std::vector<GvaBlock> enc, dec;
+  std::vector<torch::nn::Linear> down, up;
+  torch::nn::Sequential offset_head{nullptr}, seg_head{nullptr};
+  torch::nn::Linear joint_in{nullptr}, point_in{nullptr};
+  torch::Tensor joint_embed;
+  std::vector<AttentionBlock> refine;
+  torch::nn::Sequential refine_out{nullptr};
+  // MRN
+  torch::nn::Linear start_tokens{nullptr}, start_pos{nullptr}, mrn_points{nullptr};
+  std::vector<AttentionBlock> level_attention;  // per level that has attention (else empty)
+  std::vector<int> attention_index;            // level -> index into level_attention or -1
+  std::vector<GraphConv> level_gcn;
+  std::vector<torch::Tensor> level_embed;  // undefined where a level has none
+  torch::nn::Linear child0{nullptr}, child1{nullptr};
+  torch::nn::Sequential decoder{nullptr};
+  const BodyTensors* body_ = nullptr;
+};
+TORCH_MODULE(LidarHmrModule);
+
+// Multiply-add counts x 2 per person at batch 1.
+struct FlopCount {
+  double prn = 0, mrn = 0, mesh_ik = 0;
+};
+FlopCount countFlops(const NetConfig& config, const BodyTensors& body);
+
+// Losses; `terms` receives each named term (as double).
+struct Targets {
+  torch::Tensor points;    // B x N x 3 (centred)
+  torch::Tensor joints15;  // B x 15 x 3 (centred)
+  torch::Tensor joints24;  // B x 24 x 3
+  torch::Tensor vertices;  // B x V x 3
+};
+torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::string, double>& terms);
+torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOutput& ik,
+                       const Targets& t, std::map<std::string, double>& terms);
+
+// Weights file: an archive with "format", "body_model_hash", "config" and the module under
+// "model". readWeightsHeader throws InputError for a foreign file or another body model.
+void writeModule(torch::serialize::OutputArchive& archive, LidarHmrModule& module,
+                 const NetConfig& config, const std::string& model_hash);
+NetConfig readWeightsHeader(torch::serialize::InputArchive& archive, const std::string& model_hash,
+                            const std::string& what);
+
+torch::Tensor toTensor(const Points3& p);  // V x 3 double
+Points3 toPoints(const torch::Tensor& t);  // n x 3 (any float dtype)
+
+}  // namespace hmr::net

@@ -1,0 +1,20 @@
+# The scene layer (no Qt): engine data -> VTK scenes, headless (Mesa surfaceless EGL) or into a
+# caller's OpenGL context. VTK headers stay in src/; public headers see only the engine.
+find_package(VTK COMPONENTS CommonCore CommonDataModel RenderingCore RenderingOpenGL2
+             RenderingFreeType RenderingAnnotation FiltersCore QUIET)
+pkg_check_modules(EGL IMPORTED_TARGET egl)
+find_package(OpenGL COMPONENTS OpenGL)  # libOpenGL (glvnd): the GL calls made here
+find_package(PNG)
+if(NOT VTK_FOUND OR NOT EGL_FOUND OR NOT PNG_FOUND)
+  message(STATUS "VTK, EGL or libpng not found: the scene layer and hmr render are not built")
+  set(HMR_HAVE_WIDGETS OFF PARENT_SCOPE)
+  return()
+endif()
+set(HMR_HAVE_WIDGETS ON PARENT_SCOPE)
+
+add_library(hmr_widgets STATIC src/image.cpp src/scene.cpp src/renderer.cpp)
+add_library(hmr::widgets ALIAS hmr_widgets)
+target_include_directories(hmr_widgets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(hmr_widgets PUBLIC hmr::scene hmr::metrics hmr::body
+                      PRIVATE ${VTK_LIBRARIES} PkgConfig::EGL OpenGL::OpenGL PNG::PNG fmt::fmt hmr_warnings)
+vtk_module_autoinit(TARGETS hmr_widgets MODULES ${VTK_LIBRARIES})

@@ -1,0 +1,676 @@
+// The scene layer's VTK side: actors for points, meshes, skeletons, boxes and labels, camera
+// presets, and the headless OpenGL context (Mesa surfaceless EGL; see README "Headless").
+// clang-format off
+#include <vtk_glew.h>  // before any other OpenGL header
+// clang-format on
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <vtkActor.h>
+#include <vtkActor2D.h>
+#include <vtkBillboardTextActor3D.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkCellData.h>
+#include <vtkDoubleArray.h>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkLookupTable.h>
+#include <vtkNew.h>
+#include <vtkObjectFactory.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkPolyDataNormals.h>
+#include <vtkProperty.h>
+#include <vtkRenderer.h>
+#include <vtkRendererCollection.h>
+#include <vtkScalarBarActor.h>
+#include <vtkSmartPointer.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
+#include <vtkUnsignedCharArray.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "hmr/core/error.h"
+#include "hmr/widgets/renderer.h"
+
+namespace {
+
+// vtkGenericOpenGLRenderWindow over a context VTK did not make. Debian's VTK initialises OpenGL
+// through GLEW built for GLX: glewInit() loads every OpenGL function, then fails on its GLX part
+// when no X display is current (a surfaceless EGL context). The OpenGL part is all VTK needs,
+// so that failure is accepted here when OpenGL 3.2 was found.
+class HmrRenderWindow : public vtkGenericOpenGLRenderWindow {
+ public:
+  static HmrRenderWindow* New();
+  vtkTypeMacro(HmrRenderWindow, vtkGenericOpenGLRenderWindow)
+  void OpenGLInitContext() override {
+    this->ContextCreationTime.Modified();
+    if (this->Initialized) return;
+    const GLenum result = glewInit();
+    if (result != GLEW_OK && !GLEW_VERSION_3_2) {
+      vtkErrorMacro("OpenGL functions could not be loaded (GLEW error " << result << ")");
+      return;
+    }
+    this->GlewInitValid = true;
+    this->Initialized = true;
+    this->MaximumHardwareLineWidth = 1;
+    GLfloat range[2] = {1, 1};
+    glGetFloatv(GL_ALIASED_LINE_WIDTH_RANGE, range);
+    if (glGetError() == GL_NO_ERROR) this->MaximumHardwareLineWidth = range[1];
+  }
+};
+vtkStandardNewMacro(HmrRenderWindow);
+
+}  // namespace
+
+namespace hmr::widgets {
+namespace {
+
+using Rgb = std::array<double, 3>;
+
+constexpr std::array<Rgb, 8> kPersonColours = {{{0.90, 0.16, 0.16},
+                                                 {0.12, 0.55, 0.24},
+                                                 {0.16, 0.31, 0.86},
+                                                 {0.90, 0.55, 0.08},
+                                                 {0.59, 0.16, 0.71},
+                                                 {0.08, 0.67, 0.75},
+                                                 {0.80, 0.20, 0.55},
+                                                 {0.45, 0.35, 0.15}}};
+
+Rgb personColour(std::size_t k) { return kPersonColours[k % kPersonColours.size()]; }
+
+// A perceptual ramp (viridis-like), t in [0, 1].
+Rgb ramp(double t) {
+  static constexpr std::array<Rgb, 5> stops = {{{0.27, 0.00, 0.33},
+                                                {0.23, 0.32, 0.55},
+                                                {0.13, 0.57, 0.55},
+                                                {0.37, 0.79, 0.38},
+                                                {0.99, 0.91, 0.14}}};
+  t = std::clamp(t, 0.0, 1.0) * (stops.size() - 1);
+  const auto i = std::min<std::size_t>(static_cast<std::size_t>(t), stops.size() - 2);
+  const double f = t - i;
+  return {stops[i][0] + f * (stops[i + 1][0] - stops[i][0]),
+          stops[i][1] + f * (stops[i + 1][1] - stops[i][1]),
+          stops[i][2] + f * (stops[i + 1][2] - stops[i][2])};
+}
+
+// Low and high percentiles of a value over the points (robust colour ranges).
+std::pair<double, double> percentiles(std::vector<float> v, double lo, double hi) {
+  if (v.empty()) return {0, 1};
+  auto at = [&](double q) {
+    const auto k = static_cast<std::size_t>(q * (v.size() - 1));
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+    return static_cast<double>(v[k]);
+  };
+  const double a = at(lo), b = at(hi);
+  return {a, b > a ? b : a + 1};
+}
+
+struct PointColouring {
+  ColourMode mode;
+  double lo = 0, hi = 1;
+};
+
+PointColouring colouring(const SceneData& s, ColourMode mode) {
+  PointColouring c{mode};
+  std::vector<float> v;
+  v.reserve(s.cloud.size());
+  if (mode == ColourMode::kHeight) {
+    for (const auto& p : s.cloud.points) v.push_back(p.z());
+    std::tie(c.lo, c.hi) = percentiles(std::move(v), 0.02, 0.995);
+  } else if (mode == ColourMode::kIntensity) {
+    v = s.cloud.intensity;
+    std::tie(c.lo, c.hi) = percentiles(std::move(v), 0.0, 0.98);
+  } else if (mode == ColourMode::kRange) {
+    for (const auto& p : s.cloud.points) v.push_back((p.cast<double>() + s.cloud.origin).norm());
+    std::tie(c.lo, c.hi) = percentiles(std::move(v), 0.0, 0.98);
+  }
+  return c;
+}
+
+Rgb pointColour(const SceneData& s, const PointColouring& c, std::size_t i) {
+  const bool ground = !s.is_ground.empty() && s.is_ground[i];
+  switch (c.mode) {
+    case ColourMode::kHeight:
+      return ramp((s.cloud.points[i].z() - c.lo) / (c.hi - c.lo));
+    case ColourMode::kIntensity:
+      return s.cloud.intensity.empty()
+                 ? Rgb{0.5, 0.5, 0.5}
+                 : ramp((s.cloud.intensity[i] - c.lo) / (c.hi - c.lo));
+    case ColourMode::kRange:
+      return ramp(((s.cloud.points[i].cast<double>() + s.cloud.origin).norm() - c.lo) /
+                  (c.hi - c.lo));
+    case ColourMode::kSegment:
+      break;
+  }
+  const int owner = s.point_owner.empty() ? -1 : s.point_owner[i];
+  if (owner >= 0) return personColour(static_cast<std::size_t>(owner));
+  return ground ? Rgb{0.78, 0.78, 0.78} : Rgb{0.45, 0.45, 0.45};
+}
+
+vtkSmartPointer<vtkActor> pointsActor(const SceneData& s, const std::vector<int>* subset,
+                                      const LayerOptions& layers) {
+  const PointColouring c = colouring(s, layers.colour);
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToFloat();
+  vtkNew<vtkUnsignedCharArray> colours;
+  colours->SetNumberOfComponents(3);
+  vtkNew<vtkCellArray> verts;
+  const std::size_t n = subset ? subset->size() : s.cloud.size();
+  points->Allocate(static_cast<vtkIdType>(n));
+  colours->Allocate(static_cast<vtkIdType>(3 * n));
+  vtkIdType id = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = subset ? static_cast<std::size_t>((*subset)[k]) : k;
+    if (!layers.ground && !s.is_ground.empty() && s.is_ground[i]) continue;
+    const auto& p = s.cloud.points[i];
+    points->InsertNextPoint(p.x(), p.y(), p.z());
+    const Rgb rgb = pointColour(s, c, i);
+    const unsigned char u[3] = {static_cast<unsigned char>(255 * rgb[0]),
+                                static_cast<unsigned char>(255 * rgb[1]),
+                                static_cast<unsigned char>(255 * rgb[2])};
+    colours->InsertNextTypedTuple(u);
+    ++id;
+  }
+  verts->AllocateExact(1, id);
+  verts->InsertNextCell(id);
+  for (vtkIdType i = 0; i < id; ++i) verts->InsertCellPoint(i);
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(points);
+  poly->SetVerts(verts);
+  poly->GetPointData()->SetScalars(colours);
+  vtkNew<vtkPolyDataMapper> mapper;
+  mapper->SetInputData(poly);
+  auto actor = vtkSmartPointer<vtkActor>::New();
+  actor->SetMapper(mapper);
+  actor->GetProperty()->SetPointSize(layers.point_size);
+  return actor;
+}
+
+vtkSmartPointer<vtkLookupTable> errorTable(double max) {
+  auto table = vtkSmartPointer<vtkLookupTable>::New();
+  table->SetNumberOfTableValues(64);
+  table->SetRange(0, max);
+  for (int i = 0; i < 64; ++i) {  // blue (no error) -> white -> red (distorted)
+    const double t = i / 63.0;
+    const double r = t < 0.5 ? 0.2 + 1.6 * t : 1.0;
+    const double g = t < 0.5 ? 0.4 + 1.2 * t : 1.0 - 1.6 * (t - 0.5);
+    const double b = t < 0.5 ? 1.0 : 1.0 - 1.8 * (t - 0.5);
+    table->SetTableValue(i, r, std::max(0.0, g), std::max(0.0, b));
+  }
+  table->SetNanColor(0.6, 0.6, 0.6, 1);
+  table->Build();
+  return table;
+}
+
+vtkSmartPointer<vtkActor> meshActor(const SceneData& s, const PersonLayer& p,
+                                    const LayerOptions& layers) {
+  vtkNew<vtkPoints> points;
+  points->SetNumberOfPoints(p.vertices.rows());
+  for (Eigen::Index i = 0; i < p.vertices.rows(); ++i)
+    points->SetPoint(i, p.vertices(i, 0), p.vertices(i, 1), p.vertices(i, 2));
+  vtkNew<vtkCellArray> cells;
+  cells->AllocateExact(s.faces.rows(), 3 * s.faces.rows());
+  for (Eigen::Index f = 0; f < s.faces.rows(); ++f) {
+    const vtkIdType ids[3] = {s.faces(f, 0), s.faces(f, 1), s.faces(f, 2)};
+    cells->InsertNextCell(3, ids);
+  }
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(points);
+  poly->SetPolys(cells);
+  const bool coloured =
+      layers.mpere_colours && p.face_error.size() == static_cast<std::size_t>(s.faces.rows());
+  if (coloured) {
+    vtkNew<vtkDoubleArray> error;
+    error->SetNumberOfValues(static_cast<vtkIdType>(p.face_error.size()));
+    for (std::size_t f = 0; f < p.face_error.size(); ++f)
+      error->SetValue(static_cast<vtkIdType>(f), p.face_error[f]);
+    poly->GetCellData()->SetScalars(error);
+  }
+  vtkNew<vtkPolyDataNormals> normals;
+  normals->SetInputData(poly);
+  normals->SetFeatureAngle(60);
+  normals->SplittingOff();
+  vtkNew<vtkPolyDataMapper> mapper;
+  mapper->SetInputConnection(normals->GetOutputPort());
+  auto actor = vtkSmartPointer<vtkActor>::New();
+  if (coloured) {
+    mapper->SetLookupTable(errorTable(layers.mpere_max));
+    mapper->SetScalarModeToUseCellData();
+    mapper->UseLookupTableScalarRangeOn();
+    mapper->ScalarVisibilityOn();
+  } else {
+    mapper->ScalarVisibilityOff();
+    actor->GetProperty()->SetColor(0.85, 0.72, 0.62);
+  }
+  actor->SetMapper(mapper);
+  actor->GetProperty()->SetOpacity(layers.mesh_opacity);
+  if (layers.wireframe) actor->GetProperty()->SetRepresentationToWireframe();
+  return actor;
+}
+
+vtkSmartPointer<vtkActor> linesActor(const std::vector<Eigen::Vector3d>& ends, const Rgb& colour,
+                                     float width) {
+  vtkNew<vtkPoints> points;
+  vtkNew<vtkCellArray> lines;
+  for (std::size_t i = 0; i + 1 < ends.size(); i += 2) {
+    const vtkIdType a = points->InsertNextPoint(ends[i].data());
+    const vtkIdType b = points->InsertNextPoint(ends[i + 1].data());
+    const vtkIdType ids[2] = {a, b};
+    lines->InsertNextCell(2, ids);
+  }
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(points);
+  poly->SetLines(lines);
+  vtkNew<vtkPolyDataMapper> mapper;
+  mapper->SetInputData(poly);
+  auto actor = vtkSmartPointer<vtkActor>::New();
+  actor->SetMapper(mapper);
+  actor->GetProperty()->SetColor(colour[0], colour[1], colour[2]);
+  actor->GetProperty()->SetLineWidth(width);
+  actor->GetProperty()->LightingOff();
+  return actor;
+}
+
+std::vector<Eigen::Vector3d> boxEdges(const Box3& box) {
+  const double c = std::cos(box.yaw), s = std::sin(box.yaw);
+  auto corner = [&](int i) {
+    const double x = ((i & 1) ? 0.5 : -0.5) * box.size.x();
+    const double y = ((i & 2) ? 0.5 : -0.5) * box.size.y();
+    const double z = ((i & 4) ? 0.5 : -0.5) * box.size.z();
+    return Eigen::Vector3d(box.center.x() + c * x - s * y, box.center.y() + s * x + c * y,
+                           box.center.z() + z);
+  };
+  std::vector<Eigen::Vector3d> ends;
+  for (int i = 0; i < 8; ++i) {
+    for (int bit : {1, 2, 4}) {
+      if (!(i & bit)) {
+        ends.push_back(corner(i));
+        ends.push_back(corner(i | bit));
+      }
+    }
+  }
+  return ends;
+}
+
+vtkSmartPointer<vtkBillboardTextActor3D> label3d(const std::string& text,
+                                                 const Eigen::Vector3d& at, const Rgb& colour,
+                                                 int size) {
+  auto label = vtkSmartPointer<vtkBillboardTextActor3D>::New();
+  label->SetInput(text.c_str());
+  label->SetPosition(at.x(), at.y(), at.z());
+  label->GetTextProperty()->SetColor(colour[0], colour[1], colour[2]);
+  label->GetTextProperty()->SetFontSize(size);
+  label->GetTextProperty()->BoldOn();
+  label->GetTextProperty()->SetJustificationToCentered();
+  return label;
+}
+
+// Camera for one person: looking along -dir at the person, framed on its mesh and points.
+void framePerson(vtkRenderer* renderer, const SceneData& s, const PersonLayer& p,
+                 CameraPreset preset, double aspect) {
+  Eigen::Vector3d centre = p.box.center;
+  std::vector<Eigen::Vector3d> pts;
+  for (Eigen::Index i = 0; i < p.vertices.rows(); i += 7) pts.push_back(p.vertices.row(i));
+  for (int i : p.points) pts.push_back(s.cloud.points[static_cast<std::size_t>(i)].cast<double>());
+  if (pts.empty()) pts.push_back(centre);
+  Eigen::Vector3d lo = pts.front(), hi = pts.front();
+  for (const auto& q : pts) {
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  centre = 0.5 * (lo + hi);
+  const Eigen::Vector3d front = p.facing;
+  const Eigen::Vector3d left(-front.y(), front.x(), 0);
+  Eigen::Vector3d dir = front, up = Eigen::Vector3d::UnitZ();
+  if (preset == CameraPreset::kPersonSide) dir = left;
+  if (preset == CameraPreset::kPersonTop) {
+    dir = Eigen::Vector3d::UnitZ();
+    up = front;
+  }
+  const Eigen::Vector3d right = up.cross(dir).normalized();
+  double half_w = 0, half_h = 0;
+  for (const auto& q : pts) {
+    half_w = std::max(half_w, std::abs((q - centre).dot(right)));
+    half_h = std::max(half_h, std::abs((q - centre).dot(up)));
+  }
+  vtkCamera* camera = renderer->GetActiveCamera();
+  camera->ParallelProjectionOn();
+  camera->SetFocalPoint(centre.data());
+  const Eigen::Vector3d eye = centre + 10 * dir;
+  camera->SetPosition(eye.data());
+  camera->SetViewUp(up.data());
+  camera->SetParallelScale(1.12 * std::max({half_h, half_w / aspect, 0.3}));
+  camera->SetClippingRange(1, 20);
+}
+
+void frameScene(vtkRenderer* renderer, const SceneData& s, CameraPreset preset, double aspect) {
+  // Around the people (or 15 m ahead when there are none), within 40 m.
+  Eigen::Vector3d lo(0, -8, -2), hi(20, 8, 0);
+  if (!s.persons.empty()) {
+    lo = hi = s.persons.front().box.center;
+    for (const auto& p : s.persons) {
+      lo = lo.cwiseMin(p.box.center);
+      hi = hi.cwiseMax(p.box.center);
+    }
+    lo.x() = std::min(lo.x(), 0.0);
+  }
+  lo -= Eigen::Vector3d(3, 3, 0);
+  hi += Eigen::Vector3d(3, 3, 0);
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
+  vtkCamera* camera = renderer->GetActiveCamera();
+  if (preset == CameraPreset::kSceneTop) {
+    camera->ParallelProjectionOn();
+    camera->SetFocalPoint(centre.x(), centre.y(), 0);
+    camera->SetPosition(centre.x(), centre.y(), 100);
+    camera->SetViewUp(1, 0, 0);
+    const double half_x = 0.5 * (hi.x() - lo.x()), half_y = 0.5 * (hi.y() - lo.y());
+    camera->SetParallelScale(std::max(half_x, half_y / aspect));
+    camera->SetClippingRange(50, 150);
+    return;
+  }
+  // From behind and above the sensor, looking at the people.
+  camera->ParallelProjectionOff();
+  const double span = std::max(hi.x() - lo.x(), (hi.y() - lo.y()) / aspect);
+  camera->SetViewAngle(45);
+  camera->SetFocalPoint(centre.x(), centre.y(), centre.z() - 0.5);
+  camera->SetPosition(lo.x() - 0.55 * span, centre.y(), 0.45 * span + 2);
+  camera->SetViewUp(0, 0, 1);
+  renderer->ResetCameraClippingRange();
+}
+
+}  // namespace
+
+ColourMode colourModeFromName(const std::string& name) {
+  if (name == "height") return ColourMode::kHeight;
+  if (name == "intensity") return ColourMode::kIntensity;
+  if (name == "range") return ColourMode::kRange;
+  if (name == "segment") return ColourMode::kSegment;
+  throw InputError("--colour '" + name + "': expected height, intensity, range or segment");
+}
+
+struct Renderer::Impl {
+  bool own_context = false;
+  EGLDisplay display = EGL_NO_DISPLAY;
+  EGLContext context = EGL_NO_CONTEXT;
+  vtkSmartPointer<HmrRenderWindow> window;
+  int width = 0, height = 0;
+
+  void makeCurrent() {
+    if (own_context) eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context);
+  }
+  void startWindow() {
+    window = vtkSmartPointer<HmrRenderWindow>::New();
+    window->SetSize(width, height);
+    window->SetIsDirect(true);
+    window->SetSupportsOpenGL(true);
+    window->SetIsCurrent(true);
+    window->SetMultiSamples(0);
+    if (own_context) window->SetFrameBlitModeToNoBlit();
+    window->InitializeFromCurrentContext();
+  }
+};
+
+Renderer::Renderer(int width, int height) : impl_(std::make_unique<Impl>()) {
+  impl_->own_context = true;
+  impl_->width = width;
+  impl_->height = height;
+  Impl& m = *impl_;
+  m.display = eglGetPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+  EGLint major = 0, minor = 0;
+  if (m.display == EGL_NO_DISPLAY || !eglInitialize(m.display, &major, &minor))
+    throw IoError(
+        "headless rendering: no Mesa surfaceless EGL display (packages libegl1, libegl-mesa0, "
+        "libgl1-mesa-dri)");
+  eglBindAPI(EGL_OPENGL_API);
+  const EGLint config_attrs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+  EGLConfig config = nullptr;
+  EGLint configs = 0;
+  eglChooseConfig(m.display, config_attrs, &config, 1, &configs);
+  const EGLint context_attrs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                  3,
+                                  EGL_CONTEXT_MINOR_VERSION,
+                                  2,
+                                  EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                  EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                  EGL_NONE};
+  m.context = eglCreateContext(m.display, configs > 0 ? config : EGL_NO_CONFIG_KHR,
+                               EGL_NO_CONTEXT, context_attrs);
+  if (m.context == EGL_NO_CONTEXT ||
+      !eglMakeCurrent(m.display, EGL_NO_SURFACE, EGL_NO_SURFACE, m.context))
+    throw IoError(fmt::format("headless rendering: cannot make an OpenGL 3.2 core context "
+                              "(EGL error 0x{:x})",
+                              eglGetError()));
+  m.startWindow();
+}
+
+Renderer::Renderer(CurrentContext, int width, int height) : impl_(std::make_unique<Impl>()) {
+  impl_->width = width;
+  impl_->height = height;
+  impl_->startWindow();
+}
+
+Renderer::~Renderer() {
+  if (!impl_) return;
+  impl_->makeCurrent();
+  impl_->window->GetRenderers()->RemoveAllItems();
+  impl_->window->Finalize();
+  impl_->window = nullptr;
+  if (impl_->own_context) {
+    eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    eglDestroyContext(impl_->display, impl_->context);
+  }
+}
+
+void Renderer::resize(int width, int height) {
+  impl_->width = width;
+  impl_->height = height;
+  impl_->window->SetSize(width, height);
+}
+
+void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
+  impl_->makeCurrent();
+  vtkRenderWindow* window = impl_->window;
+  window->GetRenderers()->RemoveAllItems();
+  for (const Panel& panel : panels) {
+    vtkNew<vtkRenderer> renderer;
+    renderer->SetViewport(panel.x0, panel.y0, panel.x1, panel.y1);
+    renderer->SetBackground(1, 1, 1);
+    const LayerOptions& layers = panel.layers;
+    const double vw = (panel.x1 - panel.x0) * impl_->width;
+    const double vh = (panel.y1 - panel.y0) * impl_->height;
+    const bool one = panel.person >= 0 && static_cast<std::size_t>(panel.person) < s.persons.size();
+    if (layers.points) {
+      renderer->AddActor(
+          pointsActor(s, one ? &s.persons[static_cast<std::size_t>(panel.person)].points : nullptr,
+                      layers));
+    }
+    for (std::size_t k = 0; k < s.persons.size(); ++k) {
+      if (one && k != static_cast<std::size_t>(panel.person)) continue;
+      const PersonLayer& p = s.persons[k];
+      if (layers.meshes && p.reconstructed && p.vertices.rows() > 0)
+        renderer->AddActor(meshActor(s, p, layers));
+      if (layers.skeletons && p.reconstructed) {
+        std::vector<Eigen::Vector3d> bones;
+        for (int j = 1; j < kNumJoints; ++j) {
+          bones.push_back(p.joints.row(j).transpose());
+          bones.push_back(p.joints.row(kSmplParents[static_cast<std::size_t>(j)]).transpose());
+        }
+        renderer->AddActor(linesActor(bones, {0.1, 0.1, 0.1}, 3));
+        if (layers.joint_names) {
+          for (int j = 0; j < kNumJoints; ++j) {
+            renderer->AddActor(label3d(kSmplJointNames[static_cast<std::size_t>(j)],
+                                       p.joints.row(j).transpose(), {0.05, 0.05, 0.3}, 11));
+          }
+        }
+      }
+      if (layers.boxes && !one) renderer->AddActor(linesActor(boxEdges(p.box), personColour(k), 2));
+      if (layers.labels && !one) {
+        const Eigen::Vector3d top = p.box.center + Eigen::Vector3d(0, 0, 0.5 * p.box.size.z() + 0.35);
+        renderer->AddActor(label3d(std::to_string(p.id), top, personColour(k), 18));
+      }
+    }
+    if (panel.colour_bar && layers.mpere_colours) {
+      vtkNew<vtkScalarBarActor> bar;
+      bar->SetLookupTable(errorTable(layers.mpere_max));
+      bar->SetTitle("edge error");
+      bar->SetNumberOfLabels(3);
+      bar->SetLabelFormat("%.2f");
+      bar->SetOrientationToVertical();
+      bar->SetPosition(0.84, 0.08);
+      bar->SetWidth(0.14);
+      bar->SetHeight(0.6);
+      bar->SetBarRatio(0.3);
+      bar->UnconstrainedFontSizeOn();
+      bar->GetTitleTextProperty()->SetColor(0.1, 0.1, 0.1);
+      bar->GetTitleTextProperty()->SetFontSize(12);
+      bar->GetTitleTextProperty()->ItalicOff();
+      bar->GetLabelTextProperty()->SetColor(0.1, 0.1, 0.1);
+      bar->GetLabelTextProperty()->SetFontSize(11);
+      bar->GetLabelTextProperty()->ItalicOff();
+      renderer->AddActor2D(bar);
+    }
+    if (!panel.caption.empty()) {
+      vtkNew<vtkTextActor> caption;
+      caption->SetInput(panel.caption.c_str());
+      caption->GetTextProperty()->SetColor(0.08, 0.08, 0.08);
+      caption->GetTextProperty()->SetFontSize(std::clamp(static_cast<int>(vh / 22), 11, 22));
+      caption->GetTextProperty()->SetVerticalJustificationToTop();
+      caption->SetPosition(6, vh - 6);
+      renderer->AddActor2D(caption);
+    }
+    const double aspect = vw / std::max(1.0, vh);
+    if (one) {
+      framePerson(renderer, s, s.persons[static_cast<std::size_t>(panel.person)], panel.camera,
+                  aspect);
+    } else {
+      frameScene(renderer, s, panel.camera, aspect);
+    }
+    window->AddRenderer(renderer);
+  }
+}
+
+void Renderer::render() {
+  impl_->makeCurrent();
+  impl_->window->Render();
+}
+
+Image Renderer::capture() {
+  impl_->makeCurrent();
+  Image image;
+  image.width = impl_->width;
+  image.height = impl_->height;
+  vtkNew<vtkUnsignedCharArray> pixels;
+  impl_->window->GetPixelData(0, 0, image.width - 1, image.height - 1, 0, pixels, 0);
+  image.rgb.resize(static_cast<std::size_t>(image.width) * image.height * 3);
+  const std::size_t row = static_cast<std::size_t>(image.width) * 3;
+  const unsigned char* src = pixels->GetPointer(0);
+  for (int y = 0; y < image.height; ++y) {  // OpenGL's rows are bottom first
+    std::copy_n(src + static_cast<std::size_t>(image.height - 1 - y) * row, row,
+                image.rgb.data() + static_cast<std::size_t>(y) * row);
+  }
+  return image;
+}
+
+// ---- Layouts ----
+
+std::vector<Panel> scenePanels(const SceneData&, const LayerOptions& layers) {
+  Panel p;
+  p.camera = CameraPreset::kSceneBehind;
+  p.layers = layers;
+  return {p};
+}
+
+std::vector<Panel> personPanels(const SceneData& s, std::size_t person,
+                                const LayerOptions& layers) {
+  std::vector<Panel> panels;
+  const CameraPreset cams[3] = {CameraPreset::kPersonFront, CameraPreset::kPersonSide,
+                                CameraPreset::kPersonTop};
+  const char* names[3] = {"front", "side", "top"};
+  for (int i = 0; i < 3; ++i) {
+    Panel p;
+    p.x0 = i / 3.0;
+    p.x1 = (i + 1) / 3.0;
+    p.camera = cams[i];
+    p.person = static_cast<int>(person);
+    p.layers = layers;
+    p.layers.skeletons = true;
+    p.layers.mesh_opacity = std::min(layers.mesh_opacity, 0.55);
+    p.layers.joint_names = i == 0;
+    p.caption = i == 0 ? metricsText(s.persons[person]) + "\n" + names[i] : names[i];
+    panels.push_back(p);
+  }
+  return panels;
+}
+
+std::vector<Panel> mperePanels(const SceneData& s, std::size_t person, const LayerOptions& layers) {
+  std::vector<Panel> panels;
+  for (int i = 0; i < 2; ++i) {
+    Panel p;
+    p.x0 = i / 2.0;
+    p.x1 = (i + 1) / 2.0;
+    p.camera = i == 0 ? CameraPreset::kPersonFront : CameraPreset::kPersonSide;
+    p.person = static_cast<int>(person);
+    p.layers = layers;
+    p.layers.mpere_colours = true;
+    p.colour_bar = i == 1;
+    const PersonLayer& pl = s.persons[person];
+    p.caption = i == 0 ? metricsText(pl) + "\nfront"
+                       : std::string(pl.face_error_from_truth ? "side; edges vs ground truth"
+                                                              : "side; edges vs rest pose");
+    panels.push_back(p);
+  }
+  return panels;
+}
+
+std::vector<Panel> sheetPanels(const SceneData& s, const LayerOptions& layers, int width,
+                               int height, int* cols_out, int* rows_out) {
+  std::vector<std::size_t> persons;
+  for (std::size_t k = 0; k < s.persons.size(); ++k)
+    if (s.persons[k].reconstructed) persons.push_back(k);
+  const int n = static_cast<int>(persons.size());
+  // Cells hold two views side by side (about 1:1 each, so a cell is 2:1): pick the grid whose
+  // cells come closest to that shape.
+  int best_cols = 1;
+  double best = 1e9;
+  for (int cols = 1; cols <= std::max(1, n); ++cols) {
+    const int rows = (n + cols - 1) / std::max(1, cols);
+    const double cell_aspect = (static_cast<double>(width) / cols) / (static_cast<double>(height) / std::max(1, rows));
+    const double score = std::abs(std::log(cell_aspect / 1.6));
+    if (score < best) {
+      best = score;
+      best_cols = cols;
+    }
+  }
+  const int cols = best_cols, rows = std::max(1, (n + cols - 1) / cols);
+  if (cols_out) *cols_out = cols;
+  if (rows_out) *rows_out = rows;
+  std::vector<Panel> panels;
+  for (int c = 0; c < n; ++c) {
+    const int col = c % cols, row = c / cols;
+    const double x0 = static_cast<double>(col) / cols, x1 = static_cast<double>(col + 1) / cols;
+    const double y1 = 1 - static_cast<double>(row) / rows, y0 = 1 - static_cast<double>(row + 1) / rows;
+    for (int i = 0; i < 2; ++i) {
+      Panel p;
+      p.x0 = x0 + (x1 - x0) * i / 2;
+      p.x1 = x0 + (x1 - x0) * (i + 1) / 2;
+      p.y0 = y0;
+      p.y1 = y1;
+      p.camera = i == 0 ? CameraPreset::kPersonFront : CameraPreset::kPersonSide;
+      p.person = static_cast<int>(persons[static_cast<std::size_t>(c)]);
+      p.layers = layers;
+      p.layers.mpere_colours = true;
+      p.colour_bar = i == 1 && c == n - 1;
+      p.caption = i == 0 ? metricsText(s.persons[persons[static_cast<std::size_t>(c)]]) : "";
+      panels.push_back(p);
+    }
+  }
+  return panels;
+}
+
+}  // namespace hmr::widgets
