@@ -269,6 +269,39 @@ TEST(EngineApi, ColdStartTriesHeadingsAndKeepsTheBest) {
       "heading starts 0 must lie in [1, 16]");
 }
 
+TEST(EngineApi, ResultsAreInTheFilesOwnCoordinates) {
+  // The same scene, georeferenced: points relative to an origin near 637 km.
+  test::TempDir dir;
+  Frame frame = readFrame(enumerateFrames(sceneOf(dir, 2, 1, 9)).at(0));
+  PipelineOptions options;
+  options.heading_starts = 1;
+  const FrameResult local = processFrame(frame, openBody(), &test::shippedPosePrior(), options);
+  const Eigen::Vector3d origin(637177.98, 849394.25, 411.5);
+  frame.cloud.origin = origin;
+  const FrameResult geo = processFrame(frame, openBody(), &test::shippedPosePrior(), options);
+  ASSERT_FALSE(geo.persons.empty());
+  EXPECT_EQ(geo.origin, origin);
+  const nlohmann::json j = frameResultToJson(geo);
+  EXPECT_EQ(j["origin"][0].get<double>(), origin.x());
+  const auto& p = j["persons"][0];
+  // Box centre, joints and transl in file coordinates, exact to the metre's fraction.
+  EXPECT_NEAR(p["box"]["center"][0].get<double>(), origin.x() + local.persons[0].box.center.x(),
+              1e-6);
+  EXPECT_NEAR(p["joints"][0][1].get<double>(), origin.y() + local.persons[0].joints(0, 1), 1e-6);
+  EXPECT_NEAR(p["transl"][2].get<double>(), origin.z() + local.persons[0].params.transl.z(),
+              1e-6);
+  // Reading subtracts the origin again.
+  const FrameResult back = frameResultFromJson(j, "geo.json");
+  EXPECT_EQ(back.origin, origin);
+  EXPECT_LT((back.persons[0].joints - local.persons[0].joints).cwiseAbs().maxCoeff(), 1e-6);
+  // Seeds are given in file coordinates too.
+  options.finder = PersonFinder::kSeeds;
+  options.seeds = {origin + local.persons[0].box.center};
+  const FrameResult seeded = processFrame(frame, openBody(), &test::shippedPosePrior(), options);
+  ASSERT_EQ(seeded.persons.size(), 1u);
+  EXPECT_LT((seeded.persons[0].box.center - local.persons[0].box.center).head<2>().norm(), 0.3);
+}
+
 TEST(EngineApi, MeshIkOwnsItsModel) {
   std::optional<MeshIk> ik;
   {
