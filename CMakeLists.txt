@@ -16,6 +16,9 @@ option(HMR_BUILD_TESTS "Build unit tests" ON)
 option(HMR_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
 option(HMR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HMR_FUZZ "Build the libFuzzer harnesses (clang; use the fuzz preset)" OFF)
+# The learned engine (libtorch). Off in the sanitizer and fuzz builds: Debian's libtorch is not
+# instrumented, and its tests would dominate a sanitizer run.
+option(HMR_BUILD_NET "Build the learned engine (engine/net, hmr train; libtorch)" ON)
 # The CC0 MakeHuman assets live beside the checkout (../shared/makehuman); a clone elsewhere
 # finds them through $HMR_MAKEHUMAN_DIR or the workplace's shared folder.
 set(HMR_MAKEHUMAN_DEFAULT "${CMAKE_SOURCE_DIR}/../shared/makehuman")

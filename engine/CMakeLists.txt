@@ -5,6 +5,7 @@
 #                      -> frame (frames, readers; + pointcloud)
 #                      -> sim (+ pointcloud, frame) -> (tools only)
 #                      -> solve (+ pointcloud)
+#                      -> net (+ pointcloud; the learned engine, the only layer with libtorch)
 #   scene (finding people, the pipeline, batch runs) -> solve, metrics, frame
 # No target here links Qt, ImGui or GLFW. tests/layering checks the includes against this.
 function(hmr_engine_library name)
@@ -72,3 +73,12 @@ hmr_engine_library(scene
   PRIVATE_DEPS ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
                ${PCL_SEGMENTATION_LIBRARIES} fmt::fmt)
 target_include_directories(hmr_scene SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+
+# The learned engine (LiDAR-HMR: PRN, MRN, MeshIK) in libtorch, CPU; torch stays in its sources.
+if(HMR_BUILD_NET)
+  find_package(Torch REQUIRED)
+  hmr_engine_library(net
+    SOURCES config.cpp network.cpp lidar_hmr.cpp trainer.cpp
+    PUBLIC_DEPS hmr::body hmr::pointcloud
+    PRIVATE_DEPS torch fmt::fmt)
+endif()

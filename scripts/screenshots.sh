@@ -1,19 +1,20 @@
 #!/usr/bin/env bash
-# Regenerates the images in screenshots/ from the built project (needs xvfb-run).
+# Regenerates the images in screenshots/ from the built project, headless (`hmr render`: no X
+# server, no Xvfb; DISPLAY may be unset).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 hmr="$root/build/bin/hmr"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-render() { xvfb-run -a -s "-screen 0 2560x1440x24" "$root/build/bin/hmr-render-mesh" "$@"; }
+render() { "$hmr" render --view meshes --quiet "$@"; }
 
 "$hmr" demo --out "$out" > /dev/null
 (cd "$out" && render rest.obj walk.obj sit.obj phone.obj beta0_minus2.obj beta0_plus2.obj beta1_minus2.obj beta1_plus2.obj \
-   --size 360 --out "$root/screenshots/openbody_poses_shapes.png")
-(cd "$out" && render crop_points.ply+crop_truth.obj crop_points.ply+crop_fit.obj --zup --size 420 \
+   --cell 360 --out "$root/screenshots/openbody_poses_shapes.png")
+(cd "$out" && render crop_points.ply+crop_truth.obj crop_points.ply+crop_fit.obj --zup --cell 420 \
    --out "$root/screenshots/fit_demo.png")
-(cd "$out" && render level0.obj level2.obj level4.obj level6.obj level8.obj level9.obj --edges --size 360 \
+(cd "$out" && render level0.obj level2.obj level4.obj level6.obj level8.obj level9.obj --edges --cell 360 \
    --out "$root/screenshots/openbody_hierarchy.png")
 
 # Person crops (HDL-64E) at 8 m and 25 m, and behind occluders: returns over the true mesh.
@@ -26,16 +27,25 @@ for spec in p8:0 p8:2 p25:0 p25:2 pocc:1 pocc:3; do
   "$hmr" synth export --dataset "$out/$set" --index "$i" --out "$out/${set}_$i" > /dev/null
   cols+=("$out/${set}_${i}_points.ply+$out/${set}_${i}_mesh.obj")
 done
-render "${cols[@]}" --zup --size 330 --out "$root/screenshots/synthetic_person_crops.png"
+render "${cols[@]}" --zup --cell 330 --out "$root/screenshots/synthetic_person_crops.png"
 
 # A full HDL-64E frame: five people (coloured) among cars, poles and walls.
-"$hmr" synth scene --persons 5 --frames 1 --seed 2 --out "$out/scene" --quiet > /dev/null
-render "$out/scene/frame_000000.pcd" --top --size 700 --zoom 3.5 --out "$root/screenshots/synthetic_scene.png"
+"$hmr" synth scene --persons 5 --frames 1 --seed 2 --out "$out/synth" --quiet > /dev/null
+# (hmr render runs the engine for the people's boxes.)
+"$hmr" render "$out/synth/frame_000000.pcd" --view scene --camera top --colour segment --no-meshes \
+  --size 1400x700 --point-size 2 --heading-starts 1 --quiet --out "$root/screenshots/synthetic_scene.png"
 # The scene demo: four people found in frame 0; their points over the reconstruction and over
 # the true body, side by side.
 (cd "$out" && render scene_person0_points.ply+scene_person0_fit.obj scene_person0_points.ply+scene_person0_truth.obj \
    scene_person1_points.ply+scene_person1_fit.obj scene_person1_points.ply+scene_person1_truth.obj \
    scene_person2_points.ply+scene_person2_fit.obj scene_person2_points.ply+scene_person2_truth.obj \
    scene_person3_points.ply+scene_person3_fit.obj scene_person3_points.ply+scene_person3_truth.obj \
-   --zup --size 300 --out "$root/screenshots/scene_demo_people.png")
+   --zup --cell 300 --out "$root/screenshots/scene_demo_people.png")
+# hmr render's own views on the demo's frame 0 and its results (hmr demo ran the engine).
+"$hmr" render "$out/scene/frame_000000.pcd" --results "$out/results" --view scene --size 1600x900 \
+  --quiet --out "$root/screenshots/render_scene.png"
+"$hmr" render "$out/scene/frame_000000.pcd" --results "$out/results" --view sheet --size 1920x1080 \
+  --quiet --out "$root/screenshots/render_sheet.png"
+"$hmr" render "$out/scene/frame_000000.pcd" --results "$out/results" --view person --quiet \
+  --out "$root/screenshots/render_person.png"
 echo "wrote screenshots/*.png"

@@ -14,7 +14,7 @@ packages=(
   libtorch-dev libopenblas0-openmp libtcmalloc-minimal4 libgoogle-perftools-dev
   # studio and viewers
   qtbase5-dev libvtk9-dev libvtk9-qt-dev libimgui-dev libglfw3-dev
-  libosmesa6-dev libegl-dev libgl1-mesa-dri libpng-dev
+  libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libpng-dev
   # tests
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
 )

@@ -34,6 +34,11 @@ hmr_test(test_sim_integration LABELS integration
 add_dependencies(test_sim_integration openbody)
 hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp engine/solve/fit_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
 add_dependencies(test_solve openbody)
+if(HMR_BUILD_NET)
+  hmr_test(test_net LABELS integration SOURCES engine/net/net_test.cpp
+           DEPS hmr::net hmr::solve hmr::sim nlohmann_json::nlohmann_json)
+  add_dependencies(test_net openbody)
+endif()
 hmr_test(test_metrics LABELS unit SOURCES engine/metrics/metrics_test.cpp DEPS hmr::metrics hmr::body)
 hmr_test(test_options LABELS unit SOURCES engine/io/options_json_test.cpp
          DEPS hmr::scene hmr::sim)
@@ -45,6 +50,9 @@ add_test(NAME Layering.EngineIncludesAndLinks
 set_tests_properties(Layering.EngineIncludesAndLinks PROPERTIES LABELS unit)
 
 add_subdirectory(cli)
+if(HMR_HAVE_WIDGETS)
+  add_subdirectory(render)  # render regression tests (label render)
+endif()
 if(HMR_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()

@@ -1,5 +1,11 @@
 # The scene layer (no Qt): engine data -> VTK scenes, headless (Mesa surfaceless EGL) or into a
 # caller's OpenGL context. VTK headers stay in src/; public headers see only the engine.
+# HMR_BUILD_TOOLS=OFF (the asan preset) leaves it out: VTK and Mesa are not built with sanitizers.
+option(HMR_BUILD_TOOLS "Build the scene layer and hmr render (VTK, EGL)" ON)
+if(NOT HMR_BUILD_TOOLS)
+  set(HMR_HAVE_WIDGETS OFF PARENT_SCOPE)
+  return()
+endif()
 find_package(VTK COMPONENTS CommonCore CommonDataModel RenderingCore RenderingOpenGL2
              RenderingFreeType RenderingAnnotation FiltersCore QUIET)
 pkg_check_modules(EGL IMPORTED_TARGET egl)

@@ -3,6 +3,12 @@ target_link_libraries(hmr PRIVATE hmr::body hmr::metrics hmr::sim hmr::solve hmr
 target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                                        HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                        HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
+# hmr train: the learned engine (libtorch), linked only here, through train_command.cpp.
+if(HMR_BUILD_NET)
+  target_sources(hmr PRIVATE train_command.cpp)
+  target_link_libraries(hmr PRIVATE hmr::net)
+  target_compile_definitions(hmr PRIVATE HMR_HAVE_NET)
+endif()
 # hmr render: the scene layer (VTK) is linked only here, through render_command.cpp.
 if(HMR_HAVE_WIDGETS)
   target_sources(hmr PRIVATE render_command.cpp)

@@ -17,6 +17,7 @@ void addDemoCommand(CLI::App& app);
 void addSynthCommand(CLI::App& app);
 void addFitCommand(CLI::App& app);  // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
+void addTrainCommand(CLI::App& app);  // hmr train (the learned engine)
 void addRenderCommand(CLI::App& app);  // when built with the scene layer (HMR_HAVE_RENDER)
 // The pose prior ($HMR_POSE_PRIOR; default resources/pose_prior.npz).
 std::filesystem::path resolvePosePriorPath(const std::filesystem::path& explicit_path);

@@ -22,6 +22,9 @@ int main(int argc, char** argv) {
   hmr::cli::addSynthCommand(app);
   hmr::cli::addFitCommand(app);
   hmr::cli::addRunCommand(app);
+#ifdef HMR_HAVE_NET
+  hmr::cli::addTrainCommand(app);
+#endif
 #ifdef HMR_HAVE_RENDER
   hmr::cli::addRenderCommand(app);
 #endif

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <memory>
+#include <sstream>
 
 #include "commands.h"
 #include "hmr/body/model_npz.h"
@@ -19,20 +20,23 @@ namespace hmr::cli {
 namespace {
 
 struct RenderArgs {
-  std::filesystem::path input, out, results, model, pose_prior;
-  std::string frame, view = "scene", size, colour = "height";
+  std::vector<std::string> inputs;
+  std::filesystem::path out, results, model, pose_prior;
+  std::string frame, view = "scene", size, colour = "height", camera = "behind";
   int person = -1;
   bool person_given = false, no_ground = false, no_meshes = false, skeletons = false,
-       wireframe = false, no_boxes = false, quiet = false;
+       wireframe = false, no_boxes = false, quiet = false, edges = false, zup = false;
+  std::string title;
   float point_size = 0;
   double opacity = 1, mpere_max = 0.25;
-  int heading_starts = 4, threads = 2;
+  int heading_starts = 4, threads = 2, cell = 360;
 };
 
 std::pair<int, int> parseSize(const std::string& text, const std::string& view) {
   if (text.empty()) {  // defaults per view
     if (view == "person") return {1500, 700};
     if (view == "mpere") return {1200, 800};
+    if (view == "meshes") return {0, 0};  // --cell per view
     return {1920, 1080};
   }
   int w = 0, h = 0, used = 0;
@@ -66,14 +70,48 @@ FrameRef pickFrame(const std::filesystem::path& input, const std::string& id) {
   return enumerateFrames(input).front();
 }
 
+// --view meshes: OBJ/PLY files in columns (A+B: points over a mesh), front above, side below.
+void renderMeshes(const RenderArgs& a, int width, int height, widgets::LayerOptions layers) {
+  std::vector<std::vector<std::string>> columns;
+  std::vector<std::string> labels;
+  for (const std::string& arg : a.inputs) {
+    std::vector<std::string> group;
+    if (std::filesystem::exists(arg)) {
+      group.push_back(arg);
+    } else {
+      std::stringstream spec(arg);
+      for (std::string part; std::getline(spec, part, '+');) group.push_back(part);
+    }
+    for (const std::string& f : group) {
+      if (!std::filesystem::exists(f)) throw InputError(fmt::format("{}: no such file", f));
+    }
+    labels.push_back((columns.empty() && !a.title.empty() ? a.title + "\n" : std::string()) +
+                     std::filesystem::path(group.front()).filename().string());
+    columns.push_back(group);
+  }
+  const widgets::SceneData scene = widgets::meshColumns(columns, a.zup);
+  if (width == 0) {
+    width = a.cell * static_cast<int>(columns.size());
+    height = 2 * a.cell;
+  }
+  layers.point_size = a.point_size > 0 ? a.point_size : 4.0f;
+  widgets::Renderer renderer(width, height);
+  renderer.setPanels(scene, widgets::columnPanels(scene, labels, layers));
+  renderer.render();
+  widgets::writePng(a.out, renderer.capture());
+}
+
 void renderCommand(const RenderArgs& a) {
   const auto start = std::chrono::steady_clock::now();
-  if (a.view != "scene" && a.view != "person" && a.view != "mpere" && a.view != "sheet")
+  if (a.view != "scene" && a.view != "person" && a.view != "mpere" && a.view != "sheet" &&
+      a.view != "meshes")
     throw InputError(
-        fmt::format("--view '{}': expected scene, person, mpere or sheet", a.view));
+        fmt::format("--view '{}': expected scene, person, mpere, sheet or meshes", a.view));
   const auto [width, height] = parseSize(a.size, a.view);
   widgets::LayerOptions layers;
-  layers.colour = widgets::colourModeFromName(a.colour);
+  layers.colour = widgets::colourModeFromName(
+      a.view == "meshes" && a.colour == "height" ? std::string("solid") : a.colour);
+  layers.edges = a.edges;
   layers.point_size = a.point_size > 0 ? a.point_size : (a.view == "scene" ? 2.0f : 4.0f);
   layers.ground = !a.no_ground;
   layers.meshes = !a.no_meshes;
@@ -82,10 +120,19 @@ void renderCommand(const RenderArgs& a) {
   layers.boxes = !a.no_boxes;
   layers.mesh_opacity = a.opacity;
   layers.mpere_max = a.mpere_max;
+  if (a.camera != "behind" && a.camera != "top")
+    throw InputError(fmt::format("--camera '{}': expected behind or top", a.camera));
   if (a.out.extension() != ".png")
     throw InputError(fmt::format("--out {}: expected a .png file", a.out.string()));
 
-  const FrameRef ref = pickFrame(a.input, a.frame);
+  if (a.view == "meshes") {
+    renderMeshes(a, width, height, layers);
+    return;
+  }
+  if (a.inputs.size() != 1)
+    throw InputError(fmt::format("--view {} draws one frame: got {} inputs", a.view,
+                                 a.inputs.size()));
+  const FrameRef ref = pickFrame(a.inputs.front(), a.frame);
   Frame frame = ReaderRegistry::global().read(ref.cloud);
   if (ref.annotate) ref.annotate(frame);
   const BodyModel model = loadBodyModel(resolveModelPath(a.model));
@@ -124,6 +171,7 @@ void renderCommand(const RenderArgs& a) {
   std::vector<widgets::Panel> panels;
   if (a.view == "scene") {
     panels = widgets::scenePanels(scene, layers);
+    if (a.camera == "top") panels.front().camera = widgets::CameraPreset::kSceneTop;
     panels.front().caption = fmt::format("{}: {} points, {} persons", ref.id, scene.cloud.size(),
                                          scene.persons.size());
   } else if (a.view == "person") {
@@ -151,16 +199,21 @@ void addRenderCommand(CLI::App& app) {
   auto a = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand(
       "render", "Render a frame, its people and bodies to a PNG, headless (no X server)");
-  cmd->add_option("input", a->input, "A frame file, or a sequence or dataset folder")->required();
+  cmd->add_option("input", a->inputs,
+                  "A frame file, or a sequence or dataset folder; --view meshes: OBJ/PLY files, "
+                  "one column each (A+B: A and B in one column)")
+      ->required();
   cmd->add_option("--out", a->out, "Output PNG")->required();
   cmd->add_option("--results", a->results,
                   "Results folder of hmr run (default: run the engine on the frame)");
   cmd->add_option("--frame", a->frame, "Frame id in a folder (default: the first)");
-  cmd->add_option("--view", a->view, "scene, person (front, side, top), mpere or sheet")
+  cmd->add_option("--view", a->view, "scene, person (front, side, top), mpere, sheet or meshes")
       ->capture_default_str();
   cmd->add_option("--person", a->person, "Person id (person and mpere views; default: first)");
   cmd->add_option("--size", a->size, "Image size WxH (default 1920x1080; person 1500x700)");
   cmd->add_option("--colour", a->colour, "Points: height, intensity, range or segment")
+      ->capture_default_str();
+  cmd->add_option("--camera", a->camera, "Scene view: behind (the sensor) or top")
       ->capture_default_str();
   cmd->add_option("--point-size", a->point_size, "Point size in pixels");
   cmd->add_option("--opacity", a->opacity, "Mesh opacity")->check(CLI::Range(0.0, 1.0));
@@ -170,6 +223,12 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_flag("--no-meshes", a->no_meshes, "Hide body meshes");
   cmd->add_flag("--no-boxes", a->no_boxes, "Hide person boxes");
   cmd->add_flag("--skeletons", a->skeletons, "Draw skeletons");
+  cmd->add_flag("--edges", a->edges, "Draw triangle edges over meshes");
+  cmd->add_flag("--zup", a->zup, "--view meshes: the files are in the sensor frame (z up)");
+  cmd->add_option("--cell", a->cell, "--view meshes without --size: pixels per view")
+      ->check(CLI::Range(32, 2048))
+      ->capture_default_str();
+  cmd->add_option("--title", a->title, "--view meshes: caption of the first column");
   cmd->add_flag("--wireframe", a->wireframe, "Meshes as wireframes");
   cmd->add_option("--heading-starts", a->heading_starts,
                   "Without --results: starting headings of the points-only fit")

@@ -103,6 +103,10 @@ TEST(Durability, EveryFileSurvivesSigkillAtRandomMoments) {
         break;
       }
     }
+    // This run wrote versions first_this_run, first_this_run + 1, ...; each file must hold
+    // either the version it held before the run (last[n], the last completed one) or one of
+    // these: never older, never a version nobody wrote.
+    const long first_this_run = next_version;
     long newest = next_version;
     for (const char* n : names) {
       SCOPED_TRACE(std::string(n) + " after kill " + std::to_string(it));
@@ -111,6 +115,10 @@ TEST(Durability, EveryFileSurvivesSigkillAtRandomMoments) {
       if (it > 0) {
         EXPECT_GE(v, 1);
       }
+      EXPECT_GE(v, last[n]) << "the file went back from version " << last[n];
+      EXPECT_TRUE(v == last[n] || v >= first_this_run)
+          << "version " << v << " is neither the old one (" << last[n]
+          << ") nor one this run wrote (>= " << first_this_run << ")";
       last[n] = v;
       newest = std::max(newest, v + 1);
     }

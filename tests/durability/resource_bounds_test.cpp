@@ -54,12 +54,13 @@ TEST(ResourceBounds, TenMillionPointsLoadInBoundedMemory) {
   const Load r = loadInFreshProcess(dir / "big.pcd");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("points 10000000"), std::string::npos) << r.output;
-  // The stated bound: under 1.2 GB for 10 M points (about 100 bytes a point at the peak:
-  // PCL's blob, the parsed cloud and the frame).
+  // Measured: a peak of 333 MB for 10 M points (about 33 bytes
+  // a point: twice the 16 bytes of x y z intensity). The bound, 400 MB, allows 20% for
+  // allocator and library versions; a second copy of the cloud (+160 MB) fails it.
 #if defined(__SANITIZE_ADDRESS__)
   const double bound = 3000;  // AddressSanitizer's shadow memory and redzones come on top
 #else
-  const double bound = 1200;
+  const double bound = 400;
 #endif
   EXPECT_LT(r.peak_mb, bound) << r.output;
   std::printf("  10 M points: peak %.0f MB\n", r.peak_mb);

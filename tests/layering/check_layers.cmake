@@ -8,7 +8,7 @@
 #
 # Fails naming each file and include (or target and dependency) that breaks the graph.
 cmake_minimum_required(VERSION 3.25)  # policies for a script run with -P
-set(layers core io pointcloud body metrics frame sim solve scene)
+set(layers core io pointcloud body metrics frame sim solve scene net)
 set(below_core "")
 set(below_io core)
 set(below_pointcloud io core)
@@ -18,6 +18,7 @@ set(below_frame body pointcloud io core)
 set(below_sim frame body pointcloud io core)
 set(below_solve body pointcloud io core)
 set(below_scene solve metrics frame body pointcloud io core)
+set(below_net body pointcloud io core)
 
 if(NOT IS_DIRECTORY "${ENGINE_DIR}")
   message(FATAL_ERROR "layering: ENGINE_DIR '${ENGINE_DIR}' is not a folder")

@@ -145,6 +145,8 @@ Rgb pointColour(const SceneData& s, const PointColouring& c, std::size_t i) {
     case ColourMode::kRange:
       return ramp(((s.cloud.points[i].cast<double>() + s.cloud.origin).norm() - c.lo) /
                   (c.hi - c.lo));
+    case ColourMode::kSolid:
+      return {0.1, 0.25, 0.8};
     case ColourMode::kSegment:
       break;
   }
@@ -208,23 +210,24 @@ vtkSmartPointer<vtkLookupTable> errorTable(double max) {
   return table;
 }
 
-vtkSmartPointer<vtkActor> meshActor(const SceneData& s, const PersonLayer& p,
+vtkSmartPointer<vtkActor> meshActor(const SceneData& scene, const PersonLayer& p,
                                     const LayerOptions& layers) {
+  const Faces3& faces = p.faces.rows() > 0 ? p.faces : scene.faces;
   vtkNew<vtkPoints> points;
   points->SetNumberOfPoints(p.vertices.rows());
   for (Eigen::Index i = 0; i < p.vertices.rows(); ++i)
     points->SetPoint(i, p.vertices(i, 0), p.vertices(i, 1), p.vertices(i, 2));
   vtkNew<vtkCellArray> cells;
-  cells->AllocateExact(s.faces.rows(), 3 * s.faces.rows());
-  for (Eigen::Index f = 0; f < s.faces.rows(); ++f) {
-    const vtkIdType ids[3] = {s.faces(f, 0), s.faces(f, 1), s.faces(f, 2)};
+  cells->AllocateExact(faces.rows(), 3 * faces.rows());
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    const vtkIdType ids[3] = {faces(f, 0), faces(f, 1), faces(f, 2)};
     cells->InsertNextCell(3, ids);
   }
   vtkNew<vtkPolyData> poly;
   poly->SetPoints(points);
   poly->SetPolys(cells);
   const bool coloured =
-      layers.mpere_colours && p.face_error.size() == static_cast<std::size_t>(s.faces.rows());
+      layers.mpere_colours && p.face_error.size() == static_cast<std::size_t>(faces.rows());
   if (coloured) {
     vtkNew<vtkDoubleArray> error;
     error->SetNumberOfValues(static_cast<vtkIdType>(p.face_error.size()));
@@ -251,6 +254,10 @@ vtkSmartPointer<vtkActor> meshActor(const SceneData& s, const PersonLayer& p,
   actor->SetMapper(mapper);
   actor->GetProperty()->SetOpacity(layers.mesh_opacity);
   if (layers.wireframe) actor->GetProperty()->SetRepresentationToWireframe();
+  if (layers.edges) {
+    actor->GetProperty()->EdgeVisibilityOn();
+    actor->GetProperty()->SetEdgeColor(0.35, 0.25, 0.2);
+  }
   return actor;
 }
 
@@ -341,11 +348,14 @@ void framePerson(vtkRenderer* renderer, const SceneData& s, const PersonLayer& p
   }
   vtkCamera* camera = renderer->GetActiveCamera();
   camera->ParallelProjectionOn();
+  // Room for the caption above the head: the body sits a little low in the panel.
+  const double scale = 1.15 * std::max({half_h, half_w / aspect, 0.3});
+  if (preset != CameraPreset::kPersonTop) centre += 0.1 * scale * up;
   camera->SetFocalPoint(centre.data());
   const Eigen::Vector3d eye = centre + 10 * dir;
   camera->SetPosition(eye.data());
   camera->SetViewUp(up.data());
-  camera->SetParallelScale(1.12 * std::max({half_h, half_w / aspect, 0.3}));
+  camera->SetParallelScale(scale);
   camera->SetClippingRange(1, 20);
 }
 
@@ -391,7 +401,8 @@ ColourMode colourModeFromName(const std::string& name) {
   if (name == "intensity") return ColourMode::kIntensity;
   if (name == "range") return ColourMode::kRange;
   if (name == "segment") return ColourMode::kSegment;
-  throw InputError("--colour '" + name + "': expected height, intensity, range or segment");
+  if (name == "solid") return ColourMode::kSolid;
+  throw InputError("--colour '" + name + "': expected height, intensity, range, segment or solid");
 }
 
 struct Renderer::Impl {
@@ -477,6 +488,16 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
   impl_->makeCurrent();
   vtkRenderWindow* window = impl_->window;
   window->GetRenderers()->RemoveAllItems();
+  // Layer 0: a white background under the panels (a grid may leave cells empty) and the
+  // panels; layer 1: captions over the whole window.
+  window->SetNumberOfLayers(2);
+  vtkNew<vtkRenderer> background;
+  background->SetBackground(1, 1, 1);
+  background->InteractiveOff();
+  window->AddRenderer(background);
+  vtkNew<vtkRenderer> overlay;
+  overlay->SetLayer(1);
+  overlay->InteractiveOff();
   for (const Panel& panel : panels) {
     vtkNew<vtkRenderer> renderer;
     renderer->SetViewport(panel.x0, panel.y0, panel.x1, panel.y1);
@@ -518,7 +539,7 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
     if (panel.colour_bar && layers.mpere_colours) {
       vtkNew<vtkScalarBarActor> bar;
       bar->SetLookupTable(errorTable(layers.mpere_max));
-      bar->SetTitle("edge error");
+      bar->SetTitle("MPERE");
       bar->SetNumberOfLabels(3);
       bar->SetLabelFormat("%.2f");
       bar->SetOrientationToVertical();
@@ -535,14 +556,14 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
       bar->GetLabelTextProperty()->ItalicOff();
       renderer->AddActor2D(bar);
     }
-    if (!panel.caption.empty()) {
+    if (!panel.caption.empty()) {  // on the overlay, so that it may run past the panel
       vtkNew<vtkTextActor> caption;
       caption->SetInput(panel.caption.c_str());
       caption->GetTextProperty()->SetColor(0.08, 0.08, 0.08);
-      caption->GetTextProperty()->SetFontSize(std::clamp(static_cast<int>(vh / 22), 11, 22));
+      caption->GetTextProperty()->SetFontSize(std::clamp(static_cast<int>(vh / 24), 11, 22));
       caption->GetTextProperty()->SetVerticalJustificationToTop();
-      caption->SetPosition(6, vh - 6);
-      renderer->AddActor2D(caption);
+      caption->SetPosition(panel.x0 * impl_->width + 6, panel.y1 * impl_->height - 6);
+      overlay->AddActor2D(caption);
     }
     const double aspect = vw / std::max(1.0, vh);
     if (one) {
@@ -553,6 +574,7 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
     }
     window->AddRenderer(renderer);
   }
+  window->AddRenderer(overlay);
 }
 
 void Renderer::render() {
@@ -624,6 +646,29 @@ std::vector<Panel> mperePanels(const SceneData& s, std::size_t person, const Lay
                        : std::string(pl.face_error_from_truth ? "side; edges vs ground truth"
                                                               : "side; edges vs rest pose");
     panels.push_back(p);
+  }
+  return panels;
+}
+
+std::vector<Panel> columnPanels(const SceneData& s, const std::vector<std::string>& labels,
+                                const LayerOptions& layers) {
+  std::vector<Panel> panels;
+  const double n = static_cast<double>(s.persons.size());
+  for (std::size_t c = 0; c < s.persons.size(); ++c) {
+    for (int row = 0; row < 2; ++row) {
+      Panel p;
+      p.x0 = c / n;
+      p.x1 = (c + 1) / n;
+      p.y0 = row == 0 ? 0.5 : 0.0;
+      p.y1 = row == 0 ? 1.0 : 0.5;
+      p.camera = row == 0 ? CameraPreset::kPersonFront : CameraPreset::kPersonSide;
+      p.person = static_cast<int>(c);
+      p.layers = layers;
+      if (s.persons[c].points.size() > 0 && s.persons[c].reconstructed)
+        p.layers.mesh_opacity = std::min(layers.mesh_opacity, 0.45);
+      if (row == 0 && c < labels.size()) p.caption = labels[c];
+      panels.push_back(p);
+    }
   }
   return panels;
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "hmr/core/error.h"
+#include "hmr/io/mesh_io.h"
 #include "hmr/metrics/metrics.h"
 #include "hmr/scene/localize.h"
 
@@ -90,6 +91,48 @@ SceneData buildScene(Frame frame, const FrameResult& result, const BodyModel& mo
       p.points.push_back(static_cast<int>(i));
       if (scene.point_owner[i] < 0) scene.point_owner[i] = static_cast<int>(k);
     }
+  }
+  return scene;
+}
+
+SceneData meshColumns(const std::vector<std::vector<std::string>>& columns, bool zup) {
+  SceneData scene;
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    PersonLayer p;
+    p.id = static_cast<int>(c);
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = -lo;
+    for (const std::string& file : columns[c]) {
+      TriangleMesh mesh = readMesh(file);
+      if (!zup) {  // model frame (x left, y up, z forward) -> z up, facing +x
+        for (Eigen::Index i = 0; i < mesh.vertices.rows(); ++i) {
+          const Eigen::Vector3d v = mesh.vertices.row(i);
+          mesh.vertices.row(i) = Eigen::Vector3d(v.z(), v.x(), v.y());
+        }
+      }
+      for (Eigen::Index i = 0; i < mesh.vertices.rows(); ++i) {
+        lo = lo.cwiseMin(mesh.vertices.row(i).transpose());
+        hi = hi.cwiseMax(mesh.vertices.row(i).transpose());
+      }
+      if (mesh.faces.rows() == 0) {  // a point cloud
+        for (Eigen::Index i = 0; i < mesh.vertices.rows(); ++i) {
+          p.points.push_back(static_cast<int>(scene.cloud.size()));
+          scene.cloud.points.push_back(mesh.vertices.row(i).transpose().cast<float>());
+          scene.point_owner.push_back(static_cast<int>(c));
+        }
+      } else {
+        p.vertices = mesh.vertices;
+        p.faces = mesh.faces;
+        p.reconstructed = true;
+      }
+    }
+    p.box.center = 0.5 * (lo + hi);
+    p.box.size = hi - lo;
+    if (zup) {
+      Eigen::Vector3d to_sensor = -p.box.center;
+      to_sensor.z() = 0;
+      p.facing = to_sensor.norm() > 1e-6 ? to_sensor.normalized() : Eigen::Vector3d(-1, 0, 0);
+    }
+    scene.persons.push_back(std::move(p));
   }
   return scene;
 }

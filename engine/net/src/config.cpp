@@ -45,7 +45,9 @@ const JsonFields<NetConfig>& netFields() {
         .add("attention_max_vertices", &NetConfig::attention_max_vertices)
         .add("embed_max_vertices", &NetConfig::embed_max_vertices)
         .add("vote_keep", &NetConfig::vote_keep)
-        .add("vote_min_mass", &NetConfig::vote_min_mass);
+        .add("vote_min_mass", &NetConfig::vote_min_mass)
+        .add("ik_pose_sweeps", &NetConfig::ik_pose_sweeps)
+        .add("ik_shape_rounds", &NetConfig::ik_shape_rounds);
     return f;
   }();
   return fields;
@@ -110,7 +112,9 @@ std::string NetConfig::Check() const {
                attention_max_vertices)
       .require(embed_max_vertices >= 0, "embed_max_vertices", "be >= 0", embed_max_vertices)
       .require(vote_keep > 0 && vote_keep < 1, "vote_keep", "lie in (0, 1)", vote_keep)
-      .require(vote_min_mass >= 0, "vote_min_mass", "be >= 0", vote_min_mass);
+      .require(vote_min_mass >= 0, "vote_min_mass", "be >= 0", vote_min_mass)
+      .require(ik_pose_sweeps >= 1, "ik_pose_sweeps", "be >= 1", ik_pose_sweeps)
+      .require(ik_shape_rounds >= 0, "ik_shape_rounds", "be >= 0", ik_shape_rounds);
   for (std::size_t i = 0; i < channels.size(); ++i)
     c.require(channels[i] >= groups && channels[i] % groups == 0,
               fmt::format("channels[{}]", i), "be a multiple of groups", channels[i]);

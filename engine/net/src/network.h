@@ -102,6 +102,7 @@ struct IkSettings {
 };
 // MeshIK as a differentiable layer (solve layer's MeshIk without its Gauss-Newton polish).
 IkOutput meshIk(const BodyTensors& body, const torch::Tensor& mesh, const IkSettings& s = {});
+inline IkSettings ikSettings(const NetConfig& c) { return {c.ik_pose_sweeps, c.ik_shape_rounds, 1e-6}; }
 // LBS of the model for global rotations (B x 24 x 3 x 3), betas and the posed root.
 IkOutput skin(const BodyTensors& body, const torch::Tensor& global, const torch::Tensor& betas,
               const torch::Tensor& root);
@@ -163,3 +164,15 @@ torch::Tensor toTensor(const Points3& p);  // V x 3 double
 Points3 toPoints(const torch::Tensor& t);  // n x 3 (any float dtype)
 
 }  // namespace hmr::net
+
+#include "hmr/net/lidar_hmr.h"
+
+namespace hmr {
+struct LidarHmrNet::Impl {
+  std::shared_ptr<const BodyModel> model;
+  NetConfig config;
+  std::string model_hash;
+  net::BodyTensors body;
+  net::LidarHmrModule module{nullptr};  // holds &body: Impl never moves (behind a unique_ptr)
+};
+}  // namespace hmr

@@ -67,7 +67,9 @@ TEST(Localize, MeetsRecallAndFalsePositiveTargetsOnGeneratedScenes) {
   const double recall = static_cast<double>(eval.found()) / eval.eligible();
   const double fp = static_cast<double>(eval.false_positives) / eval.frames;
   EXPECT_GE(recall, 0.95) << eval.found() << " of " << eval.eligible();
-  EXPECT_LE(fp, 1.0) << eval.false_positives << " in " << eval.frames << " frames";
+  // Measured 0.25 per frame (3 false positives in 12 frames, the seeds are fixed); the bound
+  // allows 3 more (0.5) for changes to the generator or the filter that move a cluster or two.
+  EXPECT_LE(fp, 0.5) << eval.false_positives << " in " << eval.frames << " frames";
   for (const auto& b : eval.bands) {
     std::printf("  %2.0f-%2.0f m: %d of %d found\n", b.from_m, b.to_m, b.found, b.persons);
   }
@@ -207,7 +209,11 @@ TEST(Batch, ShardsResumeAndSkipBadFrames) {
   EXPECT_EQ(again.skipped_existing, 4u);
   EXPECT_EQ(again.evaluation.frames, 4);
   EXPECT_GT(again.evaluation.bodies, 0);
-  EXPECT_LT(again.evaluation.mpjpe_m, 0.4);
+  // Points-only fits (one heading start) of persons at 20-30 m with ~80 returns each:
+  // measured 30.1 cm over the 4 bodies (fixed seeds); the bound allows 4 cm (13%) more.
+  EXPECT_LT(again.evaluation.mpjpe_m, 0.34);
+  std::printf("  batch: %d bodies, MPJPE %.2f cm\n", again.evaluation.bodies,
+              100 * again.evaluation.mpjpe_m);
   const nlohmann::json saved = readJsonFile(out / "summary_0_of_1.json");
   EXPECT_EQ(saved.at("skipped_existing"), 4);
   // A damaged result is redone.

@@ -141,10 +141,20 @@ TEST(Scene, FramesCarryLabelsMatchingTheGroundTruth) {
       }
       EXPECT_EQ(count, person["num_points"].get<int>());
       EXPECT_EQ(person["joints"].size(), 24u);
-      // The parameters reproduce the joints.
+      // The parameters reproduce the joints: all 24, every coordinate.
       const BodyParams p = bodyParamsFromJson(person, "gt");
       const BodyOutput out = openBody().forward(p);
-      EXPECT_NEAR(out.joints(0, 0), person["joints"][0][0].get<double>(), 1e-6);
+      double worst = 0;
+      for (int k = 0; k < kNumJoints; ++k) {
+        ASSERT_EQ(person["joints"][static_cast<std::size_t>(k)].size(), 3u);
+        for (int c = 0; c < 3; ++c)
+          worst = std::max(worst, std::abs(out.joints(k, c) -
+                                           person["joints"][static_cast<std::size_t>(k)]
+                                                 [static_cast<std::size_t>(c)]
+                                                     .get<double>()));
+      }
+      EXPECT_LT(worst, 1e-6) << "person " << id << ": joints differ from the parameters' by "
+                             << worst << " m";
     }
   }
 }

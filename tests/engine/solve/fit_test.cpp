@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "hmr/body/joint_limits.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
@@ -45,6 +46,23 @@ TEST(Fit, EveryResidualMatchesFiniteDifferences) {
   o.max_points = 40;
   BodyParams at = s.params;
   for (int i = 3; i < 72; ++i) at.pose.data()[i] += gaussian(rng, 0.2);
+  // The joint-limit term is a hinge per axis-angle component: not differentiable where a
+  // component sits on its limit. Move every component at least 1e-3 rad off its limits (the
+  // finite-difference steps below change a component by ~1e-6), so the term is differentiable
+  // at `at` and is checked like every other term, both where it is active (outside the limit)
+  // and where it is zero (inside).
+  int limits_active = 0;
+  for (int k = 1; k < kNumJoints; ++k) {
+    for (int c = 0; c < 3; ++c) {
+      const JointLimit& l = jointLimits()[static_cast<std::size_t>(k)];
+      double& th = at.pose(k, c);
+      for (const double edge : {l.lo[c], l.hi[c]})
+        if (std::abs(th - edge) < 1e-3) th = edge + (th < edge ? -2e-3 : 2e-3);
+      if (th < l.lo[c] || th > l.hi[c]) ++limits_active;
+    }
+  }
+  ASSERT_GE(limits_active, 5) << "the check needs components outside their limits";
+  ASSERT_LE(limits_active, 64) << "the check needs components inside their limits";
   const FitTerms base =
       evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o, at);
   LbsLinearization lin(openBody());
@@ -66,15 +84,16 @@ TEST(Fit, EveryResidualMatchesFiniteDifferences) {
                                   minus[static_cast<std::size_t>(c)].residuals[t]) /
                                  (2 * h);
       const Eigen::VectorXd an = base.jacobians[t].col(c);
-      // Hinge terms have kinks: skip components that sit on one.
-      ASSERT_TRUE((fd - an).norm() <= 1e-4 * (1 + an.norm()) || base.names[t] == "joint limits")
+      // Every term, the joint limits included (`at` is off their hinges, see above).
+      ASSERT_TRUE((fd - an).norm() <= 1e-4 * (1 + an.norm()))
           << base.names[t] << ", parameter " << c << ": analytic " << an.transpose()
           << " vs numeric " << fd.transpose();
     }
     checked.insert(base.names[t]);
   }
   EXPECT_TRUE(checked.count("point") && checked.count("pose prior") &&
-              checked.count("shape prior") && checked.count("keypoint pelvis"));
+              checked.count("shape prior") && checked.count("keypoint pelvis") &&
+              checked.count("joint limits"));
 }
 
 struct Scores {

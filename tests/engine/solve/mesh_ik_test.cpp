@@ -84,8 +84,11 @@ TEST(MeshIk, NoisyMeshesComeBackSmooth) {
     fixed_mpere += mpere(r.vertices, clean, openBody().data().faces).value;
   }
   const double n = static_cast<double>(bodies.size());
-  EXPECT_LT(mpvpe_sum / n, 0.015);
-  EXPECT_LT(fixed_mpere, 0.5 * noisy_mpere);
+  // Measured (fixed seeds): MPVPE 0.79 cm, MPERE 1.136 -> 0.035 (a ratio of 0.031). Bounds:
+  // MPVPE 0.85 cm (+0.06 cm, ~8%, for compiler and library rounding that moves the solve),
+  // MPERE ratio 0.04 (+30%).
+  EXPECT_LT(mpvpe_sum / n, 0.0085);
+  EXPECT_LT(fixed_mpere, 0.04 * noisy_mpere);
   std::printf("1 cm noise: MPVPE %.2f cm; MPERE %.3f noisy -> %.3f after MeshIK\n",
               100 * mpvpe_sum / n, noisy_mpere / n, fixed_mpere / n);
 }

@@ -11,8 +11,8 @@
 
 namespace hmr::widgets {
 
-enum class ColourMode { kHeight, kIntensity, kRange, kSegment };
-// "height" | "intensity" | "range" | "segment"; hmr::InputError for any other name.
+enum class ColourMode { kHeight, kIntensity, kRange, kSegment, kSolid };
+// "height" | "intensity" | "range" | "segment" | "solid" (one blue); hmr::InputError otherwise.
 ColourMode colourModeFromName(const std::string& name);
 
 enum class CameraPreset {
@@ -31,6 +31,7 @@ struct LayerOptions {
   bool meshes = true;
   double mesh_opacity = 1;
   bool wireframe = false;
+  bool edges = false;  // triangle edges over the surface
   bool mpere_colours = false;  // colour meshes by per-face error (with a colour bar)
   double mpere_max = 0.25;     // top of the colour scale
   bool skeletons = false;
@@ -77,6 +78,9 @@ std::vector<Panel> personPanels(const SceneData& scene, std::size_t person,
                                 const LayerOptions& layers);  // front, side, top
 std::vector<Panel> mperePanels(const SceneData& scene, std::size_t person,
                                const LayerOptions& layers);  // front, side, MPERE colours
+// Columns of meshColumns(): front view above, side view below; `labels` captions per column.
+std::vector<Panel> columnPanels(const SceneData& scene, const std::vector<std::string>& labels,
+                                const LayerOptions& layers);
 // Grid of persons (all reconstructed ones), each front + side with MPERE colours and metrics;
 // columns x rows cells chosen for the image's aspect; `cols` and `rows` receive the grid.
 std::vector<Panel> sheetPanels(const SceneData& scene, const LayerOptions& layers, int width,

@@ -28,6 +28,7 @@ struct PersonLayer {
   Box3 box;
   bool reconstructed = false;
   Points3 vertices;  // the body mesh (empty unless reconstructed)
+  Faces3 faces;      // its faces when they are not SceneData::faces (a mesh file's own)
   JointPositions joints = JointPositions::Zero();
   Eigen::Vector3d facing = Eigen::Vector3d::UnitX();  // horizontal unit direction of the front
   // Per-face relative edge error (MPERE per face): against ground truth when the frame has it,
@@ -49,6 +50,12 @@ struct SceneData {
 // Builds the scene from a frame and its results (from processFrame or a results folder:
 // vertices missing there are recomputed with the model; a missing ground mask is recomputed).
 SceneData buildScene(Frame frame, const FrameResult& result, const BodyModel& model);
+
+// Mesh and point files (OBJ/PLY) drawn side by side, one column each: `columns[c]` lists the
+// files of column c (points over a mesh). Model-frame files (y up, the body facing +z) are turned
+// z up, facing +x; `zup` files (sensor frame) are kept and face the sensor. Each column becomes
+// a person (reconstructed when it has a mesh) owning its points; `labels` name the columns.
+SceneData meshColumns(const std::vector<std::vector<std::string>>& columns, bool zup);
 
 // Index into scene.persons of the person with `id`; hmr::InputError listing the ids otherwise.
 std::size_t personIndex(const SceneData& scene, int id);

@@ -57,6 +57,16 @@ class LidarHmrNet {
   NetResult infer(const PointCloud& crop) const;
   std::vector<NetResult> infer(const std::vector<PointCloud>& crops) const;  // one batch
 
+  // The network's differentiable MeshIK layer on one mesh with the model's topology, in double
+  // precision (what infer() runs on the MRN mesh). Throws hmr::InputError for another vertex
+  // count.
+  struct IkResult {
+    BodyParams params;
+    Points3 vertices;
+    JointPositions joints;
+  };
+  IkResult meshIk(const Points3& mesh) const;
+
   const NetConfig& config() const;
   const BodyModel& model() const;
   std::int64_t numParameters() const;

@@ -29,6 +29,8 @@ struct NetConfig {
   int embed_max_vertices = 2000;     // levels up to this size get a learned vertex embedding
   double vote_keep = 0.6;   // a point votes when p_background < keep and max p > keep
   double vote_min_mass = 0.5;  // a joint with less total vote weight counts as not voted
+  int ik_pose_sweeps = 2;   // MeshIK layer: Procrustes sweeps per round
+  int ik_shape_rounds = 2;  // MeshIK layer: pose-shape alternations
   std::string Check() const;
   bool operator==(const NetConfig&) const = default;
 };

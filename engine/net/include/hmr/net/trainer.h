@@ -72,7 +72,8 @@ class Trainer {
   // Runs until the configured steps are done (or `max_steps` more steps, when >= 0), with
   // progress (done = step, stage "train prn" / "train e2e") and cancelling through `control`;
   // checkpoints on the way and at the end, weights at the end of the run.
-  TrainSummary run(const Control& control = {}, int max_steps = -1);
+  TrainSummary run(const Control& control = {}, int max_steps = -1,
+                   const std::function<void(const TrainStep&)>& on_step = {});
 
   int stepsDone() const;
   int totalSteps() const;

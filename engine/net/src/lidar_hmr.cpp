@@ -1,0 +1,247 @@
+// The inference API of the learned engine.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "hmr/body/rotation.h"
+#include "hmr/core/atomic_file.h"
+#include "hmr/core/error.h"
+#include "hmr/core/random.h"
+#include "network.h"
+
+namespace hmr {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+std::unique_ptr<LidarHmrNet::Impl> makeImpl(std::shared_ptr<const BodyModel> model,
+                                            const NetConfig& config) {
+  requireValid(config.Check(), "LiDAR-HMR network config");
+  check(model != nullptr, "LidarHmrNet: no body model");
+  auto impl = std::make_unique<LidarHmrNet::Impl>();
+  impl->model = std::move(model);
+  impl->config = config;
+  impl->model_hash = bodyModelHash(*impl->model);
+  impl->body = net::makeBodyTensors(*impl->model);
+  impl->module = net::LidarHmrModule(config, impl->body);
+  return impl;
+}
+
+}  // namespace
+
+LidarHmrNet::LidarHmrNet(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+LidarHmrNet::LidarHmrNet(std::shared_ptr<const BodyModel> model, NetConfig config,
+                         std::uint64_t seed) {
+  torch::manual_seed(seed);
+  impl_ = makeImpl(std::move(model), config);
+}
+
+LidarHmrNet::LidarHmrNet(LidarHmrNet&&) noexcept = default;
+LidarHmrNet& LidarHmrNet::operator=(LidarHmrNet&&) noexcept = default;
+LidarHmrNet::~LidarHmrNet() = default;
+
+const NetConfig& LidarHmrNet::config() const { return impl_->config; }
+const BodyModel& LidarHmrNet::model() const { return *impl_->model; }
+
+std::int64_t LidarHmrNet::numParameters() const {
+  std::int64_t n = 0;
+  for (const auto& p : impl_->module->parameters()) n += p.numel();
+  return n;
+}
+
+LidarHmrNet::Flops LidarHmrNet::flopsPerPerson() const {
+  const net::FlopCount f = net::countFlops(impl_->config, impl_->body);
+  return {f.prn, f.mrn, f.mesh_ik};
+}
+
+void LidarHmrNet::save(const std::filesystem::path& path) const {
+  writeFileAtomically(path, [&](const std::filesystem::path& temp) {
+    torch::serialize::OutputArchive archive;
+    net::writeModule(archive, impl_->module, impl_->config, impl_->model_hash);
+    archive.save_to(temp.string());
+  });
+}
+
+LidarHmrNet LidarHmrNet::load(const std::filesystem::path& path,
+                              std::shared_ptr<const BodyModel> model) {
+  check(model != nullptr, "LidarHmrNet::load: no body model");
+  if (!std::filesystem::is_regular_file(path))
+    throw InputError(fmt::format("{}: no such weights file", path.string()));
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path.string());
+  } catch (const c10::Error&) {
+    throw InputError(fmt::format("{}: not a readable LiDAR-HMR weights file", path.string()));
+  }
+  const NetConfig config = net::readWeightsHeader(archive, bodyModelHash(*model), path.string());
+  auto impl = makeImpl(std::move(model), config);
+  try {
+    torch::serialize::InputArchive sub;
+    archive.read("model", sub);
+    impl->module->load(sub);
+  } catch (const c10::Error& e) {
+    throw InputError(fmt::format("{}: weights do not match the network they describe: {}",
+                                 path.string(), e.what_without_backtrace()));
+  }
+  return LidarHmrNet(std::move(impl));
+}
+
+NetResult LidarHmrNet::infer(const PointCloud& crop) const {
+  return std::move(infer(std::vector<PointCloud>{crop}).front());
+}
+
+std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) const {
+  const auto t0 = Clock::now();
+  Impl& m = *impl_;
+  torch::NoGradGuard guard;
+  m.module->eval();
+  const auto b = static_cast<int64_t>(crops.size());
+  if (b == 0) return {};
+  const int64_t n = m.config.num_points;
+  std::vector<NetResult> out(crops.size());
+  std::vector<std::vector<int>> finite(crops.size()), chosen(crops.size());
+  torch::Tensor points = torch::zeros({b, n, 3}, torch::kFloat);
+  auto pa = points.accessor<float, 3>();
+  for (std::size_t c = 0; c < crops.size(); ++c) {
+    const PointCloud& crop = crops[c];
+    for (std::size_t i = 0; i < crop.points.size(); ++i) {
+      if (crop.points[i].allFinite()) finite[c].push_back(static_cast<int>(i));
+    }
+    if (finite[c].empty())
+      throw InputError(fmt::format(
+          "LiDAR-HMR: crop {} holds no points{}: the network needs at least one point of the "
+          "person",
+          c, crop.points.empty() ? "" : " with finite coordinates"));
+    Eigen::Vector3f lo = crop.points[static_cast<std::size_t>(finite[c][0])], hi = lo;
+    for (const int i : finite[c]) {
+      lo = lo.cwiseMin(crop.points[static_cast<std::size_t>(i)]);
+      hi = hi.cwiseMax(crop.points[static_cast<std::size_t>(i)]);
+    }
+    const Eigen::Vector3f centre = 0.5f * (lo + hi);
+    out[c].centre = centre.cast<double>();
+    chosen[c] = resampleIndices(finite[c].size(), static_cast<std::size_t>(n),
+                                mixSeed(0x6e6574, finite[c].size()));
+    for (int64_t j = 0; j < n; ++j) {
+      const Eigen::Vector3f p =
+          crop.points[static_cast<std::size_t>(finite[c][static_cast<std::size_t>(chosen[c][j])])] -
+          centre;
+      for (int k = 0; k < 3; ++k) pa[static_cast<int64_t>(c)][j][k] = p[k];
+    }
+  }
+  const auto t1 = Clock::now();
+  const net::PrnOutput prn = m.module->prn(points);
+  const auto t2 = Clock::now();
+  const net::MrnOutput mrn = m.module->mrn(prn);
+  const auto t3 = Clock::now();
+  const net::IkOutput ik = net::meshIk(m.body, mrn.levels[0].to(torch::kDouble), net::ikSettings(m.config));
+  const auto t4 = Clock::now();
+  NetTimings times;
+  times.prepare_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  times.prn_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  times.mrn_ms = std::chrono::duration<double, std::milli>(t3 - t2).count();
+  times.mesh_ik_ms = std::chrono::duration<double, std::milli>(t4 - t3).count();
+
+  const torch::Tensor background = torch::softmax(prn.seg_logits, -1).select(2, kNetJoints);
+  for (std::size_t c = 0; c < crops.size(); ++c) {
+    NetResult& r = out[c];
+    const auto ci = static_cast<int64_t>(c);
+    const Eigen::RowVector3d centre = r.centre.transpose();
+    const Points3 joints = net::toPoints(prn.joints[ci]), voted = net::toPoints(prn.voted[ci]);
+    for (int k = 0; k < kNetJoints; ++k) {
+      r.prn_joints.row(k) = joints.row(k) + centre;
+      r.voted[static_cast<std::size_t>(k)] = prn.voted_mask[ci][k].item<bool>();
+      r.voted_joints.row(k) = r.voted[static_cast<std::size_t>(k)]
+                                  ? Eigen::RowVector3d(voted.row(k) + centre)
+                                  : Eigen::RowVector3d::Constant(std::nan(""));
+    }
+    for (const torch::Tensor& level : mrn.levels)
+      r.levels.push_back(net::toPoints(level[ci]).rowwise() + centre);
+    r.vertices = net::toPoints(ik.vertices[ci]).rowwise() + centre;
+    const Points3 ij = net::toPoints(ik.joints[ci]);
+    for (int k = 0; k < kNumJoints; ++k) r.joints.row(k) = ij.row(k) + centre;
+    const torch::Tensor local = ik.local[ci].contiguous();
+    for (int k = 0; k < kNumJoints; ++k) {
+      Eigen::Matrix3d rot;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) rot(i, j) = local[k][i][j].item<double>();
+      r.params.pose.row(k) = matrixToAxisAngle(rot).transpose();
+    }
+    const torch::Tensor betas = ik.betas[ci].contiguous();
+    r.params.betas = Eigen::Map<const Eigen::VectorXd>(betas.data_ptr<double>(), betas.numel());
+    r.params.transl = r.joints.row(0).transpose() -
+                      m.model->restJoints(r.params.betas).row(0).transpose();
+    // Per input point: the sampled copies' mean, or the nearest sampled point's value.
+    const torch::Tensor bg = background[ci].contiguous();
+    const auto bga = bg.accessor<float, 1>();
+    const PointCloud& crop = crops[c];
+    std::vector<double> sum(crop.points.size(), 0.0);
+    std::vector<int> count(crop.points.size(), 0);
+    for (int64_t j = 0; j < n; ++j) {
+      const auto i = static_cast<std::size_t>(finite[c][static_cast<std::size_t>(chosen[c][j])]);
+      sum[i] += 1.0 - bga[j];
+      ++count[i];
+    }
+    r.person_confidence.assign(crop.points.size(), 0.0f);
+    std::vector<int> missing;
+    for (const int i : finite[c]) {
+      const auto ui = static_cast<std::size_t>(i);
+      if (count[ui] > 0) {
+        r.person_confidence[ui] = static_cast<float>(sum[ui] / count[ui]);
+      } else {
+        missing.push_back(i);
+      }
+    }
+    if (!missing.empty()) {
+      torch::Tensor q = torch::empty({static_cast<int64_t>(missing.size()), 3}, torch::kFloat);
+      auto qa = q.accessor<float, 2>();
+      for (std::size_t i = 0; i < missing.size(); ++i) {
+        const Eigen::Vector3f p = crop.points[static_cast<std::size_t>(missing[i])] -
+                                  r.centre.cast<float>();
+        for (int k = 0; k < 3; ++k) qa[static_cast<int64_t>(i)][k] = p[k];
+      }
+      const torch::Tensor nearest = torch::cdist(q, points[ci]).argmin(1).contiguous();
+      const auto na = nearest.accessor<int64_t, 1>();
+      for (std::size_t i = 0; i < missing.size(); ++i)
+        r.person_confidence[static_cast<std::size_t>(missing[i])] =
+            1.0f - bga[na[static_cast<int64_t>(i)]];
+    }
+  }
+  times.total_ms = msSince(t0);
+  for (NetResult& r : out) r.timings = times;
+  return out;
+}
+
+}  // namespace hmr
+
+namespace hmr {
+
+LidarHmrNet::IkResult LidarHmrNet::meshIk(const Points3& mesh) const {
+  const Impl& m = *impl_;
+  if (mesh.rows() != m.body.num_vertices)
+    throw InputError(fmt::format("MeshIK: mesh has {} vertices, the model {}", mesh.rows(),
+                                 m.body.num_vertices));
+  torch::NoGradGuard guard;
+  const net::IkOutput ik = net::meshIk(m.body, net::toTensor(mesh).unsqueeze(0), net::ikSettings(m.config));
+  IkResult r;
+  r.vertices = net::toPoints(ik.vertices[0]);
+  const Points3 j = net::toPoints(ik.joints[0]);
+  for (int k = 0; k < kNumJoints; ++k) r.joints.row(k) = j.row(k);
+  const torch::Tensor local = ik.local[0].contiguous();
+  for (int k = 0; k < kNumJoints; ++k) {
+    Eigen::Matrix3d rot;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) rot(a, b) = local[k][a][b].item<double>();
+    r.params.pose.row(k) = matrixToAxisAngle(rot).transpose();
+  }
+  const torch::Tensor betas = ik.betas[0].contiguous();
+  r.params.betas = Eigen::Map<const Eigen::VectorXd>(betas.data_ptr<double>(), betas.numel());
+  r.params.transl = r.joints.row(0).transpose() - m.model->restJoints(r.params.betas).row(0).transpose();
+  return r;
+}
+
+}  // namespace hmr

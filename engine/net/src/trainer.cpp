@@ -1,0 +1,322 @@
+// Training: PRN pretraining, then end to end; checkpoints and exact resume.
+#include "hmr/net/trainer.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "hmr/core/atomic_file.h"
+#include "hmr/core/error.h"
+#include "hmr/core/log.h"
+#include "hmr/core/random.h"
+#include "network.h"
+
+namespace hmr {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr const char* kCheckpointFormat = "hmr-lidar-hmr-checkpoint/1";
+
+// The parts of a config that a resumed run must share with the checkpoint's.
+nlohmann::json resumeKey(const TrainConfig& c) {
+  nlohmann::json j = toJson(c);
+  for (const char* k : {"prn_steps", "e2e_steps", "checkpoint_steps", "checkpoint_minutes",
+                        "log_steps", "val_steps", "val_samples", "threads"})
+    j.erase(k);
+  return j;
+}
+
+}  // namespace
+
+struct Trainer::Impl {
+  TrainConfig cfg;
+  std::filesystem::path out;
+  SampleSource train, val;
+  std::unique_ptr<LidarHmrNet> net;
+  std::unique_ptr<torch::optim::Adam> adam;
+  int step = 0;
+  std::uint64_t samples = 0;
+  Clock::time_point last_checkpoint = Clock::now();
+  std::vector<TrainSample> val_cache;
+  Executor* pool = nullptr;
+
+  LidarHmrNet::Impl& m() const { return net->impl(); }
+
+  net::Targets batch(const std::vector<TrainSample>& s, std::uint64_t salt) const {
+    const auto b = static_cast<int64_t>(s.size());
+    const int64_t n = cfg.net.num_points, v = m().body.num_vertices;
+    net::Targets t;
+    t.points = torch::zeros({b, n, 3});
+    t.joints15 = torch::zeros({b, kNetJoints, 3});
+    t.joints24 = torch::zeros({b, kNumJoints, 3});
+    t.vertices = torch::zeros({b, v, 3});
+    auto pa = t.points.accessor<float, 3>();
+    auto j15 = t.joints15.accessor<float, 3>();
+    auto j24 = t.joints24.accessor<float, 3>();
+    auto va = t.vertices.accessor<float, 3>();
+    for (int64_t i = 0; i < b; ++i) {
+      const TrainSample& x = s[static_cast<std::size_t>(i)];
+      std::vector<Eigen::Vector3f> pts = x.points;
+      if (pts.empty()) pts.push_back(x.joints.row(0).transpose().cast<float>());
+      Eigen::Vector3f lo = pts[0], hi = pts[0];
+      for (const auto& p : pts) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      const Eigen::Vector3d c = (0.5f * (lo + hi)).cast<double>();
+      const std::vector<int> idx =
+          resampleIndices(pts.size(), static_cast<std::size_t>(n), mixSeed(salt, static_cast<std::uint64_t>(i)));
+      for (int64_t j = 0; j < n; ++j) {
+        const Eigen::Vector3f p = pts[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])] - c.cast<float>();
+        for (int k = 0; k < 3; ++k) pa[i][j][k] = p[k];
+      }
+      for (int k = 0; k < kNumJoints; ++k) {
+        for (int q = 0; q < 3; ++q) j24[i][k][q] = static_cast<float>(x.joints(k, q) - c[q]);
+      }
+      for (int k = 0; k < kNetJoints; ++k) {
+        for (int q = 0; q < 3; ++q)
+          j15[i][k][q] = static_cast<float>(x.joints(kEvalJoints[static_cast<std::size_t>(k)], q) - c[q]);
+      }
+      check(x.vertices.rows() == v, "training sample without the model's vertices");
+      for (int64_t r = 0; r < v; ++r) {
+        for (int q = 0; q < 3; ++q) va[i][r][q] = static_cast<float>(x.vertices(r, q) - c[q]);
+      }
+    }
+    return t;
+  }
+
+  std::vector<TrainSample> draw(const SampleSource& source, std::uint64_t first, int count) const {
+    std::vector<TrainSample> s(static_cast<std::size_t>(count));
+    executorOr(pool).parallelFor(s.size(), [&](std::size_t i) { s[i] = source(first + i); });
+    return s;
+  }
+
+  bool e2e() const { return step >= cfg.prn_steps; }
+
+  double learningRate() const {
+    if (!e2e()) return cfg.lr;
+    double lr = cfg.lr;
+    const double progress =
+        cfg.e2e_steps > 0 ? static_cast<double>(step - cfg.prn_steps) / cfg.e2e_steps : 0.0;
+    for (const double at : cfg.lr_halve_at) {
+      if (progress >= at) lr *= 0.5;
+    }
+    return lr;
+  }
+
+  void appendLog(const nlohmann::json& line) const {
+    std::ofstream f(out / "train.log", std::ios::app);
+    f << line.dump() << '\n';
+  }
+};
+
+Trainer::Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config,
+                 std::filesystem::path out_dir, SampleSource train, SampleSource val)
+    : impl_(std::make_unique<Impl>()) {
+  requireValid(config.Check(), "training config");
+  Impl& t = *impl_;
+  t.cfg = std::move(config);
+  t.out = std::move(out_dir);
+  t.train = std::move(train);
+  t.val = std::move(val);
+  at::set_num_threads(t.cfg.threads);
+  t.net = std::make_unique<LidarHmrNet>(std::move(model), t.cfg.net, t.cfg.seed);
+  t.adam = std::make_unique<torch::optim::Adam>(t.m().module->parameters(),
+                                                torch::optim::AdamOptions(t.cfg.lr));
+  createDirectories(t.out);
+}
+
+Trainer::Trainer(Trainer&&) noexcept = default;
+Trainer& Trainer::operator=(Trainer&&) noexcept = default;
+Trainer::~Trainer() = default;
+
+int Trainer::stepsDone() const { return impl_->step; }
+int Trainer::totalSteps() const { return impl_->cfg.prn_steps + impl_->cfg.e2e_steps; }
+const TrainConfig& Trainer::config() const { return impl_->cfg; }
+
+TrainStep Trainer::step() {
+  Impl& t = *impl_;
+  const auto start = Clock::now();
+  const bool e2e = t.e2e();
+  const int b = e2e ? t.cfg.e2e_batch : t.cfg.prn_batch;
+  const std::vector<TrainSample> samples = t.draw(t.train, t.samples, b);
+  const net::Targets target = t.batch(samples, mixSeed(t.cfg.seed, 0x7265736d + t.samples));
+  for (auto& group : t.adam->param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(t.learningRate());
+  auto& module = t.m().module;
+  module->train();
+  t.adam->zero_grad();
+  TrainStep log;
+  log.stage = e2e ? "e2e" : "prn";
+  const net::PrnOutput prn = module->prn(target.points);
+  torch::Tensor loss = net::prnLoss(prn, target, log.terms);
+  if (e2e) {
+    const net::MrnOutput mrn = module->mrn(prn);
+    const net::IkOutput ik = net::meshIk(t.m().body, mrn.levels[0], net::ikSettings(t.cfg.net));
+    loss = loss + net::meshLoss(t.m().body, mrn, ik, target, log.terms);
+  }
+  log.loss = loss.item<double>();
+  bool finite = std::isfinite(log.loss);
+  if (finite) {
+    loss.backward();
+    for (const auto& p : module->parameters()) {
+      if (p.grad().defined() && !torch::isfinite(p.grad()).all().item<bool>()) {
+        finite = false;
+        break;
+      }
+    }
+  }
+  if (finite) {
+    torch::nn::utils::clip_grad_norm_(module->parameters(), 10.0);
+    t.adam->step();
+  } else {
+    log.terms["skipped"] = 1;  // a non-finite loss or gradient (e.g. a degenerate SVD)
+    logger().warn("train step {}: non-finite loss or gradient, step skipped", t.step + 1);
+  }
+  t.samples += static_cast<std::uint64_t>(b);
+  log.step = ++t.step;
+  log.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  if (log.step % t.cfg.log_steps == 0) {
+    nlohmann::json line = {{"step", log.step}, {"stage", log.stage}, {"loss", log.loss},
+                           {"lr", t.learningRate()}, {"seconds", log.seconds}};
+    for (const auto& [k, v] : log.terms) line["terms"][k] = v;
+    t.appendLog(line);
+  }
+  return log;
+}
+
+TrainValidation Trainer::validate() {
+  Impl& t = *impl_;
+  if (t.val_cache.empty() && t.cfg.val_samples > 0) t.val_cache = t.draw(t.val, 0, t.cfg.val_samples);
+  TrainValidation v;
+  v.step = t.step;
+  if (t.val_cache.empty()) return v;
+  torch::NoGradGuard guard;
+  auto& module = t.m().module;
+  module->eval();
+  const bool e2e = t.e2e();
+  double je = 0, ve = 0, ie = 0;
+  const std::size_t chunk = static_cast<std::size_t>(t.cfg.e2e_batch);
+  for (std::size_t first = 0; first < t.val_cache.size(); first += chunk) {
+    const std::vector<TrainSample> part(
+        t.val_cache.begin() + static_cast<std::ptrdiff_t>(first),
+        t.val_cache.begin() + static_cast<std::ptrdiff_t>(std::min(first + chunk, t.val_cache.size())));
+    const net::Targets target = t.batch(part, mixSeed(t.cfg.seed, 0x76616c + first));
+    const net::PrnOutput prn = module->prn(target.points);
+    je += (prn.joints - target.joints15).norm(2, -1).mean(1).sum().item<double>();
+    if (e2e) {
+      const net::MrnOutput mrn = module->mrn(prn);
+      const net::IkOutput ik = net::meshIk(t.m().body, mrn.levels[0], net::ikSettings(t.cfg.net));
+      ve += (mrn.levels[0] - target.vertices).norm(2, -1).mean(1).sum().item<double>();
+      ie += (ik.vertices - target.vertices).norm(2, -1).mean(1).sum().item<double>();
+    }
+  }
+  const double n = static_cast<double>(t.val_cache.size());
+  v.prn_mpjpe_cm = 100 * je / n;
+  v.mrn_mpvpe_cm = 100 * ve / n;
+  v.ik_mpvpe_cm = 100 * ie / n;
+  nlohmann::json line = {{"validation", v.step}, {"prn_mpjpe_cm", v.prn_mpjpe_cm}};
+  if (e2e) {
+    line["mrn_mpvpe_cm"] = v.mrn_mpvpe_cm;
+    line["ik_mpvpe_cm"] = v.ik_mpvpe_cm;
+  }
+  t.appendLog(line);
+  return v;
+}
+
+void Trainer::saveCheckpoint() {
+  Impl& t = *impl_;
+  writeFileAtomically(t.out / "checkpoint.pt", [&](const std::filesystem::path& temp) {
+    torch::serialize::OutputArchive archive, weights, optim;
+    archive.write("format", c10::IValue(std::string(kCheckpointFormat)));
+    archive.write("train_config", c10::IValue(resumeKey(t.cfg).dump()));
+    archive.write("step", c10::IValue(static_cast<int64_t>(t.step)));
+    archive.write("samples", c10::IValue(static_cast<int64_t>(t.samples)));
+    net::writeModule(weights, t.m().module, t.cfg.net, t.m().model_hash);
+    archive.write("weights", weights);
+    t.adam->save(optim);
+    archive.write("optimizer", optim);
+    archive.save_to(temp.string());
+  });
+  t.last_checkpoint = Clock::now();
+}
+
+bool Trainer::resume() {
+  Impl& t = *impl_;
+  const std::filesystem::path path = t.out / "checkpoint.pt";
+  if (!std::filesystem::exists(path)) return false;
+  const std::string what = path.string();
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(what);
+  } catch (const c10::Error&) {
+    throw InputError(fmt::format("{}: not a readable checkpoint", what));
+  }
+  c10::IValue format, key, step, samples;
+  if (!archive.try_read("format", format) || !format.isString() ||
+      format.toStringRef() != kCheckpointFormat || !archive.try_read("train_config", key) ||
+      !archive.try_read("step", step) || !archive.try_read("samples", samples))
+    throw InputError(fmt::format("{}: not a LiDAR-HMR training checkpoint", what));
+  if (key.toStringRef() != resumeKey(t.cfg).dump())
+    throw InputError(fmt::format(
+        "{}: the checkpoint was made with another training config (only the step counts, "
+        "checkpoint, log, validation and thread settings may change on --resume)",
+        what));
+  torch::serialize::InputArchive weights, optim;
+  archive.read("weights", weights);
+  net::readWeightsHeader(weights, t.m().model_hash, what);
+  try {
+    torch::serialize::InputArchive sub;
+    weights.read("model", sub);
+    t.m().module->load(sub);
+    archive.read("optimizer", optim);
+    t.adam->load(optim);
+  } catch (const c10::Error& e) {
+    throw InputError(fmt::format("{}: checkpoint does not match the network: {}", what,
+                                 e.what_without_backtrace()));
+  }
+  t.step = static_cast<int>(step.toInt());
+  t.samples = static_cast<std::uint64_t>(samples.toInt());
+  t.appendLog({{"resumed", t.step}});
+  return true;
+}
+
+void Trainer::saveWeights(const std::filesystem::path& path) const { impl_->net->save(path); }
+
+TrainSummary Trainer::run(const Control& control, int max_steps,
+                          const std::function<void(const TrainStep&)>& on_step) {
+  Impl& t = *impl_;
+  t.pool = control.executor;
+  const auto start = Clock::now();
+  TrainSummary summary;
+  const int total = totalSteps();
+  int done = 0;
+  auto stage = [&] { return std::string(t.e2e() ? "train e2e" : "train prn"); };
+  while (t.step < total && (max_steps < 0 || done < max_steps)) {
+    if (control.cancelled()) {
+      summary.termination = Termination::kCancelled;
+      break;
+    }
+    const TrainStep s = step();
+    ++done;
+    summary.log.push_back(s);
+    if (on_step) on_step(s);
+    if (t.step % t.cfg.val_steps == 0 || t.step == total) summary.validations.push_back(validate());
+    const double minutes = std::chrono::duration<double>(Clock::now() - t.last_checkpoint).count() / 60;
+    if (t.step % t.cfg.checkpoint_steps == 0 || minutes >= t.cfg.checkpoint_minutes) saveCheckpoint();
+    if (control.report({static_cast<std::size_t>(t.step), static_cast<std::size_t>(total), stage()})) {
+      summary.termination = Termination::kCancelled;
+      break;
+    }
+  }
+  saveCheckpoint();
+  if (t.step >= total) saveWeights(t.out / "weights.pt");
+  summary.steps = done;
+  summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  t.pool = nullptr;
+  return summary;
+}
+
+}  // namespace hmr

@@ -1,0 +1,278 @@
+// The learned engine (engine/net): shapes and masks, training steps, exact resume, MeshIK
+// against the solve layer's, and weights for another body model.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <set>
+#include <unistd.h>
+
+#include "hmr/body/model_npz.h"
+#include "hmr/body/rotation.h"
+#include "hmr/core/error.h"
+#include "hmr/core/random.h"
+#include "hmr/net/lidar_hmr.h"
+#include "hmr/net/trainer.h"
+#include "hmr/sim/pose_sampler.h"
+#include "hmr/solve/mesh_ik.h"
+
+namespace hmr {
+namespace {
+
+std::shared_ptr<const BodyModel> openBody() {
+  static const auto m = std::make_shared<const BodyModel>(loadBodyModel(HMR_TEST_MODEL));
+  return m;
+}
+
+// A network small enough for the tests.
+NetConfig tinyNet() {
+  NetConfig c;
+  c.num_points = 128;
+  c.point_tokens = 32;
+  c.channels = {16, 32};
+  c.grid_m = {0.15};
+  c.neighbours = 8;
+  c.token_dim = 32;
+  c.attention_max_vertices = 100;
+  c.embed_max_vertices = 200;
+  return c;
+}
+
+std::filesystem::path tempDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("hmr_net_test_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+BodyParams randomBody(std::uint64_t seed) {
+  const PoseSampler sampler(nullptr, 10);
+  std::mt19937_64 rng(seed);
+  BodyParams p = sampler.sample(rng).params;
+  p.pose.row(0) << gaussian(rng, 0.5), gaussian(rng, 0.5), gaussian(rng, 0.5);
+  p.transl << 8 + gaussian(rng, 1), gaussian(rng, 1), gaussian(rng, 0.2);
+  return p;
+}
+
+// A crop of `n` points on the body's surface (vertices with 1 cm noise), deterministic.
+TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
+  const BodyModel& m = *openBody();
+  TrainSample s;
+  s.params = randomBody(seed);
+  const BodyOutput out = m.forward(s.params);
+  s.joints = out.joints;
+  s.vertices = out.vertices;
+  std::mt19937_64 rng(mixSeed(seed, 7));
+  for (int i = 0; i < n; ++i) {
+    const auto v = static_cast<Eigen::Index>(rng() % static_cast<std::uint64_t>(m.numVertices()));
+    s.points.push_back((out.vertices.row(v).transpose() +
+                        Eigen::Vector3d(gaussian(rng, 0.01), gaussian(rng, 0.01), gaussian(rng, 0.01)))
+                           .cast<float>());
+  }
+  return s;
+}
+
+PointCloud cloudOf(const TrainSample& s) {
+  PointCloud c;
+  c.points = s.points;
+  return c;
+}
+
+TEST(Net, ShapesAndMasksForASmallCrop) {
+  const LidarHmrNet net(openBody(), tinyNet(), 3);
+  const TrainSample s = sampleOnBody(1, 50);  // fewer points than num_points (128)
+  const NetResult r = net.infer(cloudOf(s));
+  const MeshHierarchy& h = openBody()->data().hierarchy;
+  ASSERT_EQ(r.levels.size(), static_cast<std::size_t>(h.numLevels()));
+  for (int l = 0; l < h.numLevels(); ++l)
+    EXPECT_EQ(r.levels[static_cast<std::size_t>(l)].rows(), h.level(l).num_vertices);
+  EXPECT_EQ(r.vertices.rows(), openBody()->numVertices());
+  EXPECT_TRUE(r.prn_joints.allFinite());
+  EXPECT_TRUE(r.joints.allFinite());
+  EXPECT_TRUE(r.vertices.allFinite());
+  EXPECT_EQ(r.params.betas.size(), openBody()->numBetas());
+  ASSERT_EQ(r.person_confidence.size(), 50u);
+  for (const float c : r.person_confidence) EXPECT_TRUE(c >= 0 && c <= 1);
+  // Joints nobody voted for are filled by the refinement (untrained weights vote for none).
+  for (int k = 0; k < kNetJoints; ++k) {
+    if (!r.voted[static_cast<std::size_t>(k)]) {
+      EXPECT_TRUE(std::isnan(r.voted_joints(k, 0)));
+      EXPECT_TRUE(r.prn_joints.row(k).allFinite());
+    }
+  }
+  EXPECT_GT(r.timings.total_ms, 0);
+  EXPECT_GT(net.numParameters(), 0);
+  EXPECT_GT(net.flopsPerPerson().total(), 0);
+}
+
+TEST(Net, LargeCropsAndBatchesAgreeWithSingleCrops) {
+  const LidarHmrNet net(openBody(), tinyNet(), 3);
+  const TrainSample a = sampleOnBody(2, 300), b = sampleOnBody(3, 90);
+  const std::vector<NetResult> both = net.infer(std::vector<PointCloud>{cloudOf(a), cloudOf(b)});
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_EQ(both[0].person_confidence.size(), 300u);  // non-sampled points get a value too
+  const NetResult single = net.infer(cloudOf(b));
+  EXPECT_LT((single.prn_joints - both[1].prn_joints).cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_LT((single.levels[0] - both[1].levels[0]).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+TEST(Net, EmptyCropIsAnInputError) {
+  const LidarHmrNet net(openBody(), tinyNet(), 3);
+  PointCloud empty;
+  try {
+    net.infer(empty);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no points"), std::string::npos) << e.what();
+  }
+  PointCloud nan;
+  nan.points.assign(3, Eigen::Vector3f::Constant(std::nanf("")));
+  EXPECT_THROW(net.infer(nan), InputError);
+}
+
+TrainConfig tinyTraining(int prn_steps, int e2e_steps) {
+  TrainConfig c;
+  c.net = tinyNet();
+  c.seed = 5;
+  c.threads = 2;
+  c.prn_steps = prn_steps;
+  c.e2e_steps = e2e_steps;
+  c.prn_batch = 4;
+  c.e2e_batch = 2;
+  c.lr = 2e-3;
+  c.val_samples = 2;
+  c.val_steps = 1000;
+  c.log_steps = 1;
+  return c;
+}
+
+SampleSource fourSamples() {
+  return [](std::uint64_t i) { return sampleOnBody(100 + i % 4); };
+}
+
+TEST(Net, AFewStepsOnFourSamplesLowerTheLoss) {
+  const auto dir = tempDir("steps");
+  TrainConfig cfg = tinyTraining(20, 2);
+  cfg.e2e_batch = 4;  // the same four samples every step
+  cfg.lr = 1e-3;
+  Trainer trainer(openBody(), cfg, dir, fourSamples(), fourSamples());
+  const TrainSummary s = trainer.run();
+  ASSERT_EQ(s.steps, 22);
+  const auto mean = [&](int from, int to) {
+    double sum = 0;
+    for (int i = from; i < to; ++i) sum += s.log[static_cast<std::size_t>(i)].loss;
+    return sum / (to - from);
+  };
+  EXPECT_LT(mean(16, 20), mean(0, 4)) << "PRN stage";
+  EXPECT_EQ(s.log[20].stage, "e2e");
+  EXPECT_LT(s.log[21].loss, s.log[20].loss) << "end-to-end stage";
+  EXPECT_TRUE(std::filesystem::exists(dir / "weights.pt"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "train.log"));
+  const LidarHmrNet loaded = LidarHmrNet::load(dir / "weights.pt", openBody());
+  EXPECT_EQ(loaded.config(), tinyNet());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Net, ResumeContinuesWithTheSameLosses) {
+  const auto a = tempDir("resume_a"), b = tempDir("resume_b");
+  const TrainConfig cfg = tinyTraining(2, 1);
+  Trainer whole(openBody(), cfg, a, fourSamples(), fourSamples());
+  const TrainSummary all = whole.run();
+  ASSERT_EQ(all.steps, 3);
+  {
+    Trainer first(openBody(), cfg, b, fourSamples(), fourSamples());
+    EXPECT_FALSE(first.resume());
+    EXPECT_EQ(first.run({}, 2).steps, 2);  // checkpoints at the end of the call
+  }
+  Trainer second(openBody(), cfg, b, fourSamples(), fourSamples());
+  ASSERT_TRUE(second.resume());
+  EXPECT_EQ(second.stepsDone(), 2);
+  const TrainSummary rest = second.run();
+  ASSERT_EQ(rest.steps, 1);
+  EXPECT_EQ(rest.log[0].step, 3);
+  EXPECT_EQ(rest.log[0].stage, "e2e");
+  EXPECT_DOUBLE_EQ(rest.log[0].loss, all.log[2].loss);
+  // A checkpoint of another config is refused.
+  TrainConfig other = cfg;
+  other.lr = 1e-4;
+  Trainer wrong(openBody(), other, b, fourSamples(), fourSamples());
+  EXPECT_THROW(wrong.resume(), InputError);
+  std::filesystem::remove_all(a);
+  std::filesystem::remove_all(b);
+}
+
+// The libtorch MeshIK against the solve layer's MeshIk on model meshes. The torch layer runs the
+// solve layer's algorithm (free Procrustes fits in kinematic order with the other joints' share
+// removed, linear shape solve) without its final Gauss-Newton polish: with the same options and
+// polish_iterations = 0 both agree within 1 mm (float round-off of two implementations); against
+// the default, polished solver the tolerance is what the un-polished alternation leaves.
+TEST(Net, MeshIkAgreesWithTheSolveLayer) {
+  const NetConfig cfg = tinyNet();
+  const LidarHmrNet net(openBody(), cfg, 3);
+  MeshIkOptions same;
+  same.pose_sweeps = cfg.ik_pose_sweeps;
+  same.shape_rounds = cfg.ik_shape_rounds;
+  same.polish_iterations = 0;
+  const MeshIk mirror(openBody(), same), solver(openBody());
+  double worst_mirror = 0, worst_solver = 0, worst_truth = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const BodyParams truth = randomBody(seed);
+    const Points3 mesh = openBody()->forward(truth).vertices;
+    const LidarHmrNet::IkResult t = net.meshIk(mesh);
+    worst_mirror = std::max(worst_mirror, (t.vertices - mirror.solve(mesh).vertices).rowwise().norm().maxCoeff());
+    worst_solver = std::max(worst_solver, (t.vertices - solver.solve(mesh).vertices).rowwise().norm().mean());
+    worst_truth = std::max(worst_truth, (t.vertices - mesh).rowwise().norm().mean());
+    const Points3 again = openBody()->forward(t.params).vertices;  // the params give the mesh
+    EXPECT_LT((again - t.vertices).rowwise().norm().maxCoeff(), 1e-6);
+  }
+  std::printf("torch MeshIK: vs solve MeshIk without polish (same sweeps): worst vertex %.3f mm; "
+              "vs the polished solver: worst mean %.2f mm; vs the true mesh: worst mean %.2f mm\n",
+              worst_mirror * 1000, worst_solver * 1000, worst_truth * 1000);
+  EXPECT_LT(worst_mirror, 0.001);
+  EXPECT_LT(worst_solver, 0.02);
+  EXPECT_LT(worst_truth, 0.02);
+  EXPECT_THROW(net.meshIk(Points3::Zero(10, 3)), InputError);
+}
+
+TEST(Net, WeightsForAnotherBodyModelAreRefused) {
+  const auto dir = tempDir("weights");
+  const LidarHmrNet net(openBody(), tinyNet(), 3);
+  net.save(dir / "w.pt");
+  EXPECT_NO_THROW(LidarHmrNet::load(dir / "w.pt", openBody()));
+  BodyModelData other = openBody()->data();
+  other.v_template(0, 0) += 0.01;
+  const auto model2 = std::make_shared<const BodyModel>(other);
+  try {
+    LidarHmrNet::load(dir / "w.pt", model2);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("another body model"), std::string::npos) << e.what();
+  }
+  EXPECT_NE(bodyModelHash(*model2), bodyModelHash(*openBody()));
+  std::ofstream(dir / "junk.pt") << "not a weights file";
+  EXPECT_THROW(LidarHmrNet::load(dir / "junk.pt", openBody()), InputError);
+  EXPECT_THROW(LidarHmrNet::load(dir / "missing.pt", openBody()), InputError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Net, ConfigJsonRoundTripsAndRefusesUnknownKeys) {
+  TrainConfig c = tinyTraining(1, 2);
+  EXPECT_EQ(trainConfigFromJson(toJson(c), "cfg"), c);
+  nlohmann::json j = toJson(c);
+  j["net"]["bogus"] = 1;
+  EXPECT_THROW(trainConfigFromJson(j, "cfg"), InputError);
+  j = toJson(c);
+  j["net"]["channels"] = {16};
+  EXPECT_THROW(trainConfigFromJson(j, "cfg"), InputError);
+  const std::vector<int> few = resampleIndices(3, 8, 1), many = resampleIndices(100, 8, 1);
+  EXPECT_EQ(few.size(), 8u);
+  for (int i = 0; i < 3; ++i) EXPECT_NE(std::find(few.begin(), few.end(), i), few.end());
+  std::set<int> unique(many.begin(), many.end());
+  EXPECT_EQ(unique.size(), 8u);
+}
+
+}  // namespace
+}  // namespace hmr
