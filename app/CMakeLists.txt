@@ -1,2 +1,4 @@
 add_subdirectory(cli)
-
+if(HMR_HAVE_WIDGETS)
+  add_subdirectory(view)  # hmr-view, the light viewer
+endif()

@@ -2,14 +2,36 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <string_view>
 
 #include "commands.h"
 #include "hmr/core/error.h"
 #include "hmr/core/log.h"
 #include "hmr/plugins/builtin_readers.h"
 
+namespace {
+
+// `hmr train ...` runs `hmr-train train ...` from the same folder: libtorch's start-up (about
+// 1 s of static initialisation) stays out of every other command.
+[[noreturn]] void runTrainer(char** argv) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::filesystem::path trainer = (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "hmr-train";
+  ::execv(trainer.c_str(), argv);
+  std::fprintf(stderr, "hmr: error: cannot run %s (%s); it is built with the learned engine (HMR_BUILD_NET)\n",
+               trainer.c_str(), std::strerror(errno));
+  std::exit(1);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string_view(argv[1]) == "train") runTrainer(argv);
   hmr::builtinReaders();  // every command reads frames through ReaderRegistry::global()
   // Warnings print as "hmr: warning: ..."; on a terminal the line is cleared first, so one
   // does not run into a progress bar (which redraws on the next line).
@@ -22,9 +44,7 @@ int main(int argc, char** argv) {
   hmr::cli::addSynthCommand(app);
   hmr::cli::addFitCommand(app);
   hmr::cli::addRunCommand(app);
-#ifdef HMR_HAVE_NET
-  hmr::cli::addTrainCommand(app);
-#endif
+  app.add_subcommand("train", "Train the learned engine (hmr train --help; runs hmr-train)");
 #ifdef HMR_HAVE_RENDER
   hmr::cli::addRenderCommand(app);
 #endif

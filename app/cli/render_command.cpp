@@ -4,14 +4,13 @@
 
 #include <chrono>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "commands.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
 #include "hmr/core/executor.h"
-#include <nlohmann/json.hpp>
-
 #include "hmr/io/json_file.h"
 #include "hmr/scene/batch.h"
 #include "hmr/widgets/renderer.h"
@@ -56,8 +55,8 @@ FrameRef pickFrame(const std::filesystem::path& input, const std::string& id) {
     if (id.empty()) return refs.front();
     for (const FrameRef& r : refs)
       if (r.id == id) return r;
-    throw InputError(fmt::format("--frame {}: no such frame in {} (first: {})", id,
-                                 input.string(), refs.front().id));
+    throw InputError(fmt::format("--frame {}: no such frame in {} (first: {})", id, input.string(),
+                                 refs.front().id));
   }
   try {  // a file inside a dataset folder: take its annotations too
     const std::vector<FrameRef> refs = enumerateFrames(input.parent_path());
@@ -86,7 +85,7 @@ void renderMeshes(const RenderArgs& a, int width, int height, widgets::LayerOpti
       if (!std::filesystem::exists(f)) throw InputError(fmt::format("{}: no such file", f));
     }
     labels.push_back((columns.empty() && !a.title.empty() ? a.title + "\n" : std::string()) +
-                     std::filesystem::path(group.front()).filename().string());
+                     std::filesystem::path(group.back()).filename().string());
     columns.push_back(group);
   }
   const widgets::SceneData scene = widgets::meshColumns(columns, a.zup);
@@ -130,8 +129,8 @@ void renderCommand(const RenderArgs& a) {
     return;
   }
   if (a.inputs.size() != 1)
-    throw InputError(fmt::format("--view {} draws one frame: got {} inputs", a.view,
-                                 a.inputs.size()));
+    throw InputError(
+        fmt::format("--view {} draws one frame: got {} inputs", a.view, a.inputs.size()));
   const FrameRef ref = pickFrame(a.inputs.front(), a.frame);
   Frame frame = ReaderRegistry::global().read(ref.cloud);
   if (ref.annotate) ref.annotate(frame);
@@ -161,8 +160,8 @@ void renderCommand(const RenderArgs& a) {
       std::size_t k = 0;
       while (k < scene.persons.size() && !scene.persons[k].reconstructed) ++k;
       if (k == scene.persons.size())
-        throw InputError(fmt::format("{}: no reconstructed person to draw (--view {})",
-                                     ref.id, a.view));
+        throw InputError(
+            fmt::format("{}: no reconstructed person to draw (--view {})", ref.id, a.view));
       person = k;
     }
   } else if (a.person_given) {
@@ -172,8 +171,8 @@ void renderCommand(const RenderArgs& a) {
   if (a.view == "scene") {
     panels = widgets::scenePanels(scene, layers);
     if (a.camera == "top") panels.front().camera = widgets::CameraPreset::kSceneTop;
-    panels.front().caption = fmt::format("{}: {} points, {} persons", ref.id, scene.cloud.size(),
-                                         scene.persons.size());
+    panels.front().caption =
+        fmt::format("{}: {} points, {} persons", ref.id, scene.cloud.size(), scene.persons.size());
   } else if (a.view == "person") {
     panels = widgets::personPanels(scene, person, layers);
   } else if (a.view == "mpere") {
@@ -187,8 +186,8 @@ void renderCommand(const RenderArgs& a) {
   renderer.render();
   widgets::writePng(a.out, renderer.capture());
   if (!a.quiet) {
-    fmt::print("wrote {} ({}x{}, view {}, {} persons) in {:.2f} s\n", a.out.string(), width,
-               height, a.view, scene.persons.size(),
+    fmt::print("wrote {} ({}x{}, view {}, {} persons) in {:.2f} s\n", a.out.string(), width, height,
+               a.view, scene.persons.size(),
                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
 }

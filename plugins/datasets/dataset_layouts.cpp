@@ -17,6 +17,7 @@
 //                  path of the person's points, "pose" 72, "trans" 3, "betas" 10}]}
 #include <fmt/format.h>
 
+#include <charconv>
 #include <nlohmann/json.hpp>
 
 #include "hmr/body/keypoints.h"
@@ -77,7 +78,12 @@ class HumanM3Layout final : public DatasetLayout {
                            throw InputError(ann.string() + ": expected {person id: parameters}");
                          for (const auto& [id, params] : j.items()) {
                            PersonAnnotation a;
-                           a.id = std::atoi(id.c_str());
+                           const char* end = id.data() + id.size();
+                           const auto [at, ec] = std::from_chars(id.data(), end, a.id);
+                           if (id.empty() || ec != std::errc() || at != end || a.id < 0)
+                             throw InputError(fmt::format(
+                                 "{}: person id '{}' is not a non-negative integer",
+                                 ann.string(), id));
                            a.params = bodyParamsFromJson(params, ann.string() + ": person " + id);
                            frame.persons.push_back(a);
                          }

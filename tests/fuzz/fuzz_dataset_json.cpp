@@ -1,5 +1,6 @@
-// Dataset annotation JSON (hmr-scene ground truth, Human-M3 bodies, Waymo keypoints, the
-// SLOPER4D export index): the input becomes each layout's annotation file beside a valid frame.
+// Dataset annotation JSON (hmr-scene ground truth, Human-M3 bodies, LiDARHuman26M poses, Waymo
+// keypoints, the SLOPER4D export index): the input becomes each layout's annotation file beside
+// a valid frame.
 #include <nlohmann/json.hpp>
 
 #include "fuzz_support.h"
@@ -15,6 +16,18 @@ const std::filesystem::path& frameFile() {
     const auto path = hmr::fuzz::scratchDir() / "frame.pcd";
     hmr::writePcd(path, c);
     return path;
+  }();
+  return p;
+}
+
+// LiDARHuman26M's segmented persons are PLY files.
+const std::filesystem::path& plyFrameFile() {
+  static const std::filesystem::path p = [] {
+    const char text[] =
+        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+        "property float z\nend_header\n1 2 3\n4 5 6\n";
+    return hmr::fuzz::writeScratch("frame.ply", reinterpret_cast<const std::uint8_t*>(text),
+                                   sizeof(text) - 1);
   }();
   return p;
 }
@@ -38,12 +51,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       {"scene/frame_000000.pcd", "scene/frame_000000.gt.json"},
       {"m3/pointcloud/000001.pcd", "m3/smpl_estimated/1.json"},
       {"waymo/pointcloud/5.pcd", "waymo/keypoints_3d/5.json"},
-      {"sloper/points/0.pcd", "sloper/sloper4d.json"}};
+      {"sloper/points/0.pcd", "sloper/sloper4d.json"},
+      {"lh26m/labels/3d/segment/seq1/0.ply", "lh26m/labels/3d/pose/seq1/0.json"}};
   for (const auto& [cloud, annotation] : layouts) {
     fs::create_directories((root / cloud).parent_path());
-    fs::copy_file(frameFile(), root / cloud, fs::copy_options::overwrite_existing);
+    fs::create_directories((root / annotation).parent_path());
+    const bool ply = fs::path(cloud).extension() == ".ply";
+    fs::copy_file(ply ? plyFrameFile() : frameFile(), root / cloud,
+                  fs::copy_options::overwrite_existing);
     hmr::fuzz::writeScratch(fs::path("datasets") / annotation, data, size);
   }
-  for (const char* dir : {"scene", "m3", "waymo", "sloper"}) annotateAll(root / dir);
+  for (const char* dir : {"scene", "m3", "waymo", "sloper", "lh26m"}) annotateAll(root / dir);
   return 0;
 }

@@ -156,6 +156,14 @@ int main(int argc, char** argv) {
   person["box"] = {{"center", {1, 2, 0}}, {"size", {0.5, 0.5, 1.7}}, {"yaw", 0.2}};
   seed("dataset_json", nlohmann::json{{"frame", 0}, {"persons", {person}}}.dump());
   seed("dataset_json", nlohmann::json{{"3", bodyParamsToJson(params)}}.dump());
+  {  // LiDARHuman26M's SMPL-style pose file
+    std::vector<double> pose(params.pose.data(), params.pose.data() + 72);
+    seed("dataset_json",
+         nlohmann::json{{"beta", std::vector<double>(params.betas.data(), params.betas.data() + 10)},
+                        {"pose", pose},
+                        {"trans", {params.transl.x(), params.transl.y(), params.transl.z()}}}
+             .dump());
+  }
   seed("dataset_json",
        R"({"persons": [{"id": 2, "keypoints": {"left_knee": [1, 2, 3], "nose": [0, 0, 0]}}]})");
   seed("dataset_json",

@@ -7,6 +7,7 @@
 // are printed; a missing baseline fails and is written from the actual image.
 //   render_compare --expect-exit N --expect-message TEXT -- COMMAND ARGS...
 // checks that COMMAND fails with status N and prints TEXT on one line of stderr (bad input).
+// --keep-display leaves DISPLAY set (hmr-view's smoke test, run under xvfb-run).
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -27,12 +28,14 @@ struct Run {
   std::string err;
 };
 
+bool keep_display = false;  // --keep-display: for the viewer's smoke test under xvfb-run
+
 Run runCommand(std::vector<std::string> args) {
   const std::filesystem::path err_file =
       std::filesystem::temp_directory_path() / ("render_compare." + std::to_string(getpid()));
   const pid_t pid = fork();
   if (pid == 0) {
-    unsetenv("DISPLAY");  // the renderer must not need X
+    if (!keep_display) unsetenv("DISPLAY");  // the renderer must not need X
     if (!freopen(err_file.c_str(), "w", stderr)) _exit(126);
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -67,15 +70,23 @@ int main(int argc, char** argv) {
       command.assign(argv + i + 1, argv + argc);
       break;
     }
-    if (a == "--threshold" && i + 1 < argc) threshold = std::atoi(argv[++i]);
-    else if (a == "--fraction" && i + 1 < argc) fraction = std::atof(argv[++i]);
-    else if (a == "--expect-exit" && i + 1 < argc) expect_exit = std::atoi(argv[++i]);
-    else if (a == "--expect-message" && i + 1 < argc) expect_message = argv[++i];
-    else baseline = a;
+    if (a == "--threshold" && i + 1 < argc)
+      threshold = std::atoi(argv[++i]);
+    else if (a == "--fraction" && i + 1 < argc)
+      fraction = std::atof(argv[++i]);
+    else if (a == "--keep-display")
+      keep_display = true;
+    else if (a == "--expect-exit" && i + 1 < argc)
+      expect_exit = std::atoi(argv[++i]);
+    else if (a == "--expect-message" && i + 1 < argc)
+      expect_message = argv[++i];
+    else
+      baseline = a;
   }
   if (command.empty() || (baseline.empty() && expect_exit < 0)) {
-    std::fprintf(stderr, "usage: render_compare BASELINE.png [--threshold T] [--fraction F] -- CMD...\n"
-                         "       render_compare --expect-exit N --expect-message TEXT -- CMD...\n");
+    std::fprintf(stderr,
+                 "usage: render_compare BASELINE.png [--threshold T] [--fraction F] -- CMD...\n"
+                 "       render_compare --expect-exit N --expect-message TEXT -- CMD...\n");
     return 2;
   }
   if (expect_exit >= 0) {
@@ -122,8 +133,9 @@ int main(int argc, char** argv) {
                   got.width, got.height, want.width, want.height, actual.c_str());
       return 1;
     }
-    std::printf("%s: %.3f%% of pixels differ by more than %d (allowed %.3f%%), mean difference %.2f\n",
-                base.filename().c_str(), 100 * d.fraction_over, threshold, 100 * fraction, d.mean_abs);
+    std::printf(
+        "%s: %.3f%% of pixels differ by more than %d (allowed %.3f%%), mean difference %.2f\n",
+        base.filename().c_str(), 100 * d.fraction_over, threshold, 100 * fraction, d.mean_abs);
     if (d.fraction_over > fraction) {
       hmr::widgets::writePng(diff_path, d.diff);
       std::printf("FAIL: images differ; actual: %s\n      difference: %s\n", actual.c_str(),

@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
       p.reconstructed = true;
       p.params = *a.params;
       for (int j = 1; j < hmr::kNumJoints; ++j)  // a fixed "fit error" of up to ~0.15 rad
-        for (int c = 0; c < 3; ++c) p.params.pose(j, c) += 0.15 * std::sin(1.7 * j + 2.3 * c + a.id);
+        for (int c = 0; c < 3; ++c)
+          p.params.pose(j, c) += 0.15 * std::sin(1.7 * j + 2.3 * c + a.id);
       p.joints = model.forward(p.params).joints;
       p.engine = "ground-truth+perturbation";
       p.annotation_id = a.id;

@@ -1,4 +1,6 @@
 // PNG files through libpng; writes go through writeFileAtomically.
+#include "hmr/widgets/image.h"
+
 #include <png.h>
 
 #include <algorithm>
@@ -8,7 +10,6 @@
 
 #include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
-#include "hmr/widgets/image.h"
 
 namespace hmr::widgets {
 namespace {

@@ -3,8 +3,11 @@
 // clang-format off
 #include <vtk_glew.h>  // before any other OpenGL header
 // clang-format on
+#include "hmr/widgets/renderer.h"
+
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
+#include <fmt/format.h>
 #include <vtkActor.h>
 #include <vtkActor2D.h>
 #include <vtkBillboardTextActor3D.h>
@@ -33,10 +36,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <fmt/format.h>
 
 #include "hmr/core/error.h"
-#include "hmr/widgets/renderer.h"
 
 namespace {
 
@@ -47,8 +48,7 @@ namespace {
 class HmrRenderWindow : public vtkGenericOpenGLRenderWindow {
  public:
   static HmrRenderWindow* New();
-  vtkTypeMacro(HmrRenderWindow, vtkGenericOpenGLRenderWindow)
-  void OpenGLInitContext() override {
+  vtkTypeMacro(HmrRenderWindow, vtkGenericOpenGLRenderWindow) void OpenGLInitContext() override {
     this->ContextCreationTime.Modified();
     if (this->Initialized) return;
     const GLenum result = glewInit();
@@ -74,15 +74,17 @@ namespace {
 using Rgb = std::array<double, 3>;
 
 constexpr std::array<Rgb, 8> kPersonColours = {{{0.90, 0.16, 0.16},
-                                                 {0.12, 0.55, 0.24},
-                                                 {0.16, 0.31, 0.86},
-                                                 {0.90, 0.55, 0.08},
-                                                 {0.59, 0.16, 0.71},
-                                                 {0.08, 0.67, 0.75},
-                                                 {0.80, 0.20, 0.55},
-                                                 {0.45, 0.35, 0.15}}};
+                                                {0.12, 0.55, 0.24},
+                                                {0.16, 0.31, 0.86},
+                                                {0.90, 0.55, 0.08},
+                                                {0.59, 0.16, 0.71},
+                                                {0.08, 0.67, 0.75},
+                                                {0.80, 0.20, 0.55},
+                                                {0.45, 0.35, 0.15}}};
 
-Rgb personColour(std::size_t k) { return kPersonColours[k % kPersonColours.size()]; }
+Rgb personColour(std::size_t k) {
+  return kPersonColours[k % kPersonColours.size()];
+}
 
 // A perceptual ramp (viridis-like), t in [0, 1].
 Rgb ramp(double t) {
@@ -139,9 +141,8 @@ Rgb pointColour(const SceneData& s, const PointColouring& c, std::size_t i) {
     case ColourMode::kHeight:
       return ramp((s.cloud.points[i].z() - c.lo) / (c.hi - c.lo));
     case ColourMode::kIntensity:
-      return s.cloud.intensity.empty()
-                 ? Rgb{0.5, 0.5, 0.5}
-                 : ramp((s.cloud.intensity[i] - c.lo) / (c.hi - c.lo));
+      return s.cloud.intensity.empty() ? Rgb{0.5, 0.5, 0.5}
+                                       : ramp((s.cloud.intensity[i] - c.lo) / (c.hi - c.lo));
     case ColourMode::kRange:
       return ramp(((s.cloud.points[i].cast<double>() + s.cloud.origin).norm() - c.lo) /
                   (c.hi - c.lo));
@@ -305,9 +306,8 @@ std::vector<Eigen::Vector3d> boxEdges(const Box3& box) {
   return ends;
 }
 
-vtkSmartPointer<vtkBillboardTextActor3D> label3d(const std::string& text,
-                                                 const Eigen::Vector3d& at, const Rgb& colour,
-                                                 int size) {
+vtkSmartPointer<vtkBillboardTextActor3D> label3d(const std::string& text, const Eigen::Vector3d& at,
+                                                 const Rgb& colour, int size) {
   auto label = vtkSmartPointer<vtkBillboardTextActor3D>::New();
   label->SetInput(text.c_str());
   label->SetPosition(at.x(), at.y(), at.z());
@@ -323,7 +323,8 @@ void framePerson(vtkRenderer* renderer, const SceneData& s, const PersonLayer& p
                  CameraPreset preset, double aspect) {
   Eigen::Vector3d centre = p.box.center;
   std::vector<Eigen::Vector3d> pts;
-  for (Eigen::Index i = 0; i < p.vertices.rows(); i += 7) pts.push_back(p.vertices.row(i));
+  const Eigen::Index step = std::max<Eigen::Index>(1, p.vertices.rows() / 1000);
+  for (Eigen::Index i = 0; i < p.vertices.rows(); i += step) pts.push_back(p.vertices.row(i));
   for (int i : p.points) pts.push_back(s.cloud.points[static_cast<std::size_t>(i)].cast<double>());
   if (pts.empty()) pts.push_back(centre);
   Eigen::Vector3d lo = pts.front(), hi = pts.front();
@@ -450,13 +451,14 @@ Renderer::Renderer(int width, int height) : impl_(std::make_unique<Impl>()) {
                                   EGL_CONTEXT_OPENGL_PROFILE_MASK,
                                   EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
                                   EGL_NONE};
-  m.context = eglCreateContext(m.display, configs > 0 ? config : EGL_NO_CONFIG_KHR,
-                               EGL_NO_CONTEXT, context_attrs);
+  m.context = eglCreateContext(m.display, configs > 0 ? config : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT,
+                               context_attrs);
   if (m.context == EGL_NO_CONTEXT ||
       !eglMakeCurrent(m.display, EGL_NO_SURFACE, EGL_NO_SURFACE, m.context))
-    throw IoError(fmt::format("headless rendering: cannot make an OpenGL 3.2 core context "
-                              "(EGL error 0x{:x})",
-                              eglGetError()));
+    throw IoError(
+        fmt::format("headless rendering: cannot make an OpenGL 3.2 core context "
+                    "(EGL error 0x{:x})",
+                    eglGetError()));
   m.startWindow();
 }
 
@@ -507,9 +509,8 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
     const double vh = (panel.y1 - panel.y0) * impl_->height;
     const bool one = panel.person >= 0 && static_cast<std::size_t>(panel.person) < s.persons.size();
     if (layers.points) {
-      renderer->AddActor(
-          pointsActor(s, one ? &s.persons[static_cast<std::size_t>(panel.person)].points : nullptr,
-                      layers));
+      renderer->AddActor(pointsActor(
+          s, one ? &s.persons[static_cast<std::size_t>(panel.person)].points : nullptr, layers));
     }
     for (std::size_t k = 0; k < s.persons.size(); ++k) {
       if (one && k != static_cast<std::size_t>(panel.person)) continue;
@@ -532,7 +533,8 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
       }
       if (layers.boxes && !one) renderer->AddActor(linesActor(boxEdges(p.box), personColour(k), 2));
       if (layers.labels && !one) {
-        const Eigen::Vector3d top = p.box.center + Eigen::Vector3d(0, 0, 0.5 * p.box.size.z() + 0.35);
+        const Eigen::Vector3d top =
+            p.box.center + Eigen::Vector3d(0, 0, 0.5 * p.box.size.z() + 0.35);
         renderer->AddActor(label3d(std::to_string(p.id), top, personColour(k), 18));
       }
     }
@@ -685,7 +687,8 @@ std::vector<Panel> sheetPanels(const SceneData& s, const LayerOptions& layers, i
   double best = 1e9;
   for (int cols = 1; cols <= std::max(1, n); ++cols) {
     const int rows = (n + cols - 1) / std::max(1, cols);
-    const double cell_aspect = (static_cast<double>(width) / cols) / (static_cast<double>(height) / std::max(1, rows));
+    const double cell_aspect =
+        (static_cast<double>(width) / cols) / (static_cast<double>(height) / std::max(1, rows));
     const double score = std::abs(std::log(cell_aspect / 1.6));
     if (score < best) {
       best = score;
@@ -699,7 +702,8 @@ std::vector<Panel> sheetPanels(const SceneData& s, const LayerOptions& layers, i
   for (int c = 0; c < n; ++c) {
     const int col = c % cols, row = c / cols;
     const double x0 = static_cast<double>(col) / cols, x1 = static_cast<double>(col + 1) / cols;
-    const double y1 = 1 - static_cast<double>(row) / rows, y0 = 1 - static_cast<double>(row + 1) / rows;
+    const double y1 = 1 - static_cast<double>(row) / rows,
+                 y0 = 1 - static_cast<double>(row + 1) / rows;
     for (int i = 0; i < 2; ++i) {
       Panel p;
       p.x0 = x0 + (x1 - x0) * i / 2;

@@ -148,8 +148,8 @@ std::size_t personIndex(const SceneData& scene, int id) {
 }
 
 std::string metricsText(const PersonLayer& p) {
-  std::string text = fmt::format("person {}: {} pts, {:.1f} m", p.id, p.metrics.points,
-                                 p.metrics.distance);
+  std::string text =
+      fmt::format("person {}: {} pts, {:.1f} m", p.id, p.metrics.points, p.metrics.distance);
   if (!p.reconstructed) return text + " | no body";
   if (p.metrics.has_truth) {
     return text + fmt::format("\nMPJPE {:.1f} cm  MPVPE {:.1f} cm  MPERE {:.3f}",

@@ -478,6 +478,16 @@ TEST(DatasetLayouts, HumanM3ScenesPairCloudsWithBodies) {
   EXPECT_EQ(f.persons[0].id, 7);
   EXPECT_DOUBLE_EQ(f.persons[0].params->transl.x(), 2.0);
   EXPECT_FALSE(frames[1].annotate);  // no annotation file for frame 4
+  // A person id that is not a non-negative integer is an error naming the file (it once
+  // became person 0 silently).
+  for (const char* bad : {"seven", "7a", "-1", "", "99999999999"}) {
+    SCOPED_TRACE(std::string("id '") + bad + "'");
+    writeJsonFile(scene / "smpl_estimated/3.json", {{"7", smplJson(1.0)}, {bad, smplJson(2.0)}});
+    Frame g = registry().read(frames[0].cloud);
+    HMR_EXPECT_THROW_WITH(frames[0].annotate(g), InputError,
+                          "3.json: person id '" + std::string(bad) +
+                              "' is not a non-negative integer");
+  }
 }
 
 TEST(DatasetLayouts, WaymoKeypointsBecomeSmplKeypoints) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 #include <numbers>
 
@@ -143,6 +145,154 @@ TEST(Lidar, DynamicObjectsMoveAndCanBeHidden) {
   scene.setEnabled(id, false);
   scene.commit();
   EXPECT_EQ(scanScene(scene, sensor, sensor.worldFromSensor(), 1, o).size(), 0u);
+}
+
+// Statistical tests of range noise and dropout against the documented model, on flat ground
+// (z = 0) seen by an untilted HDL-64E: a beam at elevation e < 0 meets the ground at range
+// r = h / sin(-e) with cos(incidence) = sin(-e), so its dropout probability follows from the
+// formula alone, p = dropout + dropout_far (r/max)^2 + dropout_grazing (1 - cos i)^2, with no
+// use of what the ray caster reports. Every check allows 4.5 standard errors: for a seed drawn
+// at random, each fails falsely with probability ~7e-6, all of them together < 2e-4 (a fixed
+// seed makes each run the same: the scan draws from a hash of the seed and the ray).
+struct FlatGround {
+  RayScene scene;
+  FlatGround() {
+    Points3 v(4, 3);
+    v << -300, -300, 0, 300, -300, 0, 300, 300, 0, -300, 300, 0;
+    Faces3 f(2, 3);
+    f << 0, 1, 2, 0, 2, 3;
+    scene.add(v, f);
+    scene.commit();
+  }
+};
+
+SensorModel quietHdl64e() {
+  SensorModel s = builtinSensor("hdl64e");
+  s.range_noise_m = 0;
+  s.dropout = s.dropout_far = s.dropout_grazing = 0;
+  return s;
+}
+
+LidarScan scanGround(const FlatGround& g, const SensorModel& s, const Eigen::Isometry3d& pose,
+                     bool noise, std::uint64_t seed = 7) {
+  ScanOptions o;
+  o.noise = noise;
+  o.azimuth_min_deg = -30;
+  o.azimuth_max_deg = 30;
+  return scanScene(g.scene, s, pose, seed, o);
+}
+
+Eigen::Isometry3d untilted(const SensorModel& s) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation().z() = s.mount_height_m;
+  return t;
+}
+
+TEST(Lidar, RangeNoiseIsGaussianWithTheStatedSigma) {
+  const FlatGround g;
+  SensorModel s = quietHdl64e();
+  s.range_noise_m = 0.05;
+  const double h = s.mount_height_m, sigma = s.range_noise_m;
+  const LidarScan clean = scanGround(g, s, untilted(s), false);
+  const LidarScan scan = scanGround(g, s, untilted(s), true);
+  ASSERT_EQ(scan.size(), clean.size()) << "no dropout configured, yet returns went missing";
+  ASSERT_GT(scan.size(), 30000u);
+  // Error of each return: measured range minus the true range along its direction.
+  double sum = 0, sum2 = 0;
+  int within1 = 0, within2 = 0;
+  for (const Eigen::Vector3f& pf : scan.cloud.points) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    const double e = p.norm() - h / (-p.z() / p.norm());
+    sum += e;
+    sum2 += e * e;
+    within1 += std::abs(e) < sigma ? 1 : 0;
+    within2 += std::abs(e) < 2 * sigma ? 1 : 0;
+  }
+  const double n = static_cast<double>(scan.size());
+  const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_NEAR(mean, 0, 4.5 * sigma / std::sqrt(n));              // unbiased
+  EXPECT_NEAR(sd, sigma, 4.5 * sigma / std::sqrt(2 * n));        // the stated sigma
+  const double p1 = 0.682689, p2 = 0.954500;                      // Gaussian shares
+  EXPECT_NEAR(within1 / n, p1, 4.5 * std::sqrt(p1 * (1 - p1) / n));
+  EXPECT_NEAR(within2 / n, p2, 4.5 * std::sqrt(p2 * (1 - p2) / n));
+}
+
+// Returns per range band against the formula, one term at a time.
+void expectDropoutFollowsTheFormula(const SensorModel& s, const std::string& what) {
+  SCOPED_TRACE(what);
+  const FlatGround g;
+  const LidarScan clean = scanGround(g, s, untilted(s), false);
+  const LidarScan scan = scanGround(g, s, untilted(s), true);
+  std::vector<int> rays(s.elevation_deg.size(), 0), kept(s.elevation_deg.size(), 0);
+  for (const int b : clean.beam) ++rays[static_cast<std::size_t>(b)];
+  for (const int b : scan.beam) ++kept[static_cast<std::size_t>(b)];
+  const double bands[] = {0, 6, 12, 30, 120};
+  for (int k = 0; k < 4; ++k) {
+    double expected = 0, variance = 0;
+    int observed = 0, n = 0;
+    for (std::size_t b = 0; b < rays.size(); ++b) {
+      if (rays[b] == 0) continue;
+      const double down = std::sin(-s.elevation_deg[b] * kDeg);
+      ASSERT_GT(down, 0) << "beam " << b << " above the horizon hit the ground";
+      const double r = s.mount_height_m / down, rel = r / s.max_range_m, graze = 1 - down;
+      if (r < bands[k] || r >= bands[k + 1]) continue;
+      const double p = s.dropout + s.dropout_far * rel * rel + s.dropout_grazing * graze * graze;
+      expected += rays[b] * (1 - p);
+      variance += rays[b] * p * (1 - p);
+      observed += kept[b];
+      n += rays[b];
+    }
+    ASSERT_GT(n, 3000) << "band " << bands[k] << "-" << bands[k + 1] << " m";
+    EXPECT_NEAR(observed, expected, 4.5 * std::sqrt(variance) + 1)
+        << "band " << bands[k] << "-" << bands[k + 1] << " m: " << n << " rays";
+  }
+}
+
+TEST(Lidar, DropoutFollowsTheDocumentedFormula) {
+  SensorModel s = quietHdl64e();
+  s.dropout = 0.1;
+  expectDropoutFollowsTheFormula(s, "dropout 0.1");
+  s = quietHdl64e();
+  s.dropout_far = 0.8;  // p from 0.001 at 4 m to 0.55 at 99 m
+  expectDropoutFollowsTheFormula(s, "dropout_far 0.8");
+  s = quietHdl64e();
+  s.dropout_grazing = 0.9;  // p from 0.29 at 4 m to 0.87 at 99 m
+  expectDropoutFollowsTheFormula(s, "dropout_grazing 0.9");
+  s = builtinSensor("hdl64e");  // the defaults, all terms at once
+  expectDropoutFollowsTheFormula(s, "hdl64e defaults");
+}
+
+// Mount pitch and roll: the ground seen from a tilted sensor. Pitch > 0 turns the forward
+// axis (x) down, roll > 0 lifts the left side (y): world up, in the sensor frame, is
+// (-sin pitch cos roll, sin roll, cos pitch cos roll), and the ground stays mount_height_m
+// from the sensor.
+TEST(Lidar, MountPitchAndRollTiltTheGroundAsStated) {
+  const FlatGround g;
+  for (const auto& [pitch, roll] : {std::pair{4.0, 0.0}, {0.0, -3.0}, {5.0, 2.5}}) {
+    SCOPED_TRACE("pitch " + std::to_string(pitch) + ", roll " + std::to_string(roll));
+    SensorModel s = quietHdl64e();
+    s.mount_pitch_deg = pitch;
+    s.mount_roll_deg = roll;
+    ScanOptions o;
+    o.noise = false;
+    const LidarScan scan = scanScene(g.scene, s, s.worldFromSensor(), 1, o);
+    ASSERT_GT(scan.size(), 100000u);
+    // Least-squares plane through the returns (sensor frame).
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const auto& p : scan.cloud.points) c += p.cast<double>();
+    c /= static_cast<double>(scan.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& p : scan.cloud.points) {
+      const Eigen::Vector3d q = p.cast<double>() - c;
+      cov += q * q.transpose();
+    }
+    Eigen::Vector3d n = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+    if (n.z() < 0) n = -n;
+    const double th = pitch * kDeg, ro = roll * kDeg;
+    const Eigen::Vector3d up(-std::sin(th) * std::cos(ro), std::sin(ro), std::cos(th) * std::cos(ro));
+    EXPECT_LT(std::acos(std::min(1.0, n.dot(up))), 1e-4) << "normal " << n.transpose();
+    EXPECT_NEAR(-n.dot(c), s.mount_height_m, 1e-3);
+  }
 }
 
 }  // namespace

@@ -53,6 +53,37 @@ TEST(PersonDataset, SameSeedSameBytesWhateverTheThreads) {
   EXPECT_NE(filesOf(dir / "c").at("index.json"), a.at("index.json"));
 }
 
+// Sample i depends only on (seed, i), not on --count, --shard-size or the synthesis blocks: a
+// dataset of 70 samples in shards of 7 (5 threads: one block of 80) holds exactly the first 70
+// samples of one of 80 in shards of 16 (1 thread: blocks of 64 and 16), in both splits.
+TEST(PersonDataset, SampleDependsOnlyOnSeedAndIndexWhateverCountAndShardSize) {
+  test::TempDir dir;
+  const PoseSampler sampler(&motions(), 10);
+  PersonDatasetOptions o;
+  o.seed = 12;
+  o.val_fraction = 0.3;
+  o.count = 80;
+  o.shard_size = 16;
+  Executor one(1), five(5);
+  writePersonDataset(dir / "a", openBody(), sampler, builtinSensor("hdl64e"), o, Control{&one});
+  o.count = 70;
+  o.shard_size = 7;
+  writePersonDataset(dir / "b", openBody(), sampler, builtinSensor("hdl64e"), o, Control{&five});
+  const PersonDataset a = PersonDataset::open(dir / "a"), b = PersonDataset::open(dir / "b");
+  EXPECT_EQ(b.size("train") + b.size("val"), 70u);
+  for (const std::string split : {"train", "val"}) {
+    ASSERT_GT(b.size(split), 5u) << split;
+    ASSERT_LE(b.size(split), a.size(split)) << split;
+    for (std::size_t j = 0; j < b.size(split); ++j) {
+      const PersonSample x = a.get(split, j), y = b.get(split, j);
+      EXPECT_EQ(x.points, y.points) << split << " sample " << j;
+      EXPECT_EQ(x.params.pose, y.params.pose) << split << " sample " << j;
+      EXPECT_EQ(x.params.betas, y.params.betas) << split << " sample " << j;
+      EXPECT_EQ(x.params.transl, y.params.transl) << split << " sample " << j;
+    }
+  }
+}
+
 TEST(PersonDataset, LoaderReturnsConsistentSamples) {
   test::TempDir dir;
   const PoseSampler sampler(&motions(), 10);

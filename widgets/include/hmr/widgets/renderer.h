@@ -31,7 +31,7 @@ struct LayerOptions {
   bool meshes = true;
   double mesh_opacity = 1;
   bool wireframe = false;
-  bool edges = false;  // triangle edges over the surface
+  bool edges = false;          // triangle edges over the surface
   bool mpere_colours = false;  // colour meshes by per-face error (with a colour bar)
   double mpere_max = 0.25;     // top of the colour scale
   bool skeletons = false;

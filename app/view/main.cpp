@@ -1,0 +1,274 @@
+// hmr-view: the light viewer. A GLFW window (X11) with Dear ImGui panels over the scene layer
+// (widgets/): VTK draws into the GLFW context, ImGui on top. Opens a frame, a sequence or a
+// dataset folder, optionally with a results folder of `hmr run` (no engine runs here: playback
+// must hold the sensor rate). `--frames N --screenshot FILE.png` renders N frames and exits.
+#define GL_GLEXT_PROTOTYPES 1  // glBindFramebuffer from libOpenGL (glvnd)
+#define GLFW_INCLUDE_GLEXT
+#include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+#include <fmt/format.h>
+#include <imgui.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "hmr/body/model_npz.h"
+#include "hmr/core/error.h"
+#include "hmr/frame/reader.h"
+#include "hmr/io/json_file.h"
+#include "hmr/plugins/builtin_readers.h"
+#include "hmr/scene/pipeline.h"
+#include "hmr/widgets/renderer.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Viewer {
+  std::vector<hmr::FrameRef> frames;
+  std::filesystem::path results;
+  const hmr::BodyModel* model = nullptr;
+  int current = -1;
+  hmr::widgets::SceneData scene;
+  hmr::widgets::LayerOptions layers;
+  int colour = 0;     // index into kColours
+  int selected = -1;  // index into scene.persons
+  bool playing = false, help = false, dirty = true;
+  double last_load_ms = 0;
+
+  void load(int index) {
+    const auto start = Clock::now();
+    current = index;
+    const hmr::FrameRef& ref = frames[static_cast<std::size_t>(index)];
+    hmr::Frame frame = hmr::ReaderRegistry::global().read(ref.cloud);
+    if (ref.annotate) ref.annotate(frame);
+    hmr::FrameResult result;
+    const std::filesystem::path file = results / (ref.id + ".json");
+    if (!results.empty() && std::filesystem::exists(file))
+      result = hmr::frameResultFromJson(hmr::readJsonFile(file), file.string());
+    scene = hmr::widgets::buildScene(std::move(frame), result, *model);
+    if (selected >= static_cast<int>(scene.persons.size())) selected = -1;
+    dirty = true;
+    last_load_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  }
+
+  std::vector<hmr::widgets::Panel> panels() const {
+    std::vector<hmr::widgets::Panel> p = hmr::widgets::scenePanels(scene, layers);
+    if (selected < 0) return p;
+    // The selected person's front and side on the right third.
+    p.front().x1 = 2.0 / 3;
+    auto views = hmr::widgets::mperePanels(scene, static_cast<std::size_t>(selected), layers);
+    views[0].x0 = views[1].x0 = 2.0 / 3;
+    views[0].x1 = views[1].x1 = 1.0;
+    views[0].y0 = 0.5;
+    views[1].y1 = 0.5;
+    views[1].caption = "side";
+    p.push_back(views[0]);
+    p.push_back(views[1]);
+    return p;
+  }
+};
+
+constexpr const char* kColours[] = {"height", "intensity", "range", "segment"};
+
+void keys(Viewer& v) {
+  const ImGuiIO& io = ImGui::GetIO();
+  if (io.WantCaptureKeyboard) return;
+  const int n = static_cast<int>(v.frames.size());
+  if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Space))) v.playing = !v.playing;
+  if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_RightArrow))) v.load((v.current + 1) % n);
+  if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_LeftArrow))) v.load((v.current + n - 1) % n);
+  for (int c = 0; c < 4; ++c) {
+    if (ImGui::IsKeyPressed('1' + c)) {
+      v.colour = c;
+      v.layers.colour = hmr::widgets::colourModeFromName(kColours[c]);
+      v.dirty = true;
+    }
+  }
+  if (ImGui::IsKeyPressed('G')) v.layers.ground = !v.layers.ground, v.dirty = true;
+  if (ImGui::IsKeyPressed('M')) v.layers.meshes = !v.layers.meshes, v.dirty = true;
+  if (ImGui::IsKeyPressed('B')) v.layers.boxes = !v.layers.boxes, v.dirty = true;
+  if (ImGui::IsKeyPressed('H')) v.help = !v.help;
+  if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Escape))) v.selected = -1, v.dirty = true;
+}
+
+void panels(Viewer& v) {
+  ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+  ImGui::Begin("hmr-view", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
+  const int n = static_cast<int>(v.frames.size());
+  ImGui::Text("%s (%d/%d)", v.frames[static_cast<std::size_t>(v.current)].id.c_str(), v.current + 1,
+              n);
+  if (ImGui::Button(v.playing ? "Pause" : "Play")) v.playing = !v.playing;
+  ImGui::SameLine();
+  int f = v.current;
+  if (ImGui::SliderInt("frame", &f, 0, n - 1) && f != v.current) v.load(f);
+  ImGui::Separator();
+  bool changed = false;
+  changed |= ImGui::Combo("colour", &v.colour, kColours, 4);
+  changed |= ImGui::Checkbox("ground (G)", &v.layers.ground);
+  changed |= ImGui::Checkbox("meshes (M)", &v.layers.meshes);
+  changed |= ImGui::Checkbox("boxes (B)", &v.layers.boxes);
+  changed |= ImGui::Checkbox("skeletons", &v.layers.skeletons);
+  changed |= ImGui::SliderFloat("point size", &v.layers.point_size, 1, 6);
+  float opacity = static_cast<float>(v.layers.mesh_opacity);
+  if (ImGui::SliderFloat("mesh opacity", &opacity, 0.1f, 1)) {
+    v.layers.mesh_opacity = opacity;
+    changed = true;
+  }
+  if (changed) {
+    v.layers.colour = hmr::widgets::colourModeFromName(kColours[v.colour]);
+    v.dirty = true;
+  }
+  ImGui::Separator();
+  ImGui::Text("persons (select: front/side views)");
+  for (std::size_t k = 0; k < v.scene.persons.size(); ++k) {
+    const auto& p = v.scene.persons[k];
+    if (ImGui::Selectable(
+            fmt::format("{}: {} pts, {:.1f} m##{}", p.id, p.metrics.points, p.metrics.distance, k)
+                .c_str(),
+            v.selected == static_cast<int>(k))) {
+      v.selected = v.selected == static_cast<int>(k) ? -1 : static_cast<int>(k);
+      v.dirty = true;
+    }
+  }
+  if (v.selected >= 0)
+    ImGui::TextUnformatted(
+        hmr::widgets::metricsText(v.scene.persons[static_cast<std::size_t>(v.selected)]).c_str());
+  ImGui::Text("load + scene %.0f ms; %.0f fps", v.last_load_ms, ImGui::GetIO().Framerate);
+  ImGui::Text("H: help");
+  ImGui::End();
+  if (v.help) {
+    ImGui::Begin("Keyboard", &v.help, ImGuiWindowFlags_AlwaysAutoResize);
+    ImGui::TextUnformatted(
+        "Space      play / pause (10 Hz)\n"
+        "Left/Right previous / next frame\n"
+        "1 2 3 4    colour: height, intensity, range, segment\n"
+        "G M B      ground, meshes, boxes on/off\n"
+        "Esc        deselect the person\n"
+        "H          this help");
+    ImGui::End();
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hmr-view: the light LiDAR-HMR viewer (GLFW + Dear ImGui over the scene layer)"};
+  std::filesystem::path input, results, model_path, screenshot;
+  int frames_to_render = 0, width = 1280, height = 720;
+  app.add_option("input", input, "A frame file, a sequence folder or a dataset folder")->required();
+  app.add_option("--results", results, "Results folder of hmr run (bodies, boxes)");
+  app.add_option("--model", model_path, "Body model .npz (default: the built OpenBody)");
+  app.add_option("--frames", frames_to_render, "Render N frames (playing at 10 Hz) and exit");
+  app.add_option("--screenshot,--out", screenshot, "With --frames: write the last frame here");
+  app.add_option("--width", width)->capture_default_str();
+  app.add_option("--height", height)->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    hmr::builtinReaders();
+    Viewer v;
+    v.frames = hmr::enumerateFrames(input);
+    v.results = results;
+    const hmr::BodyModel model = hmr::loadBodyModel(
+        model_path.empty() ? std::filesystem::path(HMR_DEFAULT_MODEL) : model_path);
+    v.model = &model;
+    if (!glfwInit()) throw hmr::IoError("hmr-view: cannot open a window (no X display?)");
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 2);
+    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+    glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+    GLFWwindow* window = glfwCreateWindow(width, height, "hmr-view", nullptr, nullptr);
+    if (!window) throw hmr::IoError("hmr-view: cannot create an OpenGL 3.2 window");
+    glfwMakeContextCurrent(window);
+    glfwSwapInterval(frames_to_render > 0 ? 0 : 1);
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;
+    ImGui_ImplGlfw_InitForOpenGL(window, true);
+    ImGui_ImplOpenGL3_Init("#version 150");
+    int fb_w = 0, fb_h = 0;
+    glfwGetFramebufferSize(window, &fb_w, &fb_h);
+    hmr::widgets::Renderer renderer(hmr::widgets::Renderer::CurrentContext{}, fb_w, fb_h);
+    v.load(0);
+    if (frames_to_render > 0) v.playing = true;
+    auto last_step = Clock::now();
+    int rendered = 0;
+    double step_ms_sum = 0;
+    int steps = 0;
+    while (!glfwWindowShouldClose(window)) {
+      glfwPollEvents();
+      int w = 0, h = 0;
+      glfwGetFramebufferSize(window, &w, &h);
+      if (w != fb_w || h != fb_h) {
+        fb_w = w;
+        fb_h = h;
+        renderer.resize(w, h);
+        v.dirty = true;
+      }
+      const auto now = Clock::now();
+      // Playback at the sensor rate; in --frames mode every rendered frame advances one.
+      if (v.playing &&
+          (frames_to_render > 0 || now - last_step >= std::chrono::milliseconds(100))) {
+        if (rendered > 0 || frames_to_render == 0)
+          v.load((v.current + 1) % static_cast<int>(v.frames.size()));
+        last_step = now;
+      }
+      const auto draw_start = Clock::now();
+      if (v.dirty) {
+        renderer.setPanels(v.scene, v.panels());
+        v.dirty = false;
+      }
+      renderer.render();
+      ImGui_ImplOpenGL3_NewFrame();
+      ImGui_ImplGlfw_NewFrame();
+      ImGui::NewFrame();
+      keys(v);
+      panels(v);
+      ImGui::Render();
+      glBindFramebuffer(GL_FRAMEBUFFER, 0);
+      glViewport(0, 0, fb_w, fb_h);
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+      step_ms_sum += v.last_load_ms +
+                     std::chrono::duration<double, std::milli>(Clock::now() - draw_start).count();
+      ++steps;
+      ++rendered;
+      if (frames_to_render > 0 && rendered >= frames_to_render) {
+        if (!screenshot.empty()) {
+          hmr::widgets::Image image;
+          image.width = fb_w;
+          image.height = fb_h;
+          std::vector<unsigned char> rgb(static_cast<std::size_t>(fb_w) * fb_h * 3);
+          glPixelStorei(GL_PACK_ALIGNMENT, 1);
+          glReadBuffer(GL_BACK);
+          glReadPixels(0, 0, fb_w, fb_h, GL_RGB, GL_UNSIGNED_BYTE, rgb.data());
+          image.rgb.resize(rgb.size());
+          const std::size_t row = static_cast<std::size_t>(fb_w) * 3;
+          for (int y = 0; y < fb_h; ++y)
+            std::copy_n(rgb.data() + static_cast<std::size_t>(fb_h - 1 - y) * row, row,
+                        image.rgb.data() + static_cast<std::size_t>(y) * row);
+          hmr::widgets::writePng(screenshot, image);
+        }
+        std::printf("hmr-view: %d frames, %.1f ms per frame (read + scene + draw, mean)\n",
+                    rendered, step_ms_sum / steps);
+        break;
+      }
+      glfwSwapBuffers(window);
+    }
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    glfwDestroyWindow(window);
+    glfwTerminate();
+  } catch (const hmr::InputError& e) {
+    std::fprintf(stderr, "hmr-view: error: %s\n", e.what());
+    return 2;
+  } catch (const hmr::Error& e) {
+    std::fprintf(stderr, "hmr-view: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
