@@ -13,6 +13,7 @@
 #include <random>
 #include <thread>
 
+#include "hmr/body/model_npz.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
 #include "hmr/sim/synth.h"
@@ -327,6 +328,53 @@ TEST(Cli, FitRecoversASyntheticPerson) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("empty.ply: the point crop is empty"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.json"));
+}
+
+// `hmr synth export` writes the sample that --split and --index name: its points, and the mesh
+// of its parameters.
+TEST(Cli, SynthExportWritesTheNamedSample) {
+  test::TempDir dir;
+  CliRun r = runHmr("synth persons --count 6 --seed 2 --val-fraction 0.5 --quiet --out " +
+                    (dir / "ds").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const PersonDataset data = PersonDataset::open(dir / "ds");
+  ASSERT_GE(data.size("val"), 2u);
+  r = runHmr("synth export --dataset " + (dir / "ds").string() + " --split val --index 1 --out " +
+             (dir / "ex").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const PersonSample s = data.get("val", 1);
+  ASSERT_NE(s.points, data.get("val", 0).points);
+  // Both are in the sensor frame turned about z so that the crop centre lies on +x.
+  const Eigen::Matrix3d turn =
+      Eigen::AngleAxisd(-std::atan2(s.centre.y(), s.centre.x()), Eigen::Vector3d::UnitZ())
+          .toRotationMatrix();
+  const TriangleMesh points = readMesh(dir / "ex_points.ply");
+  ASSERT_EQ(points.vertices.rows(), static_cast<Eigen::Index>(s.points.size()));
+  for (std::size_t i = 0; i < s.points.size(); ++i)
+    EXPECT_LT((points.vertices.row(static_cast<Eigen::Index>(i)).transpose() -
+               turn * s.points[i].cast<double>())
+                  .norm(),
+              1e-4)
+        << "point " << i;
+  const TriangleMesh mesh = readMesh(dir / "ex_mesh.obj");
+  EXPECT_GT(mesh.faces.rows(), 0);
+  const Points3 truth =
+      loadBodyModel(HMR_TEST_MODEL).forward(s.params).vertices * turn.transpose();
+  ASSERT_EQ(mesh.vertices.rows(), truth.rows());
+  EXPECT_LT((mesh.vertices - truth).cwiseAbs().maxCoeff(), 1e-4);  // OBJ's printed digits
+}
+
+// --max-points refuses larger frames, naming the limit given.
+TEST(Cli, RunMaxPointsRefusesLargerFrames) {
+  test::TempDir dir;
+  CliRun r =
+      runHmr("synth scene --persons 1 --frames 1 --seed 4 --quiet --out " + (dir / "s").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = runHmr("run " + (dir / "s/frame_000000.pcd").string() +
+             " --quiet --heading-starts 1 --max-points 1000 --out " + (dir / "out").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("points exceed the limit of 1000 points a frame"), std::string::npos)
+      << r.output;
 }
 
 TEST(Cli, TrainPosePriorReproducesTheShippedPrior) {
