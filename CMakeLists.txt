@@ -20,9 +20,9 @@ option(HMR_FUZZ "Build the libFuzzer harnesses (clang; use the fuzz preset)" OFF
 # instrumented, and its tests would dominate a sanitizer run.
 option(HMR_BUILD_NET "Build the learned engine (engine/net, hmr train; libtorch)" ON)
 # The CC0 MakeHuman assets live beside the checkout (../shared/makehuman); a clone elsewhere
-# finds them through $HMR_MAKEHUMAN_DIR or the workplace's shared folder.
+# finds them through $HMR_MAKEHUMAN_DIR.
 set(HMR_MAKEHUMAN_DEFAULT "${CMAKE_SOURCE_DIR}/../shared/makehuman")
-foreach(candidate "$ENV{HMR_MAKEHUMAN_DIR}" "${CMAKE_SOURCE_DIR}/../shared/makehuman" "/work/shared/makehuman")
+foreach(candidate "$ENV{HMR_MAKEHUMAN_DIR}" "${CMAKE_SOURCE_DIR}/../shared/makehuman")
   if(candidate AND EXISTS "${candidate}/3dobjs/base.obj")
     set(HMR_MAKEHUMAN_DEFAULT "${candidate}")
     break()
