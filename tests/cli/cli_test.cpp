@@ -27,9 +27,10 @@ struct CliRun {
   std::string output;  // stdout and stderr
 };
 
-CliRun runHmr(const std::string& args) {
+// `env`: variable assignments for the shell, e.g. "HMR_MODEL=x.npz ".
+CliRun runHmr(const std::string& args, const std::string& env = "") {
   CliRun r;
-  const std::string cmd = std::string(HMR_EXE) + " " + args + " 2>&1";
+  const std::string cmd = env + std::string(HMR_EXE) + " " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (pipe == nullptr) return r;
   std::array<char, 4096> buf{};
@@ -375,6 +376,99 @@ TEST(Cli, RunMaxPointsRefusesLargerFrames) {
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("points exceed the limit of 1000 points a frame"), std::string::npos)
       << r.output;
+}
+
+// Options whose effect nothing else checks: each assertion fails when the option is ignored.
+TEST(Cli, RunOptionsTakeEffect) {
+  test::TempDir dir;
+  CliRun r =
+      runHmr("synth scene --persons 8 --frames 1 --seed 6 --quiet --out " + (dir / "s").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string frame = (dir / "s/frame_000000.pcd").string();
+  const std::string common = " --quiet --heading-starts 1 --threads 1 --out ";
+  r = runHmr("run " + frame + common + (dir / "box").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  // --crop cube: a 2 m cube around the person instead of its box + 0.2 m.
+  r = runHmr("run " + frame + " --crop cube" + common + (dir / "cube").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json box = readJsonFile(dir / "box/frame_000000.json");
+  const nlohmann::json cube = readJsonFile(dir / "cube/frame_000000.json");
+  ASSERT_EQ(box["persons"].size(), cube["persons"].size());
+  ASSERT_FALSE(box["persons"].empty());
+  // The 2 m cube holds the box + 0.2 m of these people, and more where clutter stands near
+  // one (in this scene: one person, by one point, measured).
+  bool larger = false;
+  for (std::size_t k = 0; k < box["persons"].size(); ++k) {
+    const int b = box["persons"][k]["num_points"], c = cube["persons"][k]["num_points"];
+    EXPECT_GE(c, b) << "person " << k;
+    larger = larger || c > b;
+  }
+  EXPECT_TRUE(larger) << "--crop cube gave the same crops as box crops";
+  // --model: another model file (here the same model under another name) is the one used.
+  const auto renamed = dir / "renamed_body.npz";
+  std::filesystem::copy_file(HMR_TEST_MODEL, renamed);
+  r = runHmr("run " + frame + " --model " + renamed.string() + common + (dir / "m").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(readJsonFile(dir / "m/frame_000000.json")["body_model"], "renamed_body.npz");
+  // --pose-prior and HMR_POSE_PRIOR: a file that is not a prior is refused, naming it.
+  test::writeText(dir / "not_a_prior.npz", "junk");
+  r = runHmr("run " + frame + " --pose-prior " + (dir / "not_a_prior.npz").string() + common +
+             (dir / "p").string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("not_a_prior.npz"), std::string::npos) << r.output;
+  r = runHmr("run " + frame + common + (dir / "p2").string(),
+             "HMR_POSE_PRIOR=" + (dir / "not_a_prior.npz").string() + " ");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("not_a_prior.npz"), std::string::npos) << r.output;
+  // HMR_MODEL: the default model comes from the variable.
+  r = runHmr("body --out " + (dir / "b.obj").string(),
+             "HMR_MODEL=" + (dir / "missing_model.npz").string() + " ");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("missing_model.npz"), std::string::npos) << r.output;
+}
+
+TEST(Cli, FitOptionsTakeEffect) {
+  test::TempDir dir;
+  CliRun r =
+      runHmr("synth persons --count 2 --distance 8:12 --occluders 0 --seed 22 --quiet --out " +
+             (dir / "data").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const PersonSample s = PersonDataset::open(dir / "data").get("train", 0);
+  Points3 points(static_cast<Eigen::Index>(s.points.size()), 3);
+  for (std::size_t i = 0; i < s.points.size(); ++i)
+    points.row(static_cast<Eigen::Index>(i)) = s.points[i].cast<double>().transpose();
+  writeMesh(dir / "crop.ply", points, Faces3(0, 3));
+  nlohmann::json joints = nlohmann::json::array();
+  for (int k = 0; k < 24; ++k)
+    joints.push_back({s.joints(k, 0) + 0.02, s.joints(k, 1) - 0.01, s.joints(k, 2) + 0.01});
+  writeJsonFile(dir / "kp.json", {{"joints", joints}});
+  const std::string base = "fit --points " + (dir / "crop.ply").string() + " --keypoints " +
+                           (dir / "kp.json").string() + " --out ";
+  const auto fitWith = [&](const std::string& name, const std::string& extra) {
+    const CliRun run = runHmr(base + (dir / name).string() + extra);
+    EXPECT_EQ(run.status, 0) << run.output;
+    return readJsonFile(dir / name);
+  };
+  const nlohmann::json plain = fitWith("plain.json", "");
+  const nlohmann::json no_prior = fitWith("no_prior.json", " --no-prior");
+  const nlohmann::json sigma = fitWith("sigma.json", " --keypoint-sigma 0.2");
+  const nlohmann::json point_sigma = fitWith("point_sigma.json", " --point-sigma 0.2");
+  EXPECT_NE(plain["body_pose"], no_prior["body_pose"]);
+  EXPECT_NE(plain["summary"]["final_cost"], sigma["summary"]["final_cost"]);
+  EXPECT_NE(plain["summary"]["final_cost"], point_sigma["summary"]["final_cost"]);
+  // --init: a refit from the fitted body starts at (nearly) the converged cost.
+  const nlohmann::json refit = fitWith("refit.json", " --init " + (dir / "plain.json").string());
+  EXPECT_LT(refit["summary"]["initial_cost"].get<double>(),
+            0.5 * plain["summary"]["initial_cost"].get<double>());
+  // Points only: the cold start tries --heading-starts headings.
+  const CliRun one = runHmr("fit --points " + (dir / "crop.ply").string() +
+                            " --heading-starts 1 --out " + (dir / "h1.json").string());
+  const CliRun four = runHmr("fit --points " + (dir / "crop.ply").string() +
+                             " --heading-starts 4 --out " + (dir / "h4.json").string());
+  ASSERT_EQ(one.status, 0) << one.output;
+  ASSERT_EQ(four.status, 0) << four.output;
+  EXPECT_LE(readJsonFile(dir / "h4.json")["summary"]["final_cost"].get<double>(),
+            readJsonFile(dir / "h1.json")["summary"]["final_cost"].get<double>());
 }
 
 TEST(Cli, TrainPosePriorReproducesTheShippedPrior) {
