@@ -12,7 +12,12 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <thread>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -28,29 +33,120 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Reads a frame with its results and builds its scene (the only place that reads).
+hmr::widgets::SceneData readScene(const hmr::FrameRef& ref, const std::filesystem::path& results,
+                                  const hmr::BodyModel& model) {
+  hmr::Frame frame = hmr::ReaderRegistry::global().read(ref.cloud);
+  if (ref.annotate) ref.annotate(frame);
+  hmr::FrameResult result;
+  const std::filesystem::path file = results / (ref.id + ".json");
+  if (!results.empty() && std::filesystem::exists(file))
+    result = hmr::frameResultFromJson(hmr::readJsonFile(file), file.string());
+  return hmr::widgets::buildScene(std::move(frame), result, model);
+}
+
+// Builds the scenes of the frames after the current one on a worker thread, so that playback
+// finds them ready and the UI thread never reads or builds. Holds at most kAhead scenes.
+class Prefetcher {
+ public:
+  static constexpr int kAhead = 6;
+  Prefetcher(const std::vector<hmr::FrameRef>& frames, std::filesystem::path results,
+             const hmr::BodyModel& model)
+      : frames_(frames), results_(std::move(results)), model_(model), worker_([this] { run(); }) {}
+  ~Prefetcher() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    worker_.join();
+  }
+  // The scene of frame `index` (waits when it is not built yet); the worker then builds ahead.
+  hmr::widgets::SceneData take(int index) {
+    std::unique_lock lock(mutex_);
+    want_ = index;
+    cv_.notify_all();
+    cv_.wait(lock, [&] { return ready_.count(index) > 0 || error_; });
+    if (error_) std::rethrow_exception(error_);
+    hmr::widgets::SceneData scene = std::move(ready_[index]);
+    ready_.erase(index);
+    want_ = (index + 1) % size();
+    cv_.notify_all();
+    return scene;
+  }
+  double buildMs() {  // mean worker time per scene (read + build)
+    std::lock_guard lock(mutex_);
+    return built_ ? build_ms_ / built_ : 0;
+  }
+
+ private:
+  int size() const { return static_cast<int>(frames_.size()); }
+  void run() {
+    std::unique_lock lock(mutex_);
+    while (!stop_) {
+      // Keep only the window [want_, want_ + kAhead); build its first missing frame.
+      const int n = size(), ahead = std::min(kAhead, n);
+      for (auto it = ready_.begin(); it != ready_.end();)
+        it = (it->first - want_ + n) % n < ahead ? std::next(it) : ready_.erase(it);
+      int next = -1;
+      for (int k = 0; k < ahead && next < 0; ++k)
+        if (!ready_.count((want_ + k) % n)) next = (want_ + k) % n;
+      if (next < 0 || error_) {
+        cv_.wait(lock);
+        continue;
+      }
+      lock.unlock();
+      const auto start = Clock::now();
+      std::optional<hmr::widgets::SceneData> scene;
+      std::exception_ptr error;
+      try {
+        scene = readScene(frames_[static_cast<std::size_t>(next)], results_, model_);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+      lock.lock();
+      if (error) {
+        error_ = error;
+      } else {
+        ready_[next] = std::move(*scene);
+        build_ms_ += ms;
+        ++built_;
+      }
+      cv_.notify_all();
+    }
+  }
+  const std::vector<hmr::FrameRef>& frames_;
+  const std::filesystem::path results_;
+  const hmr::BodyModel& model_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::map<int, hmr::widgets::SceneData> ready_;
+  int want_ = 0;
+  bool stop_ = false;
+  std::exception_ptr error_;
+  double build_ms_ = 0;
+  int built_ = 0;
+  std::thread worker_;  // last: starts after the members above
+};
+
 struct Viewer {
   std::vector<hmr::FrameRef> frames;
   std::filesystem::path results;
   const hmr::BodyModel* model = nullptr;
+  std::unique_ptr<Prefetcher> prefetch;
   int current = -1;
   hmr::widgets::SceneData scene;
   hmr::widgets::LayerOptions layers;
   int colour = 0;     // index into kColours
   int selected = -1;  // index into scene.persons
   bool playing = false, help = false, dirty = true;
-  double last_load_ms = 0;
+  double last_load_ms = 0;  // how long the UI thread waited for the scene
 
   void load(int index) {
     const auto start = Clock::now();
     current = index;
-    const hmr::FrameRef& ref = frames[static_cast<std::size_t>(index)];
-    hmr::Frame frame = hmr::ReaderRegistry::global().read(ref.cloud);
-    if (ref.annotate) ref.annotate(frame);
-    hmr::FrameResult result;
-    const std::filesystem::path file = results / (ref.id + ".json");
-    if (!results.empty() && std::filesystem::exists(file))
-      result = hmr::frameResultFromJson(hmr::readJsonFile(file), file.string());
-    scene = hmr::widgets::buildScene(std::move(frame), result, *model);
+    scene = prefetch->take(index);
     if (selected >= static_cast<int>(scene.persons.size())) selected = -1;
     dirty = true;
     last_load_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -138,7 +234,8 @@ void panels(Viewer& v) {
   if (v.selected >= 0)
     ImGui::TextUnformatted(
         hmr::widgets::metricsText(v.scene.persons[static_cast<std::size_t>(v.selected)]).c_str());
-  ImGui::Text("load + scene %.0f ms; %.0f fps", v.last_load_ms, ImGui::GetIO().Framerate);
+  ImGui::Text("wait %.0f + scene %.0f ms; %.0f fps", v.last_load_ms, v.prefetch->buildMs(),
+              ImGui::GetIO().Framerate);
   ImGui::Text("H: help");
   ImGui::End();
   if (v.help) {
@@ -176,6 +273,11 @@ int main(int argc, char** argv) {
     const hmr::BodyModel model = hmr::loadBodyModel(
         model_path.empty() ? std::filesystem::path(HMR_DEFAULT_MODEL) : model_path);
     v.model = &model;
+    v.prefetch = std::make_unique<Prefetcher>(v.frames, v.results, model);
+    struct StopPrefetch {  // the worker stops before `model` goes, also when unwinding
+      Viewer& v;
+      ~StopPrefetch() { v.prefetch.reset(); }
+    } stop_prefetch{v};
     if (!glfwInit()) throw hmr::IoError("hmr-view: cannot open a window (no X display?)");
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 2);
@@ -197,7 +299,7 @@ int main(int argc, char** argv) {
     if (frames_to_render > 0) v.playing = true;
     auto last_step = Clock::now();
     int rendered = 0;
-    double step_ms_sum = 0;
+    double step_ms_sum = 0, first_ms = 0;  // first: the actors made and shaders compiled
     int steps = 0;
     while (!glfwWindowShouldClose(window)) {
       glfwPollEvents();
@@ -232,8 +334,11 @@ int main(int argc, char** argv) {
       glBindFramebuffer(GL_FRAMEBUFFER, 0);
       glViewport(0, 0, fb_w, fb_h);
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
-      step_ms_sum += v.last_load_ms +
-                     std::chrono::duration<double, std::milli>(Clock::now() - draw_start).count();
+      const double step_ms =
+          v.last_load_ms +
+          std::chrono::duration<double, std::milli>(Clock::now() - draw_start).count();
+      step_ms_sum += step_ms;
+      if (steps == 0) first_ms = step_ms;
       ++steps;
       ++rendered;
       if (frames_to_render > 0 && rendered >= frames_to_render) {
@@ -252,8 +357,13 @@ int main(int argc, char** argv) {
                         image.rgb.data() + static_cast<std::size_t>(y) * row);
           hmr::widgets::writePng(screenshot, image);
         }
-        std::printf("hmr-view: %d frames, %.1f ms per frame (read + scene + draw, mean)\n",
-                    rendered, step_ms_sum / steps);
+        std::printf(
+            "hmr-view: %d frames, %.1f ms per frame (UI thread: wait for the scene + draw, "
+            "mean), %.1f ms after the first; scenes read and built ahead on a worker in %.1f ms "
+            "each\n",
+            rendered, step_ms_sum / steps,
+            steps > 1 ? (step_ms_sum - first_ms) / (steps - 1) : step_ms_sum,
+            v.prefetch->buildMs());
         break;
       }
       glfwSwapBuffers(window);

@@ -156,8 +156,9 @@ Rgb pointColour(const SceneData& s, const PointColouring& c, std::size_t i) {
   return ground ? Rgb{0.78, 0.78, 0.78} : Rgb{0.45, 0.45, 0.45};
 }
 
-vtkSmartPointer<vtkActor> pointsActor(const SceneData& s, const std::vector<int>* subset,
-                                      const LayerOptions& layers) {
+// Fills (or refills, between frames) the points polydata of a panel.
+void fillPoints(vtkPolyData* poly, const SceneData& s, const std::vector<int>* subset,
+                const LayerOptions& layers) {
   const PointColouring c = colouring(s, layers.colour);
   vtkNew<vtkPoints> points;
   points->SetDataTypeToFloat();
@@ -165,28 +166,35 @@ vtkSmartPointer<vtkActor> pointsActor(const SceneData& s, const std::vector<int>
   colours->SetNumberOfComponents(3);
   vtkNew<vtkCellArray> verts;
   const std::size_t n = subset ? subset->size() : s.cloud.size();
-  points->Allocate(static_cast<vtkIdType>(n));
-  colours->Allocate(static_cast<vtkIdType>(3 * n));
+  points->SetNumberOfPoints(static_cast<vtkIdType>(n));
+  colours->SetNumberOfTuples(static_cast<vtkIdType>(n));
+  auto* xyz = static_cast<float*>(points->GetVoidPointer(0));
+  unsigned char* u = colours->GetPointer(0);
   vtkIdType id = 0;
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = subset ? static_cast<std::size_t>((*subset)[k]) : k;
     if (!layers.ground && !s.is_ground.empty() && s.is_ground[i]) continue;
     const auto& p = s.cloud.points[i];
-    points->InsertNextPoint(p.x(), p.y(), p.z());
+    xyz[3 * id] = p.x();
+    xyz[3 * id + 1] = p.y();
+    xyz[3 * id + 2] = p.z();
     const Rgb rgb = pointColour(s, c, i);
-    const unsigned char u[3] = {static_cast<unsigned char>(255 * rgb[0]),
-                                static_cast<unsigned char>(255 * rgb[1]),
-                                static_cast<unsigned char>(255 * rgb[2])};
-    colours->InsertNextTypedTuple(u);
+    u[3 * id] = static_cast<unsigned char>(255 * rgb[0]);
+    u[3 * id + 1] = static_cast<unsigned char>(255 * rgb[1]);
+    u[3 * id + 2] = static_cast<unsigned char>(255 * rgb[2]);
     ++id;
   }
+  points->SetNumberOfPoints(id);
+  colours->SetNumberOfTuples(id);
   verts->AllocateExact(1, id);
   verts->InsertNextCell(id);
   for (vtkIdType i = 0; i < id; ++i) verts->InsertCellPoint(i);
-  vtkNew<vtkPolyData> poly;
   poly->SetPoints(points);
   poly->SetVerts(verts);
   poly->GetPointData()->SetScalars(colours);
+}
+
+vtkSmartPointer<vtkActor> pointsActor(vtkPolyData* poly, const LayerOptions& layers) {
   vtkNew<vtkPolyDataMapper> mapper;
   mapper->SetInputData(poly);
   auto actor = vtkSmartPointer<vtkActor>::New();
@@ -211,24 +219,29 @@ vtkSmartPointer<vtkLookupTable> errorTable(double max) {
   return table;
 }
 
-vtkSmartPointer<vtkActor> meshActor(const SceneData& scene, const PersonLayer& p,
-                                    const LayerOptions& layers) {
+bool meshColoured(const SceneData& scene, const PersonLayer& p, const LayerOptions& layers) {
+  const Faces3& faces = p.faces.rows() > 0 ? p.faces : scene.faces;
+  return layers.mpere_colours && p.face_error.size() == static_cast<std::size_t>(faces.rows());
+}
+
+// Fills (or refills) a mesh polydata: vertices, faces, per-face error when coloured.
+void fillMesh(vtkPolyData* poly, const SceneData& scene, const PersonLayer& p, bool coloured) {
   const Faces3& faces = p.faces.rows() > 0 ? p.faces : scene.faces;
   vtkNew<vtkPoints> points;
   points->SetNumberOfPoints(p.vertices.rows());
   for (Eigen::Index i = 0; i < p.vertices.rows(); ++i)
     points->SetPoint(i, p.vertices(i, 0), p.vertices(i, 1), p.vertices(i, 2));
-  vtkNew<vtkCellArray> cells;
-  cells->AllocateExact(faces.rows(), 3 * faces.rows());
-  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
-    const vtkIdType ids[3] = {faces(f, 0), faces(f, 1), faces(f, 2)};
-    cells->InsertNextCell(3, ids);
-  }
-  vtkNew<vtkPolyData> poly;
   poly->SetPoints(points);
-  poly->SetPolys(cells);
-  const bool coloured =
-      layers.mpere_colours && p.face_error.size() == static_cast<std::size_t>(faces.rows());
+  // The body model's faces are the same every frame: a refill keeps them.
+  if (p.faces.rows() > 0 || poly->GetNumberOfPolys() != faces.rows()) {
+    vtkNew<vtkCellArray> cells;
+    cells->AllocateExact(faces.rows(), 3 * faces.rows());
+    for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+      const vtkIdType ids[3] = {faces(f, 0), faces(f, 1), faces(f, 2)};
+      cells->InsertNextCell(3, ids);
+    }
+    poly->SetPolys(cells);
+  }
   if (coloured) {
     vtkNew<vtkDoubleArray> error;
     error->SetNumberOfValues(static_cast<vtkIdType>(p.face_error.size()));
@@ -236,6 +249,9 @@ vtkSmartPointer<vtkActor> meshActor(const SceneData& scene, const PersonLayer& p
       error->SetValue(static_cast<vtkIdType>(f), p.face_error[f]);
     poly->GetCellData()->SetScalars(error);
   }
+}
+
+vtkSmartPointer<vtkActor> meshActor(vtkPolyData* poly, bool coloured, const LayerOptions& layers) {
   vtkNew<vtkPolyDataNormals> normals;
   normals->SetInputData(poly);
   normals->SetFeatureAngle(60);
@@ -262,8 +278,7 @@ vtkSmartPointer<vtkActor> meshActor(const SceneData& scene, const PersonLayer& p
   return actor;
 }
 
-vtkSmartPointer<vtkActor> linesActor(const std::vector<Eigen::Vector3d>& ends, const Rgb& colour,
-                                     float width) {
+void fillLines(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& ends) {
   vtkNew<vtkPoints> points;
   vtkNew<vtkCellArray> lines;
   for (std::size_t i = 0; i + 1 < ends.size(); i += 2) {
@@ -272,9 +287,11 @@ vtkSmartPointer<vtkActor> linesActor(const std::vector<Eigen::Vector3d>& ends, c
     const vtkIdType ids[2] = {a, b};
     lines->InsertNextCell(2, ids);
   }
-  vtkNew<vtkPolyData> poly;
   poly->SetPoints(points);
   poly->SetLines(lines);
+}
+
+vtkSmartPointer<vtkActor> linesActor(vtkPolyData* poly, const Rgb& colour, float width) {
   vtkNew<vtkPolyDataMapper> mapper;
   mapper->SetInputData(poly);
   auto actor = vtkSmartPointer<vtkActor>::New();
@@ -406,7 +423,45 @@ ColourMode colourModeFromName(const std::string& name) {
   throw InputError("--colour '" + name + "': expected height, intensity, range, segment or solid");
 }
 
+namespace {
+
+// What one panel drew, kept so that the next setPanels() with the same layout only refills the
+// data arrays (points, colours, mesh vertices, lines, labels) and keeps actors and mappers.
+struct Slot {
+  vtkSmartPointer<vtkPolyData> poly;
+  vtkSmartPointer<vtkProp> prop;
+};
+struct PanelCache {
+  vtkSmartPointer<vtkRenderer> renderer;
+  std::vector<Slot> slots;
+  vtkSmartPointer<vtkTextActor> caption;
+};
+
+// Everything setPanels() decides the set of actors by; equal keys: the actors can be reused.
+std::string layoutKey(const SceneData& s, const std::vector<Panel>& panels, int width,
+                      int height) {
+  std::string key = fmt::format("{}x{};{};", width, height, s.persons.size());
+  for (const PersonLayer& p : s.persons) {
+    const Faces3& faces = p.faces.rows() > 0 ? p.faces : s.faces;
+    key += fmt::format("{}{}{},", p.reconstructed ? 1 : 0, p.vertices.rows() > 0 ? 1 : 0,
+                       p.face_error.size() == static_cast<std::size_t>(faces.rows()) ? 1 : 0);
+  }
+  for (const Panel& q : panels) {
+    const LayerOptions& l = q.layers;
+    key += fmt::format("|{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", q.x0,
+                       q.y0, q.x1, q.y1, static_cast<int>(q.camera), q.person, q.caption.empty(),
+                       q.colour_bar, static_cast<int>(l.colour), l.point_size, l.points, l.ground,
+                       l.meshes, l.mesh_opacity, l.wireframe, l.edges, l.mpere_colours,
+                       l.mpere_max, l.skeletons, l.joint_names, l.boxes, l.labels);
+  }
+  return key;
+}
+
+}  // namespace
+
 struct Renderer::Impl {
+  std::string key;  // layoutKey() of what is drawn
+  std::vector<PanelCache> cache;
   bool own_context = false;
   EGLDisplay display = EGL_NO_DISPLAY;
   EGLContext context = EGL_NO_CONTEXT;
@@ -489,56 +544,104 @@ void Renderer::resize(int width, int height) {
 void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
   impl_->makeCurrent();
   vtkRenderWindow* window = impl_->window;
-  window->GetRenderers()->RemoveAllItems();
-  // Layer 0: a white background under the panels (a grid may leave cells empty) and the
-  // panels; layer 1: captions over the whole window.
-  window->SetNumberOfLayers(2);
-  vtkNew<vtkRenderer> background;
-  background->SetBackground(1, 1, 1);
-  background->InteractiveOff();
-  window->AddRenderer(background);
-  vtkNew<vtkRenderer> overlay;
-  overlay->SetLayer(1);
-  overlay->InteractiveOff();
-  for (const Panel& panel : panels) {
-    vtkNew<vtkRenderer> renderer;
-    renderer->SetViewport(panel.x0, panel.y0, panel.x1, panel.y1);
-    renderer->SetBackground(1, 1, 1);
+  std::string key = layoutKey(s, panels, impl_->width, impl_->height);
+  // Same layout as drawn (playback): keep every actor and mapper, refill their data only.
+  const bool update = key == impl_->key && impl_->cache.size() == panels.size();
+  vtkSmartPointer<vtkRenderer> overlay;
+  if (!update) {
+    impl_->cache.clear();
+    window->GetRenderers()->RemoveAllItems();
+    // Layer 0: a white background under the panels (a grid may leave cells empty) and the
+    // panels; layer 1: captions over the whole window.
+    window->SetNumberOfLayers(2);
+    vtkNew<vtkRenderer> background;
+    background->SetBackground(1, 1, 1);
+    background->InteractiveOff();
+    window->AddRenderer(background);
+    overlay = vtkSmartPointer<vtkRenderer>::New();
+    overlay->SetLayer(1);
+    overlay->InteractiveOff();
+  }
+  for (std::size_t pi = 0; pi < panels.size(); ++pi) {
+    const Panel& panel = panels[pi];
+    PanelCache& pc = update ? impl_->cache[pi] : impl_->cache.emplace_back();
+    if (!update) {
+      pc.renderer = vtkSmartPointer<vtkRenderer>::New();
+      pc.renderer->SetViewport(panel.x0, panel.y0, panel.x1, panel.y1);
+      pc.renderer->SetBackground(1, 1, 1);
+    }
+    vtkRenderer* renderer = pc.renderer;
+    std::size_t cursor = 0;
+    // The next slot: a new one (its actor made by `make` and added) or the kept one.
+    auto next = [&](auto make) -> Slot& {
+      if (update) return pc.slots[cursor++];
+      Slot& slot = pc.slots.emplace_back();
+      slot.poly = vtkSmartPointer<vtkPolyData>::New();
+      slot.prop = make(slot.poly.GetPointer());
+      renderer->AddActor(slot.prop);
+      ++cursor;
+      return slot;
+    };
+    auto label = [&](const std::string& text, const Eigen::Vector3d& at, const Rgb& colour,
+                     int size) {
+      Slot& slot = next([&](vtkPolyData*) -> vtkSmartPointer<vtkProp> {
+        return label3d(text, at, colour, size);
+      });
+      auto* actor = static_cast<vtkBillboardTextActor3D*>(slot.prop.GetPointer());
+      actor->SetInput(text.c_str());
+      actor->SetPosition(at.x(), at.y(), at.z());
+    };
     const LayerOptions& layers = panel.layers;
     const double vw = (panel.x1 - panel.x0) * impl_->width;
     const double vh = (panel.y1 - panel.y0) * impl_->height;
     const bool one = panel.person >= 0 && static_cast<std::size_t>(panel.person) < s.persons.size();
     if (layers.points) {
-      renderer->AddActor(pointsActor(
-          s, one ? &s.persons[static_cast<std::size_t>(panel.person)].points : nullptr, layers));
+      Slot& slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
+        return pointsActor(poly, layers);
+      });
+      fillPoints(slot.poly, s, one ? &s.persons[static_cast<std::size_t>(panel.person)].points : nullptr,
+                 layers);
     }
     for (std::size_t k = 0; k < s.persons.size(); ++k) {
       if (one && k != static_cast<std::size_t>(panel.person)) continue;
       const PersonLayer& p = s.persons[k];
-      if (layers.meshes && p.reconstructed && p.vertices.rows() > 0)
-        renderer->AddActor(meshActor(s, p, layers));
+      if (layers.meshes && p.reconstructed && p.vertices.rows() > 0) {
+        const bool coloured = meshColoured(s, p, layers);
+        Slot& slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
+          return meshActor(poly, coloured, layers);
+        });
+        fillMesh(slot.poly, s, p, coloured);
+      }
       if (layers.skeletons && p.reconstructed) {
         std::vector<Eigen::Vector3d> bones;
         for (int j = 1; j < kNumJoints; ++j) {
           bones.push_back(p.joints.row(j).transpose());
           bones.push_back(p.joints.row(kSmplParents[static_cast<std::size_t>(j)]).transpose());
         }
-        renderer->AddActor(linesActor(bones, {0.1, 0.1, 0.1}, 3));
+        Slot& slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
+          return linesActor(poly, {0.1, 0.1, 0.1}, 3);
+        });
+        fillLines(slot.poly, bones);
         if (layers.joint_names) {
           for (int j = 0; j < kNumJoints; ++j) {
-            renderer->AddActor(label3d(kSmplJointNames[static_cast<std::size_t>(j)],
-                                       p.joints.row(j).transpose(), {0.05, 0.05, 0.3}, 11));
+            label(kSmplJointNames[static_cast<std::size_t>(j)], p.joints.row(j).transpose(),
+                  {0.05, 0.05, 0.3}, 11);
           }
         }
       }
-      if (layers.boxes && !one) renderer->AddActor(linesActor(boxEdges(p.box), personColour(k), 2));
+      if (layers.boxes && !one) {
+        Slot& slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
+          return linesActor(poly, personColour(k), 2);
+        });
+        fillLines(slot.poly, boxEdges(p.box));
+      }
       if (layers.labels && !one) {
         const Eigen::Vector3d top =
             p.box.center + Eigen::Vector3d(0, 0, 0.5 * p.box.size.z() + 0.35);
-        renderer->AddActor(label3d(std::to_string(p.id), top, personColour(k), 18));
+        label(std::to_string(p.id), top, personColour(k), 18);
       }
     }
-    if (panel.colour_bar && layers.mpere_colours) {
+    if (!update && panel.colour_bar && layers.mpere_colours) {
       vtkNew<vtkScalarBarActor> bar;
       bar->SetLookupTable(errorTable(layers.mpere_max));
       bar->SetTitle("MPERE");
@@ -559,13 +662,15 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
       renderer->AddActor2D(bar);
     }
     if (!panel.caption.empty()) {  // on the overlay, so that it may run past the panel
-      vtkNew<vtkTextActor> caption;
-      caption->SetInput(panel.caption.c_str());
-      caption->GetTextProperty()->SetColor(0.08, 0.08, 0.08);
-      caption->GetTextProperty()->SetFontSize(std::clamp(static_cast<int>(vh / 24), 11, 22));
-      caption->GetTextProperty()->SetVerticalJustificationToTop();
-      caption->SetPosition(panel.x0 * impl_->width + 6, panel.y1 * impl_->height - 6);
-      overlay->AddActor2D(caption);
+      if (!update) {
+        pc.caption = vtkSmartPointer<vtkTextActor>::New();
+        pc.caption->GetTextProperty()->SetColor(0.08, 0.08, 0.08);
+        pc.caption->GetTextProperty()->SetFontSize(std::clamp(static_cast<int>(vh / 24), 11, 22));
+        pc.caption->GetTextProperty()->SetVerticalJustificationToTop();
+        pc.caption->SetPosition(panel.x0 * impl_->width + 6, panel.y1 * impl_->height - 6);
+        overlay->AddActor2D(pc.caption);
+      }
+      pc.caption->SetInput(panel.caption.c_str());
     }
     const double aspect = vw / std::max(1.0, vh);
     if (one) {
@@ -574,9 +679,10 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
     } else {
       frameScene(renderer, s, panel.camera, aspect);
     }
-    window->AddRenderer(renderer);
+    if (!update) window->AddRenderer(renderer);
   }
-  window->AddRenderer(overlay);
+  if (!update) window->AddRenderer(overlay);
+  impl_->key = std::move(key);
 }
 
 void Renderer::render() {

@@ -62,7 +62,8 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
 
   void resize(int width, int height);
-  // Replaces what is drawn.
+  // Replaces what is drawn. With the same layout as the last call (panels, layers, which persons
+  // have meshes) the actors and mappers are kept and only their data arrays refilled (playback).
   void setPanels(const SceneData& scene, const std::vector<Panel>& panels);
   void render();
   Image capture();  // the last render, top row first
