@@ -20,6 +20,8 @@ void addRunCommand(CLI::App& app);
 void addTrainCommand(CLI::App& app);  // hmr train (the learned engine)
 void addRenderCommand(CLI::App& app);  // when built with the scene layer (HMR_HAVE_RENDER)
 // The pose prior ($HMR_POSE_PRIOR; default resources/pose_prior.npz).
+// Parses and runs `app`; errors print as "hmr: error: ..." (exit 1; 2 for unexpected ones).
+int runCommandLine(CLI::App& app, int argc, char** argv);
 std::filesystem::path resolvePosePriorPath(const std::filesystem::path& explicit_path);
 
 // Resources: `explicit_path` if given, else the environment variable, else the file in

@@ -48,16 +48,5 @@ int main(int argc, char** argv) {
 #ifdef HMR_HAVE_RENDER
   hmr::cli::addRenderCommand(app);
 #endif
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  } catch (const hmr::Error& e) {
-    std::fprintf(stderr, "hmr: error: %s\n", e.what());
-    return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "hmr: unexpected error: %s\n", e.what());
-    return 2;
-  }
-  return 0;
+  return hmr::cli::runCommandLine(app, argc, argv);
 }

@@ -1,5 +1,6 @@
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 
 #include "commands.h"
@@ -39,6 +40,21 @@ std::filesystem::path defaultAssetsDir() {
   if (const char* env = std::getenv("HMR_MAKEHUMAN_DIR"); env != nullptr && *env != '\0')
     return env;
   return HMR_DEFAULT_ASSETS;
+}
+
+int runCommandLine(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const hmr::Error& e) {
+    std::fprintf(stderr, "hmr: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmr: unexpected error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
 }
 
 }  // namespace hmr::cli

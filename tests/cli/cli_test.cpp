@@ -42,6 +42,14 @@ CliRun runHmr(const std::string& args, const std::string& env = "") {
 
 const std::string kData = HMR_CLI_DATA;
 
+// A generated sample's points as a PLY point cloud (the crop `hmr fit --points` reads).
+void writeCropPly(const PersonSample& s, const std::filesystem::path& path) {
+  Points3 points(static_cast<Eigen::Index>(s.points.size()), 3);
+  for (std::size_t i = 0; i < s.points.size(); ++i)
+    points.row(static_cast<Eigen::Index>(i)) = s.points[i].cast<double>().transpose();
+  writeMesh(path, points, Faces3(0, 3));
+}
+
 TEST(Cli, BodyWritesTheRestPoseOfOpenBody) {
   test::TempDir dir;
   const CliRun r = runHmr("body --out " + (dir / "rest.obj").string());
@@ -271,10 +279,7 @@ TEST(Cli, FitRecoversASyntheticPerson) {
   ASSERT_EQ(r.status, 0) << r.output;
   const PersonDataset data = PersonDataset::open(dir / "data");
   const PersonSample s = data.get("train", 0);
-  Points3 points(static_cast<Eigen::Index>(s.points.size()), 3);
-  for (std::size_t i = 0; i < s.points.size(); ++i)
-    points.row(static_cast<Eigen::Index>(i)) = s.points[i].cast<double>().transpose();
-  writeMesh(dir / "crop.ply", points, Faces3(0, 3));
+  writeCropPly(s, dir / "crop.ply");
   nlohmann::json joints = nlohmann::json::array();
   for (int k = 0; k < 24; ++k)
     joints.push_back({s.joints(k, 0) + 0.01, s.joints(k, 1) - 0.01, s.joints(k, 2)});
@@ -434,10 +439,7 @@ TEST(Cli, FitOptionsTakeEffect) {
              (dir / "data").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const PersonSample s = PersonDataset::open(dir / "data").get("train", 0);
-  Points3 points(static_cast<Eigen::Index>(s.points.size()), 3);
-  for (std::size_t i = 0; i < s.points.size(); ++i)
-    points.row(static_cast<Eigen::Index>(i)) = s.points[i].cast<double>().transpose();
-  writeMesh(dir / "crop.ply", points, Faces3(0, 3));
+  writeCropPly(s, dir / "crop.ply");
   nlohmann::json joints = nlohmann::json::array();
   for (int k = 0; k < 24; ++k)
     joints.push_back({s.joints(k, 0) + 0.02, s.joints(k, 1) - 0.01, s.joints(k, 2) + 0.01});

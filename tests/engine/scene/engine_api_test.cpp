@@ -37,6 +37,14 @@ Frame readFrame(const FrameRef& ref) {
   return f;
 }
 
+std::vector<Eigen::Vector3f> pointsOfLabel(const PointCloud& cloud, std::uint32_t label) {
+  std::vector<Eigen::Vector3f> points;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (cloud.label[i] == label) points.push_back(cloud.points[i]);
+  }
+  return points;
+}
+
 TEST(EngineApi, ReconstructPersonGivesTheBodyOfTheFramePipeline) {
   test::TempDir dir;
   const auto frames = enumerateFrames(sceneOf(dir, 3, 1, 9));
@@ -117,10 +125,7 @@ TEST(EngineApi, InMemoryBatchWritesNoFilesAndReportsEveryFrame) {
 TEST(EngineApi, CancelEndsAFitWithCancelledAndItsParameters) {
   test::TempDir dir;
   const Frame frame = readFrame(enumerateFrames(sceneOf(dir, 1, 1, 9)).at(0));
-  std::vector<Eigen::Vector3f> points;
-  for (std::size_t i = 0; i < frame.cloud.size(); ++i) {
-    if (frame.cloud.label[i] == 1) points.push_back(frame.cloud.points[i]);
-  }
+  const std::vector<Eigen::Vector3f> points = pointsOfLabel(frame.cloud, 1);
   ASSERT_GT(points.size(), 50u);
   FitOptions options;
   options.rounds = 6;
@@ -254,10 +259,7 @@ TEST(EngineApi, BoxFinderOnAFrameWithoutBoxesFindsNobody) {
 TEST(EngineApi, ColdStartTriesHeadingsAndKeepsTheBest) {
   test::TempDir dir;
   const Frame frame = readFrame(enumerateFrames(sceneOf(dir, 1, 1, 9)).at(0));
-  std::vector<Eigen::Vector3f> points;
-  for (std::size_t i = 0; i < frame.cloud.size(); ++i) {
-    if (frame.cloud.label[i] == 1) points.push_back(frame.cloud.points[i]);
-  }
+  const std::vector<Eigen::Vector3f> points = pointsOfLabel(frame.cloud, 1);
   FitOptions options;
   const FitResult one =
       fitFromColdStart(openBody(), &test::shippedPosePrior(), {}, points, options, 1);
