@@ -9,10 +9,8 @@
 #include <mutex>
 #include <unordered_map>
 #include <nlohmann/json.hpp>
-#include <numbers>
 
 #include "hmr/body/keypoints.h"
-#include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
