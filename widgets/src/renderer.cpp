@@ -291,6 +291,25 @@ void fillLines(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& ends) {
   poly->SetLines(lines);
 }
 
+// Coloured dots (joints, keypoint markers).
+void fillDots(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& at, const std::vector<Rgb>& rgb) {
+  vtkNew<vtkPoints> points;
+  vtkNew<vtkCellArray> verts;
+  vtkNew<vtkUnsignedCharArray> colours;
+  colours->SetNumberOfComponents(3);
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    const vtkIdType id = points->InsertNextPoint(at[i].data());
+    verts->InsertNextCell(1, &id);
+    const unsigned char c[3] = {static_cast<unsigned char>(255 * rgb[i][0]),
+                                static_cast<unsigned char>(255 * rgb[i][1]),
+                                static_cast<unsigned char>(255 * rgb[i][2])};
+    colours->InsertNextTypedTuple(c);
+  }
+  poly->SetPoints(points);
+  poly->SetVerts(verts);
+  poly->GetPointData()->SetScalars(colours);
+}
+
 vtkSmartPointer<vtkActor> linesActor(vtkPolyData* poly, const Rgb& colour, float width) {
   vtkNew<vtkPolyDataMapper> mapper;
   mapper->SetInputData(poly);
@@ -335,9 +354,22 @@ vtkSmartPointer<vtkBillboardTextActor3D> label3d(const std::string& text, const 
   return label;
 }
 
+// Turns a viewing direction about the vertical by `orbit_deg` and raises it by `elevation_deg`.
+Eigen::Vector3d orbitDirection(const Eigen::Vector3d& dir, double orbit_deg, double elevation_deg) {
+  const double a = orbit_deg * M_PI / 180, e = std::clamp(elevation_deg, -85.0, 85.0) * M_PI / 180;
+  Eigen::Vector3d h(std::cos(a) * dir.x() - std::sin(a) * dir.y(),
+                    std::sin(a) * dir.x() + std::cos(a) * dir.y(), 0);
+  const double r = h.norm();
+  if (r < 1e-9) return dir;
+  const double z0 = std::atan2(dir.z(), r) + e;
+  h /= r;
+  return (std::cos(z0) * h + std::sin(z0) * Eigen::Vector3d::UnitZ()).normalized();
+}
+
 // Camera for one person: looking along -dir at the person, framed on its mesh and points.
 void framePerson(vtkRenderer* renderer, const SceneData& s, const PersonLayer& p,
-                 CameraPreset preset, double aspect) {
+                 const Panel& panel, double aspect) {
+  const CameraPreset preset = panel.camera;
   Eigen::Vector3d centre = p.box.center;
   std::vector<Eigen::Vector3d> pts;
   const Eigen::Index step = std::max<Eigen::Index>(1, p.vertices.rows() / 1000);
@@ -356,7 +388,10 @@ void framePerson(vtkRenderer* renderer, const SceneData& s, const PersonLayer& p
   if (preset == CameraPreset::kPersonSide) dir = left;
   if (preset == CameraPreset::kPersonTop) {
     dir = Eigen::Vector3d::UnitZ();
-    up = front;
+    up = orbitDirection(front, panel.orbit_deg, 0);
+  } else {
+    dir = orbitDirection(dir, panel.orbit_deg, panel.elevation_deg);
+    up = (Eigen::Vector3d::UnitZ() - dir.z() * dir).normalized();
   }
   const Eigen::Vector3d right = up.cross(dir).normalized();
   double half_w = 0, half_h = 0;
@@ -367,7 +402,7 @@ void framePerson(vtkRenderer* renderer, const SceneData& s, const PersonLayer& p
   vtkCamera* camera = renderer->GetActiveCamera();
   camera->ParallelProjectionOn();
   // Room for the caption above the head: the body sits a little low in the panel.
-  const double scale = 1.15 * std::max({half_h, half_w / aspect, 0.3});
+  const double scale = 1.15 * std::max({half_h, half_w / aspect, 0.3}) / std::max(0.05, panel.zoom);
   if (preset != CameraPreset::kPersonTop) centre += 0.1 * scale * up;
   camera->SetFocalPoint(centre.data());
   const Eigen::Vector3d eye = centre + 10 * dir;
@@ -377,7 +412,9 @@ void framePerson(vtkRenderer* renderer, const SceneData& s, const PersonLayer& p
   camera->SetClippingRange(1, 20);
 }
 
-void frameScene(vtkRenderer* renderer, const SceneData& s, CameraPreset preset, double aspect) {
+void frameScene(vtkRenderer* renderer, const SceneData& s, const Panel& panel, double aspect) {
+  const CameraPreset preset = panel.camera;
+  const double zoom = std::max(0.05, panel.zoom);
   // Around the people (or 15 m ahead when there are none), within 40 m.
   Eigen::Vector3d lo(0, -8, -2), hi(20, 8, 0);
   if (!s.persons.empty()) {
@@ -396,9 +433,10 @@ void frameScene(vtkRenderer* renderer, const SceneData& s, CameraPreset preset, 
     camera->ParallelProjectionOn();
     camera->SetFocalPoint(centre.x(), centre.y(), 0);
     camera->SetPosition(centre.x(), centre.y(), 100);
-    camera->SetViewUp(1, 0, 0);
+    const Eigen::Vector3d up = orbitDirection(Eigen::Vector3d::UnitX(), panel.orbit_deg, 0);
+    camera->SetViewUp(up.data());
     const double half_x = 0.5 * (hi.x() - lo.x()), half_y = 0.5 * (hi.y() - lo.y());
-    camera->SetParallelScale(std::max(half_x, half_y / aspect));
+    camera->SetParallelScale(std::max(half_x, half_y / aspect) / zoom);
     camera->SetClippingRange(50, 150);
     return;
   }
@@ -406,8 +444,12 @@ void frameScene(vtkRenderer* renderer, const SceneData& s, CameraPreset preset, 
   camera->ParallelProjectionOff();
   const double span = std::max(hi.x() - lo.x(), (hi.y() - lo.y()) / aspect);
   camera->SetViewAngle(45);
-  camera->SetFocalPoint(centre.x(), centre.y(), centre.z() - 0.5);
-  camera->SetPosition(lo.x() - 0.55 * span, centre.y(), 0.45 * span + 2);
+  const Eigen::Vector3d focal(centre.x(), centre.y(), centre.z() - 0.5);
+  const Eigen::Vector3d offset = Eigen::Vector3d(lo.x() - 0.55 * span, centre.y(), 0.45 * span + 2) - focal;
+  const Eigen::Vector3d eye =
+      focal + offset.norm() / zoom * orbitDirection(offset.normalized(), panel.orbit_deg, panel.elevation_deg);
+  camera->SetFocalPoint(focal.data());
+  camera->SetPosition(eye.data());
   camera->SetViewUp(0, 0, 1);
   renderer->ResetCameraClippingRange();
 }
@@ -442,14 +484,15 @@ std::string layoutKey(const SceneData& s, const std::vector<Panel>& panels, int 
                       int height) {
   std::string key = fmt::format("{}x{};{};", width, height, s.persons.size());
   for (const PersonLayer& p : s.persons) {
+    key += fmt::format("m{}", p.markers.size());
     const Faces3& faces = p.faces.rows() > 0 ? p.faces : s.faces;
     key += fmt::format("{}{}{},", p.reconstructed ? 1 : 0, p.vertices.rows() > 0 ? 1 : 0,
                        p.face_error.size() == static_cast<std::size_t>(faces.rows()) ? 1 : 0);
   }
   for (const Panel& q : panels) {
     const LayerOptions& l = q.layers;
-    key += fmt::format("|{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", q.x0,
-                       q.y0, q.x1, q.y1, static_cast<int>(q.camera), q.person, q.caption.empty(),
+    key += fmt::format("|{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", q.x0,
+                       q.y0, q.x1, q.y1, static_cast<int>(q.camera), q.person, q.highlight, q.caption.empty(),
                        q.colour_bar, static_cast<int>(l.colour), l.point_size, l.points, l.ground,
                        l.meshes, l.mesh_opacity, l.wireframe, l.edges, l.mpere_colours,
                        l.mpere_max, l.skeletons, l.joint_names, l.boxes, l.labels);
@@ -622,6 +665,25 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
           return linesActor(poly, {0.1, 0.1, 0.1}, 3);
         });
         fillLines(slot.poly, bones);
+        // Joint dots (dark) and the user's keypoints (red) where they are set.
+        std::vector<Eigen::Vector3d> dots;
+        std::vector<Rgb> dot_colours;
+        for (int j = 0; j < kNumJoints; ++j) {
+          dots.push_back(p.joints.row(j).transpose());
+          dot_colours.push_back({0.1, 0.1, 0.1});
+        }
+        for (const Eigen::Vector3d& m : p.markers) {
+          dots.push_back(m);
+          dot_colours.push_back({0.95, 0.1, 0.1});
+        }
+        Slot& dot_slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
+          LayerOptions big = layers;
+          big.point_size = 9;
+          auto actor = pointsActor(poly, big);
+          actor->GetProperty()->LightingOff();
+          return actor;
+        });
+        fillDots(dot_slot.poly, dots, dot_colours);
         if (layers.joint_names) {
           for (int j = 0; j < kNumJoints; ++j) {
             label(kSmplJointNames[static_cast<std::size_t>(j)], p.joints.row(j).transpose(),
@@ -631,7 +693,7 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
       }
       if (layers.boxes && !one) {
         Slot& slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
-          return linesActor(poly, personColour(k), 2);
+          return linesActor(poly, personColour(k), static_cast<int>(k) == panel.highlight ? 5 : 2);
         });
         fillLines(slot.poly, boxEdges(p.box));
       }
@@ -674,10 +736,9 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
     }
     const double aspect = vw / std::max(1.0, vh);
     if (one) {
-      framePerson(renderer, s, s.persons[static_cast<std::size_t>(panel.person)], panel.camera,
-                  aspect);
+      framePerson(renderer, s, s.persons[static_cast<std::size_t>(panel.person)], panel, aspect);
     } else {
-      frameScene(renderer, s, panel.camera, aspect);
+      frameScene(renderer, s, panel, aspect);
     }
     if (!update) window->AddRenderer(renderer);
   }
@@ -705,6 +766,39 @@ Image Renderer::capture() {
                 image.rgb.data() + static_cast<std::size_t>(y) * row);
   }
   return image;
+}
+
+int Renderer::panelAt(const Eigen::Vector2d& pixel) const {
+  const double x = pixel.x() / impl_->width, y = 1 - pixel.y() / impl_->height;
+  for (std::size_t i = impl_->cache.size(); i-- > 0;) {
+    const double* v = impl_->cache[i].renderer->GetViewport();
+    if (x >= v[0] && x < v[2] && y >= v[1] && y < v[3]) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::optional<Eigen::Vector2d> Renderer::toPixel(int panel, const Eigen::Vector3d& world) const {
+  if (panel < 0 || static_cast<std::size_t>(panel) >= impl_->cache.size()) return std::nullopt;
+  vtkRenderer* r = impl_->cache[static_cast<std::size_t>(panel)].renderer;
+  r->SetWorldPoint(world.x(), world.y(), world.z(), 1);
+  r->WorldToDisplay();
+  const double* d = r->GetDisplayPoint();
+  if (d[2] < 0 || d[2] > 1) return std::nullopt;
+  return Eigen::Vector2d(d[0], impl_->height - d[1]);
+}
+
+Eigen::Vector3d Renderer::fromPixel(int panel, const Eigen::Vector2d& pixel,
+                                    const Eigen::Vector3d& reference) const {
+  if (panel < 0 || static_cast<std::size_t>(panel) >= impl_->cache.size()) return reference;
+  vtkRenderer* r = impl_->cache[static_cast<std::size_t>(panel)].renderer;
+  r->SetWorldPoint(reference.x(), reference.y(), reference.z(), 1);
+  r->WorldToDisplay();
+  const double depth = r->GetDisplayPoint()[2];
+  r->SetDisplayPoint(pixel.x(), impl_->height - pixel.y(), depth);
+  r->DisplayToWorld();
+  const double* w = r->GetWorldPoint();
+  if (std::abs(w[3]) < 1e-12) return reference;
+  return Eigen::Vector3d(w[0] / w[3], w[1] / w[3], w[2] / w[3]);
 }
 
 // ---- Layouts ----

@@ -41,58 +41,68 @@ SceneData buildScene(Frame frame, const FrameResult& result, const BodyModel& mo
                         ? result.is_ground
                         : removeGround(scene.cloud).is_ground;
   scene.point_owner.assign(scene.cloud.size(), -1);
-  for (const PersonResult& r : result.persons) {
-    PersonLayer p;
-    p.id = r.id;
-    p.box = r.box;
-    p.reconstructed = r.reconstructed;
-    p.joints = r.joints;
-    p.metrics.points = r.num_points;
-    p.metrics.distance = r.distance;
-    p.metrics.self_mpere = r.self_check_mpere;
-    if (r.reconstructed) {
-      const BodyOutput body = model.forward(r.params);
-      p.vertices = r.vertices.rows() == body.vertices.rows() ? r.vertices : body.vertices;
-      Eigen::Vector3d front = body.rotations[0].col(2);
-      front.z() = 0;
-      if (front.norm() > 1e-6) p.facing = front.normalized();
-      const PersonAnnotation* truth = nullptr;
-      for (const PersonAnnotation& a : frame.persons) {
-        if (a.id == r.annotation_id && a.params) truth = &a;
-      }
-      if (truth != nullptr) {
-        const BodyOutput t = model.forward(*truth->params);
-        p.face_error = perFaceEdgeError(p.vertices, t.vertices, scene.faces);
-        p.face_error_from_truth = true;
-        p.metrics.has_truth = true;
-        p.metrics.mpjpe = mpjpe(jointsAsPoints(body.joints), jointsAsPoints(t.joints));
-        p.metrics.mpvpe = mpvpe(p.vertices, t.vertices);
-        p.metrics.mpere = meanFinite(p.face_error);
-      } else {
-        BodyParams rest;
-        rest.betas = r.params.betas;
-        const BodyOutput t = model.forward(rest);
-        p.face_error = perFaceEdgeError(p.vertices, t.vertices, scene.faces);
-        p.metrics.self_mpere = meanFinite(p.face_error);
-      }
-    }
-    scene.persons.push_back(std::move(p));
-  }
-  // Ownership: the non-ground points in a person's box (+5 cm).
-  for (std::size_t k = 0; k < scene.persons.size(); ++k) {
-    PersonLayer& p = scene.persons[k];
-    const double reach = 0.5 * p.box.size.head<2>().norm() + 0.05;
-    for (std::size_t i = 0; i < scene.cloud.size(); ++i) {
-      const Eigen::Vector3d q = scene.cloud.points[i].cast<double>();
-      if (std::abs(q.x() - p.box.center.x()) > reach || std::abs(q.y() - p.box.center.y()) > reach)
-        continue;
-      if (!scene.is_ground.empty() && scene.is_ground[i]) continue;
-      if (!p.box.contains(q, 0.05)) continue;
-      p.points.push_back(static_cast<int>(i));
-      if (scene.point_owner[i] < 0) scene.point_owner[i] = static_cast<int>(k);
-    }
-  }
+  for (const PersonResult& r : result.persons)
+    scene.persons.push_back(personLayer(r, frame.persons, model));
+  for (std::size_t k = 0; k < scene.persons.size(); ++k) assignPoints(scene, k);
   return scene;
+}
+
+PersonLayer personLayer(const PersonResult& r, const std::vector<PersonAnnotation>& truths,
+                        const BodyModel& model) {
+  PersonLayer p;
+  p.id = r.id;
+  p.box = r.box;
+  p.reconstructed = r.reconstructed;
+  p.joints = r.joints;
+  p.metrics.points = r.num_points;
+  p.metrics.distance = r.distance;
+  p.metrics.self_mpere = r.self_check_mpere;
+  if (!r.reconstructed) return p;
+  const Faces3& faces = model.data().faces;
+  const BodyOutput body = model.forward(r.params);
+  p.vertices = r.vertices.rows() == body.vertices.rows() ? r.vertices : body.vertices;
+  Eigen::Vector3d front = body.rotations[0].col(2);
+  front.z() = 0;
+  if (front.norm() > 1e-6) p.facing = front.normalized();
+  const PersonAnnotation* truth = nullptr;
+  for (const PersonAnnotation& a : truths) {
+    if (a.id == r.annotation_id && a.params) truth = &a;
+  }
+  if (truth != nullptr) {
+    const BodyOutput t = model.forward(*truth->params);
+    p.face_error = perFaceEdgeError(p.vertices, t.vertices, faces);
+    p.face_error_from_truth = true;
+    p.metrics.has_truth = true;
+    p.metrics.mpjpe = mpjpe(jointsAsPoints(body.joints), jointsAsPoints(t.joints));
+    p.metrics.mpvpe = mpvpe(p.vertices, t.vertices);
+    p.metrics.mpere = meanFinite(p.face_error);
+  } else {
+    BodyParams rest;
+    rest.betas = r.params.betas;
+    const BodyOutput t = model.forward(rest);
+    p.face_error = perFaceEdgeError(p.vertices, t.vertices, faces);
+    p.metrics.self_mpere = meanFinite(p.face_error);
+  }
+  return p;
+}
+
+void assignPoints(SceneData& scene, std::size_t k) {
+  // Ownership: the non-ground points in a person's box (+5 cm).
+  PersonLayer& p = scene.persons[k];
+  for (std::size_t i = 0; i < scene.point_owner.size(); ++i) {
+    if (scene.point_owner[i] == static_cast<int>(k)) scene.point_owner[i] = -1;
+  }
+  p.points.clear();
+  const double reach = 0.5 * p.box.size.head<2>().norm() + 0.05;
+  for (std::size_t i = 0; i < scene.cloud.size(); ++i) {
+    const Eigen::Vector3d q = scene.cloud.points[i].cast<double>();
+    if (std::abs(q.x() - p.box.center.x()) > reach || std::abs(q.y() - p.box.center.y()) > reach)
+      continue;
+    if (!scene.is_ground.empty() && scene.is_ground[i]) continue;
+    if (!p.box.contains(q, 0.05)) continue;
+    p.points.push_back(static_cast<int>(i));
+    if (scene.point_owner[i] < 0) scene.point_owner[i] = static_cast<int>(k);
+  }
 }
 
 SceneData meshColumns(const std::vector<std::vector<std::string>>& columns, bool zup) {

@@ -3,6 +3,7 @@
 // surfaceless EGL context, no X server) or into the caller's current OpenGL context (a GLFW
 // window). VTK stays inside widgets/src; this header names none of it.
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,10 @@ struct Panel {
   std::string caption;
   bool colour_bar = false;  // the MPERE colour bar (with layers.mpere_colours)
   LayerOptions layers;
+  // The camera turned from its preset: about the vertical (degrees), raised (degrees), and
+  // zoomed (> 1 closer). The studio's linked front and side views share one orbit.
+  double orbit_deg = 0, elevation_deg = 0, zoom = 1;
+  int highlight = -1;  // index into SceneData::persons drawn with a heavy box (the selection)
 };
 
 class Renderer {
@@ -67,6 +72,15 @@ class Renderer {
   void setPanels(const SceneData& scene, const std::vector<Panel>& panels);
   void render();
   Image capture();  // the last render, top row first
+
+  // Picking and dragging, for the panels of the last setPanels() (pixels: x right, y down,
+  // from the image's top left). The panel holding a pixel (-1: none); where a world point
+  // lands in a panel (nullopt: behind the camera); the world point under a pixel on the plane
+  // through `reference` parallel to the screen (a dragged joint moves in the view's plane).
+  int panelAt(const Eigen::Vector2d& pixel) const;
+  std::optional<Eigen::Vector2d> toPixel(int panel, const Eigen::Vector3d& world) const;
+  Eigen::Vector3d fromPixel(int panel, const Eigen::Vector2d& pixel,
+                            const Eigen::Vector3d& reference) const;
 
  private:
   struct Impl;

@@ -36,6 +36,7 @@ struct PersonLayer {
   std::vector<double> face_error;
   bool face_error_from_truth = false;
   std::vector<int> points;  // indices of the frame's points that belong to this person
+  std::vector<Eigen::Vector3d> markers;  // keypoints the user set (the studio), drawn red
   PersonMetrics metrics;
 };
 
@@ -50,6 +51,12 @@ struct SceneData {
 // Builds the scene from a frame and its results (from processFrame or a results folder:
 // vertices missing there are recomputed with the model; a missing ground mask is recomputed).
 SceneData buildScene(Frame frame, const FrameResult& result, const BodyModel& model);
+// One person's layer from its result: mesh, facing, per-face errors and metrics (against the
+// annotation matched by annotation_id in `truth` when it has parameters). Points not assigned.
+PersonLayer personLayer(const PersonResult& result, const std::vector<PersonAnnotation>& truth,
+                        const BodyModel& model);
+// (Re)assigns person k the non-ground points in its box (+5 cm): points, point_owner.
+void assignPoints(SceneData& scene, std::size_t k);
 
 // Mesh and point files (OBJ/PLY) drawn side by side, one column each: `columns[c]` lists the
 // files of column c (points over a mesh). Model-frame files (y up, the body facing +z) are turned
