@@ -1,0 +1,22 @@
+# hmr-studio: the Qt 5 desktop application over the scene layer (widgets/) and the engine.
+find_package(Qt5 COMPONENTS Widgets Concurrent Test QUIET)
+if(NOT Qt5_FOUND)
+  message(STATUS "Qt 5 not found: hmr-studio is not built")
+  return()
+endif()
+set(CMAKE_AUTOMOC ON)
+# Everything but main(): the GUI tests drive the same window.
+add_library(hmr_studio STATIC document.cpp render_view.cpp main_window.cpp ../cli/model_paths.cpp)
+target_include_directories(hmr_studio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hmr_studio PUBLIC hmr::widgets hmr::scene hmr_plugins Qt5::Widgets Qt5::Concurrent
+                      CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json PRIVATE hmr_warnings)
+target_compile_definitions(hmr_studio PUBLIC HMR_VERSION="${PROJECT_VERSION}"
+                           HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
+                           HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
+                           HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
+add_executable(hmr-studio main.cpp)
+target_link_libraries(hmr-studio PRIVATE hmr_studio hmr_malloc hmr_warnings)
+add_dependencies(hmr-studio openbody)
+set(HMR_HAVE_STUDIO ON PARENT_SCOPE)
+install(TARGETS hmr-studio RUNTIME DESTINATION bin)
+install(FILES hmr-studio.desktop DESTINATION share/applications)

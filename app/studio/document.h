@@ -1,0 +1,135 @@
+#pragma once
+// The studio's document, without Qt: the frames of the opened input, each person's body and the
+// user's corrections, the engine calls (load, refit, add) and the annotation project file.
+//
+// Threads: loadFrame(), refit() and addPersonAt() are const and work on copies, so the window
+// runs them on worker threads; only the GUI thread changes the document (install, edits).
+//
+// The project file (JSON, atomic saves through writeFileAtomically):
+//   {"format": "hmr-studio-project", "version": 1,
+//    "input": "...", "results": "..." (paths as given, or relative to the project's folder),
+//    "body_model": "openbody", "saved_at": "2026-12-15T20:41:07Z",
+//    "frames": [{"id": "000003", "persons": [
+//       {"id": 2, "source": "engine" | "user", "deleted": false, "edited": true,
+//        "box": {...}, "params": {"global_orient", "body_pose", "betas", "transl"},
+//        "keypoints": {"left_knee": [x, y, z], ...}  (the user-set ones, frame coordinates),
+//        "num_points": 180, "distance": 8.4, "fit_cost": 0.21,
+//        "changed_by": "user name", "changed_at": "2026-12-15T20:40:55Z"}]}]}
+//   Frames not listed keep the engine's results. Coordinates are relative to the frame's origin
+//   (as the results of `hmr run`).
+#include <array>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hmr/body/body_model.h"
+#include "hmr/core/control.h"
+#include "hmr/frame/reader.h"
+#include "hmr/scene/localize.h"
+#include "hmr/scene/pipeline.h"
+#include "hmr/solve/pose_prior.h"
+
+namespace hmr::studio {
+
+inline constexpr int kProjectVersion = 1;
+
+struct StudioPerson {
+  PersonResult result;  // the current body (params, joints, mesh, crop, fit summary)
+  JointPositions keypoints = JointPositions::Zero();  // the user's keypoints where user_set
+  std::array<bool, kNumJoints> user_set{};
+  bool deleted = false;
+  bool added = false;   // added by the user (click), not found by the engine
+  bool edited = false;  // moved keypoints or refitted
+  std::string changed_by, changed_at;
+  int userSetCount() const;
+};
+
+struct StudioFrame {
+  bool loaded = false;
+  Frame frame;          // points and annotations
+  Localization ground;  // ground mask and clusters (for crops and click-to-add)
+  FrameResult result;   // the engine's header fields (persons live in `persons`)
+  std::vector<StudioPerson> persons;
+};
+
+struct DocumentOptions {
+  PipelineOptions pipeline;
+  FitOptions refit;        // a refit after an edit (from the current body)
+  FitOptions drag_refit;   // the continuous refits while a joint is dragged (fewer rounds)
+  double user_keypoint_weight = 25;  // the corrected keypoints' weight; the others get 1
+  std::string user = "user";         // changed_by
+};
+
+class Document {
+ public:
+  Document(std::shared_ptr<const BodyModel> model, std::shared_ptr<const PosePrior> prior,
+           DocumentOptions options = {});
+
+  // Lists the frames of `input` (a file, a sequence or dataset folder; hmr::InputError when
+  // none) and forgets everything else. `results` may be empty.
+  void open(const std::filesystem::path& input, const std::filesystem::path& results);
+  const std::filesystem::path& input() const { return input_; }
+  const std::filesystem::path& results() const { return results_; }
+  std::size_t frameCount() const { return refs_.size(); }
+  const FrameRef& frameRef(std::size_t i) const { return refs_.at(i); }
+
+  // Reads frame i, its cached result (results/<id>.json) or runs the engine, and applies the
+  // project's saved corrections for it. Const: runs on a worker thread.
+  StudioFrame loadFrame(std::size_t i, const Control& control = {}) const;
+  bool hasCachedResult(std::size_t i) const;
+  void install(std::size_t i, StudioFrame frame);  // GUI thread
+  bool isLoaded(std::size_t i) const;
+  StudioFrame& frame(std::size_t i);
+  const StudioFrame& frame(std::size_t i) const;
+
+  // Smplify-Cloud from the person's current body with its user-set keypoints (high weight), the
+  // other joints of the current body (weight 1) and its crop. `drag`: the faster options.
+  PersonResult refit(const StudioPerson& person, bool drag, const Control& control = {}) const;
+  // A new person around `seed` (frame coordinates): its cluster, crop and reconstruction.
+  // hmr::InputError when no point lies near the seed.
+  StudioPerson addPersonAt(const StudioFrame& frame, const Eigen::Vector3d& seed,
+                           const Control& control = {}) const;
+  // Stamps a person as changed now by the document's user.
+  void touch(StudioPerson& person) const;
+
+  // The project: every loaded frame's persons as above. save() writes atomically;
+  // loadProject() opens the project's input and keeps the corrections for loadFrame().
+  nlohmann::json projectJson(const std::filesystem::path& project_dir) const;
+  void saveProject(const std::filesystem::path& path);
+  // hmr::InputError naming the file and field on a bad project (nothing changes then).
+  void loadProject(const std::filesystem::path& path);
+  const std::filesystem::path& projectPath() const { return project_path_; }
+  bool modified() const { return modified_; }
+  void setModified(bool m = true) { modified_ = m; }
+
+  const BodyModel& model() const { return *model_; }
+  const PosePrior* prior() const { return prior_.get(); }
+  const DocumentOptions& options() const { return options_; }
+
+ private:
+  std::shared_ptr<const BodyModel> model_;
+  std::shared_ptr<const PosePrior> prior_;
+  DocumentOptions options_;
+  std::filesystem::path input_, results_, project_path_;
+  std::vector<FrameRef> refs_;
+  std::vector<StudioFrame> frames_;
+  std::map<std::string, nlohmann::json> saved_;  // frame id -> its persons from the project
+  bool modified_ = false;
+};
+
+// Per-person exports: smplx-style parameters (.npz with global_orient (1,3), body_pose (1,69),
+// betas (1,B), transl (1,3); or .json), the mesh (.obj/.ply), keypoints (.json: the 24 joints
+// and the user-set ones). Files are written atomically; hmr::IoError on failure.
+void exportParams(const std::filesystem::path& path, const BodyParams& params);
+void exportKeypoints(const std::filesystem::path& path, const StudioPerson& person);
+// One CSV row per person of the loaded frames: frame, id, points, distance, engine, cost,
+// person score, MPERE (self), edited, deleted.
+void exportMetricsCsv(const std::filesystem::path& path, const Document& document);
+
+std::string nowIso8601();
+
+}  // namespace hmr::studio

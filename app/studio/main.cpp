@@ -1,0 +1,124 @@
+// hmr-studio: the desktop application (Qt 5 + the VTK scene layer).
+//   hmr-studio [INPUT] [--results DIR] [--project FILE] [--screenshot FILE.png]
+#include <fmt/format.h>
+
+#include <QApplication>
+#include <QCommandLineParser>
+#include <QMessageBox>
+#include <QStandardPaths>
+#include <QTimer>
+#include <cstdio>
+#include <filesystem>
+
+#include "../cli/commands.h"
+#include "document.h"
+#include "hmr/body/model_npz.h"
+#include "hmr/plugins/builtin_readers.h"
+#include "main_window.h"
+#include "render_view.h"
+
+int main(int argc, char** argv) {
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("lidar-hmr");
+  QApplication::setApplicationName("hmr-studio");
+  QApplication::setApplicationVersion(HMR_VERSION);
+  QCommandLineParser parser;
+  parser.setApplicationDescription(
+      "HMR Studio: open a LiDAR scene, inspect every reconstructed person, correct keypoints, "
+      "refit and save the annotation.");
+  parser.addHelpOption();
+  parser.addVersionOption();
+  parser.addPositionalArgument("input", "A frame, a sequence folder or a dataset folder");
+  const QCommandLineOption results({"r", "results"}, "Results folder of hmr run", "DIR");
+  const QCommandLineOption project("project", "Open an annotation project (JSON)", "FILE");
+  const QCommandLineOption model("model", "Body model .npz (default: the built OpenBody; $HMR_MODEL)", "FILE");
+  const QCommandLineOption prior("prior", "Pose prior .npz (default: resources/pose_prior.npz)", "FILE");
+  const QCommandLineOption screenshot("screenshot", "Open, render, save the window as PNG and exit", "FILE");
+  const QCommandLineOption person("person", "With --screenshot: select the person with this id", "ID");
+  const QCommandLineOption recovery("recovery", "Autosave (recovery) file (default: in the app data folder)", "FILE");
+  const QCommandLineOption restore("restore", "Restore the recovery file: ask (default), yes, no", "MODE", "ask");
+  const QCommandLineOption user("user", "Name stored as who changed a person", "NAME");
+  parser.addOptions({results, project, model, prior, screenshot, person, recovery, restore, user});
+  parser.process(app);
+
+  std::shared_ptr<hmr::studio::Document> doc;
+  try {
+    hmr::builtinReaders();
+    auto body = std::make_shared<const hmr::BodyModel>(
+        hmr::loadBodyModel(hmr::cli::resolveModelPath(parser.value(model).toStdString())));
+    std::shared_ptr<const hmr::PosePrior> pose;
+    const std::filesystem::path prior_path = hmr::cli::resolvePosePriorPath(parser.value(prior).toStdString());
+    pose = std::make_shared<const hmr::PosePrior>(hmr::PosePrior::load(prior_path));
+    hmr::studio::DocumentOptions options;
+    options.drag_refit.rounds = 2;
+    options.drag_refit.iterations_per_round = 15;
+    options.refit.rounds = 3;
+    if (parser.isSet(user)) options.user = parser.value(user).toStdString();
+    else if (const char* u = std::getenv("USER")) options.user = u;
+    doc = std::make_shared<hmr::studio::Document>(body, pose, options);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hmr-studio: error: %s\n", e.what());
+    return 1;
+  }
+  std::filesystem::path recovery_file = parser.value(recovery).toStdString();
+  if (recovery_file.empty()) {
+    const QString dir = QStandardPaths::writableLocation(QStandardPaths::AppDataLocation);
+    std::error_code ec;
+    std::filesystem::create_directories(dir.toStdString(), ec);
+    recovery_file = std::filesystem::path(dir.toStdString()) / "recovery.json";
+  }
+  hmr::studio::MainWindow window(doc, recovery_file);
+  window.show();
+
+  const QStringList args = parser.positionalArguments();
+  const bool shot = parser.isSet(screenshot);
+  bool opened = false;
+  // A recovery file from a session that did not end cleanly: offer it.
+  if (std::filesystem::exists(recovery_file) && parser.value(restore) != "no") {
+    const bool yes = parser.value(restore) == "yes" ||
+                     (!shot && QMessageBox::question(&window, "Restore",
+                                                     "HMR Studio did not close cleanly. Restore the "
+                                                     "unsaved corrections?") == QMessageBox::Yes);
+    if (yes) opened = window.openProject(recovery_file);
+  }
+  if (!opened && parser.isSet(project)) {
+    opened = window.openProject(parser.value(project).toStdString());
+    if (!opened && shot) return 1;
+  } else if (!opened && !args.empty()) {
+    opened = window.openInput(args.front().toStdString(), parser.value(results).toStdString());
+    if (!opened && shot) return 1;
+  }
+  if (!shot) return QApplication::exec();
+
+  // --screenshot: wait for the first frame, select a person, render, save, exit.
+  if (!opened) {
+    std::fprintf(stderr, "hmr-studio: error: --screenshot needs an INPUT or --project\n");
+    return 1;
+  }
+  const std::filesystem::path out = parser.value(screenshot).toStdString();
+  const int want = parser.isSet(person) ? parser.value(person).toInt() : -1;
+  int code = 1;
+  auto finish = [&] {
+    const auto& persons = doc->frame(window.currentFrame()).persons;
+    int pick = persons.empty() ? -1 : 0;
+    for (std::size_t i = 0; i < persons.size(); ++i) {
+      if (persons[i].result.id == want) pick = static_cast<int>(i);
+    }
+    window.selectPerson(pick);
+    QApplication::processEvents();
+    code = window.saveScreenshot(out) ? 0 : 1;
+    if (code == 0) std::printf("wrote %s\n", out.string().c_str());
+    QApplication::quit();
+  };
+  if (doc->frameCount() > 0 && doc->isLoaded(window.currentFrame())) {
+    QTimer::singleShot(0, finish);
+  } else {
+    QObject::connect(&window, &hmr::studio::MainWindow::frameReady, &window, [&] { QTimer::singleShot(0, finish); });
+  }
+  QTimer::singleShot(300000, [&] {
+    std::fprintf(stderr, "hmr-studio: error: the frame did not load within 5 minutes\n");
+    QApplication::exit(1);
+  });
+  QApplication::exec();
+  return code;
+}

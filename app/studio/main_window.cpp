@@ -1,0 +1,982 @@
+#include "main_window.h"
+
+#include <fmt/format.h>
+
+#include <QApplication>
+#include <QCloseEvent>
+#include <QDockWidget>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QLineEdit>
+#include <QMenuBar>
+#include <QMessageBox>
+#include <QMimeData>
+#include <QPointer>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QSettings>
+#include <QSlider>
+#include <QSplitter>
+#include <QStatusBar>
+#include <QTableWidget>
+#include <QTimer>
+#include <QToolBar>
+#include <QVBoxLayout>
+#include <QtConcurrent/QtConcurrentRun>
+
+#include "hmr/core/error.h"
+#include "hmr/core/log.h"
+#include "hmr/io/json_file.h"
+#include "hmr/io/mesh_io.h"
+#include "render_view.h"
+
+namespace hmr::studio {
+namespace {
+
+QString q(const std::string& s) { return QString::fromStdString(s); }
+std::filesystem::path p(const QString& s) { return std::filesystem::path(s.toStdString()); }
+
+// One undoable change of one person: before/after states (empty: the person does not exist).
+class PersonCommand : public QUndoCommand {
+ public:
+  PersonCommand(MainWindow* window, std::size_t frame, int index, std::optional<StudioPerson> before,
+                std::optional<StudioPerson> after, const QString& text)
+      : QUndoCommand(text), w_(window), frame_(frame), index_(index),
+        before_(std::move(before)), after_(std::move(after)) {}
+  void redo() override { w_->applyPerson(frame_, index_, after_, !before_.has_value()); }
+  void undo() override { w_->applyPerson(frame_, index_, before_, !after_.has_value()); }
+
+ private:
+  MainWindow* w_;
+  std::size_t frame_;
+  int index_;
+  std::optional<StudioPerson> before_, after_;
+};
+
+enum Column { kId, kPoints, kDistance, kEngine, kCost, kScore, kMpere, kMpjpe, kMpvpe, kEdited, kColumns };
+
+QTableWidgetItem* numberItem(double v, int decimals) {
+  auto* item = new QTableWidgetItem;
+  item->setData(Qt::DisplayRole, QString::number(v, 'f', decimals).toDouble());
+  item->setFlags(item->flags() & ~Qt::ItemIsEditable);
+  return item;
+}
+
+// A menu entry with a shortcut (Qt 5's addAction takes the shortcut last).
+template <class C, class F>
+QAction* addItem(QMenu* menu, const QString& text, const QKeySequence& key, C* context, F f) {
+  QAction* a = menu->addAction(text);
+  a->setShortcut(key);
+  QObject::connect(a, &QAction::triggered, context, f);
+  return a;
+}
+
+QTableWidgetItem* textItem(const QString& s) {
+  auto* item = new QTableWidgetItem(s);
+  item->setFlags(item->flags() & ~Qt::ItemIsEditable);
+  return item;
+}
+
+}  // namespace
+
+MainWindow::MainWindow(std::shared_ptr<Document> document, std::filesystem::path recovery_file,
+                       QWidget* parent)
+    : QMainWindow(parent), doc_(std::move(document)), recovery_(std::move(recovery_file)) {
+  scene_layers_.colour = widgets::ColourMode::kSegment;
+  scene_layers_.point_size = 2;
+  person_layers_.colour = widgets::ColourMode::kSolid;
+  person_layers_.point_size = 5;
+  person_layers_.mesh_opacity = 0.55;
+  person_layers_.mpere_colours = true;
+  person_layers_.skeletons = true;
+  person_layers_.boxes = false;
+  person_layers_.labels = false;
+  buildUi();
+  buildMenus();
+  setAcceptDrops(true);
+  autosave_timer_ = new QTimer(this);
+  autosave_timer_->setInterval(60 * 1000);
+  connect(autosave_timer_, &QTimer::timeout, this, &MainWindow::autosave);
+  autosave_timer_->start();
+  play_timer_ = new QTimer(this);
+  play_timer_->setInterval(100);  // the sensor rate, 10 Hz
+  connect(play_timer_, &QTimer::timeout, this, [this] {
+    if (loading_ || doc_->frameCount() == 0) return;
+    goToFrame((frame_ + 1) % doc_->frameCount());
+  });
+  QSettings settings;
+  restoreGeometry(settings.value("window/geometry").toByteArray());
+  restoreState(settings.value("window/state").toByteArray());
+  updateTitle();
+}
+
+MainWindow::~MainWindow() {
+  if (load_cancel_) load_cancel_->cancel();
+  if (load_watcher_) load_watcher_->waitForFinished();
+  if (refit_watcher_) refit_watcher_->waitForFinished();
+}
+
+void MainWindow::buildUi() {
+  scene_view_ = new RenderView;
+  person_view_ = new RenderView;
+  scene_view_->setObjectName("sceneView");
+  person_view_->setObjectName("personView");
+  auto* split = new QSplitter(Qt::Horizontal);
+  split->addWidget(scene_view_);
+  split->addWidget(person_view_);
+  split->setStretchFactor(0, 3);
+  split->setStretchFactor(1, 2);
+  setCentralWidget(split);
+  connect(scene_view_, &RenderView::clicked, this, &MainWindow::onSceneClicked);
+  person_view_->grab = [this](int panel, QPointF pixel) { return grabJoint(panel, pixel); };
+  person_view_->onDrag = [this](int panel, QPointF pixel) {
+    const widgets::Renderer* r = person_view_->renderer();
+    if (r == nullptr || drag_joint_ < 0) return;
+    dragJointTo(r->fromPixel(panel, {pixel.x(), pixel.y()}, drag_reference_));
+  };
+  person_view_->onRelease = [this] { endJointDrag(); };
+
+  // The person table, with a filter.
+  auto* dock = new QDockWidget("Persons", this);
+  dock->setObjectName("personsDock");
+  auto* box = new QWidget;
+  auto* layout = new QVBoxLayout(box);
+  layout->setContentsMargins(2, 2, 2, 2);
+  filter_ = new QLineEdit;
+  filter_->setPlaceholderText("Filter (id, engine, 'edited', 'deleted', ...)");
+  table_ = new QTableWidget(0, kColumns);
+  table_->setObjectName("personTable");
+  table_->setHorizontalHeaderLabels({"id", "points", "dist m", "engine", "fit cost", "score",
+                                     "MPERE", "MPJPE cm", "MPVPE cm", "state"});
+  table_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  table_->setSelectionMode(QAbstractItemView::SingleSelection);
+  table_->setSortingEnabled(true);
+  table_->verticalHeader()->hide();
+  table_->horizontalHeader()->setStretchLastSection(true);
+  layout->addWidget(filter_);
+  layout->addWidget(table_);
+  dock->setWidget(box);
+  addDockWidget(Qt::BottomDockWidgetArea, dock);
+  connect(filter_, &QLineEdit::textChanged, this, [this] { refreshTable(); });
+  connect(table_, &QTableWidget::itemSelectionChanged, this, [this] {
+    const auto rows = table_->selectionModel()->selectedRows();
+    if (rows.empty()) return;
+    const int index = table_->item(rows.front().row(), kId)->data(Qt::UserRole).toInt();
+    if (index != person_) selectPerson(index);
+  });
+
+  // The timeline.
+  auto* bar = new QToolBar("Timeline", this);
+  bar->setObjectName("timeline");
+  timeline_ = new QSlider(Qt::Horizontal);
+  timeline_->setMinimum(0);
+  timeline_->setMaximum(0);
+  frame_label_ = new QLabel("no frame");
+  bar->addWidget(frame_label_);
+  bar->addWidget(timeline_);
+  addToolBar(Qt::BottomToolBarArea, bar);
+  connect(timeline_, &QSlider::valueChanged, this, [this](int v) {
+    if (static_cast<std::size_t>(v) != frame_) goToFrame(static_cast<std::size_t>(v));
+  });
+
+  progress_ = new QProgressBar;
+  progress_->setMaximumWidth(220);
+  progress_->hide();
+  cancel_ = new QPushButton("Cancel");
+  cancel_->hide();
+  status_ = new QLabel;
+  statusBar()->addWidget(status_, 1);
+  statusBar()->addPermanentWidget(progress_);
+  statusBar()->addPermanentWidget(cancel_);
+  connect(cancel_, &QPushButton::clicked, this, [this] {
+    if (load_cancel_) load_cancel_->cancel();
+  });
+  resize(1280, 800);
+}
+
+void MainWindow::buildMenus() {
+  QMenu* file = menuBar()->addMenu("&File");
+  addItem(file, "&Open scene...", QKeySequence::Open, this, [this] {
+    const QString f = QFileDialog::getOpenFileName(this, "Open a frame (a sequence: any file in it)");
+    if (f.isEmpty() || !confirmDiscard()) return;
+    const QString results = QFileDialog::getExistingDirectory(this, "Results folder of hmr run (cancel: none)");
+    openInput(p(f), p(results));
+  });
+  addItem(file, "Open &folder...", QKeySequence("Ctrl+Shift+O"), this, [this] {
+    const QString d = QFileDialog::getExistingDirectory(this, "Open a sequence or dataset folder");
+    if (d.isEmpty() || !confirmDiscard()) return;
+    const QString results = QFileDialog::getExistingDirectory(this, "Results folder of hmr run (cancel: none)");
+    openInput(p(d), p(results));
+  });
+  addItem(file, "Open &project...", QKeySequence("Ctrl+Alt+O"), this, [this] {
+    const QString f = QFileDialog::getOpenFileName(this, "Open an annotation project", {}, "Projects (*.json)");
+    if (!f.isEmpty() && confirmDiscard()) openProject(p(f));
+  });
+  recent_menu_ = file->addMenu("Open &recent");
+  updateRecentMenu();
+  file->addSeparator();
+  addItem(file, "&Save project", QKeySequence::Save, this, [this] {
+    std::filesystem::path path = doc_->projectPath();
+    if (path.empty()) path = p(QFileDialog::getSaveFileName(this, "Save project", "annotation.json", "Projects (*.json)"));
+    if (!path.empty()) saveProject(path);
+  });
+  addItem(file, "Save project &as...", QKeySequence::SaveAs, this, [this] {
+    const QString f = QFileDialog::getSaveFileName(this, "Save project", "annotation.json", "Projects (*.json)");
+    if (!f.isEmpty()) saveProject(p(f));
+  });
+  file->addSeparator();
+  addItem(file, "&Export selected person...", QKeySequence("Ctrl+E"), this, &MainWindow::exportSelected);
+  addItem(file, "Export &all persons...", QKeySequence("Ctrl+Shift+E"), this, &MainWindow::exportAll);
+  addItem(file, "Screens&hot...", QKeySequence("F12"), this, [this] {
+    const QString f = QFileDialog::getSaveFileName(this, "Screenshot", "studio.png", "PNG (*.png)");
+    if (!f.isEmpty()) saveScreenshot(p(f));
+  });
+  file->addSeparator();
+  addItem(file, "&Quit", QKeySequence::Quit, this, &QWidget::close);
+
+  QMenu* edit = menuBar()->addMenu("&Edit");
+  QAction* undo = undo_.createUndoAction(this, "&Undo");
+  undo->setShortcut(QKeySequence::Undo);
+  QAction* redo = undo_.createRedoAction(this, "&Redo");
+  redo->setShortcut(QKeySequence::Redo);
+  edit->addAction(undo);
+  edit->addAction(redo);
+  edit->addSeparator();
+  addItem(edit, "Re&fit person", QKeySequence("Ctrl+R"), this, &MainWindow::refitSelected);
+  addItem(edit, "&Delete person (not a person)", QKeySequence::Delete, this, &MainWindow::deleteSelected);
+  addItem(edit, "Reset all &joints", QKeySequence("Ctrl+Shift+J"), this, &MainWindow::resetAllJoints);
+
+  QMenu* view = menuBar()->addMenu("&View");
+  QMenu* colour = view->addMenu("Point &colour");
+  for (const char* name : {"height", "intensity", "range", "segment"}) {
+    colour->addAction(name, this, [this, name] {
+      scene_layers_.colour = widgets::colourModeFromName(name);
+      rebuildScene();
+    });
+  }
+  addItem(view, "Points &larger", QKeySequence("Ctrl+="), this, [this] {
+    scene_layers_.point_size = std::min(10.0f, scene_layers_.point_size + 1);
+    rebuildScene();
+  });
+  addItem(view, "Points &smaller", QKeySequence("Ctrl+-"), this, [this] {
+    scene_layers_.point_size = std::max(1.0f, scene_layers_.point_size - 1);
+    rebuildScene();
+  });
+  auto toggle = [&](const char* text, bool* flag, const char* key) {
+    QAction* a = view->addAction(text);
+    a->setCheckable(true);
+    a->setChecked(*flag);
+    if (key) a->setShortcut(QKeySequence(key));
+    connect(a, &QAction::toggled, this, [this, flag](bool on) {
+      *flag = on;
+      rebuildScene();
+    });
+    return a;
+  };
+  ground_action_ = toggle("&Ground", &scene_layers_.ground, "G");
+  mpere_action_ = toggle("&MPERE colours", &person_layers_.mpere_colours, "M");
+  wire_action_ = toggle("&Wireframe", &person_layers_.wireframe, "W");
+  names_action_ = toggle("Joint &names", &person_layers_.joint_names, "N");
+  addItem(view, "Mesh &opacity 30/55/100%", QKeySequence("O"), this, [this] {
+    person_layers_.mesh_opacity = person_layers_.mesh_opacity > 0.9 ? 0.3 : person_layers_.mesh_opacity < 0.4 ? 0.55 : 1.0;
+    rebuildScene();
+  });
+  addItem(view, "&Reset cameras", QKeySequence("Home"), this, [this] {
+    scene_view_->resetCamera();
+    person_view_->resetCamera();
+  });
+
+  QMenu* go = menuBar()->addMenu("&Go");
+  addItem(go, "&Next frame", QKeySequence("PgDown"), this, [this] {
+    if (frame_ + 1 < doc_->frameCount()) goToFrame(frame_ + 1);
+  });
+  addItem(go, "&Previous frame", QKeySequence("PgUp"), this, [this] {
+    if (frame_ > 0) goToFrame(frame_ - 1);
+  });
+  addItem(go, "Next &person", QKeySequence("]"), this, [this] {
+    if (!doc_->isLoaded(frame_)) return;
+    const int n = static_cast<int>(doc_->frame(frame_).persons.size());
+    if (n > 0) selectPerson((person_ + 1) % n);
+  });
+  addItem(go, "Previous p&erson", QKeySequence("["), this, [this] {
+    if (!doc_->isLoaded(frame_)) return;
+    const int n = static_cast<int>(doc_->frame(frame_).persons.size());
+    if (n > 0) selectPerson((person_ + n - 1) % n);
+  });
+  addItem(go, "Play / &pause (10 Hz)", QKeySequence("Space"), this, [this] {
+    if (play_timer_->isActive()) play_timer_->stop(); else play_timer_->start();
+  });
+
+  QMenu* help = menuBar()->addMenu("&Help");
+  help->addAction("&About HMR Studio", this, &MainWindow::showAbout);
+}
+
+// ---- opening and saving ----
+
+bool MainWindow::openInput(const std::filesystem::path& input, const std::filesystem::path& results) {
+  try {
+    doc_->open(input, results);
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Cannot open", q(e.what()));
+    return false;
+  }
+  undo_.clear();
+  addRecent(q(input.string()));
+  timeline_->blockSignals(true);
+  timeline_->setMaximum(static_cast<int>(doc_->frameCount()) - 1);
+  timeline_->setValue(0);
+  timeline_->blockSignals(false);
+  frame_ = 0;
+  person_ = -1;
+  goToFrame(0);
+  return true;
+}
+
+bool MainWindow::openProject(const std::filesystem::path& path) {
+  try {
+    doc_->loadProject(path);
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Cannot open project", q(e.what()));
+    return false;
+  }
+  undo_.clear();
+  addRecent(q(path.string()));
+  timeline_->blockSignals(true);
+  timeline_->setMaximum(static_cast<int>(doc_->frameCount()) - 1);
+  timeline_->setValue(0);
+  timeline_->blockSignals(false);
+  frame_ = 0;
+  person_ = -1;
+  goToFrame(0);
+  return true;
+}
+
+bool MainWindow::saveProject(const std::filesystem::path& path) {
+  try {
+    doc_->saveProject(path);
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Cannot save", q(e.what()));
+    return false;
+  }
+  undo_.setClean();
+  std::error_code ec;
+  if (!recovery_.empty()) std::filesystem::remove(recovery_, ec);
+  addRecent(q(path.string()));
+  status_->setText(q(fmt::format("saved {}", path.string())));
+  updateTitle();
+  return true;
+}
+
+void MainWindow::autosave() {
+  if (recovery_.empty() || !doc_->modified()) return;
+  try {
+    writeJsonFile(recovery_, doc_->projectJson(std::filesystem::absolute(recovery_).parent_path()));
+    status_->setText("autosaved");
+  } catch (const std::exception& e) {
+    logger().warn("autosave: {}", e.what());
+  }
+}
+
+bool MainWindow::saveScreenshot(const std::filesystem::path& path) {
+  scene_view_->image();
+  person_view_->image();
+  const QPixmap pixmap = grab();
+  const std::filesystem::path temp = path.string() + ".tmp.png";
+  if (!pixmap.save(q(temp.string()), "PNG")) {
+    QMessageBox::warning(this, "Screenshot", q("cannot write " + path.string()));
+    return false;
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp, path, ec);
+  if (ec) {
+    QMessageBox::warning(this, "Screenshot", q(fmt::format("cannot write {}: {}", path.string(), ec.message())));
+    return false;
+  }
+  return true;
+}
+
+bool MainWindow::confirmDiscard() {
+  if (!doc_->modified()) return true;
+  return QMessageBox::question(this, "Unsaved changes", "Discard the unsaved corrections?") ==
+         QMessageBox::Yes;
+}
+
+void MainWindow::closeEvent(QCloseEvent* e) {
+  if (!confirmDiscard()) {
+    e->ignore();
+    return;
+  }
+  QSettings settings;
+  settings.setValue("window/geometry", saveGeometry());
+  settings.setValue("window/state", saveState());
+  std::error_code ec;
+  if (!recovery_.empty() && !doc_->modified()) std::filesystem::remove(recovery_, ec);
+  e->accept();
+}
+
+void MainWindow::dragEnterEvent(QDragEnterEvent* e) {
+  if (e->mimeData()->hasUrls()) e->acceptProposedAction();
+}
+
+void MainWindow::dropEvent(QDropEvent* e) {
+  const auto urls = e->mimeData()->urls();
+  if (urls.empty() || !confirmDiscard()) return;
+  const std::filesystem::path path = p(urls.front().toLocalFile());
+  if (path.extension() == ".json") {
+    try {
+      if (readJsonFile(path).value("format", std::string()) == "hmr-studio-project") {
+        openProject(path);
+        return;
+      }
+    } catch (const std::exception&) {
+    }
+  }
+  openInput(path, {});
+}
+
+void MainWindow::addRecent(const QString& path) {
+  QSettings settings;
+  QStringList recent = settings.value("recent").toStringList();
+  recent.removeAll(path);
+  recent.prepend(path);
+  while (recent.size() > 8) recent.removeLast();
+  settings.setValue("recent", recent);
+  updateRecentMenu();
+}
+
+void MainWindow::updateRecentMenu() {
+  recent_menu_->clear();
+  for (const QString& f : QSettings().value("recent").toStringList()) {
+    recent_menu_->addAction(f, this, [this, f] {
+      if (!confirmDiscard()) return;
+      const std::filesystem::path path = p(f);
+      if (path.extension() == ".json") openProject(path); else openInput(path, {});
+    });
+  }
+}
+
+void MainWindow::updateTitle() {
+  QString title = "HMR Studio";
+  if (!doc_->input().empty()) title += " - " + q(doc_->input().filename().string());
+  if (doc_->modified()) title += " *";
+  setWindowTitle(title);
+}
+
+// ---- frames ----
+
+bool MainWindow::busy() const { return loading_ || refit_running_.has_value(); }
+
+void MainWindow::startJob(const QString& what) {
+  status_->setText(what);
+  progress_->setRange(0, 0);
+  progress_->show();
+  cancel_->show();
+}
+
+void MainWindow::endJob() {
+  progress_->hide();
+  cancel_->hide();
+}
+
+void MainWindow::goToFrame(std::size_t index) {
+  if (index >= doc_->frameCount()) return;
+  frame_ = index;
+  timeline_->blockSignals(true);
+  timeline_->setValue(static_cast<int>(index));
+  timeline_->blockSignals(false);
+  frame_label_->setText(q(fmt::format("frame {} / {}  {}", index + 1, doc_->frameCount(), doc_->frameRef(index).id)));
+  if (doc_->isLoaded(index)) {
+    person_ = -1;
+    rebuildScene();
+    emit frameReady(index);
+    return;
+  }
+  if (loading_) {  // a newer request: cancel the running one, load this one after it
+    if (load_cancel_) load_cancel_->cancel();
+    return;
+  }
+  loading_ = true;
+  loading_frame_ = index;
+  load_cancel_ = std::make_shared<CancelToken>();
+  startJob(q(fmt::format("{} frame {}", doc_->hasCachedResult(index) ? "reading" : "reconstructing",
+                         doc_->frameRef(index).id)));
+  auto token = load_cancel_;
+  QPointer<QProgressBar> bar = progress_;
+  std::shared_ptr<const Document> doc = doc_;
+  load_watcher_ = std::make_unique<QFutureWatcher<StudioFrame>>();
+  connect(load_watcher_.get(), &QFutureWatcher<StudioFrame>::finished, this, [this] {
+    loading_ = false;
+    endJob();
+    StudioFrame f;
+    try {
+      f = load_watcher_->result();
+    } catch (const QUnhandledException&) {
+      status_->setText("loading failed");
+    } catch (const std::exception& e) {
+      status_->setText(q(e.what()));
+    }
+    if (f.loaded) {
+      doc_->install(loading_frame_, std::move(f));
+      status_->setText(q(fmt::format("frame {}: {} persons", doc_->frameRef(loading_frame_).id,
+                                     doc_->frame(loading_frame_).persons.size())));
+    } else if (!status_->text().startsWith("loading failed")) {
+      status_->setText("cancelled");
+    }
+    if (frame_ != loading_frame_) {
+      goToFrame(frame_);
+    } else if (doc_->isLoaded(frame_)) {
+      person_ = -1;
+      rebuildScene();
+      emit frameReady(frame_);
+    }
+  });
+  load_watcher_->setFuture(QtConcurrent::run([doc, index, token, bar]() -> StudioFrame {
+    Control control(nullptr, token.get(), [bar](const Progress& pr) {
+      QMetaObject::invokeMethod(bar, [bar, pr] {
+        if (!bar) return;
+        bar->setRange(0, static_cast<int>(pr.total));
+        bar->setValue(static_cast<int>(pr.done));
+      }, Qt::QueuedConnection);
+      return true;
+    });
+    try {
+      StudioFrame f = doc->loadFrame(index, control);
+      if (token->cancelled()) return {};
+      return f;
+    } catch (const std::exception& e) {
+      logger().error("studio: frame {}: {}", index, e.what());
+      throw;
+    }
+  }));
+}
+
+StudioPerson* MainWindow::current() {
+  if (!doc_->isLoaded(frame_) || person_ < 0) return nullptr;
+  auto& persons = doc_->frame(frame_).persons;
+  return static_cast<std::size_t>(person_) < persons.size() ? &persons[static_cast<std::size_t>(person_)] : nullptr;
+}
+
+int MainWindow::sceneIndex(int person) const {
+  for (std::size_t k = 0; k < scene_to_doc_.size(); ++k) {
+    if (scene_to_doc_[k] == person) return static_cast<int>(k);
+  }
+  return -1;
+}
+
+void MainWindow::rebuildScene() {
+  scene_ = {};
+  scene_to_doc_.clear();
+  if (doc_->frameCount() > 0 && doc_->isLoaded(frame_)) {
+    const StudioFrame& f = doc_->frame(frame_);
+    scene_.cloud = f.frame.cloud;
+    scene_.is_ground = f.ground.is_ground;
+    scene_.faces = doc_->model().data().faces;
+    scene_.point_owner.assign(scene_.cloud.size(), -1);
+    for (std::size_t i = 0; i < f.persons.size(); ++i) {
+      if (f.persons[i].deleted) continue;
+      scene_to_doc_.push_back(static_cast<int>(i));
+      scene_.persons.emplace_back();
+      updateSceneLayer(static_cast<int>(i));
+    }
+  }
+  std::vector<widgets::Panel> panels = widgets::scenePanels(scene_, scene_layers_);
+  for (widgets::Panel& panel : panels) {
+    panel.highlight = sceneIndex(person_);
+    panel.caption = doc_->frameCount() ? fmt::format("{}: {} persons", doc_->frameRef(frame_).id, scene_.persons.size()) : "";
+  }
+  scene_view_->setScene(&scene_);
+  scene_view_->setPanels(std::move(panels));
+  refreshPersonView();
+  refreshTable();
+  updateTitle();
+}
+
+void MainWindow::updateSceneLayer(int person) {
+  const int k = sceneIndex(person);
+  if (k < 0) return;
+  const StudioFrame& f = doc_->frame(frame_);
+  const StudioPerson& sp = f.persons[static_cast<std::size_t>(person)];
+  widgets::PersonLayer layer = widgets::personLayer(sp.result, f.frame.persons, doc_->model());
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (sp.user_set[static_cast<std::size_t>(j)]) layer.markers.push_back(sp.keypoints.row(j).transpose());
+  }
+  scene_.persons[static_cast<std::size_t>(k)] = std::move(layer);
+  widgets::assignPoints(scene_, static_cast<std::size_t>(k));
+}
+
+void MainWindow::refreshPersonView() {
+  const int k = sceneIndex(person_);
+  if (k < 0) {
+    person_view_->setScene(nullptr);
+    return;
+  }
+  std::vector<widgets::Panel> panels = widgets::mperePanels(scene_, static_cast<std::size_t>(k), person_layers_);
+  for (widgets::Panel& panel : panels) {
+    panel.layers = person_layers_;
+    panel.layers.skeletons = true;
+  }
+  // Linked views: the side view keeps 90 degrees from the front view (shared orbit).
+  person_view_->setScene(&scene_);
+  person_view_->setPanels(std::move(panels));
+}
+
+void MainWindow::refreshTable() {
+  table_->blockSignals(true);
+  table_->setSortingEnabled(false);
+  table_->setRowCount(0);
+  const QString filter = filter_->text().trimmed();
+  if (doc_->frameCount() > 0 && doc_->isLoaded(frame_)) {
+    const auto& persons = doc_->frame(frame_).persons;
+    for (std::size_t i = 0; i < persons.size(); ++i) {
+      const StudioPerson& sp = persons[i];
+      const PersonResult& r = sp.result;
+      const int k = sceneIndex(static_cast<int>(i));
+      const widgets::PersonMetrics* m = k >= 0 ? &scene_.persons[static_cast<std::size_t>(k)].metrics : nullptr;
+      const QString state = sp.deleted ? "deleted" : sp.added ? (sp.edited ? "added, edited" : "added")
+                                                              : (sp.edited ? "edited" : "");
+      const QString engine = q(r.engine.empty() ? "-" : r.engine);
+      if (!filter.isEmpty() && !QString::number(r.id).contains(filter) && !engine.contains(filter, Qt::CaseInsensitive) &&
+          !state.contains(filter, Qt::CaseInsensitive))
+        continue;
+      const int row = table_->rowCount();
+      table_->insertRow(row);
+      auto* id = new QTableWidgetItem;
+      id->setData(Qt::DisplayRole, r.id);
+      id->setData(Qt::UserRole, static_cast<int>(i));
+      id->setFlags(id->flags() & ~Qt::ItemIsEditable);
+      table_->setItem(row, kId, id);
+      table_->setItem(row, kPoints, numberItem(r.num_points, 0));
+      table_->setItem(row, kDistance, numberItem(r.distance, 1));
+      table_->setItem(row, kEngine, textItem(engine));
+      table_->setItem(row, kCost, numberItem(r.fit.final_cost, 3));
+      table_->setItem(row, kScore, numberItem(r.person_score, 2));
+      const double mpere = m ? (m->has_truth ? m->mpere : m->self_mpere) : 0;
+      table_->setItem(row, kMpere, numberItem(mpere, 3));
+      table_->setItem(row, kMpjpe, m && m->has_truth ? numberItem(100 * m->mpjpe, 1) : textItem("-"));
+      table_->setItem(row, kMpvpe, m && m->has_truth ? numberItem(100 * m->mpvpe, 1) : textItem("-"));
+      table_->setItem(row, kEdited, textItem(state));
+      if (static_cast<int>(i) == person_) table_->selectRow(row);
+    }
+  }
+  table_->setSortingEnabled(true);
+  table_->blockSignals(false);
+}
+
+void MainWindow::selectPerson(int index) {
+  person_ = index;
+  const int k = sceneIndex(index);
+  for (widgets::Panel& panel : scene_view_->panels()) panel.highlight = k;
+  scene_view_->refresh();
+  refreshPersonView();
+  refreshTable();
+  if (const StudioPerson* sp = current()) {
+    status_->setText(q(fmt::format("person {}: {} points, {:.1f} m{}", sp->result.id, sp->result.num_points,
+                                   sp->result.distance, sp->deleted ? " (deleted)" : "")));
+  }
+}
+
+void MainWindow::onSceneClicked(int panel, QPointF pixel, Qt::KeyboardModifiers modifiers) {
+  const widgets::Renderer* r = scene_view_->renderer();
+  if (r == nullptr || panel < 0 || !doc_->isLoaded(frame_)) return;
+  // The nearest non-ground point within 8 pixels.
+  double best = 64;
+  int best_point = -1;
+  for (std::size_t i = 0; i < scene_.cloud.size(); ++i) {
+    if (!scene_.is_ground.empty() && scene_.is_ground[i]) continue;
+    const auto at = r->toPixel(panel, scene_.cloud.points[i].cast<double>());
+    if (!at) continue;
+    const double d2 = (at->x() - pixel.x()) * (at->x() - pixel.x()) + (at->y() - pixel.y()) * (at->y() - pixel.y());
+    if (d2 < best) {
+      best = d2;
+      best_point = static_cast<int>(i);
+    }
+  }
+  if (best_point < 0) return;
+  const int owner = scene_.point_owner[static_cast<std::size_t>(best_point)];
+  if (owner >= 0 && !(modifiers & Qt::ShiftModifier)) {
+    selectPerson(scene_to_doc_[static_cast<std::size_t>(owner)]);
+    return;
+  }
+  if (owner < 0 || (modifiers & Qt::ShiftModifier))
+    addPersonAt(scene_.cloud.points[static_cast<std::size_t>(best_point)].cast<double>());
+}
+
+// ---- edits ----
+
+void MainWindow::applyPerson(std::size_t frame, int index, const std::optional<StudioPerson>& state,
+                             bool insert) {
+  if (!doc_->isLoaded(frame)) return;
+  auto& persons = doc_->frame(frame).persons;
+  const auto at = static_cast<std::size_t>(index);
+  if (!state) {
+    if (at < persons.size()) persons.erase(persons.begin() + index);
+    if (person_ == index) person_ = -1;
+  } else if (insert) {
+    persons.insert(persons.begin() + static_cast<long>(std::min(at, persons.size())), *state);
+  } else if (at < persons.size()) {
+    persons[at] = *state;
+  }
+  doc_->setModified();
+  if (frame != frame_) goToFrame(frame);
+  const int keep = person_;
+  rebuildScene();
+  if (state && !state->deleted) selectPerson(index); else selectPerson(keep < static_cast<int>(persons.size()) ? keep : -1);
+}
+
+void MainWindow::deleteSelected() {
+  StudioPerson* sp = current();
+  if (sp == nullptr || sp->deleted) return;
+  StudioPerson after = *sp;
+  after.deleted = true;
+  doc_->touch(after);
+  undo_.push(new PersonCommand(this, frame_, person_, *sp, after,
+                               q(fmt::format("Delete person {}", sp->result.id))));
+}
+
+void MainWindow::addPersonAt(const Eigen::Vector3d& seed) {
+  if (!doc_->isLoaded(frame_) || busy()) return;
+  StudioPerson added;
+  try {
+    startJob("reconstructing the added person");
+    QApplication::setOverrideCursor(Qt::BusyCursor);
+    // The worker gets its own copy of the frame: the window stays live (and editable) meanwhile.
+    std::shared_ptr<const Document> doc = doc_;
+    auto frame = std::make_shared<const StudioFrame>(doc_->frame(frame_));
+    QFuture<StudioPerson> future = QtConcurrent::run([doc, frame, seed] { return doc->addPersonAt(*frame, seed); });
+    while (!future.isFinished()) QApplication::processEvents(QEventLoop::AllEvents, 20);
+    added = future.result();
+    QApplication::restoreOverrideCursor();
+    endJob();
+  } catch (const std::exception& e) {
+    QApplication::restoreOverrideCursor();
+    endJob();
+    status_->setText(q(std::string("cannot add a person there: ") + e.what()));
+    return;
+  }
+  const int index = static_cast<int>(doc_->frame(frame_).persons.size());
+  undo_.push(new PersonCommand(this, frame_, index, std::nullopt, added,
+                               q(fmt::format("Add person {}", added.result.id))));
+}
+
+void MainWindow::moveJoint(int joint, const Eigen::Vector3d& position) {
+  StudioPerson* sp = current();
+  if (sp == nullptr || joint < 0 || joint >= kNumJoints) return;
+  edit_before_ = *sp;
+  sp->keypoints.row(joint) = position.transpose();
+  sp->user_set[static_cast<std::size_t>(joint)] = true;
+  updateSceneLayer(person_);
+  refreshPersonView();
+  requestRefit(false, true, q(fmt::format("Move {} of person {}", kSmplJointNames[static_cast<std::size_t>(joint)], sp->result.id)));
+}
+
+void MainWindow::refitSelected() {
+  StudioPerson* sp = current();
+  if (sp == nullptr || !sp->result.reconstructed) return;
+  edit_before_ = *sp;
+  requestRefit(false, true, q(fmt::format("Refit person {}", sp->result.id)));
+}
+
+void MainWindow::resetJoint(int joint) {
+  StudioPerson* sp = current();
+  if (sp == nullptr || joint < 0 || joint >= kNumJoints || !sp->user_set[static_cast<std::size_t>(joint)]) return;
+  edit_before_ = *sp;
+  sp->user_set[static_cast<std::size_t>(joint)] = false;
+  requestRefit(false, true, q(fmt::format("Reset {} of person {}", kSmplJointNames[static_cast<std::size_t>(joint)], sp->result.id)));
+}
+
+void MainWindow::resetAllJoints() {
+  StudioPerson* sp = current();
+  if (sp == nullptr || sp->userSetCount() == 0) return;
+  edit_before_ = *sp;
+  sp->user_set.fill(false);
+  requestRefit(false, true, q(fmt::format("Reset the joints of person {}", sp->result.id)));
+}
+
+bool MainWindow::grabJoint(int panel, QPointF pixel) {
+  const StudioPerson* sp = current();
+  const widgets::Renderer* r = person_view_->renderer();
+  if (sp == nullptr || r == nullptr || !sp->result.reconstructed) return false;
+  double best = 100;  // 10 pixels
+  int joint = -1;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const Eigen::Vector3d at = sp->user_set[static_cast<std::size_t>(j)] ? sp->keypoints.row(j).transpose()
+                                                                         : sp->result.joints.row(j).transpose();
+    const auto px = r->toPixel(panel, at);
+    if (!px) continue;
+    const double d2 = (px->x() - pixel.x()) * (px->x() - pixel.x()) + (px->y() - pixel.y()) * (px->y() - pixel.y());
+    if (d2 < best) {
+      best = d2;
+      joint = j;
+    }
+  }
+  if (joint < 0) return false;
+  beginJointDrag(joint);
+  return true;
+}
+
+void MainWindow::beginJointDrag(int joint) {
+  StudioPerson* sp = current();
+  if (sp == nullptr) return;
+  edit_before_ = *sp;
+  drag_joint_ = joint;
+  drag_reference_ = sp->user_set[static_cast<std::size_t>(joint)] ? sp->keypoints.row(joint).transpose()
+                                                                  : sp->result.joints.row(joint).transpose();
+  drag_refits_ = 0;
+  drag_start_ = std::chrono::steady_clock::now();
+  status_->setText(q(fmt::format("dragging {}", kSmplJointNames[static_cast<std::size_t>(joint)])));
+}
+
+void MainWindow::dragJointTo(const Eigen::Vector3d& position) {
+  StudioPerson* sp = current();
+  if (sp == nullptr || drag_joint_ < 0) return;
+  sp->keypoints.row(drag_joint_) = position.transpose();
+  sp->user_set[static_cast<std::size_t>(drag_joint_)] = true;
+  drag_reference_ = position;
+  updateSceneLayer(person_);
+  person_view_->refresh();
+  requestRefit(true, false, {});
+}
+
+void MainWindow::endJointDrag() {
+  StudioPerson* sp = current();
+  if (sp == nullptr || drag_joint_ < 0) return;
+  const int joint = drag_joint_;
+  drag_joint_ = -1;
+  requestRefit(false, true, q(fmt::format("Move {} of person {}", kSmplJointNames[static_cast<std::size_t>(joint)], sp->result.id)));
+}
+
+double MainWindow::dragRefitRate() const { return drag_rate_; }
+
+void MainWindow::requestRefit(bool drag, bool commit, const QString& text) {
+  StudioPerson* sp = current();
+  if (sp == nullptr) return;
+  RefitJob job{frame_, person_, *sp, drag};
+  if (commit) {
+    commit_pending_ = true;
+    commit_text_ = text;
+  }
+  if (refit_running_) {
+    refit_pending_ = std::move(job);  // supersedes an older pending one
+    return;
+  }
+  refit_running_ = std::move(job);
+  startRefit();
+}
+
+void MainWindow::startRefit() {
+  std::shared_ptr<const Document> doc = doc_;
+  const RefitJob running = *refit_running_;
+  refit_watcher_ = std::make_unique<QFutureWatcher<PersonResult>>();
+  connect(refit_watcher_.get(), &QFutureWatcher<PersonResult>::finished, this, [this] {
+    const RefitJob job = *refit_running_;
+    refit_running_.reset();
+    std::optional<PersonResult> result;
+    try {
+      result = refit_watcher_->result();
+    } catch (const std::exception& e) {
+      status_->setText(q(std::string("refit failed: ") + e.what()));
+    }
+    if (result && doc_->isLoaded(job.frame)) {
+      auto& persons = doc_->frame(job.frame).persons;
+      if (static_cast<std::size_t>(job.person) < persons.size()) {
+        StudioPerson& sp = persons[static_cast<std::size_t>(job.person)];
+        sp.result = *result;
+        sp.edited = true;
+        doc_->touch(sp);
+        doc_->setModified();
+        if (job.frame == frame_) {
+          updateSceneLayer(job.person);
+          person_view_->refresh();
+          scene_view_->refresh();
+        }
+      }
+      if (job.drag) {
+        ++drag_refits_;
+        drag_last_refit_ = std::chrono::steady_clock::now();
+        const double s = std::chrono::duration<double>(drag_last_refit_ - drag_start_).count();
+        if (s > 0) drag_rate_ = drag_refits_ / s;
+        status_->setText(q(fmt::format("refit {:.0f} ms, {:.1f} refits/s while dragging", result->fit.seconds * 1000, drag_rate_)));
+      } else {
+        status_->setText(q(fmt::format("refit {:.0f} ms, cost {:.3f} ({})", result->fit.seconds * 1000,
+                                       result->fit.final_cost, terminationName(result->fit.termination))));
+      }
+    }
+    if (refit_pending_) {
+      refit_running_ = std::move(refit_pending_);
+      refit_pending_.reset();
+      // The pending job carries the keypoints at its request; take the latest state.
+      if (doc_->isLoaded(refit_running_->frame) &&
+          static_cast<std::size_t>(refit_running_->person) < doc_->frame(refit_running_->frame).persons.size())
+        refit_running_->input = doc_->frame(refit_running_->frame).persons[static_cast<std::size_t>(refit_running_->person)];
+      startRefit();
+      return;
+    }
+    if (commit_pending_ && edit_before_ && doc_->isLoaded(job.frame) &&
+        static_cast<std::size_t>(job.person) < doc_->frame(job.frame).persons.size()) {
+      commit_pending_ = false;
+      const StudioPerson after = doc_->frame(job.frame).persons[static_cast<std::size_t>(job.person)];
+      undo_.push(new PersonCommand(this, job.frame, job.person, *edit_before_, after, commit_text_));
+      edit_before_.reset();
+    }
+    if (job.frame == frame_) refreshTable();
+    emit refitDone();
+  });
+  refit_watcher_->setFuture(QtConcurrent::run([doc, running] { return doc->refit(running.input, running.drag); }));
+}
+
+// ---- exports ----
+
+void MainWindow::exportSelected() {
+  const StudioPerson* sp = current();
+  if (sp == nullptr || !sp->result.reconstructed) return;
+  const QString dir = QFileDialog::getExistingDirectory(this, "Export the person into a folder");
+  if (dir.isEmpty()) return;
+  try {
+    const std::string stem = fmt::format("{}_person{}", doc_->frameRef(frame_).id, sp->result.id);
+    const std::filesystem::path d = p(dir);
+    exportParams(d / (stem + ".npz"), sp->result.params);
+    exportParams(d / (stem + ".json"), sp->result.params);
+    writeMesh(d / (stem + ".obj"), sp->result.vertices, doc_->model().data().faces);
+    exportKeypoints(d / (stem + "_keypoints.json"), *sp);
+    status_->setText(q(fmt::format("exported {} to {}", stem, dir.toStdString())));
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Export", q(e.what()));
+  }
+}
+
+void MainWindow::exportAll() {
+  const QString dir = QFileDialog::getExistingDirectory(this, "Export every person into a folder");
+  if (dir.isEmpty()) return;
+  try {
+    const std::filesystem::path d = p(dir);
+    int n = 0;
+    for (std::size_t i = 0; i < doc_->frameCount(); ++i) {
+      if (!doc_->isLoaded(i)) continue;
+      for (const StudioPerson& sp : doc_->frame(i).persons) {
+        if (sp.deleted || !sp.result.reconstructed) continue;
+        const std::string stem = fmt::format("{}_person{}", doc_->frameRef(i).id, sp.result.id);
+        exportParams(d / (stem + ".npz"), sp.result.params);
+        writeMesh(d / (stem + ".ply"), sp.result.vertices, doc_->model().data().faces);
+        exportKeypoints(d / (stem + "_keypoints.json"), sp);
+        ++n;
+      }
+    }
+    exportMetricsCsv(d / "metrics.csv", *doc_);
+    status_->setText(q(fmt::format("exported {} persons and metrics.csv", n)));
+  } catch (const std::exception& e) {
+    QMessageBox::warning(this, "Export", q(e.what()));
+  }
+}
+
+void MainWindow::showAbout() {
+  QMessageBox::about(
+      this, "About HMR Studio",
+      q(fmt::format("HMR Studio {}\n\nHuman meshes from single-frame LiDAR (LiDAR-HMR).\nBody model: {} "
+                    "({} vertices)\nEngine: Smplify-Cloud (no learned weights shipped yet)",
+                    HMR_VERSION, doc_->model().data().name, doc_->model().numVertices())));
+}
+
+}  // namespace hmr::studio

@@ -1,0 +1,160 @@
+#pragma once
+// HMR Studio's main window: the scene view, the linked front and side views of the selected
+// person, the person table, the timeline; edits through a QUndoStack; long work (frame loading,
+// the engine, refits) on worker threads with progress and cancel in the status bar.
+#include <QFutureWatcher>
+#include <QMainWindow>
+#include <QUndoStack>
+#include <chrono>
+#include <memory>
+#include <optional>
+
+#include "document.h"
+#include "hmr/widgets/renderer.h"
+#include "hmr/widgets/scene.h"
+
+class QLabel;
+class QLineEdit;
+class QProgressBar;
+class QPushButton;
+class QSlider;
+class QTableWidget;
+class QTimer;
+class QMenu;
+class QAction;
+
+namespace hmr::studio {
+
+class RenderView;
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  MainWindow(std::shared_ptr<Document> document, std::filesystem::path recovery_file,
+             QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  // Opening (errors are shown in a message box and returned as false; nothing changes then).
+  bool openInput(const std::filesystem::path& input, const std::filesystem::path& results);
+  bool openProject(const std::filesystem::path& path);
+  bool saveProject(const std::filesystem::path& path);
+  bool saveScreenshot(const std::filesystem::path& path);
+  void autosave();  // writes the recovery file when there are unsaved changes
+
+  // The current frame and person (index into the frame's persons; -1 none).
+  std::size_t currentFrame() const { return frame_; }
+  int selectedPerson() const { return person_; }
+  void goToFrame(std::size_t index);
+  void selectPerson(int index);
+  bool busy() const;  // a load or refit is running
+
+  // Edits, each one undoable (also reachable through menus and the mouse).
+  void moveJoint(int joint, const Eigen::Vector3d& position);  // sets the keypoint and refits
+  void refitSelected();
+  void deleteSelected();
+  void addPersonAt(const Eigen::Vector3d& seed);
+  void resetJoint(int joint);
+  void resetAllJoints();
+
+  // Drag simulation for tests and the mouse: a drag of `joint` of the selected person.
+  void beginJointDrag(int joint);
+  void dragJointTo(const Eigen::Vector3d& position);
+  void endJointDrag();
+  double dragRefitRate() const;  // refits finished per second during the last drag
+
+  QUndoStack* undoStack() { return &undo_; }
+  Document& document() { return *doc_; }
+  RenderView* sceneView() { return scene_view_; }
+  RenderView* personView() { return person_view_; }
+  QTableWidget* personTable() { return table_; }
+  const widgets::SceneData& scene() const { return scene_; }
+  // The scene index of a document person (-1 when deleted / not shown).
+  int sceneIndex(int person) const;
+  // Applies a person state (undo/redo): `state` empty removes the person at `index`.
+  void applyPerson(std::size_t frame, int index, const std::optional<StudioPerson>& state,
+                   bool insert);
+
+ signals:
+  void frameReady(std::size_t index);  // a frame was loaded and shown
+  void refitDone();                     // a refit finished and was applied
+
+ protected:
+  void closeEvent(QCloseEvent*) override;
+  void dragEnterEvent(QDragEnterEvent*) override;
+  void dropEvent(QDropEvent*) override;
+
+ private:
+  void buildUi();
+  void buildMenus();
+  void rebuildScene();
+  void updateSceneLayer(int person);
+  void refreshTable();
+  void refreshPersonView();
+  void updateTitle();
+  void startJob(const QString& what);
+  void endJob();
+  void onSceneClicked(int panel, QPointF pixel, Qt::KeyboardModifiers modifiers);
+  bool grabJoint(int panel, QPointF pixel);
+  void requestRefit(bool drag, bool commit, const QString& text);
+  void startRefit();
+  void addRecent(const QString& path);
+  void updateRecentMenu();
+  bool confirmDiscard();
+  void exportSelected();
+  void exportAll();
+  void showAbout();
+  StudioPerson* current();
+
+  std::shared_ptr<Document> doc_;
+  std::filesystem::path recovery_;
+  std::size_t frame_ = 0;
+  int person_ = -1;
+  widgets::SceneData scene_;
+  std::vector<int> scene_to_doc_;  // scene person index -> document person index
+  QUndoStack undo_;
+
+  RenderView* scene_view_ = nullptr;
+  RenderView* person_view_ = nullptr;
+  QTableWidget* table_ = nullptr;
+  QLineEdit* filter_ = nullptr;
+  QSlider* timeline_ = nullptr;
+  QLabel* frame_label_ = nullptr;
+  QProgressBar* progress_ = nullptr;
+  QPushButton* cancel_ = nullptr;
+  QLabel* status_ = nullptr;
+  QTimer* autosave_timer_ = nullptr;
+  QTimer* play_timer_ = nullptr;
+  QMenu* recent_menu_ = nullptr;
+  QAction* mpere_action_ = nullptr;
+  QAction* names_action_ = nullptr;
+  QAction* ground_action_ = nullptr;
+  QAction* wire_action_ = nullptr;
+  widgets::LayerOptions scene_layers_, person_layers_;
+
+  // Frame loading.
+  std::unique_ptr<QFutureWatcher<StudioFrame>> load_watcher_;
+  std::shared_ptr<CancelToken> load_cancel_;
+  std::size_t loading_frame_ = 0;
+  bool loading_ = false;
+
+  // Refits: one at a time; a newer request supersedes a pending one.
+  struct RefitJob {
+    std::size_t frame = 0;
+    int person = -1;
+    StudioPerson input;
+    bool drag = false;
+  };
+  std::unique_ptr<QFutureWatcher<PersonResult>> refit_watcher_;
+  std::optional<RefitJob> refit_running_, refit_pending_;
+  std::optional<StudioPerson> edit_before_;  // the person before the edit being refitted
+  QString commit_text_;
+  bool commit_pending_ = false;
+  int drag_joint_ = -1;
+  Eigen::Vector3d drag_reference_ = Eigen::Vector3d::Zero();
+  int drag_refits_ = 0;
+  std::chrono::steady_clock::time_point drag_start_, drag_last_refit_;
+  double drag_rate_ = 0;
+};
+
+}  // namespace hmr::studio
