@@ -320,7 +320,7 @@ bool MainWindow::openInput(const std::filesystem::path& input, const std::filesy
   try {
     doc_->open(input, results);
   } catch (const std::exception& e) {
-    QMessageBox::warning(this, "Cannot open", q(e.what()));
+    showError("Cannot open", q(e.what()));
     return false;
   }
   undo_.clear();
@@ -339,7 +339,7 @@ bool MainWindow::openProject(const std::filesystem::path& path) {
   try {
     doc_->loadProject(path);
   } catch (const std::exception& e) {
-    QMessageBox::warning(this, "Cannot open project", q(e.what()));
+    showError("Cannot open project", q(e.what()));
     return false;
   }
   undo_.clear();
@@ -358,7 +358,7 @@ bool MainWindow::saveProject(const std::filesystem::path& path) {
   try {
     doc_->saveProject(path);
   } catch (const std::exception& e) {
-    QMessageBox::warning(this, "Cannot save", q(e.what()));
+    showError("Cannot save", q(e.what()));
     return false;
   }
   undo_.setClean();
@@ -386,20 +386,27 @@ bool MainWindow::saveScreenshot(const std::filesystem::path& path) {
   const QPixmap pixmap = grab();
   const std::filesystem::path temp = path.string() + ".tmp.png";
   if (!pixmap.save(q(temp.string()), "PNG")) {
-    QMessageBox::warning(this, "Screenshot", q("cannot write " + path.string()));
+    showError("Screenshot", q("cannot write " + path.string()));
     return false;
   }
   std::error_code ec;
   std::filesystem::rename(temp, path, ec);
   if (ec) {
-    QMessageBox::warning(this, "Screenshot", q(fmt::format("cannot write {}: {}", path.string(), ec.message())));
+    showError("Screenshot", q(fmt::format("cannot write {}: {}", path.string(), ec.message())));
     return false;
   }
   return true;
 }
 
+void MainWindow::showError(const QString& title, const QString& message) {
+  last_error_ = message.toStdString();
+  status_->setText(title + ": " + message);
+  if (interactive_) QMessageBox::warning(this, title, message);
+}
+
 bool MainWindow::confirmDiscard() {
   if (!doc_->modified()) return true;
+  if (!interactive_) return true;
   return QMessageBox::question(this, "Unsaved changes", "Discard the unsaved corrections?") ==
          QMessageBox::Yes;
 }
@@ -943,7 +950,7 @@ void MainWindow::exportSelected() {
     exportKeypoints(d / (stem + "_keypoints.json"), *sp);
     status_->setText(q(fmt::format("exported {} to {}", stem, dir.toStdString())));
   } catch (const std::exception& e) {
-    QMessageBox::warning(this, "Export", q(e.what()));
+    showError("Export", q(e.what()));
   }
 }
 
@@ -967,7 +974,7 @@ void MainWindow::exportAll() {
     exportMetricsCsv(d / "metrics.csv", *doc_);
     status_->setText(q(fmt::format("exported {} persons and metrics.csv", n)));
   } catch (const std::exception& e) {
-    QMessageBox::warning(this, "Export", q(e.what()));
+    showError("Export", q(e.what()));
   }
 }
 

@@ -63,6 +63,10 @@ class MainWindow : public QMainWindow {
   void endJointDrag();
   double dragRefitRate() const;  // refits finished per second during the last drag
 
+  // Tests: no modal dialogs (errors go to the status bar and lastError()).
+  void setInteractive(bool on) { interactive_ = on; }
+  const std::string& lastError() const { return last_error_; }
+
   QUndoStack* undoStack() { return &undo_; }
   Document& document() { return *doc_; }
   RenderView* sceneView() { return scene_view_; }
@@ -104,10 +108,13 @@ class MainWindow : public QMainWindow {
   void exportSelected();
   void exportAll();
   void showAbout();
+  void showError(const QString& title, const QString& message);
   StudioPerson* current();
 
   std::shared_ptr<Document> doc_;
   std::filesystem::path recovery_;
+  bool interactive_ = true;
+  std::string last_error_;
   std::size_t frame_ = 0;
   int person_ = -1;
   widgets::SceneData scene_;

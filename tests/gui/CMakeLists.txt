@@ -1,0 +1,32 @@
+# GUI tests (label gui): the real hmr-studio window under Xvfb (Qt's offscreen platform gives no
+# usable surface here), on the render tests' generated frame and results (fixture render_data).
+find_program(HMR_XVFB_RUN xvfb-run)
+if(NOT HMR_XVFB_RUN OR NOT TARGET hmr_studio)
+  message(STATUS "xvfb-run or hmr-studio missing: the GUI tests are not built")
+  return()
+endif()
+find_package(Qt5 COMPONENTS Widgets Test REQUIRED)
+add_executable(test_studio_gui studio_gui_test.cpp)
+target_link_libraries(test_studio_gui PRIVATE hmr_studio Qt5::Test GTest::gtest hmr_malloc hmr_warnings)
+target_compile_definitions(test_studio_gui PRIVATE HMR_GUI_DATA="${CMAKE_BINARY_DIR}/tests/render/data"
+                           HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}"
+                           HMR_TEST_PRIOR="${CMAKE_SOURCE_DIR}/resources/pose_prior.npz")
+# One ctest entry per case (gtest discovery would start Qt without a display).
+foreach(name OpenSelectDragRefitUndoRedoDeleteAddSaveReload AutosaveWritesARecoveryFileThatRestores
+             CorruptProjectGivesAClearMessageAndChangesNothing
+             FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns)
+  add_test(NAME StudioGui.${name}
+           COMMAND ${HMR_XVFB_RUN} -a -s "-screen 0 1400x900x24" $<TARGET_FILE:test_studio_gui>
+                   --gtest_filter=StudioGui.${name})
+  set_tests_properties(StudioGui.${name} PROPERTIES LABELS gui FIXTURES_REQUIRED render_data
+                       ENVIRONMENT "XDG_CONFIG_HOME=${CMAKE_CURRENT_BINARY_DIR}/config;XDG_DATA_HOME=${CMAKE_CURRENT_BINARY_DIR}/data"
+                       TIMEOUT 600)
+endforeach()
+# hmr-studio INPUT --screenshot: opens, renders, saves the window, exits.
+add_test(NAME StudioGui.ScreenshotSmoke
+         COMMAND ${HMR_XVFB_RUN} -a -s "-screen 0 1400x900x24" $<TARGET_FILE:hmr-studio>
+                 ${CMAKE_BINARY_DIR}/tests/render/data/scene --results ${CMAKE_BINARY_DIR}/tests/render/data/results
+                 --screenshot ${CMAKE_CURRENT_BINARY_DIR}/smoke.png --restore no
+                 --recovery ${CMAKE_CURRENT_BINARY_DIR}/smoke_recovery.json)
+set_tests_properties(StudioGui.ScreenshotSmoke PROPERTIES LABELS gui FIXTURES_REQUIRED render_data
+                     PASS_REGULAR_EXPRESSION "wrote .*smoke.png" TIMEOUT 300)

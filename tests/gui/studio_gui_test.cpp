@@ -1,0 +1,307 @@
+// GUI tests of hmr-studio (label gui): the real window under Xvfb, driven by mouse and key
+// events: open a generated scene, select a person by clicking it, drag a joint (continuous
+// refits), undo, redo, delete a false person, add one by shift-clicking a cluster, save, reload
+// and compare; autosave and restore; a corrupt project changes nothing; a frame without cached
+// results is reconstructed on a worker thread while the window keeps running.
+#include <gtest/gtest.h>
+
+#include <QApplication>
+#include <QElapsedTimer>
+#include <QMouseEvent>
+#include <QTableWidget>
+#include <QTest>
+#include <QTimer>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include "document.h"
+#include "hmr/body/model_npz.h"
+#include "hmr/io/json_file.h"
+#include "hmr/plugins/builtin_readers.h"
+#include "main_window.h"
+#include "render_view.h"
+
+namespace fs = std::filesystem;
+using hmr::studio::Document;
+using hmr::studio::MainWindow;
+using hmr::studio::StudioPerson;
+
+namespace {
+
+const fs::path kData = HMR_GUI_DATA;  // the render fixture: scene/ (1 frame, 8 persons), results/
+
+std::shared_ptr<Document> makeDocument() {
+  hmr::builtinReaders();
+  static auto model = std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(HMR_TEST_MODEL));
+  static auto prior = std::make_shared<const hmr::PosePrior>(hmr::PosePrior::load(HMR_TEST_PRIOR));
+  hmr::studio::DocumentOptions o;
+  o.drag_refit.rounds = 2;
+  o.drag_refit.iterations_per_round = 15;
+  o.refit.rounds = 3;
+  o.user = "gui-test";
+  return std::make_shared<Document>(model, prior, o);
+}
+
+fs::path tempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("hmr_studio_gui_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// Runs the event loop until `done` or the timeout (seconds).
+bool waitFor(const std::function<bool()>& done, double seconds = 120) {
+  QElapsedTimer t;
+  t.start();
+  while (!done()) {
+    if (t.elapsed() > seconds * 1000) return false;
+    QApplication::processEvents(QEventLoop::AllEvents, 20);
+    QTest::qWait(5);
+  }
+  return true;
+}
+
+void sendMouse(QWidget* w, QEvent::Type type, QPointF at, Qt::KeyboardModifiers mods = Qt::NoModifier) {
+  const Qt::MouseButton button = type == QEvent::MouseMove ? Qt::NoButton : Qt::LeftButton;
+  const Qt::MouseButtons buttons = type == QEvent::MouseButtonRelease ? Qt::NoButton : Qt::LeftButton;
+  QMouseEvent e(type, at, w->mapToGlobal(at.toPoint()), button, buttons, mods);
+  QApplication::sendEvent(w, &e);
+}
+
+void click(QWidget* w, QPointF at, Qt::KeyboardModifiers mods = Qt::NoModifier) {
+  sendMouse(w, QEvent::MouseButtonPress, at, mods);
+  sendMouse(w, QEvent::MouseButtonRelease, at, mods);
+}
+
+struct Window {
+  std::shared_ptr<Document> doc = makeDocument();
+  fs::path recovery;
+  std::unique_ptr<MainWindow> w;
+  explicit Window(const fs::path& dir) : recovery(dir / "recovery.json") {
+    w = std::make_unique<MainWindow>(doc, recovery);
+    w->setInteractive(false);
+    w->resize(1280, 800);
+    w->show();
+    // Menu shortcuts need the active window (Xvfb has no window manager to give it).
+    QApplication::setActiveWindow(w.get());
+    (void)QTest::qWaitForWindowExposed(w.get());
+    QApplication::processEvents();
+  }
+  bool open(const fs::path& input, const fs::path& results) {
+    if (!w->openInput(input, results)) return false;
+    return waitFor([&] { return doc->isLoaded(w->currentFrame()) && !w->busy(); });
+  }
+  bool settle() { return waitFor([&] { return !w->busy(); }); }
+  StudioPerson& person(int i) { return doc->frame(w->currentFrame()).persons.at(static_cast<std::size_t>(i)); }
+};
+
+double distance(const hmr::JointPositions& a, int j, const Eigen::Vector3d& to) {
+  return (a.row(j).transpose() - to).norm();
+}
+
+}  // namespace
+
+TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
+  const fs::path dir = tempDir("loop");
+  Window win(dir);
+  ASSERT_TRUE(win.open(kData / "scene", kData / "results")) << win.w->lastError();
+  MainWindow& w = *win.w;
+  const auto& persons = win.doc->frame(0).persons;
+  ASSERT_GE(persons.size(), 4U);
+
+  // Select a person by clicking one of its points in the scene view.
+  hmr::studio::RenderView* scene = w.sceneView();
+  scene->image();  // rendered: the picking transforms exist
+  const int target = 2;
+  const int k = w.sceneIndex(target);
+  ASSERT_GE(k, 0);
+  const auto& pts = w.scene().persons[static_cast<std::size_t>(k)].points;
+  ASSERT_FALSE(pts.empty());
+  std::optional<Eigen::Vector2d> px;
+  for (int i : pts) {  // a point of this person that no other person's point covers
+    px = scene->renderer()->toPixel(0, w.scene().cloud.points[static_cast<std::size_t>(i)].cast<double>());
+    if (px) break;
+  }
+  ASSERT_TRUE(px.has_value());
+  click(scene, {px->x(), px->y()});
+  EXPECT_EQ(w.selectedPerson(), target);
+  const auto rows = w.personTable()->selectionModel()->selectedRows();
+  ASSERT_EQ(rows.size(), 1);
+  EXPECT_EQ(w.personTable()->item(rows.front().row(), 0)->data(Qt::UserRole).toInt(), target);
+
+  // Drag the left wrist in the front view: continuous refits follow, one undo step at the end.
+  hmr::studio::RenderView* view = w.personView();
+  view->image();
+  const StudioPerson before = win.person(target);
+  const int wrist = *hmr::smplJointIndex("left_wrist");
+  const Eigen::Vector3d start = before.result.joints.row(wrist).transpose();
+  const auto at = view->renderer()->toPixel(0, start);
+  ASSERT_TRUE(at.has_value());
+  sendMouse(view, QEvent::MouseButtonPress, {at->x(), at->y()});
+  for (int step = 1; step <= 30; ++step) {
+    sendMouse(view, QEvent::MouseMove, {at->x() + step, at->y() - step});
+    QTest::qWait(20);
+    QApplication::processEvents();
+  }
+  sendMouse(view, QEvent::MouseButtonRelease, {at->x() + 30, at->y() - 30});
+  ASSERT_TRUE(win.settle());
+  const StudioPerson& moved = win.person(target);
+  ASSERT_TRUE(moved.user_set[static_cast<std::size_t>(wrist)]);
+  const Eigen::Vector3d goal = moved.keypoints.row(wrist).transpose();
+  EXPECT_GT((goal - start).norm(), 0.05) << "the drag moved the keypoint";
+  EXPECT_LT(distance(moved.result.joints, wrist, goal), distance(before.result.joints, wrist, goal))
+      << "the refit moved the body's wrist towards the dragged keypoint";
+  EXPECT_TRUE(moved.edited);
+  EXPECT_EQ(moved.changed_by, "gui-test");
+  EXPECT_EQ(w.undoStack()->count(), 1);
+  std::printf("refits during the drag: %.1f per second\n", w.dragRefitRate());
+  EXPECT_GT(w.dragRefitRate(), 0);
+
+  // Undo and redo (Ctrl+Z, Ctrl+Shift+Z).
+  const hmr::BodyParams refitted = moved.result.params;
+  QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier);
+  EXPECT_FALSE(win.person(target).user_set[static_cast<std::size_t>(wrist)]);
+  EXPECT_TRUE(win.person(target).result.params.pose.isApprox(before.result.params.pose));
+  QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);
+  EXPECT_TRUE(win.person(target).user_set[static_cast<std::size_t>(wrist)]);
+  EXPECT_TRUE(win.person(target).result.params.pose.isApprox(refitted.pose));
+
+  // Delete a false person (Delete key), undoably.
+  w.selectPerson(0);
+  const int deleted_id = win.person(0).result.id;
+  QTest::keyClick(&w, Qt::Key_Delete);
+  EXPECT_TRUE(win.person(0).deleted);
+  EXPECT_EQ(w.sceneIndex(0), -1) << "a deleted person leaves the views";
+  EXPECT_EQ(w.undoStack()->count(), 2);
+
+  // Add a person by shift-clicking a point of the deleted person's cluster.
+  scene->image();
+  const auto& cloud = w.scene().cloud;
+  std::optional<Eigen::Vector2d> add_px;
+  const hmr::Box3 box = win.person(0).result.box;
+  for (std::size_t i = 0; i < cloud.size() && !add_px; ++i) {
+    if (!w.scene().is_ground.empty() && w.scene().is_ground[i]) continue;
+    if (!box.contains(cloud.points[i].cast<double>(), 0)) continue;
+    add_px = scene->renderer()->toPixel(0, cloud.points[i].cast<double>());
+  }
+  ASSERT_TRUE(add_px.has_value());
+  const std::size_t count = win.doc->frame(0).persons.size();
+  click(scene, {add_px->x(), add_px->y()}, Qt::ShiftModifier);
+  ASSERT_TRUE(waitFor([&] { return win.doc->frame(0).persons.size() == count + 1; }, 60)) << w.lastError();
+  const StudioPerson added = win.doc->frame(0).persons.back();
+  EXPECT_TRUE(added.added);
+  EXPECT_TRUE(added.result.reconstructed);
+  EXPECT_GT(added.result.num_points, 10);
+  EXPECT_EQ(w.undoStack()->count(), 3);
+
+  // Save, reload in a fresh document, compare.
+  const fs::path project = dir / "annotation.json";
+  ASSERT_TRUE(w.saveProject(project)) << w.lastError();
+  EXPECT_TRUE(w.undoStack()->isClean());
+  const nlohmann::json saved = hmr::readJsonFile(project);
+  EXPECT_EQ(saved.at("format"), "hmr-studio-project");
+  EXPECT_EQ(saved.at("version"), 1);
+  auto doc2 = makeDocument();
+  doc2->loadProject(project);
+  ASSERT_EQ(doc2->frameCount(), 1U);
+  doc2->install(0, doc2->loadFrame(0));
+  const auto& reloaded = doc2->frame(0).persons;
+  ASSERT_EQ(reloaded.size(), count + 1);
+  EXPECT_TRUE(reloaded[0].deleted);
+  EXPECT_EQ(reloaded[0].result.id, deleted_id);
+  EXPECT_TRUE(reloaded[static_cast<std::size_t>(target)].user_set[static_cast<std::size_t>(wrist)]);
+  EXPECT_TRUE(reloaded[static_cast<std::size_t>(target)].keypoints.row(wrist).isApprox(
+      win.person(target).keypoints.row(wrist), 1e-9));
+  EXPECT_TRUE(reloaded[static_cast<std::size_t>(target)].result.params.pose.isApprox(refitted.pose, 1e-9));
+  EXPECT_TRUE(reloaded.back().added);
+  EXPECT_TRUE(reloaded.back().result.params.betas.isApprox(added.result.params.betas, 1e-9));
+  EXPECT_TRUE(reloaded.back().result.vertices.isApprox(added.result.vertices, 1e-9));
+}
+
+TEST(StudioGui, AutosaveWritesARecoveryFileThatRestores) {
+  const fs::path dir = tempDir("autosave");
+  {
+    Window win(dir);
+    ASSERT_TRUE(win.open(kData / "scene", kData / "results"));
+    win.w->autosave();
+    EXPECT_FALSE(fs::exists(win.recovery)) << "nothing to recover before an edit";
+    win.w->selectPerson(1);
+    QTest::keyClick(win.w.get(), Qt::Key_Delete);
+    win.w->autosave();
+    ASSERT_TRUE(fs::exists(win.recovery));
+    // The window is dropped without saving (a crash, as far as the project is concerned).
+  }
+  Window again(dir);
+  ASSERT_TRUE(again.w->openProject(again.recovery)) << again.w->lastError();
+  ASSERT_TRUE(waitFor([&] { return again.doc->isLoaded(0) && !again.w->busy(); }));
+  EXPECT_TRUE(again.doc->frame(0).persons.at(1).deleted);
+  EXPECT_FALSE(again.doc->frame(0).persons.at(0).deleted);
+}
+
+TEST(StudioGui, CorruptProjectGivesAClearMessageAndChangesNothing) {
+  const fs::path dir = tempDir("corrupt");
+  Window win(dir);
+  ASSERT_TRUE(win.open(kData / "scene", kData / "results"));
+  win.w->selectPerson(0);
+  QTest::keyClick(win.w.get(), Qt::Key_Delete);
+  const std::size_t persons = win.doc->frame(0).persons.size();
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  };
+  const std::string scene = (kData / "scene").string();
+  struct Case {
+    std::string file, text, message;
+  };
+  const std::vector<Case> cases = {
+      {"torn.json", R"({"format": "hmr-studio-project", "version": 1, "fra)", "torn.json"},
+      {"other.json", R"({"frames": []})", "not an HMR Studio project"},
+      {"v2.json", R"({"format": "hmr-studio-project", "version": 2, "input": "x", "frames": []})",
+       "project version 2"},
+      {"source.json",
+       R"({"format": "hmr-studio-project", "version": 1, "input": ")" + scene +
+           R"(", "frames": [{"id": "frame_000000", "persons": [{"id": 1, "source": "robot", "deleted": false, "edited": false, "box": {"center": [0,0,0], "size": [1,1,1], "yaw": 0}, "keypoints": {}}]}]})",
+       "frames[0]: persons[0]: key 'source' must be \"engine\" or \"user\""},
+      {"joint.json",
+       R"({"format": "hmr-studio-project", "version": 1, "input": ")" + scene +
+           R"(", "frames": [{"id": "frame_000000", "persons": [{"id": 1, "source": "engine", "deleted": false, "edited": false, "box": {"center": [0,0,0], "size": [1,1,1], "yaw": 0}, "keypoints": {"left_tail": [0,0,0]}}]}]})",
+       "unknown joint 'left_tail'"},
+      {"noinput.json", R"({"format": "hmr-studio-project", "version": 1, "input": "no/such/dir", "frames": []})",
+       "does not exist"},
+  };
+  for (const Case& c : cases) {
+    const fs::path f = write(c.file, c.text);
+    EXPECT_FALSE(win.w->openProject(f)) << c.file;
+    EXPECT_NE(win.w->lastError().find(c.message), std::string::npos) << c.file << ": " << win.w->lastError();
+    EXPECT_NE(win.w->lastError().find(c.file), std::string::npos) << "names the file: " << win.w->lastError();
+    // Nothing changed: the same input, the edit still there, still undoable.
+    ASSERT_TRUE(win.doc->isLoaded(0));
+    EXPECT_EQ(win.doc->frame(0).persons.size(), persons);
+    EXPECT_TRUE(win.doc->frame(0).persons[0].deleted);
+    EXPECT_EQ(win.w->undoStack()->count(), 1);
+  }
+}
+
+TEST(StudioGui, FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns) {
+  const fs::path dir = tempDir("engine");
+  Window win(dir);
+  int ticks = 0;
+  QTimer timer;
+  QObject::connect(&timer, &QTimer::timeout, [&] { ++ticks; });
+  timer.start(50);
+  ASSERT_TRUE(win.w->openInput(kData / "scene" / "frame_000000.pcd", {}));
+  EXPECT_TRUE(win.w->busy()) << "the engine runs after openInput returns";
+  ASSERT_TRUE(waitFor([&] { return win.doc->isLoaded(0) && !win.w->busy(); }, 300));
+  EXPECT_GE(ticks, 3) << "the event loop ran during the reconstruction";
+  EXPECT_GE(win.doc->frame(0).persons.size(), 3U);
+  for (const StudioPerson& p : win.doc->frame(0).persons) EXPECT_EQ(p.result.engine, "smplify-cloud");
+}
+
+int main(int argc, char** argv) {
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("lidar-hmr-tests");
+  QApplication::setApplicationName("hmr-studio-gui-test");
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
