@@ -7,6 +7,7 @@
 #include <QMessageBox>
 #include <QStandardPaths>
 #include <QTimer>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -38,7 +39,8 @@ int main(int argc, char** argv) {
   const QCommandLineOption recovery("recovery", "Autosave (recovery) file (default: in the app data folder)", "FILE");
   const QCommandLineOption restore("restore", "Restore the recovery file: ask (default), yes, no", "MODE", "ask");
   const QCommandLineOption user("user", "Name stored as who changed a person", "NAME");
-  parser.addOptions({results, project, model, prior, screenshot, person, recovery, restore, user});
+  const QCommandLineOption load_all("load-all", "Load every frame in turn (as playback does), print the times and exit");
+  parser.addOptions({results, project, model, prior, screenshot, person, recovery, restore, user, load_all});
   parser.process(app);
 
   std::shared_ptr<hmr::studio::Document> doc;
@@ -67,6 +69,7 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(dir.toStdString(), ec);
     recovery_file = std::filesystem::path(dir.toStdString()) / "recovery.json";
   }
+  const auto start = std::chrono::steady_clock::now();
   hmr::studio::MainWindow window(doc, recovery_file);
   window.show();
 
@@ -87,6 +90,24 @@ int main(int argc, char** argv) {
   } else if (!opened && !args.empty()) {
     opened = window.openInput(args.front().toStdString(), parser.value(results).toStdString());
     if (!opened && shot) return 1;
+  }
+  if (parser.isSet(load_all) && opened) {
+    // Every frame in turn: the time to the first frame shown and to the last.
+    double first_s = -1;
+    QObject::connect(&window, &hmr::studio::MainWindow::frameReady, &window, [&](std::size_t i) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (first_s < 0) first_s = s;
+      if (i + 1 < doc->frameCount()) {
+        QTimer::singleShot(0, [&window, i] { window.goToFrame(i + 1); });
+        return;
+      }
+      std::printf("loaded %zu frames in %.2f s (first frame shown after %.2f s since the window opened)\n",
+                  doc->frameCount(), s, first_s);
+      QApplication::quit();
+    });
+    if (doc->isLoaded(window.currentFrame())) QTimer::singleShot(0, [&] { emit window.frameReady(0); });
+    QApplication::exec();
+    return 0;
   }
   if (!shot) return QApplication::exec();
 

@@ -601,7 +601,7 @@ void MainWindow::rebuildScene() {
   updateTitle();
 }
 
-void MainWindow::updateSceneLayer(int person) {
+void MainWindow::updateSceneLayer(int person, bool reassign) {
   const int k = sceneIndex(person);
   if (k < 0) return;
   const StudioFrame& f = doc_->frame(frame_);
@@ -610,8 +610,10 @@ void MainWindow::updateSceneLayer(int person) {
   for (int j = 0; j < kNumJoints; ++j) {
     if (sp.user_set[static_cast<std::size_t>(j)]) layer.markers.push_back(sp.keypoints.row(j).transpose());
   }
-  scene_.persons[static_cast<std::size_t>(k)] = std::move(layer);
-  widgets::assignPoints(scene_, static_cast<std::size_t>(k));
+  widgets::PersonLayer& slot = scene_.persons[static_cast<std::size_t>(k)];
+  if (!reassign) layer.points = std::move(slot.points);  // the box did not change
+  slot = std::move(layer);
+  if (reassign) widgets::assignPoints(scene_, static_cast<std::size_t>(k));
 }
 
 void MainWindow::refreshPersonView() {
@@ -774,7 +776,7 @@ void MainWindow::moveJoint(int joint, const Eigen::Vector3d& position) {
   edit_before_ = *sp;
   sp->keypoints.row(joint) = position.transpose();
   sp->user_set[static_cast<std::size_t>(joint)] = true;
-  updateSceneLayer(person_);
+  updateSceneLayer(person_, false);
   refreshPersonView();
   requestRefit(false, true, q(fmt::format("Move {} of person {}", kSmplJointNames[static_cast<std::size_t>(joint)], sp->result.id)));
 }
@@ -842,7 +844,7 @@ void MainWindow::dragJointTo(const Eigen::Vector3d& position) {
   sp->keypoints.row(drag_joint_) = position.transpose();
   sp->user_set[static_cast<std::size_t>(drag_joint_)] = true;
   drag_reference_ = position;
-  updateSceneLayer(person_);
+  updateSceneLayer(person_, false);
   person_view_->refresh();
   requestRefit(true, false, {});
 }
@@ -895,9 +897,9 @@ void MainWindow::startRefit() {
         doc_->touch(sp);
         doc_->setModified();
         if (job.frame == frame_) {
-          updateSceneLayer(job.person);
+          updateSceneLayer(job.person, false);
           person_view_->refresh();
-          scene_view_->refresh();
+          if (!job.drag) scene_view_->refresh();  // the big view waits for the drag to end
         }
       }
       if (job.drag) {

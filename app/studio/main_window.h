@@ -92,7 +92,7 @@ class MainWindow : public QMainWindow {
   void buildUi();
   void buildMenus();
   void rebuildScene();
-  void updateSceneLayer(int person);
+  void updateSceneLayer(int person, bool reassign = true);
   void refreshTable();
   void refreshPersonView();
   void updateTitle();
