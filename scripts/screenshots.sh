@@ -48,4 +48,15 @@ render "${cols[@]}" --zup --cell 330 --out "$root/screenshots/synthetic_person_c
   --quiet --out "$root/screenshots/render_sheet.png"
 "$hmr" render "$out/scene/frame_000000.pcd" --results "$out/results" --view person --quiet \
   --out "$root/screenshots/render_person.png"
+# The studio's real window (Qt needs an X server: Xvfb here, when xvfb-run is installed), on
+# the demo's scene and results, one person selected: scene, front/side views with MPERE colours,
+# the person table.
+if command -v xvfb-run > /dev/null && [ -x "$root/build/bin/hmr-studio" ]; then
+  studio() { xvfb-run -a -s "-screen 0 1400x900x24" "$root/build/bin/hmr-studio" --restore no \
+      --recovery "$out/recovery.json" "$@" > /dev/null; }
+  studio "$out/scene" --results "$out/results" --person 2 --screenshot "$root/screenshots/studio_window.png"
+  "$hmr" synth scene --persons 8 --frames 1 --seed 31 --out "$out/s8" --quiet > /dev/null
+  "$hmr" run "$out/s8" --out "$out/s8r" --quiet > /dev/null
+  studio "$out/s8" --results "$out/s8r" --person 4 --screenshot "$root/screenshots/studio_person.png"
+fi
 echo "wrote screenshots/*.png"

@@ -7,7 +7,8 @@ if(NOT HMR_BUILD_TOOLS)
   return()
 endif()
 find_package(VTK COMPONENTS CommonCore CommonDataModel RenderingCore RenderingOpenGL2
-             RenderingFreeType RenderingAnnotation FiltersCore QUIET)
+             RenderingFreeType RenderingAnnotation FiltersCore ChartsCore ViewsContext2D
+             RenderingContextOpenGL2 InteractionStyle QUIET)
 pkg_check_modules(EGL IMPORTED_TARGET egl)
 find_package(OpenGL COMPONENTS OpenGL)  # libOpenGL (glvnd): the GL calls made here
 find_package(PNG)
@@ -18,7 +19,7 @@ if(NOT VTK_FOUND OR NOT EGL_FOUND OR NOT PNG_FOUND)
 endif()
 set(HMR_HAVE_WIDGETS ON PARENT_SCOPE)
 
-add_library(hmr_widgets STATIC src/image.cpp src/scene.cpp src/renderer.cpp)
+add_library(hmr_widgets STATIC src/image.cpp src/scene.cpp src/renderer.cpp src/chart.cpp)
 add_library(hmr::widgets ALIAS hmr_widgets)
 target_include_directories(hmr_widgets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmr_widgets PUBLIC hmr::scene hmr::metrics hmr::body

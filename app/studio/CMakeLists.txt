@@ -6,7 +6,8 @@ if(NOT Qt5_FOUND)
 endif()
 set(CMAKE_AUTOMOC ON)
 # Everything but main(): the GUI tests drive the same window.
-add_library(hmr_studio STATIC document.cpp render_view.cpp main_window.cpp ../cli/model_paths.cpp)
+add_library(hmr_studio STATIC document.cpp render_view.cpp main_window.cpp failure_panel.cpp
+            ../cli/model_paths.cpp)
 target_include_directories(hmr_studio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hmr_studio PUBLIC hmr::widgets hmr::scene hmr_plugins Qt5::Widgets Qt5::Concurrent
                       CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json PRIVATE hmr_warnings)

@@ -4,6 +4,7 @@
 
 #include <QApplication>
 #include <QCommandLineParser>
+#include <QDockWidget>
 #include <QMessageBox>
 #include <QStandardPaths>
 #include <QTimer>
@@ -13,6 +14,7 @@
 
 #include "../cli/commands.h"
 #include "document.h"
+#include "failure_panel.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/plugins/builtin_readers.h"
 #include "main_window.h"
@@ -39,8 +41,9 @@ int main(int argc, char** argv) {
   const QCommandLineOption recovery("recovery", "Autosave (recovery) file (default: in the app data folder)", "FILE");
   const QCommandLineOption restore("restore", "Restore the recovery file: ask (default), yes, no", "MODE", "ask");
   const QCommandLineOption user("user", "Name stored as who changed a person", "NAME");
+  const QCommandLineOption show("show", "With --screenshot: the panel in front: persons (default) or failures", "PANEL", "persons");
   const QCommandLineOption load_all("load-all", "Load every frame in turn (as playback does), print the times and exit");
-  parser.addOptions({results, project, model, prior, screenshot, person, recovery, restore, user, load_all});
+  parser.addOptions({results, project, model, prior, screenshot, person, recovery, restore, user, load_all, show});
   parser.process(app);
 
   std::shared_ptr<hmr::studio::Document> doc;
@@ -126,6 +129,14 @@ int main(int argc, char** argv) {
       if (persons[i].result.id == want) pick = static_cast<int>(i);
     }
     window.selectPerson(pick);
+    if (parser.value(show) == "failures") {  // every frame loaded, the failure panel in front
+      window.startLoadAll();
+      while (window.loadingAll()) QApplication::processEvents(QEventLoop::AllEvents, 50);
+      QApplication::processEvents();
+      if (auto* dock = window.findChild<QDockWidget*>("failuresDock")) dock->raise();
+      window.failurePanel()->refresh();
+      window.selectPerson(pick);
+    }
     QApplication::processEvents();
     code = window.saveScreenshot(out) ? 0 : 1;
     if (code == 0) std::printf("wrote %s\n", out.string().c_str());

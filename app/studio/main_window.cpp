@@ -31,6 +31,7 @@
 #include "hmr/core/log.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
+#include "failure_panel.h"
 #include "render_view.h"
 
 namespace hmr::studio {
@@ -114,6 +115,8 @@ MainWindow::MainWindow(std::shared_ptr<Document> document, std::filesystem::path
 }
 
 MainWindow::~MainWindow() {
+  if (load_all_cancel_) load_all_cancel_->cancel();
+  load_all_.waitForFinished();
   if (load_cancel_) load_cancel_->cancel();
   if (load_watcher_) load_watcher_->waitForFinished();
   if (refit_watcher_) refit_watcher_->waitForFinished();
@@ -167,6 +170,24 @@ void MainWindow::buildUi() {
     const int index = table_->item(rows.front().row(), kId)->data(Qt::UserRole).toInt();
     if (index != person_) selectPerson(index);
   });
+
+  // The failure panel, beside the person table.
+  auto* fdock = new QDockWidget("Failures", this);
+  fdock->setObjectName("failuresDock");
+  failures_ = new FailurePanel(*doc_);
+  fdock->setWidget(failures_);
+  addDockWidget(Qt::BottomDockWidgetArea, fdock);
+  tabifyDockWidget(dock, fdock);
+  dock->raise();
+  failure_timer_ = new QTimer(this);
+  failure_timer_->setSingleShot(true);
+  failure_timer_->setInterval(200);
+  connect(failure_timer_, &QTimer::timeout, this, [this] { failures_->refresh(); failures_->showPerson(frame_, person_); });
+  connect(failures_, &FailurePanel::personActivated, this, [this](std::size_t f, int person) {
+    goToFrame(f);
+    if (doc_->isLoaded(f)) selectPerson(person);
+  });
+  connect(failures_, &FailurePanel::loadAllRequested, this, &MainWindow::loadAllFrames);
 
   // The timeline.
   auto* bar = new QToolBar("Timeline", this);
@@ -599,6 +620,7 @@ void MainWindow::rebuildScene() {
   refreshPersonView();
   refreshTable();
   updateTitle();
+  scheduleFailureRefresh();
 }
 
 void MainWindow::updateSceneLayer(int person, bool reassign) {
@@ -681,6 +703,7 @@ void MainWindow::selectPerson(int index) {
   scene_view_->refresh();
   refreshPersonView();
   refreshTable();
+  if (!failure_timer_->isActive()) failures_->showPerson(frame_, person_);
   if (const StudioPerson* sp = current()) {
     status_->setText(q(fmt::format("person {}: {} points, {:.1f} m{}", sp->result.id, sp->result.num_points,
                                    sp->result.distance, sp->deleted ? " (deleted)" : "")));
@@ -986,6 +1009,56 @@ void MainWindow::showAbout() {
       q(fmt::format("HMR Studio {}\n\nHuman meshes from single-frame LiDAR (LiDAR-HMR).\nBody model: {} "
                     "({} vertices)\nEngine: Smplify-Cloud (no learned weights shipped yet)",
                     HMR_VERSION, doc_->model().data().name, doc_->model().numVertices())));
+}
+
+}  // namespace hmr::studio
+
+namespace hmr::studio {
+
+void MainWindow::scheduleFailureRefresh() { failure_timer_->start(); }
+
+void MainWindow::loadAllFrames() {
+  if (load_all_.isRunning()) return;
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < doc_->frameCount(); ++i) {
+    if (!doc_->isLoaded(i)) todo.push_back(i);
+  }
+  if (todo.empty()) return;
+  load_all_cancel_ = std::make_shared<CancelToken>();
+  startJob(q(fmt::format("loading {} frames", todo.size())));
+  progress_->setRange(0, static_cast<int>(todo.size()));
+  progress_->setValue(0);
+  disconnect(cancel_, &QPushButton::clicked, this, nullptr);
+  connect(cancel_, &QPushButton::clicked, this, [this] {
+    if (load_cancel_) load_cancel_->cancel();
+    if (load_all_cancel_) load_all_cancel_->cancel();
+  });
+  std::shared_ptr<const Document> doc = doc_;
+  auto token = load_all_cancel_;
+  load_all_ = QtConcurrent::run([this, doc, todo, token] {
+    for (std::size_t k = 0; k < todo.size() && !token->cancelled(); ++k) {
+      auto f = std::make_shared<StudioFrame>();
+      try {
+        *f = doc->loadFrame(todo[k], Control(nullptr, token.get()));
+      } catch (const std::exception& e) {
+        logger().error("studio: frame {}: {}", doc->frameRef(todo[k]).id, e.what());
+        continue;
+      }
+      if (token->cancelled()) break;
+      const std::size_t index = todo[k];
+      QMetaObject::invokeMethod(this, [this, f, index, k] {
+        if (!doc_->isLoaded(index)) doc_->install(index, std::move(*f));
+        progress_->setValue(static_cast<int>(k + 1));
+        scheduleFailureRefresh();
+        if (index == frame_) goToFrame(frame_);
+      }, Qt::QueuedConnection);
+    }
+    QMetaObject::invokeMethod(this, [this, token] {
+      if (!loading_) endJob();
+      status_->setText(token->cancelled() ? "loading cancelled" : "every frame loaded");
+      scheduleFailureRefresh();
+    }, Qt::QueuedConnection);
+  });
 }
 
 }  // namespace hmr::studio

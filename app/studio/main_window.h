@@ -26,6 +26,7 @@ class QAction;
 namespace hmr::studio {
 
 class RenderView;
+class FailurePanel;
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
@@ -72,6 +73,9 @@ class MainWindow : public QMainWindow {
   RenderView* sceneView() { return scene_view_; }
   RenderView* personView() { return person_view_; }
   QTableWidget* personTable() { return table_; }
+  FailurePanel* failurePanel() { return failures_; }
+  bool loadingAll() const { return load_all_.isRunning(); }
+  void startLoadAll() { loadAllFrames(); }
   const widgets::SceneData& scene() const { return scene_; }
   // The scene index of a document person (-1 when deleted / not shown).
   int sceneIndex(int person) const;
@@ -108,6 +112,8 @@ class MainWindow : public QMainWindow {
   void exportSelected();
   void exportAll();
   void showAbout();
+  void loadAllFrames();  // every frame not loaded yet, on a worker (the failure panel)
+  void scheduleFailureRefresh();
   void showError(const QString& title, const QString& message);
   StudioPerson* current();
 
@@ -137,6 +143,10 @@ class MainWindow : public QMainWindow {
   QAction* names_action_ = nullptr;
   QAction* ground_action_ = nullptr;
   QAction* wire_action_ = nullptr;
+  FailurePanel* failures_ = nullptr;
+  QTimer* failure_timer_ = nullptr;
+  QFuture<void> load_all_;
+  std::shared_ptr<CancelToken> load_all_cancel_;
   widgets::LayerOptions scene_layers_, person_layers_;
 
   // Frame loading.

@@ -14,7 +14,8 @@ target_compile_definitions(test_studio_gui PRIVATE HMR_GUI_DATA="${CMAKE_BINARY_
 # One ctest entry per case (gtest discovery would start Qt without a display).
 foreach(name OpenSelectDragRefitUndoRedoDeleteAddSaveReload AutosaveWritesARecoveryFileThatRestores
              CorruptProjectGivesAClearMessageAndChangesNothing
-             FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns)
+             FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns
+             FailurePanelListsPersonsAndAChartClickSelectsOne LoadEveryFrameRunsOnAWorkerAndFillsThePanel)
   add_test(NAME StudioGui.${name}
            COMMAND ${HMR_XVFB_RUN} -a -s "-screen 0 1400x900x24" $<TARGET_FILE:test_studio_gui>
                    --gtest_filter=StudioGui.${name})

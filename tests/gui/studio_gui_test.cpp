@@ -19,6 +19,7 @@
 #include "hmr/body/model_npz.h"
 #include "hmr/io/json_file.h"
 #include "hmr/plugins/builtin_readers.h"
+#include "failure_panel.h"
 #include "main_window.h"
 #include "render_view.h"
 
@@ -296,6 +297,57 @@ TEST(StudioGui, FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns) {
   EXPECT_GE(ticks, 3) << "the event loop ran during the reconstruction";
   EXPECT_GE(win.doc->frame(0).persons.size(), 3U);
   for (const StudioPerson& p : win.doc->frame(0).persons) EXPECT_EQ(p.result.engine, "smplify-cloud");
+}
+
+TEST(StudioGui, FailurePanelListsPersonsAndAChartClickSelectsOne) {
+  const fs::path dir = tempDir("failures");
+  Window win(dir);
+  ASSERT_TRUE(win.open(kData / "scene", kData / "results"));
+  hmr::studio::FailurePanel* panel = win.w->failurePanel();
+  panel->refresh();
+  std::size_t reconstructed = 0;
+  for (const StudioPerson& p : win.doc->frame(0).persons) reconstructed += p.result.reconstructed ? 1 : 0;
+  ASSERT_EQ(panel->rows(), reconstructed);
+  ASSERT_EQ(panel->table()->rowCount(), static_cast<int>(reconstructed));
+  // Sorted worst first: the MPERE column descends.
+  for (int r = 1; r < panel->table()->rowCount(); ++r)
+    EXPECT_GE(panel->table()->item(r - 1, 3)->data(Qt::DisplayRole).toDouble(),
+              panel->table()->item(r, 3)->data(Qt::DisplayRole).toDouble());
+  // Click the chart point of the last entry: that person is selected.
+  const std::size_t e = panel->rows() - 1;
+  const auto& s = panel->chart().series.at(0);
+  const auto [px, py] = panel->chartImage().toPixel(s.x.at(e), s.y.at(e));
+  const auto hit = panel->chartImage().nearest(panel->chart(), px, py, 0.5);
+  ASSERT_TRUE(hit.has_value());
+  const auto want = panel->entryPerson(hit->second);
+  QWidget* chart = reinterpret_cast<QWidget*>(panel->chartView());
+  QTest::mouseClick(chart, Qt::LeftButton, Qt::NoModifier, QPoint(static_cast<int>(px), static_cast<int>(py)));
+  EXPECT_EQ(win.w->currentFrame(), want.first);
+  EXPECT_EQ(win.w->selectedPerson(), want.second);
+}
+
+TEST(StudioGui, LoadEveryFrameRunsOnAWorkerAndFillsThePanel) {
+  const fs::path dir = tempDir("loadall");
+  // Two copies of the fixture frame (no results): the engine runs on each, off the GUI thread.
+  fs::create_directories(dir / "seq");
+  fs::copy_file(kData / "scene" / "frame_000000.pcd", dir / "seq" / "a.pcd");
+  fs::copy_file(kData / "scene" / "frame_000000.pcd", dir / "seq" / "b.pcd");
+  Window win(dir);
+  ASSERT_TRUE(win.open(dir / "seq", {}));
+  EXPECT_FALSE(win.doc->isLoaded(1));
+  int ticks = 0;
+  QTimer timer;
+  QObject::connect(&timer, &QTimer::timeout, [&] { ++ticks; });
+  timer.start(50);
+  win.w->startLoadAll();
+  EXPECT_TRUE(win.w->loadingAll());
+  ASSERT_TRUE(waitFor([&] { return !win.w->loadingAll() && win.doc->isLoaded(1); }, 300));
+  EXPECT_GE(ticks, 3) << "the event loop ran while the frames were reconstructed";
+  std::size_t total = 0;
+  for (std::size_t f = 0; f < 2; ++f)
+    for (const StudioPerson& p : win.doc->frame(f).persons) total += p.result.reconstructed ? 1 : 0;
+  EXPECT_TRUE(waitFor([&] { return win.w->failurePanel()->rows() == total; }, 10))
+      << win.w->failurePanel()->rows() << " rows for " << total << " persons";
 }
 
 int main(int argc, char** argv) {

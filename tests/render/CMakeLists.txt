@@ -51,3 +51,8 @@ if(HMR_XVFB_RUN AND TARGET hmr-view)
                    ${HMR_RENDER_DATA}/scene --results ${HMR_RENDER_DATA}/results --frames 3)
   set_tests_properties(Render.ViewSmoke PROPERTIES LABELS render FIXTURES_REQUIRED render_data)
 endif()
+
+# Scatter charts (the studio's failure panel, hmr eval --plot).
+add_executable(test_chart chart_test.cpp)
+target_link_libraries(test_chart PRIVATE hmr::widgets GTest::gtest GTest::gtest_main hmr_warnings)
+gtest_discover_tests(test_chart PROPERTIES LABELS render DISCOVERY_TIMEOUT 60)

@@ -768,6 +768,15 @@ Image Renderer::capture() {
   return image;
 }
 
+void Renderer::drawWith(const std::function<void(vtkRenderWindow*)>& draw) {
+  impl_->makeCurrent();
+  impl_->cache.clear();
+  impl_->key.clear();
+  impl_->window->GetRenderers()->RemoveAllItems();
+  impl_->window->SetNumberOfLayers(1);
+  draw(impl_->window);
+}
+
 int Renderer::panelAt(const Eigen::Vector2d& pixel) const {
   const double x = pixel.x() / impl_->width, y = 1 - pixel.y() / impl_->height;
   for (std::size_t i = impl_->cache.size(); i-- > 0;) {

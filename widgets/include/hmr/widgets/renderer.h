@@ -2,6 +2,7 @@
 // Draws a SceneData (scene.h) through VTK into panels of one image: headless (a Mesa
 // surfaceless EGL context, no X server) or into the caller's current OpenGL context (a GLFW
 // window). VTK stays inside widgets/src; this header names none of it.
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -9,6 +10,8 @@
 
 #include "hmr/widgets/image.h"
 #include "hmr/widgets/scene.h"
+
+class vtkRenderWindow;
 
 namespace hmr::widgets {
 
@@ -72,6 +75,9 @@ class Renderer {
   void setPanels(const SceneData& scene, const std::vector<Panel>& panels);
   void render();
   Image capture();  // the last render, top row first
+  // Lets `draw` put its own renderers into the window (a chart, chart.h); the next setPanels()
+  // starts afresh.
+  void drawWith(const std::function<void(vtkRenderWindow*)>& draw);
 
   // Picking and dragging, for the panels of the last setPanels() (pixels: x right, y down,
   // from the image's top left). The panel holding a pixel (-1: none); where a world point
