@@ -203,6 +203,27 @@ void MainWindow::buildUi() {
     if (static_cast<std::size_t>(v) != frame_) goToFrame(static_cast<std::size_t>(v));
   });
 
+  // The coarse-to-fine hierarchy: the stored levels of the current mesh.
+  auto* levels = new QToolBar("Mesh level", this);
+  levels->setObjectName("meshLevel");
+  level_label_ = new QLabel("mesh level 0 (full)");
+  level_slider_ = new QSlider(Qt::Horizontal);
+  level_slider_->setObjectName("levelSlider");
+  level_slider_->setRange(0, std::max(0, doc_->model().data().hierarchy.numLevels() - 1));
+  level_slider_->setMaximumWidth(200);
+  levels->addWidget(level_label_);
+  levels->addWidget(level_slider_);
+  addToolBar(Qt::TopToolBarArea, levels);
+  connect(level_slider_, &QSlider::valueChanged, this, [this](int l) {
+    level_ = l;
+    const auto& h = doc_->model().data().hierarchy;
+    level_label_->setText(q(l == 0 ? std::string("mesh level 0 (full)")
+                                   : fmt::format("mesh level {} ({} vertices)", l, h.level(l).num_vertices)));
+    const int keep = person_;
+    rebuildScene();
+    selectPerson(keep);
+  });
+
   progress_ = new QProgressBar;
   progress_->setMaximumWidth(220);
   progress_->hide();
@@ -628,7 +649,7 @@ void MainWindow::updateSceneLayer(int person, bool reassign) {
   if (k < 0) return;
   const StudioFrame& f = doc_->frame(frame_);
   const StudioPerson& sp = f.persons[static_cast<std::size_t>(person)];
-  widgets::PersonLayer layer = widgets::personLayer(sp.result, f.frame.persons, doc_->model());
+  widgets::PersonLayer layer = widgets::personLayer(sp.result, f.frame.persons, doc_->model(), level_);
   for (int j = 0; j < kNumJoints; ++j) {
     if (sp.user_set[static_cast<std::size_t>(j)]) layer.markers.push_back(sp.keypoints.row(j).transpose());
   }

@@ -144,6 +144,9 @@ class MainWindow : public QMainWindow {
   QAction* ground_action_ = nullptr;
   QAction* wire_action_ = nullptr;
   FailurePanel* failures_ = nullptr;
+  QSlider* level_slider_ = nullptr;
+  QLabel* level_label_ = nullptr;
+  int level_ = 0;  // the mesh hierarchy level drawn (0: full mesh)
   QTimer* failure_timer_ = nullptr;
   QFuture<void> load_all_;
   std::shared_ptr<CancelToken> load_all_cancel_;

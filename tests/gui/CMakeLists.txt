@@ -15,7 +15,8 @@ target_compile_definitions(test_studio_gui PRIVATE HMR_GUI_DATA="${CMAKE_BINARY_
 foreach(name OpenSelectDragRefitUndoRedoDeleteAddSaveReload AutosaveWritesARecoveryFileThatRestores
              CorruptProjectGivesAClearMessageAndChangesNothing
              FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns
-             FailurePanelListsPersonsAndAChartClickSelectsOne LoadEveryFrameRunsOnAWorkerAndFillsThePanel)
+             FailurePanelListsPersonsAndAChartClickSelectsOne LoadEveryFrameRunsOnAWorkerAndFillsThePanel
+             LevelSliderShowsTheStoredHierarchyLevels)
   add_test(NAME StudioGui.${name}
            COMMAND ${HMR_XVFB_RUN} -a -s "-screen 0 1400x900x24" $<TARGET_FILE:test_studio_gui>
                    --gtest_filter=StudioGui.${name})

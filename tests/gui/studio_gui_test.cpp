@@ -8,6 +8,7 @@
 #include <QApplication>
 #include <QElapsedTimer>
 #include <QMouseEvent>
+#include <QSlider>
 #include <QTableWidget>
 #include <QTest>
 #include <QTimer>
@@ -348,6 +349,31 @@ TEST(StudioGui, LoadEveryFrameRunsOnAWorkerAndFillsThePanel) {
     for (const StudioPerson& p : win.doc->frame(f).persons) total += p.result.reconstructed ? 1 : 0;
   EXPECT_TRUE(waitFor([&] { return win.w->failurePanel()->rows() == total; }, 10))
       << win.w->failurePanel()->rows() << " rows for " << total << " persons";
+}
+
+TEST(StudioGui, LevelSliderShowsTheStoredHierarchyLevels) {
+  const fs::path dir = tempDir("levels");
+  Window win(dir);
+  ASSERT_TRUE(win.open(kData / "scene", kData / "results"));
+  win.w->selectPerson(1);
+  auto* slider = win.w->findChild<QSlider*>("levelSlider");
+  ASSERT_NE(slider, nullptr);
+  const auto& h = win.doc->model().data().hierarchy;
+  ASSERT_EQ(slider->maximum(), h.numLevels() - 1);
+  const int k = win.w->sceneIndex(1);
+  ASSERT_GE(k, 0);
+  EXPECT_EQ(win.w->scene().persons[static_cast<std::size_t>(k)].vertices.rows(), win.doc->model().numVertices());
+  for (int l : {3, 6}) {
+    slider->setValue(l);
+    const auto& layer = win.w->scene().persons[static_cast<std::size_t>(win.w->sceneIndex(1))];
+    EXPECT_EQ(layer.vertices.rows(), h.level(l).num_vertices);
+    EXPECT_EQ(layer.faces.rows(), h.level(l).faces.rows());
+    EXPECT_EQ(layer.face_error.size(), static_cast<std::size_t>(h.level(l).faces.rows()));
+    EXPECT_EQ(win.w->selectedPerson(), 1);
+  }
+  const QImage coarse = win.w->personView()->image();
+  slider->setValue(0);
+  EXPECT_NE(win.w->personView()->image(), coarse) << "the drawn mesh changed with the level";
 }
 
 int main(int argc, char** argv) {

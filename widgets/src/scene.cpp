@@ -48,7 +48,7 @@ SceneData buildScene(Frame frame, const FrameResult& result, const BodyModel& mo
 }
 
 PersonLayer personLayer(const PersonResult& r, const std::vector<PersonAnnotation>& truths,
-                        const BodyModel& model) {
+                        const BodyModel& model, int level) {
   PersonLayer p;
   p.id = r.id;
   p.box = r.box;
@@ -68,20 +68,27 @@ PersonLayer personLayer(const PersonResult& r, const std::vector<PersonAnnotatio
   for (const PersonAnnotation& a : truths) {
     if (a.id == r.annotation_id && a.params) truth = &a;
   }
+  // The edges are compared with the true body's, else with the rest pose of the same shape.
+  BodyParams rest;
+  rest.betas = r.params.betas;
+  const BodyOutput reference = model.forward(truth != nullptr ? *truth->params : rest);
+  p.face_error = perFaceEdgeError(p.vertices, reference.vertices, faces);
   if (truth != nullptr) {
-    const BodyOutput t = model.forward(*truth->params);
-    p.face_error = perFaceEdgeError(p.vertices, t.vertices, faces);
     p.face_error_from_truth = true;
     p.metrics.has_truth = true;
-    p.metrics.mpjpe = mpjpe(jointsAsPoints(body.joints), jointsAsPoints(t.joints));
-    p.metrics.mpvpe = mpvpe(p.vertices, t.vertices);
+    p.metrics.mpjpe = mpjpe(jointsAsPoints(body.joints), jointsAsPoints(reference.joints));
+    p.metrics.mpvpe = mpvpe(p.vertices, reference.vertices);
     p.metrics.mpere = meanFinite(p.face_error);
   } else {
-    BodyParams rest;
-    rest.betas = r.params.betas;
-    const BodyOutput t = model.forward(rest);
-    p.face_error = perFaceEdgeError(p.vertices, t.vertices, faces);
     p.metrics.self_mpere = meanFinite(p.face_error);
+  }
+  // A coarser level of the stored hierarchy: its mesh and its own edge errors (the metrics stay
+  // those of the full mesh).
+  const MeshHierarchy& h = model.data().hierarchy;
+  if (level > 0 && level < h.numLevels()) {
+    p.faces = h.level(level).faces;
+    p.vertices = h.coarsen(p.vertices, level);
+    p.face_error = perFaceEdgeError(p.vertices, h.coarsen(reference.vertices, level), p.faces);
   }
   return p;
 }

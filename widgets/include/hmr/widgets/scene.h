@@ -53,8 +53,10 @@ struct SceneData {
 SceneData buildScene(Frame frame, const FrameResult& result, const BodyModel& model);
 // One person's layer from its result: mesh, facing, per-face errors and metrics (against the
 // annotation matched by annotation_id in `truth` when it has parameters). Points not assigned.
+// `level` > 0 draws that level of the model's vertex hierarchy (coarse-to-fine) with its own
+// faces and edge errors; the metrics stay those of the full mesh.
 PersonLayer personLayer(const PersonResult& result, const std::vector<PersonAnnotation>& truth,
-                        const BodyModel& model);
+                        const BodyModel& model, int level = 0);
 // (Re)assigns person k the non-ground points in its box (+5 cm): points, point_owner.
 void assignPoints(SceneData& scene, std::size_t k);
 
