@@ -50,7 +50,11 @@ torch::Tensor knnDense(const torch::Tensor& points, int k) {
   torch::NoGradGuard guard;
   const int64_t b = points.size(0), n = points.size(1);
   const int64_t kk = std::min<int64_t>(k, n);
-  torch::Tensor idx = std::get<1>(torch::cdist(points, points).topk(kk, -1, false, true));
+  // Copies of a point (a sparse crop padded to the network's count) come after the distinct
+  // points, or they would fill its neighbourhood.
+  torch::Tensor d = torch::cdist(points, points);
+  d = d.masked_fill((d < 1e-6) & torch::eye(n, torch::kBool).logical_not().unsqueeze(0), 1e3);
+  torch::Tensor idx = std::get<1>(d.topk(kk, -1, false, true));
   if (kk < k) idx = torch::cat({idx, idx.index({Slice(), Slice(), Slice(0, 1)}).expand({b, n, k - kk})}, 2);
   idx = idx + (torch::arange(b, torch::kLong) * n).view({b, 1, 1});
   return idx.reshape({b * n, k});
@@ -236,7 +240,8 @@ torch::Tensor AttentionBlockImpl::forward(const torch::Tensor& x) {
   return y + ff2(torch::gelu(ff1(n2(y))));
 }
 
-GvaBlockImpl::GvaBlockImpl(int channels, int groups) : c_(channels), g_(groups) {
+GvaBlockImpl::GvaBlockImpl(int channels, int groups, double scale)
+    : c_(channels), g_(groups), scale_(scale) {
   n1 = register_module("n1", torch::nn::LayerNorm(torch::nn::LayerNormOptions({channels})));
   n2 = register_module("n2", torch::nn::LayerNorm(torch::nn::LayerNormOptions({channels})));
   q = register_module("q", torch::nn::Linear(channels, channels));
@@ -258,7 +263,7 @@ torch::Tensor GvaBlockImpl::forward(const torch::Tensor& x, const torch::Tensor&
   const torch::Tensor qi = q(h).unsqueeze(1);
   const torch::Tensor kj = k(h).index_select(0, flat).view({m, kn, c_});
   const torch::Tensor vj = v(h).index_select(0, flat).view({m, kn, c_});
-  const torch::Tensor rel = pos.index_select(0, flat).view({m, kn, 3}) - pos.unsqueeze(1);
+  const torch::Tensor rel = (pos.index_select(0, flat).view({m, kn, 3}) - pos.unsqueeze(1)) / scale_;
   const torch::Tensor pe = pe2(torch::relu(pe1(rel)));
   const torch::Tensor w = torch::softmax(w2(torch::relu(w1(qi - kj + pe))), 1);  // M x K x G
   const torch::Tensor val = (vj + pe).view({m, kn, g_, c_ / g_});
@@ -287,19 +292,22 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
   const auto& ch = cfg.channels;
   const int c0 = ch[0], d = cfg.token_dim;
   embed = register_module("embed", torch::nn::Linear(3, c0));
+  // The neighbour spacing of level s: about half the first grid cell at the points, the cell
+  // size of the grid that pooled the level otherwise.
+  const auto spacing = [&](std::size_t s) { return s == 0 ? 0.5 * cfg.grid_m[0] : cfg.grid_m[s - 1]; };
   for (std::size_t s = 0; s < ch.size(); ++s) {
-    enc.push_back(register_module(fmt::format("enc{}", s), GvaBlock(ch[s], cfg.groups)));
+    enc.push_back(register_module(fmt::format("enc{}", s), GvaBlock(ch[s], cfg.groups, spacing(s))));
     if (s > 0) {
       down.push_back(register_module(fmt::format("down{}", s), torch::nn::Linear(ch[s - 1], ch[s])));
       up.push_back(register_module(fmt::format("up{}", s), torch::nn::Linear(ch[s], ch[s - 1])));
-      dec.push_back(register_module(fmt::format("dec{}", s), GvaBlock(ch[s - 1], cfg.groups)));
+      dec.push_back(register_module(fmt::format("dec{}", s), GvaBlock(ch[s - 1], cfg.groups, spacing(s - 1))));
     }
   }
   offset_head = register_module("offset_head", mlp(3 * c0, 64, 3));
   seg_head = register_module("seg_head", mlp(3 * c0, 64, kNetJoints + 1));
   joint_in = register_module("joint_in", torch::nn::Linear(4, d));
   point_in = register_module("point_in", torch::nn::Linear(c0 + 3, d));
-  joint_embed = register_parameter("joint_embed", torch::randn({kNetJoints, d}) * 0.02);
+  joint_embed = register_parameter("joint_embed", torch::randn({kNetJoints, d}));
   for (int i = 0; i < 2; ++i)
     refine.push_back(register_module(fmt::format("refine{}", i), AttentionBlock(d, cfg.heads)));
   refine_out = register_module("refine_out", mlp(d, d, 3));
@@ -363,14 +371,21 @@ PrnOutput LidarHmrModuleImpl::prn(const torch::Tensor& points) {
   out.seg_logits = seg_head->forward(g);
   const torch::Tensor prob = torch::softmax(out.seg_logits, -1);
   const torch::Tensor fg = prob.index({Slice(), Slice(), Slice(0, kNetJoints)});
-  torch::Tensor keep;
+  // Each point votes for its most likely joint only (a soft vote for every joint would pull each
+  // joint towards the body's centre); while training every foreground point votes (the votes
+  // train from the first step), at inference only the confident ones (vote_keep).
+  torch::Tensor gate;
   {
     torch::NoGradGuard guard;
-    keep = ((prob.select(2, kNetJoints) < cfg.vote_keep) &
-            (std::get<0>(fg.max(-1)) > cfg.vote_keep))
-               .to(points.dtype());
+    const torch::Tensor arg = prob.argmax(-1);
+    torch::Tensor keep = arg != kNetJoints;
+    if (!is_training())
+      keep = keep & (prob.select(2, kNetJoints) < cfg.vote_keep) &
+             (std::get<0>(fg.max(-1)) > cfg.vote_keep);
+    gate = torch::one_hot(arg.clamp_max(kNetJoints - 1), kNetJoints).to(points.dtype()) *
+           keep.to(points.dtype()).unsqueeze(-1);
   }
-  const torch::Tensor w = fg * keep.unsqueeze(-1);                // B x N x 15
+  const torch::Tensor w = fg * gate;                               // B x N x 15
   const torch::Tensor cand = points + out.offsets;                 // B x N x 3
   const torch::Tensor mass = w.sum(1);                             // B x 15
   out.voted_mask = (mass > cfg.vote_min_mass).detach();

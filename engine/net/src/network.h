@@ -53,10 +53,13 @@ TORCH_MODULE(AttentionBlock);
 
 // Point Transformer v2 grouped vector attention over k neighbours, with a feed-forward.
 struct GvaBlockImpl : torch::nn::Module {
-  GvaBlockImpl(int channels, int groups);
+  // `scale`: the neighbour spacing of its level (metres); relative positions are divided by it
+  // so that the position encoding sees values near 1 (PTv2 normalises them with BatchNorm).
+  GvaBlockImpl(int channels, int groups, double scale);
   // x: M x C, pos: M x 3, nbr: M x K (indices into the M rows).
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& pos, const torch::Tensor& nbr);
   int c_, g_;
+  double scale_;
   torch::nn::LayerNorm n1{nullptr}, n2{nullptr};
   torch::nn::Linear q{nullptr}, k{nullptr}, v{nullptr}, pe1{nullptr}, pe2{nullptr}, w1{nullptr},
       w2{nullptr}, proj{nullptr}, ff1{nullptr}, ff2{nullptr};

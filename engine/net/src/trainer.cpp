@@ -95,11 +95,12 @@ struct Trainer::Impl {
 
   bool e2e() const { return step >= cfg.prn_steps; }
 
+  // lr_halve_at applies to each stage in turn (fractions of its steps).
   double learningRate() const {
-    if (!e2e()) return cfg.lr;
     double lr = cfg.lr;
     const double progress =
-        cfg.e2e_steps > 0 ? static_cast<double>(step - cfg.prn_steps) / cfg.e2e_steps : 0.0;
+        !e2e() ? static_cast<double>(step) / std::max(1, cfg.prn_steps)
+               : cfg.e2e_steps > 0 ? static_cast<double>(step - cfg.prn_steps) / cfg.e2e_steps : 0.0;
     for (const double at : cfg.lr_halve_at) {
       if (progress >= at) lr *= 0.5;
     }

@@ -63,7 +63,7 @@ struct TrainConfig {
   int prn_batch = 16;
   int e2e_batch = 4;
   double lr = 5e-4;
-  std::vector<double> lr_halve_at = {0.2, 0.4};  // fractions of the e2e stage
+  std::vector<double> lr_halve_at = {0.2, 0.4};  // fractions of each stage (PRN, then e2e)
   int checkpoint_steps = 200;
   double checkpoint_minutes = 10;
   int log_steps = 10;
