@@ -12,6 +12,7 @@
 #include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
+#include "hmr/io/mesh_io.h"
 #include "hmr/io/npy.h"
 
 namespace hmr::studio {
@@ -361,6 +362,22 @@ void exportMetricsCsv(const std::filesystem::path& path, const Document& documen
     }
   }
   writeFileAtomically(path, out.str());
+}
+
+}  // namespace hmr::studio
+
+namespace hmr::studio {
+
+void exportPerson(const std::filesystem::path& dir, const std::string& frame_id,
+                  const StudioPerson& person, const BodyModel& model) {
+  if (!person.result.reconstructed)
+    throw InputError(fmt::format("person {} has no body to export", person.result.id));
+  createDirectories(dir);
+  const std::string stem = fmt::format("{}_person{}", frame_id, person.result.id);
+  exportParams(dir / (stem + ".npz"), person.result.params);
+  exportParams(dir / (stem + ".json"), person.result.params);
+  writeMesh(dir / (stem + ".obj"), person.result.vertices, model.data().faces);
+  exportKeypoints(dir / (stem + "_keypoints.json"), person);
 }
 
 }  // namespace hmr::studio

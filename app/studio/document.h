@@ -126,6 +126,10 @@ class Document {
 // and the user-set ones). Files are written atomically; hmr::IoError on failure.
 void exportParams(const std::filesystem::path& path, const BodyParams& params);
 void exportKeypoints(const std::filesystem::path& path, const StudioPerson& person);
+// All of one person into `dir`: <frame>_person<id>.npz, .json (parameters), .obj (mesh) and
+// _keypoints.json.
+void exportPerson(const std::filesystem::path& dir, const std::string& frame_id,
+                  const StudioPerson& person, const BodyModel& model);
 // One CSV row per person of the loaded frames: frame, id, points, distance, engine, cost,
 // person score, MPERE (self), edited, deleted.
 void exportMetricsCsv(const std::filesystem::path& path, const Document& document);

@@ -276,6 +276,14 @@ void MainWindow::buildMenus() {
     const QString f = QFileDialog::getSaveFileName(this, "Screenshot", "studio.png", "PNG (*.png)");
     if (!f.isEmpty()) saveScreenshot(p(f));
   });
+  addItem(file, "Save scene &view image...", QKeySequence("Shift+F12"), this, [this] {
+    const QString f = QFileDialog::getSaveFileName(this, "Scene view", "scene_view.png", "PNG (*.png)");
+    if (!f.isEmpty()) saveScreenshot(p(f), scene_view_);
+  });
+  addItem(file, "Save &person views image...", QKeySequence("Ctrl+F12"), this, [this] {
+    const QString f = QFileDialog::getSaveFileName(this, "Person views", "person_views.png", "PNG (*.png)");
+    if (!f.isEmpty()) saveScreenshot(p(f), person_view_);
+  });
   file->addSeparator();
   addItem(file, "&Quit", QKeySequence::Quit, this, &QWidget::close);
 
@@ -422,12 +430,11 @@ void MainWindow::autosave() {
   }
 }
 
-bool MainWindow::saveScreenshot(const std::filesystem::path& path) {
-  scene_view_->image();
-  person_view_->image();
-  const QPixmap pixmap = grab();
+bool MainWindow::saveScreenshot(const std::filesystem::path& path, RenderView* view) {
+  const QImage scene = scene_view_->image(), person = person_view_->image();
+  const QImage image = view == scene_view_ ? scene : view == person_view_ ? person : grab().toImage();
   const std::filesystem::path temp = path.string() + ".tmp.png";
-  if (!pixmap.save(q(temp.string()), "PNG")) {
+  if (!image.save(q(temp.string()), "PNG")) {
     showError("Screenshot", q("cannot write " + path.string()));
     return false;
   }
@@ -982,46 +989,50 @@ void MainWindow::startRefit() {
 
 // ---- exports ----
 
-void MainWindow::exportSelected() {
+bool MainWindow::exportSelectedTo(const std::filesystem::path& dir) {
   const StudioPerson* sp = current();
-  if (sp == nullptr || !sp->result.reconstructed) return;
-  const QString dir = QFileDialog::getExistingDirectory(this, "Export the person into a folder");
-  if (dir.isEmpty()) return;
+  if (sp == nullptr || !sp->result.reconstructed) {
+    showError("Export", "no reconstructed person is selected");
+    return false;
+  }
   try {
-    const std::string stem = fmt::format("{}_person{}", doc_->frameRef(frame_).id, sp->result.id);
-    const std::filesystem::path d = p(dir);
-    exportParams(d / (stem + ".npz"), sp->result.params);
-    exportParams(d / (stem + ".json"), sp->result.params);
-    writeMesh(d / (stem + ".obj"), sp->result.vertices, doc_->model().data().faces);
-    exportKeypoints(d / (stem + "_keypoints.json"), *sp);
-    status_->setText(q(fmt::format("exported {} to {}", stem, dir.toStdString())));
+    exportPerson(dir, doc_->frameRef(frame_).id, *sp, doc_->model());
+    status_->setText(q(fmt::format("exported person {} to {}", sp->result.id, dir.string())));
+    return true;
   } catch (const std::exception& e) {
     showError("Export", q(e.what()));
+    return false;
   }
 }
 
-void MainWindow::exportAll() {
-  const QString dir = QFileDialog::getExistingDirectory(this, "Export every person into a folder");
-  if (dir.isEmpty()) return;
+bool MainWindow::exportAllTo(const std::filesystem::path& dir) {
   try {
-    const std::filesystem::path d = p(dir);
     int n = 0;
     for (std::size_t i = 0; i < doc_->frameCount(); ++i) {
       if (!doc_->isLoaded(i)) continue;
       for (const StudioPerson& sp : doc_->frame(i).persons) {
         if (sp.deleted || !sp.result.reconstructed) continue;
-        const std::string stem = fmt::format("{}_person{}", doc_->frameRef(i).id, sp.result.id);
-        exportParams(d / (stem + ".npz"), sp.result.params);
-        writeMesh(d / (stem + ".ply"), sp.result.vertices, doc_->model().data().faces);
-        exportKeypoints(d / (stem + "_keypoints.json"), sp);
+        exportPerson(dir, doc_->frameRef(i).id, sp, doc_->model());
         ++n;
       }
     }
-    exportMetricsCsv(d / "metrics.csv", *doc_);
-    status_->setText(q(fmt::format("exported {} persons and metrics.csv", n)));
+    exportMetricsCsv(dir / "metrics.csv", *doc_);
+    status_->setText(q(fmt::format("exported {} persons and metrics.csv to {}", n, dir.string())));
+    return true;
   } catch (const std::exception& e) {
     showError("Export", q(e.what()));
+    return false;
   }
+}
+
+void MainWindow::exportSelected() {
+  const QString dir = QFileDialog::getExistingDirectory(this, "Export the person into a folder");
+  if (!dir.isEmpty()) exportSelectedTo(p(dir));
+}
+
+void MainWindow::exportAll() {
+  const QString dir = QFileDialog::getExistingDirectory(this, "Export every person into a folder");
+  if (!dir.isEmpty()) exportAllTo(p(dir));
 }
 
 void MainWindow::showAbout() {

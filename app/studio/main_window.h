@@ -40,7 +40,12 @@ class MainWindow : public QMainWindow {
   bool openInput(const std::filesystem::path& input, const std::filesystem::path& results);
   bool openProject(const std::filesystem::path& path);
   bool saveProject(const std::filesystem::path& path);
-  bool saveScreenshot(const std::filesystem::path& path);
+  // The window (view == nullptr) or one view's rendered image, as PNG (written atomically).
+  bool saveScreenshot(const std::filesystem::path& path, RenderView* view = nullptr);
+  // Per person: smplx-style parameters (.npz, .json), mesh (.obj), keypoints (.json); all
+  // persons of the loaded frames (.npz, .ply, keypoints) and metrics.csv.
+  bool exportSelectedTo(const std::filesystem::path& dir);
+  bool exportAllTo(const std::filesystem::path& dir);
   void autosave();  // writes the recovery file when there are unsaved changes
 
   // The current frame and person (index into the frame's persons; -1 none).

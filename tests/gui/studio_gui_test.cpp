@@ -18,7 +18,10 @@
 
 #include "document.h"
 #include "hmr/body/model_npz.h"
+#include "hmr/body/body_params.h"
 #include "hmr/io/json_file.h"
+#include "hmr/io/mesh_io.h"
+#include "hmr/io/npy.h"
 #include "hmr/plugins/builtin_readers.h"
 #include "failure_panel.h"
 #include "main_window.h"
@@ -374,6 +377,40 @@ TEST(StudioGui, LevelSliderShowsTheStoredHierarchyLevels) {
   const QImage coarse = win.w->personView()->image();
   slider->setValue(0);
   EXPECT_NE(win.w->personView()->image(), coarse) << "the drawn mesh changed with the level";
+}
+
+TEST(StudioGui, ExportsPersonsMetricsAndViewImages) {
+  const fs::path dir = tempDir("export");
+  Window win(dir);
+  ASSERT_TRUE(win.open(kData / "scene", kData / "results"));
+  win.w->selectPerson(1);
+  const StudioPerson& sp = win.person(1);
+  ASSERT_TRUE(win.w->exportSelectedTo(dir / "one")) << win.w->lastError();
+  const std::string stem = "frame_000000_person" + std::to_string(sp.result.id);
+  const hmr::NpzArchive npz = hmr::readNpz(dir / "one" / (stem + ".npz"));
+  EXPECT_EQ(npz.at("body_pose").shape, (std::vector<std::size_t>{1, 69}));
+  EXPECT_EQ(npz.at("global_orient").shape, (std::vector<std::size_t>{1, 3}));
+  EXPECT_EQ(npz.at("transl").shape, (std::vector<std::size_t>{1, 3}));
+  EXPECT_NEAR(npz.at("body_pose").values<double>()[3], sp.result.params.pose(2, 0), 1e-12);
+  const hmr::BodyParams json = hmr::readBodyParams(dir / "one" / (stem + ".json"));
+  EXPECT_TRUE(json.pose.isApprox(sp.result.params.pose, 1e-9));
+  EXPECT_EQ(hmr::readMesh(dir / "one" / (stem + ".obj")).vertices.rows(), win.doc->model().numVertices());
+  EXPECT_TRUE(hmr::readJsonFile(dir / "one" / (stem + "_keypoints.json")).contains("joints"));
+  ASSERT_TRUE(win.w->exportAllTo(dir / "all")) << win.w->lastError();
+  std::ifstream csv(dir / "all" / "metrics.csv");
+  std::string line;
+  int lines = 0;
+  while (std::getline(csv, line)) ++lines;
+  EXPECT_EQ(lines, 1 + static_cast<int>(win.doc->frame(0).persons.size()));
+  // An unwritable folder: a message, no crash.
+  EXPECT_FALSE(win.w->exportAllTo("/proc/no/such/dir"));
+  EXPECT_FALSE(win.w->lastError().empty());
+  // View images: the rendered pixels of one view, and the window.
+  ASSERT_TRUE(win.w->saveScreenshot(dir / "scene.png", win.w->sceneView()));
+  ASSERT_TRUE(win.w->saveScreenshot(dir / "window.png"));
+  const QImage scene(QString::fromStdString((dir / "scene.png").string()));
+  EXPECT_EQ(scene.size(), win.w->sceneView()->size());
+  EXPECT_GT(QImage(QString::fromStdString((dir / "window.png").string())).width(), scene.width());
 }
 
 int main(int argc, char** argv) {
