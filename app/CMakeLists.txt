@@ -1,5 +1,5 @@
 add_subdirectory(cli)
 if(HMR_HAVE_WIDGETS)
   add_subdirectory(view)  # hmr-view, the light viewer
-  add_subdirectory(studio)  # hmr-studio, the desktop application
 endif()
+add_subdirectory(studio)  # hmr-studio, the desktop application (its document in every build)

@@ -72,7 +72,7 @@ target_compile_definitions(test_bad_inputs PRIVATE HMR_TEST_SOURCE="${CMAKE_CURR
 
 # Durability: SIGKILL a writer of every file kind at random moments.
 add_executable(durability_writer durability/durability_writer.cpp)
-target_link_libraries(durability_writer PRIVATE hmr::scene hmr::sim hmr_warnings hmr_malloc)
+target_link_libraries(durability_writer PRIVATE hmr::scene hmr::sim hmr_studio_document hmr_plugins hmr_warnings hmr_malloc)
 hmr_test(test_durability LABELS integration SOURCES durability/durability_test.cpp DEPS hmr::scene hmr::sim fmt::fmt)
 target_compile_definitions(test_durability PRIVATE HMR_DURABILITY_WRITER="$<TARGET_FILE:durability_writer>")
 add_dependencies(test_durability durability_writer)

@@ -1,15 +1,21 @@
 # hmr-studio: the Qt 5 desktop application over the scene layer (widgets/) and the engine.
+# The document (frames, corrections, the project file) has no Qt and no VTK: the durability test
+# writes projects through it in every build, the sanitizer one included.
+add_library(hmr_studio_document STATIC document.cpp)
+target_include_directories(hmr_studio_document PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hmr_studio_document PUBLIC hmr::scene fmt::fmt nlohmann_json::nlohmann_json
+                      PRIVATE hmr_warnings)
 find_package(Qt5 COMPONENTS Widgets Concurrent Test QUIET)
-if(NOT Qt5_FOUND)
-  message(STATUS "Qt 5 not found: hmr-studio is not built")
+if(NOT Qt5_FOUND OR NOT HMR_HAVE_WIDGETS)
+  message(STATUS "Qt 5 or the scene layer missing: hmr-studio is not built")
   return()
 endif()
 set(CMAKE_AUTOMOC ON)
 # Everything but main(): the GUI tests drive the same window.
-add_library(hmr_studio STATIC document.cpp render_view.cpp main_window.cpp failure_panel.cpp
+add_library(hmr_studio STATIC render_view.cpp main_window.cpp failure_panel.cpp
             ../cli/model_paths.cpp)
 target_include_directories(hmr_studio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(hmr_studio PUBLIC hmr::widgets hmr::scene hmr_plugins Qt5::Widgets Qt5::Concurrent
+target_link_libraries(hmr_studio PUBLIC hmr_studio_document hmr::widgets hmr::scene hmr_plugins Qt5::Widgets Qt5::Concurrent
                       CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json PRIVATE hmr_warnings)
 target_compile_definitions(hmr_studio PUBLIC HMR_VERSION="${PROJECT_VERSION}"
                            HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"

@@ -53,6 +53,14 @@ long versionOf(const std::filesystem::path& dir, const std::string& name) {
     EXPECT_EQ(c.points.front().x(), c.points.back().x());
     return static_cast<long>(c.points.back().x());
   }
+  if (name == "project.json") {  // the studio's annotation project
+    const nlohmann::json j = readJsonFile(path);
+    const nlohmann::json& person = j.at("frames").at(0).at("persons").at(0);
+    const long id = person.at("id").get<long>();
+    EXPECT_EQ(person.at("changed_by").get<std::string>(), fmt::format("v{}", id));
+    EXPECT_EQ(j.at("format"), "hmr-studio-project");
+    return id;
+  }
   const TriangleMesh m = readMesh(path);
   EXPECT_EQ(m.vertices.rows(), 20000);
   EXPECT_EQ(m.vertices(0, 0), m.vertices(19999, 2));
@@ -63,7 +71,7 @@ TEST(Durability, EveryFileSurvivesSigkillAtRandomMoments) {
   test::TempDir dir;
   test::writeStickModelNpz(dir / "stick.npz");
   const char* names[] = {"result.json", "config.json", "shard.npz",
-                         "model.npz",   "frame.pcd",   "mesh.ply"};
+                         "model.npz",   "frame.pcd",   "mesh.ply", "project.json"};
   std::map<std::string, long> last;
   for (const char* n : names) last[n] = -1;
   std::mt19937 rng(42);
