@@ -54,9 +54,11 @@ render "${cols[@]}" --zup --cell 330 --out "$root/screenshots/synthetic_person_c
 if command -v xvfb-run > /dev/null && [ -x "$root/build/bin/hmr-studio" ]; then
   studio() { xvfb-run -a -s "-screen 0 1400x900x24" "$root/build/bin/hmr-studio" --restore no \
       --recovery "$out/recovery.json" "$@" > /dev/null; }
-  studio "$out/scene" --results "$out/results" --person 2 --screenshot "$root/screenshots/studio_window.png"
   "$hmr" synth scene --persons 8 --frames 1 --seed 31 --out "$out/s8" --quiet > /dev/null
   "$hmr" run "$out/s8" --out "$out/s8r" --quiet > /dev/null
   studio "$out/s8" --results "$out/s8r" --person 4 --screenshot "$root/screenshots/studio_person.png"
+  "$hmr" synth scene --persons 8 --frames 6 --seed 41 --out "$out/s6" --quiet > /dev/null
+  "$hmr" run "$out/s6" --out "$out/s6r" --quiet > /dev/null
+  studio "$out/s6" --results "$out/s6r" --person 3 --show failures --screenshot "$root/screenshots/studio_failures.png"
 fi
 echo "wrote screenshots/*.png"
