@@ -24,7 +24,8 @@ struct RenderArgs {
   std::string frame, view = "scene", size, colour = "height", camera = "behind";
   int person = -1;
   bool person_given = false, no_ground = false, no_meshes = false, skeletons = false,
-       wireframe = false, no_boxes = false, quiet = false, edges = false, zup = false;
+       wireframe = false, no_boxes = false, quiet = false, edges = false, zup = false,
+       mpere_edges = false;
   std::string title;
   float point_size = 0;
   double opacity = 1, mpere_max = 0.25;
@@ -119,6 +120,7 @@ void renderCommand(const RenderArgs& a) {
   layers.boxes = !a.no_boxes;
   layers.mesh_opacity = a.opacity;
   layers.mpere_max = a.mpere_max;
+  layers.mpere_edges = a.mpere_edges;
   if (a.camera != "behind" && a.camera != "top")
     throw InputError(fmt::format("--camera '{}': expected behind or top", a.camera));
   if (a.out.extension() != ".png")
@@ -223,6 +225,8 @@ void addRenderCommand(CLI::App& app) {
   cmd->add_flag("--no-boxes", a->no_boxes, "Hide person boxes");
   cmd->add_flag("--skeletons", a->skeletons, "Draw skeletons");
   cmd->add_flag("--edges", a->edges, "Draw triangle edges over meshes");
+  cmd->add_flag("--mpere-edges", a->mpere_edges,
+                "mpere and sheet views: colour each mesh edge by its own error (faces plain)");
   cmd->add_flag("--zup", a->zup, "--view meshes: the files are in the sensor frame (z up)");
   cmd->add_option("--cell", a->cell, "--view meshes without --size: pixels per view")
       ->check(CLI::Range(32, 2048))

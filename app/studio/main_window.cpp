@@ -327,7 +327,8 @@ void MainWindow::buildMenus() {
     return a;
   };
   ground_action_ = toggle("&Ground", &scene_layers_.ground, "G");
-  mpere_action_ = toggle("&MPERE colours", &person_layers_.mpere_colours, "M");
+  mpere_action_ = toggle("&MPERE colours (faces)", &person_layers_.mpere_colours, "M");
+  toggle("MPERE on &edges", &person_layers_.mpere_edges, "E");
   wire_action_ = toggle("&Wireframe", &person_layers_.wireframe, "W");
   names_action_ = toggle("Joint &names", &person_layers_.joint_names, "N");
   addItem(view, "Mesh &opacity 30/55/100%", QKeySequence("O"), this, [this] {
@@ -741,19 +742,7 @@ void MainWindow::selectPerson(int index) {
 void MainWindow::onSceneClicked(int panel, QPointF pixel, Qt::KeyboardModifiers modifiers) {
   const widgets::Renderer* r = scene_view_->renderer();
   if (r == nullptr || panel < 0 || !doc_->isLoaded(frame_)) return;
-  // The nearest non-ground point within 8 pixels.
-  double best = 64;
-  int best_point = -1;
-  for (std::size_t i = 0; i < scene_.cloud.size(); ++i) {
-    if (!scene_.is_ground.empty() && scene_.is_ground[i]) continue;
-    const auto at = r->toPixel(panel, scene_.cloud.points[i].cast<double>());
-    if (!at) continue;
-    const double d2 = (at->x() - pixel.x()) * (at->x() - pixel.x()) + (at->y() - pixel.y()) * (at->y() - pixel.y());
-    if (d2 < best) {
-      best = d2;
-      best_point = static_cast<int>(i);
-    }
-  }
+  const int best_point = widgets::pickPoint(*r, panel, scene_, {pixel.x(), pixel.y()});
   if (best_point < 0) return;
   const int owner = scene_.point_owner[static_cast<std::size_t>(best_point)];
   if (owner >= 0 && !(modifiers & Qt::ShiftModifier)) {

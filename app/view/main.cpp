@@ -154,6 +154,7 @@ struct Viewer {
 
   std::vector<hmr::widgets::Panel> panels() const {
     std::vector<hmr::widgets::Panel> p = hmr::widgets::scenePanels(scene, layers);
+    p.front().highlight = selected;
     if (selected < 0) return p;
     // The selected person's front and side on the right third.
     p.front().x1 = 2.0 / 3;
@@ -329,6 +330,17 @@ int main(int argc, char** argv) {
       ImGui_ImplGlfw_NewFrame();
       ImGui::NewFrame();
       keys(v);
+      // A click in the scene (not on a panel of ImGui's) selects the person under it.
+      if (ImGui::IsMouseClicked(0) && !ImGui::GetIO().WantCaptureMouse) {
+        const ImVec2 m = ImGui::GetIO().MousePos;
+        const ImVec2 scale = ImGui::GetIO().DisplayFramebufferScale;
+        const Eigen::Vector2d at(m.x * scale.x, m.y * scale.y);
+        if (renderer.panelAt(at) == 0) {
+          const int point = hmr::widgets::pickPoint(renderer, 0, v.scene, at);
+          v.selected = point < 0 ? -1 : v.scene.point_owner[static_cast<std::size_t>(point)];
+          v.dirty = true;
+        }
+      }
       panels(v);
       ImGui::Render();
       glBindFramebuffer(GL_FRAMEBUFFER, 0);

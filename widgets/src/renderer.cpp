@@ -291,6 +291,26 @@ void fillLines(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& ends) {
   poly->SetLines(lines);
 }
 
+// A mesh's edges as lines with their relative errors as cell scalars.
+void fillEdges(vtkPolyData* poly, const Points3& vertices, const EdgeErrors& e) {
+  vtkNew<vtkPoints> points;
+  points->SetNumberOfPoints(vertices.rows());
+  for (Eigen::Index i = 0; i < vertices.rows(); ++i)
+    points->SetPoint(i, vertices(i, 0), vertices(i, 1), vertices(i, 2));
+  vtkNew<vtkCellArray> lines;
+  lines->AllocateExact(static_cast<vtkIdType>(e.edges.size()), 2 * static_cast<vtkIdType>(e.edges.size()));
+  vtkNew<vtkDoubleArray> error;
+  error->SetNumberOfValues(static_cast<vtkIdType>(e.edges.size()));
+  for (std::size_t k = 0; k < e.edges.size(); ++k) {
+    const vtkIdType ids[2] = {e.edges[k][0], e.edges[k][1]};
+    lines->InsertNextCell(2, ids);
+    error->SetValue(static_cast<vtkIdType>(k), e.error[k]);
+  }
+  poly->SetPoints(points);
+  poly->SetLines(lines);
+  poly->GetCellData()->SetScalars(error);
+}
+
 // Coloured dots (joints, keypoint markers).
 void fillDots(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& at, const std::vector<Rgb>& rgb) {
   vtkNew<vtkPoints> points;
@@ -484,7 +504,7 @@ std::string layoutKey(const SceneData& s, const std::vector<Panel>& panels, int 
                       int height) {
   std::string key = fmt::format("{}x{};{};", width, height, s.persons.size());
   for (const PersonLayer& p : s.persons) {
-    key += fmt::format("m{}", p.markers.size());
+    key += fmt::format("m{}e{}", p.markers.size(), p.edge_error.edges.empty() ? 0 : 1);
     const Faces3& faces = p.faces.rows() > 0 ? p.faces : s.faces;
     key += fmt::format("{}{}{},", p.reconstructed ? 1 : 0, p.vertices.rows() > 0 ? 1 : 0,
                        p.face_error.size() == static_cast<std::size_t>(faces.rows()) ? 1 : 0);
@@ -494,7 +514,7 @@ std::string layoutKey(const SceneData& s, const std::vector<Panel>& panels, int 
     key += fmt::format("|{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", q.x0,
                        q.y0, q.x1, q.y1, static_cast<int>(q.camera), q.person, q.highlight, q.caption.empty(),
                        q.colour_bar, static_cast<int>(l.colour), l.point_size, l.points, l.ground,
-                       l.meshes, l.mesh_opacity, l.wireframe, l.edges, l.mpere_colours,
+                       l.meshes, l.mesh_opacity, l.wireframe, l.edges, l.mpere_colours + 2 * l.mpere_edges,
                        l.mpere_max, l.skeletons, l.joint_names, l.boxes, l.labels);
   }
   return key;
@@ -655,6 +675,23 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
         });
         fillMesh(slot.poly, s, p, coloured);
       }
+      if (layers.mpere_edges && p.reconstructed && !p.edge_error.edges.empty() &&
+          p.edge_error.edges.back()[1] < p.vertices.rows()) {
+        Slot& slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
+          vtkNew<vtkPolyDataMapper> mapper;
+          mapper->SetInputData(poly);
+          mapper->SetLookupTable(errorTable(layers.mpere_max));
+          mapper->SetScalarModeToUseCellData();
+          mapper->UseLookupTableScalarRangeOn();
+          mapper->ScalarVisibilityOn();
+          auto actor = vtkSmartPointer<vtkActor>::New();
+          actor->SetMapper(mapper);
+          actor->GetProperty()->SetLineWidth(1.5);
+          actor->GetProperty()->LightingOff();
+          return actor;
+        });
+        fillEdges(slot.poly, p.vertices, p.edge_error);
+      }
       if (layers.skeletons && p.reconstructed) {
         std::vector<Eigen::Vector3d> bones;
         for (int j = 1; j < kNumJoints; ++j) {
@@ -703,7 +740,7 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
         label(std::to_string(p.id), top, personColour(k), 18);
       }
     }
-    if (!update && panel.colour_bar && layers.mpere_colours) {
+    if (!update && panel.colour_bar && (layers.mpere_colours || layers.mpere_edges)) {
       vtkNew<vtkScalarBarActor> bar;
       bar->SetLookupTable(errorTable(layers.mpere_max));
       bar->SetTitle("MPERE");
@@ -810,6 +847,23 @@ Eigen::Vector3d Renderer::fromPixel(int panel, const Eigen::Vector2d& pixel,
   return Eigen::Vector3d(w[0] / w[3], w[1] / w[3], w[2] / w[3]);
 }
 
+int pickPoint(const Renderer& renderer, int panel, const SceneData& scene, const Eigen::Vector2d& pixel,
+              double radius) {
+  double best = radius * radius;
+  int found = -1;
+  for (std::size_t i = 0; i < scene.cloud.size(); ++i) {
+    if (!scene.is_ground.empty() && scene.is_ground[i]) continue;
+    const auto at = renderer.toPixel(panel, scene.cloud.points[i].cast<double>());
+    if (!at) continue;
+    const double d2 = (*at - pixel).squaredNorm();
+    if (d2 < best) {
+      best = d2;
+      found = static_cast<int>(i);
+    }
+  }
+  return found;
+}
+
 // ---- Layouts ----
 
 std::vector<Panel> scenePanels(const SceneData&, const LayerOptions& layers) {
@@ -850,7 +904,7 @@ std::vector<Panel> mperePanels(const SceneData& s, std::size_t person, const Lay
     p.camera = i == 0 ? CameraPreset::kPersonFront : CameraPreset::kPersonSide;
     p.person = static_cast<int>(person);
     p.layers = layers;
-    p.layers.mpere_colours = true;
+    p.layers.mpere_colours = !layers.mpere_edges;  // edges coloured: the faces stay plain
     p.colour_bar = i == 1;
     const PersonLayer& pl = s.persons[person];
     p.caption = i == 0 ? metricsText(pl) + "\nfront"
@@ -922,7 +976,7 @@ std::vector<Panel> sheetPanels(const SceneData& s, const LayerOptions& layers, i
       p.camera = i == 0 ? CameraPreset::kPersonFront : CameraPreset::kPersonSide;
       p.person = static_cast<int>(persons[static_cast<std::size_t>(c)]);
       p.layers = layers;
-      p.layers.mpere_colours = true;
+      p.layers.mpere_colours = !layers.mpere_edges;  // edges coloured: the faces stay plain
       p.colour_bar = i == 1 && c == n - 1;
       p.caption = i == 0 ? metricsText(s.persons[persons[static_cast<std::size_t>(c)]]) : "";
       panels.push_back(p);

@@ -73,6 +73,7 @@ PersonLayer personLayer(const PersonResult& r, const std::vector<PersonAnnotatio
   rest.betas = r.params.betas;
   const BodyOutput reference = model.forward(truth != nullptr ? *truth->params : rest);
   p.face_error = perFaceEdgeError(p.vertices, reference.vertices, faces);
+  p.edge_error = perEdgeError(p.vertices, reference.vertices, faces);
   if (truth != nullptr) {
     p.face_error_from_truth = true;
     p.metrics.has_truth = true;
@@ -88,7 +89,9 @@ PersonLayer personLayer(const PersonResult& r, const std::vector<PersonAnnotatio
   if (level > 0 && level < h.numLevels()) {
     p.faces = h.level(level).faces;
     p.vertices = h.coarsen(p.vertices, level);
-    p.face_error = perFaceEdgeError(p.vertices, h.coarsen(reference.vertices, level), p.faces);
+    const Points3 coarse_reference = h.coarsen(reference.vertices, level);
+    p.face_error = perFaceEdgeError(p.vertices, coarse_reference, p.faces);
+    p.edge_error = perEdgeError(p.vertices, coarse_reference, p.faces);
   }
   return p;
 }

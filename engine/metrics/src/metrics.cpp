@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <limits>
+#include <unordered_set>
 
 #include "hmr/core/error.h"
 #include "hmr/core/procrustes.h"
@@ -72,6 +73,27 @@ std::vector<double> perFaceEdgeError(const Points3& predicted, const Points3& tr
       sum += std::abs((predicted.row(a) - predicted.row(b)).norm() - gt) / gt;
     }
     out[static_cast<std::size_t>(f)] = ok ? sum / 3.0 : std::numeric_limits<double>::quiet_NaN();
+  }
+  return out;
+}
+
+EdgeErrors perEdgeError(const Points3& predicted, const Points3& truth, const Faces3& faces) {
+  checkSameShape(predicted, truth, "MPERE");
+  if (faces.size() > 0 && (faces.minCoeff() < 0 || faces.maxCoeff() >= truth.rows())) {
+    throw InputError("MPERE: a face index is outside the vertex range");
+  }
+  EdgeErrors out;
+  std::unordered_set<std::uint64_t> seen;
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      int a = faces(f, k), b = faces(f, (k + 1) % 3);
+      if (a > b) std::swap(a, b);
+      if (!seen.insert((static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b)).second) continue;
+      const double gt = (truth.row(a) - truth.row(b)).norm();
+      out.edges.push_back({a, b});
+      out.error.push_back(gt == 0.0 ? std::numeric_limits<double>::quiet_NaN()
+                                    : std::abs((predicted.row(a) - predicted.row(b)).norm() - gt) / gt);
+    }
   }
   return out;
 }

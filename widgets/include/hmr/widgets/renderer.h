@@ -37,6 +37,7 @@ struct LayerOptions {
   bool wireframe = false;
   bool edges = false;          // triangle edges over the surface
   bool mpere_colours = false;  // colour meshes by per-face error (with a colour bar)
+  bool mpere_edges = false;    // draw every mesh edge coloured by its own relative error
   double mpere_max = 0.25;     // top of the colour scale
   bool skeletons = false;
   bool joint_names = false;
@@ -92,6 +93,12 @@ class Renderer {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Picking: the non-ground point of `scene` nearest to `pixel` in `panel` of the renderer's last
+// setPanels(), within `radius` pixels; -1 when none. (The studio and hmr-view select a person
+// through its owner, scene.point_owner.)
+int pickPoint(const Renderer& renderer, int panel, const SceneData& scene, const Eigen::Vector2d& pixel,
+              double radius = 8);
 
 // Panel layouts of `hmr render --view ...` (the light viewer uses the same ones).
 std::vector<Panel> scenePanels(const SceneData& scene, const LayerOptions& layers);

@@ -8,6 +8,7 @@
 //   MPERE     mean over faces of (1/3) sum over the face's edges of |l - l_gt| / l_gt
 // Inputs of different sizes throw hmr::InputError.
 #include <string>
+#include <array>
 #include <vector>
 
 #include "hmr/core/types.h"
@@ -38,5 +39,13 @@ MpereResult mpere(const Points3& predicted, const Points3& truth, const Faces3& 
 // Per-face relative edge error (for colouring meshes); skipped faces get NaN.
 std::vector<double> perFaceEdgeError(const Points3& predicted, const Points3& truth,
                                      const Faces3& faces);
+// Per edge: the mesh's unique edges (a < b, in order of first appearance in the faces) and each
+// one's relative length error |l - l_true| / l_true (NaN for a zero-length true edge), for
+// drawing edges coloured by their error.
+struct EdgeErrors {
+  std::vector<std::array<int, 2>> edges;
+  std::vector<double> error;
+};
+EdgeErrors perEdgeError(const Points3& predicted, const Points3& truth, const Faces3& faces);
 
 }  // namespace hmr
