@@ -212,7 +212,7 @@ void addRenderCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--person", a->person, "Person id (person and mpere views; default: first)");
   cmd->add_option("--size", a->size, "Image size WxH (default 1920x1080; person 1500x700)");
-  cmd->add_option("--colour", a->colour, "Points: height, intensity, range or segment")
+  cmd->add_option("--colour", a->colour, "Points: height, intensity, range, segment or confidence")
       ->capture_default_str();
   cmd->add_option("--camera", a->camera, "Scene view: behind (the sensor) or top")
       ->capture_default_str();

@@ -301,7 +301,7 @@ void MainWindow::buildMenus() {
 
   QMenu* view = menuBar()->addMenu("&View");
   QMenu* colour = view->addMenu("Point &colour");
-  for (const char* name : {"height", "intensity", "range", "segment"}) {
+  for (const char* name : {"height", "intensity", "range", "segment", "confidence"}) {
     colour->addAction(name, this, [this, name] {
       scene_layers_.colour = widgets::colourModeFromName(name);
       rebuildScene();

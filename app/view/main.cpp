@@ -170,7 +170,7 @@ struct Viewer {
   }
 };
 
-constexpr const char* kColours[] = {"height", "intensity", "range", "segment"};
+constexpr const char* kColours[] = {"height", "intensity", "range", "segment", "confidence"};
 
 void keys(Viewer& v) {
   const ImGuiIO& io = ImGui::GetIO();
@@ -179,7 +179,7 @@ void keys(Viewer& v) {
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Space))) v.playing = !v.playing;
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_RightArrow))) v.load((v.current + 1) % n);
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_LeftArrow))) v.load((v.current + n - 1) % n);
-  for (int c = 0; c < 4; ++c) {
+  for (int c = 0; c < static_cast<int>(std::size(kColours)); ++c) {
     if (ImGui::IsKeyPressed('1' + c)) {
       v.colour = c;
       v.layers.colour = hmr::widgets::colourModeFromName(kColours[c]);
@@ -205,7 +205,7 @@ void panels(Viewer& v) {
   if (ImGui::SliderInt("frame", &f, 0, n - 1) && f != v.current) v.load(f);
   ImGui::Separator();
   bool changed = false;
-  changed |= ImGui::Combo("colour", &v.colour, kColours, 4);
+  changed |= ImGui::Combo("colour", &v.colour, kColours, static_cast<int>(std::size(kColours)));
   changed |= ImGui::Checkbox("ground (G)", &v.layers.ground);
   changed |= ImGui::Checkbox("meshes (M)", &v.layers.meshes);
   changed |= ImGui::Checkbox("boxes (B)", &v.layers.boxes);

@@ -34,6 +34,7 @@ hmr_render_test(scene_height --view scene --size 960x540)
 hmr_render_test(scene_segment_top --view scene --size 960x540 --camera top --colour segment --no-meshes)
 hmr_render_test(person --view person --person 2 --size 900x420)
 hmr_render_test(mpere --view mpere --person 1 --size 800x520)
+hmr_render_test(person_confidence --view person --person 1 --colour confidence --no-meshes --size 900x420 --point-size 6)
 hmr_render_test(mpere_edges --view mpere --person 1 --size 800x520 --mpere-edges)
 hmr_render_test(sheet --view sheet --size 1280x720 --colour range)
 

@@ -148,6 +148,11 @@ Rgb pointColour(const SceneData& s, const PointColouring& c, std::size_t i) {
                   (c.hi - c.lo));
     case ColourMode::kSolid:
       return {0.1, 0.25, 0.8};
+    case ColourMode::kConfidence: {
+      const float conf = s.confidence.empty() ? -1.0f : s.confidence[i];
+      if (conf < 0) return ground ? Rgb{0.85, 0.85, 0.85} : Rgb{0.6, 0.6, 0.6};
+      return ramp(conf);
+    }
     case ColourMode::kSegment:
       break;
   }
@@ -481,8 +486,9 @@ ColourMode colourModeFromName(const std::string& name) {
   if (name == "intensity") return ColourMode::kIntensity;
   if (name == "range") return ColourMode::kRange;
   if (name == "segment") return ColourMode::kSegment;
+  if (name == "confidence") return ColourMode::kConfidence;
   if (name == "solid") return ColourMode::kSolid;
-  throw InputError("--colour '" + name + "': expected height, intensity, range, segment or solid");
+  throw InputError("--colour '" + name + "': expected height, intensity, range, segment, confidence or solid");
 }
 
 namespace {

@@ -15,8 +15,9 @@ class vtkRenderWindow;
 
 namespace hmr::widgets {
 
-enum class ColourMode { kHeight, kIntensity, kRange, kSegment, kSolid };
-// "height" | "intensity" | "range" | "segment" | "solid" (one blue); hmr::InputError otherwise.
+enum class ColourMode { kHeight, kIntensity, kRange, kSegment, kConfidence, kSolid };
+// "height" | "intensity" | "range" | "segment" | "confidence" (per-point person confidence,
+// SceneData::confidence; grey where unknown) | "solid" (one blue); hmr::InputError otherwise.
 ColourMode colourModeFromName(const std::string& name);
 
 enum class CameraPreset {

@@ -46,6 +46,11 @@ struct SceneData {
   PointCloud cloud;
   std::vector<char> is_ground;   // per point (empty: unknown)
   std::vector<int> point_owner;  // per point: index into persons, -1 for none
+  // Per point, how sure the engine is that it belongs to a person, in [0, 1] (-1: not a
+  // person's point). The learned engine's segmentation gives it; for Smplify-Cloud bodies it is
+  // how well the body explains the point: exp(-d^2 / (2 (5 cm)^2)), d its distance to the
+  // body's nearest vertex (the per-point form of person_score). Empty: unknown.
+  std::vector<float> confidence;
   std::vector<PersonLayer> persons;
   Faces3 faces;  // the body model's faces
 };
@@ -59,7 +64,8 @@ SceneData buildScene(Frame frame, const FrameResult& result, const BodyModel& mo
 // faces and edge errors; the metrics stay those of the full mesh.
 PersonLayer personLayer(const PersonResult& result, const std::vector<PersonAnnotation>& truth,
                         const BodyModel& model, int level = 0);
-// (Re)assigns person k the non-ground points in its box (+5 cm): points, point_owner.
+// (Re)assigns person k the non-ground points in its box (+5 cm): points, point_owner, and
+// their confidence from the body.
 void assignPoints(SceneData& scene, std::size_t k);
 
 // Mesh and point files (OBJ/PLY) drawn side by side, one column each: `columns[c]` lists the
