@@ -31,7 +31,7 @@ render "${cols[@]}" --zup --cell 330 --out "$root/screenshots/synthetic_person_c
 
 # A full HDL-64E frame: five people (coloured) among cars, poles and walls.
 "$hmr" synth scene --persons 5 --frames 1 --seed 2 --out "$out/synth" --quiet > /dev/null
-# (hmr render runs the engine for the people's boxes.)
+# (hmr render runs the engine on the frame: its caption counts the engine's detections.)
 "$hmr" render "$out/synth/frame_000000.pcd" --view scene --camera top --colour segment --no-meshes \
   --size 1400x700 --point-size 2 --heading-starts 1 --quiet --out "$root/screenshots/synthetic_scene.png"
 # The scene demo: four people found in frame 0; their points over the reconstruction and over
