@@ -3,16 +3,20 @@ target_link_libraries(hmr PRIVATE hmr::body hmr::metrics hmr::sim hmr::solve hmr
 target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                                        HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                        HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
-# hmr train: the learned engine (libtorch) lives in its own executable, hmr-train, which
-# `hmr train` runs, so that libtorch's start-up (about 1 s) does not slow every other command.
+# hmr train / infer / eval: the learned engine (libtorch) lives in its own executable, hmr-net,
+# which `hmr train|infer|eval` runs, so that libtorch's start-up (about 1 s) does not slow every other command.
 if(HMR_BUILD_NET)
-  add_executable(hmr-train train_main.cpp train_command.cpp model_paths.cpp)
-  target_link_libraries(hmr-train PRIVATE hmr::net hmr::sim hmr::scene hmr_plugins CLI11::CLI11 fmt::fmt
+  add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp model_paths.cpp)
+  target_link_libraries(hmr-net PRIVATE hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
                         hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
-  target_compile_definitions(hmr-train PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
+  if(HMR_HAVE_WIDGETS)
+    target_link_libraries(hmr-net PRIVATE hmr::widgets)  # hmr eval --plot (VTK chart)
+    target_compile_definitions(hmr-net PRIVATE HMR_HAVE_RENDER)
+  endif()
+  target_compile_definitions(hmr-net PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                                                HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                                HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
-  add_dependencies(hmr hmr-train)
+  add_dependencies(hmr hmr-net)
 endif()
 # hmr render: the scene layer (VTK) is linked only here, through render_command.cpp.
 if(HMR_HAVE_WIDGETS)

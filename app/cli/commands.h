@@ -18,6 +18,7 @@ void addSynthCommand(CLI::App& app);
 void addFitCommand(CLI::App& app);  // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
 void addTrainCommand(CLI::App& app);  // hmr train (the learned engine)
+void addNetCommands(CLI::App& app);   // hmr infer, hmr eval (the learned engine)
 void addRenderCommand(CLI::App& app);  // when built with the scene layer (HMR_HAVE_RENDER)
 // The pose prior ($HMR_POSE_PRIOR; default resources/pose_prior.npz).
 // Parses and runs `app`; errors print as "hmr: error: ..." (exit 1; 2 for unexpected ones).
@@ -32,6 +33,9 @@ std::filesystem::path resolveResource(const std::filesystem::path& explicit_path
 // The body model ($HMR_MODEL; default the OpenBody model built with the project).
 std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path);
 std::filesystem::path defaultAssetsDir();
+// A person crop through the reader registry: any format it reads, told by the content (a PLY
+// named .dat is still a PLY), in the file's coordinates (the frame's origin added back).
+std::vector<Eigen::Vector3f> readCropPoints(const std::filesystem::path& path);
 
 // Runs the scene pipeline over `input` with a progress bar and prints the summary (hmr run and
 // the demo).

@@ -17,17 +17,6 @@
 namespace hmr::cli {
 namespace {
 
-// The crop through the reader registry: any format it reads, told by the content (a PLY named
-// .dat is still a PLY). The fit works in the file's coordinates.
-std::vector<Eigen::Vector3f> readPoints(const std::filesystem::path& path) {
-  const Frame frame = ReaderRegistry::global().read(path);
-  std::vector<Eigen::Vector3f> out = frame.cloud.points;
-  if (!frame.cloud.origin.isZero()) {
-    for (Eigen::Vector3f& p : out) p = (frame.cloud.origin + p.cast<double>()).cast<float>();
-  }
-  return out;
-}
-
 }  // namespace
 
 void addFitCommand(CLI::App& app) {
@@ -78,7 +67,7 @@ void addFitCommand(CLI::App& app) {
       kp = KeypointSet::fromJson(readJsonFile(a->keypoints), a->keypoints.string());
     std::vector<Eigen::Vector3f> points;
     if (!a->points.empty()) {
-      points = readPoints(a->points);
+      points = readCropPoints(a->points);
       if (points.empty()) throw InputError(a->points.string() + ": the point crop is empty");
     }
     std::unique_ptr<BodyParams> init;

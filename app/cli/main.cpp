@@ -16,12 +16,12 @@
 
 namespace {
 
-// `hmr train ...` runs `hmr-train train ...` from the same folder: libtorch's start-up (about
-// 1 s of static initialisation) stays out of every other command.
+// `hmr train|infer|eval ...` runs `hmr-net train|infer|eval ...` from the same folder: libtorch's
+// start-up (about 1 s of static initialisation) stays out of every other command.
 [[noreturn]] void runTrainer(char** argv) {
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const std::filesystem::path trainer = (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "hmr-train";
+  const std::filesystem::path trainer = (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "hmr-net";
   ::execv(trainer.c_str(), argv);
   std::fprintf(stderr, "hmr: error: cannot run %s (%s); it is built with the learned engine (HMR_BUILD_NET)\n",
                trainer.c_str(), std::strerror(errno));
@@ -31,7 +31,9 @@ namespace {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc > 1 && std::string_view(argv[1]) == "train") runTrainer(argv);
+  if (argc > 1 && (std::string_view(argv[1]) == "train" || std::string_view(argv[1]) == "infer" ||
+                   std::string_view(argv[1]) == "eval"))
+    runTrainer(argv);
   hmr::builtinReaders();  // every command reads frames through ReaderRegistry::global()
   // Warnings print as "hmr: warning: ..."; on a terminal the line is cleared first, so one
   // does not run into a progress bar (which redraws on the next line).
@@ -44,7 +46,9 @@ int main(int argc, char** argv) {
   hmr::cli::addSynthCommand(app);
   hmr::cli::addFitCommand(app);
   hmr::cli::addRunCommand(app);
-  app.add_subcommand("train", "Train the learned engine (hmr train --help; runs hmr-train)");
+  app.add_subcommand("train", "Train the learned engine (hmr train --help; runs hmr-net)");
+  app.add_subcommand("infer", "The learned engine on one crop (hmr infer --help; runs hmr-net)");
+  app.add_subcommand("eval", "The paper's table on a person dataset (hmr eval --help; runs hmr-net)");
 #ifdef HMR_HAVE_RENDER
   hmr::cli::addRenderCommand(app);
 #endif

@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "hmr/core/error.h"
+#include "hmr/frame/reader.h"
 
 namespace hmr::cli {
 
@@ -21,6 +22,15 @@ std::filesystem::path resolveResource(const std::filesystem::path& explicit_path
   }
   if (std::filesystem::is_regular_file(fallback, ec)) return fallback;
   throw InputError(missing);
+}
+
+std::vector<Eigen::Vector3f> readCropPoints(const std::filesystem::path& path) {
+  const Frame frame = ReaderRegistry::global().read(path);
+  std::vector<Eigen::Vector3f> out = frame.cloud.points;
+  if (!frame.cloud.origin.isZero()) {
+    for (Eigen::Vector3f& p : out) p = (frame.cloud.origin + p.cast<double>()).cast<float>();
+  }
+  return out;
 }
 
 std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path) {

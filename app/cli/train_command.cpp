@@ -168,8 +168,11 @@ void addTrainCommand(CLI::App& app) {
                  v.mrn_mpvpe_cm > 0 ? fmt::format(", MRN MPVPE {:.2f} cm, MeshIK MPVPE {:.2f} cm",
                                                   v.mrn_mpvpe_cm, v.ik_mpvpe_cm)
                                     : std::string());
-    if (trainer.stepsDone() >= trainer.totalSteps())
-      fmt::print("weights: {}\n", (dir / "weights.pt").string());
+    fmt::print("weights{}: {}\n",
+               trainer.stepsDone() >= trainer.totalSteps()
+                   ? std::string()
+                   : fmt::format(" (step {} of {})", trainer.stepsDone(), trainer.totalSteps()),
+               (dir / "weights.pt").string());
   });
 }
 

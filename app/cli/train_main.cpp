@@ -1,9 +1,13 @@
-// hmr-train: `hmr train`, in an executable of its own (the only one that loads libtorch).
+// hmr-net: `hmr train`, `hmr infer` and `hmr eval`, in an executable of its own (the only one that
+// loads libtorch).
 #include "commands.h"
+#include "hmr/plugins/builtin_readers.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"hmr train: train the learned engine (LiDAR-HMR)"};
+  CLI::App app{"hmr train / infer / eval: the learned engine (LiDAR-HMR)"};
   app.require_subcommand(1);
+  hmr::builtinReaders();
   hmr::cli::addTrainCommand(app);
+  hmr::cli::addNetCommands(app);
   return hmr::cli::runCommandLine(app, argc, argv);
 }

@@ -313,7 +313,7 @@ TrainSummary Trainer::run(const Control& control, int max_steps,
     }
   }
   saveCheckpoint();
-  if (t.step >= total) saveWeights(t.out / "weights.pt");
+  saveWeights(t.out / "weights.pt");  // also when stopped early: usable while training goes on
   summary.steps = done;
   summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   t.pool = nullptr;

@@ -8,7 +8,8 @@
 // and the thread count, and resuming needs only the step and sample counters.
 // Checkpoints (out/checkpoint.pt: weights, Adam state, counters, config) are written
 // atomically every checkpoint_steps steps or checkpoint_minutes; out/train.log gets one JSON
-// line per logged step and validation; out/weights.pt is the final weights file.
+// line per logged step and validation; out/weights.pt holds the weights at the end of the last
+// run() (the final ones once every step is done; `--max-steps 0 --resume` writes the current).
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -71,7 +72,7 @@ class Trainer {
   void saveWeights(const std::filesystem::path& path) const;
   // Runs until the configured steps are done (or `max_steps` more steps, when >= 0), with
   // progress (done = step, stage "train prn" / "train e2e") and cancelling through `control`;
-  // checkpoints on the way and at the end, weights at the end of the run.
+  // checkpoints on the way and at the end, weights (out/weights.pt) at the end of every run.
   TrainSummary run(const Control& control = {}, int max_steps = -1,
                    const std::function<void(const TrainStep&)>& on_step = {});
 
