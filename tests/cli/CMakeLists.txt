@@ -5,3 +5,6 @@ target_compile_definitions(test_cli PRIVATE HMR_EXE="$<TARGET_FILE:hmr>" HMR_CLI
                                             HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
 add_dependencies(test_cli hmr openbody)
 gtest_discover_tests(test_cli PROPERTIES LABELS integration)
+if(HMR_BUILD_NET)
+  target_compile_definitions(test_cli PRIVATE HMR_HAVE_NET)  # hmr train / infer / eval (hmr-net)
+endif()

@@ -8,6 +8,7 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -483,4 +484,58 @@ TEST(Cli, TrainPosePriorReproducesTheShippedPrior) {
 }
 
 }  // namespace
+#ifdef HMR_HAVE_NET
+// hmr train (2 steps of a tiny network), then hmr infer and hmr eval on its weights: the output
+// keys, the table's rows and bins, and the messages for bad input.
+TEST(Cli, TrainInferEvalOnATinyNetwork) {
+  test::TempDir dir;
+  {
+    std::ofstream(dir / "tiny.json") << R"({"net": {"num_points": 128, "point_tokens": 16,
+      "channels": [16, 24], "grid_m": [0.15], "neighbours": 8, "token_dim": 32},
+      "prn_steps": 1, "e2e_steps": 1, "prn_batch": 2, "e2e_batch": 2, "val_steps": 10,
+      "val_samples": 2, "log_steps": 1, "checkpoint_steps": 10})";
+  }
+  CliRun r = runHmr("train --config " + (dir / "tiny.json").string() + " --out " + (dir / "run").string() + " --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_TRUE(std::filesystem::exists(dir / "run" / "weights.pt")) << r.output;
+  const std::string weights = " --weights " + (dir / "run" / "weights.pt").string();
+  r = runHmr("synth persons --count 12 --seed 9 --out " + (dir / "data").string() + " --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  writeCropPly(PersonDataset::open(dir / "data").get("train", 0), dir / "crop.ply");
+
+  r = runHmr("infer --points " + (dir / "crop.ply").string() + " --out " + (dir / "infer.json").string() +
+             " --mesh " + (dir / "infer.obj").string() + weights);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json inf = readJsonFile(dir / "infer.json");
+  for (const char* k : {"global_orient", "body_pose", "betas", "transl", "joints", "prn_joints", "timings_ms"})
+    EXPECT_TRUE(inf.contains(k)) << k;
+  EXPECT_EQ(inf.at("prn_joints").size(), 15U);
+  EXPECT_EQ(readMesh(dir / "infer.obj").vertices.rows(), loadBodyModel(HMR_TEST_MODEL).numVertices());
+
+  r = runHmr("eval --data " + (dir / "data").string() + " --split train --count 2 --no-smplify --quiet --json " +
+             (dir / "eval.json").string() + weights);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json ev = readJsonFile(dir / "eval.json");
+  for (const char* row : {"PRN", "PRN+MRN", "LiDAR-HMR", "LiDAR-HMR+fit"}) {
+    ASSERT_TRUE(ev.at("rows").contains(row)) << row;
+    EXPECT_EQ(ev["rows"][row]["all"]["persons"], 2) << row;
+    for (const char* bin : {"<50", "50-100", "100-300", ">300"}) EXPECT_TRUE(ev["rows"][row].contains(bin));
+  }
+  EXPECT_TRUE(ev["rows"]["PRN"]["all"]["mpvpe_cm"].is_null()) << "PRN gives joints only";
+  EXPECT_TRUE(ev["rows"]["LiDAR-HMR"]["all"]["mpvpe_cm"].is_number());
+  EXPECT_FALSE(ev["rows"].contains("Smplify-Cloud"));
+
+  // Bad input: one line naming the problem.
+  r = runHmr("infer --points " + (dir / "crop.ply").string() + " --out x.json --weights " + (dir / "tiny.json").string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("tiny.json"), std::string::npos) << r.output;
+  r = runHmr("eval --data " + (dir / "data").string() + " --split test" + weights);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("--split 'test': expected train or val"), std::string::npos) << r.output;
+  r = runHmr("infer --points " + (dir / "missing.ply").string() + " --out x.json" + weights);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("missing.ply"), std::string::npos) << r.output;
+}
+#endif
+
 }  // namespace hmr
