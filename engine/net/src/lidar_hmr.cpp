@@ -105,6 +105,7 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
   const int64_t n = m.config.num_points;
   std::vector<NetResult> out(crops.size());
   std::vector<std::vector<int>> finite(crops.size()), chosen(crops.size());
+  std::vector<net::CropFrame> frames(crops.size());
   torch::Tensor points = torch::zeros({b, n, 3}, torch::kFloat);
   auto pa = points.accessor<float, 3>();
   for (std::size_t c = 0; c < crops.size(); ++c) {
@@ -117,19 +118,13 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
           "LiDAR-HMR: crop {} holds no points{}: the network needs at least one point of the "
           "person",
           c, crop.points.empty() ? "" : " with finite coordinates"));
-    Eigen::Vector3f lo = crop.points[static_cast<std::size_t>(finite[c][0])], hi = lo;
-    for (const int i : finite[c]) {
-      lo = lo.cwiseMin(crop.points[static_cast<std::size_t>(i)]);
-      hi = hi.cwiseMax(crop.points[static_cast<std::size_t>(i)]);
-    }
-    const Eigen::Vector3f centre = 0.5f * (lo + hi);
-    out[c].centre = centre.cast<double>();
+    frames[c] = net::cropFrame(crop.points, finite[c]);
+    out[c].centre = frames[c].centre;
     chosen[c] = resampleIndices(finite[c].size(), static_cast<std::size_t>(n),
                                 mixSeed(0x6e6574, finite[c].size()));
     for (int64_t j = 0; j < n; ++j) {
-      const Eigen::Vector3f p =
-          crop.points[static_cast<std::size_t>(finite[c][static_cast<std::size_t>(chosen[c][j])])] -
-          centre;
+      const Eigen::Vector3f p = frames[c].toNet(
+          crop.points[static_cast<std::size_t>(finite[c][static_cast<std::size_t>(chosen[c][j])])]);
       for (int k = 0; k < 3; ++k) pa[static_cast<int64_t>(c)][j][k] = p[k];
     }
   }
@@ -150,25 +145,31 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
   for (std::size_t c = 0; c < crops.size(); ++c) {
     NetResult& r = out[c];
     const auto ci = static_cast<int64_t>(c);
-    const Eigen::RowVector3d centre = r.centre.transpose();
-    const Points3 joints = net::toPoints(prn.joints[ci]), voted = net::toPoints(prn.voted[ci]);
+    const net::CropFrame& frame = frames[c];
+    const auto back = [&](const Points3& q) {
+      Points3 p(q.rows(), 3);
+      for (Eigen::Index i = 0; i < q.rows(); ++i) p.row(i) = frame.fromNet(q.row(i));
+      return p;
+    };
+    const Points3 joints = back(net::toPoints(prn.joints[ci])), voted = back(net::toPoints(prn.voted[ci]));
     for (int k = 0; k < kNetJoints; ++k) {
-      r.prn_joints.row(k) = joints.row(k) + centre;
+      r.prn_joints.row(k) = joints.row(k);
       r.voted[static_cast<std::size_t>(k)] = prn.voted_mask[ci][k].item<bool>();
       r.voted_joints.row(k) = r.voted[static_cast<std::size_t>(k)]
-                                  ? Eigen::RowVector3d(voted.row(k) + centre)
+                                  ? Eigen::RowVector3d(voted.row(k))
                                   : Eigen::RowVector3d::Constant(std::nan(""));
     }
-    for (const torch::Tensor& level : mrn.levels)
-      r.levels.push_back(net::toPoints(level[ci]).rowwise() + centre);
-    r.vertices = net::toPoints(ik.vertices[ci]).rowwise() + centre;
-    const Points3 ij = net::toPoints(ik.joints[ci]);
-    for (int k = 0; k < kNumJoints; ++k) r.joints.row(k) = ij.row(k) + centre;
+    for (const torch::Tensor& level : mrn.levels) r.levels.push_back(back(net::toPoints(level[ci])));
+    r.vertices = back(net::toPoints(ik.vertices[ci]));
+    const Points3 ij = back(net::toPoints(ik.joints[ci]));
+    for (int k = 0; k < kNumJoints; ++k) r.joints.row(k) = ij.row(k);
     const torch::Tensor local = ik.local[ci].contiguous();
     for (int k = 0; k < kNumJoints; ++k) {
       Eigen::Matrix3d rot;
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) rot(i, j) = local[k][i][j].item<double>();
+      // The root's rotation is the body's in the network's frame: turn it back.
+      if (k == 0) rot = frame.rotation.transpose() * rot;
       r.params.pose.row(k) = matrixToAxisAngle(rot).transpose();
     }
     const torch::Tensor betas = ik.betas[ci].contiguous();
@@ -200,8 +201,7 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
       torch::Tensor q = torch::empty({static_cast<int64_t>(missing.size()), 3}, torch::kFloat);
       auto qa = q.accessor<float, 2>();
       for (std::size_t i = 0; i < missing.size(); ++i) {
-        const Eigen::Vector3f p = crop.points[static_cast<std::size_t>(missing[i])] -
-                                  r.centre.cast<float>();
+        const Eigen::Vector3f p = frames[c].toNet(crop.points[static_cast<std::size_t>(missing[i])]);
         for (int k = 0; k < 3; ++k) qa[static_cast<int64_t>(i)][k] = p[k];
       }
       const torch::Tensor nearest = torch::cdist(q, points[ci]).argmin(1).contiguous();

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Geometry>
 #include <Eigen/SparseCore>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -283,6 +284,22 @@ torch::Tensor GraphConvImpl::forward(const torch::Tensor& x, const torch::Tensor
   const torch::Tensor h = l1(norm(x)).permute({1, 0, 2}).reshape({n, b * d});
   const torch::Tensor g = torch::mm(adjacency, h).view({n, b, d}).permute({1, 0, 2});
   return x + l2(torch::relu(g));
+}
+
+CropFrame cropFrame(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& finite) {
+  CropFrame f;
+  if (points.empty()) return f;
+  const auto at = [&](std::size_t k) { return points[finite.empty() ? k : static_cast<std::size_t>(finite[k])]; };
+  const std::size_t n = finite.empty() ? points.size() : finite.size();
+  Eigen::Vector3f lo = at(0), hi = lo;
+  for (std::size_t k = 1; k < n; ++k) {
+    lo = lo.cwiseMin(at(k));
+    hi = hi.cwiseMax(at(k));
+  }
+  f.centre = (0.5f * (lo + hi)).cast<double>();
+  const double azimuth = std::atan2(f.centre.y(), f.centre.x());
+  f.rotation = Eigen::AngleAxisd(-azimuth, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return f;
 }
 
 // ---------------------------------------------------------------- the network

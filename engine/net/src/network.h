@@ -38,6 +38,24 @@ struct BodyTensors {
 };
 BodyTensors makeBodyTensors(const BodyModel& model);
 
+// The frame the network works in, for training and inference alike: centred on the crop's
+// bounding-box centre and turned about the vertical so that the sensor lies along -x (every
+// person is seen as if straight ahead of the sensor; its azimuth around the sensor no longer
+// varies what the network sees). p_net = rotation * (p - centre).
+struct CropFrame {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3f toNet(const Eigen::Vector3f& p) const {
+    return (rotation * (p.cast<double>() - centre)).cast<float>();
+  }
+  Eigen::Vector3d toNet(const Eigen::Vector3d& p) const { return rotation * (p - centre); }
+  Eigen::RowVector3d fromNet(const Eigen::RowVector3d& q) const {
+    return (rotation.transpose() * q.transpose() + centre).transpose();
+  }
+};
+// From the points (their bounding box; `finite` lists the ones to use, empty: all).
+CropFrame cropFrame(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& finite = {});
+
 // Ground-truth mesh at every level (recursive mean of children), from B x V x 3.
 std::vector<torch::Tensor> coarsenLevels(const BodyTensors& body, const torch::Tensor& level0);
 

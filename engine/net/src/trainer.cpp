@@ -60,28 +60,26 @@ struct Trainer::Impl {
       const TrainSample& x = s[static_cast<std::size_t>(i)];
       std::vector<Eigen::Vector3f> pts = x.points;
       if (pts.empty()) pts.push_back(x.joints.row(0).transpose().cast<float>());
-      Eigen::Vector3f lo = pts[0], hi = pts[0];
-      for (const auto& p : pts) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-      const Eigen::Vector3d c = (0.5f * (lo + hi)).cast<double>();
+      const net::CropFrame frame = net::cropFrame(pts);
       const std::vector<int> idx =
           resampleIndices(pts.size(), static_cast<std::size_t>(n), mixSeed(salt, static_cast<std::uint64_t>(i)));
       for (int64_t j = 0; j < n; ++j) {
-        const Eigen::Vector3f p = pts[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])] - c.cast<float>();
+        const Eigen::Vector3f p = frame.toNet(pts[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])]);
         for (int k = 0; k < 3; ++k) pa[i][j][k] = p[k];
       }
       for (int k = 0; k < kNumJoints; ++k) {
-        for (int q = 0; q < 3; ++q) j24[i][k][q] = static_cast<float>(x.joints(k, q) - c[q]);
+        const Eigen::Vector3d q = frame.toNet(Eigen::Vector3d(x.joints.row(k).transpose()));
+        for (int d = 0; d < 3; ++d) j24[i][k][d] = static_cast<float>(q[d]);
       }
       for (int k = 0; k < kNetJoints; ++k) {
-        for (int q = 0; q < 3; ++q)
-          j15[i][k][q] = static_cast<float>(x.joints(kEvalJoints[static_cast<std::size_t>(k)], q) - c[q]);
+        const Eigen::Vector3d q =
+            frame.toNet(Eigen::Vector3d(x.joints.row(kEvalJoints[static_cast<std::size_t>(k)]).transpose()));
+        for (int d = 0; d < 3; ++d) j15[i][k][d] = static_cast<float>(q[d]);
       }
       check(x.vertices.rows() == v, "training sample without the model's vertices");
       for (int64_t r = 0; r < v; ++r) {
-        for (int q = 0; q < 3; ++q) va[i][r][q] = static_cast<float>(x.vertices(r, q) - c[q]);
+        const Eigen::Vector3d q = frame.toNet(Eigen::Vector3d(x.vertices.row(r).transpose()));
+        for (int d = 0; d < 3; ++d) va[i][r][d] = static_cast<float>(q[d]);
       }
     }
     return t;
