@@ -17,6 +17,7 @@
 #include "hmr/body/model_npz.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
+#include "hmr/io/npy.h"
 #include "hmr/sim/synth.h"
 #include "test_util.h"
 
@@ -472,6 +473,71 @@ TEST(Cli, FitOptionsTakeEffect) {
   ASSERT_EQ(four.status, 0) << four.output;
   EXPECT_LE(readJsonFile(dir / "h4.json")["summary"]["final_cost"].get<double>(),
             readJsonFile(dir / "h1.json")["summary"]["final_cost"].get<double>());
+}
+
+// --components and --seed of train-pose-prior take effect: the mixture has that many
+// components, and another seed gives another prior.
+TEST(Cli, TrainPosePriorComponentsAndSeedTakeEffect) {
+  test::TempDir dir;
+  CliRun r = runHmr("train-pose-prior --components 3 --seed 5 --out " + (dir / "a.npz").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = runHmr("train-pose-prior --components 3 --seed 6 --out " + (dir / "b.npz").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const NpzArchive a = readNpz(dir / "a.npz"), b = readNpz(dir / "b.npz");
+  EXPECT_EQ(a.at("weights").shape, std::vector<std::size_t>{3});
+  EXPECT_EQ(a.at("means").shape, (std::vector<std::size_t>{3, 69}));
+  EXPECT_NE(a.at("means").values<double>(), b.at("means").values<double>()) << "--seed ignored";
+  r = runHmr("train-pose-prior --components 0 --out " + (dir / "c.npz").string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("too few for 0 components"), std::string::npos) << r.output;
+}
+
+// hmr run: --no-resume recomputes finished frames (without it they are kept), --find boxes
+// reconstructs exactly the annotated people in their boxes, and the thread count changes
+// nothing in the results.
+TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
+  test::TempDir dir;
+  CliRun r = runHmr("synth scene --persons 4 --frames 2 --seed 8 --quiet --out " + (dir / "s").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string run = "run " + (dir / "s").string() + " --quiet --heading-starts 1 --out ";
+  r = runHmr(run + (dir / "a").string() + " --threads 1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto file = dir / "a/frame_000001.json";
+  const std::string before = test::readText(file);
+  nlohmann::json marked = readJsonFile(file);
+  marked["id"] = "marked";
+  writeJsonFile(file, marked);
+  r = runHmr(run + (dir / "a").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("0 processed, 2 already done"), std::string::npos) << r.output;
+  EXPECT_EQ(readJsonFile(file)["id"], "marked") << "a finished frame was recomputed without --no-resume";
+  r = runHmr(run + (dir / "a").string() + " --no-resume --threads 1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("2 processed, 0 already done"), std::string::npos) << r.output;
+  EXPECT_EQ(withoutTimings(readJsonFile(file)), withoutTimings(nlohmann::json::parse(before)))
+      << "--no-resume recomputed the frame as before";
+  // Threads: the same results with 2.
+  r = runHmr(run + (dir / "t2").string() + " --threads 2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(withoutTimings(readJsonFile(dir / "t2/frame_000001.json")), withoutTimings(readJsonFile(file)));
+  r = runHmr(run + (dir / "t0").string() + " --threads 0");
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("--threads"), std::string::npos) << r.output;
+  // --find boxes: one person per annotated box, in that box.
+  r = runHmr(run + (dir / "boxes").string() + " --find boxes");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json gt = readJsonFile(dir / "s/frame_000000.gt.json");
+  const nlohmann::json res = readJsonFile(dir / "boxes/frame_000000.json");
+  ASSERT_EQ(res["persons"].size(), gt["persons"].size());
+  for (const auto& p : res["persons"]) {
+    bool found = false;
+    for (const auto& g : gt["persons"]) {
+      double d = 0;
+      for (int k = 0; k < 3; ++k) d += std::abs(p["box"]["center"][k].get<double>() - g["box"]["center"][k].get<double>());
+      found = found || d < 1e-6;
+    }
+    EXPECT_TRUE(found) << "a person outside the annotated boxes: " << p["box"].dump();
+  }
 }
 
 TEST(Cli, TrainPosePriorReproducesTheShippedPrior) {
