@@ -27,6 +27,7 @@ add_subdirectory(pcd)
 add_subdirectory(ply)
 add_subdirectory(kitti)
 add_subdirectory(las)
+add_subdirectory(nuscenes)
 add_subdirectory(datasets)
 
 # registerBuiltinReaders(): one call per hmr_reader_plugin() above, in that order.

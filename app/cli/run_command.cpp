@@ -70,15 +70,18 @@ void printSummary(const BatchSummary& s, const std::filesystem::path& out) {
   const Evaluation& e = s.evaluation;
   if (e.frames == 0) return;
   fmt::print("  against the ground truth of {} frames ({} persons):\n", e.frames, e.truth_persons);
+  // A band without a person to find has no recall ("n/a"), not 100%.
+  const auto percent = [](int found, int of) {
+    return of > 0 ? fmt::format("{:5.1f}%", 100.0 * found / of) : std::string("  n/a ");
+  };
   for (const auto& b : e.bands) {
-    fmt::print("    {:>4.0f}-{:<4.0f} m  recall {:5.1f}%  ({} of {} persons with enough points)\n",
-               b.from_m, b.to_m, b.persons > 0 ? 100.0 * b.found / b.persons : 100.0, b.found,
-               b.persons);
+    fmt::print("    {:>4.0f}-{:<4.0f} m  recall {}  ({} of {} persons with enough points)\n",
+               b.from_m, b.to_m, percent(b.found, b.persons), b.found, b.persons);
   }
   fmt::print(
-      "    all        recall {:5.1f}%  ({} of {}); false positives {:.2f} per frame ({} of {} "
+      "    all        recall {}  ({} of {}); false positives {:.2f} per frame ({} of {} "
       "detections)\n",
-      e.eligible() > 0 ? 100.0 * e.found() / e.eligible() : 100.0, e.found(), e.eligible(),
+      percent(e.found(), e.eligible()), e.found(), e.eligible(),
       static_cast<double>(e.false_positives) / e.frames, e.false_positives, e.predictions);
   if (e.bodies > 0) {
     fmt::print(

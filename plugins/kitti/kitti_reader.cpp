@@ -143,10 +143,47 @@ class KittiReader final : public FrameReader {
   }
 };
 
+// The KITTI object layout as users hold it: `training/` or `testing/` with `velodyne/*.bin`
+// (and `label_2/`, `calib/`, optionally `image_2/`), given as that folder or as the dataset
+// root (then `training/` is taken, else `testing/`). The reader adds the labels of each scan.
+class KittiLayout final : public DatasetLayout {
+ public:
+  std::string name() const override { return "kitti"; }
+  int score(const std::filesystem::path& dir) const override { return split(dir).empty() ? 0 : 9; }
+  std::vector<FrameRef> frames(const std::filesystem::path& dir) const override {
+    const std::filesystem::path velodyne = split(dir) / "velodyne";
+    std::vector<FrameRef> out;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(velodyne, ec)) {
+      if (e.path().extension() != ".bin" || !e.is_regular_file(ec)) continue;
+      out.push_back({e.path(), e.path().stem().string(), {}});
+    }
+    std::sort(out.begin(), out.end(), [](const FrameRef& a, const FrameRef& b) { return naturalLess(a.id, b.id); });
+    if (out.empty()) throw InputError(velodyne.string() + ": no .bin scans");
+    return out;
+  }
+
+ private:
+  // The split folder holding velodyne/ next to label_2/ or calib/ (empty: not this layout).
+  static std::filesystem::path split(const std::filesystem::path& dir) {
+    std::error_code ec;
+    const auto is = [&](const std::filesystem::path& d) {
+      return std::filesystem::is_directory(d / "velodyne", ec) &&
+             (std::filesystem::is_directory(d / "label_2", ec) || std::filesystem::is_directory(d / "calib", ec));
+    };
+    if (is(dir)) return dir;
+    for (const char* sub : {"training", "testing"}) {
+      if (is(dir / sub)) return dir / sub;
+    }
+    return {};
+  }
+};
+
 }  // namespace
 
 void registerPlugin_kitti(ReaderRegistry& registry) {
   registry.add(std::make_unique<KittiReader>());
+  registry.add(std::make_unique<KittiLayout>());
 }
 
 }  // namespace hmr

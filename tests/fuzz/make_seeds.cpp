@@ -105,6 +105,18 @@ int main(int argc, char** argv) {
   kitti[2] = static_cast<char>(calib.size());
   seed("kitti", kitti + label + calib + scan);
   seed("kitti", std::string(4, '\0') + scan);
+  // nuScenes: five floats a point, and a boxes export with one pedestrian.
+  std::string sweep;
+  for (const auto& p : c.points) {
+    const float q[5] = {p.x(), p.y(), p.z(), 12.0f, 3.0f};
+    sweep.append(reinterpret_cast<const char*>(q), 20);
+  }
+  const std::string boxes =
+      R"({"objects": [{"category": "pedestrian", "center": [1, 2, 0.8], "size_lwh": [0.6, 0.6, 1.7], "yaw": 0.3, "num_lidar_pts": 40}]})";
+  std::string nus(2, '\0');
+  nus[0] = static_cast<char>(boxes.size());
+  seed("nuscenes", nus + boxes + sweep);
+  seed("nuscenes", std::string(2, '\0') + sweep);
   // LAS, every point format.
   const int lengths[] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
   for (int format = 0; format <= 10; ++format)

@@ -258,6 +258,73 @@ TEST(KittiReader, BadInputIsReported) {
                         "label_2/1.txt: line 1: a KITTI label needs a type and 14 numbers");
 }
 
+// The real frames of ../shared/realdata (written by other tools: KITTI's recorder, nuScenes'
+// devkit export): each is read by its own reader, told apart by content (both are .bin).
+TEST(RealData, KittiAndNuScenesSweepsReadWithTheirBoxes) {
+  const std::filesystem::path real = std::filesystem::path(HMR_TEST_FIXTURES).parent_path() / "realdata";
+  const Frame kitti = registry().read(real / "kitti_000008.bin");
+  EXPECT_EQ(kitti.reader, "kitti");
+  EXPECT_EQ(kitti.cloud.size() + kitti.dropped_non_finite, 17238u);
+  const Frame nus = registry().read(real / "nuscenes_lidar_top_1532402927647951.bin");
+  EXPECT_EQ(nus.reader, "nuscenes");
+  EXPECT_EQ(nus.cloud.size() + nus.dropped_non_finite, 34688u);
+  ASSERT_EQ(nus.persons.size(), 30u) << "the 30 pedestrians of the boxes export";
+  const PersonAnnotation& first = nus.persons.front();
+  ASSERT_TRUE(first.box.has_value());
+  EXPECT_NEAR(first.box->center.x(), 18.414, 1e-9);
+  EXPECT_NEAR(first.box->size.z(), 1.642, 1e-9);
+  EXPECT_NEAR(first.box->yaw, 3.1241, 1e-9);
+  EXPECT_EQ(first.num_points, 1);
+}
+
+TEST(NuScenesReader, BadInputIsReported) {
+  test::TempDir dir;
+  std::string sweep;
+  for (int i = 0; i < 4; ++i) {
+    const float q[5] = {1.0f + i, 2, -1, 10, 7};
+    sweep.append(reinterpret_cast<const char*>(q), 20);
+  }
+  test::writeText(dir / "s.pcd.bin", sweep);
+  EXPECT_EQ(registry().read(dir / "s.pcd.bin").reader, "nuscenes");
+  EXPECT_TRUE(registry().read(dir / "s.pcd.bin").persons.empty()) << "no boxes file: no persons";
+  test::writeText(dir / "s.boxes.json", R"({"objects": [{"category": "human.pedestrian.adult",
+    "center": [1, 2, 0], "size_lwh": [0.5, 0, 1.7], "yaw": 0}]})");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "s.pcd.bin"), InputError,
+                        "s.boxes.json: objects[0]: key 'size_lwh' must be positive");
+  test::writeText(dir / "s.boxes.json", R"({"objects": [{"category": "pedestrian", "center": [1, 2]}]})");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "s.pcd.bin"), InputError,
+                        "s.boxes.json: objects[0]: key 'center' needs 3 numbers");
+  test::writeText(dir / "s.boxes.json", R"({"objects": [{"category": "car", "center": [1, 2]}]})");
+  EXPECT_TRUE(registry().read(dir / "s.pcd.bin").persons.empty()) << "only pedestrians are persons";
+  test::writeText(dir / "s.boxes.json", R"({"objects": 3})");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "s.pcd.bin"), InputError, "key 'objects' is not an array");
+  // Ring indices that are not whole numbers: not a nuScenes sweep (and not KITTI either).
+  std::string odd = sweep;
+  const float bad = 7.5f;
+  std::memcpy(odd.data() + 16, &bad, 4);
+  test::writeText(dir / "odd.bin", odd);
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "odd.bin"), InputError, "no reader recognises this file");
+}
+
+TEST(DatasetLayouts, KittiObjectLayoutFromTheSplitOrTheRoot) {
+  test::TempDir dir;
+  for (const char* sub : {"training/velodyne", "training/label_2", "training/calib", "testing/velodyne", "testing/calib"})
+    std::filesystem::create_directories(dir / sub);
+  for (const char* id : {"000010", "000002"}) writeKittiScan(dir / "training/velodyne" / (std::string(id) + ".bin"), {{{5, 0, -1, 0.2f}}});
+  writeKittiScan(dir / "testing/velodyne/000001.bin", {{{5, 0, -1, 0.2f}}});
+  std::string layout;
+  std::vector<FrameRef> frames = enumerateFrames(dir.path(), &layout);
+  EXPECT_EQ(layout, "kitti");
+  ASSERT_EQ(frames.size(), 2u) << "the root means training/";
+  EXPECT_EQ(frames[0].id, "000002");
+  EXPECT_EQ(frames[1].id, "000010");
+  frames = enumerateFrames(dir / "testing", &layout);
+  EXPECT_EQ(layout, "kitti");
+  ASSERT_EQ(frames.size(), 1u);
+  std::filesystem::remove(dir / "testing/velodyne/000001.bin");
+  HMR_EXPECT_THROW_WITH(enumerateFrames(dir / "testing"), InputError, "velodyne: no .bin scans");
+}
+
 // ---- LAS ----
 
 TEST(LasReader, ReadsVersions12And14AllFormats) {
@@ -551,9 +618,9 @@ TEST(ReaderRegistry, BuiltinReadersAreRegisteredOnceInPluginOrder) {
   std::vector<std::string> readers, layouts;
   for (const auto& x : r.readers()) readers.push_back(x->name());
   for (const auto& x : r.layouts()) layouts.push_back(x->name());
-  EXPECT_EQ(readers, (std::vector<std::string>{"pcd", "ply", "kitti", "las"}));
-  EXPECT_EQ(layouts, (std::vector<std::string>{"hmr-scene", "human-m3", "lidarhuman26m", "waymo",
-                                               "sloper4d"}));
+  EXPECT_EQ(readers, (std::vector<std::string>{"pcd", "ply", "kitti", "las", "nuscenes"}));
+  EXPECT_EQ(layouts, (std::vector<std::string>{"kitti", "hmr-scene", "human-m3", "lidarhuman26m",
+                                               "waymo", "sloper4d"}));
   ReaderRegistry fresh;  // an empty registry of one's own gets the same
   EXPECT_TRUE(fresh.readers().empty());
   registerBuiltinReaders(fresh);

@@ -1,0 +1,118 @@
+// nuScenes LIDAR_TOP sweeps: `.pcd.bin` files of float32 x, y, z, intensity, ring index (five
+// values a point, sensor frame, z up). The annotations come from a simple JSON export beside the
+// sweep, `<name>.boxes.json` (the sweep's name without `.bin` / `.pcd.bin`):
+//   {"objects": [{"category": "pedestrian" | "human.pedestrian.adult" | ..., "center": [x, y, z]
+//                 (box centre, sensor frame), "size_lwh": [l, w, h], "yaw": radians about z
+//                 from +x, "num_lidar_pts": n}, ...]}
+// Objects whose category is `pedestrian` or starts with `human.pedestrian` become persons.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "hmr/core/error.h"
+#include "hmr/frame/reader.h"
+#include "hmr/io/json_file.h"
+
+namespace hmr {
+namespace {
+
+std::filesystem::path boxesFile(const std::filesystem::path& sweep) {
+  std::string name = sweep.filename().string();
+  for (const char* ext : {".pcd.bin", ".bin"}) {
+    const std::string e = ext;
+    if (name.size() > e.size() && name.compare(name.size() - e.size(), e.size(), e) == 0) {
+      name.resize(name.size() - e.size());
+      break;
+    }
+  }
+  return sweep.parent_path() / (name + ".boxes.json");
+}
+
+std::vector<PersonAnnotation> readBoxes(const std::filesystem::path& path) {
+  const nlohmann::json j = readJsonFile(path);
+  const std::string what = path.string();
+  std::vector<PersonAnnotation> out;
+  withJsonErrors(what, [&] {
+    const nlohmann::json& objects = j.at("objects");
+    if (!objects.is_array()) throw InputError(what + ": key 'objects' is not an array");
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      const nlohmann::json& o = objects[i];
+      const std::string where = fmt::format("{}: objects[{}]", what, i);
+      const std::string category = o.at("category").get<std::string>();
+      if (category != "pedestrian" && category.rfind("human.pedestrian", 0) != 0) continue;
+      const auto vec3 = [&](const char* key) {
+        const nlohmann::json& v = o.at(key);
+        if (!v.is_array() || v.size() != 3)
+          throw InputError(fmt::format("{}: key '{}' needs 3 numbers", where, key));
+        Eigen::Vector3d x(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+        if (!x.allFinite()) throw InputError(fmt::format("{}: key '{}' is not finite", where, key));
+        return x;
+      };
+      Box3 box;
+      box.center = vec3("center");
+      box.size = vec3("size_lwh");
+      if (!(box.size.array() > 0).all())
+        throw InputError(fmt::format("{}: key 'size_lwh' must be positive", where));
+      box.yaw = o.value("yaw", 0.0);
+      PersonAnnotation a;
+      a.id = static_cast<int>(out.size()) + 1;
+      a.box = box;
+      a.num_points = jsonInt(o, "num_lidar_pts", -1, where);
+      out.push_back(a);
+    }
+  });
+  return out;
+}
+
+class NuScenesReader final : public FrameReader {
+ public:
+  std::string name() const override { return "nuscenes"; }
+  std::vector<std::string> extensions() const override { return {".bin"}; }
+  int score(const std::filesystem::path& path, std::string_view head) const override {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(path, ec);
+    if (ec || size == 0 || size % 20 != 0 || head.size() < 20) return 0;
+    // Plausible records: coordinates within 1 km, intensity in [0, 255], and a ring index that
+    // is a small whole number (what tells these from KITTI's four values a point).
+    for (std::size_t i = 0; i + 20 <= head.size() && i < 64 * 20; i += 20) {
+      float p[5];
+      std::memcpy(p, head.data() + i, 20);
+      for (int k = 0; k < 3; ++k) {
+        if (!std::isfinite(p[k]) || std::abs(p[k]) > 1000) return 0;
+      }
+      if (!(p[3] >= 0 && p[3] <= 255)) return 0;
+      if (!(p[4] >= 0 && p[4] < 128 && p[4] == std::floor(p[4]))) return 0;
+    }
+    return 6;  // above KITTI's 5 for the same extension
+  }
+  Frame read(const std::filesystem::path& path, const ReadOptions& options) const override {
+    const MappedFile m(path);
+    if (m.size() % 20 != 0)
+      throw InputError(fmt::format(
+          "{}: {} bytes is not a whole number of 20-byte points (x, y, z, intensity, ring "
+          "float32); the last point starts at offset {}",
+          path.string(), m.size(), m.size() / 20 * 20));
+    const std::size_t n = m.size() / 20;
+    CloudBuilder b(path, n, options, true);
+    for (std::size_t i = 0; i < n; ++i) {
+      float p[5];
+      std::memcpy(p, m.data() + 20 * i, 20);
+      b.add(p[0], p[1], p[2], p[3]);
+    }
+    Frame frame = b.finish(name());
+    const std::filesystem::path boxes = boxesFile(path);
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(boxes, ec)) frame.persons = readBoxes(boxes);
+    return frame;
+  }
+};
+
+}  // namespace
+
+void registerPlugin_nuscenes(ReaderRegistry& registry) {
+  registry.add(std::make_unique<NuScenesReader>());
+}
+
+}  // namespace hmr
