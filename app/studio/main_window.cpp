@@ -374,15 +374,7 @@ bool MainWindow::openInput(const std::filesystem::path& input, const std::filesy
     showError("Cannot open", q(e.what()));
     return false;
   }
-  undo_.clear();
-  addRecent(q(input.string()));
-  timeline_->blockSignals(true);
-  timeline_->setMaximum(static_cast<int>(doc_->frameCount()) - 1);
-  timeline_->setValue(0);
-  timeline_->blockSignals(false);
-  frame_ = 0;
-  person_ = -1;
-  goToFrame(0);
+  showOpened(input);
   return true;
 }
 
@@ -393,8 +385,14 @@ bool MainWindow::openProject(const std::filesystem::path& path) {
     showError("Cannot open project", q(e.what()));
     return false;
   }
+  showOpened(path);
+  return true;
+}
+
+// After a successful open: a fresh undo history, the timeline over the new frames, frame 0.
+void MainWindow::showOpened(const std::filesystem::path& recent) {
   undo_.clear();
-  addRecent(q(path.string()));
+  addRecent(q(recent.string()));
   timeline_->blockSignals(true);
   timeline_->setMaximum(static_cast<int>(doc_->frameCount()) - 1);
   timeline_->setValue(0);
@@ -402,7 +400,6 @@ bool MainWindow::openProject(const std::filesystem::path& path) {
   frame_ = 0;
   person_ = -1;
   goToFrame(0);
-  return true;
 }
 
 bool MainWindow::saveProject(const std::filesystem::path& path) {

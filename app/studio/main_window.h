@@ -100,6 +100,7 @@ class MainWindow : public QMainWindow {
  private:
   void buildUi();
   void buildMenus();
+  void showOpened(const std::filesystem::path& recent);
   void rebuildScene();
   void updateSceneLayer(int person, bool reassign = true);
   void refreshTable();
