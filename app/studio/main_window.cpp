@@ -26,6 +26,7 @@
 #include <QToolBar>
 #include <QVBoxLayout>
 #include <QtConcurrent/QtConcurrentRun>
+#include <utility>
 
 #include "hmr/core/error.h"
 #include "hmr/core/log.h"
@@ -141,6 +142,11 @@ void MainWindow::buildUi() {
     dragJointTo(r->fromPixel(panel, {pixel.x(), pixel.y()}, drag_reference_));
   };
   person_view_->onRelease = [this] { endJointDrag(); };
+  // A right click on a joint the user set resets it (the body's own joint again, and a refit).
+  connect(person_view_, &RenderView::rightClicked, this, [this](int panel, QPointF pixel) {
+    const int joint = jointAt(panel, pixel);
+    if (joint >= 0) resetJoint(joint);
+  });
 
   // The person table, with a filter.
   auto* dock = new QDockWidget("Persons", this);
@@ -608,8 +614,12 @@ void MainWindow::goToFrame(std::size_t index) {
 }
 
 StudioPerson* MainWindow::current() {
+  return const_cast<StudioPerson*>(std::as_const(*this).current());
+}
+
+const StudioPerson* MainWindow::current() const {
   if (!doc_->isLoaded(frame_) || person_ < 0) return nullptr;
-  auto& persons = doc_->frame(frame_).persons;
+  const auto& persons = doc_->frame(frame_).persons;
   return static_cast<std::size_t>(person_) < persons.size() ? &persons[static_cast<std::size_t>(person_)] : nullptr;
 }
 
@@ -841,10 +851,10 @@ void MainWindow::resetAllJoints() {
   requestRefit(false, true, q(fmt::format("Reset the joints of person {}", sp->result.id)));
 }
 
-bool MainWindow::grabJoint(int panel, QPointF pixel) {
+int MainWindow::jointAt(int panel, QPointF pixel) const {
   const StudioPerson* sp = current();
   const widgets::Renderer* r = person_view_->renderer();
-  if (sp == nullptr || r == nullptr || !sp->result.reconstructed) return false;
+  if (sp == nullptr || r == nullptr || !sp->result.reconstructed || panel < 0) return -1;
   double best = 100;  // 10 pixels
   int joint = -1;
   for (int j = 0; j < kNumJoints; ++j) {
@@ -858,6 +868,11 @@ bool MainWindow::grabJoint(int panel, QPointF pixel) {
       joint = j;
     }
   }
+  return joint;
+}
+
+bool MainWindow::grabJoint(int panel, QPointF pixel) {
+  const int joint = jointAt(panel, pixel);
   if (joint < 0) return false;
   beginJointDrag(joint);
   return true;

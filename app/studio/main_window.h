@@ -110,6 +110,7 @@ class MainWindow : public QMainWindow {
   void endJob();
   void onSceneClicked(int panel, QPointF pixel, Qt::KeyboardModifiers modifiers);
   bool grabJoint(int panel, QPointF pixel);
+  int jointAt(int panel, QPointF pixel) const;  // the joint drawn within 10 pixels (-1: none)
   void requestRefit(bool drag, bool commit, const QString& text);
   void startRefit();
   void addRecent(const QString& path);
@@ -122,6 +123,7 @@ class MainWindow : public QMainWindow {
   void scheduleFailureRefresh();
   void showError(const QString& title, const QString& message);
   StudioPerson* current();
+  const StudioPerson* current() const;
 
   std::shared_ptr<Document> doc_;
   std::filesystem::path recovery_;

@@ -91,6 +91,10 @@ void RenderView::paintEvent(QPaintEvent*) {
 }
 
 void RenderView::mousePressEvent(QMouseEvent* e) {
+  if (e->button() == Qt::RightButton && renderer_) {
+    emit rightClicked(renderer_->panelAt({e->localPos().x(), e->localPos().y()}), e->localPos());
+    return;
+  }
   if (e->button() != Qt::LeftButton) return;
   press_ = last_ = e->localPos();
   moved_ = false;

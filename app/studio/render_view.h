@@ -40,6 +40,7 @@ class RenderView : public QWidget {
 
  signals:
   void clicked(int panel, QPointF pixel, Qt::KeyboardModifiers modifiers);
+  void rightClicked(int panel, QPointF pixel);
   void rendered();
 
  protected:

@@ -16,7 +16,8 @@ foreach(name OpenSelectDragRefitUndoRedoDeleteAddSaveReload AutosaveWritesARecov
              CorruptProjectGivesAClearMessageAndChangesNothing
              FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns
              FailurePanelListsPersonsAndAChartClickSelectsOne LoadEveryFrameRunsOnAWorkerAndFillsThePanel
-             LevelSliderShowsTheStoredHierarchyLevels ExportsPersonsMetricsAndViewImages)
+             LevelSliderShowsTheStoredHierarchyLevels ExportsPersonsMetricsAndViewImages
+             RightClickOnASetJointResetsIt)
   add_test(NAME StudioGui.${name}
            COMMAND ${HMR_XVFB_RUN} -a -s "-screen 0 1400x900x24" $<TARGET_FILE:test_studio_gui>
                    --gtest_filter=StudioGui.${name})

@@ -413,6 +413,29 @@ TEST(StudioGui, ExportsPersonsMetricsAndViewImages) {
   EXPECT_GT(QImage(QString::fromStdString((dir / "window.png").string())).width(), scene.width());
 }
 
+TEST(StudioGui, RightClickOnASetJointResetsIt) {
+  const fs::path dir = tempDir("reset");
+  Window win(dir);
+  ASSERT_TRUE(win.open(kData / "scene", kData / "results"));
+  win.w->selectPerson(1);
+  const int knee = *hmr::smplJointIndex("left_knee");
+  const Eigen::Vector3d target = win.person(1).result.joints.row(knee).transpose() + Eigen::Vector3d(0.1, 0, 0.05);
+  win.w->moveJoint(knee, target);
+  ASSERT_TRUE(win.settle());
+  ASSERT_TRUE(win.person(1).user_set[static_cast<std::size_t>(knee)]);
+  hmr::studio::RenderView* view = win.w->personView();
+  view->image();
+  const auto px = view->renderer()->toPixel(0, win.person(1).keypoints.row(knee).transpose());
+  ASSERT_TRUE(px.has_value());
+  QMouseEvent press(QEvent::MouseButtonPress, QPointF(px->x(), px->y()), Qt::RightButton, Qt::RightButton, Qt::NoModifier);
+  QApplication::sendEvent(view, &press);
+  ASSERT_TRUE(win.settle());
+  EXPECT_FALSE(win.person(1).user_set[static_cast<std::size_t>(knee)]) << "the right click reset the joint";
+  EXPECT_EQ(win.w->undoStack()->count(), 2);
+  win.w->undoStack()->undo();
+  EXPECT_TRUE(win.person(1).user_set[static_cast<std::size_t>(knee)]);
+}
+
 int main(int argc, char** argv) {
   QApplication app(argc, argv);
   QApplication::setOrganizationName("lidar-hmr-tests");
