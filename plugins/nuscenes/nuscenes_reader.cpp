@@ -76,6 +76,8 @@ class NuScenesReader final : public FrameReader {
     if (ec || size == 0 || size % 20 != 0 || head.size() < 20) return 0;
     // Plausible records: coordinates within 1 km, intensity in [0, 255], and a ring index that
     // is a small whole number (what tells these from KITTI's four values a point).
+    float first_ring = -1;
+    bool rings_vary = false;
     for (std::size_t i = 0; i + 20 <= head.size() && i < 64 * 20; i += 20) {
       float p[5];
       std::memcpy(p, head.data() + i, 20);
@@ -84,8 +86,14 @@ class NuScenesReader final : public FrameReader {
       }
       if (!(p[3] >= 0 && p[3] <= 255)) return 0;
       if (!(p[4] >= 0 && p[4] < 128 && p[4] == std::floor(p[4]))) return 0;
+      if (first_ring < 0) first_ring = p[4];
+      rings_vary = rings_vary || p[4] != first_ring;
     }
-    return 6;  // above KITTI's 5 for the same extension
+    // Above KITTI's 5 when it is clearly a sweep (the `.pcd.bin` name, or several rings in the
+    // first points); below it when the bytes fit both (e.g. all zeros).
+    const std::string name = path.filename().string();
+    const bool pcd_bin = name.size() > 8 && name.compare(name.size() - 8, 8, ".pcd.bin") == 0;
+    return pcd_bin || rings_vary ? 6 : 4;
   }
   Frame read(const std::filesystem::path& path, const ReadOptions& options) const override {
     const MappedFile m(path);
