@@ -14,18 +14,9 @@
 #include "hmr/core/log.h"
 #include "hmr/metrics/metrics.h"
 #include "hmr/widgets/scene.h"
+#include "table_items.h"
 
 namespace hmr::studio {
-namespace {
-
-QTableWidgetItem* number(double v, int decimals) {
-  auto* item = new QTableWidgetItem;
-  item->setData(Qt::DisplayRole, QString::number(v, 'f', decimals).toDouble());
-  item->setFlags(item->flags() & ~Qt::ItemIsEditable);
-  return item;
-}
-
-}  // namespace
 
 void ChartView::setImage(const QImage& image) {
   image_ = image;
@@ -124,12 +115,12 @@ void FailurePanel::refresh() {
     frame->setData(Qt::UserRole, r);
     frame->setFlags(frame->flags() & ~Qt::ItemIsEditable);
     table_->setItem(r, 0, frame);
-    table_->setItem(r, 1, number(x.id, 0));
-    table_->setItem(r, 2, number(x.points, 0));
-    table_->setItem(r, 3, number(x.mpere, 3));
-    table_->setItem(r, 4, x.truth ? number(100 * x.mpjpe, 1) : new QTableWidgetItem("-"));
-    table_->setItem(r, 5, x.truth ? number(100 * x.mpvpe, 1) : new QTableWidgetItem("-"));
-    table_->setItem(r, 6, number(x.cost, 2));
+    table_->setItem(r, 1, numberItem(x.id, 0));
+    table_->setItem(r, 2, numberItem(x.points, 0));
+    table_->setItem(r, 3, numberItem(x.mpere, 3));
+    table_->setItem(r, 4, x.truth ? numberItem(100 * x.mpjpe, 1) : textItem("-"));
+    table_->setItem(r, 5, x.truth ? numberItem(100 * x.mpvpe, 1) : textItem("-"));
+    table_->setItem(r, 6, numberItem(x.cost, 2));
   }
   table_->setSortingEnabled(true);
   table_->sortByColumn(3, Qt::DescendingOrder);  // the worst first
@@ -186,7 +177,7 @@ void FailurePanel::showPerson(std::size_t frame, int person) {
       joints_->setRowCount(kNumJoints);
       for (int j = 0; j < kNumJoints; ++j) {
         joints_->setItem(j, 0, new QTableWidgetItem(kSmplJointNames[static_cast<std::size_t>(j)]));
-        joints_->setItem(j, 1, number(100 * (p.result.joints.row(j) - truth.row(j)).norm(), 1));
+        joints_->setItem(j, 1, numberItem(100 * (p.result.joints.row(j) - truth.row(j)).norm(), 1));
       }
     }
   }

@@ -34,6 +34,7 @@
 #include "hmr/io/mesh_io.h"
 #include "failure_panel.h"
 #include "render_view.h"
+#include "table_items.h"
 
 namespace hmr::studio {
 namespace {
@@ -60,13 +61,6 @@ class PersonCommand : public QUndoCommand {
 
 enum Column { kId, kPoints, kDistance, kEngine, kCost, kScore, kMpere, kMpjpe, kMpvpe, kEdited, kColumns };
 
-QTableWidgetItem* numberItem(double v, int decimals) {
-  auto* item = new QTableWidgetItem;
-  item->setData(Qt::DisplayRole, QString::number(v, 'f', decimals).toDouble());
-  item->setFlags(item->flags() & ~Qt::ItemIsEditable);
-  return item;
-}
-
 // A menu entry with a shortcut (Qt 5's addAction takes the shortcut last).
 template <class C, class F>
 QAction* addItem(QMenu* menu, const QString& text, const QKeySequence& key, C* context, F f) {
@@ -74,12 +68,6 @@ QAction* addItem(QMenu* menu, const QString& text, const QKeySequence& key, C* c
   a->setShortcut(key);
   QObject::connect(a, &QAction::triggered, context, f);
   return a;
-}
-
-QTableWidgetItem* textItem(const QString& s) {
-  auto* item = new QTableWidgetItem(s);
-  item->setFlags(item->flags() & ~Qt::ItemIsEditable);
-  return item;
 }
 
 }  // namespace
