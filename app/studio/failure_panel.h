@@ -70,14 +70,12 @@ class ChartView : public QWidget {
 
  signals:
   void clickedAt(QPointF pixel);
+  void resized();
 
  protected:
   void paintEvent(QPaintEvent*) override;
   void mouseReleaseEvent(QMouseEvent*) override;
   void resizeEvent(QResizeEvent*) override;
-
- signals:
-  void resized();
 
  private:
   QImage image_;
