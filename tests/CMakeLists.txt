@@ -35,8 +35,12 @@ add_dependencies(test_sim_integration openbody)
 hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp engine/solve/fit_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
 add_dependencies(test_solve openbody)
 if(HMR_BUILD_NET)
-  hmr_test(test_net LABELS integration SOURCES engine/net/net_test.cpp
+  hmr_test(test_net LABELS integration SOURCES engine/net/net_test.cpp engine/net/procrustes_test.cpp
            DEPS hmr::net hmr::solve hmr::sim nlohmann_json::nlohmann_json)
+  # procrustes_test checks a private piece of the network module (engine/net/src/network.h).
+  target_include_directories(test_net PRIVATE ${CMAKE_SOURCE_DIR}/engine/net/src)
+  find_package(Torch REQUIRED)  # imported targets are per directory: engine/ found it for hmr_net
+  target_link_libraries(test_net PRIVATE torch)
   add_dependencies(test_net openbody)
 endif()
 hmr_test(test_metrics LABELS unit SOURCES engine/metrics/metrics_test.cpp DEPS hmr::metrics hmr::body)

@@ -6,7 +6,8 @@ target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PA
 # hmr train / infer / eval: the learned engine (libtorch) lives in its own executable, hmr-net,
 # which `hmr train|infer|eval` runs, so that libtorch's start-up (about 1 s) does not slow every other command.
 if(HMR_BUILD_NET)
-  add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp model_paths.cpp)
+  add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp model_paths.cpp
+                         run_command.cpp demo_command.cpp)
   target_link_libraries(hmr-net PRIVATE hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
                         hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
   if(HMR_HAVE_WIDGETS)
@@ -17,6 +18,8 @@ if(HMR_BUILD_NET)
                                                HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                                HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
   add_dependencies(hmr hmr-net)
+  target_compile_definitions(hmr PRIVATE HMR_HAVE_NET)
+  target_compile_definitions(hmr-net PRIVATE HMR_HAVE_NET)
 endif()
 # hmr render: the scene layer (VTK) is linked only here, through render_command.cpp.
 if(HMR_HAVE_WIDGETS)

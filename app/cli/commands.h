@@ -3,7 +3,9 @@
 // failures throw hmr::Error, which main() reports.
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <functional>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "hmr/core/error.h"
@@ -19,6 +21,7 @@ void addFitCommand(CLI::App& app);  // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
 void addTrainCommand(CLI::App& app);  // hmr train (the learned engine)
 void addNetCommands(CLI::App& app);   // hmr infer, hmr eval (the learned engine)
+void registerNetworkLoader();          // hmr-net: the learned engine for hmr run / hmr demo
 void addRenderCommand(CLI::App& app);  // when built with the scene layer (HMR_HAVE_RENDER)
 // The pose prior ($HMR_POSE_PRIOR; default resources/pose_prior.npz).
 // Parses and runs `app`; errors print as "hmr: error: ..." (exit 1; 2 for unexpected ones).
@@ -33,6 +36,22 @@ std::filesystem::path resolveResource(const std::filesystem::path& explicit_path
 // The body model ($HMR_MODEL; default the OpenBody model built with the project).
 std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path);
 std::filesystem::path defaultAssetsDir();
+// The learned engine's weights: `explicit_path`, $HMR_WEIGHTS, resources/lidar_hmr.pt
+// (InputError saying how to make them when none exists); findWeights: nullopt instead.
+std::filesystem::path resolveWeightsPath(const std::filesystem::path& explicit_path);
+std::optional<std::filesystem::path> findWeights(const std::filesystem::path& explicit_path);
+// --engine: "auto" is lidar-hmr when weights are found (and the build has the learned engine),
+// else smplify-cloud; or an engine's name (InputError for another word).
+PersonEngine resolveEngine(const std::string& name, const std::filesystem::path& weights);
+// hmr run / hmr demo with a learned engine: hmr-net (the executable that links libtorch)
+// registers how to load the network; `hmr` hands such commands to hmr-net (main.cpp).
+// loadNetwork gives an empty BodyNetwork for smplify-cloud, and an InputError where no loader
+// is registered.
+using NetworkLoader =
+    std::function<BodyNetwork(const std::filesystem::path& model, const std::filesystem::path& weights)>;
+void setNetworkLoader(NetworkLoader loader);
+BodyNetwork loadNetwork(PersonEngine engine, const std::filesystem::path& model,
+                        const std::filesystem::path& weights);
 // A person crop through the reader registry: any format it reads, told by the content (a PLY
 // named .dat is still a PLY), in the file's coordinates (the frame's origin added back).
 std::vector<Eigen::Vector3f> readCropPoints(const std::filesystem::path& path);
@@ -42,7 +61,8 @@ std::vector<Eigen::Vector3f> readCropPoints(const std::filesystem::path& path);
 BatchSummary runScene(const std::filesystem::path& input, const std::filesystem::path& out,
                       const std::filesystem::path& model_path,
                       const std::filesystem::path& prior_path, const BatchOptions& options,
-                      bool quiet, int threads = 2, const FrameCallback& on_frame = {});
+                      bool quiet, int threads = 2, const FrameCallback& on_frame = {},
+                      const std::filesystem::path& weights = {});
 
 // Throws hmr::InputError for the problem an options struct's Check() found (hmr/core/error.h),
 // naming the flag that sets the field: `flags` maps fields, as Check() names them

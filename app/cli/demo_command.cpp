@@ -61,7 +61,8 @@ std::vector<Example> examplePoses() {
   return out;
 }
 
-void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& model_path) {
+void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& model_path,
+             const std::string& engine, const std::filesystem::path& weights) {
   const std::filesystem::path path = resolveModelPath(model_path);
   const BodyModel model = loadBodyModel(path);
   fmt::print("body model {}: {} vertices, {} faces, {} shape components\n", path.string(),
@@ -156,18 +157,23 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
              scene.frames, scene.persons, scene_dir.string());
   BatchOptions run;
   run.resume = false;
+  run.pipeline.engine = resolveEngine(engine, weights);
+  fmt::print("engine: {}\n", engineName(run.pipeline.engine));
   const auto results = out_dir / "results";
   // Frame 0's people, to look at: each person's points (box + 0.2 m) with the reconstructed
   // and the true body, turned about z so that the sensor looks along +x at them.
   std::optional<FrameResult> first;
   std::vector<PersonAnnotation> truth;
   PointCloud cloud;
-  runScene(scene_dir, results, model_path, {}, run, true, 2, [&](const FrameOutcome& o) {
-    if (o.ref.id != "frame_000000" || o.frame == nullptr) return;
-    first = o.result;
-    truth = o.truth;
-    cloud = o.frame->cloud;
-  });
+  runScene(
+      scene_dir, results, model_path, {}, run, true, 2,
+      [&](const FrameOutcome& o) {
+        if (o.ref.id != "frame_000000" || o.frame == nullptr) return;
+        first = o.result;
+        truth = o.truth;
+        cloud = o.frame->cloud;
+      },
+      weights);
   if (!first) throw Error("demo: frame 0 of the generated scene was not processed");
   int written = 0;
   for (const PersonResult& p : first->persons) {
@@ -206,8 +212,14 @@ void addDemoCommand(CLI::App& app) {
   auto model = std::make_shared<std::filesystem::path>();
   CLI::App* cmd = app.add_subcommand("demo", "Headless demo on the built-in default body model");
   cmd->add_option("--out", *out, "Output folder")->capture_default_str();
+  auto engine = std::make_shared<std::string>("auto");
+  auto weights = std::make_shared<std::filesystem::path>();
   cmd->add_option("--model", *model, "SMPL-layout .npz (default: the built OpenBody model)");
-  cmd->callback([=] { runDemo(*out, *model); });
+  cmd->add_option("--engine", *engine, "auto, lidar-hmr, lidar-hmr+fit or smplify-cloud (as hmr run)")
+      ->check(CLI::IsMember({"auto", "lidar-hmr", "lidar-hmr+fit", "smplify-cloud"}))
+      ->capture_default_str();
+  cmd->add_option("--weights", *weights, "The learned engine's weights (as hmr run)");
+  cmd->callback([=] { runDemo(*out, *model, *engine, *weights); });
 }
 
 }  // namespace hmr::cli

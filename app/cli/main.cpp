@@ -17,7 +17,8 @@
 namespace {
 
 // `hmr train|infer|eval ...` runs `hmr-net train|infer|eval ...` from the same folder: libtorch's
-// start-up (about 1 s of static initialisation) stays out of every other command.
+// start-up (about 1 s of static initialisation) stays out of every other command. So do
+// `hmr run` and `hmr demo` with a learned engine (needsNetwork).
 [[noreturn]] void runTrainer(char** argv) {
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
@@ -28,12 +29,46 @@ namespace {
   std::exit(1);
 }
 
+// `hmr run` and `hmr demo` with a learned engine (--engine lidar-hmr or lidar-hmr+fit, or the
+// default "auto" when weights are found) need libtorch: they run in hmr-net too.
+bool needsNetwork(int argc, char** argv) {
+#ifdef HMR_HAVE_NET
+  if (argc < 2 || (std::string_view(argv[1]) != "run" && std::string_view(argv[1]) != "demo"))
+    return false;
+  std::string engine = "auto";
+  std::filesystem::path weights;
+  for (int i = 2; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    if (a == "--help" || a == "-h") return false;
+    const auto value = [&](std::string_view flag, auto& into) {
+      if (a == flag && i + 1 < argc) {
+        into = argv[++i];
+      } else if (a.size() > flag.size() && a.substr(0, flag.size()) == flag && a[flag.size()] == '=') {
+        into = std::string(a.substr(flag.size() + 1));
+      }
+    };
+    value("--engine", engine);
+    value("--weights", weights);
+  }
+  try {
+    return hmr::cli::resolveEngine(engine, weights) != hmr::PersonEngine::kSmplifyCloud;
+  } catch (const hmr::InputError&) {
+    return false;  // the command's own parsing reports the bad value
+  }
+#else
+  (void)argc;
+  (void)argv;
+  return false;
+#endif
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc > 1 && (std::string_view(argv[1]) == "train" || std::string_view(argv[1]) == "infer" ||
                    std::string_view(argv[1]) == "eval"))
     runTrainer(argv);
+  if (needsNetwork(argc, argv)) runTrainer(argv);
   hmr::builtinReaders();  // every command reads frames through ReaderRegistry::global()
   // Warnings print as "hmr: warning: ..."; on a terminal the line is cleared first, so one
   // does not run into a progress bar (which redraws on the next line).

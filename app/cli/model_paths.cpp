@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <fmt/format.h>
 
 #include "commands.h"
 #include "hmr/core/error.h"
@@ -44,6 +45,57 @@ std::filesystem::path resolvePosePriorPath(const std::filesystem::path& explicit
   return resolveResource(
       explicit_path, "HMR_POSE_PRIOR", "pose_prior.npz", HMR_SOURCE_RESOURCES "/pose_prior.npz",
       "no pose prior found: pass --prior FILE.npz or make one with `hmr train-pose-prior`");
+}
+
+std::filesystem::path resolveWeightsPath(const std::filesystem::path& explicit_path) {
+  return resolveResource(explicit_path, "HMR_WEIGHTS", "lidar_hmr.pt",
+                         HMR_SOURCE_RESOURCES "/lidar_hmr.pt",
+                         "no LiDAR-HMR weights found: train them with `hmr train --config "
+                         "resources/train.json` and pass --weights RUN/weights.pt (or set "
+                         "HMR_WEIGHTS)");
+}
+
+std::optional<std::filesystem::path> findWeights(const std::filesystem::path& explicit_path) {
+  try {
+    return resolveWeightsPath(explicit_path);
+  } catch (const InputError&) {
+    return std::nullopt;
+  }
+}
+
+PersonEngine resolveEngine(const std::string& name, const std::filesystem::path& weights) {
+  if (name == "smplify-cloud") return PersonEngine::kSmplifyCloud;
+  if (name == "lidar-hmr") return PersonEngine::kLidarHmr;
+  if (name == "lidar-hmr+fit") return PersonEngine::kLidarHmrFit;
+  if (name != "auto")
+    throw InputError(fmt::format("--engine '{}': expected auto, lidar-hmr, lidar-hmr+fit or "
+                                 "smplify-cloud",
+                                 name));
+#ifdef HMR_HAVE_NET
+  if (findWeights(weights)) return PersonEngine::kLidarHmr;
+#else
+  (void)weights;
+#endif
+  return PersonEngine::kSmplifyCloud;
+}
+
+namespace {
+NetworkLoader& loaderSlot() {
+  static NetworkLoader loader;
+  return loader;
+}
+}  // namespace
+
+void setNetworkLoader(NetworkLoader loader) { loaderSlot() = std::move(loader); }
+
+BodyNetwork loadNetwork(PersonEngine engine, const std::filesystem::path& model,
+                        const std::filesystem::path& weights) {
+  if (engine == PersonEngine::kSmplifyCloud) return {};
+  if (!loaderSlot())
+    throw InputError(fmt::format("engine {} runs in hmr-net, which this build lacks "
+                                 "(configure with HMR_BUILD_NET=ON)",
+                                 engineName(engine)));
+  return loaderSlot()(resolveModelPath(model), resolveWeightsPath(weights));
 }
 
 std::filesystem::path defaultAssetsDir() {

@@ -21,14 +21,6 @@
 namespace hmr::cli {
 namespace {
 
-std::filesystem::path resolveWeightsPath(const std::filesystem::path& explicit_path) {
-  return resolveResource(explicit_path, "HMR_WEIGHTS", "lidar_hmr.pt",
-                         HMR_SOURCE_RESOURCES "/lidar_hmr.pt",
-                         "no LiDAR-HMR weights found: train them with `hmr train --config "
-                         "resources/train.json` and pass --weights RUN/weights.pt (or set "
-                         "HMR_WEIGHTS)");
-}
-
 Points3 evalJoints(const JointPositions& joints) {
   Points3 out(kNetJoints, 3);
   for (int k = 0; k < kNetJoints; ++k) out.row(k) = joints.row(kEvalJoints[static_cast<std::size_t>(k)]);
@@ -76,6 +68,26 @@ struct Sums {
 };
 
 }  // namespace
+
+void registerNetworkLoader() {
+  setNetworkLoader([](const std::filesystem::path& model_path, const std::filesystem::path& weights) {
+    auto model = std::make_shared<const BodyModel>(loadBodyModel(model_path));
+    auto net = std::make_shared<const LidarHmrNet>(LidarHmrNet::load(weights, model));
+    // The pipeline runs persons in parallel on its pool: one libtorch thread per person.
+    LidarHmrNet::setThreads(1);
+    return BodyNetwork([net](const PointCloud& crop) {
+      const NetResult r = net->infer(crop);
+      NetworkBody b;
+      b.params = r.params;
+      b.joints = r.joints;
+      b.vertices = r.vertices;
+      double sum = 0;
+      for (const float c : r.person_confidence) sum += c;
+      b.person_confidence = r.person_confidence.empty() ? 0.0 : sum / static_cast<double>(r.person_confidence.size());
+      return b;
+    });
+  });
+}
 
 void addNetCommands(CLI::App& app) {
   // ---- hmr infer ----

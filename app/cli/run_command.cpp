@@ -15,7 +15,8 @@ namespace {
 
 struct RunArgs {
   std::filesystem::path input, out, model, pose_prior;
-  std::string shard = "0/1", find = "clusters", crop = "box";
+  std::filesystem::path weights;
+  std::string shard = "0/1", find = "clusters", crop = "box", engine = "auto";
   std::vector<std::string> seeds;
   bool no_resume = false, no_keypoints = false, quiet = false;
   int threads = 2;
@@ -96,14 +97,17 @@ void printSummary(const BatchSummary& s, const std::filesystem::path& out) {
 BatchSummary runScene(const std::filesystem::path& input, const std::filesystem::path& out,
                       const std::filesystem::path& model_path,
                       const std::filesystem::path& prior_path, const BatchOptions& options,
-                      bool quiet, int threads, const FrameCallback& on_frame) {
+                      bool quiet, int threads, const FrameCallback& on_frame,
+                      const std::filesystem::path& weights) {
   const std::filesystem::path path = resolveModelPath(model_path);
   const BodyModel model = loadBodyModel(path);
   const PosePrior prior = PosePrior::load(resolvePosePriorPath(prior_path));
+  const BodyNetwork network = loadNetwork(options.pipeline.engine, path, weights);
+  if (!quiet) fmt::print("engine: {}\n", engineName(options.pipeline.engine));
   ProgressBar bar(!quiet);
   Executor pool(threads);
   const BatchSummary s = runBatch(input, out, model, path.filename().string(), &prior, options,
-                                  Control{&pool, nullptr, bar.callback()}, on_frame);
+                                  Control{&pool, nullptr, bar.callback()}, on_frame, network);
   bar.finish();
   printSummary(s, out);
   return s;
@@ -129,6 +133,14 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--crop", a->crop, "box (box + 0.2 m) or cube (2 m around the centre)")
       ->check(CLI::IsMember({"box", "cube"}))
       ->capture_default_str();
+  cmd->add_option("--engine", a->engine,
+                  "auto (lidar-hmr when its weights are found, else smplify-cloud), lidar-hmr, "
+                  "lidar-hmr+fit (the network, then Smplify-Cloud from it) or smplify-cloud "
+                  "(points and keypoints only)")
+      ->check(CLI::IsMember({"auto", "lidar-hmr", "lidar-hmr+fit", "smplify-cloud"}))
+      ->capture_default_str();
+  cmd->add_option("--weights", a->weights,
+                  "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
   cmd->add_flag("--no-keypoints", a->no_keypoints, "Ignore keypoints that come with the dataset");
   cmd->add_option("--heading-starts", a->options.pipeline.heading_starts,
                   "Starting headings of a points-only fit")
@@ -143,6 +155,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
     std::tie(a->options.shard, a->options.shards) = parseShard(a->shard);
+    a->options.pipeline.engine = resolveEngine(a->engine, a->weights);
     a->options.resume = !a->no_resume;
     a->options.pipeline.use_keypoints = !a->no_keypoints;
     a->options.pipeline.localize.cube_crop = a->crop == "cube";
@@ -159,7 +172,8 @@ void addRunCommand(CLI::App& app) {
                                              {"pipeline.heading_starts", "--heading-starts"},
                                              {"read.max_points", "--max-points"}});
     const BatchSummary s =
-        runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet, a->threads);
+        runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet, a->threads, {},
+                 a->weights);
     if (s.failed > 0 && s.processed + s.skipped_existing == 0)
       throw InputError(fmt::format("no frame of {} could be processed", a->input.string()));
   });

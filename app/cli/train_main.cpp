@@ -1,5 +1,5 @@
-// hmr-net: `hmr train`, `hmr infer` and `hmr eval`, in an executable of its own (the only one that
-// loads libtorch).
+// hmr-net: `hmr train`, `hmr infer` and `hmr eval`, and `hmr run` / `hmr demo` with a learned
+// engine, in an executable of its own (the only one that loads libtorch).
 #include "commands.h"
 #include "hmr/plugins/builtin_readers.h"
 
@@ -9,5 +9,8 @@ int main(int argc, char** argv) {
   hmr::builtinReaders();
   hmr::cli::addTrainCommand(app);
   hmr::cli::addNetCommands(app);
+  hmr::cli::addRunCommand(app);
+  hmr::cli::addDemoCommand(app);
+  hmr::cli::registerNetworkLoader();
   return hmr::cli::runCommandLine(app, argc, argv);
 }

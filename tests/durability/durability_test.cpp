@@ -92,12 +92,20 @@ TEST(Durability, EveryFileSurvivesSigkillAtRandomMoments) {
       _exit(127);
     }
     close(ready[1]);
-    char line[16] = {};
-    ASSERT_GT(read(ready[0], line, sizeof(line) - 1), 0) << "the writer did not start";
+    // "ready\n" when the writer starts writing; the first run also waits for "wrote every
+    // file\n" (every file exists at least once, however loaded the machine); later runs are
+    // killed anywhere.
+    const std::string expected = it == 0 ? "ready\nwrote every file\n" : "ready\n";
+    std::string got;
+    while (got.size() < expected.size()) {
+      char c = 0;
+      ASSERT_EQ(read(ready[0], &c, 1), 1) << "the writer stopped after '" << got << "'";
+      got += c;
+    }
+    ASSERT_EQ(got, expected);
     close(ready[0]);
-    // The first run writes every file at least once; later ones are killed anywhere.
-    std::this_thread::sleep_for(std::chrono::microseconds(
-        std::uniform_int_distribution<int>(it == 0 ? 300000 : 0, it == 0 ? 400000 : 40000)(rng)));
+    std::this_thread::sleep_for(
+        std::chrono::microseconds(std::uniform_int_distribution<int>(0, 40000)(rng)));
     kill(pid, SIGKILL);
     int status = 0;
     waitpid(pid, &status, 0);

@@ -70,5 +70,9 @@ int main(int argc, char** argv) {
     person.result.id = static_cast<int>(v);
     person.changed_by = name;
     doc.saveProject(dir / "project.json");
+    if (v == std::stol(argv[2])) {
+      std::printf("wrote every file\n");  // the first run is killed only after this
+      std::fflush(stdout);
+    }
   }
 }

@@ -45,6 +45,8 @@ LidarHmrNet::LidarHmrNet(LidarHmrNet&&) noexcept = default;
 LidarHmrNet& LidarHmrNet::operator=(LidarHmrNet&&) noexcept = default;
 LidarHmrNet::~LidarHmrNet() = default;
 
+void LidarHmrNet::setThreads(int threads) { at::set_num_threads(std::max(1, threads)); }
+
 const NetConfig& LidarHmrNet::config() const { return impl_->config; }
 const BodyModel& LidarHmrNet::model() const { return *impl_->model; }
 

@@ -31,20 +31,41 @@ torch::Tensor longOf(const std::vector<std::int64_t>& v) {
   return torch::tensor(v, torch::kLong);
 }
 
-// Weighted orthogonal Procrustes: R maps the rows `a` onto `b` for H = sum w a b^T (B x 3 x 3).
-torch::Tensor procrustes(const torch::Tensor& h) {
-  auto [u, s, vh] = torch::linalg_svd(h, /*full_matrices=*/false, c10::nullopt);
-  const torch::Tensor v = vh.transpose(1, 2);
-  torch::Tensor d;
-  {
-    torch::NoGradGuard guard;
-    d = torch::sign(torch::linalg_det(torch::matmul(v, u.transpose(1, 2))));
+// Weighted orthogonal Procrustes: R maps the rows `a` onto `b` for H = sum w a b^T (B x 3 x 3),
+// R = V D U^T for H = U S V^T with D = diag(1, 1, det(V U^T)).
+//
+// The gradient is that of the orthogonal polar factor, not torch's SVD backward: for
+// M = H^T = R P with P = U diag(sigma) U^T (sigma = S D, the last one signed), dR = R Omega with
+// U^T Omega U = C / (sigma_i + sigma_j), C = U^T (R^T dM - dM^T R) U. Only sums of singular
+// values appear, so repeated singular values (a symmetric or collapsed vertex set, common for
+// an untrained mesh) are harmless, where the SVD's own backward divides by their differences
+// and gives non-finite gradients. Sums near zero (a set collapsed to a line) are clamped.
+struct ProcrustesFn : torch::autograd::Function<ProcrustesFn> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& h) {
+    auto [u, s, vh] = torch::linalg_svd(h, /*full_matrices=*/false, c10::nullopt);
+    const torch::Tensor v = vh.transpose(1, 2);
+    torch::Tensor d = torch::sign(torch::linalg_det(torch::matmul(v, u.transpose(1, 2))));
     d = torch::where(d == 0, torch::ones_like(d), d);
+    torch::Tensor diag = torch::ones({h.size(0), 3}, h.options());
+    diag = torch::cat({diag.index({Slice(), Slice(0, 2)}), d.unsqueeze(1)}, 1);
+    const torch::Tensor r = torch::matmul(v * diag.unsqueeze(1), u.transpose(1, 2));
+    ctx->save_for_backward({u, s * diag, r});
+    return r;
   }
-  torch::Tensor diag = torch::ones({h.size(0), 3}, h.options());
-  diag = torch::cat({diag.index({Slice(), Slice(0, 2)}), d.unsqueeze(1)}, 1);
-  return torch::matmul(v * diag.unsqueeze(1), u.transpose(1, 2));
-}
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &u = saved[0], &sigma = saved[1], &r = saved[2];
+    const torch::Tensor k = torch::matmul(u.transpose(1, 2), torch::matmul(r.transpose(1, 2), torch::matmul(grads[0], u)));
+    const torch::Tensor floor = 1e-6 * sigma.abs().amax(1, true).view({-1, 1, 1}) + 1e-12;
+    const torch::Tensor sum = torch::max(sigma.unsqueeze(2) + sigma.unsqueeze(1), floor);
+    torch::Tensor z = k / sum;
+    z = z - torch::diag_embed(torch::diagonal(z, 0, 1, 2));
+    const torch::Tensor y = torch::matmul(u, torch::matmul(z, u.transpose(1, 2)));
+    return {torch::matmul(y.transpose(1, 2) - y, r.transpose(1, 2))};
+  }
+};
+
 
 // k nearest neighbours within each sample of B x N x 3: flat indices into the B*N rows.
 torch::Tensor knnDense(const torch::Tensor& points, int k) {
@@ -107,6 +128,8 @@ torch::nn::Sequential mlp(int in, int hidden, int out) {
 }
 
 }  // namespace
+
+torch::Tensor procrustes(const torch::Tensor& h) { return ProcrustesFn::apply(h); }
 
 torch::Tensor toTensor(const Points3& p) {
   return torch::from_blob(const_cast<double*>(p.data()), {p.rows(), 3}, torch::kDouble).clone();
@@ -351,7 +374,25 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
   }
   child0 = register_module("child0", torch::nn::Linear(d, d));
   child1 = register_module("child1", torch::nn::Linear(d, d));
-  decoder = register_module("decoder", mlp(d, 32, 3));
+  // The decoder sees normalised tokens (their scale grows as the children add to their
+  // parents' features) and starts at zero, so an untrained MRN returns its start positions;
+  // those start as the model's template at the coarsest level (centred on its bounding box,
+  // as the network frame centres a crop), not as a random cloud metres wide, which kept the
+  // first end-to-end steps far from any body.
+  decoder = register_module("decoder", torch::nn::Sequential(torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})),
+                                                             torch::nn::Linear(d, 32), torch::nn::ReLU(),
+                                                             torch::nn::Linear(32, 3)));
+  {
+    torch::NoGradGuard guard;
+    auto last = decoder->ptr<torch::nn::LinearImpl>(3);
+    last->weight.zero_();
+    last->bias.zero_();
+    const torch::Tensor t = body.v_template.to(torch::kFloat);
+    const torch::Tensor centre = (std::get<0>(t.max(0)) + std::get<0>(t.min(0))) / 2;
+    const torch::Tensor coarse = coarsenLevels(body, (t - centre).unsqueeze(0))[static_cast<std::size_t>(top)][0];
+    start_pos->weight.mul_(0.1);
+    start_pos->bias.copy_(coarse.reshape({-1}));
+  }
 }
 
 PrnOutput LidarHmrModuleImpl::prn(const torch::Tensor& points) {

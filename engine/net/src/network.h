@@ -121,6 +121,11 @@ struct IkSettings {
   int shape_rounds = 1;
   double shape_ridge = 1e-6;
 };
+// Weighted orthogonal Procrustes, B x 3 x 3: the rotation R (det +1) maximising tr(R H) for
+// H = sum w a b^T, so R maps the rows a onto b; its gradient stays finite when singular values
+// repeat (see network.cpp).
+torch::Tensor procrustes(const torch::Tensor& h);
+
 // MeshIK as a differentiable layer (solve layer's MeshIk without its Gauss-Newton polish).
 IkOutput meshIk(const BodyTensors& body, const torch::Tensor& mesh, const IkSettings& s = {});
 inline IkSettings ikSettings(const NetConfig& c) { return {c.ik_pose_sweeps, c.ik_shape_rounds, 1e-6}; }

@@ -108,6 +108,15 @@ double explainedShare(const std::vector<Eigen::Vector3f>& points, const Points3&
 
 }  // namespace
 
+const char* engineName(PersonEngine engine) {
+  switch (engine) {
+    case PersonEngine::kLidarHmr: return "lidar-hmr";
+    case PersonEngine::kLidarHmrFit: return "lidar-hmr+fit";
+    case PersonEngine::kSmplifyCloud: break;
+  }
+  return "smplify-cloud";
+}
+
 std::string PipelineOptions::Check() const {
   OptionCheck c;
   c.nested("localize", localize.Check())
@@ -123,6 +132,8 @@ std::string PipelineOptions::Check() const {
       .require(engine_points >= 16 && engine_points <= 100000, "engine_points",
                "lie in [16, 100000]", engine_points)
       .require(min_points >= 0, "min_points", "be >= 0", min_points)
+      .require(network_joint_sigma_m > 0 && network_joint_sigma_m < 10, "network_joint_sigma_m",
+               "lie in (0, 10)", network_joint_sigma_m)
       .problem();
 }
 
@@ -162,7 +173,12 @@ const JsonFields<PipelineOptions>& pipelineOptionsFields() {
           .add("heading_starts", &P::heading_starts)
           .add("engine_points", &P::engine_points)
           .add("min_points", &P::min_points)
-          .add("use_keypoints", &P::use_keypoints);
+          .add("use_keypoints", &P::use_keypoints)
+          .addEnum("engine", &P::engine,
+                   {{PersonEngine::kSmplifyCloud, "smplify-cloud"},
+                    {PersonEngine::kLidarHmr, "lidar-hmr"},
+                    {PersonEngine::kLidarHmrFit, "lidar-hmr+fit"}})
+          .add("network_joint_sigma_m", &P::network_joint_sigma_m);
   return fields;
 }
 
@@ -178,8 +194,13 @@ PipelineOptions pipelineOptionsFromJson(const nlohmann::json& json, const std::s
 
 PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, const Crop& crop,
                                const PersonAnnotation* annotation, const BodyParams* init,
-                               const PipelineOptions& options, const Control& control) {
+                               const PipelineOptions& options, const Control& control,
+                               const BodyNetwork& network) {
   requireValid(options.Check(), "pipeline options");
+  const bool learned = options.engine != PersonEngine::kSmplifyCloud && init == nullptr;
+  if (learned && !network)
+    throw InputError(fmt::format("engine {} needs the network's weights (hmr-net loads them)",
+                                 engineName(options.engine)));
   const auto start = Clock::now();
   PersonResult r;
   r.box = crop.box;
@@ -197,17 +218,43 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
   KeypointSet keypoints;
   if (options.use_keypoints && annotation != nullptr) keypoints = annotation->keypoints;
   const Control inner = control.quiet();
-  const FitResult best =
-      init != nullptr
-          ? fitBody(model, prior, keypoints, points, options.fit, init, inner)
-          : fitFromColdStart(model, prior, keypoints, points, options.fit, options.heading_starts,
-                             inner);
+  FitResult best;
+  if (learned) {
+    const NetworkBody net = network(crop.cloud);
+    r.network_confidence = net.person_confidence;
+    if (options.engine == PersonEngine::kLidarHmr) {
+      best.params = net.params;
+      best.body.joints = net.joints;
+      best.body.vertices = net.vertices;
+      best.summary.termination = Termination::kConverged;
+      best.summary.message = "network";
+      best.summary.points_used = static_cast<int>(crop.cloud.size());
+    } else {
+      // The dataset's keypoints where given; the network's joints for the others.
+      KeypointSet guided = keypoints;
+      const double scale = options.fit.keypoint_sigma_m / options.network_joint_sigma_m;
+      for (int j = 0; j < kNumJoints; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        if (guided.weight[uj] > 0) continue;
+        guided.positions.row(j) = net.joints.row(j);
+        guided.weight[uj] = scale;
+      }
+      best = fitBody(model, prior, guided, points, options.fit, &net.params, inner);
+    }
+    r.engine = engineName(options.engine);
+    if (options.engine == PersonEngine::kLidarHmrFit && keypoints.count() > 0) r.engine += "+keypoints";
+  } else {
+    best = init != nullptr
+               ? fitBody(model, prior, keypoints, points, options.fit, init, inner)
+               : fitFromColdStart(model, prior, keypoints, points, options.fit,
+                                  options.heading_starts, inner);
+    r.engine = keypoints.count() > 0 ? "smplify-cloud+keypoints" : "smplify-cloud";
+  }
   r.reconstructed = true;
   r.params = best.params;
   r.joints = best.body.joints;
   r.vertices = best.body.vertices;
   r.fit = best.summary;
-  r.engine = keypoints.count() > 0 ? "smplify-cloud+keypoints" : "smplify-cloud";
   BodyParams rest;
   rest.betas = best.params.betas;
   r.self_check_mpere =
@@ -218,7 +265,8 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
 }
 
 FrameResult processFrame(const Frame& frame, const BodyModel& model, const PosePrior* prior,
-                         const PipelineOptions& options, const Control& control) {
+                         const PipelineOptions& options, const Control& control,
+                         const BodyNetwork& network) {
   requireValid(options.Check(), "pipeline options");
   FrameResult out;
   out.source = frame.source.string();
@@ -294,7 +342,7 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
     } else {
       r = reconstructPerson(model, prior, crops[k],
                             a >= 0 ? &frame.persons[static_cast<std::size_t>(a)] : nullptr,
-                            nullptr, options, control);
+                            nullptr, options, control, network);
       if (r.fit.termination == Termination::kCancelled) stop = true;
     }
     r.id = static_cast<int>(k) + 1;
@@ -325,6 +373,7 @@ nlohmann::json frameResultToJson(const FrameResult& r) {
       j["joints"] = jointsToJson(p.joints);
       j["self_check_mpere"] = p.self_check_mpere;
       j["person_score"] = p.person_score;
+      if (p.network_confidence >= 0) j["network_confidence"] = p.network_confidence;
       j["fit"] = fitSummaryToJson(p.fit);
     }
     persons.push_back(j);
@@ -396,6 +445,7 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
         q.joints = jointsFromJson(p.at("joints"), fmt::format("{}: person {}", what, q.id));
         q.self_check_mpere = p.at("self_check_mpere").get<double>();
         q.person_score = p.value("person_score", 0.0);
+        q.network_confidence = p.value("network_confidence", -1.0);
         q.fit = fitSummaryFromJson(p.at("fit"), what + ": key 'fit'");
       }
       // Back to the frame's origin.

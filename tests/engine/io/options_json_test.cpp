@@ -97,6 +97,8 @@ PipelineOptions changedPipeline() {
   o.engine_points = 512;
   o.min_points = 5;
   o.use_keypoints = false;
+  o.engine = PersonEngine::kLidarHmrFit;
+  o.network_joint_sigma_m = 0.08;
   return o;
 }
 
@@ -201,7 +203,8 @@ TEST(OptionsJson, UnknownKeysAreNamedWithTheValidOnes) {
   // Threads are the executor's, not an option.
   HMR_EXPECT_THROW_WITH(pipelineOptionsFromJson({{"threads", 2}}, "p.json"), InputError,
                         "p.json: unknown key 'threads' (valid keys: localize, finder, seeds, fit, "
-                        "heading_starts, engine_points, min_points, use_keypoints)");
+                        "heading_starts, engine_points, min_points, use_keypoints, engine, "
+                        "network_joint_sigma_m)");
   HMR_EXPECT_THROW_WITH(sceneSynthOptionsFromJson({{"threads", 2}}, "s.json"), InputError,
                         "unknown key 'threads'");
   HMR_EXPECT_THROW_WITH(meshIkOptionsFromJson({{"threads", 2}}, "ik.json"), InputError,

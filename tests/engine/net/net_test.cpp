@@ -170,7 +170,12 @@ TEST(Net, AFewStepsOnFourSamplesLowerTheLoss) {
   EXPECT_EQ(s.log[20].stage, "e2e");
   // Adam's first end-to-end step may overshoot; the last steps are below the first.
   EXPECT_LT(std::min(s.log[22].loss, s.log[23].loss), s.log[20].loss) << "end-to-end stage";
-  for (int i = 20; i < 24; ++i) std::printf("  e2e step %d: loss %.2f\n", i, s.log[static_cast<std::size_t>(i)].loss);
+  for (int i = 20; i < 24; ++i) {
+    const TrainStep& e = s.log[static_cast<std::size_t>(i)];
+    std::printf("  e2e step %d: loss %.2f\n", i, e.loss);
+    // The untrained MRN's mesh makes degenerate MeshIK fits: no step may be skipped for them.
+    EXPECT_EQ(e.terms.count("skipped"), 0u) << "step " << e.step << " had a non-finite gradient";
+  }
   EXPECT_TRUE(std::filesystem::exists(dir / "weights.pt"));
   EXPECT_TRUE(std::filesystem::exists(dir / "train.log"));
   const LidarHmrNet loaded = LidarHmrNet::load(dir / "weights.pt", openBody());

@@ -68,6 +68,9 @@ class LidarHmrNet {
   };
   IkResult meshIk(const Points3& mesh) const;
 
+  // libtorch's intra-op threads for every network of the process (the default: one per core).
+  static void setThreads(int threads);
+
   const NetConfig& config() const;
   const BodyModel& model() const;
   std::int64_t numParameters() const;

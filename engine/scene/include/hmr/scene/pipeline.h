@@ -7,7 +7,9 @@
 //    "persons": [{"id", "box": {"center", "size", "yaw"}, "num_points", "distance",
 //                 "joints": [[x, y, z] x 24] (SMPL order, sensor frame),
 //                 "global_orient", "body_pose", "betas", "transl" (smplx keys, sensor frame),
-//                 "engine": "smplify-cloud" | "smplify-cloud+keypoints",
+//                 "engine": "smplify-cloud" | "smplify-cloud+keypoints" | "lidar-hmr" |
+//                           "lidar-hmr+fit" | "lidar-hmr+fit+keypoints",
+//                 "network_confidence" (learned engines: mean person confidence),
 //                 "self_check_mpere": MPERE of the mesh against its own rest-pose edges (0 for
 //                                      a perfect articulated body; large = distorted mesh),
 //                 "fit": {"termination", "iterations", "final_cost"}, "annotation_id",
@@ -16,10 +18,17 @@
 // the frame's origin (PointCloud::origin) and the JSON adds it back, so georeferenced scans
 // keep millimetres. The JSON also holds "origin" ([x, y, z]); reading subtracts it again.
 //
-// Engine: until the learned engine lands, Smplify-Cloud (hmr/solve/fit.h) from the crop's
-// points, plus the annotation's keypoints when the dataset has them. A points-only fit cannot
-// tell front from back by itself: it starts upright from `heading_starts` headings and keeps
-// the lowest cost.
+// Engines (PipelineOptions::engine, "engine" in the result JSON):
+// - smplify-cloud: Smplify-Cloud (hmr/solve/fit.h) from the crop's points, plus the
+//   annotation's keypoints when the dataset has them ("smplify-cloud+keypoints"). A points-only
+//   fit cannot tell front from back by itself: it starts upright from `heading_starts` headings
+//   and keeps the lowest cost.
+// - lidar-hmr: the learned network (PRN -> MRN -> MeshIK; engine/net). The scene layer does not
+//   link libtorch: the caller passes the network as a BodyNetwork (hmr-net does).
+// - lidar-hmr+fit: the network, then Smplify-Cloud from its body, its joints (as keypoints) and
+//   the points: the paper's pseudo-label recipe applied at inference.
+// A refit (`init` given: the studio's edits) is always Smplify-Cloud from `init`.
+#include <functional>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
@@ -33,6 +42,19 @@
 namespace hmr {
 
 enum class PersonFinder { kClusters, kBoxes, kSeeds };
+enum class PersonEngine { kSmplifyCloud, kLidarHmr, kLidarHmrFit };
+const char* engineName(PersonEngine engine);  // "smplify-cloud", "lidar-hmr", "lidar-hmr+fit"
+
+// The learned engine's answer for one crop, in the crop's coordinates.
+struct NetworkBody {
+  BodyParams params;
+  JointPositions joints = JointPositions::Zero();
+  Points3 vertices;
+  double person_confidence = 0;  // mean over the crop's points of 1 - p(background)
+};
+// The network on a crop; throws hmr::InputError for a crop it cannot take. Called from the
+// frame's worker threads at once: it must be thread-safe.
+using BodyNetwork = std::function<NetworkBody(const PointCloud& crop)>;
 
 struct PipelineOptions {
   LocalizeOptions localize;
@@ -43,6 +65,9 @@ struct PipelineOptions {
   int engine_points = 1024;   // crops are resampled to this many points (no padding for the fit)
   int min_points = 10;        // persons with fewer points are reported without a body
   bool use_keypoints = true;  // fit the annotation's keypoints when present
+  PersonEngine engine = PersonEngine::kSmplifyCloud;
+  // lidar-hmr+fit: the network's joints as keypoints, with this sigma (metres).
+  double network_joint_sigma_m = 0.05;
   std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const PipelineOptions&) const = default;
 };
@@ -69,6 +94,8 @@ struct PersonResult {
   // Share of the crop's points within 5 cm of the body's surface vertices: near 1 when the body
   // explains the points, low for a pole or a bush fitted as a person.
   double person_score = 0;
+  // The learned engine's mean per-point person confidence (-1 without the network).
+  double network_confidence = -1;
   FitSummary fit;
   int annotation_id = -1;
   double seconds = 0;
@@ -94,15 +121,18 @@ struct FrameResult {
 // the points, plus `annotation`'s keypoints when it has at least 5 and options.use_keypoints;
 // from `init` when given (a refit), else from options.heading_starts headings. The id, box and
 // distance come from the crop; the result is the same as hmr run's for that person. Cancelling
-// ends the fit early (fit.termination == kCancelled).
+// ends the fit early (fit.termination == kCancelled). `network` is needed (InputError without
+// it) when options.engine is a learned one.
 PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, const Crop& crop,
                                const PersonAnnotation* annotation, const BodyParams* init,
-                               const PipelineOptions& options, const Control& control = {});
+                               const PipelineOptions& options, const Control& control = {},
+                               const BodyNetwork& network = {});
 
 // Finds and reconstructs every person of a frame, persons in parallel on control's pool.
 // Progress: persons done of persons found. Exceptions from workers reach the caller.
 FrameResult processFrame(const Frame& frame, const BodyModel& model, const PosePrior* prior,
-                         const PipelineOptions& options, const Control& control = {});
+                         const PipelineOptions& options, const Control& control = {},
+                         const BodyNetwork& network = {});
 
 inline constexpr int kFrameResultVersion = 1;
 nlohmann::json frameResultToJson(const FrameResult& result);
