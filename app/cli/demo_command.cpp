@@ -158,7 +158,6 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
   BatchOptions run;
   run.resume = false;
   run.pipeline.engine = resolveEngine(engine, weights);
-  fmt::print("engine: {}\n", engineName(run.pipeline.engine));
   const auto results = out_dir / "results";
   // Frame 0's people, to look at: each person's points (box + 0.2 m) with the reconstructed
   // and the true body, turned about z so that the sensor looks along +x at them.

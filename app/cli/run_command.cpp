@@ -103,7 +103,7 @@ BatchSummary runScene(const std::filesystem::path& input, const std::filesystem:
   const BodyModel model = loadBodyModel(path);
   const PosePrior prior = PosePrior::load(resolvePosePriorPath(prior_path));
   const BodyNetwork network = loadNetwork(options.pipeline.engine, path, weights);
-  if (!quiet) fmt::print("engine: {}\n", engineName(options.pipeline.engine));
+  fmt::print("engine: {}\n", engineName(options.pipeline.engine));
   ProgressBar bar(!quiet);
   Executor pool(threads);
   const BatchSummary s = runBatch(input, out, model, path.filename().string(), &prior, options,
@@ -141,6 +141,9 @@ void addRunCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--weights", a->weights,
                   "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
+  cmd->add_option("--min-person-score", a->options.pipeline.min_person_score,
+                  "Drop candidates whose person_score (0-1) is below this")
+      ->capture_default_str();
   cmd->add_flag("--no-keypoints", a->no_keypoints, "Ignore keypoints that come with the dataset");
   cmd->add_option("--heading-starts", a->options.pipeline.heading_starts,
                   "Starting headings of a points-only fit")
@@ -170,6 +173,7 @@ void addRunCommand(CLI::App& app) {
                                              {"shards", "--shard"},
                                              {"pipeline.seeds", "--seed"},
                                              {"pipeline.heading_starts", "--heading-starts"},
+                                             {"pipeline.min_person_score", "--min-person-score"},
                                              {"read.max_points", "--max-points"}});
     const BatchSummary s =
         runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet, a->threads, {},

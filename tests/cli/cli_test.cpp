@@ -603,6 +603,38 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
   EXPECT_TRUE(ev["rows"]["LiDAR-HMR"]["all"]["mpvpe_cm"].is_number());
   EXPECT_FALSE(ev["rows"].contains("Smplify-Cloud"));
 
+  // hmr run with the learned engines (run in hmr-net): every person says which engine made it.
+  r = runHmr("synth scene --persons 2 --frames 1 --seed 4 --quiet --out " + (dir / "scene").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* engine : {"lidar-hmr", "lidar-hmr+fit"}) {
+    const auto out = dir / (std::string("run_") + engine);
+    r = runHmr("run " + (dir / "scene").string() + " --out " + out.string() + " --engine " + engine +
+               weights + " --quiet");
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find(std::string("engine: ") + engine), std::string::npos) << r.output;
+    const nlohmann::json frame = readJsonFile(out / "frame_000000.json");
+    ASSERT_FALSE(frame.at("persons").empty());
+    for (const auto& p : frame.at("persons")) {
+      if (!p.contains("joints")) continue;  // too few points
+      EXPECT_EQ(p.at("engine"), engine);
+      EXPECT_GE(p.at("network_confidence").get<double>(), 0.0);
+      EXPECT_LE(p.at("network_confidence").get<double>(), 1.0);
+    }
+  }
+  r = runHmr("run " + (dir / "scene").string() + " --out " + (dir / "run_sc").string() +
+             " --engine smplify-cloud --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const auto& p : readJsonFile(dir / "run_sc" / "frame_000000.json").at("persons")) {
+    if (p.contains("joints")) {
+      EXPECT_EQ(p.at("engine"), "smplify-cloud");
+    }
+    EXPECT_FALSE(p.contains("network_confidence"));
+  }
+  r = runHmr("run " + (dir / "scene").string() + " --out " + (dir / "run_x").string() +
+             " --engine lidar-hmr --weights " + (dir / "missing.pt").string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("missing.pt"), std::string::npos) << r.output;
+
   // Bad input: one line naming the problem.
   r = runHmr("infer --points " + (dir / "crop.ply").string() + " --out x.json --weights " + (dir / "tiny.json").string());
   EXPECT_NE(r.status, 0);

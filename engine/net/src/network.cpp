@@ -327,8 +327,22 @@ CropFrame cropFrame(const std::vector<Eigen::Vector3f>& points, const std::vecto
 
 // ---------------------------------------------------------------- the network
 
+namespace {
+// libtorch 1.13 warns on stderr that scatter_reduce (the grid pooling's max) "is in beta" the
+// first time it runs; every user command printed it. Other warnings still print.
+struct QuietBetaWarnings : c10::WarningHandler {
+  void process(const c10::SourceLocation& where, const std::string& msg, const bool verbatim) override {
+    if (msg.find("is in beta") != std::string::npos) return;
+    c10::WarningHandler::process(where, msg, verbatim);
+  }
+};
+}  // namespace
+
 LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensors& body)
     : cfg(config), body_(&body) {
+  static QuietBetaWarnings quiet;
+  static const bool installed = (c10::Warning::set_warning_handler(&quiet), true);
+  (void)installed;
   const auto& ch = cfg.channels;
   const int c0 = ch[0], d = cfg.token_dim;
   embed = register_module("embed", torch::nn::Linear(3, c0));

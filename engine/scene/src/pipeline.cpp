@@ -134,6 +134,8 @@ std::string PipelineOptions::Check() const {
       .require(min_points >= 0, "min_points", "be >= 0", min_points)
       .require(network_joint_sigma_m > 0 && network_joint_sigma_m < 10, "network_joint_sigma_m",
                "lie in (0, 10)", network_joint_sigma_m)
+      .require(min_person_score >= 0 && min_person_score <= 1, "min_person_score",
+               "lie in [0, 1]", min_person_score)
       .problem();
 }
 
@@ -178,7 +180,8 @@ const JsonFields<PipelineOptions>& pipelineOptionsFields() {
                    {{PersonEngine::kSmplifyCloud, "smplify-cloud"},
                     {PersonEngine::kLidarHmr, "lidar-hmr"},
                     {PersonEngine::kLidarHmrFit, "lidar-hmr+fit"}})
-          .add("network_joint_sigma_m", &P::network_joint_sigma_m);
+          .add("network_joint_sigma_m", &P::network_joint_sigma_m)
+          .add("min_person_score", &P::min_person_score);
   return fields;
 }
 
@@ -350,6 +353,11 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
     if (control.report({++done, crops.size(), "reconstructing persons"})) stop = true;
   });
   if (stop || control.cancelled()) out.termination = Termination::kCancelled;
+  if (options.min_person_score > 0 && out.termination != Termination::kCancelled) {
+    std::erase_if(out.persons, [&](const PersonResult& p) {
+      return p.reconstructed && p.person_score < options.min_person_score;
+    });
+  }
   out.reconstruct_ms = msSince(rec_start);
   return out;
 }

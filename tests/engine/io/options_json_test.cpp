@@ -99,6 +99,7 @@ PipelineOptions changedPipeline() {
   o.use_keypoints = false;
   o.engine = PersonEngine::kLidarHmrFit;
   o.network_joint_sigma_m = 0.08;
+  o.min_person_score = 0.4;
   return o;
 }
 
@@ -204,7 +205,7 @@ TEST(OptionsJson, UnknownKeysAreNamedWithTheValidOnes) {
   HMR_EXPECT_THROW_WITH(pipelineOptionsFromJson({{"threads", 2}}, "p.json"), InputError,
                         "p.json: unknown key 'threads' (valid keys: localize, finder, seeds, fit, "
                         "heading_starts, engine_points, min_points, use_keypoints, engine, "
-                        "network_joint_sigma_m)");
+                        "network_joint_sigma_m, min_person_score)");
   HMR_EXPECT_THROW_WITH(sceneSynthOptionsFromJson({{"threads", 2}}, "s.json"), InputError,
                         "unknown key 'threads'");
   HMR_EXPECT_THROW_WITH(meshIkOptionsFromJson({{"threads", 2}}, "ik.json"), InputError,

@@ -2,6 +2,7 @@
 // box / seed finders, per-frame results, and batch runs (shards, resume, bad frames).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "hmr/body/model_npz.h"
@@ -179,6 +180,35 @@ TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
   EXPECT_EQ(boxes.persons.size(), l.truth.size());
   for (std::size_t k = 0; k < boxes.persons.size(); ++k)
     EXPECT_EQ(boxes.persons[k].annotation_id, l.truth[k].id);
+}
+
+TEST(Pipeline, MinPersonScoreDropsCandidatesAndLearnedEnginesNeedTheirNetwork) {
+  test::TempDir dir;
+  writeTestScene(dir.path(), 3, 1, 9);
+  const Labelled l = readSceneFrame(dir.path(), 0);
+  PipelineOptions options;
+  options.heading_starts = 2;
+  const FrameResult all = processFrame(l.frame, openBody(), &test::shippedPosePrior(), options);
+  ASSERT_GE(all.persons.size(), 2u);
+  std::vector<double> scores;
+  for (const PersonResult& p : all.persons) scores.push_back(p.person_score);
+  std::sort(scores.begin(), scores.end());
+  // A threshold between the lowest and the highest score keeps exactly those at or above it.
+  options.min_person_score = 0.5 * (scores.front() + scores.back());
+  ASSERT_LT(scores.front(), options.min_person_score) << "all candidates score the same";
+  const FrameResult kept = processFrame(l.frame, openBody(), &test::shippedPosePrior(), options);
+  const auto above = std::count_if(scores.begin(), scores.end(),
+                                   [&](double v) { return v >= options.min_person_score; });
+  EXPECT_EQ(static_cast<long>(kept.persons.size()), above);
+  for (const PersonResult& p : kept.persons) EXPECT_GE(p.person_score, options.min_person_score);
+  EXPECT_EQ(kept.clusters.size(), all.clusters.size()) << "the viewers still see every cluster";
+  options.min_person_score = 1.5;
+  HMR_EXPECT_THROW_WITH(processFrame(l.frame, openBody(), nullptr, options), InputError,
+                        "min_person_score must lie in [0, 1] (got 1.5)");
+  options.min_person_score = 0;
+  options.engine = PersonEngine::kLidarHmrFit;
+  HMR_EXPECT_THROW_WITH(processFrame(l.frame, openBody(), nullptr, options), InputError,
+                        "engine lidar-hmr+fit needs the network's weights");
 }
 
 TEST(Batch, ShardsResumeAndSkipBadFrames) {

@@ -68,6 +68,9 @@ struct PipelineOptions {
   PersonEngine engine = PersonEngine::kSmplifyCloud;
   // lidar-hmr+fit: the network's joints as keypoints, with this sigma (metres).
   double network_joint_sigma_m = 0.05;
+  // Verification: reconstructed persons whose person_score is below this are dropped from the
+  // frame's result (their cluster stays in FrameResult::clusters). 0 keeps every candidate.
+  double min_person_score = 0;
   std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const PipelineOptions&) const = default;
 };
