@@ -37,12 +37,11 @@ std::filesystem::path resolveResource(const std::filesystem::path& explicit_path
 std::filesystem::path resolveModelPath(const std::filesystem::path& explicit_path);
 std::filesystem::path defaultAssetsDir();
 // The learned engine's weights: `explicit_path`, $HMR_WEIGHTS, resources/lidar_hmr.pt
-// (InputError saying how to make them when none exists); findWeights: nullopt instead.
+// (InputError saying how to make them when none exists).
 std::filesystem::path resolveWeightsPath(const std::filesystem::path& explicit_path);
-std::optional<std::filesystem::path> findWeights(const std::filesystem::path& explicit_path);
-// --engine: "auto" is lidar-hmr when weights are found (and the build has the learned engine),
-// else smplify-cloud; or an engine's name (InputError for another word).
-PersonEngine resolveEngine(const std::string& name, const std::filesystem::path& weights);
+// --engine: an engine's name (InputError for another word). The default of hmr run and hmr
+// demo is smplify-cloud, the most accurate engine today (README, Learned engine).
+PersonEngine resolveEngine(const std::string& name);
 // hmr run / hmr demo with a learned engine: hmr-net (the executable that links libtorch)
 // registers how to load the network; `hmr` hands such commands to hmr-net (main.cpp).
 // loadNetwork gives an empty BodyNetwork for smplify-cloud, and an InputError where no loader

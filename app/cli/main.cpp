@@ -29,37 +29,20 @@ namespace {
   std::exit(1);
 }
 
-// `hmr run` and `hmr demo` with a learned engine (--engine lidar-hmr or lidar-hmr+fit, or the
-// default "auto" when weights are found) need libtorch: they run in hmr-net too.
+// `hmr run` and `hmr demo` with a learned engine (--engine lidar-hmr or lidar-hmr+fit) need
+// libtorch: they run in hmr-net too.
 bool needsNetwork(int argc, char** argv) {
-#ifdef HMR_HAVE_NET
   if (argc < 2 || (std::string_view(argv[1]) != "run" && std::string_view(argv[1]) != "demo"))
     return false;
-  std::string engine = "auto";
-  std::filesystem::path weights;
   for (int i = 2; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--help" || a == "-h") return false;
-    const auto value = [&](std::string_view flag, auto& into) {
-      if (a == flag && i + 1 < argc) {
-        into = argv[++i];
-      } else if (a.size() > flag.size() && a.substr(0, flag.size()) == flag && a[flag.size()] == '=') {
-        into = std::string(a.substr(flag.size() + 1));
-      }
-    };
-    value("--engine", engine);
-    value("--weights", weights);
+    std::string_view engine;
+    if (a == "--engine" && i + 1 < argc) engine = argv[i + 1];
+    if (a.substr(0, 9) == "--engine=") engine = a.substr(9);
+    if (engine == "lidar-hmr" || engine == "lidar-hmr+fit") return true;
   }
-  try {
-    return hmr::cli::resolveEngine(engine, weights) != hmr::PersonEngine::kSmplifyCloud;
-  } catch (const hmr::InputError&) {
-    return false;  // the command's own parsing reports the bad value
-  }
-#else
-  (void)argc;
-  (void)argv;
   return false;
-#endif
 }
 
 }  // namespace

@@ -55,28 +55,11 @@ std::filesystem::path resolveWeightsPath(const std::filesystem::path& explicit_p
                          "HMR_WEIGHTS)");
 }
 
-std::optional<std::filesystem::path> findWeights(const std::filesystem::path& explicit_path) {
-  try {
-    return resolveWeightsPath(explicit_path);
-  } catch (const InputError&) {
-    return std::nullopt;
-  }
-}
-
-PersonEngine resolveEngine(const std::string& name, const std::filesystem::path& weights) {
+PersonEngine resolveEngine(const std::string& name) {
   if (name == "smplify-cloud") return PersonEngine::kSmplifyCloud;
   if (name == "lidar-hmr") return PersonEngine::kLidarHmr;
   if (name == "lidar-hmr+fit") return PersonEngine::kLidarHmrFit;
-  if (name != "auto")
-    throw InputError(fmt::format("--engine '{}': expected auto, lidar-hmr, lidar-hmr+fit or "
-                                 "smplify-cloud",
-                                 name));
-#ifdef HMR_HAVE_NET
-  if (findWeights(weights)) return PersonEngine::kLidarHmr;
-#else
-  (void)weights;
-#endif
-  return PersonEngine::kSmplifyCloud;
+  throw InputError(fmt::format("--engine '{}': expected smplify-cloud, lidar-hmr or lidar-hmr+fit", name));
 }
 
 namespace {

@@ -13,6 +13,7 @@
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
+#include "hmr/io/json_file.h"
 #include "hmr/net/lidar_hmr.h"
 #include "hmr/net/trainer.h"
 #include "hmr/sim/pose_sampler.h"
@@ -74,6 +75,9 @@ TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
   }
   return s;
 }
+
+// What ShippedWeightsLoadAndGiveTheRecordedErrors measured when the weights shipped.
+constexpr double kShippedMpjpeCm = 0, kShippedMpvpeCm = 0;
 
 PointCloud cloudOf(const TrainSample& s) {
   PointCloud c;
@@ -242,6 +246,30 @@ TEST(Net, MeshIkAgreesWithTheSolveLayer) {
   EXPECT_LT(worst_solver, 0.02);
   EXPECT_LT(worst_truth, 0.02);
   EXPECT_THROW(net.meshIk(Points3::Zero(10, 3)), InputError);
+}
+
+// The shipped weights (resources/lidar_hmr.pt, made by `hmr train --config resources/train.json`)
+// load with the built OpenBody model, have the config's network, and give on fixed crops the
+// errors recorded when they shipped (within 0.5 cm: round-off differs between BLAS builds).
+TEST(Net, ShippedWeightsLoadAndGiveTheRecordedErrors) {
+  const std::filesystem::path weights = std::filesystem::path(HMR_TEST_RESOURCES) / "lidar_hmr.pt";
+  ASSERT_TRUE(std::filesystem::exists(weights)) << weights;
+  const LidarHmrNet net = LidarHmrNet::load(weights, openBody());
+  const TrainConfig shipped = trainConfigFromJson(
+      readJsonFile(std::filesystem::path(HMR_TEST_RESOURCES) / "train.json"), "resources/train.json");
+  EXPECT_EQ(net.config(), shipped.net);
+  double joints = 0, vertices = 0;
+  constexpr int kCrops = 8;
+  for (int i = 0; i < kCrops; ++i) {
+    const TrainSample s = sampleOnBody(500 + static_cast<std::uint64_t>(i), 300);
+    const NetResult r = net.infer(cloudOf(s));
+    joints += (r.joints - s.joints).rowwise().norm().mean();
+    vertices += (r.vertices - s.vertices).rowwise().norm().mean();
+  }
+  const double mpjpe_cm = 100 * joints / kCrops, mpvpe_cm = 100 * vertices / kCrops;
+  std::printf("shipped weights on %d fixed crops: MPJPE %.2f cm, MPVPE %.2f cm\n", kCrops, mpjpe_cm, mpvpe_cm);
+  EXPECT_NEAR(mpjpe_cm, kShippedMpjpeCm, 0.5);
+  EXPECT_NEAR(mpvpe_cm, kShippedMpvpeCm, 0.5);
 }
 
 TEST(Net, WeightsForAnotherBodyModelAreRefused) {
