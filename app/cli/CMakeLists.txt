@@ -18,6 +18,8 @@ if(HMR_BUILD_NET)
                                                HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                                HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
   add_dependencies(hmr hmr-net)
+  target_compile_definitions(hmr PRIVATE HMR_HAVE_NET)
+  target_compile_definitions(hmr-net PRIVATE HMR_HAVE_NET)
 endif()
 # hmr render: the scene layer (VTK) is linked only here, through render_command.cpp.
 if(HMR_HAVE_WIDGETS)

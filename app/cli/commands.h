@@ -39,9 +39,10 @@ std::filesystem::path defaultAssetsDir();
 // The learned engine's weights: `explicit_path`, $HMR_WEIGHTS, resources/lidar_hmr.pt
 // (InputError saying how to make them when none exists).
 std::filesystem::path resolveWeightsPath(const std::filesystem::path& explicit_path);
-// --engine: an engine's name (InputError for another word). The default of hmr run and hmr
-// demo is smplify-cloud, the most accurate engine today (README, Learned engine).
-PersonEngine resolveEngine(const std::string& name);
+// --engine: "auto" (the default of hmr run and hmr demo) is lidar-hmr+fit, the most accurate
+// engine (README, Learned engine), when the build has the learned engine and weights are
+// found, else smplify-cloud; or an engine's name (InputError for another word).
+PersonEngine resolveEngine(const std::string& name, const std::filesystem::path& weights);
 // hmr run / hmr demo with a learned engine: hmr-net (the executable that links libtorch)
 // registers how to load the network; `hmr` hands such commands to hmr-net (main.cpp).
 // loadNetwork gives an empty BodyNetwork for smplify-cloud, and an InputError where no loader

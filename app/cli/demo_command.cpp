@@ -157,7 +157,7 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
              scene.frames, scene.persons, scene_dir.string());
   BatchOptions run;
   run.resume = false;
-  run.pipeline.engine = resolveEngine(engine);
+  run.pipeline.engine = resolveEngine(engine, weights);
   const auto results = out_dir / "results";
   // Frame 0's people, to look at: each person's points (box + 0.2 m) with the reconstructed
   // and the true body, turned about z so that the sensor looks along +x at them.
@@ -211,11 +211,11 @@ void addDemoCommand(CLI::App& app) {
   auto model = std::make_shared<std::filesystem::path>();
   CLI::App* cmd = app.add_subcommand("demo", "Headless demo on the built-in default body model");
   cmd->add_option("--out", *out, "Output folder")->capture_default_str();
-  auto engine = std::make_shared<std::string>("smplify-cloud");
+  auto engine = std::make_shared<std::string>("auto");
   auto weights = std::make_shared<std::filesystem::path>();
   cmd->add_option("--model", *model, "SMPL-layout .npz (default: the built OpenBody model)");
-  cmd->add_option("--engine", *engine, "smplify-cloud, lidar-hmr or lidar-hmr+fit (as hmr run)")
-      ->check(CLI::IsMember({"smplify-cloud", "lidar-hmr", "lidar-hmr+fit"}))
+  cmd->add_option("--engine", *engine, "auto, lidar-hmr+fit, lidar-hmr or smplify-cloud (as hmr run)")
+      ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
       ->capture_default_str();
   cmd->add_option("--weights", *weights, "The learned engine's weights (as hmr run)");
   cmd->callback([=] { runDemo(*out, *model, *engine, *weights); });

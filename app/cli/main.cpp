@@ -29,20 +29,40 @@ namespace {
   std::exit(1);
 }
 
-// `hmr run` and `hmr demo` with a learned engine (--engine lidar-hmr or lidar-hmr+fit) need
-// libtorch: they run in hmr-net too.
+// `hmr run` and `hmr demo` with a learned engine (--engine lidar-hmr or lidar-hmr+fit, or the
+// default "auto" when weights are found) need libtorch: they run in hmr-net too.
 bool needsNetwork(int argc, char** argv) {
+#ifdef HMR_HAVE_NET
   if (argc < 2 || (std::string_view(argv[1]) != "run" && std::string_view(argv[1]) != "demo"))
     return false;
+  std::string engine = "auto";
+  std::filesystem::path weights;
   for (int i = 2; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--help" || a == "-h") return false;
-    std::string_view engine;
-    if (a == "--engine" && i + 1 < argc) engine = argv[i + 1];
-    if (a.substr(0, 9) == "--engine=") engine = a.substr(9);
-    if (engine == "lidar-hmr" || engine == "lidar-hmr+fit") return true;
+    for (const std::string_view flag : {"--engine", "--weights"}) {
+      std::string value;
+      if (a == flag && i + 1 < argc) {
+        value = argv[i + 1];
+      } else if (a.size() > flag.size() && a.substr(0, flag.size()) == flag && a[flag.size()] == '=') {
+        value = std::string(a.substr(flag.size() + 1));
+      } else {
+        continue;
+      }
+      if (flag == "--engine") engine = value;
+      else weights = value;
+    }
   }
+  try {
+    return hmr::cli::resolveEngine(engine, weights) != hmr::PersonEngine::kSmplifyCloud;
+  } catch (const hmr::InputError&) {
+    return false;  // the command's own parsing reports the bad value
+  }
+#else
+  (void)argc;
+  (void)argv;
   return false;
+#endif
 }
 
 }  // namespace

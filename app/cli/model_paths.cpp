@@ -55,11 +55,23 @@ std::filesystem::path resolveWeightsPath(const std::filesystem::path& explicit_p
                          "HMR_WEIGHTS)");
 }
 
-PersonEngine resolveEngine(const std::string& name) {
+PersonEngine resolveEngine(const std::string& name, const std::filesystem::path& weights) {
   if (name == "smplify-cloud") return PersonEngine::kSmplifyCloud;
   if (name == "lidar-hmr") return PersonEngine::kLidarHmr;
   if (name == "lidar-hmr+fit") return PersonEngine::kLidarHmrFit;
-  throw InputError(fmt::format("--engine '{}': expected smplify-cloud, lidar-hmr or lidar-hmr+fit", name));
+  if (name != "auto")
+    throw InputError(fmt::format(
+        "--engine '{}': expected auto, lidar-hmr+fit, lidar-hmr or smplify-cloud", name));
+#ifdef HMR_HAVE_NET
+  try {
+    resolveWeightsPath(weights);
+    return PersonEngine::kLidarHmrFit;  // the most accurate (README, Learned engine)
+  } catch (const InputError&) {
+  }
+#else
+  (void)weights;
+#endif
+  return PersonEngine::kSmplifyCloud;
 }
 
 namespace {

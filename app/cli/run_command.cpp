@@ -16,7 +16,7 @@ namespace {
 struct RunArgs {
   std::filesystem::path input, out, model, pose_prior;
   std::filesystem::path weights;
-  std::string shard = "0/1", find = "clusters", crop = "box", engine = "smplify-cloud";
+  std::string shard = "0/1", find = "clusters", crop = "box", engine = "auto";
   std::vector<std::string> seeds;
   bool no_resume = false, no_keypoints = false, quiet = false;
   int threads = 2;
@@ -134,9 +134,10 @@ void addRunCommand(CLI::App& app) {
       ->check(CLI::IsMember({"box", "cube"}))
       ->capture_default_str();
   cmd->add_option("--engine", a->engine,
-                  "smplify-cloud (points and keypoints), lidar-hmr (the learned network) or "
-                  "lidar-hmr+fit (the network, then Smplify-Cloud from it)")
-      ->check(CLI::IsMember({"smplify-cloud", "lidar-hmr", "lidar-hmr+fit"}))
+                  "auto (lidar-hmr+fit when the learned engine's weights are found, else "
+                  "smplify-cloud), lidar-hmr+fit (the network, then Smplify-Cloud from it), "
+                  "lidar-hmr (the network alone) or smplify-cloud (points and keypoints)")
+      ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
       ->capture_default_str();
   cmd->add_option("--weights", a->weights,
                   "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
@@ -157,7 +158,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
     std::tie(a->options.shard, a->options.shards) = parseShard(a->shard);
-    a->options.pipeline.engine = resolveEngine(a->engine);
+    a->options.pipeline.engine = resolveEngine(a->engine, a->weights);
     a->options.resume = !a->no_resume;
     a->options.pipeline.use_keypoints = !a->no_keypoints;
     a->options.pipeline.localize.cube_crop = a->crop == "cube";

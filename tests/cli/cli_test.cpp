@@ -122,8 +122,11 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("(hmr-scene): 3 frames, 3 in this shard: 3 processed"), std::string::npos)
       << r.output;
-  // The figures, not just the word: all 24 people found, no false person, and the points-only
-  // body errors near what is measured (MPJPE 21.1, MPVPE 22.1 cm; a 3 cm margin for noise).
+  // The figures, not just the word: all 24 people found, no false person, and the body errors
+  // near what is measured (a 3 cm margin for noise): with the learned engine (the default where
+  // it is built: lidar-hmr+fit with the shipped weights) MPJPE 15.1, PA-MPJPE 11.3, MPVPE
+  // 16.8 cm; with Smplify-Cloud alone (builds without it, e.g. the sanitizer's) 21.1, 11.9,
+  // 22.1 cm.
   EXPECT_NE(r.output.find("all        recall 100.0%  (24 of 24); false positives 0.00 per frame"),
             std::string::npos)
       << r.output;
@@ -132,9 +135,17 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   ASSERT_NE(at, std::string::npos) << r.output;
   ASSERT_EQ(std::sscanf(r.output.c_str() + at, "bodies     MPJPE %lf cm, PA-MPJPE %lf cm, MPVPE %lf cm", &mpjpe, &pa, &mpvpe), 3)
       << r.output.substr(at, 80);
+#ifdef HMR_HAVE_NET
+  EXPECT_NE(r.output.find("engine: lidar-hmr+fit"), std::string::npos) << r.output;
+  EXPECT_LT(mpjpe, 18.1);
+  EXPECT_LT(pa, 14.3);
+  EXPECT_LT(mpvpe, 19.8);
+#else
+  EXPECT_NE(r.output.find("engine: smplify-cloud"), std::string::npos) << r.output;
   EXPECT_LT(mpjpe, 24.1);
   EXPECT_LT(pa, 14.9);
   EXPECT_LT(mpvpe, 25.1);
+#endif
   EXPECT_TRUE(std::filesystem::exists(dir / "demo/results/frame_000002.json"));
   EXPECT_EQ(readMesh(dir / "demo/scene_person0_fit.obj").vertices.rows(), 6889);
   EXPECT_EQ(readMesh(dir / "demo/scene_person3_truth.obj").vertices.rows(), 6889);

@@ -17,6 +17,7 @@
 #include "hmr/net/lidar_hmr.h"
 #include "hmr/net/trainer.h"
 #include "hmr/sim/pose_sampler.h"
+#include "hmr/sim/synth.h"
 #include "hmr/solve/mesh_ik.h"
 
 namespace hmr {
@@ -77,7 +78,7 @@ TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
 }
 
 // What ShippedWeightsLoadAndGiveTheRecordedErrors measured when the weights shipped.
-constexpr double kShippedMpjpeCm = 0, kShippedMpvpeCm = 0;
+constexpr double kShippedMpjpeCm = 19.44, kShippedMpvpeCm = 21.39;
 
 PointCloud cloudOf(const TrainSample& s) {
   PointCloud c;
@@ -258,16 +259,25 @@ TEST(Net, ShippedWeightsLoadAndGiveTheRecordedErrors) {
   const TrainConfig shipped = trainConfigFromJson(
       readJsonFile(std::filesystem::path(HMR_TEST_RESOURCES) / "train.json"), "resources/train.json");
   EXPECT_EQ(net.config(), shipped.net);
+  // HDL-64E crops at 8-15 m as the generator makes them (the sampler's own poses).
+  const PoseSampler sampler(nullptr, openBody()->numBetas());
+  PersonSynthOptions o;
+  o.min_distance_m = 8;
+  o.max_distance_m = 15;
+  o.occluder_probability = 0;
   double joints = 0, vertices = 0;
   constexpr int kCrops = 8;
   for (int i = 0; i < kCrops; ++i) {
-    const TrainSample s = sampleOnBody(500 + static_cast<std::uint64_t>(i), 300);
-    const NetResult r = net.infer(cloudOf(s));
+    const PersonSample s = synthesizePerson(*openBody(), sampler, builtinSensor("hdl64e"), o,
+                                            500 + static_cast<std::uint64_t>(i));
+    PointCloud crop;
+    crop.points = s.points;
+    const NetResult r = net.infer(crop);
     joints += (r.joints - s.joints).rowwise().norm().mean();
     vertices += (r.vertices - s.vertices).rowwise().norm().mean();
   }
   const double mpjpe_cm = 100 * joints / kCrops, mpvpe_cm = 100 * vertices / kCrops;
-  std::printf("shipped weights on %d fixed crops: MPJPE %.2f cm, MPVPE %.2f cm\n", kCrops, mpjpe_cm, mpvpe_cm);
+  std::printf("shipped weights on %d fixed HDL-64E crops: MPJPE %.2f cm, MPVPE %.2f cm\n", kCrops, mpjpe_cm, mpvpe_cm);
   EXPECT_NEAR(mpjpe_cm, kShippedMpjpeCm, 0.5);
   EXPECT_NEAR(mpvpe_cm, kShippedMpvpeCm, 0.5);
 }
