@@ -9,7 +9,7 @@ out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 render() { "$hmr" render --view meshes --quiet "$@"; }
 
-"$hmr" demo --out "$out" > /dev/null
+"$hmr" demo --out "$out" --engine smplify-cloud > /dev/null  # the captions say points-only fits
 (cd "$out" && render rest.obj walk.obj sit.obj phone.obj beta0_minus2.obj beta0_plus2.obj beta1_minus2.obj beta1_plus2.obj \
    --cell 360 --out "$root/screenshots/openbody_poses_shapes.png")
 (cd "$out" && render crop_points.ply+crop_truth.obj crop_points.ply+crop_fit.obj --zup --cell 420 \
