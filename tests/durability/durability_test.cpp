@@ -141,8 +141,10 @@ TEST(Durability, EveryFileSurvivesSigkillAtRandomMoments) {
     next_version = newest;
   }
   EXPECT_EQ(kills, kIterations);
-  // Many kills land in the middle of a write (temp files left behind).
-  EXPECT_GT(torn_writes, kIterations / 10);
+  // Many kills land in the middle of a write (temp files left behind): at least 1 in 20, so
+  // that the versions above were checked after torn writes (10 of 100 measured in the
+  // sanitizer build on a loaded machine, where the kill often comes before the first write).
+  EXPECT_GE(torn_writes, kIterations / 20);
   std::printf("  %d kills, %d during a write, last version %ld\n", kills, torn_writes,
               next_version - 1);
 }
