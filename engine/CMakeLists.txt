@@ -55,7 +55,7 @@ hmr_engine_library(frame
 
 find_package(embree 3 REQUIRED)
 hmr_engine_library(sim
-  SOURCES sensor.cpp ray_scene.cpp lidar.cpp bvh.cpp pose_sampler.cpp world.cpp person_synth.cpp
+  SOURCES sensor.cpp ray_scene.cpp lidar.cpp bvh.cpp pose_sampler.cpp world.cpp street.cpp person_synth.cpp
           scene_synth.cpp
   PUBLIC_DEPS hmr::body hmr::pointcloud hmr::frame
   PRIVATE_DEPS embree fmt::fmt)
@@ -68,7 +68,7 @@ hmr_engine_library(solve
 
 # Finding people and running the engine on frames; readers come from plugins/.
 hmr_engine_library(scene
-  SOURCES localize.cpp pipeline.cpp batch.cpp
+  SOURCES localize.cpp verify.cpp pipeline.cpp batch.cpp
   PUBLIC_DEPS hmr::solve hmr::metrics hmr::frame
   PRIVATE_DEPS ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
                ${PCL_SEGMENTATION_LIBRARIES} fmt::fmt)

@@ -10,6 +10,7 @@
 
 #include "hmr/core/error.h"
 #include "hmr/scene/batch.h"
+#include "hmr/scene/verify.h"
 
 namespace hmr::cli {
 
@@ -17,6 +18,7 @@ void addBodyCommand(CLI::App& app);
 void addBuildModelCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
 void addSynthCommand(CLI::App& app);
+void addTrainVerifierCommand(CLI::App& app);  // hmr train-verifier (in synth_command.cpp)
 void addFitCommand(CLI::App& app);  // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
 void addTrainCommand(CLI::App& app);  // hmr train (the learned engine)
@@ -62,7 +64,12 @@ BatchSummary runScene(const std::filesystem::path& input, const std::filesystem:
                       const std::filesystem::path& model_path,
                       const std::filesystem::path& prior_path, const BatchOptions& options,
                       bool quiet, int threads = 2, const FrameCallback& on_frame = {},
-                      const std::filesystem::path& weights = {});
+                      const std::filesystem::path& weights = {},
+                      const std::filesystem::path& verifier = {});
+
+// The person verifier: `explicit_path`, else $HMR_VERIFIER, else resources/person_verifier.json;
+// none for the path "none".
+std::optional<PersonVerifier> loadVerifier(const std::filesystem::path& explicit_path);
 
 // Throws hmr::InputError for the problem an options struct's Check() found (hmr/core/error.h),
 // naming the flag that sets the field: `flags` maps fields, as Check() names them

@@ -82,6 +82,7 @@ int main(int argc, char** argv) {
   hmr::cli::addBuildModelCommand(app);
   hmr::cli::addDemoCommand(app);
   hmr::cli::addSynthCommand(app);
+  hmr::cli::addTrainVerifierCommand(app);
   hmr::cli::addFitCommand(app);
   hmr::cli::addRunCommand(app);
   app.add_subcommand("train", "Train the learned engine (hmr train --help; runs hmr-net)");

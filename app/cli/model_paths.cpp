@@ -55,6 +55,15 @@ std::filesystem::path resolveWeightsPath(const std::filesystem::path& explicit_p
                          "HMR_WEIGHTS)");
 }
 
+std::optional<PersonVerifier> loadVerifier(const std::filesystem::path& explicit_path) {
+  if (explicit_path == "none") return std::nullopt;
+  return PersonVerifier::load(resolveResource(
+      explicit_path, "HMR_VERIFIER", "person_verifier.json",
+      HMR_SOURCE_RESOURCES "/person_verifier.json",
+      "no person verifier found: train one with `hmr train-verifier --out FILE.json` and pass "
+      "--verifier FILE.json (or set HMR_VERIFIER), or pass --verifier none"));
+}
+
 PersonEngine resolveEngine(const std::string& name, const std::filesystem::path& weights) {
   if (name == "smplify-cloud") return PersonEngine::kSmplifyCloud;
   if (name == "lidar-hmr") return PersonEngine::kLidarHmr;

@@ -150,7 +150,9 @@ void renderCommand(const RenderArgs& a) {
     options.heading_starts = a.heading_starts;
     requireValidOptions(options.Check(), {{"heading_starts", "--heading-starts"}});
     Executor pool(a.threads);
-    result = processFrame(frame, model, &prior, options, Control{&pool});
+    const std::optional<PersonVerifier> verifier = loadVerifier({});
+    result = processFrame(frame, model, &prior, options, Control{&pool}, {},
+                          verifier ? &*verifier : nullptr);
   }
   const widgets::SceneData scene = widgets::buildScene(std::move(frame), result, model);
 

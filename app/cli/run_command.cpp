@@ -15,7 +15,7 @@ namespace {
 
 struct RunArgs {
   std::filesystem::path input, out, model, pose_prior;
-  std::filesystem::path weights;
+  std::filesystem::path weights, verifier;
   std::string shard = "0/1", find = "clusters", crop = "box", engine = "auto";
   std::vector<std::string> seeds;
   bool no_resume = false, no_keypoints = false, quiet = false;
@@ -98,8 +98,10 @@ BatchSummary runScene(const std::filesystem::path& input, const std::filesystem:
                       const std::filesystem::path& model_path,
                       const std::filesystem::path& prior_path, const BatchOptions& options,
                       bool quiet, int threads, const FrameCallback& on_frame,
-                      const std::filesystem::path& weights) {
+                      const std::filesystem::path& weights,
+                      const std::filesystem::path& verifier_path) {
   const std::filesystem::path path = resolveModelPath(model_path);
+  const std::optional<PersonVerifier> verifier = loadVerifier(verifier_path);
   const BodyModel model = loadBodyModel(path);
   const PosePrior prior = PosePrior::load(resolvePosePriorPath(prior_path));
   const BodyNetwork network = loadNetwork(options.pipeline.engine, path, weights);
@@ -107,7 +109,8 @@ BatchSummary runScene(const std::filesystem::path& input, const std::filesystem:
   ProgressBar bar(!quiet);
   Executor pool(threads);
   const BatchSummary s = runBatch(input, out, model, path.filename().string(), &prior, options,
-                                  Control{&pool, nullptr, bar.callback()}, on_frame, network);
+                                  Control{&pool, nullptr, bar.callback()}, on_frame, network,
+                                  verifier ? &*verifier : nullptr);
   bar.finish();
   printSummary(s, out);
   return s;
@@ -142,8 +145,12 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--weights", a->weights,
                   "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
   cmd->add_option("--min-person-score", a->options.pipeline.min_person_score,
-                  "Drop candidates whose person_score (0-1) is below this")
+                  "Drop found candidates whose person score (0-1: the verifier's, times the "
+                  "fit's evidence) is below this; 0 keeps all")
       ->capture_default_str();
+  cmd->add_option("--verifier", a->verifier,
+                  "Person verifier JSON (default resources/person_verifier.json; $HMR_VERIFIER); "
+                  "none: score by the fit alone");
   cmd->add_flag("--no-keypoints", a->no_keypoints, "Ignore keypoints that come with the dataset");
   cmd->add_option("--heading-starts", a->options.pipeline.heading_starts,
                   "Starting headings of a points-only fit")
@@ -177,7 +184,7 @@ void addRunCommand(CLI::App& app) {
                                              {"read.max_points", "--max-points"}});
     const BatchSummary s =
         runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet, a->threads, {},
-                 a->weights);
+                 a->weights, a->verifier);
     if (s.failed > 0 && s.processed + s.skipped_existing == 0)
       throw InputError(fmt::format("no frame of {} could be processed", a->input.string()));
   });

@@ -3,12 +3,21 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <unistd.h>
+
+#include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
+#include "hmr/core/random.h"
 #include "hmr/io/mesh_io.h"
+#include "hmr/frame/reader.h"
+#include "hmr/scene/localize.h"
+#include "hmr/scene/pipeline.h"
+#include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
 
 namespace hmr::cli {
@@ -158,8 +167,18 @@ void addSynthCommand(CLI::App& app) {
   auto sa = std::make_shared<CommonArgs>();
   auto so = std::make_shared<SceneSynthOptions>();
   CLI::App* scene = synth->add_subcommand(
-      "scene", "Full LiDAR frames with people walking among cars, poles and walls");
+      "scene", "Full LiDAR frames with people walking along a street (trees, posts, cars, ...)");
   addCommon(scene, *sa);
+  scene
+      ->add_option("--clutter", so->clutter,
+                   "What stands beside the people: none, boxes (cars, poles, walls as boxes) or "
+                   "street (trees, bushes, hedges, sign and lamp posts, bicycles, benches, "
+                   "bollards, fences, facades, shaped cars; the default)")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, SceneClutter>{{"none", SceneClutter::kNone},
+                                              {"boxes", SceneClutter::kBoxes},
+                                              {"street", SceneClutter::kStreet}},
+          CLI::ignore_case));
   scene->add_option("--persons", so->persons, "Persons in the scene")->capture_default_str();
   scene->add_option("--frames", so->frames, "Frames (10 Hz)")->capture_default_str();
   scene->callback([=] {
@@ -182,6 +201,122 @@ void addSynthCommand(CLI::App& app) {
         s.person_points.empty()
             ? 0.0
             : static_cast<double>(total) / static_cast<double>(s.person_points.size()));
+  });
+}
+
+}  // namespace hmr::cli
+
+// hmr train-verifier: the person verifier (hmr/scene/verify.h) from generated street scenes.
+namespace hmr::cli {
+
+void addTrainVerifierCommand(CLI::App& app) {
+  struct Args {
+    CommonArgs common;
+    int scenes = 150, frames = 2, persons = 8;
+    std::string sensors = "hdl64e,vls128,waymo64,vlp16";
+    double max_dropout = 0.5;
+    double val_fraction = 0.2;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "train-verifier",
+      "Train the person verifier on generated street scenes (people against trees, posts, "
+      "bicycles, fences, ...); writes the JSON that hmr run loads (resources/person_verifier.json)");
+  addCommon(cmd, a->common);
+  cmd->get_option("--out")->description("Output JSON file");
+  cmd->add_option("--scenes", a->scenes, "Scenes to generate")->capture_default_str();
+  cmd->add_option("--frames", a->frames, "Frames per scene")->capture_default_str();
+  cmd->add_option("--persons", a->persons, "Persons per scene")->capture_default_str();
+  cmd->add_option("--sensors", a->sensors, "Sensors, taken in turn (comma-separated)")
+      ->capture_default_str();
+  cmd->add_option("--max-dropout", a->max_dropout,
+                  "Each frame loses a random share of its points, up to this (real scans return "
+                  "fewer points than the simulator)")
+      ->capture_default_str();
+  cmd->add_option("--val-fraction", a->val_fraction, "Share of the scenes held out for validation")
+      ->capture_default_str();
+  cmd->callback([a] {
+    if (a->scenes < 2) throw InputError("--scenes: at least 2");
+    if (a->max_dropout < 0 || a->max_dropout >= 1) throw InputError("--max-dropout: in [0, 1)");
+    if (a->val_fraction <= 0 || a->val_fraction >= 1) throw InputError("--val-fraction: in (0, 1)");
+    std::vector<SensorModel> sensors;
+    for (std::size_t from = 0; from <= a->sensors.size();) {
+      const std::size_t comma = std::min(a->sensors.find(',', from), a->sensors.size());
+      sensors.push_back(loadSensor(a->sensors.substr(from, comma - from)));
+      from = comma + 1;
+    }
+    const BodyModel model = loadBodyModel(resolveModelPath(a->common.model));
+    const MotionLibrary lib = loadMotions(a->common, model);
+    const std::filesystem::path tmp =
+        std::filesystem::temp_directory_path() / fmt::format("hmr-verifier-{}", ::getpid());
+    Executor pool(a->common.threads);
+    const int val_from = a->scenes - std::max(1, static_cast<int>(a->scenes * a->val_fraction));
+    std::vector<VerifierFeatures> rows[2];
+    std::vector<int> labels[2];
+    ProgressBar bar(!a->common.quiet);
+    for (int s = 0; s < a->scenes; ++s) {
+      SceneSynthOptions so;
+      so.persons = a->persons;
+      so.frames = a->frames;
+      so.seed = mixSeed(a->common.seed, static_cast<std::uint64_t>(s));
+      so.clutter = SceneClutter::kStreet;
+      std::filesystem::remove_all(tmp);
+      writeScene(tmp, model, &lib, sensors[static_cast<std::size_t>(s) % sensors.size()], so,
+                 Control{&pool});
+      std::mt19937_64 rng(mixSeed(so.seed, 3));
+      for (int f = 0; f < so.frames; ++f) {
+        const Frame frame =
+            ReaderRegistry::global().read(tmp / fmt::format("frame_{:06d}.pcd", f));
+        // Dropout: keep each point with probability 1 - d.
+        const double d = uniformIn(rng, 0, a->max_dropout);
+        PointCloud cloud;
+        for (std::size_t i = 0; i < frame.cloud.size(); ++i) {
+          if (uniformIn(rng, 0, 1) < d) continue;
+          cloud.points.push_back(frame.cloud.points[i]);
+          cloud.label.push_back(frame.cloud.label.empty() ? 0 : frame.cloud.label[i]);
+        }
+        const Localization loc = localizePersons(cloud);
+        for (const PersonCandidate& c : loc.persons) {
+          const auto people = std::count_if(c.indices.begin(), c.indices.end(), [&](int i) {
+            return cloud.label[static_cast<std::size_t>(i)] > 0;
+          });
+          const double share = static_cast<double>(people) / static_cast<double>(c.indices.size());
+          if (share > 0.2 && share < 0.6) continue;  // a person merged with clutter: neither
+          const int split = s >= val_from ? 1 : 0;
+          rows[split].push_back(verifierFeatures(cloud, c));
+          labels[split].push_back(share >= 0.6 ? 1 : 0);
+        }
+      }
+      bar.update(Progress{static_cast<std::size_t>(s + 1), static_cast<std::size_t>(a->scenes),
+                          "scenes"});
+    }
+    bar.finish();
+    std::filesystem::remove_all(tmp);
+    const PersonVerifier v = PersonVerifier::train(rows[0], labels[0]);
+    auto report = [&](int split) {
+      int tp = 0, fn = 0, fp = 0, tn = 0;
+      for (std::size_t k = 0; k < rows[split].size(); ++k) {
+        const bool said = v.score(rows[split][k]) >= kDefaultMinPersonScore;
+        (labels[split][k] ? (said ? tp : fn) : (said ? fp : tn))++;
+      }
+      fmt::print("{}: {} candidates ({} persons): at {:.2f} persons kept {:.1f}%, other objects "
+                 "kept {:.1f}%\n",
+                 split == 0 ? "train" : "val", rows[split].size(), tp + fn, kDefaultMinPersonScore,
+                 100.0 * tp / std::max(1, tp + fn), 100.0 * fp / std::max(1, fp + tn));
+      return nlohmann::json{{"candidates", rows[split].size()}, {"persons", tp + fn},
+                            {"persons_kept", tp}, {"others_kept", fp}};
+    };
+    const nlohmann::json train = report(0), val = report(1);
+    v.save(a->common.out, {{"command", "hmr train-verifier"},
+                           {"scenes", a->scenes},
+                           {"frames", a->frames},
+                           {"persons", a->persons},
+                           {"sensors", a->sensors},
+                           {"max_dropout", a->max_dropout},
+                           {"seed", a->common.seed},
+                           {"train", train},
+                           {"val", val}});
+    fmt::print("wrote {}\n", a->common.out.string());
   });
 }
 

@@ -152,7 +152,8 @@ StudioFrame Document::loadFrame(std::size_t i, const Control& control) const {
     const std::filesystem::path file = results_ / (ref.id + ".json");
     f.result = frameResultFromJson(readJsonFile(file), file.string());
   } else {
-    f.result = processFrame(f.frame, *model_, prior_.get(), options_.pipeline, control);
+    f.result = processFrame(f.frame, *model_, prior_.get(), options_.pipeline, control, {},
+                            options_.verifier.get());
   }
   for (PersonResult& r : f.result.persons) {
     StudioPerson p;

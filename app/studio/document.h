@@ -28,6 +28,7 @@
 
 #include "hmr/body/body_model.h"
 #include "hmr/core/control.h"
+#include "hmr/scene/verify.h"
 #include "hmr/frame/reader.h"
 #include "hmr/scene/localize.h"
 #include "hmr/scene/pipeline.h"
@@ -62,6 +63,8 @@ struct DocumentOptions {
   FitOptions drag_refit;   // the continuous refits while a joint is dragged (fewer rounds)
   double user_keypoint_weight = 25;  // the corrected keypoints' weight; the others get 1
   std::string user = "user";         // changed_by
+  // Scores found candidates (hmr/scene/verify.h); none: every candidate is reconstructed.
+  std::shared_ptr<const PersonVerifier> verifier;
 };
 
 class Document {

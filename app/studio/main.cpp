@@ -43,7 +43,9 @@ int main(int argc, char** argv) {
   const QCommandLineOption user("user", "Name stored as who changed a person", "NAME");
   const QCommandLineOption show("show", "With --screenshot: the panel in front: persons (default) or failures", "PANEL", "persons");
   const QCommandLineOption load_all("load-all", "Load every frame in turn (as playback does), print the times and exit");
-  parser.addOptions({results, project, model, prior, screenshot, person, recovery, restore, user, load_all, show});
+  const QCommandLineOption verifier(
+      "verifier", "Person verifier JSON (default: resources/person_verifier.json; none: off)", "FILE");
+  parser.addOptions({verifier, results, project, model, prior, screenshot, person, recovery, restore, user, load_all, show});
   parser.process(app);
 
   std::shared_ptr<hmr::studio::Document> doc;
@@ -60,6 +62,8 @@ int main(int argc, char** argv) {
     options.refit.rounds = 3;
     if (parser.isSet(user)) options.user = parser.value(user).toStdString();
     else if (const char* u = std::getenv("USER")) options.user = u;
+    if (auto v = hmr::cli::loadVerifier(parser.value(verifier).toStdString()))
+      options.verifier = std::make_shared<const hmr::PersonVerifier>(std::move(*v));
     doc = std::make_shared<hmr::studio::Document>(body, pose, options);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmr-studio: error: %s\n", e.what());

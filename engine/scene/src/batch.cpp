@@ -200,7 +200,7 @@ BatchSummary runFrames(
     const PosePrior* prior, const BatchOptions& options, const Control& control,
     const std::function<std::optional<FrameResult>(const FrameRef&)>& cached,
     const std::function<void(const FrameRef&, const FrameResult&)>& store,
-    const FrameCallback& on_frame, const BodyNetwork& network) {
+    const FrameCallback& on_frame, const BodyNetwork& network, const PersonVerifier* verifier) {
   requireValid(options.Check(), "batch options");
   const auto start = Clock::now();
   BatchSummary summary;
@@ -234,7 +234,7 @@ BatchSummary runFrames(
         frame = ReaderRegistry::global().read(ref->cloud, options.read);
         if (ref->annotate) ref->annotate(*frame);
         const double read_ms = 1000 * seconds(read_start);
-        result = processFrame(*frame, model, prior, options.pipeline, inner, network);
+        result = processFrame(*frame, model, prior, options.pipeline, inner, network, verifier);
         result->id = ref->id;
         result->body_model = model_name;
         result->read_ms = read_ms;
@@ -270,14 +270,17 @@ BatchSummary runFrames(
 BatchSummary runBatch(const std::vector<FrameRef>& frames, const BodyModel& model,
                       const std::string& model_name, const PosePrior* prior,
                       const BatchOptions& options, const FrameCallback& on_frame,
-                      const Control& control, const BodyNetwork& network) {
-  return runFrames(frames, model, model_name, prior, options, control, {}, {}, on_frame, network);
+                      const Control& control, const BodyNetwork& network,
+                      const PersonVerifier* verifier) {
+  return runFrames(frames, model, model_name, prior, options, control, {}, {}, on_frame, network,
+                   verifier);
 }
 
 BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem::path& out_dir,
                       const BodyModel& model, const std::string& model_name, const PosePrior* prior,
                       const BatchOptions& options, const Control& control,
-                      const FrameCallback& on_frame, const BodyNetwork& network) {
+                      const FrameCallback& on_frame, const BodyNetwork& network,
+                      const PersonVerifier* verifier) {
   requireValid(options.Check(), "batch options");
   std::string layout;
   const std::vector<FrameRef> frames = enumerateFrames(input, &layout);
@@ -292,7 +295,7 @@ BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem:
         createDirectories(fileOf(ref).parent_path());
         writeJsonFile(fileOf(ref), frameResultToJson(result));
       },
-      on_frame, network);
+      on_frame, network, verifier);
   summary.layout = layout;
   writeJsonFile(out_dir / fmt::format("summary_{}_of_{}.json", options.shard, options.shards),
                 batchSummaryToJson(summary));

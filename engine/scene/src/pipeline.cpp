@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -15,6 +16,7 @@
 #include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
 #include "hmr/metrics/metrics.h"
+#include "hmr/scene/verify.h"
 
 namespace hmr {
 namespace {
@@ -195,6 +197,11 @@ PipelineOptions pipelineOptionsFromJson(const nlohmann::json& json, const std::s
   return readOptionsJson(pipelineOptionsFields(), json, what);
 }
 
+double personScore(double verifier_score, double explained_share) {
+  const double verified = verifier_score >= 0 ? verifier_score : 1.0;
+  return verified * std::clamp((explained_share - 0.4) / 0.4, 0.0, 1.0);
+}
+
 PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, const Crop& crop,
                                const PersonAnnotation* annotation, const BodyParams* init,
                                const PipelineOptions& options, const Control& control,
@@ -262,14 +269,15 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
   rest.betas = best.params.betas;
   r.self_check_mpere =
       mpere(best.body.vertices, model.forward(rest).vertices, model.data().faces).value;
-  r.person_score = explainedShare(crop.cloud.points, best.body.vertices, 0.05);
+  r.explained_share = explainedShare(crop.cloud.points, best.body.vertices, 0.05);
+  r.person_score = personScore(-1, r.explained_share);
   r.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return r;
 }
 
 FrameResult processFrame(const Frame& frame, const BodyModel& model, const PosePrior* prior,
                          const PipelineOptions& options, const Control& control,
-                         const BodyNetwork& network) {
+                         const BodyNetwork& network, const PersonVerifier* verifier) {
   requireValid(options.Check(), "pipeline options");
   FrameResult out;
   out.source = frame.source.string();
@@ -280,6 +288,7 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
   const auto start = Clock::now();
   std::vector<Crop> crops;
   std::vector<int> annotations;  // per crop: index into frame.persons, or -1
+  std::vector<double> verifier_scores;  // per crop (-1: not verified)
   if (frame.single_person) {
     out.finder = "segmented";
     Crop crop;
@@ -297,6 +306,7 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
     }
     crops.push_back(std::move(crop));
     annotations.push_back(frame.persons.empty() ? -1 : 0);
+    verifier_scores.push_back(-1);
   } else {
     Localization loc;
     std::vector<PersonCandidate> found;
@@ -304,6 +314,12 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
     if (options.finder == PersonFinder::kClusters) {
       out.finder = "clusters";
       loc = localizePersons(frame.cloud, options.localize);
+      if (verifier != nullptr) {
+        scoreCandidates(frame.cloud, *verifier, loc);
+        std::erase_if(loc.persons, [&](const PersonCandidate& c) {
+          return c.verifier_score < options.min_person_score;
+        });
+      }
       found = loc.persons;
     } else if (options.finder == PersonFinder::kBoxes) {
       out.finder = "boxes";
@@ -321,6 +337,7 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
     }
     out.ground_points = loc.stats.ground_points;
     for (std::size_t k = 0; k < found.size(); ++k) {
+      verifier_scores.push_back(found[k].verifier_score);
       annotations.push_back(given_annotation.empty() ? matchAnnotation(frame, found[k])
                                                      : given_annotation[k]);
       crops.push_back(makeCrop(frame.cloud, loc, found[k], options.localize));
@@ -347,13 +364,16 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
                             a >= 0 ? &frame.persons[static_cast<std::size_t>(a)] : nullptr,
                             nullptr, options, control, network);
       if (r.fit.termination == Termination::kCancelled) stop = true;
+      r.verifier_score = verifier_scores[k];
+      if (r.reconstructed) r.person_score = personScore(r.verifier_score, r.explained_share);
     }
     r.id = static_cast<int>(k) + 1;
     const std::lock_guard lock(progress_mutex);
     if (control.report({++done, crops.size(), "reconstructing persons"})) stop = true;
   });
   if (stop || control.cancelled()) out.termination = Termination::kCancelled;
-  if (options.min_person_score > 0 && out.termination != Termination::kCancelled) {
+  if (options.min_person_score > 0 && options.finder == PersonFinder::kClusters &&
+      !frame.single_person && out.termination != Termination::kCancelled) {
     std::erase_if(out.persons, [&](const PersonResult& p) {
       return p.reconstructed && p.person_score < options.min_person_score;
     });
@@ -381,6 +401,8 @@ nlohmann::json frameResultToJson(const FrameResult& r) {
       j["joints"] = jointsToJson(p.joints);
       j["self_check_mpere"] = p.self_check_mpere;
       j["person_score"] = p.person_score;
+      j["verifier_score"] = p.verifier_score;
+      j["explained_share"] = p.explained_share;
       if (p.network_confidence >= 0) j["network_confidence"] = p.network_confidence;
       j["fit"] = fitSummaryToJson(p.fit);
     }
@@ -453,6 +475,8 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
         q.joints = jointsFromJson(p.at("joints"), fmt::format("{}: person {}", what, q.id));
         q.self_check_mpere = p.at("self_check_mpere").get<double>();
         q.person_score = p.value("person_score", 0.0);
+        q.verifier_score = p.value("verifier_score", -1.0);
+        q.explained_share = p.value("explained_share", 0.0);
         q.network_confidence = p.value("network_confidence", -1.0);
         q.fit = fitSummaryFromJson(p.at("fit"), what + ": key 'fit'");
       }

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -88,7 +89,11 @@ const JsonFields<SceneSynthOptions>& sceneSynthOptionsFields() {
           .add("seed", &SceneSynthOptions::seed)
           .add("min_distance_m", &SceneSynthOptions::min_distance_m)
           .add("max_distance_m", &SceneSynthOptions::max_distance_m)
-          .add("noise", &SceneSynthOptions::noise);
+          .add("noise", &SceneSynthOptions::noise)
+          .addEnum("clutter", &SceneSynthOptions::clutter,
+                   {{SceneClutter::kNone, "none"},
+                    {SceneClutter::kBoxes, "boxes"},
+                    {SceneClutter::kStreet, "street"}});
   return fields;
 }
 
@@ -167,40 +172,84 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
     }
     walkers.push_back(std::move(w));
   }
-  auto clearOfPeople = [&](const Eigen::Vector2d& at, double radius) {
+  // Is the footprint (a segment of half_length along yaw, widened by radius) clear of every
+  // person's start and end?
+  auto clearOfPeople = [&](const Eigen::Vector2d& at, double radius, double half_length = 0,
+                           double yaw = 0) {
+    const Eigen::Vector2d u(std::cos(yaw), std::sin(yaw));
+    auto far = [&](const Eigen::Vector2d& p) {
+      const double t = std::clamp((p - at).dot(u), -half_length, half_length);
+      return (p - (at + t * u)).norm() >= radius;
+    };
     for (const Walker& w : walkers) {
-      const Eigen::Vector2d end = w.positionAt(options.frames * kFrameTime);
-      if ((w.start - at).norm() < radius || (end - at).norm() < radius) return false;
+      if (!far(w.start) || !far(w.positionAt(options.frames * kFrameTime))) return false;
     }
     return at.norm() > 3.0;
   };
-  auto addBox = [&](const Eigen::Vector2d& at, const Eigen::Vector3d& size, double yaw,
-                    float refl) {
-    const TriangleSoup b =
-        boxMesh(Eigen::Vector3d(at.x(), at.y(), ground.height(at.x(), at.y()) - 0.05), size, yaw);
-    scene.add(b.vertices, b.faces);
+  auto addMesh = [&](const TriangleSoup& m, float refl) {
+    scene.add(m.vertices, m.faces);
     reflectivity.push_back(refl);
   };
-  const int cars = 5 + static_cast<int>(rng() % 11), poles = 5 + static_cast<int>(rng() % 11),
-            walls = 1 + static_cast<int>(rng() % 3);
-  for (int i = 0; i < cars + poles + walls; ++i) {
-    for (int tries = 0; tries < 50; ++tries) {
-      const bool car = i < cars, pole = !car && i < cars + poles;
-      const double d = uniformIn(rng, car ? 6 : 4, car ? 45 : 40),
-                   a = uniformIn(rng, -std::numbers::pi, std::numbers::pi);
-      const Eigen::Vector2d at(d * std::cos(a), d * std::sin(a));
-      if (!clearOfPeople(at, car ? 3.5 : 1.5)) continue;
-      if (car) {
-        addBox(at, {uniformIn(rng, 3.9, 4.9), uniformIn(rng, 1.7, 1.9), uniformIn(rng, 1.35, 1.7)},
-               uniformIn(rng, 0, std::numbers::pi), 0.7f);
-      } else if (pole) {
-        addBox(at, {0.2, 0.2, uniformIn(rng, 3, 7)}, 0, 0.4f);
-      } else {
-        addBox(at * (uniformIn(rng, 25, 45) / d),
-               {uniformIn(rng, 10, 30), 0.3, uniformIn(rng, 2, 4)}, a + std::numbers::pi / 2,
-               0.35f);
+  auto addBox = [&](const Eigen::Vector2d& at, const Eigen::Vector3d& size, double yaw,
+                    float refl) {
+    addMesh(boxMesh(Eigen::Vector3d(at.x(), at.y(), ground.height(at.x(), at.y()) - 0.05), size, yaw),
+            refl);
+  };
+  if (options.clutter == SceneClutter::kBoxes) {
+    const int cars = 5 + static_cast<int>(rng() % 11), poles = 5 + static_cast<int>(rng() % 11),
+              walls = 1 + static_cast<int>(rng() % 3);
+    for (int i = 0; i < cars + poles + walls; ++i) {
+      for (int tries = 0; tries < 50; ++tries) {
+        const bool car = i < cars, pole = !car && i < cars + poles;
+        const double d = uniformIn(rng, car ? 6 : 4, car ? 45 : 40),
+                     a = uniformIn(rng, -std::numbers::pi, std::numbers::pi);
+        const Eigen::Vector2d at(d * std::cos(a), d * std::sin(a));
+        if (!clearOfPeople(at, car ? 3.5 : 1.5)) continue;
+        if (car) {
+          addBox(at, {uniformIn(rng, 3.9, 4.9), uniformIn(rng, 1.7, 1.9), uniformIn(rng, 1.35, 1.7)},
+                 uniformIn(rng, 0, std::numbers::pi), 0.7f);
+        } else if (pole) {
+          addBox(at, {0.2, 0.2, uniformIn(rng, 3, 7)}, 0, 0.4f);
+        } else {
+          addBox(at * (uniformIn(rng, 25, 45) / d),
+                 {uniformIn(rng, 10, 30), 0.3, uniformIn(rng, 2, 4)}, a + std::numbers::pi / 2,
+                 0.35f);
+        }
+        break;
       }
-      break;
+    }
+  } else if (options.clutter == SceneClutter::kStreet) {
+    // Kind, how many (lo, hi), distance range, reflectivity.
+    struct Kind {
+      StreetObject kind;
+      int lo, hi;
+      double near, far;
+      float refl;
+    };
+    static const Kind kinds[] = {
+        {StreetObject::kCar, 5, 12, 6, 45, 0.7f},      {StreetObject::kTree, 4, 12, 4, 40, 0.25f},
+        {StreetObject::kBush, 3, 10, 3.5, 35, 0.25f},  {StreetObject::kHedge, 0, 2, 5, 35, 0.25f},
+        {StreetObject::kSignPost, 2, 6, 3.5, 35, 0.6f}, {StreetObject::kLampPost, 2, 6, 4, 40, 0.4f},
+        {StreetObject::kBicycle, 1, 5, 3.5, 30, 0.4f}, {StreetObject::kBench, 0, 3, 3.5, 30, 0.35f},
+        {StreetObject::kBollard, 2, 10, 3.5, 30, 0.4f}, {StreetObject::kFence, 0, 2, 5, 35, 0.35f},
+        {StreetObject::kFacade, 1, 3, 18, 40, 0.35f}};
+    for (const Kind& k : kinds) {
+      const int count = k.lo + static_cast<int>(rng() % static_cast<std::uint64_t>(k.hi - k.lo + 1));
+      const StreetFootprint foot = streetObjectFootprint(k.kind);
+      for (int i = 0; i < count; ++i) {
+        for (int tries = 0; tries < 50; ++tries) {
+          const double d = uniformIn(rng, k.near, k.far),
+                       a = uniformIn(rng, -std::numbers::pi, std::numbers::pi);
+          const Eigen::Vector2d at(d * std::cos(a), d * std::sin(a));
+          // Facades and fences run across the line of sight, like the street's edges.
+          const double yaw = k.kind == StreetObject::kFacade || k.kind == StreetObject::kFence
+                                 ? a + std::numbers::pi / 2 + uniformIn(rng, -0.3, 0.3)
+                                 : uniformIn(rng, 0, 2 * std::numbers::pi);
+          if (!clearOfPeople(at, foot.radius + 0.6, foot.half_length, yaw)) continue;
+          addMesh(streetObject(k.kind, at, yaw, ground, rng), k.refl);
+          break;
+        }
+      }
     }
   }
 
@@ -274,6 +323,7 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
                                      {"seed", options.seed},
                                      {"frames", summary.frames},
                                      {"persons", options.persons},
+                                     {"clutter", toJson(options)["clutter"]},
                                      {"frame_time_s", kFrameTime}});
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();

@@ -26,6 +26,7 @@ std::filesystem::path sceneOf(const test::TempDir& dir, int persons, int frames,
   o.persons = persons;
   o.frames = frames;
   o.seed = seed;
+  o.clutter = SceneClutter::kBoxes;  // the scenes these figures were measured on
   const auto scene = dir / "scene";
   writeScene(scene, openBody(), &test::sharedMotions(), builtinSensor("hdl64e"), o);
   return scene;
@@ -51,6 +52,7 @@ TEST(EngineApi, ReconstructPersonGivesTheBodyOfTheFramePipeline) {
   const Frame frame = readFrame(frames.at(0));
   PipelineOptions options;
   options.heading_starts = 2;
+  options.min_person_score = 0;  // every candidate, to compare with localizePersons
   Executor one(1);
   const FrameResult r =
       processFrame(frame, openBody(), &test::shippedPosePrior(), options, Control{&one});
@@ -79,10 +81,12 @@ TEST(EngineApi, ReconstructPersonGivesTheBodyOfTheFramePipeline) {
     EXPECT_TRUE(one_person.params.pose.isApprox(p.params.pose, 1e-9)) << "person " << k;
     EXPECT_TRUE(one_person.joints.isApprox(p.joints, 1e-9)) << "person " << k;
     EXPECT_DOUBLE_EQ(one_person.person_score, p.person_score);
-    // A real person is explained by its body; the score is a share.
+    // A real person is explained by its body; the share and the score lie in [0, 1].
     if (p.annotation_id >= 0 && p.num_points >= 100) {
-      EXPECT_GT(p.person_score, 0.8);
+      EXPECT_GT(p.explained_share, 0.8);
+      EXPECT_GT(p.person_score, 0.9) << "not verified: the fit's evidence alone";
     }
+    EXPECT_DOUBLE_EQ(p.person_score, personScore(-1, p.explained_share));
     EXPECT_LE(p.person_score, 1.0);
   }
   // A refit from the result stays where it was.

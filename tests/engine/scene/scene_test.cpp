@@ -10,6 +10,7 @@
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/scene/batch.h"
+#include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
 #include "builtin_readers_env.h"
 #include "shared_assets.h"
@@ -20,11 +21,14 @@ namespace {
 
 using test::openBody;
 
+// The boxes clutter of the first scenes (cars, poles, walls): these tests check localisation
+// and the pipeline, whose figures were measured there; verify_test.cpp has the street scenes.
 void writeTestScene(const std::filesystem::path& dir, int persons, int frames, std::uint64_t seed) {
   SceneSynthOptions o;
   o.persons = persons;
   o.frames = frames;
   o.seed = seed;
+  o.clutter = SceneClutter::kBoxes;
   writeScene(dir, openBody(), &test::sharedMotions(), builtinSensor("hdl64e"), o);
 }
 
@@ -182,21 +186,35 @@ TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
     EXPECT_EQ(boxes.persons[k].annotation_id, l.truth[k].id);
 }
 
+// On a street scene, with the shipped verifier: candidates get different scores (trees and
+// posts low, people high).
 TEST(Pipeline, MinPersonScoreDropsCandidatesAndLearnedEnginesNeedTheirNetwork) {
   test::TempDir dir;
-  writeTestScene(dir.path(), 3, 1, 9);
+  SceneSynthOptions scene;
+  scene.persons = 3;
+  scene.seed = 9;
+  writeScene(dir.path(), openBody(), &test::sharedMotions(), builtinSensor("hdl64e"), scene);
+  const PersonVerifier verifier =
+      PersonVerifier::load(std::string(HMR_TEST_RESOURCES) + "/person_verifier.json");
   const Labelled l = readSceneFrame(dir.path(), 0);
   PipelineOptions options;
   options.heading_starts = 2;
-  const FrameResult all = processFrame(l.frame, openBody(), &test::shippedPosePrior(), options);
+  options.min_person_score = 0;
+  const FrameResult all =
+      processFrame(l.frame, openBody(), &test::shippedPosePrior(), options, {}, {}, &verifier);
   ASSERT_GE(all.persons.size(), 2u);
   std::vector<double> scores;
-  for (const PersonResult& p : all.persons) scores.push_back(p.person_score);
+  for (const PersonResult& p : all.persons) {
+    scores.push_back(p.person_score);
+    EXPECT_DOUBLE_EQ(p.person_score, personScore(p.verifier_score, p.explained_share));
+    EXPECT_GE(p.verifier_score, 0) << "every found candidate is verified";
+  }
   std::sort(scores.begin(), scores.end());
   // A threshold between the lowest and the highest score keeps exactly those at or above it.
   options.min_person_score = 0.5 * (scores.front() + scores.back());
   ASSERT_LT(scores.front(), options.min_person_score) << "all candidates score the same";
-  const FrameResult kept = processFrame(l.frame, openBody(), &test::shippedPosePrior(), options);
+  const FrameResult kept =
+      processFrame(l.frame, openBody(), &test::shippedPosePrior(), options, {}, {}, &verifier);
   const auto above = std::count_if(scores.begin(), scores.end(),
                                    [&](double v) { return v >= options.min_person_score; });
   EXPECT_EQ(static_cast<long>(kept.persons.size()), above);

@@ -90,13 +90,15 @@ using FrameCallback = std::function<void(const FrameOutcome&)>;
 BatchSummary runBatch(const std::vector<FrameRef>& frames, const BodyModel& model,
                       const std::string& model_name, const PosePrior* prior,
                       const BatchOptions& options, const FrameCallback& on_frame,
-                      const Control& control = {}, const BodyNetwork& network = {});
+                      const Control& control = {}, const BodyNetwork& network = {},
+                      const PersonVerifier* verifier = nullptr);
 
 // To files: enumerateFrames(input), results in out_dir as described above, the summary
 // written also when the run is cancelled.
 BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem::path& out_dir,
                       const BodyModel& model, const std::string& model_name, const PosePrior* prior,
                       const BatchOptions& options, const Control& control = {},
-                      const FrameCallback& on_frame = {}, const BodyNetwork& network = {});
+                      const FrameCallback& on_frame = {}, const BodyNetwork& network = {},
+                      const PersonVerifier* verifier = nullptr);
 
 }  // namespace hmr

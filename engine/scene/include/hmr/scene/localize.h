@@ -80,6 +80,7 @@ struct PersonCandidate {
   std::vector<int> indices;  // the person's points (non-ground) in the cloud
   double ground_z = 0;       // ground height under the centre
   double distance = 0;       // horizontal distance of the centre from the sensor
+  double verifier_score = -1;  // P(person) from the verifier (hmr/scene/verify.h); -1 unscored
 };
 
 struct LocalizeStats {

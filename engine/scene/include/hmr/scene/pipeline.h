@@ -10,6 +10,7 @@
 //                 "engine": "smplify-cloud" | "smplify-cloud+keypoints" | "lidar-hmr" |
 //                           "lidar-hmr+fit" | "lidar-hmr+fit+keypoints",
 //                 "network_confidence" (learned engines: mean person confidence),
+//                 "person_score", "verifier_score" (-1: not verified), "explained_share",
 //                 "self_check_mpere": MPERE of the mesh against its own rest-pose edges (0 for
 //                                      a perfect articulated body; large = distorted mesh),
 //                 "fit": {"termination", "iterations", "final_cost"}, "annotation_id",
@@ -56,6 +57,12 @@ struct NetworkBody {
 // frame's worker threads at once: it must be thread-safe.
 using BodyNetwork = std::function<NetworkBody(const PointCloud& crop)>;
 
+class PersonVerifier;  // hmr/scene/verify.h
+
+// The threshold on person_score that hmr run uses (chosen on generated street scenes and the
+// real frames of ../shared/realdata; README "Verification").
+inline constexpr double kDefaultMinPersonScore = 0.5;
+
 struct PipelineOptions {
   LocalizeOptions localize;
   PersonFinder finder = PersonFinder::kClusters;
@@ -68,9 +75,10 @@ struct PipelineOptions {
   PersonEngine engine = PersonEngine::kSmplifyCloud;
   // lidar-hmr+fit: the network's joints as keypoints, with this sigma (metres).
   double network_joint_sigma_m = 0.05;
-  // Verification: reconstructed persons whose person_score is below this are dropped from the
-  // frame's result (their cluster stays in FrameResult::clusters). 0 keeps every candidate.
-  double min_person_score = 0;
+  // Verification (clusters finder only; given boxes and seeds are persons): candidates whose
+  // verifier score, or reconstructed persons whose person_score, is below this are dropped from
+  // the frame's result (their cluster stays in FrameResult::clusters). 0 keeps every candidate.
+  double min_person_score = kDefaultMinPersonScore;
   std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const PipelineOptions&) const = default;
 };
@@ -96,6 +104,12 @@ struct PersonResult {
   double self_check_mpere = 0;
   // Share of the crop's points within 5 cm of the body's surface vertices: near 1 when the body
   // explains the points, low for a pole or a bush fitted as a person.
+  double explained_share = 0;
+  // The verifier's P(person) for the candidate (-1: not verified: given boxes, seeds,
+  // segmented frames, or no verifier).
+  double verifier_score = -1;
+  // Evidence that this is a person, in [0, 1]: personScore(verifier_score, explained_share).
+  // Found persons below PipelineOptions::min_person_score are dropped.
   double person_score = 0;
   // The learned engine's mean per-point person confidence (-1 without the network).
   double network_confidence = -1;
@@ -133,9 +147,17 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
 
 // Finds and reconstructs every person of a frame, persons in parallel on control's pool.
 // Progress: persons done of persons found. Exceptions from workers reach the caller.
+// With a verifier, the clusters finder's candidates are scored before they are reconstructed
+// (hmr/scene/verify.h) and those below options.min_person_score are not reconstructed.
 FrameResult processFrame(const Frame& frame, const BodyModel& model, const PosePrior* prior,
                          const PipelineOptions& options, const Control& control = {},
-                         const BodyNetwork& network = {});
+                         const BodyNetwork& network = {}, const PersonVerifier* verifier = nullptr);
+
+// The person score: the verifier's probability (1 when not verified) times the fit's evidence,
+// the share of points the body explains mapped from [0.4, 0.8] to [0, 1]. (A penalty on betas
+// far outside the prior was measured and left out: on generated street scenes it dropped two
+// true close persons fitted with max |beta| 4.4 and 5.4 and no false one.)
+double personScore(double verifier_score, double explained_share);
 
 inline constexpr int kFrameResultVersion = 1;
 nlohmann::json frameResultToJson(const FrameResult& result);

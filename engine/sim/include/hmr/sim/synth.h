@@ -108,6 +108,11 @@ class PersonDataset {
   std::unique_ptr<Impl> impl_;
 };
 
+// What stands in a scene beside its people: nothing; the boxes of the first scenes (cars, poles,
+// walls); or a street (trees, bushes, hedges, sign and lamp posts, bicycles, benches, bollards,
+// fences, facades with windows and doors, shaped cars).
+enum class SceneClutter { kNone, kBoxes, kStreet };
+
 struct SceneSynthOptions {
   int persons = 5;
   int frames = 1;
@@ -115,6 +120,7 @@ struct SceneSynthOptions {
   double min_distance_m = 4;
   double max_distance_m = 30;
   bool noise = true;
+  SceneClutter clutter = SceneClutter::kStreet;
   std::string Check() const;
   bool operator==(const SceneSynthOptions&) const = default;
 };

@@ -1,0 +1,229 @@
+// Person verification: the features of hand-made clusters, training and the file format, and
+// the shipped verifier (resources/person_verifier.json) on generated street scenes and on the
+// two real frames of ../shared/realdata.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
+#include "hmr/scene/batch.h"
+#include "hmr/scene/verify.h"
+#include "hmr/sim/synth.h"
+#include "builtin_readers_env.h"
+#include "shared_assets.h"
+#include "test_util.h"
+
+namespace hmr {
+namespace {
+
+using test::openBody;
+
+const PersonVerifier& shippedVerifier() {
+  static const PersonVerifier v =
+      PersonVerifier::load(std::string(HMR_TEST_RESOURCES) + "/person_verifier.json");
+  return v;
+}
+
+// A candidate over all points of `cloud`, its box as localisation would make it.
+PersonCandidate wholeCloud(const PointCloud& cloud, const Box3& box) {
+  PersonCandidate c;
+  for (std::size_t i = 0; i < cloud.size(); ++i) c.indices.push_back(static_cast<int>(i));
+  c.box = box;
+  c.distance = box.center.head<2>().norm();
+  return c;
+}
+
+TEST(Verifier, FeaturesOfAVerticalPoleAreItsGeometry) {
+  // 100 points on a vertical line 10 m ahead, z from 0.1 to 2.08 m: a pole.
+  PointCloud pole;
+  for (int i = 0; i < 100; ++i) pole.points.emplace_back(10.0f, 0.0f, 0.1f + 0.02f * i);
+  Box3 box;
+  box.center = {10, 0, 1.04};
+  box.size = {0.0, 0.0, 2.08};
+  const VerifierFeatures f = verifierFeatures(pole, wholeCloud(pole, box));
+  EXPECT_NEAR(f[0], 2.08, 1e-5);          // top above the ground (z = 0)
+  EXPECT_NEAR(f[1], 1.98, 1e-5);          // extent
+  EXPECT_NEAR(f[2], 0.1, 1e-5);           // bottom
+  EXPECT_NEAR(f[5], std::log(100.0), 1e-12);
+  EXPECT_NEAR(f[6], std::log(10.0), 1e-12);
+  EXPECT_NEAR(f[7], 1.0, 1e-6);           // linearity: one principal axis
+  EXPECT_NEAR(f[10], 1.0, 1e-6);          // verticality: that axis is z
+  for (int b = 0; b < 5; ++b) {
+    EXPECT_NEAR(f[11 + static_cast<std::size_t>(b)], 0.0, 1e-6) << "no spread in band " << b;
+    EXPECT_NEAR(f[16 + static_cast<std::size_t>(b)], 0.2, 1e-12) << "20 points in band " << b;
+  }
+  EXPECT_NEAR(f[21], 0.0, 1e-6);  // no depth along the ray
+  // A flat board facing the sensor: planar, no depth, spread 0.6 m in every band.
+  PointCloud board;
+  for (int i = 0; i < 10; ++i) {
+    for (int k = 0; k < 10; ++k)
+      board.points.emplace_back(10.0f, -0.3f + 0.6f * i / 9.0f, 1.0f + 0.06f * k);
+  }
+  box.size = {0.6, 0.0, 1.54};
+  box.yaw = std::numbers::pi / 2;
+  const VerifierFeatures g = verifierFeatures(board, wholeCloud(board, box));
+  EXPECT_NEAR(g[9], 0.0, 1e-5);  // scatter: no third axis
+  EXPECT_GT(g[8], 0.1);          // planarity
+  EXPECT_NEAR(g[11], 0.6, 1e-5);
+  EXPECT_NEAR(g[21], 0.0, 1e-5);
+}
+
+TEST(Verifier, TrainsSavesAndLoadsTheSameScores) {
+  // Persons 1.5-1.9 m tall against objects either lower or taller: not linearly separable in
+  // the height alone, separable with its square.
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<VerifierFeatures> rows;
+  std::vector<int> labels;
+  for (int i = 0; i < 400; ++i) {
+    VerifierFeatures f{};
+    for (double& v : f) v = u(rng);
+    const int kind = i % 3;
+    f[0] = kind == 0 ? 1.5 + 0.4 * u(rng) : kind == 1 ? 0.6 + 0.5 * u(rng) : 2.4 + u(rng);
+    rows.push_back(f);
+    labels.push_back(kind == 0 ? 1 : 0);
+  }
+  const PersonVerifier v = PersonVerifier::train(rows, labels);
+  int right = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i) right += (v.score(rows[i]) >= 0.5) == (labels[i] == 1);
+  EXPECT_GE(right, 396) << "of 400";
+  VerifierFeatures person{}, tall{};
+  person[0] = 1.7;
+  tall[0] = 3.0;
+  EXPECT_GT(v.score(person), v.score(tall));
+  test::TempDir dir;
+  v.save(dir / "v.json", {{"note", "test"}});
+  const PersonVerifier back = PersonVerifier::load(dir / "v.json");
+  for (const auto& r : rows) EXPECT_DOUBLE_EQ(back.score(r), v.score(r));
+  HMR_EXPECT_THROW_WITH(PersonVerifier::train(rows, std::vector<int>(rows.size(), 0)), InputError,
+                        "needs persons and non-persons; found 0 of 400");
+}
+
+TEST(Verifier, BadFilesNameTheFileAndTheField) {
+  nlohmann::json good = shippedVerifier().toJson();
+  auto expect = [](nlohmann::json j, const std::string& message) {
+    HMR_EXPECT_THROW_WITH(PersonVerifier::fromJson(j, "v.json"), InputError, message);
+  };
+  nlohmann::json j = good;
+  j["format"] = "hmr-pose-prior";
+  expect(j, "v.json: key 'format' must be 'hmr-person-verifier'");
+  j = good;
+  j["version"] = 2;
+  expect(j, "v.json: unsupported version (this build reads version 1)");
+  j = good;
+  j["features"][3] = "height";
+  expect(j, "v.json: key 'features' must list this build's 22 features (top_m, ...)");
+  j = good;
+  j["mean"].erase(0);
+  expect(j, "v.json: key 'mean' needs 22 numbers");
+  j = good;
+  j["weights"][5] = "x";
+  expect(j, "v.json: key 'weights' holds a value that is not a finite number");
+  j = good;
+  j["scale"][0] = 0;
+  expect(j, "v.json: key 'scale' must be positive");
+  j = good;
+  j.erase("bias");
+  expect(j, "v.json: key 'bias' needs a number");
+  j = good;
+  j["threshold"] = 0.5;
+  expect(j, "v.json: unknown key 'threshold'");
+  expect(nlohmann::json::array(), "v.json: not a JSON object");
+  test::TempDir dir;
+  test::writeText(dir / "cut.json", good.dump().substr(0, 100));
+  HMR_EXPECT_THROW_WITH(PersonVerifier::load(dir / "cut.json"), InputError, "cut.json");
+}
+
+// Street scenes (trees, bushes, posts, bicycles, fences, facades, shaped cars) not used in
+// training (train-verifier draws its scenes from mixSeed(1, k)): the shipped verifier removes
+// what localisation alone takes for persons, and keeps the persons.
+TEST(Verifier, ShippedVerifierOnGeneratedStreetScenes) {
+  test::TempDir dir;
+  BatchOptions options;
+  options.pipeline.heading_starts = 2;
+  Evaluation verified, unverified;
+  for (const std::uint64_t seed : {601, 602, 603}) {
+    SceneSynthOptions o;
+    o.persons = 10;
+    o.frames = 2;
+    o.seed = seed;
+    o.clutter = SceneClutter::kStreet;
+    const auto scene = dir / std::to_string(seed);
+    writeScene(scene, openBody(), &test::sharedMotions(), builtinSensor("hdl64e"), o);
+    for (const FrameRef& ref : enumerateFrames(scene)) {
+      Frame frame = ReaderRegistry::global().read(ref.cloud);
+      ref.annotate(frame);
+      const FrameResult r = processFrame(frame, openBody(), &test::shippedPosePrior(),
+                                         options.pipeline, {}, {}, &shippedVerifier());
+      evaluateFrame(r, frame.persons, openBody(), options, verified);
+      FrameResult candidates;  // localisation alone
+      for (const PersonCandidate& c : localizePersons(frame.cloud).persons) {
+        PersonResult p;
+        p.box = c.box;
+        candidates.persons.push_back(p);
+      }
+      evaluateFrame(candidates, frame.persons, openBody(), options, unverified);
+    }
+  }
+  ASSERT_GE(verified.eligible(), 40);
+  const double recall = static_cast<double>(verified.found()) / verified.eligible();
+  const double fp = static_cast<double>(verified.false_positives) / verified.frames;
+  const double fp_before = static_cast<double>(unverified.false_positives) / unverified.frames;
+  std::printf("  street scenes: recall %.3f (%d of %d), false persons per frame %.2f (%.2f "
+              "before verification)\n",
+              recall, verified.found(), verified.eligible(), fp, fp_before);
+  EXPECT_GE(recall, 0.95);
+  EXPECT_EQ(verified.found(), unverified.found()) << "verification lost a person";
+  EXPECT_LE(fp, 0.5);
+  EXPECT_GE(fp_before, 4.0) << "street clutter no longer fools localisation: the test is moot";
+}
+
+// The two real frames: KITTI 000008 (no pedestrian in its labels: every person is false) and
+// a nuScenes sweep with 30 labelled pedestrians. A false person lies more than 1 m
+// (horizontally) from every labelled pedestrian.
+TEST(Verifier, RealFramesHaveAtMostTwoFalsePersons) {
+  const std::filesystem::path real = std::filesystem::path(HMR_TEST_FIXTURES).parent_path() / "realdata";
+  std::error_code ec;
+  if (!std::filesystem::is_directory(real, ec))
+    GTEST_SKIP() << real.string() << " is absent (the real frames are kept beside the checkout)";
+  PipelineOptions options;
+  options.heading_starts = 2;
+  for (const char* name : {"kitti_000008.bin", "nuscenes_lidar_top_1532402927647951.bin"}) {
+    const Frame frame = ReaderRegistry::global().read(real / name);
+    const FrameResult unverified = processFrame(frame, openBody(), &test::shippedPosePrior(), [&] {
+      PipelineOptions o = options;
+      o.min_person_score = 0;
+      return o;
+    }());
+    const FrameResult r = processFrame(frame, openBody(), &test::shippedPosePrior(), options, {},
+                                       {}, &shippedVerifier());
+    auto falsePersons = [&](const FrameResult& result) {
+      int n = 0;
+      for (const PersonResult& p : result.persons) {
+        bool near = false;
+        for (const PersonAnnotation& a : frame.persons)
+          near = near || (a.box && (a.box->center.head<2>() - p.box.center.head<2>()).norm() <= 1.0);
+        n += near ? 0 : 1;
+      }
+      return n;
+    };
+    std::printf("  %s: %d false persons (%d without verification)\n", name, falsePersons(r),
+                falsePersons(unverified));
+    EXPECT_LE(falsePersons(r), 2) << name;
+    EXPECT_GE(falsePersons(unverified), 3) << name << ": the frame no longer tests anything";
+    for (const PersonAnnotation& a : frame.persons) {
+      if (a.num_points < 50 || !a.box) continue;
+      bool found = false;
+      for (const PersonResult& p : r.persons)
+        found = found || (a.box->center.head<2>() - p.box.center.head<2>()).norm() <= 1.0;
+      EXPECT_TRUE(found) << name << ": labelled pedestrian " << a.id << " with " << a.num_points
+                         << " points was lost";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hmr
