@@ -1,5 +1,6 @@
 // hmr demo: the headless main job. The scene demo: generate a few HDL-64E frames with people
-// among cars, poles and walls, find the people, reconstruct their bodies and print a summary
+// along a street (trees, posts, bicycles, fences, facades, cars), find and verify the people,
+// reconstruct their bodies and print a summary
 // against the ground truth. Before it, the body model's examples (posed meshes, shape extremes,
 // hierarchy levels) and one crop fitted from points + keypoints, and MeshIK.
 #include <fmt/format.h>
@@ -153,7 +154,8 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
   scene.seed = 2;
   const auto scene_dir = out_dir / "scene";
   writeScene(scene_dir, model, &motions, builtinSensor("hdl64e"), scene);
-  fmt::print("\nscene: {} HDL-64E frames with {} people among cars, poles and walls in {}\n",
+  fmt::print("\nscene: {} HDL-64E frames with {} people along a street (trees, bushes, posts, "
+             "bicycles, benches, fences, facades, cars) in {}\n",
              scene.frames, scene.persons, scene_dir.string());
   BatchOptions run;
   run.resume = false;

@@ -169,20 +169,21 @@ void addSynthCommand(CLI::App& app) {
   CLI::App* scene = synth->add_subcommand(
       "scene", "Full LiDAR frames with people walking along a street (trees, posts, cars, ...)");
   addCommon(scene, *sa);
+  auto clutter = std::make_shared<std::string>("street");
   scene
-      ->add_option("--clutter", so->clutter,
+      ->add_option("--clutter", *clutter,
                    "What stands beside the people: none, boxes (cars, poles, walls as boxes) or "
                    "street (trees, bushes, hedges, sign and lamp posts, bicycles, benches, "
-                   "bollards, fences, facades, shaped cars; the default)")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, SceneClutter>{{"none", SceneClutter::kNone},
-                                              {"boxes", SceneClutter::kBoxes},
-                                              {"street", SceneClutter::kStreet}},
-          CLI::ignore_case));
+                   "bollards, fences, facades, shaped cars)")
+      ->check(CLI::IsMember({"none", "boxes", "street"}))
+      ->capture_default_str();
   scene->add_option("--persons", so->persons, "Persons in the scene")->capture_default_str();
   scene->add_option("--frames", so->frames, "Frames (10 Hz)")->capture_default_str();
   scene->callback([=] {
     so->seed = sa->seed;
+    so->clutter = *clutter == "none"    ? SceneClutter::kNone
+                  : *clutter == "boxes" ? SceneClutter::kBoxes
+                                        : SceneClutter::kStreet;
     so->noise = !sa->no_noise;
     requireValidOptions(so->Check(), {{"persons", "--persons"}, {"frames", "--frames"}});
     const SensorModel sensor = loadSensor(sa->sensor);

@@ -122,14 +122,12 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("(hmr-scene): 3 frames, 3 in this shard: 3 processed"), std::string::npos)
       << r.output;
-  // The figures, not just the word: all 24 people found, no false person, and the body errors
-  // near what is measured (a 3 cm margin for noise): with the learned engine (the default where
-  // it is built: lidar-hmr+fit with the shipped weights) MPJPE 15.1, PA-MPJPE 11.3, MPVPE
-  // 16.8 cm; with Smplify-Cloud alone (builds without it, e.g. the sanitizer's) 21.1, 11.9,
-  // 22.1 cm.
-  EXPECT_NE(r.output.find("all        recall 100.0%  (24 of 24); false positives 0.00 per frame"),
-            std::string::npos)
-      << r.output;
+  // The figures, not just the word: on the street scene (trees, posts, bicycles, ... occlude
+  // people: 15 of the 24 have 50 points or more) every eligible person is found, and the body
+  // errors stay near what is measured (a 3 cm margin for noise). With the learned engine (the
+  // default where it is built: lidar-hmr+fit with the shipped weights): no false person, MPJPE
+  // 16.8, PA-MPJPE 11.7, MPVPE 18.6 cm. With Smplify-Cloud alone (builds without it, e.g. the
+  // sanitizer's): 1 false person a frame (a cut tree trunk its fits explain), 20.8, 11.6, 21.9 cm.
   double mpjpe = 0, pa = 0, mpvpe = 0;
   const auto at = r.output.find("bodies     MPJPE");
   ASSERT_NE(at, std::string::npos) << r.output;
@@ -137,14 +135,20 @@ TEST(Cli, DemoRunsTheSceneDemo) {
       << r.output.substr(at, 80);
 #ifdef HMR_HAVE_NET
   EXPECT_NE(r.output.find("engine: lidar-hmr+fit"), std::string::npos) << r.output;
-  EXPECT_LT(mpjpe, 18.1);
-  EXPECT_LT(pa, 14.3);
-  EXPECT_LT(mpvpe, 19.8);
+  EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 0.00 per frame"),
+            std::string::npos)
+      << r.output;
+  EXPECT_LT(mpjpe, 19.8);
+  EXPECT_LT(pa, 14.7);
+  EXPECT_LT(mpvpe, 21.6);
 #else
   EXPECT_NE(r.output.find("engine: smplify-cloud"), std::string::npos) << r.output;
-  EXPECT_LT(mpjpe, 24.1);
-  EXPECT_LT(pa, 14.9);
-  EXPECT_LT(mpvpe, 25.1);
+  EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 1.00 per frame"),
+            std::string::npos)
+      << r.output;
+  EXPECT_LT(mpjpe, 23.8);
+  EXPECT_LT(pa, 14.6);
+  EXPECT_LT(mpvpe, 24.9);
 #endif
   EXPECT_TRUE(std::filesystem::exists(dir / "demo/results/frame_000002.json"));
   EXPECT_EQ(readMesh(dir / "demo/scene_person0_fit.obj").vertices.rows(), 6889);
@@ -294,6 +298,57 @@ TEST(Cli, InvalidOptionsNameTheFlag) {
   EXPECT_NE(r.output.find("--heading-starts: pipeline.heading_starts must lie in [1, 16] (got 0)"),
             std::string::npos)
       << r.output;
+}
+
+// --clutter chooses what stands beside the people; train-verifier writes a verifier that hmr run
+// takes with --verifier (and none turns verification off).
+TEST(Cli, SceneClutterAndTheVerifierCommand) {
+  test::TempDir dir;
+  std::map<std::string, std::uintmax_t> bytes;
+  for (const char* clutter : {"none", "boxes", "street"}) {
+    const auto out = dir / clutter;
+    const CliRun r = runHmr(std::string("synth scene --persons 2 --frames 1 --seed 5 --quiet --clutter ") +
+                            clutter + " --out " + out.string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(readJsonFile(out / "scene.json").at("clutter"), clutter);
+    bytes[clutter] = std::filesystem::file_size(out / "frame_000000.pcd");
+  }
+  // More objects, more returns (the people are the same: they are placed first).
+  EXPECT_LT(bytes["none"], bytes["boxes"]);
+  EXPECT_LT(bytes["none"], bytes["street"]);
+  EXPECT_EQ(readJsonFile(dir / "none/frame_000000.gt.json").at("persons").dump(),
+            readJsonFile(dir / "street/frame_000000.gt.json").at("persons").dump());
+  CliRun r = runHmr("synth scene --clutter forest --quiet --out " + (dir / "x").string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("--clutter: forest not in {none,boxes,street}"), std::string::npos) << r.output;
+
+  const auto v = dir / "v.json";
+  r = runHmr("train-verifier --scenes 3 --frames 1 --persons 4 --quiet --out " + v.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("val: "), std::string::npos) << r.output;
+  const nlohmann::json trained = readJsonFile(v);
+  EXPECT_EQ(trained.at("format"), "hmr-person-verifier");
+  EXPECT_EQ(trained.at("trained_on").at("scenes"), 3);
+  const std::string run = "run " + (dir / "street").string() + " --engine smplify-cloud --heading-starts 1 --quiet";
+  r = runHmr(run + " --verifier " + v.string() + " --out " + (dir / "r1").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const auto& p : readJsonFile(dir / "r1/frame_000000.json").at("persons")) {
+    EXPECT_GE(p.at("verifier_score").get<double>(), 0.5) << "below the threshold: dropped";
+    EXPECT_GE(p.at("person_score").get<double>(), 0.5);
+  }
+  r = runHmr(run + " --verifier none --min-person-score 0 --out " + (dir / "r2").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json all = readJsonFile(dir / "r2/frame_000000.json").at("persons");
+  ASSERT_FALSE(all.empty());
+  for (const auto& p : all) EXPECT_EQ(p.at("verifier_score"), -1) << "not verified";
+  EXPECT_GT(all.size(), readJsonFile(dir / "r1/frame_000000.json").at("persons").size())
+      << "street clutter is found without the verifier and dropped with it";
+  r = runHmr(run + " --verifier " + (dir / "missing.json").string() + " --out " + (dir / "r3").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("missing.json"), std::string::npos) << r.output;
+  r = runHmr("train-verifier --scenes 1 --quiet --out " + v.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("--scenes: at least 2"), std::string::npos) << r.output;
 }
 
 TEST(Cli, FitRecoversASyntheticPerson) {
@@ -619,8 +674,9 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* engine : {"lidar-hmr", "lidar-hmr+fit"}) {
     const auto out = dir / (std::string("run_") + engine);
+    // A two-step network's bodies explain few points: keep every candidate.
     r = runHmr("run " + (dir / "scene").string() + " --out " + out.string() + " --engine " + engine +
-               weights + " --quiet");
+               weights + " --min-person-score 0 --quiet");
     ASSERT_EQ(r.status, 0) << r.output;
     EXPECT_NE(r.output.find(std::string("engine: ") + engine), std::string::npos) << r.output;
     const nlohmann::json frame = readJsonFile(out / "frame_000000.json");

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     o.persons = 8;
     o.frames = 1;
     o.seed = 21;
+    o.clutter = hmr::SceneClutter::kBoxes;  // the scene of the baselines
     hmr::writeScene(dir / "scene", model, &motions, hmr::builtinSensor("hdl64e"), o);
     const std::vector<hmr::FrameRef> refs = hmr::enumerateFrames(dir / "scene");
     hmr::Frame frame = hmr::ReaderRegistry::global().read(refs.front().cloud);

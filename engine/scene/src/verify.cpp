@@ -40,7 +40,7 @@ const std::array<const char*, kVerifierFeatures>& verifierFeatureNames() {
       "log_points",      "log_distance",    "linearity",       "planarity",       "scatter",
       "verticality",     "band1_spread_m",  "band2_spread_m",  "band3_spread_m",  "band4_spread_m",
       "band5_spread_m",  "band1_share",     "band2_share",     "band3_share",     "band4_share",
-      "band5_share",     "depth_spread_m"};
+      "band5_share",     "depth_spread_m",  "top_spread_m"};
   return names;
 }
 
@@ -104,6 +104,16 @@ VerifierFeatures verifierFeatures(const PointCloud& cloud, const PersonCandidate
     f[16 + b] = count[b] / n;
   }
   f[21] = std::sqrt(std::max(0.0, depth_sq / n - std::pow(depth_sum / n, 2)));
+  // The top tenth of the height: a person's head (about 0.2 m), a post's tip, a trunk's cut.
+  Eigen::Vector2d top_lo = Eigen::Vector2d::Constant(1e30), top_hi = -top_lo;
+  for (const int i : c.indices) {
+    const Eigen::Vector3d p = cloud.points[static_cast<std::size_t>(i)].cast<double>();
+    if (p.z() < zmax - 0.1 * height) continue;
+    const Eigen::Vector2d q(p.head<2>().dot(major), p.head<2>().dot(minor));
+    top_lo = top_lo.cwiseMin(q);
+    top_hi = top_hi.cwiseMax(q);
+  }
+  f[22] = (top_hi - top_lo).norm();
   return f;
 }
 

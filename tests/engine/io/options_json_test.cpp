@@ -161,6 +161,7 @@ TEST(OptionsJson, EveryStructRoundTrips) {
   scene.min_distance_m = 5;
   scene.max_distance_m = 25;
   scene.noise = false;
+  scene.clutter = SceneClutter::kBoxes;
   expectRoundTrip(scene, sceneSynthOptionsFromJson);
 
   OpenBodyOptions body;
