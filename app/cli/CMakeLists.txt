@@ -1,4 +1,4 @@
-add_executable(hmr main.cpp body_command.cpp build_model_command.cpp demo_command.cpp synth_command.cpp fit_command.cpp run_command.cpp model_paths.cpp)
+add_executable(hmr main.cpp body_command.cpp build_model_command.cpp demo_command.cpp synth_command.cpp fit_command.cpp run_command.cpp model_paths.cpp motions.cpp)
 target_link_libraries(hmr PRIVATE hmr::body hmr::metrics hmr::sim hmr::solve hmr::scene hmr_plugins CLI11::CLI11 fmt::fmt hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
 target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                                        HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
@@ -7,7 +7,7 @@ target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PA
 # which `hmr train|infer|eval` runs, so that libtorch's start-up (about 1 s) does not slow every other command.
 if(HMR_BUILD_NET)
   add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp model_paths.cpp
-                         run_command.cpp demo_command.cpp)
+                         run_command.cpp demo_command.cpp motions.cpp)
   target_link_libraries(hmr-net PRIVATE hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
                         hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
   if(HMR_HAVE_WIDGETS)

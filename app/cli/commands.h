@@ -12,6 +12,10 @@
 #include "hmr/scene/batch.h"
 #include "hmr/scene/verify.h"
 
+namespace hmr {
+class MotionLibrary;  // hmr/sim/pose_sampler.h
+}
+
 namespace hmr::cli {
 
 void addBodyCommand(CLI::App& app);
@@ -66,6 +70,11 @@ BatchSummary runScene(const std::filesystem::path& input, const std::filesystem:
                       bool quiet, int threads = 2, const FrameCallback& on_frame = {},
                       const std::filesystem::path& weights = {},
                       const std::filesystem::path& verifier = {});
+
+// The motion clips in `explicit_dir`, else in the default asset folder's motions/; with no
+// explicit folder and no default one, an empty library (procedural poses), said once.
+MotionLibrary loadMotionsOrProcedural(const std::filesystem::path& explicit_dir,
+                                      const BodyModel& model, bool quiet);
 
 // The person verifier: `explicit_path`, else $HMR_VERIFIER, else resources/person_verifier.json;
 // none for the path "none".

@@ -105,15 +105,16 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
 
   // A simulated HDL-64E crop of a walking person (a motion-clip pose) at 10 m, fitted from its
   // points and noisy keypoints.
-  const MotionLibrary motions = MotionLibrary::load(defaultAssetsDir() / "motions", model);
+  const MotionLibrary motions = loadMotionsOrProcedural({}, model, true);
   const PoseSampler sampler(&motions, model.numBetas());
   PersonSynthOptions crop_options;
   crop_options.min_distance_m = 10;
   crop_options.max_distance_m = 10.01;
   crop_options.occluder_probability = 0;
   PersonSample crop;
-  for (std::uint64_t seed = 7; crop.activity != Activity::kClip; ++seed) {
+  for (std::uint64_t seed = 7;; ++seed) {  // a walking pose where clips exist
     crop = synthesizePerson(model, sampler, builtinSensor("hdl64e"), crop_options, seed);
+    if (crop.activity == Activity::kClip || motions.clips().empty()) break;
   }
   std::mt19937_64 rng(7);
   KeypointSet keypoints;

@@ -47,17 +47,8 @@ void addCommon(CLI::App* cmd, CommonArgs& a) {
   cmd->add_flag("--no-noise", a.no_noise, "No range noise or dropout");
 }
 
-std::filesystem::path motionsDir(const CommonArgs& a) {
-  return a.motions.empty() ? defaultAssetsDir() / "motions" : a.motions;
-}
-
 MotionLibrary loadMotions(const CommonArgs& a, const BodyModel& model) {
-  ProgressBar bar(!a.quiet);
-  MotionLibrary lib = MotionLibrary::load(motionsDir(a), model, bar.callback());
-  bar.finish();
-  fmt::print("motions: {} clips, {} frames from {}\n", lib.clips().size(), lib.totalFrames(),
-             motionsDir(a).string());
-  return lib;
+  return loadMotionsOrProcedural(a.motions, model, a.quiet);
 }
 
 std::pair<double, double> parseRange(const std::string& text) {

@@ -103,12 +103,7 @@ void addTrainCommand(CLI::App& app) {
     ctx->model = std::make_shared<const BodyModel>(loadBodyModel(resolveModelPath(*model_path)));
     ctx->data = cfg.data;
     for (const std::string& s : cfg.data.sensors) ctx->sensors.push_back(loadSensor(s));
-    const std::filesystem::path mdir = motions_dir->empty() ? defaultAssetsDir() / "motions" : *motions_dir;
-    {
-      ProgressBar bar(!*quiet);
-      ctx->motions = MotionLibrary::load(mdir, *ctx->model, bar.callback());
-      bar.finish();
-    }
+    ctx->motions = loadMotionsOrProcedural(*motions_dir, *ctx->model, *quiet);
     ctx->sampler = std::make_unique<PoseSampler>(&ctx->motions, ctx->model->numBetas());
     const std::uint64_t train_seed = mixSeed(cfg.seed, 0x747261696e);
     const std::uint64_t val_seed = mixSeed(cfg.seed, 0x76616c);

@@ -14,7 +14,8 @@ target_compile_definitions(bench_solve PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MOD
 add_dependencies(bench_solve openbody)
 add_executable(bench_scene bench_scene.cpp)
 target_link_libraries(bench_scene PRIVATE hmr::scene hmr::sim benchmark::benchmark hmr_malloc hmr_warnings)
-target_compile_definitions(bench_scene PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}")
+target_compile_definitions(bench_scene PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}"
+                                               HMR_TEST_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
 add_dependencies(bench_scene openbody)
 if(HMR_HAVE_WIDGETS)
   add_executable(bench_render bench_render.cpp)

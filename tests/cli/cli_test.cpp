@@ -123,11 +123,11 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   EXPECT_NE(r.output.find("(hmr-scene): 3 frames, 3 in this shard: 3 processed"), std::string::npos)
       << r.output;
   // The figures, not just the word: on the street scene (trees, posts, bicycles, ... occlude
-  // people: 15 of the 24 have 50 points or more) every eligible person is found, and the body
-  // errors stay near what is measured (a 3 cm margin for noise). With the learned engine (the
-  // default where it is built: lidar-hmr+fit with the shipped weights): no false person, MPJPE
-  // 16.8, PA-MPJPE 11.7, MPVPE 18.6 cm. With Smplify-Cloud alone (builds without it, e.g. the
-  // sanitizer's): 1 false person a frame (a cut tree trunk its fits explain), 20.8, 11.6, 21.9 cm.
+  // people: 15 of the 24 have 50 points or more) every eligible person is found, one false
+  // person a frame (a cut tree trunk the verifier scores 0.7), and the body errors stay near
+  // what is measured (a 3 cm margin for noise). With the learned engine (the default where it
+  // is built: lidar-hmr+fit with the shipped weights): MPJPE 16.8, PA-MPJPE 11.7, MPVPE 18.6 cm.
+  // With Smplify-Cloud alone (builds without it, e.g. the sanitizer's): 20.8, 11.6, 21.9 cm.
   double mpjpe = 0, pa = 0, mpvpe = 0;
   const auto at = r.output.find("bodies     MPJPE");
   ASSERT_NE(at, std::string::npos) << r.output;
@@ -135,7 +135,7 @@ TEST(Cli, DemoRunsTheSceneDemo) {
       << r.output.substr(at, 80);
 #ifdef HMR_HAVE_NET
   EXPECT_NE(r.output.find("engine: lidar-hmr+fit"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 0.00 per frame"),
+  EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 1.00 per frame"),
             std::string::npos)
       << r.output;
   EXPECT_LT(mpjpe, 19.8);
@@ -349,6 +349,25 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
   r = runHmr("train-verifier --scenes 1 --quiet --out " + v.string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("--scenes: at least 2"), std::string::npos) << r.output;
+}
+
+// The shipped OpenBody model (resources/openbody.npz) is what `hmr build-model` makes from the
+// MakeHuman assets: the same bytes.
+TEST(Cli, BuildModelReproducesTheShippedModel) {
+  const std::filesystem::path assets = HMR_TEST_ASSETS;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(assets / "3dobjs/base.obj", ec))
+    GTEST_SKIP() << "the MakeHuman assets are absent (" << assets.string()
+                 << "): nothing to rebuild the shipped model from";
+  test::TempDir dir;
+  const CliRun r = runHmr("build-model --quiet --assets " + assets.string() + " --out " +
+                          (dir / "m.npz").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string built = test::readText(dir / "m.npz"),
+                    shipped = test::readText(std::filesystem::path(HMR_TEST_RESOURCES) / "openbody.npz");
+  EXPECT_EQ(built.size(), shipped.size());
+  EXPECT_TRUE(built == shipped) << "resources/openbody.npz is stale: rerun `hmr build-model "
+                                   "--assets ../shared/makehuman --out resources/openbody.npz`";
 }
 
 TEST(Cli, FitRecoversASyntheticPerson) {

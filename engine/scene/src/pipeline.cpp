@@ -199,7 +199,7 @@ PipelineOptions pipelineOptionsFromJson(const nlohmann::json& json, const std::s
 
 double personScore(double verifier_score, double explained_share) {
   const double verified = verifier_score >= 0 ? verifier_score : 1.0;
-  return verified * std::clamp((explained_share - 0.4) / 0.4, 0.0, 1.0);
+  return verified * std::clamp((explained_share - 0.2) / 0.4, 0.0, 1.0);
 }
 
 PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, const Crop& crop,

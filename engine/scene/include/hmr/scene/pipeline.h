@@ -154,9 +154,11 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
                          const BodyNetwork& network = {}, const PersonVerifier* verifier = nullptr);
 
 // The person score: the verifier's probability (1 when not verified) times the fit's evidence,
-// the share of points the body explains mapped from [0.4, 0.8] to [0, 1]. (A penalty on betas
-// far outside the prior was measured and left out: on generated street scenes it dropped two
-// true close persons fitted with max |beta| 4.4 and 5.4 and no false one.)
+// the share of points the body explains mapped from [0.2, 0.6] to [0, 1]: a safety net for
+// bodies that explain almost nothing. (Measured on generated street scenes: a mapping from
+// [0.4, 0.8] cost 16 of 399 true persons at 25-30 m, whose lidar-hmr+fit bodies explain 44-55%
+// of their points at 5 cm, to remove 7 false ones; a penalty on betas far outside the prior
+// dropped two true close persons fitted with max |beta| 4.4 and 5.4 and no false one.)
 double personScore(double verifier_score, double explained_share);
 
 inline constexpr int kFrameResultVersion = 1;
