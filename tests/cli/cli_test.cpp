@@ -123,8 +123,8 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   EXPECT_NE(r.output.find("(hmr-scene): 3 frames, 3 in this shard: 3 processed"), std::string::npos)
       << r.output;
   // The figures, not just the word: on the street scene (trees, posts, bicycles, ... occlude
-  // people: 15 of the 24 have 50 points or more) every eligible person is found, one false
-  // person a frame (a cut tree trunk the verifier scores 0.7), and the body errors stay near
+  // people: 15 of the 24 have 50 points or more) every eligible person is found, no false
+  // person (a cut tree trunk the verifier scores 0.7 stays below 0.75), and the body errors stay near
   // what is measured (a 3 cm margin for noise). With the learned engine (the default where it
   // is built: lidar-hmr+fit with the shipped weights): MPJPE 16.8, PA-MPJPE 11.7, MPVPE 18.6 cm.
   // With Smplify-Cloud alone (builds without it, e.g. the sanitizer's): 20.8, 11.6, 21.9 cm.
@@ -135,7 +135,7 @@ TEST(Cli, DemoRunsTheSceneDemo) {
       << r.output.substr(at, 80);
 #ifdef HMR_HAVE_NET
   EXPECT_NE(r.output.find("engine: lidar-hmr+fit"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 1.00 per frame"),
+  EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 0.00 per frame"),
             std::string::npos)
       << r.output;
   EXPECT_LT(mpjpe, 19.8);
@@ -143,7 +143,7 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   EXPECT_LT(mpvpe, 21.6);
 #else
   EXPECT_NE(r.output.find("engine: smplify-cloud"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 1.00 per frame"),
+  EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 0.00 per frame"),
             std::string::npos)
       << r.output;
   EXPECT_LT(mpjpe, 23.8);

@@ -61,7 +61,7 @@ class PersonVerifier;  // hmr/scene/verify.h
 
 // The threshold on person_score that hmr run uses (chosen on generated street scenes and the
 // real frames of ../shared/realdata; README "Verification").
-inline constexpr double kDefaultMinPersonScore = 0.5;
+inline constexpr double kDefaultMinPersonScore = 0.75;
 
 struct PipelineOptions {
   LocalizeOptions localize;
