@@ -332,7 +332,8 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
   const std::string run = "run " + (dir / "street").string() + " --engine smplify-cloud --heading-starts 1 --quiet";
   r = runHmr(run + " --verifier " + v.string() + " --out " + (dir / "r1").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const auto& p : readJsonFile(dir / "r1/frame_000000.json").at("persons")) {
+  const nlohmann::json verified = readJsonFile(dir / "r1/frame_000000.json");
+  for (const auto& p : verified.at("persons")) {
     EXPECT_GE(p.at("verifier_score").get<double>(), 0.5) << "below the threshold: dropped";
     EXPECT_GE(p.at("person_score").get<double>(), 0.5);
   }
@@ -710,7 +711,8 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
   r = runHmr("run " + (dir / "scene").string() + " --out " + (dir / "run_sc").string() +
              " --engine smplify-cloud --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const auto& p : readJsonFile(dir / "run_sc" / "frame_000000.json").at("persons")) {
+  const nlohmann::json run_sc = readJsonFile(dir / "run_sc" / "frame_000000.json");
+  for (const auto& p : run_sc.at("persons")) {
     if (p.contains("joints")) {
       EXPECT_EQ(p.at("engine"), "smplify-cloud");
     }
