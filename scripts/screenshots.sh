@@ -29,7 +29,7 @@ for spec in p8:0 p8:2 p25:0 p25:2 pocc:1 pocc:3; do
 done
 render "${cols[@]}" --zup --cell 330 --out "$root/screenshots/synthetic_person_crops.png"
 
-# A full HDL-64E frame: five people (coloured) among cars, poles and walls.
+# A full HDL-64E frame: five people (coloured) along a generated street.
 "$hmr" synth scene --persons 5 --frames 1 --seed 2 --out "$out/synth" --quiet > /dev/null
 # (hmr render runs the engine on the frame: its caption counts the engine's detections.)
 "$hmr" render "$out/synth/frame_000000.pcd" --view scene --camera top --colour segment --no-meshes \

@@ -1,10 +1,9 @@
-// hmr synth persons | scene: synthetic LiDAR data from posed bodies.
+// hmr synth persons | scene | export: synthetic LiDAR data from posed bodies; hmr train-verifier.
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <unistd.h>
-
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -13,8 +12,8 @@
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
 #include "hmr/core/random.h"
-#include "hmr/io/mesh_io.h"
 #include "hmr/frame/reader.h"
+#include "hmr/io/mesh_io.h"
 #include "hmr/scene/localize.h"
 #include "hmr/scene/pipeline.h"
 #include "hmr/scene/verify.h"

@@ -28,10 +28,10 @@
 
 #include "hmr/body/body_model.h"
 #include "hmr/core/control.h"
-#include "hmr/scene/verify.h"
 #include "hmr/frame/reader.h"
 #include "hmr/scene/localize.h"
 #include "hmr/scene/pipeline.h"
+#include "hmr/scene/verify.h"
 #include "hmr/solve/pose_prior.h"
 
 namespace hmr::studio {

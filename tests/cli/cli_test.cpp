@@ -124,8 +124,8 @@ TEST(Cli, DemoRunsTheSceneDemo) {
       << r.output;
   // The figures, not just the word: on the street scene (trees, posts, bicycles, ... occlude
   // people: 15 of the 24 have 50 points or more) every eligible person is found, no false
-  // person (a cut tree trunk the verifier scores 0.7 stays below 0.75), and the body errors stay near
-  // what is measured (a 3 cm margin for noise). With the learned engine (the default where it
+  // person (a cut tree trunk the verifier scores 0.7 stays below 0.75), and the body errors
+  // stay near what is measured (a 3 cm margin for noise). With the learned engine (the default where it
   // is built: lidar-hmr+fit with the shipped weights): MPJPE 16.8, PA-MPJPE 11.7, MPVPE 18.6 cm.
   // With Smplify-Cloud alone (builds without it, e.g. the sanitizer's): 20.8, 11.6, 21.9 cm.
   double mpjpe = 0, pa = 0, mpvpe = 0;
@@ -134,22 +134,19 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   ASSERT_EQ(std::sscanf(r.output.c_str() + at, "bodies     MPJPE %lf cm, PA-MPJPE %lf cm, MPVPE %lf cm", &mpjpe, &pa, &mpvpe), 3)
       << r.output.substr(at, 80);
 #ifdef HMR_HAVE_NET
-  EXPECT_NE(r.output.find("engine: lidar-hmr+fit"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 0.00 per frame"),
-            std::string::npos)
-      << r.output;
-  EXPECT_LT(mpjpe, 19.8);
-  EXPECT_LT(pa, 14.7);
-  EXPECT_LT(mpvpe, 21.6);
+  const std::string engine = "lidar-hmr+fit";
+  const double bound[3] = {19.8, 14.7, 21.6};
 #else
-  EXPECT_NE(r.output.find("engine: smplify-cloud"), std::string::npos) << r.output;
+  const std::string engine = "smplify-cloud";
+  const double bound[3] = {23.8, 14.6, 24.9};
+#endif
+  EXPECT_NE(r.output.find("engine: " + engine), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("all        recall 100.0%  (15 of 15); false positives 0.00 per frame"),
             std::string::npos)
       << r.output;
-  EXPECT_LT(mpjpe, 23.8);
-  EXPECT_LT(pa, 14.6);
-  EXPECT_LT(mpvpe, 24.9);
-#endif
+  EXPECT_LT(mpjpe, bound[0]);
+  EXPECT_LT(pa, bound[1]);
+  EXPECT_LT(mpvpe, bound[2]);
   EXPECT_TRUE(std::filesystem::exists(dir / "demo/results/frame_000002.json"));
   EXPECT_EQ(readMesh(dir / "demo/scene_person0_fit.obj").vertices.rows(), 6889);
   EXPECT_EQ(readMesh(dir / "demo/scene_person3_truth.obj").vertices.rows(), 6889);

@@ -13,6 +13,7 @@
 #include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
 #include "builtin_readers_env.h"
+#include "localization_result.h"
 #include "shared_assets.h"
 #include "test_util.h"
 
@@ -58,14 +59,8 @@ TEST(Localize, MeetsRecallAndFalsePositiveTargetsOnGeneratedScenes) {
     writeTestScene(scene, 10, 2, seed);
     for (int f = 0; f < 2; ++f) {
       const Labelled l = readSceneFrame(scene, f);
-      const Localization loc = localizePersons(l.frame.cloud);
-      FrameResult r;
-      for (const auto& c : loc.persons) {
-        PersonResult p;
-        p.box = c.box;
-        r.persons.push_back(p);
-      }
-      evaluateFrame(r, l.truth, openBody(), options, eval);
+      evaluateFrame(test::candidatesOnly(localizePersons(l.frame.cloud)), l.truth, openBody(),
+                    options, eval);
     }
   }
   ASSERT_GT(eval.eligible(), 80);

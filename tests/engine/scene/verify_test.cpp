@@ -13,6 +13,7 @@
 #include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
 #include "builtin_readers_env.h"
+#include "localization_result.h"
 #include "shared_assets.h"
 #include "test_util.h"
 
@@ -161,13 +162,8 @@ TEST(Verifier, ShippedVerifierOnGeneratedStreetScenes) {
       const FrameResult r = processFrame(frame, openBody(), &test::shippedPosePrior(),
                                          options.pipeline, {}, {}, &shippedVerifier());
       evaluateFrame(r, frame.persons, openBody(), options, verified);
-      FrameResult candidates;  // localisation alone
-      for (const PersonCandidate& c : localizePersons(frame.cloud).persons) {
-        PersonResult p;
-        p.box = c.box;
-        candidates.persons.push_back(p);
-      }
-      evaluateFrame(candidates, frame.persons, openBody(), options, unverified);
+      evaluateFrame(test::candidatesOnly(localizePersons(frame.cloud)), frame.persons, openBody(),
+                    options, unverified);
     }
   }
   ASSERT_GE(verified.eligible(), 40);

@@ -3,10 +3,10 @@
 // trunk, a bush, a post, a parked bicycle, a piece of fence or facade?
 //
 // Shape features of a candidate's points (heights above the ground under it, its footprint,
-// the spread of its points per fifth of its height and in its top tenth (a head is narrower
-// than a cut tree trunk), principal-axis ratios, density for its distance) feed a logistic classifier with squared terms, trained by `hmr train-verifier` on
-// generated street scenes (people against street clutter) and shipped in
-// resources/person_verifier.json:
+// the spread of its points per fifth of its height and in its top tenth: a head is narrower
+// than a cut tree trunk; principal-axis ratios; density for its distance) feed a logistic
+// classifier with squared terms, trained by `hmr train-verifier` on generated street scenes
+// (people against street clutter) and shipped in resources/person_verifier.json:
 //   {"format": "hmr-person-verifier", "version": 1, "features": [names],
 //    "mean": [...], "scale": [...], "weights": [...] (linear terms, then squared ones),
 //    "bias": b, "trained_on": {...}}
