@@ -2,6 +2,7 @@
 // joints-only forward, the vertex hierarchy and the OpenBody build.
 #include <benchmark/benchmark.h>
 
+#include <filesystem>
 #include <random>
 
 #include "hmr/body/model_npz.h"
@@ -63,6 +64,11 @@ BENCHMARK(BM_BuildHierarchy)->Unit(benchmark::kMillisecond);
 void BM_BuildOpenBody(benchmark::State& state) {
   hmr::OpenBodyOptions o;
   o.assets_dir = HMR_TEST_ASSETS;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(o.assets_dir / "3dobjs" / "base.obj", ec)) {
+    state.SkipWithError("needs the MakeHuman assets (../shared/makehuman beside the checkout)");
+    return;
+  }
   for (auto _ : state) benchmark::DoNotOptimize(hmr::buildOpenBody(o).v_template.data());
 }
 BENCHMARK(BM_BuildOpenBody)->Unit(benchmark::kSecond)->Iterations(1);

@@ -18,6 +18,7 @@
 #include "hmr/net/lidar_hmr.h"
 #include "hmr/scene/pipeline.h"
 #include "hmr/sim/synth.h"
+#include "bench_motions.h"
 
 namespace {
 
@@ -28,7 +29,7 @@ std::shared_ptr<const hmr::BodyModel> model() {
 
 const hmr::MotionLibrary& motions() {
   static const hmr::MotionLibrary lib =
-      hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", *model());
+      hmr::bench::sharedMotionsOrNone(*model());
   return lib;
 }
 

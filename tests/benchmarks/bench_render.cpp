@@ -14,6 +14,7 @@
 #include "hmr/sim/pose_sampler.h"
 #include "hmr/sim/synth.h"
 #include "hmr/widgets/renderer.h"
+#include "bench_motions.h"
 
 namespace {
 
@@ -25,7 +26,7 @@ struct Data {
   Data() {
     hmr::builtinReaders();
     const hmr::MotionLibrary motions =
-        hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", model);
+        hmr::bench::sharedMotionsOrNone(model);
     hmr::SceneSynthOptions o;
     o.persons = 8;
     o.seed = 21;

@@ -12,6 +12,7 @@
 #include "hmr/scene/pipeline.h"
 #include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
+#include "bench_motions.h"
 
 namespace {
 
@@ -20,7 +21,7 @@ hmr::PointCloud makeFrame(hmr::SceneClutter clutter) {
   const auto dir = std::filesystem::temp_directory_path() / "hmr_bench_scene";
   const hmr::BodyModel model = hmr::loadBodyModel(HMR_TEST_MODEL);
   const hmr::MotionLibrary lib =
-      hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", model);
+      hmr::bench::sharedMotionsOrNone(model);
   hmr::SceneSynthOptions options;
   options.persons = 8;
   options.seed = 3;

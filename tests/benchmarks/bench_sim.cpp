@@ -9,6 +9,7 @@
 #include "hmr/sim/lidar.h"
 #include "hmr/sim/synth.h"
 #include "hmr/sim/world.h"
+#include "bench_motions.h"
 
 namespace {
 
@@ -18,7 +19,7 @@ const hmr::BodyModel& model() {
 }
 const hmr::MotionLibrary& motions() {
   static const hmr::MotionLibrary lib =
-      hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", model());
+      hmr::bench::sharedMotionsOrNone(model());
   return lib;
 }
 

@@ -8,6 +8,7 @@
 #include "hmr/sim/synth.h"
 #include "hmr/solve/fit.h"
 #include "hmr/solve/mesh_ik.h"
+#include "bench_motions.h"
 
 namespace {
 
@@ -55,7 +56,7 @@ struct FitCase {
 const std::vector<FitCase>& fitCases() {
   static const std::vector<FitCase> cases = [] {
     const hmr::MotionLibrary lib =
-        hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", model());
+        hmr::bench::sharedMotionsOrNone(model());
     const hmr::PoseSampler sampler(&lib, 10);
     std::mt19937_64 rng(3);
     std::vector<FitCase> out;

@@ -11,6 +11,7 @@
 #include "hmr/core/random.h"
 #include "hmr/sim/synth.h"
 #include "hmr/widgets/renderer.h"
+#include "bench_motions.h"
 
 namespace {
 
@@ -34,7 +35,7 @@ const hmr::studio::Document& document() {
 // Persons as the studio holds them after the engine: body near the truth, a dragged wrist.
 const std::vector<hmr::studio::StudioPerson>& persons() {
   static const std::vector<hmr::studio::StudioPerson> out = [] {
-    const hmr::MotionLibrary lib = hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", *model());
+    const hmr::MotionLibrary lib = hmr::bench::sharedMotionsOrNone(*model());
     const hmr::PoseSampler sampler(&lib, 10);
     std::mt19937_64 rng(5);
     std::vector<hmr::studio::StudioPerson> v;

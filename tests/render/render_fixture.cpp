@@ -1,7 +1,8 @@
 // Writes the fixed data the render tests draw: a generated HDL-64E frame with 8 people
 // (hmr-scene layout, ground truth included) and a results folder made from the ground truth with
 // a fixed, deterministic pose perturbation, so the drawings do not change when the engine's
-// fitting does (only the simulator, the body model or the scene layer change them).
+// fitting does (only the simulator, the body model or the scene layer change them). People take
+// the generator's procedural poses (no motion clips), so a clone without ../shared renders them.
 //   render_fixture DIR   ->  DIR/scene/frame_000000.pcd (+ .gt.json), DIR/results/frame_000000.json
 #include <cmath>
 #include <cstdio>
@@ -14,7 +15,6 @@
 #include "hmr/io/json_file.h"
 #include "hmr/plugins/builtin_readers.h"
 #include "hmr/scene/pipeline.h"
-#include "hmr/sim/pose_sampler.h"
 #include "hmr/sim/synth.h"
 
 int main(int argc, char** argv) {
@@ -26,14 +26,12 @@ int main(int argc, char** argv) {
     hmr::builtinReaders();
     const std::filesystem::path dir = argv[1];
     const hmr::BodyModel model = hmr::loadBodyModel(HMR_TEST_MODEL);
-    const hmr::MotionLibrary motions =
-        hmr::MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", model);
     hmr::SceneSynthOptions o;
     o.persons = 8;
     o.frames = 1;
     o.seed = 21;
     o.clutter = hmr::SceneClutter::kBoxes;  // the scene of the baselines
-    hmr::writeScene(dir / "scene", model, &motions, hmr::builtinSensor("hdl64e"), o);
+    hmr::writeScene(dir / "scene", model, nullptr, hmr::builtinSensor("hdl64e"), o);
     const std::vector<hmr::FrameRef> refs = hmr::enumerateFrames(dir / "scene");
     hmr::Frame frame = hmr::ReaderRegistry::global().read(refs.front().cloud);
     if (refs.front().annotate) refs.front().annotate(frame);

@@ -218,15 +218,17 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
   r.distance = crop.distance;
   r.crop = crop.cloud;
   r.annotation_id = annotation != nullptr ? annotation->id : -1;
-  if (r.num_points < options.min_points) {
+  KeypointSet keypoints;
+  if (options.use_keypoints && annotation != nullptr) keypoints = annotation->keypoints;
+  // Too few points for a body, unless keypoints place it (a far person whose joints a user set
+  // in the studio, or a dataset's; 3 place and turn the body) for the fit: it needs no points.
+  if (r.num_points < options.min_points && (learned || keypoints.count() < 3)) {
     r.engine = "none (too few points)";
     return r;
   }
   const std::vector<Eigen::Vector3f> points = resamplePoints(
       crop.cloud.points, static_cast<std::size_t>(options.engine_points), cropSeed(crop.cloud),
       false);
-  KeypointSet keypoints;
-  if (options.use_keypoints && annotation != nullptr) keypoints = annotation->keypoints;
   const Control inner = control.quiet();
   FitResult best;
   if (learned) {

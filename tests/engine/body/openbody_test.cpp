@@ -9,6 +9,7 @@
 
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
+#include "shared_dirs.h"
 #include "test_util.h"
 
 namespace hmr {
@@ -163,6 +164,7 @@ TEST(OpenBody, HierarchyCountsAreStableAndStored) {
 }
 
 TEST(OpenBody, BuildIsDeterministic) {
+  HMR_SKIP_WITHOUT_SHARED_ASSETS();
   OpenBodyOptions o;
   o.assets_dir = HMR_TEST_ASSETS;
   o.shape_samples = 30;

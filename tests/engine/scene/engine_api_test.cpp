@@ -6,6 +6,7 @@
 #include <atomic>
 #include <nlohmann/json.hpp>
 
+#include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
 #include "hmr/scene/batch.h"
@@ -47,6 +48,7 @@ std::vector<Eigen::Vector3f> pointsOfLabel(const PointCloud& cloud, std::uint32_
 }
 
 TEST(EngineApi, ReconstructPersonGivesTheBodyOfTheFramePipeline) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const auto frames = enumerateFrames(sceneOf(dir, 3, 1, 9));
   const Frame frame = readFrame(frames.at(0));
@@ -96,7 +98,51 @@ TEST(EngineApi, ReconstructPersonGivesTheBodyOfTheFramePipeline) {
   EXPECT_LT((refit.joints - r.persons[0].joints).rowwise().norm().maxCoeff(), 0.05);
 }
 
+// A person with fewer points than min_points gets no body, unless keypoints place it (the
+// studio's refit of a far person whose joints the user set; a dataset's keypoints).
+TEST(EngineApi, TooFewPointsGiveNoBodyUnlessKeypointsPlaceIt) {
+  BodyParams truth;
+  truth.betas = Eigen::VectorXd::Zero(openBody().numBetas());
+  Eigen::Matrix3d upright;  // model y up -> z up, facing -x (the sensor)
+  upright << 0, 0, -1, -1, 0, 0, 0, 1, 0;
+  truth.pose.row(0) = matrixToAxisAngle(upright).transpose();
+  truth.pose.row(18) << 0, -0.9, 0;  // a bent elbow
+  truth.transl << 25, 3, 1;
+  const BodyOutput body = openBody().forward(truth);
+  Crop crop;
+  for (const int v : {10, 1500, 3000, 5000})  // 4 returns
+    crop.cloud.points.push_back(body.vertices.row(v).transpose().cast<float>());
+  crop.box.center = body.joints.row(0).transpose();
+  crop.box.size << 0.8, 0.8, 1.8;
+  crop.distance = crop.box.center.head<2>().norm();
+  PipelineOptions options;
+  options.heading_starts = 1;
+  ASSERT_LT(4, options.min_points);
+  const PersonResult none =
+      reconstructPerson(openBody(), &test::shippedPosePrior(), crop, nullptr, nullptr, options);
+  EXPECT_FALSE(none.reconstructed);
+  EXPECT_EQ(none.engine, "none (too few points)");
+  EXPECT_EQ(none.num_points, 4);
+  EXPECT_EQ(none.vertices.rows(), 0);
+  PersonAnnotation a;
+  a.keypoints.positions = body.joints;
+  a.keypoints.weight.fill(1.0);
+  const BodyParams* const starts[] = {nullptr, &truth};
+  for (const BodyParams* init : starts) {
+    const PersonResult placed =
+        reconstructPerson(openBody(), &test::shippedPosePrior(), crop, &a, init, options);
+    ASSERT_TRUE(placed.reconstructed) << placed.engine;
+    EXPECT_LT((placed.joints - body.joints).rowwise().norm().mean(), 0.03)
+        << "the body follows the keypoints, from " << (init ? "the truth" : "a cold start");
+  }
+  // Without keypoints (--no-keypoints) the annotation's keypoints are not used.
+  options.use_keypoints = false;
+  EXPECT_FALSE(
+      reconstructPerson(openBody(), &test::shippedPosePrior(), crop, &a, nullptr, options).reconstructed);
+}
+
 TEST(EngineApi, InMemoryBatchWritesNoFilesAndReportsEveryFrame) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const auto scene = sceneOf(dir, 2, 3, 5);
   const auto before = std::distance(std::filesystem::directory_iterator(scene), {});
@@ -127,6 +173,7 @@ TEST(EngineApi, InMemoryBatchWritesNoFilesAndReportsEveryFrame) {
 }
 
 TEST(EngineApi, CancelEndsAFitWithCancelledAndItsParameters) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const Frame frame = readFrame(enumerateFrames(sceneOf(dir, 1, 1, 9)).at(0));
   const std::vector<Eigen::Vector3f> points = pointsOfLabel(frame.cloud, 1);
@@ -170,6 +217,7 @@ TEST(EngineApi, CancelEndsAFitWithCancelledAndItsParameters) {
 }
 
 TEST(EngineApi, CancelEndsAFrameAndABatchWithAWrittenSummary) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const auto scene = sceneOf(dir, 6, 3, 12);
   const Frame frame = readFrame(enumerateFrames(scene).at(0));
@@ -214,6 +262,7 @@ TEST(EngineApi, CancelEndsAFrameAndABatchWithAWrittenSummary) {
 }
 
 TEST(EngineApi, CancelledGenerationLeavesACompleteSmallerDataset) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const MotionLibrary& motions = test::sharedMotions();
   const PoseSampler sampler(&motions, openBody().numBetas());
@@ -229,6 +278,7 @@ TEST(EngineApi, CancelledGenerationLeavesACompleteSmallerDataset) {
 }
 
 TEST(EngineApi, WorkerErrorsReachTheCaller) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   // A person whose keypoints hold NaN: the fit throws inside a pool worker.
   test::TempDir dir;
   Frame frame = readFrame(enumerateFrames(sceneOf(dir, 1, 1, 9)).at(0));
@@ -249,6 +299,7 @@ TEST(EngineApi, WorkerErrorsReachTheCaller) {
 }
 
 TEST(EngineApi, BoxFinderOnAFrameWithoutBoxesFindsNobody) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   Frame frame = readFrame(enumerateFrames(sceneOf(dir, 2, 1, 9)).at(0));
   frame.persons.clear();  // a KITTI frame whose labels hold no pedestrian
@@ -261,6 +312,7 @@ TEST(EngineApi, BoxFinderOnAFrameWithoutBoxesFindsNobody) {
 }
 
 TEST(EngineApi, ColdStartTriesHeadingsAndKeepsTheBest) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const Frame frame = readFrame(enumerateFrames(sceneOf(dir, 1, 1, 9)).at(0));
   const std::vector<Eigen::Vector3f> points = pointsOfLabel(frame.cloud, 1);
@@ -276,6 +328,7 @@ TEST(EngineApi, ColdStartTriesHeadingsAndKeepsTheBest) {
 }
 
 TEST(EngineApi, ResultsAreInTheFilesOwnCoordinates) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   // The same scene, georeferenced: points relative to an origin near 637 km.
   test::TempDir dir;
   Frame frame = readFrame(enumerateFrames(sceneOf(dir, 2, 1, 9)).at(0));

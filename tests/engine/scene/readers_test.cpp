@@ -17,6 +17,7 @@
 #include "hmr/frame/reader.h"
 #include "fixtures.h"
 #include "las_writer.h"
+#include "shared_dirs.h"
 #include "test_util.h"
 
 namespace hmr {
@@ -261,7 +262,8 @@ TEST(KittiReader, BadInputIsReported) {
 // The real frames of ../shared/realdata (written by other tools: KITTI's recorder, nuScenes'
 // devkit export): each is read by its own reader, told apart by content (both are .bin).
 TEST(RealData, KittiAndNuScenesSweepsReadWithTheirBoxes) {
-  const std::filesystem::path real = std::filesystem::path(HMR_TEST_FIXTURES).parent_path() / "realdata";
+  HMR_SKIP_WITHOUT_REAL_DATA();
+  const std::filesystem::path real = test::realDataDir();
   const Frame kitti = registry().read(real / "kitti_000008.bin");
   EXPECT_EQ(kitti.reader, "kitti");
   EXPECT_EQ(kitti.cloud.size() + kitti.dropped_non_finite, 17238u);

@@ -50,6 +50,7 @@ Labelled readSceneFrame(const std::filesystem::path& dir, int index) {
 
 // Localisation alone, scored like a batch run (boxes only, no bodies).
 TEST(Localize, MeetsRecallAndFalsePositiveTargetsOnGeneratedScenes) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   BatchOptions options;
   Evaluation eval;
@@ -106,6 +107,7 @@ TEST(Localize, GroundOnASlopeIsRemovedAndObjectsKept) {
 }
 
 TEST(Localize, GivenBoxesAndSeedsFindThePerson) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   writeTestScene(dir.path(), 4, 1, 7);
   const Labelled l = readSceneFrame(dir.path(), 0);
@@ -143,6 +145,7 @@ TEST(Localize, ResampleKeepsOrPadsDeterministically) {
 }
 
 TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   writeTestScene(dir.path(), 3, 1, 9);
   const Labelled l = readSceneFrame(dir.path(), 0);
@@ -184,6 +187,7 @@ TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
 // On a street scene, with the shipped verifier: candidates get different scores (trees and
 // posts low, people high).
 TEST(Pipeline, MinPersonScoreDropsCandidatesAndLearnedEnginesNeedTheirNetwork) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   SceneSynthOptions scene;
   scene.persons = 3;
@@ -225,6 +229,7 @@ TEST(Pipeline, MinPersonScoreDropsCandidatesAndLearnedEnginesNeedTheirNetwork) {
 }
 
 TEST(Batch, ShardsResumeAndSkipBadFrames) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   writeTestScene(dir / "scene", 2, 4, 5);
   const BodyModel& model = openBody();

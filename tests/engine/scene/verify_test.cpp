@@ -14,6 +14,7 @@
 #include "hmr/sim/synth.h"
 #include "builtin_readers_env.h"
 #include "localization_result.h"
+#include "shared_dirs.h"
 #include "shared_assets.h"
 #include "test_util.h"
 
@@ -144,6 +145,7 @@ TEST(Verifier, BadFilesNameTheFileAndTheField) {
 // training (train-verifier draws its scenes from mixSeed(1, k)): the shipped verifier removes
 // what localisation alone takes for persons, and keeps the persons.
 TEST(Verifier, ShippedVerifierOnGeneratedStreetScenes) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   BatchOptions options;
   options.pipeline.heading_starts = 2;
@@ -183,10 +185,8 @@ TEST(Verifier, ShippedVerifierOnGeneratedStreetScenes) {
 // a nuScenes sweep with 30 labelled pedestrians. A false person lies more than 1 m
 // (horizontally) from every labelled pedestrian.
 TEST(Verifier, RealFramesHaveAtMostTwoFalsePersons) {
-  const std::filesystem::path real = std::filesystem::path(HMR_TEST_FIXTURES).parent_path() / "realdata";
-  std::error_code ec;
-  if (!std::filesystem::is_directory(real, ec))
-    GTEST_SKIP() << real.string() << " is absent (the real frames are kept beside the checkout)";
+  HMR_SKIP_WITHOUT_REAL_DATA();
+  const std::filesystem::path real = test::realDataDir();
   PipelineOptions options;
   options.heading_starts = 2;
   for (const char* name : {"kitti_000008.bin", "nuscenes_lidar_top_1532402927647951.bin"}) {

@@ -9,6 +9,7 @@
 #include "hmr/core/log.h"
 #include "hmr/sim/bvh.h"
 #include "hmr/sim/pose_sampler.h"
+#include "shared_dirs.h"
 #include "test_util.h"
 
 namespace hmr {
@@ -18,7 +19,7 @@ const BodyModel& openBody() {
   static const BodyModel m = loadBodyModel(HMR_TEST_MODEL);
   return m;
 }
-const std::string kMotions = std::string(HMR_TEST_ASSETS) + "/motions";
+const std::string kMotions = test::sharedMotionsDir().string();
 
 void expectWalkLooksRight(const PoseClip& clip) {
   ASSERT_GT(clip.frames.size(), 10u);
@@ -42,14 +43,17 @@ void expectWalkLooksRight(const PoseClip& clip) {
 }
 
 TEST(Retarget, CmuWalkKeepsFeetUnderHipsAndKneesBendingForward) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   expectWalkLooksRight(retargetBvh(readBvh(kMotions + "/cmu/07_01.bvh"), openBody()));
 }
 
 TEST(Retarget, MakeHumanWalkToo) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   expectWalkLooksRight(retargetBvh(readBvh(kMotions + "/walk1.bvh"), openBody()));
 }
 
 TEST(Retarget, WalksMoveForwardAtWalkingSpeed) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   const PoseClip clip = retargetBvh(readBvh(kMotions + "/cmu/07_01.bvh"), openBody());
   const Eigen::Vector3d travel = clip.frames.back().transl - clip.frames.front().transl;
   const double speed = Eigen::Vector2d(travel.x(), travel.z()).norm() /
@@ -68,6 +72,7 @@ TEST(Retarget, UnknownSkeletonsListTheConventions) {
 }
 
 TEST(Retarget, MirroringTwiceIsTheIdentity) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   const PoseClip clip = retargetBvh(readBvh(kMotions + "/cmu/02_01.bvh"), openBody());
   const BodyParams p = clip.frames[40];
   const BodyParams back = mirrorParams(mirrorParams(p));
@@ -109,6 +114,7 @@ TEST(PoseSampler, ProceduralPosesRespectJointLimitsAndAreDeterministic) {
 }
 
 TEST(MotionLibrary, LoadsTheSharedClipsAndRejectsEmptyFolders) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   const MotionLibrary lib = MotionLibrary::load(kMotions, openBody());
   EXPECT_GE(lib.clips().size(), 28u);
   EXPECT_GT(lib.totalFrames(), 10000u);
@@ -120,6 +126,7 @@ TEST(MotionLibrary, LoadsTheSharedClipsAndRejectsEmptyFolders) {
 }
 
 TEST(MotionLibrary, SkipsABadClipWithAWarningOnTheLog) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   std::filesystem::copy_file(kMotions + "/walk1.bvh", dir / "walk1.bvh");
   test::writeText(dir / "broken.bvh", "HIERARCHY\nROOT\n");

@@ -9,6 +9,7 @@
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
+#include "shared_dirs.h"
 #include "test_util.h"
 
 namespace hmr {
@@ -21,7 +22,7 @@ const BodyModel& openBody() {
 
 const MotionLibrary& motions() {
   static const MotionLibrary lib =
-      MotionLibrary::load(std::string(HMR_TEST_ASSETS) + "/motions", openBody());
+      MotionLibrary::load(test::sharedMotionsDir(), openBody());
   return lib;
 }
 
@@ -35,6 +36,7 @@ std::map<std::string, std::string> filesOf(const std::filesystem::path& dir) {
 }
 
 TEST(PersonDataset, SameSeedSameBytesWhateverTheThreads) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const PoseSampler sampler(&motions(), 10);
   PersonDatasetOptions o;
@@ -57,6 +59,7 @@ TEST(PersonDataset, SameSeedSameBytesWhateverTheThreads) {
 // dataset of 70 samples in shards of 7 (5 threads: one block of 80) holds exactly the first 70
 // samples of one of 80 in shards of 16 (1 thread: blocks of 64 and 16), in both splits.
 TEST(PersonDataset, SampleDependsOnlyOnSeedAndIndexWhateverCountAndShardSize) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const PoseSampler sampler(&motions(), 10);
   PersonDatasetOptions o;
@@ -85,6 +88,7 @@ TEST(PersonDataset, SampleDependsOnlyOnSeedAndIndexWhateverCountAndShardSize) {
 }
 
 TEST(PersonDataset, LoaderReturnsConsistentSamples) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const PoseSampler sampler(&motions(), 10);
   PersonDatasetOptions o;
@@ -141,6 +145,7 @@ TEST(PersonDataset, BadInputsGiveClearErrors) {
 }
 
 TEST(Scene, FramesCarryLabelsMatchingTheGroundTruth) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   SceneSynthOptions o;
   o.persons = 4;

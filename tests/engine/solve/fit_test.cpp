@@ -37,6 +37,7 @@ Points3 evalJoints(const JointPositions& j) {
 }
 
 TEST(Fit, EveryResidualMatchesFiniteDifferences) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   std::mt19937_64 rng(1);
   const PoseSampler sampler(&test::sharedMotions(), 10);
   PersonSynthOptions po;
@@ -128,6 +129,7 @@ Scores fitSyntheticPersons(int count, bool warm) {
 }
 
 TEST(Fit, MeetsTheAccuracyTargetsOnSyntheticPersons) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   const Scores s = fitSyntheticPersons(24, false);
   std::printf(
       "Smplify-Cloud, HDL-64E 5-25 m, keypoints +- 2 cm: MPJPE %.2f cm, MPVPE %.2f cm, MPERE %.3f, "
