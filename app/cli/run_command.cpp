@@ -105,9 +105,10 @@ BatchSummary runScene(const std::filesystem::path& input, const std::filesystem:
   const BodyModel model = loadBodyModel(path);
   const PosePrior prior = PosePrior::load(resolvePosePriorPath(prior_path));
   const BodyNetwork network = loadNetwork(options.pipeline.engine, path, weights);
-  fmt::print("engine: {}\n", engineName(options.pipeline.engine));
-  ProgressBar bar(!quiet);
   Executor pool(threads);
+  fmt::print("engine: {} ({} worker thread{})\n", engineName(options.pipeline.engine),
+             pool.threads(), pool.threads() == 1 ? "" : "s");
+  ProgressBar bar(!quiet);
   const BatchSummary s = runBatch(input, out, model, path.filename().string(), &prior, options,
                                   Control{&pool, nullptr, bar.callback()}, on_frame, network,
                                   verifier ? &*verifier : nullptr);

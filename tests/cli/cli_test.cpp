@@ -19,6 +19,7 @@
 #include "hmr/io/mesh_io.h"
 #include "hmr/io/npy.h"
 #include "hmr/sim/synth.h"
+#include "shared_dirs.h"
 #include "test_util.h"
 
 namespace hmr {
@@ -117,6 +118,7 @@ TEST(Cli, DemoWritesExamples) {
 }
 
 TEST(Cli, DemoRunsTheSceneDemo) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const CliRun r = runHmr("demo --out " + (dir / "demo").string());
   ASSERT_EQ(r.status, 0) << r.output;
@@ -352,11 +354,8 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
 // The shipped OpenBody model (resources/openbody.npz) is what `hmr build-model` makes from the
 // MakeHuman assets: the same bytes.
 TEST(Cli, BuildModelReproducesTheShippedModel) {
-  const std::filesystem::path assets = HMR_TEST_ASSETS;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(assets / "3dobjs/base.obj", ec))
-    GTEST_SKIP() << "the MakeHuman assets are absent (" << assets.string()
-                 << "): nothing to rebuild the shipped model from";
+  HMR_SKIP_WITHOUT_SHARED_ASSETS();
+  const std::filesystem::path assets = test::sharedAssetsDir();
   test::TempDir dir;
   const CliRun r = runHmr("build-model --quiet --assets " + assets.string() + " --out " +
                           (dir / "m.npz").string());
@@ -482,6 +481,7 @@ TEST(Cli, RunMaxPointsRefusesLargerFrames) {
 
 // Options whose effect nothing else checks: each assertion fails when the option is ignored.
 TEST(Cli, RunOptionsTakeEffect) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   CliRun r =
       runHmr("synth scene --persons 8 --frames 1 --seed 6 --quiet --out " + (dir / "s").string());
@@ -529,6 +529,17 @@ TEST(Cli, RunOptionsTakeEffect) {
   EXPECT_NE(r.output.find("missing_model.npz"), std::string::npos) << r.output;
 }
 
+// Another valid pose prior: the shipped one with every component's mean moved by 0.4 rad.
+std::filesystem::path movedPosePrior(const test::TempDir& dir) {
+  NpzArchive prior = readNpz(std::filesystem::path(HMR_TEST_RESOURCES) / "pose_prior.npz");
+  std::vector<double> means = prior.at("means").values<double>();
+  for (double& v : means) v += 0.4;
+  prior["means"] = NpyArray::fromValues(prior.at("means").shape, means);
+  const std::filesystem::path file = dir / "moved_prior.npz";
+  writeNpz(file, prior);
+  return file;
+}
+
 TEST(Cli, FitOptionsTakeEffect) {
   test::TempDir dir;
   CliRun r =
@@ -555,6 +566,8 @@ TEST(Cli, FitOptionsTakeEffect) {
   EXPECT_NE(plain["body_pose"], no_prior["body_pose"]);
   EXPECT_NE(plain["summary"]["final_cost"], sigma["summary"]["final_cost"]);
   EXPECT_NE(plain["summary"]["final_cost"], point_sigma["summary"]["final_cost"]);
+  const nlohmann::json moved = fitWith("moved.json", " --prior " + movedPosePrior(dir).string());
+  EXPECT_NE(plain["body_pose"], moved["body_pose"]) << "--prior ignored";
   // --init: a refit from the fitted body starts at (nearly) the converged cost.
   const nlohmann::json refit = fitWith("refit.json", " --init " + (dir / "plain.json").string());
   EXPECT_LT(refit["summary"]["initial_cost"].get<double>(),
@@ -573,6 +586,7 @@ TEST(Cli, FitOptionsTakeEffect) {
 // --components and --seed of train-pose-prior take effect: the mixture has that many
 // components, and another seed gives another prior.
 TEST(Cli, TrainPosePriorComponentsAndSeedTakeEffect) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   CliRun r = runHmr("train-pose-prior --components 3 --seed 5 --out " + (dir / "a.npz").string());
   ASSERT_EQ(r.status, 0) << r.output;
@@ -588,8 +602,8 @@ TEST(Cli, TrainPosePriorComponentsAndSeedTakeEffect) {
 }
 
 // hmr run: --no-resume recomputes finished frames (without it they are kept), --find boxes
-// reconstructs exactly the annotated people in their boxes, and the thread count changes
-// nothing in the results.
+// reconstructs exactly the annotated people in their boxes, the thread count changes nothing in
+// the results, and another pose prior (--pose-prior, HMR_POSE_PRIOR) changes them.
 TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
   test::TempDir dir;
   CliRun r = runHmr("synth scene --persons 4 --frames 2 --seed 8 --quiet --out " + (dir / "s").string());
@@ -611,10 +625,22 @@ TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
   EXPECT_NE(r.output.find("2 processed, 0 already done"), std::string::npos) << r.output;
   EXPECT_EQ(withoutTimings(readJsonFile(file)), withoutTimings(nlohmann::json::parse(before)))
       << "--no-resume recomputed the frame as before";
-  // Threads: the same results with 2.
+  // Threads: the pool has as many workers as asked, and the results are the same.
+  EXPECT_NE(r.output.find("(1 worker thread)"), std::string::npos) << r.output;
   r = runHmr(run + (dir / "t2").string() + " --threads 2");
   ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("(2 worker threads)"), std::string::npos) << r.output;
   EXPECT_EQ(withoutTimings(readJsonFile(dir / "t2/frame_000001.json")), withoutTimings(readJsonFile(file)));
+  // --pose-prior and HMR_POSE_PRIOR: another prior gives other bodies, the same either way.
+  const std::string moved = movedPosePrior(dir).string();
+  r = runHmr(run + (dir / "pp").string() + " --threads 1 --pose-prior " + moved);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json with_moved = withoutTimings(readJsonFile(dir / "pp/frame_000001.json"));
+  EXPECT_NE(with_moved, withoutTimings(readJsonFile(file))) << "--pose-prior ignored";
+  r = runHmr(run + (dir / "pe").string() + " --threads 1", "HMR_POSE_PRIOR=" + moved + " ");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(withoutTimings(readJsonFile(dir / "pe/frame_000001.json")), with_moved)
+      << "HMR_POSE_PRIOR ignored";
   r = runHmr(run + (dir / "t0").string() + " --threads 0");
   EXPECT_NE(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("--threads"), std::string::npos) << r.output;
@@ -636,6 +662,7 @@ TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
 }
 
 TEST(Cli, TrainPosePriorReproducesTheShippedPrior) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
   const CliRun r = runHmr("train-pose-prior --out " + (dir / "prior.npz").string());
   ASSERT_EQ(r.status, 0) << r.output;
