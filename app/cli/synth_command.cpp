@@ -4,7 +4,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <cmath>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -208,7 +207,6 @@ void addTrainVerifierCommand(CLI::App& app) {
     std::string sensors = "hdl64e,vls128,waymo64,vlp16";
     double max_dropout = 0.5;
     double val_fraction = 0.2;
-    double procedural_share = 0.5;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -228,16 +226,10 @@ void addTrainVerifierCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--val-fraction", a->val_fraction, "Share of the scenes held out for validation")
       ->capture_default_str();
-  cmd->add_option("--procedural-share", a->procedural_share,
-                  "Share of the scenes whose people all stand, sit, bend, carry, ... in procedural "
-                  "poses (no walking clips), as in a clone without the shared clips")
-      ->capture_default_str();
   cmd->callback([a] {
     if (a->scenes < 2) throw InputError("--scenes: at least 2");
     if (a->max_dropout < 0 || a->max_dropout >= 1) throw InputError("--max-dropout: in [0, 1)");
     if (a->val_fraction <= 0 || a->val_fraction >= 1) throw InputError("--val-fraction: in (0, 1)");
-    if (a->procedural_share < 0 || a->procedural_share > 1)
-      throw InputError("--procedural-share: in [0, 1]");
     std::vector<SensorModel> sensors;
     for (std::size_t from = 0; from <= a->sensors.size();) {
       const std::size_t comma = std::min(a->sensors.find(',', from), a->sensors.size());
@@ -260,9 +252,7 @@ void addTrainVerifierCommand(CLI::App& app) {
       so.seed = mixSeed(a->common.seed, static_cast<std::uint64_t>(s));
       so.clutter = SceneClutter::kStreet;
       std::filesystem::remove_all(tmp);
-      // Procedural scenes spread evenly: scene s is one when floor((s + 1) p) > floor(s p).
-      const bool procedural = std::floor((s + 1) * a->procedural_share) > std::floor(s * a->procedural_share);
-      writeScene(tmp, model, procedural ? nullptr : &lib, sensors[static_cast<std::size_t>(s) % sensors.size()], so,
+      writeScene(tmp, model, &lib, sensors[static_cast<std::size_t>(s) % sensors.size()], so,
                  Control{&pool});
       std::mt19937_64 rng(mixSeed(so.seed, 3));
       for (int f = 0; f < so.frames; ++f) {

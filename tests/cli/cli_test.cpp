@@ -106,15 +106,56 @@ TEST(Cli, BadInputGivesClearMessages) {
   EXPECT_NE(r.status, 0);
 }
 
-TEST(Cli, DemoWritesExamples) {
+// Every file the README names for the demo, and the figures of its examples (the body model's
+// heights and poses, the crop fit, MeshIK), with or without the shared motion clips (the crop
+// is a clip's frame with them, a procedural pose without; both measured: crop MPVPE 2.4 / 3.0 cm,
+// MeshIK 0.71 / 0.67 cm and MPERE 0.035 / 0.032).
+TEST(Cli, DemoWritesEveryFileTheReadmeNamesAndItsExampleFigures) {
   test::TempDir dir;
   const CliRun r = runHmr("demo --out " + (dir / "demo").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("hierarchy vertex counts: 6889 3624"), std::string::npos) << r.output;
-  for (const char* f :
-       {"rest.obj", "walk.obj", "sit.obj", "phone.obj", "walk.json", "level9.obj"}) {
-    EXPECT_TRUE(std::filesystem::exists(dir / "demo" / f)) << f;
+  const std::filesystem::path out = dir / "demo";
+  std::vector<std::string> files = {"rest.obj", "crop_points.ply", "crop_fit.obj", "crop_truth.obj"};
+  for (const char* pose : {"walk", "sit", "phone"}) {
+    files.push_back(std::string(pose) + ".obj");
+    files.push_back(std::string(pose) + ".json");
   }
+  for (const char* shape : {"beta0_minus2", "beta0_plus2", "beta1_minus2", "beta1_plus2"})
+    files.push_back(std::string(shape) + ".obj");
+  for (int l = 0; l < 10; ++l) files.push_back(fmt::format("level{}.obj", l));
+  for (int f = 0; f < 3; ++f) {
+    files.push_back(fmt::format("scene/frame_{:06d}.pcd", f));
+    files.push_back(fmt::format("scene/frame_{:06d}.gt.json", f));
+    files.push_back(fmt::format("results/frame_{:06d}.json", f));
+  }
+  for (const std::string& f : files) EXPECT_TRUE(std::filesystem::is_regular_file(out / f)) << f;
+  // Up to four people of frame 0, each with its points, its fit and its truth.
+  int people = 0;
+  for (int k = 0; k < 4; ++k) {
+    const std::string stem = fmt::format("scene_person{}_", k);
+    if (!std::filesystem::exists(out / (stem + "points.ply"))) continue;
+    ++people;
+    EXPECT_EQ(readMesh(out / (stem + "fit.obj")).vertices.rows(), 6889) << stem;
+    EXPECT_EQ(readMesh(out / (stem + "truth.obj")).vertices.rows(), 6889) << stem;
+  }
+  EXPECT_GE(people, 1);
+  EXPECT_NE(r.output.find("hierarchy vertex counts: 6889 3624 1910 1014 544 291 155 83 45 24"),
+            std::string::npos)
+      << r.output;
+  for (const char* line : {"rest.obj            height 1.699 m", "beta0_minus2.obj    height 1.509 m",
+                           "beta0_plus2.obj     height 1.890 m",
+                           "walk.obj            MPERE vs rest 0.0203, MPJPE vs rest 21.2 cm"})
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << "\n" << r.output;
+  double fit_mpvpe = 0, fit_mpere = 0, ik_mpvpe = 0, ik_mpere = 0;
+  const auto fit_at = r.output.find("(2 cm noise): MPVPE");
+  const auto ik_at = r.output.find("with 1 cm noise: MPVPE");
+  ASSERT_NE(fit_at, std::string::npos) << r.output;
+  ASSERT_NE(ik_at, std::string::npos) << r.output;
+  ASSERT_EQ(std::sscanf(r.output.c_str() + fit_at, "(2 cm noise): MPVPE %lf cm, MPERE %lf", &fit_mpvpe, &fit_mpere), 2);
+  ASSERT_EQ(std::sscanf(r.output.c_str() + ik_at, "with 1 cm noise: MPVPE %lf cm, MPERE %lf", &ik_mpvpe, &ik_mpere), 2);
+  EXPECT_LT(fit_mpvpe, 3.5);
+  EXPECT_LT(ik_mpvpe, 0.8);
+  EXPECT_LT(ik_mpere, 0.04);
 }
 
 TEST(Cli, DemoRunsTheSceneDemo) {

@@ -98,16 +98,26 @@ TEST(EngineApi, ReconstructPersonGivesTheBodyOfTheFramePipeline) {
   EXPECT_LT((refit.joints - r.persons[0].joints).rowwise().norm().maxCoeff(), 0.05);
 }
 
+// A body standing upright at `at` (model y up -> z up), facing -x (the sensor), left elbow bent.
+BodyParams uprightBody(const Eigen::Vector3d& at) {
+  BodyParams p;
+  p.betas = Eigen::VectorXd::Zero(openBody().numBetas());
+  Eigen::Matrix3d upright;
+  upright << 0, 0, -1, -1, 0, 0, 0, 1, 0;
+  p.pose.row(0) = matrixToAxisAngle(upright).transpose();
+  p.pose.row(18) << 0, 0.9, 0;
+  p.transl = at;
+  return p;
+}
+
+double mpjpe(const JointPositions& a, const JointPositions& b) {
+  return (a - b).rowwise().norm().mean();
+}
+
 // A person with fewer points than min_points gets no body, unless keypoints place it (the
 // studio's refit of a far person whose joints the user set; a dataset's keypoints).
 TEST(EngineApi, TooFewPointsGiveNoBodyUnlessKeypointsPlaceIt) {
-  BodyParams truth;
-  truth.betas = Eigen::VectorXd::Zero(openBody().numBetas());
-  Eigen::Matrix3d upright;  // model y up -> z up, facing -x (the sensor)
-  upright << 0, 0, -1, -1, 0, 0, 0, 1, 0;
-  truth.pose.row(0) = matrixToAxisAngle(upright).transpose();
-  truth.pose.row(18) << 0, -0.9, 0;  // a bent elbow
-  truth.transl << 25, 3, 1;
+  const BodyParams truth = uprightBody({25, 3, 1});
   const BodyOutput body = openBody().forward(truth);
   Crop crop;
   for (const int v : {10, 1500, 3000, 5000})  // 4 returns
@@ -132,13 +142,57 @@ TEST(EngineApi, TooFewPointsGiveNoBodyUnlessKeypointsPlaceIt) {
     const PersonResult placed =
         reconstructPerson(openBody(), &test::shippedPosePrior(), crop, &a, init, options);
     ASSERT_TRUE(placed.reconstructed) << placed.engine;
-    EXPECT_LT((placed.joints - body.joints).rowwise().norm().mean(), 0.03)
+    EXPECT_LT(mpjpe(placed.joints, body.joints), 0.03)
         << "the body follows the keypoints, from " << (init ? "the truth" : "a cold start");
   }
   // Without keypoints (--no-keypoints) the annotation's keypoints are not used.
   options.use_keypoints = false;
   EXPECT_FALSE(
       reconstructPerson(openBody(), &test::shippedPosePrior(), crop, &a, nullptr, options).reconstructed);
+}
+
+// A segmented single-person frame (the lidarhuman26m and sloper4d layouts): the whole cloud is
+// the person, matched to the frame's one annotation; the dataset's keypoints drive the fit unless
+// use_keypoints is off (hmr run --no-keypoints).
+TEST(EngineApi, SegmentedPersonFramesAndDatasetKeypoints) {
+  const BodyParams truth = uprightBody({7, -2, 1});
+  const BodyOutput body = openBody().forward(truth);
+  Frame frame;
+  frame.single_person = true;
+  const Eigen::Vector3d centre = body.joints.row(0).transpose();
+  for (Eigen::Index v = 0; v < body.vertices.rows(); v += 4) {  // the side facing the sensor
+    const Eigen::Vector3d x = body.vertices.row(v).transpose();
+    if ((x - centre).head<2>().dot(centre.head<2>()) < 0) frame.cloud.points.push_back(x.cast<float>());
+  }
+  PersonAnnotation a;
+  a.id = 7;
+  a.params = truth;
+  frame.persons.push_back(a);
+  PipelineOptions options;
+  const FrameResult points_only = processFrame(frame, openBody(), &test::shippedPosePrior(), options);
+  EXPECT_EQ(points_only.finder, "segmented");
+  ASSERT_EQ(points_only.persons.size(), 1u);
+  const PersonResult& p = points_only.persons[0];
+  ASSERT_TRUE(p.reconstructed) << p.engine;
+  EXPECT_EQ(p.annotation_id, 7);
+  EXPECT_EQ(static_cast<std::size_t>(p.num_points), frame.cloud.size());
+  // Points alone (the side facing the sensor, noise-free): 23.7 cm measured, as Smplify-Cloud's
+  // points-only fits go (README); keypoints below.
+  EXPECT_LT(mpjpe(p.joints, body.joints), 0.26);
+  // The dataset's keypoints (2 cm off every joint) pull the body onto the truth.
+  for (int j = 0; j < kNumJoints; ++j) {
+    frame.persons[0].keypoints.positions.row(j) =
+        body.joints.row(j) + Eigen::RowVector3d(0.02, -0.02, 0.01) * std::cos(j);
+    frame.persons[0].keypoints.weight[static_cast<std::size_t>(j)] = 1.0;
+  }
+  const FrameResult guided = processFrame(frame, openBody(), &test::shippedPosePrior(), options);
+  ASSERT_TRUE(guided.persons.at(0).reconstructed);
+  EXPECT_LT(mpjpe(guided.persons[0].joints, body.joints), 0.035);
+  EXPECT_LT(mpjpe(guided.persons[0].joints, body.joints), mpjpe(p.joints, body.joints));
+  options.use_keypoints = false;
+  const FrameResult ignored = processFrame(frame, openBody(), &test::shippedPosePrior(), options);
+  EXPECT_TRUE(ignored.persons.at(0).params.pose.isApprox(p.params.pose, 1e-12))
+      << "use_keypoints off fits the points alone";
 }
 
 TEST(EngineApi, InMemoryBatchWritesNoFilesAndReportsEveryFrame) {
