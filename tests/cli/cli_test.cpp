@@ -7,8 +7,10 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -700,6 +702,65 @@ TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
     }
     EXPECT_TRUE(found) << "a person outside the annotated boxes: " << p["box"].dump();
   }
+}
+
+// A Waymo-layout folder (pointcloud/ + keypoints_3d/, Waymo's keypoint names): the people
+// found are matched to the annotated keypoints, which drive their fits; --no-keypoints fits the
+// points alone.
+TEST(Cli, RunUsesDatasetKeypointsUnlessNoKeypoints) {
+  test::TempDir dir;
+  CliRun r = runHmr("synth scene --persons 3 --frames 1 --clutter none --seed 12 --quiet --out " +
+                    (dir / "s").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json gt = readJsonFile(dir / "s/frame_000000.gt.json");
+  std::filesystem::create_directories(dir / "w/pointcloud");
+  std::filesystem::create_directories(dir / "w/keypoints_3d");
+  std::filesystem::copy_file(dir / "s/frame_000000.pcd", dir / "w/pointcloud/000001.pcd");
+  const std::pair<const char*, int> waymo[] = {
+      {"left_shoulder", 16}, {"left_elbow", 18},  {"left_wrist", 20},  {"left_hip", 1},
+      {"left_knee", 4},      {"left_ankle", 7},   {"right_shoulder", 17}, {"right_elbow", 19},
+      {"right_wrist", 21},   {"right_hip", 2},    {"right_knee", 5},   {"right_ankle", 8},
+      {"head", 15}};
+  nlohmann::json persons = nlohmann::json::array();
+  std::map<int, nlohmann::json> truth;
+  for (const auto& p : gt["persons"]) {
+    nlohmann::json kp;
+    for (const auto& [name, joint] : waymo) kp[name] = p["joints"][joint];
+    persons.push_back({{"id", p["id"]}, {"keypoints", kp}});
+    truth[p["id"].get<int>()] = p["joints"];
+  }
+  writeJsonFile(dir / "w/keypoints_3d/000001.json", {{"persons", persons}});
+  const std::string run = "run " + (dir / "w").string() +
+                          " --engine smplify-cloud --heading-starts 1 --quiet --out ";
+  // Mean joint error of the matched persons against the truth, and how many were matched.
+  const auto errors = [&](const std::filesystem::path& out) {
+    const nlohmann::json res = readJsonFile(out / "000001.json");
+    double sum = 0;
+    int matched = 0;
+    for (const auto& p : res["persons"]) {
+      const int id = p.value("annotation_id", -1);
+      if (!truth.count(id) || !p.contains("joints")) continue;
+      ++matched;
+      for (int j = 0; j < 24; ++j) {
+        double d2 = 0;
+        for (int c = 0; c < 3; ++c)
+          d2 += std::pow(p["joints"][j][c].get<double>() - truth[id][j][c].get<double>(), 2);
+        sum += std::sqrt(d2) / 24;
+      }
+    }
+    return std::make_pair(matched > 0 ? sum / matched : 1e9, matched);
+  };
+  r = runHmr(run + (dir / "kp").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto [with_kp, matched] = errors(dir / "kp");
+  r = runHmr(run + (dir / "nokp").string() + " --no-keypoints");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto [without_kp, matched_nokp] = errors(dir / "nokp");
+  EXPECT_EQ(matched, static_cast<int>(gt["persons"].size())) << "every person matched its keypoints";
+  EXPECT_EQ(matched_nokp, matched);
+  // Measured: 2.3 cm with the keypoints, 31.5 cm from the points alone (one heading start).
+  EXPECT_LT(with_kp, 0.04);
+  EXPECT_LT(with_kp, 0.3 * without_kp) << "keypoints: " << with_kp << " m, none: " << without_kp;
 }
 
 TEST(Cli, TrainPosePriorReproducesTheShippedPrior) {
