@@ -11,6 +11,7 @@
 #include <imgui.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -20,6 +21,7 @@
 #include <thread>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <vector>
 
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
@@ -170,6 +172,24 @@ struct Viewer {
   }
 };
 
+// The rate playback held: sensor frames shown per second from the second to the last (the first
+// builds the actors and compiles the shaders), and the intervals longer than a period + 10%.
+void printPlayback(const std::vector<Clock::time_point>& shown) {
+  if (shown.size() < 3) return;
+  int late = 0;
+  double longest = 0;
+  for (std::size_t k = 2; k < shown.size(); ++k) {
+    const double ms = std::chrono::duration<double, std::milli>(shown[k] - shown[k - 1]).count();
+    late += ms > 110 ? 1 : 0;
+    longest = std::max(longest, ms);
+  }
+  const double seconds = std::chrono::duration<double>(shown.back() - shown[1]).count();
+  std::printf("hmr-view: played %zu frames at %.2f Hz (sensor rate 10 Hz); %d of %zu intervals "
+              "over 110 ms, the longest %.0f ms\n",
+              shown.size() - 1, static_cast<double>(shown.size() - 2) / seconds, late,
+              shown.size() - 2, longest);
+}
+
 constexpr const char* kColours[] = {"height", "intensity", "range", "segment", "confidence"};
 
 void keys(Viewer& v) {
@@ -244,7 +264,7 @@ void panels(Viewer& v) {
     ImGui::TextUnformatted(
         "Space      play / pause (10 Hz)\n"
         "Left/Right previous / next frame\n"
-        "1 2 3 4    colour: height, intensity, range, segment\n"
+        "1 - 5      colour: height, intensity, range, segment, confidence\n"
         "G M B      ground, meshes, boxes on/off\n"
         "Esc        deselect the person\n"
         "H          this help");
@@ -261,7 +281,12 @@ int main(int argc, char** argv) {
   app.add_option("input", input, "A frame file, a sequence folder or a dataset folder")->required();
   app.add_option("--results", results, "Results folder of hmr run (bodies, boxes)");
   app.add_option("--model", model_path, "Body model .npz (default: the built OpenBody)");
-  app.add_option("--frames", frames_to_render, "Render N frames (playing at 10 Hz) and exit");
+  bool realtime = false;
+  app.add_option("--frames", frames_to_render,
+                 "Render N frames, advancing one each, and exit (a smoke test)");
+  app.add_flag("--realtime", realtime,
+               "With --frames: play them at the sensor rate (10 Hz) as playback does and report "
+               "the rate held");
   app.add_option("--screenshot,--out", screenshot, "With --frames: write the last frame here");
   app.add_option("--width", width)->capture_default_str();
   app.add_option("--height", height)->capture_default_str();
@@ -287,7 +312,9 @@ int main(int argc, char** argv) {
     GLFWwindow* window = glfwCreateWindow(width, height, "hmr-view", nullptr, nullptr);
     if (!window) throw hmr::IoError("hmr-view: cannot create an OpenGL 3.2 window");
     glfwMakeContextCurrent(window);
-    glfwSwapInterval(frames_to_render > 0 ? 0 : 1);
+    // Every frame advances (the smoke test), or frames advance at the sensor rate.
+    const bool step_mode = frames_to_render > 0 && !realtime;
+    glfwSwapInterval(0);  // the loop waits for events or the next frame itself
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();
     ImGui::GetIO().IniFilename = nullptr;
@@ -298,12 +325,23 @@ int main(int argc, char** argv) {
     hmr::widgets::Renderer renderer(hmr::widgets::Renderer::CurrentContext{}, fb_w, fb_h);
     v.load(0);
     if (frames_to_render > 0) v.playing = true;
-    auto last_step = Clock::now();
+    constexpr auto kPeriod = std::chrono::milliseconds(100);  // the sensor rate, 10 Hz
+    auto next_step = Clock::now();
     int rendered = 0;
     double step_ms_sum = 0, first_ms = 0;  // first: the actors made and shaders compiled
     int steps = 0;
+    std::vector<Clock::time_point> shown;  // when each sensor frame reached the window
     while (!glfwWindowShouldClose(window)) {
-      glfwPollEvents();
+      // Sleep until an event or the next sensor frame: the loop never spins, leaving the cores
+      // to the scene worker and the rasteriser.
+      if (step_mode) {
+        glfwPollEvents();
+      } else {
+        const double wait =
+            v.playing ? std::chrono::duration<double>(next_step - Clock::now()).count() : 0.25;
+        if (wait > 0) glfwWaitEventsTimeout(wait);
+        glfwPollEvents();
+      }
       int w = 0, h = 0;
       glfwGetFramebufferSize(window, &w, &h);
       if (w != fb_w || h != fb_h) {
@@ -313,19 +351,23 @@ int main(int argc, char** argv) {
         v.dirty = true;
       }
       const auto now = Clock::now();
-      // Playback at the sensor rate; in --frames mode every rendered frame advances one.
-      if (v.playing &&
-          (frames_to_render > 0 || now - last_step >= std::chrono::milliseconds(100))) {
+      // Playback at the sensor rate (a frame late by more than a period is not caught up);
+      // in the smoke test every rendered frame advances one.
+      bool stepped = false;
+      if (v.playing && (step_mode || now >= next_step)) {
         if (rendered > 0 || frames_to_render == 0)
           v.load((v.current + 1) % static_cast<int>(v.frames.size()));
-        last_step = now;
+        next_step = std::max(next_step + kPeriod, now);
+        stepped = true;
       }
       const auto draw_start = Clock::now();
-      if (v.dirty) {
+      if (v.dirty) {  // the scene is drawn again only when it changed
         renderer.setPanels(v.scene, v.panels());
+        renderer.render();
         v.dirty = false;
+      } else {
+        renderer.present();
       }
-      renderer.render();
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
       ImGui::NewFrame();
@@ -350,11 +392,23 @@ int main(int argc, char** argv) {
           v.last_load_ms +
           std::chrono::duration<double, std::milli>(Clock::now() - draw_start).count();
       step_ms_sum += step_ms;
+      if (!stepped && !step_mode) {  // a redraw for the panels (input, the FPS line)
+        glfwSwapBuffers(window);
+        continue;
+      }
       if (steps == 0) first_ms = step_ms;
       ++steps;
       ++rendered;
       if (frames_to_render > 0 && rendered >= frames_to_render) {
         if (!screenshot.empty()) {
+          // Drawn again the way an unchanged scene is, over a cleared window: a screenshot
+          // that shows the scene proves present() brought it back.
+          glClearColor(1, 0, 1, 1);
+          glClear(GL_COLOR_BUFFER_BIT);
+          renderer.present();
+          glBindFramebuffer(GL_FRAMEBUFFER, 0);
+          glViewport(0, 0, fb_w, fb_h);
+          ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
           hmr::widgets::Image image;
           image.width = fb_w;
           image.height = fb_h;
@@ -376,9 +430,12 @@ int main(int argc, char** argv) {
             rendered, step_ms_sum / steps,
             steps > 1 ? (step_ms_sum - first_ms) / (steps - 1) : step_ms_sum,
             v.prefetch->buildMs());
+        shown.push_back(Clock::now());
+        if (realtime) printPlayback(shown);
         break;
       }
       glfwSwapBuffers(window);
+      shown.push_back(Clock::now());
     }
     ImGui_ImplOpenGL3_Shutdown();
     ImGui_ImplGlfw_Shutdown();

@@ -43,8 +43,9 @@ hmr_render_bad_input(UnknownView "--view 'front'" ${HMR_RENDER_FRAME} --results 
 hmr_render_bad_input(PersonNotInFrame "--person 99: no such person" ${HMR_RENDER_FRAME} --results ${HMR_RENDER_DATA}/results --view person --person 99 --out x.png)
 hmr_render_bad_input(BadSize "--size '12'" ${HMR_RENDER_FRAME} --results ${HMR_RENDER_DATA}/results --size 12 --out x.png)
 
-# hmr-view smoke test: under xvfb-run, 3 frames of the fixture, its screenshot against the
-# baseline (a looser fraction: the panel prints timings).
+# hmr-view smoke tests: under xvfb-run, 3 frames of the fixture (advancing every frame, and at
+# the sensor rate), the screenshot against the baseline (a looser fraction: the panel prints
+# timings).
 find_program(HMR_XVFB_RUN xvfb-run)
 if(HMR_XVFB_RUN AND TARGET hmr-view)
   add_test(NAME Render.ViewSmoke
@@ -52,6 +53,11 @@ if(HMR_XVFB_RUN AND TARGET hmr-view)
                    ${HMR_XVFB_RUN} -a -s "-screen 0 1280x720x24" $<TARGET_FILE:hmr-view>
                    ${HMR_RENDER_DATA}/scene --results ${HMR_RENDER_DATA}/results --frames 3)
   set_tests_properties(Render.ViewSmoke PROPERTIES LABELS render FIXTURES_REQUIRED render_data)
+  add_test(NAME Render.ViewRealtime
+           COMMAND render_compare ${HMR_RENDER_BASELINES}/view.png --keep-display --fraction 0.01 --
+                   ${HMR_XVFB_RUN} -a -s "-screen 0 1280x720x24" $<TARGET_FILE:hmr-view>
+                   ${HMR_RENDER_DATA}/scene --results ${HMR_RENDER_DATA}/results --frames 3 --realtime)
+  set_tests_properties(Render.ViewRealtime PROPERTIES LABELS render FIXTURES_REQUIRED render_data)
 endif()
 
 # Scatter charts (the studio's failure panel, hmr eval --plot).

@@ -10,11 +10,12 @@
 #include <fmt/format.h>
 #include <vtkActor.h>
 #include <vtkActor2D.h>
-#include <vtkBillboardTextActor3D.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
+#include <vtkCoordinate.h>
 #include <vtkDoubleArray.h>
+#include <vtkFloatArray.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkLookupTable.h>
 #include <vtkNew.h>
@@ -23,7 +24,6 @@
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
-#include <vtkPolyDataNormals.h>
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
 #include <vtkRendererCollection.h>
@@ -63,6 +63,7 @@ class HmrRenderWindow : public vtkGenericOpenGLRenderWindow {
     glGetFloatv(GL_ALIASED_LINE_WIDTH_RANGE, range);
     if (glGetError() == GL_NO_ERROR) this->MaximumHardwareLineWidth = range[1];
   }
+  void Present() { this->BlitDisplayFramebuffersToHardware(); }
 };
 vtkStandardNewMacro(HmrRenderWindow);
 
@@ -205,6 +206,7 @@ vtkSmartPointer<vtkActor> pointsActor(vtkPolyData* poly, const LayerOptions& lay
   auto actor = vtkSmartPointer<vtkActor>::New();
   actor->SetMapper(mapper);
   actor->GetProperty()->SetPointSize(layers.point_size);
+  actor->GetProperty()->LightingOff();  // points have no normals: flat colours
   return actor;
 }
 
@@ -229,7 +231,10 @@ bool meshColoured(const SceneData& scene, const PersonLayer& p, const LayerOptio
   return layers.mpere_colours && p.face_error.size() == static_cast<std::size_t>(faces.rows());
 }
 
-// Fills (or refills) a mesh polydata: vertices, faces, per-face error when coloured.
+// Fills (or refills) a mesh polydata: vertices with smooth normals (each the sum of the unit
+// normals of the faces around it, as vtkPolyDataNormals gives without splitting, at a fraction
+// of its cost: the body model's faces are consistently oriented), faces, per-face error when
+// coloured.
 void fillMesh(vtkPolyData* poly, const SceneData& scene, const PersonLayer& p, bool coloured) {
   const Faces3& faces = p.faces.rows() > 0 ? p.faces : scene.faces;
   vtkNew<vtkPoints> points;
@@ -237,6 +242,21 @@ void fillMesh(vtkPolyData* poly, const SceneData& scene, const PersonLayer& p, b
   for (Eigen::Index i = 0; i < p.vertices.rows(); ++i)
     points->SetPoint(i, p.vertices(i, 0), p.vertices(i, 1), p.vertices(i, 2));
   poly->SetPoints(points);
+  Points3 sum = Points3::Zero(p.vertices.rows(), 3);
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    const Eigen::Vector3d a = p.vertices.row(faces(f, 0)), b = p.vertices.row(faces(f, 1)),
+                          c = p.vertices.row(faces(f, 2));
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    for (int k = 0; k < 3; ++k) sum.row(faces(f, k)) += n.transpose();
+  }
+  vtkNew<vtkFloatArray> normals;
+  normals->SetNumberOfComponents(3);
+  normals->SetNumberOfTuples(p.vertices.rows());
+  for (Eigen::Index i = 0; i < p.vertices.rows(); ++i) {
+    const Eigen::Vector3d n = sum.row(i).normalized();
+    normals->SetTuple3(i, n.x(), n.y(), n.z());
+  }
+  poly->GetPointData()->SetNormals(normals);
   // The body model's faces are the same every frame: a refill keeps them.
   if (p.faces.rows() > 0 || poly->GetNumberOfPolys() != faces.rows()) {
     vtkNew<vtkCellArray> cells;
@@ -257,12 +277,8 @@ void fillMesh(vtkPolyData* poly, const SceneData& scene, const PersonLayer& p, b
 }
 
 vtkSmartPointer<vtkActor> meshActor(vtkPolyData* poly, bool coloured, const LayerOptions& layers) {
-  vtkNew<vtkPolyDataNormals> normals;
-  normals->SetInputData(poly);
-  normals->SetFeatureAngle(60);
-  normals->SplittingOff();
   vtkNew<vtkPolyDataMapper> mapper;
-  mapper->SetInputConnection(normals->GetOutputPort());
+  mapper->SetInputData(poly);
   auto actor = vtkSmartPointer<vtkActor>::New();
   if (coloured) {
     mapper->SetLookupTable(errorTable(layers.mpere_max));
@@ -367,11 +383,14 @@ std::vector<Eigen::Vector3d> boxEdges(const Box3& box) {
   return ends;
 }
 
-vtkSmartPointer<vtkBillboardTextActor3D> label3d(const std::string& text, const Eigen::Vector3d& at,
-                                                 const Rgb& colour, int size) {
-  auto label = vtkSmartPointer<vtkBillboardTextActor3D>::New();
+// A label anchored at a 3D point, drawn flat over the scene (a 2D actor: no translucent pass,
+// which a 3D billboard's alpha would start at the cost of a full-window blend every frame).
+vtkSmartPointer<vtkTextActor> label3d(const std::string& text, const Eigen::Vector3d& at,
+                                      const Rgb& colour, int size) {
+  auto label = vtkSmartPointer<vtkTextActor>::New();
   label->SetInput(text.c_str());
-  label->SetPosition(at.x(), at.y(), at.z());
+  label->GetPositionCoordinate()->SetCoordinateSystemToWorld();
+  label->GetPositionCoordinate()->SetValue(at.x(), at.y(), at.z());
   label->GetTextProperty()->SetColor(colour[0], colour[1], colour[2]);
   label->GetTextProperty()->SetFontSize(size);
   label->GetTextProperty()->BoldOn();
@@ -656,9 +675,9 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
       Slot& slot = next([&](vtkPolyData*) -> vtkSmartPointer<vtkProp> {
         return label3d(text, at, colour, size);
       });
-      auto* actor = static_cast<vtkBillboardTextActor3D*>(slot.prop.GetPointer());
+      auto* actor = static_cast<vtkTextActor*>(slot.prop.GetPointer());
       actor->SetInput(text.c_str());
-      actor->SetPosition(at.x(), at.y(), at.z());
+      actor->GetPositionCoordinate()->SetValue(at.x(), at.y(), at.z());
     };
     const LayerOptions& layers = panel.layers;
     const double vw = (panel.x1 - panel.x0) * impl_->width;
@@ -792,6 +811,11 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
 void Renderer::render() {
   impl_->makeCurrent();
   impl_->window->Render();
+}
+
+void Renderer::present() {
+  impl_->makeCurrent();
+  impl_->window->Present();
 }
 
 Image Renderer::capture() {

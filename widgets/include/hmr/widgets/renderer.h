@@ -76,6 +76,9 @@ class Renderer {
   // have meshes) the actors and mappers are kept and only their data arrays refilled (playback).
   void setPanels(const SceneData& scene, const std::vector<Panel>& panels);
   void render();
+  // Draws the last render again into the current context's window (framebuffer 0) without
+  // rendering: for a GUI that redraws its panels over an unchanged scene.
+  void present();
   Image capture();  // the last render, top row first
   // Lets `draw` put its own renderers into the window (a chart, chart.h); the next setPanels()
   // starts afresh.
