@@ -58,6 +58,8 @@ if(HMR_XVFB_RUN AND TARGET hmr-view)
                    ${HMR_XVFB_RUN} -a -s "-screen 0 1280x720x24" $<TARGET_FILE:hmr-view>
                    ${HMR_RENDER_DATA}/scene --results ${HMR_RENDER_DATA}/results --frames 3 --realtime)
   set_tests_properties(Render.ViewRealtime PROPERTIES LABELS render FIXTURES_REQUIRED render_data)
+  # Both write view.actual.png beside the baseline: one at a time.
+  set_tests_properties(Render.ViewSmoke Render.ViewRealtime PROPERTIES RESOURCE_LOCK view_actual_png)
 endif()
 
 # Scatter charts (the studio's failure panel, hmr eval --plot).
