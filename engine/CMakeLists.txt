@@ -5,7 +5,7 @@
 #                      -> frame (frames, readers; + pointcloud)
 #                      -> sim (+ pointcloud, frame) -> (tools only)
 #                      -> solve (+ pointcloud)
-#                      -> net (+ pointcloud; the learned engine, the only layer with libtorch)
+#                      -> net (+ pointcloud, solve; the learned engine, the only layer with libtorch)
 #   scene (finding people, the pipeline, batch runs) -> solve, metrics, frame
 # No target here links Qt, ImGui or GLFW. tests/layering checks the includes against this.
 function(hmr_engine_library name)
@@ -80,5 +80,5 @@ if(HMR_BUILD_NET)
   hmr_engine_library(net
     SOURCES config.cpp network.cpp lidar_hmr.cpp trainer.cpp
     PUBLIC_DEPS hmr::body hmr::pointcloud
-    PRIVATE_DEPS torch fmt::fmt)
+    PRIVATE_DEPS hmr::solve torch fmt::fmt)
 endif()

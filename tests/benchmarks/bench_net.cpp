@@ -102,6 +102,7 @@ void BM_RunFrameLidarHmr(benchmark::State& state) {
     hmr::SceneSynthOptions options;
     options.persons = 8;
     options.seed = 3;
+    options.clutter = hmr::SceneClutter::kBoxes;  // the frame of the recorded figures
     hmr::writeScene(dir, *model(), &motions(), hmr::builtinSensor("hdl64e"), options);
     hmr::Frame f;
     f.cloud = hmr::readPcd(dir / "frame_000000.pcd");

@@ -860,6 +860,27 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("missing.ply"), std::string::npos) << r.output;
 }
+
+// The shipped network alone (--engine lidar-hmr) keeps the people that the default engine
+// (lidar-hmr+fit) keeps: its unfitted bodies are judged with a 15 cm tolerance. With the fitted
+// bodies' 5 cm one it dropped every person (0 of 78 on the held-out sequence 401).
+TEST(Cli, TheShippedNetworkAloneKeepsThePeople) {
+  test::TempDir dir;
+  CliRun r = runHmr("synth scene --persons 6 --frames 2 --seed 31 --quiet --out " + (dir / "s").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto matched = [&](const std::string& engine) {
+    const CliRun run = runHmr("run " + (dir / "s").string() + " --quiet --engine " + engine +
+                              " --out " + (dir / engine).string());
+    EXPECT_EQ(run.status, 0) << run.output;
+    int n = -1;
+    const auto at = run.output.find("over ");
+    if (at != std::string::npos) std::sscanf(run.output.c_str() + at, "over %d matched", &n);
+    return n;
+  };
+  const int fitted = matched("lidar-hmr+fit"), network = matched("lidar-hmr");
+  ASSERT_GT(fitted, 0);
+  EXPECT_GE(network, fitted - 1) << "lidar-hmr+fit matched " << fitted;  // 7 and 7 measured
+}
 #endif
 
 }  // namespace hmr

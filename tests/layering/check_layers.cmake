@@ -18,7 +18,7 @@ set(below_frame body pointcloud io core)
 set(below_sim frame body pointcloud io core)
 set(below_solve body pointcloud io core)
 set(below_scene solve metrics frame body pointcloud io core)
-set(below_net body pointcloud io core)
+set(below_net solve body pointcloud io core)
 
 if(NOT IS_DIRECTORY "${ENGINE_DIR}")
   message(FATAL_ERROR "layering: ENGINE_DIR '${ENGINE_DIR}' is not a folder")

@@ -28,6 +28,11 @@ std::unique_ptr<LidarHmrNet::Impl> makeImpl(std::shared_ptr<const BodyModel> mod
   impl->model_hash = bodyModelHash(*impl->model);
   impl->body = net::makeBodyTensors(*impl->model);
   impl->module = net::LidarHmrModule(config, impl->body);
+  MeshIkOptions ik;
+  ik.pose_sweeps = config.ik_pose_sweeps;
+  ik.shape_rounds = config.ik_shape_rounds;
+  ik.polish_iterations = 0;
+  impl->ik = std::make_unique<MeshIk>(impl->model, ik);
   return impl;
 }
 
@@ -135,7 +140,10 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
   const auto t2 = Clock::now();
   const net::MrnOutput mrn = m.module->mrn(prn);
   const auto t3 = Clock::now();
-  const net::IkOutput ik = net::meshIk(m.body, mrn.levels[0].to(torch::kDouble), net::ikSettings(m.config));
+  std::vector<Points3> meshes;
+  for (std::size_t c = 0; c < crops.size(); ++c)
+    meshes.push_back(net::toPoints(mrn.levels[0][static_cast<int64_t>(c)]));
+  const std::vector<MeshIkResult> ik = m.ik->solve(meshes);
   const auto t4 = Clock::now();
   NetTimings times;
   times.prepare_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
@@ -162,20 +170,16 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
                                   : Eigen::RowVector3d::Constant(std::nan(""));
     }
     for (const torch::Tensor& level : mrn.levels) r.levels.push_back(back(net::toPoints(level[ci])));
-    r.vertices = back(net::toPoints(ik.vertices[ci]));
-    const Points3 ij = back(net::toPoints(ik.joints[ci]));
+    const MeshIkResult& body = ik[c];
+    r.vertices = back(body.vertices);
+    const Points3 ij = back(m.model->forward(body.params).joints);
     for (int k = 0; k < kNumJoints; ++k) r.joints.row(k) = ij.row(k);
-    const torch::Tensor local = ik.local[ci].contiguous();
-    for (int k = 0; k < kNumJoints; ++k) {
-      Eigen::Matrix3d rot;
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) rot(i, j) = local[k][i][j].item<double>();
-      // The root's rotation is the body's in the network's frame: turn it back.
-      if (k == 0) rot = frame.rotation.transpose() * rot;
-      r.params.pose.row(k) = matrixToAxisAngle(rot).transpose();
-    }
-    const torch::Tensor betas = ik.betas[ci].contiguous();
-    r.params.betas = Eigen::Map<const Eigen::VectorXd>(betas.data_ptr<double>(), betas.numel());
+    r.params.pose = body.params.pose;
+    // The root's rotation is the body's in the network's frame: turn it back.
+    r.params.pose.row(0) = matrixToAxisAngle(frame.rotation.transpose() *
+                                             axisAngleToMatrix(body.params.pose.row(0).transpose()))
+                               .transpose();
+    r.params.betas = body.params.betas;
     r.params.transl = r.joints.row(0).transpose() -
                       m.model->restJoints(r.params.betas).row(0).transpose();
     // Per input point: the sampled copies' mean, or the nearest sampled point's value.

@@ -192,6 +192,7 @@ Points3 toPoints(const torch::Tensor& t);  // n x 3 (any float dtype)
 }  // namespace hmr::net
 
 #include "hmr/net/lidar_hmr.h"
+#include "hmr/solve/mesh_ik.h"
 
 namespace hmr {
 struct LidarHmrNet::Impl {
@@ -200,5 +201,9 @@ struct LidarHmrNet::Impl {
   std::string model_hash;
   net::BodyTensors body;
   net::LidarHmrModule module{nullptr};  // holds &body: Impl never moves (behind a unique_ptr)
+  // Inference's MeshIK: the solve layer's, with the layer's sweeps and rounds and no polish
+  // (what net::meshIk computes, within 1 mm: Net.MeshIkAgreesWithTheSolveLayer), at about 1 ms
+  // a person instead of the layer's 34 (no autograd bookkeeping, no batched small SVDs).
+  std::unique_ptr<MeshIk> ik;
 };
 }  // namespace hmr

@@ -271,7 +271,11 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
   rest.betas = best.params.betas;
   r.self_check_mpere =
       mpere(best.body.vertices, model.forward(rest).vertices, model.data().faces).value;
-  r.explained_share = explainedShare(crop.cloud.points, best.body.vertices, 0.05);
+  // Points within this distance of the body count as explained: 5 cm for a body fitted to the
+  // points, 15 cm for the network's own body (lidar-hmr), which is not fitted to them (about
+  // 18 cm MPJPE on held-out scenes: at 5 cm it explained a median 28% of a true person's points).
+  const bool fitted = !learned || options.engine != PersonEngine::kLidarHmr;
+  r.explained_share = explainedShare(crop.cloud.points, best.body.vertices, fitted ? 0.05 : 0.15);
   r.person_score = personScore(-1, r.explained_share);
   r.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return r;

@@ -102,8 +102,9 @@ struct PersonResult {
   Points3 vertices;  // the body mesh (empty unless reconstructed; not in the JSON)
   std::string engine;
   double self_check_mpere = 0;
-  // Share of the crop's points within 5 cm of the body's surface vertices: near 1 when the body
-  // explains the points, low for a pole or a bush fitted as a person.
+  // Share of the crop's points within 5 cm of the body's surface vertices (15 cm for the
+  // network's unfitted body, engine lidar-hmr): near 1 when the body explains the points, low
+  // for a pole or a bush fitted as a person.
   double explained_share = 0;
   // The verifier's P(person) for the candidate (-1: not verified: given boxes, seeds,
   // segmented frames, or no verifier).
