@@ -337,8 +337,11 @@ int main(int argc, char** argv) {
       if (step_mode) {
         glfwPollEvents();
       } else {
+        // A change made by the last pass (a key, a click, a checkbox) is drawn at once.
         const double wait =
-            v.playing ? std::chrono::duration<double>(next_step - Clock::now()).count() : 0.25;
+            v.dirty     ? 0
+            : v.playing ? std::chrono::duration<double>(next_step - Clock::now()).count()
+                        : 0.25;
         if (wait > 0) glfwWaitEventsTimeout(wait);
         glfwPollEvents();
       }
@@ -351,13 +354,15 @@ int main(int argc, char** argv) {
         v.dirty = true;
       }
       const auto now = Clock::now();
-      // Playback at the sensor rate (a frame late by more than a period is not caught up);
-      // in the smoke test every rendered frame advances one.
+      // Playback at the sensor rate (a frame a little late is made up by the next; one late by
+      // more than a period restarts the schedule); in the smoke test every rendered frame
+      // advances one.
       bool stepped = false;
       if (v.playing && (step_mode || now >= next_step)) {
         if (rendered > 0 || frames_to_render == 0)
           v.load((v.current + 1) % static_cast<int>(v.frames.size()));
-        next_step = std::max(next_step + kPeriod, now);
+        next_step += kPeriod;
+        if (next_step <= now) next_step = now + kPeriod;
         stepped = true;
       }
       const auto draw_start = Clock::now();
@@ -391,15 +396,16 @@ int main(int argc, char** argv) {
       const double step_ms =
           v.last_load_ms +
           std::chrono::duration<double, std::milli>(Clock::now() - draw_start).count();
-      step_ms_sum += step_ms;
       if (!stepped && !step_mode) {  // a redraw for the panels (input, the FPS line)
         glfwSwapBuffers(window);
         continue;
       }
+      step_ms_sum += step_ms;
       if (steps == 0) first_ms = step_ms;
       ++steps;
       ++rendered;
       if (frames_to_render > 0 && rendered >= frames_to_render) {
+        shown.push_back(Clock::now());  // drawn (the screenshot below is not playback)
         if (!screenshot.empty()) {
           // Drawn again the way an unchanged scene is, over a cleared window: a screenshot
           // that shows the scene proves present() brought it back.
@@ -430,7 +436,6 @@ int main(int argc, char** argv) {
             rendered, step_ms_sum / steps,
             steps > 1 ? (step_ms_sum - first_ms) / (steps - 1) : step_ms_sum,
             v.prefetch->buildMs());
-        shown.push_back(Clock::now());
         if (realtime) printPlayback(shown);
         break;
       }

@@ -872,8 +872,10 @@ TEST(Cli, TheShippedNetworkAloneKeepsThePeople) {
     const CliRun run = runHmr("run " + (dir / "s").string() + " --quiet --engine " + engine +
                               " --out " + (dir / engine).string());
     EXPECT_EQ(run.status, 0) << run.output;
+    // The summary's "bodies ... over N matched persons".
     int n = -1;
-    const auto at = run.output.find("over ");
+    const auto end = run.output.find(" matched persons");
+    const auto at = end == std::string::npos ? end : run.output.rfind("over ", end);
     if (at != std::string::npos) std::sscanf(run.output.c_str() + at, "over %d matched", &n);
     return n;
   };

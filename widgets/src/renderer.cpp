@@ -23,6 +23,7 @@
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
+#include <vtkPolyDataNormals.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
@@ -231,10 +232,11 @@ bool meshColoured(const SceneData& scene, const PersonLayer& p, const LayerOptio
   return layers.mpere_colours && p.face_error.size() == static_cast<std::size_t>(faces.rows());
 }
 
-// Fills (or refills) a mesh polydata: vertices with smooth normals (each the sum of the unit
-// normals of the faces around it, as vtkPolyDataNormals gives without splitting, at a fraction
-// of its cost: the body model's faces are consistently oriented), faces, per-face error when
-// coloured.
+// Fills (or refills) a mesh polydata: vertices with smooth normals, faces, per-face error when
+// coloured. The body model's faces are consistently oriented, so its normals are the sums of the
+// unit normals of the faces around each vertex (what vtkPolyDataNormals gives without
+// splitting, at a fraction of its cost); faces of the mesh's own (read from a file) may wind
+// either way, and vtkPolyDataNormals orders them.
 void fillMesh(vtkPolyData* poly, const SceneData& scene, const PersonLayer& p, bool coloured) {
   const Faces3& faces = p.faces.rows() > 0 ? p.faces : scene.faces;
   vtkNew<vtkPoints> points;
@@ -242,21 +244,23 @@ void fillMesh(vtkPolyData* poly, const SceneData& scene, const PersonLayer& p, b
   for (Eigen::Index i = 0; i < p.vertices.rows(); ++i)
     points->SetPoint(i, p.vertices(i, 0), p.vertices(i, 1), p.vertices(i, 2));
   poly->SetPoints(points);
-  Points3 sum = Points3::Zero(p.vertices.rows(), 3);
-  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
-    const Eigen::Vector3d a = p.vertices.row(faces(f, 0)), b = p.vertices.row(faces(f, 1)),
-                          c = p.vertices.row(faces(f, 2));
-    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
-    for (int k = 0; k < 3; ++k) sum.row(faces(f, k)) += n.transpose();
+  if (p.faces.rows() == 0) {
+    Points3 sum = Points3::Zero(p.vertices.rows(), 3);
+    for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+      const Eigen::Vector3d a = p.vertices.row(faces(f, 0)), b = p.vertices.row(faces(f, 1)),
+                            c = p.vertices.row(faces(f, 2));
+      const Eigen::Vector3d n = (b - a).cross(c - a).normalized();  // zero for a degenerate face
+      for (int k = 0; k < 3; ++k) sum.row(faces(f, k)) += n.transpose();
+    }
+    vtkNew<vtkFloatArray> normals;
+    normals->SetNumberOfComponents(3);
+    normals->SetNumberOfTuples(p.vertices.rows());
+    for (Eigen::Index i = 0; i < p.vertices.rows(); ++i) {
+      const Eigen::Vector3d n = sum.row(i).normalized();
+      normals->SetTuple3(i, n.x(), n.y(), n.z());
+    }
+    poly->GetPointData()->SetNormals(normals);
   }
-  vtkNew<vtkFloatArray> normals;
-  normals->SetNumberOfComponents(3);
-  normals->SetNumberOfTuples(p.vertices.rows());
-  for (Eigen::Index i = 0; i < p.vertices.rows(); ++i) {
-    const Eigen::Vector3d n = sum.row(i).normalized();
-    normals->SetTuple3(i, n.x(), n.y(), n.z());
-  }
-  poly->GetPointData()->SetNormals(normals);
   // The body model's faces are the same every frame: a refill keeps them.
   if (p.faces.rows() > 0 || poly->GetNumberOfPolys() != faces.rows()) {
     vtkNew<vtkCellArray> cells;
@@ -266,6 +270,17 @@ void fillMesh(vtkPolyData* poly, const SceneData& scene, const PersonLayer& p, b
       cells->InsertNextCell(3, ids);
     }
     poly->SetPolys(cells);
+  }
+  if (p.faces.rows() > 0) {
+    vtkNew<vtkPolyData> input;
+    input->SetPoints(points);
+    input->SetPolys(poly->GetPolys());
+    vtkNew<vtkPolyDataNormals> oriented;
+    oriented->SetInputData(input);
+    oriented->SplittingOff();
+    oriented->Update();
+    poly->SetPolys(oriented->GetOutput()->GetPolys());
+    poly->GetPointData()->SetNormals(oriented->GetOutput()->GetPointData()->GetNormals());
   }
   if (coloured) {
     vtkNew<vtkDoubleArray> error;

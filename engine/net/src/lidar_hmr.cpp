@@ -140,10 +140,9 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
   const auto t2 = Clock::now();
   const net::MrnOutput mrn = m.module->mrn(prn);
   const auto t3 = Clock::now();
-  std::vector<Points3> meshes;
+  std::vector<MeshIkResult> ik;  // one after another: about 2 ms each, on this thread
   for (std::size_t c = 0; c < crops.size(); ++c)
-    meshes.push_back(net::toPoints(mrn.levels[0][static_cast<int64_t>(c)]));
-  const std::vector<MeshIkResult> ik = m.ik->solve(meshes);
+    ik.push_back(m.ik->solve(net::toPoints(mrn.levels[0][static_cast<int64_t>(c)])));
   const auto t4 = Clock::now();
   NetTimings times;
   times.prepare_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();

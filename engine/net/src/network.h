@@ -202,8 +202,9 @@ struct LidarHmrNet::Impl {
   net::BodyTensors body;
   net::LidarHmrModule module{nullptr};  // holds &body: Impl never moves (behind a unique_ptr)
   // Inference's MeshIK: the solve layer's, with the layer's sweeps and rounds and no polish
-  // (what net::meshIk computes, within 1 mm: Net.MeshIkAgreesWithTheSolveLayer), at about 1 ms
-  // a person instead of the layer's 34 (no autograd bookkeeping, no batched small SVDs).
+  // (what net::meshIk computes, within 1 mm on model meshes: Net.MeshIkAgreesWithTheSolveLayer),
+  // at about 2 ms a person instead of the layer's 30-36 (no autograd bookkeeping, no batched
+  // small SVDs).
   std::unique_ptr<MeshIk> ik;
 };
 }  // namespace hmr

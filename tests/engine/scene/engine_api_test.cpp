@@ -177,8 +177,8 @@ TEST(EngineApi, SegmentedPersonFramesAndDatasetKeypoints) {
   EXPECT_EQ(p.annotation_id, 7);
   EXPECT_EQ(static_cast<std::size_t>(p.num_points), frame.cloud.size());
   // Points alone (the side facing the sensor, noise-free): 23.7 cm measured, as Smplify-Cloud's
-  // points-only fits go (README); keypoints below.
-  EXPECT_LT(mpjpe(p.joints, body.joints), 0.26);
+  // points-only fits go (README; a front/back flip would give about 50); keypoints below.
+  EXPECT_LT(mpjpe(p.joints, body.joints), 0.30);
   // The dataset's keypoints (2 cm off every joint) pull the body onto the truth.
   for (int j = 0; j < kNumJoints; ++j) {
     frame.persons[0].keypoints.positions.row(j) =

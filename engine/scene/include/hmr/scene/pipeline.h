@@ -70,7 +70,7 @@ struct PipelineOptions {
   FitOptions fit;
   int heading_starts = 4;
   int engine_points = 1024;   // crops are resampled to this many points (no padding for the fit)
-  int min_points = 10;        // persons with fewer points are reported without a body
+  int min_points = 10;        // fewer points: no body, unless 3+ keypoints place it (the fit)
   bool use_keypoints = true;  // fit the annotation's keypoints when present
   PersonEngine engine = PersonEngine::kSmplifyCloud;
   // lidar-hmr+fit: the network's joints as keypoints, with this sigma (metres).
