@@ -9,5 +9,3 @@ if(NOT EXISTS "${HMR_MAKEHUMAN_DIR}/3dobjs/base.obj")
   message(STATUS "MakeHuman assets not found at '${HMR_MAKEHUMAN_DIR}': the shipped OpenBody "
                  "model is used; tests that need the assets or the motion clips skip")
 endif()
-# Nothing to build; targets that need the model still name it.
-add_custom_target(openbody)

@@ -27,13 +27,10 @@ hmr_test(test_body LABELS unit
                  engine/body/lbs_test.cpp engine/body/decimate_test.cpp engine/body/hierarchy_test.cpp
          DEPS hmr::body PkgConfig::LIBZIP)
 hmr_test(test_openbody LABELS integration SOURCES engine/body/openbody_test.cpp DEPS hmr::body hmr::metrics)
-add_dependencies(test_openbody openbody)
 hmr_test(test_sim LABELS unit SOURCES engine/sim/sensor_test.cpp engine/sim/bvh_test.cpp DEPS hmr::sim)
 hmr_test(test_sim_integration LABELS integration
          SOURCES engine/sim/retarget_test.cpp engine/sim/lidar_test.cpp engine/sim/synth_test.cpp DEPS hmr::sim fmt::fmt)
-add_dependencies(test_sim_integration openbody)
 hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp engine/solve/fit_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
-add_dependencies(test_solve openbody)
 if(HMR_BUILD_NET)
   hmr_test(test_net LABELS integration SOURCES engine/net/net_test.cpp engine/net/procrustes_test.cpp
            DEPS hmr::net hmr::solve hmr::sim nlohmann_json::nlohmann_json)
@@ -41,7 +38,6 @@ if(HMR_BUILD_NET)
   target_include_directories(test_net PRIVATE ${CMAKE_SOURCE_DIR}/engine/net/src)
   find_package(Torch REQUIRED)  # imported targets are per directory: engine/ found it for hmr_net
   target_link_libraries(test_net PRIVATE torch)
-  add_dependencies(test_net openbody)
 endif()
 hmr_test(test_metrics LABELS unit SOURCES engine/metrics/metrics_test.cpp DEPS hmr::metrics hmr::body)
 hmr_test(test_options LABELS unit SOURCES engine/io/options_json_test.cpp
@@ -70,7 +66,6 @@ target_include_directories(test_readers SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 hmr_test(test_scene LABELS integration SOURCES engine/scene/scene_test.cpp engine/scene/engine_api_test.cpp
          engine/scene/evaluate_test.cpp engine/scene/verify_test.cpp
          DEPS hmr::scene hmr::sim hmr_plugins)
-add_dependencies(test_scene openbody)
 hmr_test(test_bad_inputs LABELS unit SOURCES bad_inputs_test.cpp DEPS hmr::scene hmr::sim hmr_plugins)
 target_compile_definitions(test_bad_inputs PRIVATE HMR_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}")
 

@@ -23,7 +23,6 @@ target_compile_definitions(hmr_studio PUBLIC HMR_VERSION="${PROJECT_VERSION}"
                            HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
 add_executable(hmr-studio main.cpp)
 target_link_libraries(hmr-studio PRIVATE hmr_studio hmr_malloc hmr_warnings)
-add_dependencies(hmr-studio openbody)
 set(HMR_HAVE_STUDIO ON PARENT_SCOPE)
 install(TARGETS hmr-studio RUNTIME DESTINATION bin)
 install(FILES hmr-studio.desktop DESTINATION share/applications)

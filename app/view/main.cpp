@@ -329,11 +329,10 @@ int main(int argc, char** argv) {
     auto next_step = Clock::now();
     int rendered = 0;
     double step_ms_sum = 0, first_ms = 0;  // first: the actors made and shaders compiled
-    int steps = 0;
     std::vector<Clock::time_point> shown;  // when each sensor frame reached the window
     while (!glfwWindowShouldClose(window)) {
-      // Sleep until an event or the next sensor frame: the loop never spins, leaving the cores
-      // to the scene worker and the rasteriser.
+      // Sleep until an event or the next sensor frame instead of spinning, leaving the cores to
+      // the scene worker and the rasteriser.
       if (step_mode) {
         glfwPollEvents();
       } else {
@@ -401,8 +400,7 @@ int main(int argc, char** argv) {
         continue;
       }
       step_ms_sum += step_ms;
-      if (steps == 0) first_ms = step_ms;
-      ++steps;
+      if (rendered == 0) first_ms = step_ms;
       ++rendered;
       if (frames_to_render > 0 && rendered >= frames_to_render) {
         shown.push_back(Clock::now());  // drawn (the screenshot below is not playback)
@@ -433,8 +431,8 @@ int main(int argc, char** argv) {
             "hmr-view: %d frames, %.1f ms per frame (UI thread: wait for the scene + draw, "
             "mean), %.1f ms after the first; scenes read and built ahead on a worker in %.1f ms "
             "each\n",
-            rendered, step_ms_sum / steps,
-            steps > 1 ? (step_ms_sum - first_ms) / (steps - 1) : step_ms_sum,
+            rendered, step_ms_sum / rendered,
+            rendered > 1 ? (step_ms_sum - first_ms) / (rendered - 1) : step_ms_sum,
             v.prefetch->buildMs());
         if (realtime) printPlayback(shown);
         break;

@@ -28,8 +28,7 @@ std::shared_ptr<const hmr::BodyModel> model() {
 }
 
 const hmr::MotionLibrary& motions() {
-  static const hmr::MotionLibrary lib =
-      hmr::bench::sharedMotionsOrNone(*model());
+  static const hmr::MotionLibrary lib = hmr::bench::sharedMotionsOrNone(*model());
   return lib;
 }
 

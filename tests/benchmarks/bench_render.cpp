@@ -25,8 +25,7 @@ struct Data {
   std::filesystem::path dir = std::filesystem::temp_directory_path() / "hmr_bench_render";
   Data() {
     hmr::builtinReaders();
-    const hmr::MotionLibrary motions =
-        hmr::bench::sharedMotionsOrNone(model);
+    const hmr::MotionLibrary motions = hmr::bench::sharedMotionsOrNone(model);
     hmr::SceneSynthOptions o;
     o.persons = 8;
     o.seed = 21;

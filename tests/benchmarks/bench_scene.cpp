@@ -20,8 +20,7 @@ namespace {
 hmr::PointCloud makeFrame(hmr::SceneClutter clutter) {
   const auto dir = std::filesystem::temp_directory_path() / "hmr_bench_scene";
   const hmr::BodyModel model = hmr::loadBodyModel(HMR_TEST_MODEL);
-  const hmr::MotionLibrary lib =
-      hmr::bench::sharedMotionsOrNone(model);
+  const hmr::MotionLibrary lib = hmr::bench::sharedMotionsOrNone(model);
   hmr::SceneSynthOptions options;
   options.persons = 8;
   options.seed = 3;

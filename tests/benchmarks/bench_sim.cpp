@@ -18,8 +18,7 @@ const hmr::BodyModel& model() {
   return m;
 }
 const hmr::MotionLibrary& motions() {
-  static const hmr::MotionLibrary lib =
-      hmr::bench::sharedMotionsOrNone(model());
+  static const hmr::MotionLibrary lib = hmr::bench::sharedMotionsOrNone(model());
   return lib;
 }
 

@@ -55,8 +55,7 @@ struct FitCase {
 };
 const std::vector<FitCase>& fitCases() {
   static const std::vector<FitCase> cases = [] {
-    const hmr::MotionLibrary lib =
-        hmr::bench::sharedMotionsOrNone(model());
+    const hmr::MotionLibrary lib = hmr::bench::sharedMotionsOrNone(model());
     const hmr::PoseSampler sampler(&lib, 10);
     std::mt19937_64 rng(3);
     std::vector<FitCase> out;

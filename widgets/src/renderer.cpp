@@ -23,8 +23,8 @@
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
-#include <vtkPolyDataNormals.h>
 #include <vtkPolyDataMapper.h>
+#include <vtkPolyDataNormals.h>
 #include <vtkProperty.h>
 #include <vtkRenderer.h>
 #include <vtkRendererCollection.h>
@@ -244,23 +244,6 @@ void fillMesh(vtkPolyData* poly, const SceneData& scene, const PersonLayer& p, b
   for (Eigen::Index i = 0; i < p.vertices.rows(); ++i)
     points->SetPoint(i, p.vertices(i, 0), p.vertices(i, 1), p.vertices(i, 2));
   poly->SetPoints(points);
-  if (p.faces.rows() == 0) {
-    Points3 sum = Points3::Zero(p.vertices.rows(), 3);
-    for (Eigen::Index f = 0; f < faces.rows(); ++f) {
-      const Eigen::Vector3d a = p.vertices.row(faces(f, 0)), b = p.vertices.row(faces(f, 1)),
-                            c = p.vertices.row(faces(f, 2));
-      const Eigen::Vector3d n = (b - a).cross(c - a).normalized();  // zero for a degenerate face
-      for (int k = 0; k < 3; ++k) sum.row(faces(f, k)) += n.transpose();
-    }
-    vtkNew<vtkFloatArray> normals;
-    normals->SetNumberOfComponents(3);
-    normals->SetNumberOfTuples(p.vertices.rows());
-    for (Eigen::Index i = 0; i < p.vertices.rows(); ++i) {
-      const Eigen::Vector3d n = sum.row(i).normalized();
-      normals->SetTuple3(i, n.x(), n.y(), n.z());
-    }
-    poly->GetPointData()->SetNormals(normals);
-  }
   // The body model's faces are the same every frame: a refill keeps them.
   if (p.faces.rows() > 0 || poly->GetNumberOfPolys() != faces.rows()) {
     vtkNew<vtkCellArray> cells;
@@ -281,6 +264,22 @@ void fillMesh(vtkPolyData* poly, const SceneData& scene, const PersonLayer& p, b
     oriented->Update();
     poly->SetPolys(oriented->GetOutput()->GetPolys());
     poly->GetPointData()->SetNormals(oriented->GetOutput()->GetPointData()->GetNormals());
+  } else {
+    Points3 sum = Points3::Zero(p.vertices.rows(), 3);
+    for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+      const Eigen::Vector3d a = p.vertices.row(faces(f, 0)), b = p.vertices.row(faces(f, 1)),
+                            c = p.vertices.row(faces(f, 2));
+      const Eigen::Vector3d n = (b - a).cross(c - a).normalized();  // zero for a degenerate face
+      for (int k = 0; k < 3; ++k) sum.row(faces(f, k)) += n.transpose();
+    }
+    vtkNew<vtkFloatArray> normals;
+    normals->SetNumberOfComponents(3);
+    normals->SetNumberOfTuples(p.vertices.rows());
+    for (Eigen::Index i = 0; i < p.vertices.rows(); ++i) {
+      const Eigen::Vector3d n = sum.row(i).normalized();
+      normals->SetTuple3(i, n.x(), n.y(), n.z());
+    }
+    poly->GetPointData()->SetNormals(normals);
   }
   if (coloured) {
     vtkNew<vtkDoubleArray> error;

@@ -171,7 +171,9 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
     for (const torch::Tensor& level : mrn.levels) r.levels.push_back(back(net::toPoints(level[ci])));
     const MeshIkResult& body = ik[c];
     r.vertices = back(body.vertices);
-    const Points3 ij = back(m.model->forward(body.params).joints);
+    ForwardOptions joints_only;
+    joints_only.vertices = false;
+    const Points3 ij = back(m.model->forward(body.params, joints_only).joints);
     for (int k = 0; k < kNumJoints; ++k) r.joints.row(k) = ij.row(k);
     r.params.pose = body.params.pose;
     // The root's rotation is the body's in the network's frame: turn it back.

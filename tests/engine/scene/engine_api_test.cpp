@@ -9,6 +9,7 @@
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
+#include "hmr/metrics/metrics.h"
 #include "hmr/scene/batch.h"
 #include "hmr/sim/synth.h"
 #include "hmr/solve/mesh_ik.h"
@@ -108,10 +109,6 @@ BodyParams uprightBody(const Eigen::Vector3d& at) {
   p.pose.row(18) << 0, 0.9, 0;
   p.transl = at;
   return p;
-}
-
-double mpjpe(const JointPositions& a, const JointPositions& b) {
-  return (a - b).rowwise().norm().mean();
 }
 
 // A person with fewer points than min_points gets no body, unless keypoints place it (the
