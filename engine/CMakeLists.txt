@@ -60,7 +60,17 @@ hmr_engine_library(sim
   PUBLIC_DEPS hmr::body hmr::pointcloud hmr::frame
   PRIVATE_DEPS embree fmt::fmt)
 
+# Debian's Ceres target names ATLAS's libf77blas and libatlas (its build's BLAS), and the
+# FindBLAS its config runs prefers them when libatlas-base-dev is installed. Linked into
+# every executable, they came before libblas.so.3 and took libtorch's sgemm: the network ran on
+# ATLAS (about 41 GFLOP/s here) instead of the OpenBLAS that the libblas.so.3 alternative
+# selects (about 365). Ceres keeps them as its own dependencies; we link libblas.so.3 and
+# liblapack.so.3, which the alternatives resolve at run time (Net.SgemmIsTheSelectedBlas).
+set(BLA_VENDOR Generic)
 find_package(Ceres REQUIRED)
+get_target_property(_hmr_ceres_libs Ceres::ceres INTERFACE_LINK_LIBRARIES)
+list(FILTER _hmr_ceres_libs EXCLUDE REGEX "libf77blas|libatlas")
+set_target_properties(Ceres::ceres PROPERTIES INTERFACE_LINK_LIBRARIES "${_hmr_ceres_libs}")
 hmr_engine_library(solve
   SOURCES mesh_ik.cpp lbs_jacobian.cpp pose_prior.cpp fit.cpp
   PUBLIC_DEPS hmr::body hmr::pointcloud

@@ -70,6 +70,7 @@ void addSynthCommand(CLI::App& app) {
   auto pa = std::make_shared<CommonArgs>();
   auto po = std::make_shared<PersonDatasetOptions>();
   auto distance = std::make_shared<std::string>("5:25");
+  auto poses = std::make_shared<std::string>("all");
   CLI::App* persons = synth->add_subcommand(
       "persons", "Person crops as the engine sees them, in shards with an index");
   addCommon(persons, *pa);
@@ -86,6 +87,11 @@ void addSynthCommand(CLI::App& app) {
       ->capture_default_str();
   persons->add_option("--shard-size", po->shard_size, "Samples per shard")->capture_default_str();
   persons->add_flag("--vertices", po->vertices, "Store the ground-truth mesh vertices too");
+  persons
+      ->add_option("--poses", *poses,
+                   "Motion clips to draw from: all, train or held-out (every fifth clip, the "
+                   "ones `hmr train` leaves out)")
+      ->capture_default_str();
   persons->callback([=] {
     std::tie(po->person.min_distance_m, po->person.max_distance_m) = parseRange(*distance);
     po->seed = pa->seed;
@@ -100,7 +106,9 @@ void addSynthCommand(CLI::App& app) {
     const SensorModel sensor = loadSensor(pa->sensor);
     const BodyModel model = loadBodyModel(resolveModelPath(pa->model));
     const MotionLibrary lib = loadMotions(*pa, model);
-    const PoseSampler sampler(&lib, model.numBetas());
+    PoseSamplerOptions pose_options;
+    pose_options.clips = parseClipSplit(*poses, "--poses");
+    const PoseSampler sampler(&lib, model.numBetas(), pose_options);
     ProgressBar bar(!pa->quiet);
     Executor pool(pa->threads);
     const DatasetSummary s = writePersonDataset(pa->out, model, sampler, sensor, *po,

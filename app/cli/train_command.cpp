@@ -31,12 +31,12 @@ SensorModel perturbedSensor(const std::vector<SensorModel>& sensors, const Train
 struct DataContext {
   std::shared_ptr<const BodyModel> model;
   MotionLibrary motions;
-  std::unique_ptr<PoseSampler> sampler;
+  std::unique_ptr<PoseSampler> train_poses, val_poses;  // disjoint clips (ClipSplit)
   std::vector<SensorModel> sensors;
   TrainDataConfig data;
 };
 
-TrainSample drawSample(const DataContext& ctx, std::uint64_t seed) {
+TrainSample drawSample(const DataContext& ctx, const PoseSampler& poses, std::uint64_t seed) {
   std::mt19937_64 rng(mixSeed(seed, 0x73656e));
   const SensorModel sensor = perturbedSensor(ctx.sensors, ctx.data, rng);
   PersonSynthOptions o;
@@ -44,7 +44,7 @@ TrainSample drawSample(const DataContext& ctx, std::uint64_t seed) {
   o.max_distance_m = ctx.data.max_distance_m;
   o.occluder_probability = ctx.data.occluder_probability;
   o.min_points = ctx.data.min_points;
-  const PersonSample p = synthesizePerson(*ctx.model, *ctx.sampler, sensor, o, seed);
+  const PersonSample p = synthesizePerson(*ctx.model, poses, sensor, o, seed);
   TrainSample s;
   s.params = p.params;
   s.joints = p.joints;
@@ -104,12 +104,17 @@ void addTrainCommand(CLI::App& app) {
     ctx->data = cfg.data;
     for (const std::string& s : cfg.data.sensors) ctx->sensors.push_back(loadSensor(s));
     ctx->motions = loadMotionsOrProcedural(*motions_dir, *ctx->model, *quiet);
-    ctx->sampler = std::make_unique<PoseSampler>(&ctx->motions, ctx->model->numBetas());
+    // Validation draws from the held-out clips, training from the rest.
+    PoseSamplerOptions train_poses, val_poses;
+    train_poses.clips = ClipSplit::kTrain;
+    val_poses.clips = ClipSplit::kHeldOut;
+    ctx->train_poses = std::make_unique<PoseSampler>(&ctx->motions, ctx->model->numBetas(), train_poses);
+    ctx->val_poses = std::make_unique<PoseSampler>(&ctx->motions, ctx->model->numBetas(), val_poses);
     const std::uint64_t train_seed = mixSeed(cfg.seed, 0x747261696e);
     const std::uint64_t val_seed = mixSeed(cfg.seed, 0x76616c);
     Trainer trainer(
-        ctx->model, cfg, dir, [ctx, train_seed](std::uint64_t i) { return drawSample(*ctx, mixSeed(train_seed, i)); },
-        [ctx, val_seed](std::uint64_t i) { return drawSample(*ctx, mixSeed(val_seed, i)); });
+        ctx->model, cfg, dir, [ctx, train_seed](std::uint64_t i) { return drawSample(*ctx, *ctx->train_poses, mixSeed(train_seed, i)); },
+        [ctx, val_seed](std::uint64_t i) { return drawSample(*ctx, *ctx->val_poses, mixSeed(val_seed, i)); });
     if (*resume && !trainer.resume())
       throw InputError(fmt::format("--resume: {} holds no checkpoint.pt", dir.string()));
     {
@@ -119,6 +124,7 @@ void addTrainCommand(CLI::App& app) {
                  "MeshIK {:.3f}); body model {} (hash {})\n",
                  probe.numParameters(), f.total() / 1e9, f.prn / 1e9, f.mrn / 1e9,
                  f.mesh_ik / 1e9, ctx->model->data().name, bodyModelHash(*ctx->model));
+      fmt::print("BLAS: {}\n", LidarHmrNet::blasLibrary());
       fmt::print("training: {} PRN steps (batch {}), {} end-to-end steps (batch {}), {} "
                  "threads; from step {}; run folder {}\n",
                  cfg.prn_steps, cfg.prn_batch, cfg.e2e_steps, cfg.e2e_batch, cfg.threads,

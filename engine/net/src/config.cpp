@@ -82,7 +82,8 @@ const JsonFields<TrainConfig>& trainFields() {
         .add("e2e_steps", &TrainConfig::e2e_steps)
         .add("prn_batch", &TrainConfig::prn_batch)
         .add("e2e_batch", &TrainConfig::e2e_batch)
-        .add("lr", &TrainConfig::lr);
+        .add("lr", &TrainConfig::lr)
+        .add("e2e_lr", &TrainConfig::e2e_lr);
     addVector(f, "lr_halve_at", &TrainConfig::lr_halve_at);
     f.add("checkpoint_steps", &TrainConfig::checkpoint_steps)
         .add("checkpoint_minutes", &TrainConfig::checkpoint_minutes)
@@ -151,6 +152,7 @@ std::string TrainConfig::Check() const {
       .require(prn_batch >= 1, "prn_batch", "be >= 1", prn_batch)
       .require(e2e_batch >= 1, "e2e_batch", "be >= 1", e2e_batch)
       .require(lr > 0, "lr", "be > 0", lr)
+      .require(e2e_lr > 0, "e2e_lr", "be > 0", e2e_lr)
       .require(checkpoint_steps >= 1, "checkpoint_steps", "be >= 1", checkpoint_steps)
       .require(checkpoint_minutes > 0, "checkpoint_minutes", "be > 0", checkpoint_minutes)
       .require(log_steps >= 1, "log_steps", "be >= 1", log_steps)

@@ -1,7 +1,10 @@
 // The inference API of the learned engine.
 #include <fmt/format.h>
 
+#include <dlfcn.h>
+
 #include <chrono>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "hmr/body/rotation.h"
@@ -51,6 +54,16 @@ LidarHmrNet& LidarHmrNet::operator=(LidarHmrNet&&) noexcept = default;
 LidarHmrNet::~LidarHmrNet() = default;
 
 void LidarHmrNet::setThreads(int threads) { at::set_num_threads(std::max(1, threads)); }
+
+std::string LidarHmrNet::blasLibrary() {
+  Dl_info info{};
+  void* symbol = dlsym(RTLD_DEFAULT, "sgemm_");
+  if (symbol == nullptr || dladdr(symbol, &info) == 0 || info.dli_fname == nullptr) return "none";
+  const std::filesystem::path file(info.dli_fname);
+  std::error_code ec;
+  const std::filesystem::path real = std::filesystem::canonical(file, ec);
+  return ec || real == file ? file.string() : fmt::format("{} ({})", file.string(), real.string());
+}
 
 const NetConfig& LidarHmrNet::config() const { return impl_->config; }
 const BodyModel& LidarHmrNet::model() const { return *impl_->model; }

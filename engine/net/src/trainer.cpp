@@ -95,7 +95,7 @@ struct Trainer::Impl {
 
   // lr_halve_at applies to each stage in turn (fractions of its steps).
   double learningRate() const {
-    double lr = cfg.lr;
+    double lr = e2e() ? cfg.e2e_lr : cfg.lr;
     const double progress =
         !e2e() ? static_cast<double>(step) / std::max(1, cfg.prn_steps)
                : cfg.e2e_steps > 0 ? static_cast<double>(step - cfg.prn_steps) / cfg.e2e_steps : 0.0;

@@ -88,8 +88,34 @@ std::size_t MotionLibrary::totalFrames() const {
   return n;
 }
 
+const char* clipSplitName(ClipSplit s) {
+  switch (s) {
+    case ClipSplit::kTrain: return "train";
+    case ClipSplit::kHeldOut: return "held-out";
+    case ClipSplit::kAll: break;
+  }
+  return "all";
+}
+
+ClipSplit parseClipSplit(const std::string& text, const std::string& what) {
+  for (const ClipSplit s : {ClipSplit::kAll, ClipSplit::kTrain, ClipSplit::kHeldOut}) {
+    if (text == clipSplitName(s)) return s;
+  }
+  throw InputError(fmt::format("{} '{}': expected all, train or held-out", what, text));
+}
+
+bool clipInSplit(std::size_t index, ClipSplit s) {
+  const bool held_out = index % 5 == 2;
+  return s == ClipSplit::kAll || (s == ClipSplit::kHeldOut) == held_out;
+}
+
 PoseSampler::PoseSampler(const MotionLibrary* library, int num_betas, PoseSamplerOptions options)
-    : library_(library), num_betas_(num_betas), options_(options) {}
+    : library_(library), num_betas_(num_betas), options_(options) {
+  if (library_ == nullptr) return;
+  for (std::size_t i = 0; i < library_->clips().size(); ++i) {
+    if (clipInSplit(i, options_.clips)) clips_.push_back(i);
+  }
+}
 
 
 BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) const {
@@ -164,10 +190,8 @@ BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) cons
 
 PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
   PoseSample s;
-  const bool clips = library_ != nullptr && !library_->clips().empty();
-  if (clips && uniformIn(rng, 0, 1) < options_.clip_fraction) {
-    const auto& all = library_->clips();
-    const PoseClip& clip = all[static_cast<std::size_t>(rng() % all.size())];
+  if (!clips_.empty() && uniformIn(rng, 0, 1) < options_.clip_fraction) {
+    const PoseClip& clip = library_->clips()[clips_[static_cast<std::size_t>(rng() % clips_.size())]];
     const std::size_t f = static_cast<std::size_t>(rng() % clip.frames.size());
     s.params.pose = clip.frames[f].pose;
     s.params.pose.row(0) = clip.frames[f].pose.row(0);

@@ -86,6 +86,14 @@ PointCloud cloudOf(const TrainSample& s) {
   return c;
 }
 
+// Debian's Ceres target links ATLAS's libf77blas, which once came first and took libtorch's
+// sgemm (the network 2.4x slower at batch 1, see engine/CMakeLists.txt). The BLAS must be the
+// libblas.so.3 that the system's alternatives select (OpenBLAS after scripts/setup.sh).
+TEST(Net, SgemmIsTheSelectedBlas) {
+  const std::string lib = LidarHmrNet::blasLibrary();
+  EXPECT_EQ(std::filesystem::path(lib.substr(0, lib.find(' '))).filename(), "libblas.so.3") << lib;
+}
+
 TEST(Net, ShapesAndMasksForASmallCrop) {
   const LidarHmrNet net(openBody(), tinyNet(), 3);
   const TrainSample s = sampleOnBody(1, 50);  // fewer points than num_points (128)

@@ -1,7 +1,9 @@
 // Retargeting the shared motion clips onto OpenBody.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 
+#include <set>
 #include <sstream>
 
 #include "hmr/body/model_npz.h"
@@ -111,6 +113,43 @@ TEST(PoseSampler, ProceduralPosesRespectJointLimitsAndAreDeterministic) {
   }
   EXPECT_NEAR(sum / 400, 0.0, 0.2);
   EXPECT_NEAR(sum2 / 400, 1.0, 0.25);
+}
+
+TEST(PoseSampler, TrainAndHeldOutClipsAreDisjointAndCoverTheLibrary) {
+  const auto library = [](int n) {
+    MotionLibrary lib;
+    for (int i = 0; i < n; ++i) {
+      PoseClip clip;
+      clip.name = fmt::format("c{}", i);
+      clip.frames.emplace_back();
+      lib.add(clip);
+    }
+    return lib;
+  };
+  const MotionLibrary ten = library(10);
+  const auto draw = [&](const MotionLibrary& lib, ClipSplit split) {
+    PoseSamplerOptions o;
+    o.clip_fraction = 1;
+    o.clips = split;
+    const PoseSampler sampler(&lib, 10, o);
+    std::mt19937_64 rng(5);
+    std::set<std::string> names;
+    for (int i = 0; i < 300; ++i) {
+      const std::string source = sampler.sample(rng).source;
+      names.insert(source.substr(0, source.find(':')));
+    }
+    return names;
+  };
+  EXPECT_EQ(draw(ten, ClipSplit::kHeldOut), (std::set<std::string>{"c2", "c7"}));
+  EXPECT_EQ(draw(ten, ClipSplit::kTrain),
+            (std::set<std::string>{"c0", "c1", "c3", "c4", "c5", "c6", "c8", "c9"}));
+  EXPECT_EQ(draw(ten, ClipSplit::kAll).size(), 10u);
+  // Two clips leave none held out: that split gives procedural poses only.
+  for (const std::string& s : draw(library(2), ClipSplit::kHeldOut)) EXPECT_NE(s, "c0") << s;
+  EXPECT_FALSE(draw(library(2), ClipSplit::kHeldOut).count("c1"));
+  EXPECT_EQ(parseClipSplit("held-out", "--poses"), ClipSplit::kHeldOut);
+  HMR_EXPECT_THROW_WITH(parseClipSplit("test", "--poses"), InputError,
+                        "--poses 'test': expected all, train or held-out");
 }
 
 TEST(MotionLibrary, LoadsTheSharedClipsAndRejectsEmptyFolders) {

@@ -70,6 +70,10 @@ class LidarHmrNet {
 
   // libtorch's intra-op threads for every network of the process (the default: one per core).
   static void setThreads(int threads);
+  // The file that libtorch's sgemm_ resolves to in this process (the link order decides: see
+  // engine/CMakeLists.txt), with its real path when that is a link, e.g. "/lib/.../libblas.so.3
+  // (/usr/lib/.../openblas-openmp/libblas.so.3)". Benchmarks and `hmr train` print it.
+  static std::string blasLibrary();
 
   const NetConfig& config() const;
   const BodyModel& model() const;

@@ -62,7 +62,10 @@ struct TrainConfig {
   int e2e_steps = 4000;      // stage 2: end to end
   int prn_batch = 16;
   int e2e_batch = 4;
-  double lr = 5e-4;
+  double lr = 5e-4;          // Adam's learning rate in stage 1
+  // Stage 2 starts lower: at stage 1's rate its batches (smaller, with the mesh losses) undid
+  // much of the PRN pretraining (validation PRN MPJPE 17.7 -> 28.5 cm in the first 250 steps).
+  double e2e_lr = 2.5e-4;
   std::vector<double> lr_halve_at = {0.2, 0.4};  // fractions of each stage (PRN, then e2e)
   int checkpoint_steps = 200;
   double checkpoint_minutes = 10;

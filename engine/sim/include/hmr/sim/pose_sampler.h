@@ -44,8 +44,18 @@ struct PoseSample {
   std::string source;  // clip name and frame, or the activity
 };
 
+// Which of the library's clips a sampler draws from. The held-out clips are every fifth clip in
+// the library's (sorted) order, starting with the third: index % 5 == 2. Training uses the
+// others, so a validation or evaluation set drawn from the held-out clips has poses the network
+// never saw. A split with no clip (a library of one or two clips) gives procedural poses only.
+enum class ClipSplit { kAll, kTrain, kHeldOut };
+const char* clipSplitName(ClipSplit s);
+ClipSplit parseClipSplit(const std::string& text, const std::string& what);  // InputError if unknown
+bool clipInSplit(std::size_t index, ClipSplit s);
+
 struct PoseSamplerOptions {
-  double clip_fraction = 0.6;  // share of motion-clip poses (when clips exist)
+  double clip_fraction = 0.6;  // share of motion-clip poses (when the split has clips)
+  ClipSplit clips = ClipSplit::kAll;
   double mirror_probability = 0.5;
   double shape_sigma = 1.0;  // betas ~ N(0, sigma^2)
 };
@@ -59,6 +69,7 @@ class PoseSampler {
 
  private:
   const MotionLibrary* library_;
+  std::vector<std::size_t> clips_;  // indices of the split's clips
   int num_betas_;
   PoseSamplerOptions options_;
 };
