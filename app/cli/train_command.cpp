@@ -76,6 +76,7 @@ void addTrainCommand(CLI::App& app) {
   auto model_path = std::make_shared<std::filesystem::path>();
   auto motions_dir = std::make_shared<std::filesystem::path>();
   auto resume = std::make_shared<bool>(false);
+  auto from_prn = std::make_shared<std::filesystem::path>();
   auto quiet = std::make_shared<bool>(false);
   auto max_steps = std::make_shared<int>(-1);
   CLI::App* cmd = app.add_subcommand(
@@ -86,6 +87,11 @@ void addTrainCommand(CLI::App& app) {
   cmd->add_option("--out", *out, "Run folder: checkpoint.pt, train.log, weights.pt "
                                  "(default: train_<config name>)");
   cmd->add_flag("--resume", *resume, "Continue from the run folder's checkpoint");
+  cmd->add_option("--from-prn", *from_prn,
+                  "Skip stage 1: take the PRN of this checkpoint or weights file and train the "
+                  "mesh head end to end (ablations of the mesh head on one PRN)")
+      ->check(CLI::ExistingFile)
+      ->excludes("--resume");
   cmd->add_option("--model", *model_path, "SMPL-layout .npz (default: the built OpenBody model)");
   cmd->add_option("--motions", *motions_dir,
                   "Folder of BVH clips (default: the shared CMU and MakeHuman clips)");
@@ -117,6 +123,7 @@ void addTrainCommand(CLI::App& app) {
         [ctx, val_seed](std::uint64_t i) { return drawSample(*ctx, *ctx->val_poses, mixSeed(val_seed, i)); });
     if (*resume && !trainer.resume())
       throw InputError(fmt::format("--resume: {} holds no checkpoint.pt", dir.string()));
+    if (!from_prn->empty()) trainer.startFromPrn(*from_prn);
     {
       const LidarHmrNet probe(ctx->model, cfg.net, cfg.seed);
       const auto f = probe.flopsPerPerson();

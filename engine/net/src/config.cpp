@@ -47,7 +47,8 @@ const JsonFields<NetConfig>& netFields() {
         .add("vote_keep", &NetConfig::vote_keep)
         .add("vote_min_mass", &NetConfig::vote_min_mass)
         .add("ik_pose_sweeps", &NetConfig::ik_pose_sweeps)
-        .add("ik_shape_rounds", &NetConfig::ik_shape_rounds);
+        .add("ik_shape_rounds", &NetConfig::ik_shape_rounds)
+        .add("mesh_head", &NetConfig::mesh_head);
     return f;
   }();
   return fields;
@@ -115,7 +116,9 @@ std::string NetConfig::Check() const {
       .require(vote_keep > 0 && vote_keep < 1, "vote_keep", "lie in (0, 1)", vote_keep)
       .require(vote_min_mass >= 0, "vote_min_mass", "be >= 0", vote_min_mass)
       .require(ik_pose_sweeps >= 1, "ik_pose_sweeps", "be >= 1", ik_pose_sweeps)
-      .require(ik_shape_rounds >= 0, "ik_shape_rounds", "be >= 0", ik_shape_rounds);
+      .require(ik_shape_rounds >= 0, "ik_shape_rounds", "be >= 0", ik_shape_rounds)
+      .require(mesh_head == "mrn" || mesh_head == "direct", "mesh_head", "be mrn or direct",
+               mesh_head);
   for (std::size_t i = 0; i < channels.size(); ++i)
     c.require(channels[i] >= groups && channels[i] % groups == 0,
               fmt::format("channels[{}]", i), "be a multiple of groups", channels[i]);

@@ -365,9 +365,20 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
   for (int i = 0; i < 2; ++i)
     refine.push_back(register_module(fmt::format("refine{}", i), AttentionBlock(d, cfg.heads)));
   refine_out = register_module("refine_out", mlp(d, d, 3));
+  const torch::Tensor t = body.v_template.to(torch::kFloat);
+  const torch::Tensor centred = t - (std::get<0>(t.max(0)) + std::get<0>(t.min(0))) / 2;
+  for (const auto& L : body.levels) level_sizes.push_back(L.num_vertices);
+  if (cfg.mesh_head == "direct") {
+    // Starts at the template (centred on its bounding box, as the network frame centres a crop).
+    direct = register_module("direct", mlp(2 * c0 + 3 * kNetJoints, 256, 3 * body.num_vertices));
+    torch::NoGradGuard guard;
+    auto last = direct->ptr<torch::nn::LinearImpl>(2);
+    last->weight.zero_();
+    last->bias.copy_(centred.reshape({-1}));
+    return;
+  }
   // MRN
   const int top = static_cast<int>(body.levels.size()) - 1;
-  for (const auto& L : body.levels) level_sizes.push_back(L.num_vertices);
   start_tokens = register_module("start_tokens", torch::nn::Linear(3 * kNetJoints, level_sizes[top] * d));
   start_pos = register_module("start_pos", torch::nn::Linear(3 * kNetJoints, level_sizes[top] * 3));
   mrn_points = register_module("mrn_points", torch::nn::Linear(d, d));
@@ -401,9 +412,7 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
     auto last = decoder->ptr<torch::nn::LinearImpl>(3);
     last->weight.zero_();
     last->bias.zero_();
-    const torch::Tensor t = body.v_template.to(torch::kFloat);
-    const torch::Tensor centre = (std::get<0>(t.max(0)) + std::get<0>(t.min(0))) / 2;
-    const torch::Tensor coarse = coarsenLevels(body, (t - centre).unsqueeze(0))[static_cast<std::size_t>(top)][0];
+    const torch::Tensor coarse = coarsenLevels(body, centred.unsqueeze(0))[static_cast<std::size_t>(top)][0];
     start_pos->weight.mul_(0.1);
     start_pos->bias.copy_(coarse.reshape({-1}));
   }
@@ -482,11 +491,17 @@ MrnOutput LidarHmrModuleImpl::mrn(const PrnOutput& prn) {
   const int top = static_cast<int>(level_sizes.size()) - 1;
   const int64_t b = prn.joints.size(0), d = cfg.token_dim;
   const torch::Tensor pose = prn.joints.reshape({b, 3 * kNetJoints});
+  MrnOutput out;
+  if (direct) {
+    const torch::Tensor g =
+        torch::cat({std::get<0>(prn.features.max(1)), prn.features.mean(1), pose}, 1);
+    out.levels = coarsenLevels(body, direct->forward(g).view({b, body.num_vertices, 3}));
+    return out;
+  }
   torch::Tensor tokens = start_tokens(pose).view({b, level_sizes[top], d});
   if (level_embed[top].defined()) tokens = tokens + level_embed[top].unsqueeze(0);
   torch::Tensor pos = start_pos(pose).view({b, level_sizes[top], 3});
   torch::Tensor pts = mrn_points(prn.point_tokens);
-  MrnOutput out;
   out.levels.resize(level_sizes.size());
   for (int l = top; l >= 0; --l) {
     const auto ul = static_cast<std::size_t>(l);
@@ -851,14 +866,18 @@ FlopCount countFlops(const NetConfig& c, const BodyTensors& body) {
   f.prn += 2 * n * kNetJoints * 3 * 2;                     // votes
   f.prn += 2 * attention(kNetJoints + c.point_tokens) + 2 * kNetJoints * (4 * d + 2 * d * d);
   const int top = static_cast<int>(body.levels.size()) - 1;
-  f.mrn += 2 * 45 * body.levels[static_cast<std::size_t>(top)].num_vertices * (d + 3);
-  for (int l = top; l >= 0; --l) {
-    const auto& L = body.levels[static_cast<std::size_t>(l)];
-    const double nv = L.num_vertices;
-    if (nv <= c.attention_max_vertices) f.mrn += attention(nv + c.point_tokens);
-    f.mrn += 2 * nv * 2 * d * d + 2 * static_cast<double>(L.adjacency._nnz()) * d;  // gcn
-    f.mrn += 2 * nv * (d * 32 + 32 * 3);                                             // decoder
-    if (l > 0) f.mrn += 2 * 2 * nv * d * d;                                          // children
+  if (c.mesh_head == "direct") {
+    f.mrn = 2 * (2 * c0 + 3 * kNetJoints) * 256 + 2 * 256 * 3 * body.num_vertices;
+  } else {
+    f.mrn += 2 * 45 * body.levels[static_cast<std::size_t>(top)].num_vertices * (d + 3);
+    for (int l = top; l >= 0; --l) {
+      const auto& L = body.levels[static_cast<std::size_t>(l)];
+      const double nv = L.num_vertices;
+      if (nv <= c.attention_max_vertices) f.mrn += attention(nv + c.point_tokens);
+      f.mrn += 2 * nv * 2 * d * d + 2 * static_cast<double>(L.adjacency._nnz()) * d;  // gcn
+      f.mrn += 2 * nv * (d * 32 + 32 * 3);                                             // decoder
+      if (l > 0) f.mrn += 2 * 2 * nv * d * d;                                          // children
+    }
   }
   const double v = body.num_vertices, nb = body.num_betas;
   f.mesh_ik = 2 * v * 24 * 12 * 2 +                       // sets, removal of the other joints

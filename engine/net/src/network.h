@@ -158,6 +158,8 @@ struct LidarHmrModuleImpl : torch::nn::Module {
   std::vector<torch::Tensor> level_embed;  // undefined where a level has none
   torch::nn::Linear child0{nullptr}, child1{nullptr};
   torch::nn::Sequential decoder{nullptr};
+  // mesh_head "direct" (the ablation baseline) has this instead of the MRN modules above.
+  torch::nn::Sequential direct{nullptr};
   const BodyTensors* body_ = nullptr;
 };
 TORCH_MODULE(LidarHmrModule);

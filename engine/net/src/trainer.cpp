@@ -258,7 +258,15 @@ bool Trainer::resume() {
       format.toStringRef() != kCheckpointFormat || !archive.try_read("train_config", key) ||
       !archive.try_read("step", step) || !archive.try_read("samples", samples))
     throw InputError(fmt::format("{}: not a LiDAR-HMR training checkpoint", what));
-  if (key.toStringRef() != resumeKey(t.cfg).dump())
+  // Compared as configs, so that a checkpoint of a build that lacked a key with its default
+  // value resumes.
+  nlohmann::json saved;
+  try {
+    saved = resumeKey(trainConfigFromJson(nlohmann::json::parse(key.toStringRef()), what));
+  } catch (const std::exception&) {
+    saved = nullptr;
+  }
+  if (saved != resumeKey(t.cfg))
     throw InputError(fmt::format(
         "{}: the checkpoint was made with another training config (only the step counts, "
         "checkpoint, log, validation and thread settings may change on --resume)",
@@ -280,6 +288,48 @@ bool Trainer::resume() {
   t.samples = static_cast<std::uint64_t>(samples.toInt());
   t.appendLog({{"resumed", t.step}});
   return true;
+}
+
+void Trainer::startFromPrn(const std::filesystem::path& path) {
+  Impl& t = *impl_;
+  const std::string what = path.string();
+  torch::serialize::InputArchive archive, weights, sub;
+  try {
+    archive.load_from(what);
+  } catch (const c10::Error&) {
+    throw InputError(fmt::format("{}: not a readable checkpoint or weights file", what));
+  }
+  torch::serialize::InputArchive& source = archive.try_read("weights", weights) ? weights : archive;
+  const NetConfig config = net::readWeightsHeader(source, t.m().model_hash, what);
+  net::LidarHmrModule donor(config, t.m().body);
+  try {
+    source.read("model", sub);
+    donor->load(sub);
+  } catch (const c10::Error& e) {
+    throw InputError(fmt::format("{}: unreadable network: {}", what, e.what_without_backtrace()));
+  }
+  const auto mesh_head = [](const std::string& name) {
+    const std::string top = name.substr(0, name.find('.'));
+    return top.rfind("level", 0) == 0 || top == "start_tokens" || top == "start_pos" ||
+           top == "mrn_points" || top == "child0" || top == "child1" || top == "decoder" ||
+           top == "direct";
+  };
+  const auto from = donor->named_parameters();
+  int copied = 0;
+  torch::NoGradGuard guard;
+  for (auto& p : t.m().module->named_parameters()) {
+    if (mesh_head(p.key())) continue;
+    const torch::Tensor* q = from.find(p.key());
+    if (q == nullptr || !q->sizes().equals(p.value().sizes()))
+      throw InputError(fmt::format("{}: its PRN has no parameter '{}' of the shape this config "
+                                   "needs",
+                                   what, p.key()));
+    p.value().copy_(*q);
+    ++copied;
+  }
+  t.step = t.cfg.prn_steps;
+  t.samples = static_cast<std::uint64_t>(t.cfg.prn_steps) * static_cast<std::uint64_t>(t.cfg.prn_batch);
+  t.appendLog({{"from_prn", what}, {"parameters", copied}});
 }
 
 void Trainer::saveWeights(const std::filesystem::path& path) const { impl_->net->save(path); }

@@ -19,6 +19,7 @@
 #include "hmr/sim/pose_sampler.h"
 #include "hmr/sim/synth.h"
 #include "hmr/solve/mesh_ik.h"
+#include "test_util.h"
 
 namespace hmr {
 namespace {
@@ -222,6 +223,40 @@ TEST(Net, ResumeContinuesWithTheSameLosses) {
   EXPECT_THROW(wrong.resume(), InputError);
   std::filesystem::remove_all(a);
   std::filesystem::remove_all(b);
+}
+
+// The mesh-head ablation: stage 2 of a "direct" head on the PRN of an MRN run.
+TEST(Net, TheDirectMeshHeadTrainsOnAnotherRunsPrn) {
+  const auto a = tempDir("prn_a"), b = tempDir("prn_b");
+  const TrainConfig cfg = tinyTraining(2, 1);
+  Trainer first(openBody(), cfg, a, fourSamples(), fourSamples());
+  ASSERT_EQ(first.run({}, 2).steps, 2);  // the PRN stage; checkpoint and weights at the end
+  TrainConfig direct = cfg;
+  direct.net.mesh_head = "direct";
+  Trainer second(openBody(), direct, b, fourSamples(), fourSamples());
+  second.startFromPrn(a / "checkpoint.pt");
+  EXPECT_EQ(second.stepsDone(), 2);
+  second.saveWeights(b / "start.pt");
+  const LidarHmrNet na = LidarHmrNet::load(a / "weights.pt", openBody());
+  const LidarHmrNet nb = LidarHmrNet::load(b / "start.pt", openBody());
+  EXPECT_EQ(nb.config().mesh_head, "direct");
+  const PointCloud crop = cloudOf(sampleOnBody(11));
+  EXPECT_LT((na.infer(crop).prn_joints - nb.infer(crop).prn_joints).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_EQ(nb.infer(crop).levels[0].rows(), openBody()->numVertices());
+  const TrainSummary rest = second.run();
+  ASSERT_EQ(rest.steps, 1);
+  EXPECT_EQ(rest.log[0].stage, "e2e");
+  EXPECT_TRUE(std::isfinite(rest.log[0].loss));
+  // A PRN of another shape, and a file that is no network, are refused by name.
+  TrainConfig wider = direct;
+  wider.net.channels = {16, 48};
+  Trainer third(openBody(), wider, tempDir("prn_c"), fourSamples(), fourSamples());
+  HMR_EXPECT_THROW_WITH(third.startFromPrn(a / "checkpoint.pt"), InputError, "of the shape");
+  HMR_EXPECT_THROW_WITH(third.startFromPrn(a / "train.log"), InputError,
+                        "not a readable checkpoint or weights file");
+  std::filesystem::remove_all(a);
+  std::filesystem::remove_all(b);
+  std::filesystem::remove_all(tempDir("prn_c"));
 }
 
 // The libtorch MeshIK against the solve layer's MeshIk on model meshes. The torch layer runs the

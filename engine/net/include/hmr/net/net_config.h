@@ -31,6 +31,9 @@ struct NetConfig {
   double vote_min_mass = 0.5;  // a joint with less total vote weight counts as not voted
   int ik_pose_sweeps = 2;   // MeshIK layer: Procrustes sweeps per round
   int ik_shape_rounds = 2;  // MeshIK layer: pose-shape alternations
+  // "mrn": the coarse-to-fine MRN; "direct": the paper's ablation baseline, the full mesh
+  // regressed at once by an MLP from the pooled PRN features and the PRN joints.
+  std::string mesh_head = "mrn";
   std::string Check() const;
   bool operator==(const NetConfig&) const = default;
 };

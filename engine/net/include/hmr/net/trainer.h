@@ -66,6 +66,11 @@ class Trainer {
   // Loads out_dir/checkpoint.pt when it exists (true); refuses one made with another config
   // or body model (hmr::InputError).
   bool resume();
+  // Stage 2 on another run's PRN, for ablations of the mesh head on one pretrained PRN: copies
+  // the PRN's parameters (everything but the mesh head) from a checkpoint or weights file,
+  // leaves the mesh head as initialised, and continues at step prn_steps with a fresh Adam.
+  // hmr::InputError for an unreadable file, another body model or a PRN of another shape.
+  void startFromPrn(const std::filesystem::path& path);
   TrainStep step();  // one optimiser step
   TrainValidation validate();
   void saveCheckpoint();
