@@ -93,6 +93,8 @@ void addSynthCommand(CLI::App& app) {
                    "ones `hmr train` leaves out)")
       ->capture_default_str();
   persons->callback([=] {
+    PoseSamplerOptions pose_options;
+    pose_options.clips = parseClipSplit(*poses, "--poses");
     std::tie(po->person.min_distance_m, po->person.max_distance_m) = parseRange(*distance);
     po->seed = pa->seed;
     po->person.noise = !pa->no_noise;
@@ -106,8 +108,6 @@ void addSynthCommand(CLI::App& app) {
     const SensorModel sensor = loadSensor(pa->sensor);
     const BodyModel model = loadBodyModel(resolveModelPath(pa->model));
     const MotionLibrary lib = loadMotions(*pa, model);
-    PoseSamplerOptions pose_options;
-    pose_options.clips = parseClipSplit(*poses, "--poses");
     const PoseSampler sampler(&lib, model.numBetas(), pose_options);
     ProgressBar bar(!pa->quiet);
     Executor pool(pa->threads);
