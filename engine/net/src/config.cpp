@@ -84,7 +84,8 @@ const JsonFields<TrainConfig>& trainFields() {
         .add("prn_batch", &TrainConfig::prn_batch)
         .add("e2e_batch", &TrainConfig::e2e_batch)
         .add("lr", &TrainConfig::lr)
-        .add("e2e_lr", &TrainConfig::e2e_lr);
+        .add("e2e_lr", &TrainConfig::e2e_lr)
+        .add("e2e_prn_gradient", &TrainConfig::e2e_prn_gradient);
     addVector(f, "lr_halve_at", &TrainConfig::lr_halve_at);
     f.add("checkpoint_steps", &TrainConfig::checkpoint_steps)
         .add("checkpoint_minutes", &TrainConfig::checkpoint_minutes)
@@ -156,6 +157,8 @@ std::string TrainConfig::Check() const {
       .require(e2e_batch >= 1, "e2e_batch", "be >= 1", e2e_batch)
       .require(lr > 0, "lr", "be > 0", lr)
       .require(e2e_lr > 0, "e2e_lr", "be > 0", e2e_lr)
+      .require(e2e_prn_gradient >= 0 && e2e_prn_gradient <= 1, "e2e_prn_gradient",
+               "lie in [0, 1]", e2e_prn_gradient)
       .require(checkpoint_steps >= 1, "checkpoint_steps", "be >= 1", checkpoint_steps)
       .require(checkpoint_minutes > 0, "checkpoint_minutes", "be > 0", checkpoint_minutes)
       .require(log_steps >= 1, "log_steps", "be >= 1", log_steps)

@@ -152,7 +152,16 @@ TrainStep Trainer::step() {
   const net::PrnOutput prn = module->prn(target.points);
   torch::Tensor loss = net::prnLoss(prn, target, log.terms);
   if (e2e) {
-    const net::MrnOutput mrn = module->mrn(prn);
+    // The mesh head sees the PRN's outputs with their gradient scaled by e2e_prn_gradient.
+    const double g = t.cfg.e2e_prn_gradient;
+    const auto scaled = [g](const torch::Tensor& x) {
+      return g >= 1 ? x : g <= 0 ? x.detach() : x.detach() + g * (x - x.detach());
+    };
+    net::PrnOutput to_mesh = prn;
+    to_mesh.features = scaled(prn.features);
+    to_mesh.joints = scaled(prn.joints);
+    to_mesh.point_tokens = scaled(prn.point_tokens);
+    const net::MrnOutput mrn = module->mrn(to_mesh);
     const net::IkOutput ik = net::meshIk(t.m().body, mrn.levels[0], net::ikSettings(t.cfg.net));
     loss = loss + net::meshLoss(t.m().body, mrn, ik, target, log.terms);
   }

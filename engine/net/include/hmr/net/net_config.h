@@ -69,6 +69,11 @@ struct TrainConfig {
   // Stage 2 starts lower: at stage 1's rate its batches (smaller, with the mesh losses) undid
   // much of the PRN pretraining (validation PRN MPJPE 17.7 -> 28.5 cm in the first 250 steps).
   double e2e_lr = 2.5e-4;
+  // Share of the mesh losses' gradient that reaches the PRN in stage 2 (the PRN's own losses
+  // always train it). At 1 (the paper's plain end-to-end stage) the mesh losses, about 5x the
+  // PRN's, undid the pretraining: validation PRN MPJPE 13.2 -> 28.6 cm in 500 steps, at
+  // e2e_lr 3e-4. 0 stops their gradient at the PRN's outputs.
+  double e2e_prn_gradient = 0;
   std::vector<double> lr_halve_at = {0.2, 0.4};  // fractions of each stage (PRN, then e2e)
   int checkpoint_steps = 200;
   double checkpoint_minutes = 10;
