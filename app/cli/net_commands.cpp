@@ -67,6 +67,20 @@ struct Sums {
   }
 };
 
+// The learned engine's answer as the scene pipeline takes it.
+NetworkBody networkBody(const NetResult& r) {
+  NetworkBody b;
+  b.params = r.params;
+  b.joints = r.joints;
+  b.vertices = r.vertices;
+  b.prn_joints = r.prn_joints;
+  b.has_prn_joints = true;
+  double sum = 0;
+  for (const float c : r.person_confidence) sum += c;
+  b.person_confidence = r.person_confidence.empty() ? 0.0 : sum / static_cast<double>(r.person_confidence.size());
+  return b;
+}
+
 }  // namespace
 
 void registerNetworkLoader() {
@@ -75,17 +89,7 @@ void registerNetworkLoader() {
     auto net = std::make_shared<const LidarHmrNet>(LidarHmrNet::load(weights, model));
     // The pipeline runs persons in parallel on its pool: one libtorch thread per person.
     LidarHmrNet::setThreads(1);
-    return BodyNetwork([net](const PointCloud& crop) {
-      const NetResult r = net->infer(crop);
-      NetworkBody b;
-      b.params = r.params;
-      b.joints = r.joints;
-      b.vertices = r.vertices;
-      double sum = 0;
-      for (const float c : r.person_confidence) sum += c;
-      b.person_confidence = r.person_confidence.empty() ? 0.0 : sum / static_cast<double>(r.person_confidence.size());
-      return b;
-    });
+    return BodyNetwork([net](const PointCloud& crop) { return networkBody(net->infer(crop)); });
   });
 }
 
@@ -160,6 +164,8 @@ void addNetCommands(CLI::App& app) {
     std::array<std::array<Sums, kBins.size()>, kRows.size()> table{};
     std::vector<double> plot_points, plot_net, plot_smplify;
     double net_ms = 0;
+    const PipelineOptions pipeline;
+    const double fit_weight = pipeline.fit.keypoint_sigma_m / pipeline.network_joint_sigma_m;
     ProgressBar bar(!ea->quiet);
     const Faces3& faces = model->data().faces;
     for (std::size_t i = 0; i < n; ++i) {
@@ -185,10 +191,9 @@ void addNetCommands(CLI::App& app) {
       plot_points.push_back(static_cast<double>(s.points.size()));
       plot_net.push_back(100 * v_net);
       if (!ea->no_fit) {
-        KeypointSet kp;
-        kp.positions = r.joints;
-        kp.weight.fill(1.0);
-        const FitResult f = fitBody(*model, &prior, kp, s.points, {}, &r.params);
+        // As hmr run's lidar-hmr+fit does it (its default options).
+        const FitResult f = fitBody(*model, &prior, networkKeypoints(networkBody(r), {}, fit_weight),
+                                    s.points, pipeline.fit, &r.params);
         add(3, evalJoints(f.body.joints), &f.body.vertices);
       }
       if (!ea->no_smplify) {

@@ -115,6 +115,8 @@ void BM_RunFrameLidarHmr(benchmark::State& state) {
     b.params = r.params;
     b.joints = r.joints;
     b.vertices = r.vertices;
+    b.prn_joints = r.prn_joints;
+    b.has_prn_joints = true;
     return b;
   };
   hmr::PipelineOptions options;

@@ -171,7 +171,7 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   // people: 15 of the 24 have 50 points or more) every eligible person is found, no false
   // person (a cut tree trunk the verifier scores 0.7 stays below 0.75), and the body errors
   // stay near what is measured (a 3 cm margin for noise). With the learned engine (the default where it
-  // is built: lidar-hmr+fit with the shipped weights): MPJPE 16.8, PA-MPJPE 11.7, MPVPE 18.6 cm.
+  // is built: lidar-hmr+fit with the shipped weights): MPJPE 7.7, PA-MPJPE 5.3, MPVPE 7.8 cm.
   // With Smplify-Cloud alone (builds without it, e.g. the sanitizer's): 20.8, 11.6, 21.9 cm.
   double mpjpe = 0, pa = 0, mpvpe = 0;
   const auto at = r.output.find("bodies     MPJPE");
@@ -180,7 +180,7 @@ TEST(Cli, DemoRunsTheSceneDemo) {
       << r.output.substr(at, 80);
 #ifdef HMR_HAVE_NET
   const std::string engine = "lidar-hmr+fit";
-  const double bound[3] = {19.8, 14.7, 21.6};
+  const double bound[3] = {10.7, 8.3, 10.8};
 #else
   const std::string engine = "smplify-cloud";
   const double bound[3] = {23.8, 14.6, 24.9};

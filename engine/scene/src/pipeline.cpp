@@ -110,6 +110,21 @@ double explainedShare(const std::vector<Eigen::Vector3f>& points, const Points3&
 
 }  // namespace
 
+KeypointSet networkKeypoints(const NetworkBody& net, const KeypointSet& given, double weight) {
+  KeypointSet k = given;
+  JointPositions joints = net.joints;
+  if (net.has_prn_joints) {
+    for (std::size_t e = 0; e < kEvalJoints.size(); ++e) joints.row(kEvalJoints[e]) = net.prn_joints.row(static_cast<Eigen::Index>(e));
+  }
+  for (int j = 0; j < kNumJoints; ++j) {
+    const auto uj = static_cast<std::size_t>(j);
+    if (k.weight[uj] > 0) continue;
+    k.positions.row(j) = joints.row(j);
+    k.weight[uj] = weight;
+  }
+  return k;
+}
+
 const char* engineName(PersonEngine engine) {
   switch (engine) {
     case PersonEngine::kLidarHmr: return "lidar-hmr";
@@ -242,15 +257,8 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
       best.summary.message = "network";
       best.summary.points_used = static_cast<int>(crop.cloud.size());
     } else {
-      // The dataset's keypoints where given; the network's joints for the others.
-      KeypointSet guided = keypoints;
-      const double scale = options.fit.keypoint_sigma_m / options.network_joint_sigma_m;
-      for (int j = 0; j < kNumJoints; ++j) {
-        const auto uj = static_cast<std::size_t>(j);
-        if (guided.weight[uj] > 0) continue;
-        guided.positions.row(j) = net.joints.row(j);
-        guided.weight[uj] = scale;
-      }
+      const KeypointSet guided = networkKeypoints(
+          net, keypoints, options.fit.keypoint_sigma_m / options.network_joint_sigma_m);
       best = fitBody(model, prior, guided, points, options.fit, &net.params, inner);
     }
     r.engine = engineName(options.engine);

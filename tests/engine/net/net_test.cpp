@@ -79,7 +79,7 @@ TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
 }
 
 // What ShippedWeightsLoadAndGiveTheRecordedErrors measured when the weights shipped.
-constexpr double kShippedMpjpeCm = 19.44, kShippedMpvpeCm = 21.39;
+constexpr double kShippedMpjpeCm = 12.10, kShippedMpvpeCm = 12.58;
 
 PointCloud cloudOf(const TrainSample& s) {
   PointCloud c;

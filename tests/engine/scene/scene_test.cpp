@@ -49,6 +49,33 @@ Labelled readSceneFrame(const std::filesystem::path& dir, int index) {
 }
 
 // Localisation alone, scored like a batch run (boxes only, no bodies).
+// lidar-hmr+fit's keypoints: a dataset's where given, else the PRN's 15 joints (more accurate
+// than the mesh's: README, Learned engine), else the MeshIK body's joints.
+TEST(Pipeline, NetworkKeypointsPreferGivenThenPrnThenMeshJoints) {
+  NetworkBody net;
+  for (int j = 0; j < kNumJoints; ++j) net.joints.row(j) << j, 0, 0;
+  for (Eigen::Index e = 0; e < net.prn_joints.rows(); ++e) net.prn_joints.row(e) << 100 + e, 1, 0;
+  KeypointSet given;
+  given.positions.row(kEvalJoints[3]) << 7, 7, 7;
+  given.weight[static_cast<std::size_t>(kEvalJoints[3])] = 2;
+  // Without PRN joints: the mesh's everywhere but the given one.
+  KeypointSet k = networkKeypoints(net, given, 0.5);
+  EXPECT_EQ(k.positions.row(kEvalJoints[3]), Eigen::RowVector3d(7, 7, 7));
+  EXPECT_EQ(k.weight[static_cast<std::size_t>(kEvalJoints[3])], 2);
+  EXPECT_EQ(k.positions.row(kEvalJoints[0]), net.joints.row(kEvalJoints[0]));
+  net.has_prn_joints = true;
+  k = networkKeypoints(net, given, 0.5);
+  EXPECT_EQ(k.positions.row(kEvalJoints[3]), Eigen::RowVector3d(7, 7, 7));
+  for (std::size_t e = 0; e < kEvalJoints.size(); ++e) {
+    if (e == 3) continue;
+    EXPECT_EQ(k.positions.row(kEvalJoints[e]), net.prn_joints.row(static_cast<Eigen::Index>(e))) << e;
+    EXPECT_EQ(k.weight[static_cast<std::size_t>(kEvalJoints[e])], 0.5);
+  }
+  EXPECT_EQ(k.positions.row(3), net.joints.row(3));  // spine1: not a PRN joint
+  EXPECT_EQ(k.weight[3], 0.5);
+  EXPECT_EQ(k.count(), kNumJoints);
+}
+
 TEST(Localize, MeetsRecallAndFalsePositiveTargetsOnGeneratedScenes) {
   HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;

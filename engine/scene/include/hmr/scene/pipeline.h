@@ -49,10 +49,18 @@ const char* engineName(PersonEngine engine);  // "smplify-cloud", "lidar-hmr", "
 // The learned engine's answer for one crop, in the crop's coordinates.
 struct NetworkBody {
   BodyParams params;
-  JointPositions joints = JointPositions::Zero();
+  JointPositions joints = JointPositions::Zero();  // of the MeshIK body
   Points3 vertices;
+  // The PRN's joints (kEvalJoints order); more accurate than the mesh's where the network has
+  // them (`has_prn_joints`).
+  using EvalJoints = Eigen::Matrix<double, static_cast<int>(kEvalJoints.size()), 3, Eigen::RowMajor>;
+  EvalJoints prn_joints = EvalJoints::Zero();
+  bool has_prn_joints = false;
   double person_confidence = 0;  // mean over the crop's points of 1 - p(background)
 };
+// lidar-hmr+fit's keypoints: `given` (a dataset's) where set; for the others the PRN's joints
+// (or the mesh's where it has none), with weight `weight`.
+KeypointSet networkKeypoints(const NetworkBody& net, const KeypointSet& given, double weight);
 // The network on a crop; throws hmr::InputError for a crop it cannot take. Called from the
 // frame's worker threads at once: it must be thread-safe.
 using BodyNetwork = std::function<NetworkBody(const PointCloud& crop)>;
