@@ -418,6 +418,14 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
   }
 }
 
+bool isMeshHeadParameter(const std::string& name) {
+  // The modules the constructor registers after the PRN's (level{l}_* are per level).
+  const std::string top = name.substr(0, name.find('.'));
+  return top.rfind("level", 0) == 0 || top == "start_tokens" || top == "start_pos" ||
+         top == "mrn_points" || top == "child0" || top == "child1" || top == "decoder" ||
+         top == "direct";
+}
+
 PrnOutput LidarHmrModuleImpl::prn(const torch::Tensor& points) {
   const int64_t b = points.size(0), n = points.size(1);
   const int k = cfg.neighbours;

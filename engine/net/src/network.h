@@ -163,6 +163,9 @@ struct LidarHmrModuleImpl : torch::nn::Module {
   const BodyTensors* body_ = nullptr;
 };
 TORCH_MODULE(LidarHmrModule);
+// Whether a parameter name of LidarHmrModule belongs to the mesh head (MRN or direct), not the
+// PRN.
+bool isMeshHeadParameter(const std::string& name);
 
 // Multiply-add counts x 2 per person at batch 1.
 struct FlopCount {

@@ -317,17 +317,11 @@ void Trainer::startFromPrn(const std::filesystem::path& path) {
   } catch (const c10::Error& e) {
     throw InputError(fmt::format("{}: unreadable network: {}", what, e.what_without_backtrace()));
   }
-  const auto mesh_head = [](const std::string& name) {
-    const std::string top = name.substr(0, name.find('.'));
-    return top.rfind("level", 0) == 0 || top == "start_tokens" || top == "start_pos" ||
-           top == "mrn_points" || top == "child0" || top == "child1" || top == "decoder" ||
-           top == "direct";
-  };
   const auto from = donor->named_parameters();
   int copied = 0;
   torch::NoGradGuard guard;
   for (auto& p : t.m().module->named_parameters()) {
-    if (mesh_head(p.key())) continue;
+    if (net::isMeshHeadParameter(p.key())) continue;
     const torch::Tensor* q = from.find(p.key());
     if (q == nullptr || !q->sizes().equals(p.value().sizes()))
       throw InputError(fmt::format("{}: its PRN has no parameter '{}' of the shape this config "

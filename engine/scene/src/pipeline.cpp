@@ -114,7 +114,8 @@ KeypointSet networkKeypoints(const NetworkBody& net, const KeypointSet& given, d
   KeypointSet k = given;
   JointPositions joints = net.joints;
   if (net.has_prn_joints) {
-    for (std::size_t e = 0; e < kEvalJoints.size(); ++e) joints.row(kEvalJoints[e]) = net.prn_joints.row(static_cast<Eigen::Index>(e));
+    for (std::size_t e = 0; e < kEvalJoints.size(); ++e)
+      joints.row(kEvalJoints[e]) = net.prn_joints.row(static_cast<Eigen::Index>(e));
   }
   for (int j = 0; j < kNumJoints; ++j) {
     const auto uj = static_cast<std::size_t>(j);
