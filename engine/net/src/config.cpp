@@ -48,6 +48,10 @@ const JsonFields<NetConfig>& netFields() {
         .add("vote_min_mass", &NetConfig::vote_min_mass)
         .add("ik_pose_sweeps", &NetConfig::ik_pose_sweeps)
         .add("ik_shape_rounds", &NetConfig::ik_shape_rounds)
+        .add("ik_polish_iterations", &NetConfig::ik_polish_iterations)
+        .add("ik_vertex_sigma_m", &NetConfig::ik_vertex_sigma_m)
+        .add("ik_joint_sigma_m", &NetConfig::ik_joint_sigma_m)
+        .add("ik_shape_weight", &NetConfig::ik_shape_weight)
         .add("mesh_head", &NetConfig::mesh_head);
     return f;
   }();
@@ -118,6 +122,10 @@ std::string NetConfig::Check() const {
       .require(vote_min_mass >= 0, "vote_min_mass", "be >= 0", vote_min_mass)
       .require(ik_pose_sweeps >= 1, "ik_pose_sweeps", "be >= 1", ik_pose_sweeps)
       .require(ik_shape_rounds >= 0, "ik_shape_rounds", "be >= 0", ik_shape_rounds)
+      .require(ik_polish_iterations >= 0, "ik_polish_iterations", "be >= 0", ik_polish_iterations)
+      .require(ik_vertex_sigma_m > 0, "ik_vertex_sigma_m", "be > 0", ik_vertex_sigma_m)
+      .require(ik_joint_sigma_m > 0, "ik_joint_sigma_m", "be > 0", ik_joint_sigma_m)
+      .require(ik_shape_weight >= 0, "ik_shape_weight", "be >= 0", ik_shape_weight)
       .require(mesh_head == "mrn" || mesh_head == "direct", "mesh_head", "be mrn or direct",
                mesh_head);
   for (std::size_t i = 0; i < channels.size(); ++i)

@@ -34,7 +34,10 @@ std::unique_ptr<LidarHmrNet::Impl> makeImpl(std::shared_ptr<const BodyModel> mod
   MeshIkOptions ik;
   ik.pose_sweeps = config.ik_pose_sweeps;
   ik.shape_rounds = config.ik_shape_rounds;
-  ik.polish_iterations = 0;
+  ik.polish_iterations = config.ik_polish_iterations;
+  ik.vertex_sigma_m = config.ik_vertex_sigma_m;
+  ik.joint_sigma_m = config.ik_joint_sigma_m;
+  ik.polish_shape_weight = config.ik_shape_weight;
   impl->ik = std::make_unique<MeshIk>(impl->model, ik);
   return impl;
 }
@@ -154,8 +157,16 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
   const net::MrnOutput mrn = m.module->mrn(prn);
   const auto t3 = Clock::now();
   std::vector<MeshIkResult> ik;  // one after another: about 2 ms each, on this thread
-  for (std::size_t c = 0; c < crops.size(); ++c)
-    ik.push_back(m.ik->solve(net::toPoints(mrn.levels[0][static_cast<int64_t>(c)])));
+  for (std::size_t c = 0; c < crops.size(); ++c) {
+    const auto ci = static_cast<int64_t>(c);
+    KeypointSet joints;  // the PRN's, in the network's frame
+    const Points3 prn_joints = net::toPoints(prn.joints[ci]);
+    for (std::size_t e = 0; e < kEvalJoints.size(); ++e) {
+      joints.positions.row(kEvalJoints[e]) = prn_joints.row(static_cast<Eigen::Index>(e));
+      joints.weight[static_cast<std::size_t>(kEvalJoints[e])] = 1;
+    }
+    ik.push_back(m.ik->solve(net::toPoints(mrn.levels[0][ci]), nullptr, &joints));
+  }
   const auto t4 = Clock::now();
   NetTimings times;
   times.prepare_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();

@@ -206,10 +206,10 @@ struct LidarHmrNet::Impl {
   std::string model_hash;
   net::BodyTensors body;
   net::LidarHmrModule module{nullptr};  // holds &body: Impl never moves (behind a unique_ptr)
-  // Inference's MeshIK: the solve layer's, with the layer's sweeps and rounds and no polish
-  // (what net::meshIk computes, within 1 mm on model meshes: Net.MeshIkAgreesWithTheSolveLayer),
-  // at about 2 ms a person instead of the layer's 30-36 (no autograd bookkeeping, no batched
-  // small SVDs).
+  // Inference's MeshIK: the solve layer's, with the layer's sweeps and rounds (what net::meshIk
+  // computes, within 1 mm on model meshes without the polish: Net.MeshIkAgreesWithTheSolveLayer),
+  // then the polish against the MRN mesh and the PRN joints (NetConfig::ik_polish_iterations);
+  // no autograd bookkeeping, no batched small SVDs: a few ms a person instead of the layer's 30-36.
   std::unique_ptr<MeshIk> ik;
 };
 }  // namespace hmr

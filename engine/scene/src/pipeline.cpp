@@ -71,10 +71,12 @@ std::uint64_t cropSeed(const PointCloud& crop) {
   return h;
 }
 
-// Share of `points` within `radius` of a vertex of `vertices`.
+// Share of `points` within `radius` of a vertex of `vertices`, each point counted by its weight
+// in `weights` (empty: all 1).
 double explainedShare(const std::vector<Eigen::Vector3f>& points, const Points3& vertices,
-                      double radius) {
+                      double radius, const std::vector<float>& weights = {}) {
   if (points.empty() || vertices.rows() == 0) return 0;
+  const bool weighted = weights.size() == points.size();
   // A hash grid of the vertices with cells of `radius`: a point's near vertices lie in the 27
   // cells around its own.
   const auto key = [&](const Eigen::Vector3d& p, int dx, int dy, int dz) {
@@ -87,9 +89,11 @@ double explainedShare(const std::vector<Eigen::Vector3f>& points, const Points3&
   std::unordered_map<std::uint64_t, std::vector<int>> grid;
   for (Eigen::Index v = 0; v < vertices.rows(); ++v)
     grid[key(vertices.row(v).transpose(), 0, 0, 0)].push_back(static_cast<int>(v));
-  std::size_t near = 0;
-  for (const auto& pf : points) {
-    const Eigen::Vector3d p = pf.cast<double>();
+  double near = 0, total = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d p = points[i].cast<double>();
+    const double w = weighted ? static_cast<double>(weights[i]) : 1.0;
+    total += w;
     bool hit = false;
     for (int dx = -1; dx <= 1 && !hit; ++dx)
       for (int dy = -1; dy <= 1 && !hit; ++dy)
@@ -103,9 +107,9 @@ double explainedShare(const std::vector<Eigen::Vector3f>& points, const Points3&
             }
           }
         }
-    near += hit ? 1 : 0;
+    near += hit ? w : 0;
   }
-  return static_cast<double>(near) / static_cast<double>(points.size());
+  return total > 0 ? near / total : 0;
 }
 
 }  // namespace
@@ -247,10 +251,12 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
       false);
   const Control inner = control.quiet();
   FitResult best;
+  std::vector<float> point_weights;  // for the explained share (empty: every point counts 1)
   if (learned) {
     const NetworkBody net = network(crop.cloud);
     r.network_confidence = net.person_confidence;
     if (options.engine == PersonEngine::kLidarHmr) {
+      point_weights = net.point_confidence;
       best.params = net.params;
       best.body.joints = net.joints;
       best.body.vertices = net.vertices;
@@ -283,8 +289,11 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
   // Points within this distance of the body count as explained: 5 cm for a body fitted to the
   // points, 15 cm for the network's own body (lidar-hmr), which is not fitted to them (about
   // 18 cm MPJPE on held-out scenes: at 5 cm it explained a median 28% of a true person's points).
+  // The network's body counts each point by the network's own belief that it is the person's:
+  // a neighbour's or an occluder's points in the crop do not count against it.
   const bool fitted = !learned || options.engine != PersonEngine::kLidarHmr;
-  r.explained_share = explainedShare(crop.cloud.points, best.body.vertices, fitted ? 0.05 : 0.15);
+  r.explained_share =
+      explainedShare(crop.cloud.points, best.body.vertices, fitted ? 0.05 : 0.15, point_weights);
   r.person_score = personScore(-1, r.explained_share);
   r.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return r;

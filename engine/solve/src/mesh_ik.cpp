@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "hmr/body/rotation.h"
@@ -33,6 +35,9 @@ std::string MeshIkOptions::Check() const {
       .require(polish_vertices_per_joint >= 0, "polish_vertices_per_joint", "be >= 0",
                polish_vertices_per_joint)
       .require(shape_ridge >= 0, "shape_ridge", "be >= 0", shape_ridge)
+      .require(vertex_sigma_m > 0, "vertex_sigma_m", "be > 0", vertex_sigma_m)
+      .require(joint_sigma_m > 0, "joint_sigma_m", "be > 0", joint_sigma_m)
+      .require(polish_shape_weight >= 0, "polish_shape_weight", "be >= 0", polish_shape_weight)
       .problem();
 }
 
@@ -45,7 +50,10 @@ const JsonFields<MeshIkOptions>& meshIkOptionsFields() {
           .add("shape_rounds", &MeshIkOptions::shape_rounds)
           .add("polish_iterations", &MeshIkOptions::polish_iterations)
           .add("polish_vertices_per_joint", &MeshIkOptions::polish_vertices_per_joint)
-          .add("shape_ridge", &MeshIkOptions::shape_ridge);
+          .add("shape_ridge", &MeshIkOptions::shape_ridge)
+          .add("vertex_sigma_m", &MeshIkOptions::vertex_sigma_m)
+          .add("joint_sigma_m", &MeshIkOptions::joint_sigma_m)
+          .add("polish_shape_weight", &MeshIkOptions::polish_shape_weight);
   return fields;
 }
 
@@ -121,11 +129,19 @@ void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, c
   root = p.transl + step.tail<3>() + model_.restJoints(betas).row(0).transpose();
 }
 
-MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) const {
+MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas,
+                           const KeypointSet* joints) const {
   const int v = model_.numVertices();
   if (mesh.rows() != v)
     throw InputError(fmt::format("MeshIK: mesh has {} vertices, the model {}", mesh.rows(), v));
   if (!mesh.allFinite()) throw InputError("MeshIK: mesh holds non-finite coordinates");
+  if (joints != nullptr) {
+    for (int k = 0; k < kNumJoints; ++k) {
+      const double wk = joints->weight[static_cast<std::size_t>(k)];
+      if (!std::isfinite(wk) || wk < 0 || (wk > 0 && !joints->positions.row(k).allFinite()))
+        throw InputError(fmt::format("MeshIK: given joint {} is not finite", k));
+    }
+  }
   const BodyModelData& d = model_.data();
   const SparseRow& w = d.weights;
   BodyParams params;
@@ -221,30 +237,72 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas) co
     params.pose.row(k) = matrixToAxisAngle(local[static_cast<std::size_t>(k)]).transpose();
   params.transl = root - model_.restJoints(params.betas).row(0).transpose();
   if (options_.polish_iterations > 0) {
+    // Levenberg-Marquardt: on a network's mesh (not one the model can produce) plain
+    // Gauss-Newton steps overshoot.
     LbsLinearization lin(model_);
-    const int n = lin.numParams();
+    const int n = lin.numParams(), nb = model_.numBetas();
     Eigen::Matrix<double, 3, Eigen::Dynamic> jac(3, n);
     std::vector<int> active;
-    for (int it = 0; it < options_.polish_iterations; ++it) {
-      lin.setState(params);
-      Eigen::MatrixXd jtj = Eigen::MatrixXd::Zero(n, n);
-      Eigen::VectorXd jtr = Eigen::VectorXd::Zero(n);
+    const double wv = 1 / (options_.vertex_sigma_m * options_.vertex_sigma_m),
+                 wj = 1 / (options_.joint_sigma_m * options_.joint_sigma_m),
+                 ws = options_.polish_shape_weight * options_.polish_shape_weight;
+    Eigen::MatrixXd jtj(n, n);
+    Eigen::VectorXd jtr(n);
+    std::array<std::vector<int>, kNumJoints> chains;  // ascending, as accumulate() wants
+    for (int k = 0; k < kNumJoints; ++k) {
+      chains[static_cast<std::size_t>(k)] = lin.ancestors(k);
+      std::sort(chains[static_cast<std::size_t>(k)].begin(), chains[static_cast<std::size_t>(k)].end());
+    }
+    // The cost at `p`; with `normal` also the normal equations there.
+    const auto evaluate = [&](const BodyParams& p, bool normal) {
+      lin.setState(p);
+      if (normal) {
+        jtj.setZero();
+        jtr.setZero();
+      }
+      double cost = ws * p.betas.squaredNorm();
       for (const int i : polish_vertices_) {
         const Eigen::Vector3d r = mesh.row(i).transpose() - lin.vertex(i, jac, &active);
-        lin.accumulate(jac, active, r, 1.0, jtj, jtr);
+        cost += wv * r.squaredNorm();
+        if (normal) lin.accumulate(jac, active, r, wv, jtj, jtr);
       }
-      jtj.triangularView<Eigen::StrictlyUpper>() = jtj.transpose();
-      jtj.diagonal().array() += 1e-9 * jtj.diagonal().mean();
+      if (joints != nullptr) {
+        for (int k = 0; k < kNumJoints; ++k) {
+          const double wk = joints->weight[static_cast<std::size_t>(k)];
+          if (wk <= 0) continue;
+          const Eigen::Vector3d r = joints->positions.row(k).transpose() - lin.joint(k, jac);
+          cost += wj * wk * r.squaredNorm();
+          if (normal) lin.accumulate(jac, chains[static_cast<std::size_t>(k)], r, wj * wk, jtj, jtr);
+        }
+      }
+      return cost;
+    };
+    double cost = evaluate(params, true), damping = 1e-4;
+    for (int it = 0; it < options_.polish_iterations; ++it) {
+      Eigen::MatrixXd a = jtj;
+      Eigen::VectorXd g = jtr;
+      a.triangularView<Eigen::StrictlyUpper>() = a.transpose();
+      a.diagonal().segment(72, nb).array() += ws;
+      g.segment(72, nb) -= ws * params.betas;
       if (options_.shape_rounds == 0) {  // the shape is given: freeze the betas
-        jtj.block(72, 0, model_.numBetas(), n).setZero();
-        jtj.block(0, 72, n, model_.numBetas()).setZero();
-        jtj.block(72, 72, model_.numBetas(), model_.numBetas()).setIdentity();
-        jtr.segment(72, model_.numBetas()).setZero();
+        a.block(72, 0, nb, n).setZero();
+        a.block(0, 72, n, nb).setZero();
+        a.block(72, 72, nb, nb).setIdentity();
+        g.segment(72, nb).setZero();
       }
-      const Eigen::VectorXd step = jtj.ldlt().solve(jtr);
-      params = lin.retract(params, step);
-      if (step.lpNorm<Eigen::Infinity>() < 1e-7)
-        break;  // converged (Gauss-Newton is quadratic here)
+      const double floor = 1e-9 * a.diagonal().mean();
+      a.diagonal().array() = (1 + damping) * a.diagonal().array() + floor;
+      const Eigen::VectorXd step = a.ldlt().solve(g);
+      const BodyParams next = lin.retract(params, step);
+      const double next_cost = evaluate(next, false);
+      if (next_cost < cost) {
+        params = next;
+        cost = evaluate(params, true);
+        damping = std::max(1e-9, damping / 3);
+        if (step.lpNorm<Eigen::Infinity>() < 1e-7) break;  // converged
+      } else {
+        damping *= 4;
+      }
     }
   }
   MeshIkResult result;

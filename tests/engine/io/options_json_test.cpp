@@ -142,6 +142,9 @@ TEST(OptionsJson, EveryStructRoundTrips) {
   ik.polish_iterations = 4;
   ik.polish_vertices_per_joint = 7;
   ik.shape_ridge = 1e-5;
+  ik.vertex_sigma_m = 0.08;
+  ik.joint_sigma_m = 0.02;
+  ik.polish_shape_weight = 0.5;
   expectRoundTrip(ik, meshIkOptionsFromJson);
 
   expectRoundTrip(changedPersonSynth(), personSynthOptionsFromJson);

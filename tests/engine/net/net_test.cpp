@@ -78,8 +78,9 @@ TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
   return s;
 }
 
-// What ShippedWeightsLoadAndGiveTheRecordedErrors measured when the weights shipped.
-constexpr double kShippedMpjpeCm = 12.10, kShippedMpvpeCm = 12.58;
+// What ShippedWeightsLoadAndGiveTheRecordedErrors measures with the shipped weights and the
+// joint-guided MeshIK polish (NetConfig::ik_polish_iterations; 12.10 / 12.58 without it).
+constexpr double kShippedMpjpeCm = 9.06, kShippedMpvpeCm = 10.54;
 
 PointCloud cloudOf(const TrainSample& s) {
   PointCloud c;

@@ -93,12 +93,71 @@ TEST(MeshIk, NoisyMeshesComeBackSmooth) {
               100 * mpvpe_sum / n, noisy_mpere / n, fixed_mpere / n);
 }
 
+// A network's mesh errs smoothly, part by part: each joint's region shifted by its own 4 cm
+// offset (blended by the skinning weights). Given the true joints, the polish pulls the body's
+// joints to them, and the surface follows; the result stays a model mesh (smooth).
+TEST(MeshIk, GivenJointsPullTheBodyTowardsThem) {
+  MeshIkOptions guided;
+  guided.polish_iterations = 12;
+  guided.vertex_sigma_m = 0.1;
+  guided.joint_sigma_m = 0.01;
+  guided.polish_shape_weight = 1;
+  const MeshIk ik(openBody(), guided);
+  std::mt19937_64 rng(7);
+  double plain_mpjpe = 0, guided_mpjpe = 0, plain_mpvpe = 0, guided_mpvpe = 0;
+  const auto bodies = randomBodies(20, 3);
+  const auto& w = openBody().data().weights;
+  for (const BodyParams& truth : bodies) {
+    const BodyOutput clean = openBody().forward(truth);
+    Points3 shift(kNumJoints, 3);
+    for (Eigen::Index i = 0; i < shift.size(); ++i) shift.data()[i] = gaussian(rng, 0.04);
+    const Points3 distorted = clean.vertices + Points3(w * shift);
+    KeypointSet joints;
+    joints.positions = clean.joints;
+    joints.weight.fill(1);
+    const MeshIkResult a = ik.solve(distorted), b = ik.solve(distorted, nullptr, &joints);
+    const auto jointError = [&](const MeshIkResult& r) {
+      return mpjpe(openBody().forward(r.params).joints, clean.joints);
+    };
+    plain_mpjpe += jointError(a);
+    guided_mpjpe += jointError(b);
+    plain_mpvpe += mpvpe(a.vertices, clean.vertices);
+    guided_mpvpe += mpvpe(b.vertices, clean.vertices);
+    EXPECT_LT((openBody().forward(b.params).vertices - b.vertices).cwiseAbs().maxCoeff(), 1e-9);
+  }
+  const double n = static_cast<double>(bodies.size());
+  std::printf("smooth 4 cm distortion: MPJPE %.2f -> %.2f cm, MPVPE %.2f -> %.2f cm with the "
+              "true joints\n",
+              100 * plain_mpjpe / n, 100 * guided_mpjpe / n, 100 * plain_mpvpe / n,
+              100 * guided_mpvpe / n);
+  EXPECT_LT(guided_mpjpe, 0.5 * plain_mpjpe);
+  EXPECT_LT(guided_mpvpe, plain_mpvpe);
+  // On an exact mesh with its exact joints (and no prior on the shape) nothing moves.
+  guided.polish_shape_weight = 0;
+  const MeshIk unbiased(openBody(), guided);
+  const BodyOutput exact = openBody().forward(bodies.front());
+  KeypointSet joints;
+  joints.positions = exact.joints;
+  joints.weight.fill(1);
+  EXPECT_LT((unbiased.solve(exact.vertices, nullptr, &joints).vertices - exact.vertices)
+                .rowwise()
+                .norm()
+                .maxCoeff(),
+            1e-3);
+}
+
 TEST(MeshIk, BadInputIsAnError) {
   const MeshIk ik(openBody());
   HMR_EXPECT_THROW_WITH(ik.solve(Points3::Zero(10, 3)), InputError, "mesh has 10 vertices");
   Points3 nan = openBody().data().v_template;
   nan(3, 1) = std::numeric_limits<double>::quiet_NaN();
   HMR_EXPECT_THROW_WITH(ik.solve(nan), InputError, "non-finite");
+  KeypointSet joints;
+  joints.positions(5, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NO_THROW(ik.solve(openBody().data().v_template, nullptr, &joints));  // weight 0: unused
+  joints.weight[5] = 1;
+  HMR_EXPECT_THROW_WITH(ik.solve(openBody().data().v_template, nullptr, &joints), InputError,
+                        "given joint 5 is not finite");
   MeshIkOptions o;
   o.weight_threshold = 2;
   EXPECT_THROW(MeshIk(openBody(), o), InputError);

@@ -31,6 +31,13 @@ struct NetConfig {
   double vote_min_mass = 0.5;  // a joint with less total vote weight counts as not voted
   int ik_pose_sweeps = 2;   // MeshIK layer: Procrustes sweeps per round
   int ik_shape_rounds = 2;  // MeshIK layer: pose-shape alternations
+  // Inference only (infer(); training's layer does not polish): Levenberg-Marquardt steps after
+  // the MeshIK on the MRN mesh's vertices and the PRN's 15 joints together (hmr/solve/mesh_ik.h),
+  // with these residual scales and prior weight on the betas. 0 steps: the paper's MeshIK.
+  int ik_polish_iterations = 12;
+  double ik_vertex_sigma_m = 0.1;
+  double ik_joint_sigma_m = 0.01;
+  double ik_shape_weight = 1;
   // "mrn": the coarse-to-fine MRN; "direct": the paper's ablation baseline, the full mesh
   // regressed at once by an MLP from the pooled PRN features and the PRN joints.
   std::string mesh_head = "mrn";

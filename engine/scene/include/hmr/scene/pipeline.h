@@ -57,6 +57,7 @@ struct NetworkBody {
   EvalJoints prn_joints = EvalJoints::Zero();
   bool has_prn_joints = false;
   double person_confidence = 0;  // mean over the crop's points of 1 - p(background)
+  std::vector<float> point_confidence;  // per crop point, 1 - p(background); empty: unknown
 };
 // lidar-hmr+fit's keypoints: `given` (a dataset's) where set; for the others the PRN's joints
 // (or the mesh's where it has none), with weight `weight`.

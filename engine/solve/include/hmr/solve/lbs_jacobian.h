@@ -30,11 +30,14 @@ class LbsLinearization {
   Eigen::Vector3d vertex(int i, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
                          std::vector<int>* active = nullptr, bool rotations = true) const;
   // Adds J^T J (lower triangle only) and J^T r of one 3-row residual to the normal equations,
-  // touching only the active columns (much cheaper than a dense update).
+  // touching only the active columns (much cheaper than a dense update); `active` must be in
+  // ascending order (as vertex() gives it).
   void accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
                   const std::vector<int>& active, const Eigen::Vector3d& r, double weight,
                   Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const;
-  // Posed joint k and its Jacobian.
+  // Joint k, then its ancestors up to the root.
+  const std::vector<int>& ancestors(int k) const { return ancestors_[static_cast<std::size_t>(k)]; }
+  // Posed joint k and its Jacobian; its rotation columns are non-zero for ancestors(k) only.
   Eigen::Vector3d joint(int k, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac) const;
   // Parameters after a step (rotation increments composed down the tree, betas and
   // translation added). Uses only `params`, not the state.

@@ -16,9 +16,12 @@
 // training and is exact on model meshes (the reference's learned MLP head is not).
 // Rotations come from free rigid fits (rotation about the part's centroid), which wrong bone
 // lengths do not bias, so the first pose estimate is good before the shape is known.
-// Finally a few Gauss-Newton steps on all parameters at once (over a sample of each joint's
+// Finally a few Levenberg-Marquardt steps on all parameters at once (over a sample of each joint's
 // vertices) remove what the alternation leaves: pose and shape are coupled, and alternating
-// converges only linearly.
+// converges only linearly. Given joint positions (e.g. the PRN's, which are more accurate than a
+// network's mesh) join those steps as residuals (P_k - j_k) / joint_sigma_m beside the vertices'
+// (v_i - m_i) / vertex_sigma_m, with an optional N(0, 1 / polish_shape_weight^2) prior on the
+// betas.
 // The re-posed mesh is smooth by construction (what lowers MPERE on network output).
 // Throws hmr::InputError when the mesh's vertex count differs from the model's.
 #include <memory>
@@ -27,6 +30,7 @@
 #include <vector>
 
 #include "hmr/body/body_model.h"
+#include "hmr/body/keypoints.h"
 #include "hmr/core/executor.h"
 #include "hmr/solve/lbs_jacobian.h"
 
@@ -43,6 +47,10 @@ struct MeshIkOptions {
   int polish_iterations = 3;  // Gauss-Newton steps on all parameters at the end (at most)
   int polish_vertices_per_joint = 6;
   double shape_ridge = 1e-6;  // lambda, in units of the normal matrix's mean beta diagonal
+  // Polish residual scales (without a shape prior only their ratio matters).
+  double vertex_sigma_m = 0.05;
+  double joint_sigma_m = 0.05;
+  double polish_shape_weight = 0;  // betas ~ N(0, 1 / w^2) in the polish (0: no prior)
   std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const MeshIkOptions&) const = default;
 };
@@ -64,8 +72,12 @@ class MeshIk {
  public:
   explicit MeshIk(std::shared_ptr<const BodyModel> model, MeshIkOptions options = {});
   explicit MeshIk(const BodyModel& model, MeshIkOptions options = {});
-  // `betas` (optional) starts the shape, or fixes it when shape_rounds == 0.
-  MeshIkResult solve(const Points3& mesh, const Eigen::VectorXd* betas = nullptr) const;
+  // `betas` (optional) starts the shape, or fixes it when shape_rounds == 0. `joints`
+  // (optional): the joints of non-zero weight join the polish, each residual scaled by the
+  // square root of its weight (nothing changes when polish_iterations == 0). Throws
+  // hmr::InputError for a non-finite joint of non-zero weight.
+  MeshIkResult solve(const Points3& mesh, const Eigen::VectorXd* betas = nullptr,
+                     const KeypointSet* joints = nullptr) const;
   // A batch, in parallel on `executor` (null: the shared pool); a worker's exception reaches
   // the caller.
   std::vector<MeshIkResult> solve(const std::vector<Points3>& meshes,
