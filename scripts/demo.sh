@@ -3,7 +3,7 @@
 # `hmr demo` into demo_out/: OpenBody examples (posed meshes, shape extremes, the vertex
 # hierarchy), one simulated crop fitted and put through MeshIK, then the scene demo: three
 # generated HDL-64E street frames with 8 people, every person found, verified and reconstructed
-# by the default engine (lidar-hmr+fit), and the recall / false persons / body errors printed
+# by the default engine (lidar-hmr), and the recall / false persons / body errors printed
 # against the ground truth; frame 0's people as scene_person{k}_{points,fit,truth} files.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -74,7 +74,7 @@ PersonEngine resolveEngine(const std::string& name, const std::filesystem::path&
 #ifdef HMR_HAVE_NET
   try {
     resolveWeightsPath(weights);
-    return PersonEngine::kLidarHmrFit;  // the most accurate (README, Learned engine)
+    return PersonEngine::kLidarHmr;  // the fastest; lidar-hmr+fit is the most accurate (README)
   } catch (const InputError&) {
   }
 #else

@@ -138,9 +138,10 @@ void addRunCommand(CLI::App& app) {
       ->check(CLI::IsMember({"box", "cube"}))
       ->capture_default_str();
   cmd->add_option("--engine", a->engine,
-                  "auto (lidar-hmr+fit when the learned engine's weights are found, else "
+                  "auto (lidar-hmr when the learned engine's weights are found, else "
                   "smplify-cloud), lidar-hmr+fit (the network, then Smplify-Cloud from it), "
-                  "lidar-hmr (the network alone) or smplify-cloud (points and keypoints)")
+                  "lidar-hmr (the network alone: 4x faster, MPVPE 2-3 cm worse) or smplify-cloud "
+                  "(points and keypoints)")
       ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
       ->capture_default_str();
   cmd->add_option("--weights", a->weights,

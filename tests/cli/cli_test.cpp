@@ -171,7 +171,7 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   // people: 15 of the 24 have 50 points or more) every eligible person is found, no false
   // person (a cut tree trunk the verifier scores 0.7 stays below 0.75), and the body errors
   // stay near what is measured (a 3 cm margin for noise). With the learned engine (the default where it
-  // is built: lidar-hmr+fit with the shipped weights): MPJPE 7.7, PA-MPJPE 5.3, MPVPE 7.8 cm.
+  // is built: lidar-hmr with the shipped weights): MPJPE 8.1, PA-MPJPE 5.9, MPVPE 10.1 cm.
   // With Smplify-Cloud alone (builds without it, e.g. the sanitizer's): 20.8, 11.6, 21.9 cm.
   double mpjpe = 0, pa = 0, mpvpe = 0;
   const auto at = r.output.find("bodies     MPJPE");
@@ -179,8 +179,8 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   ASSERT_EQ(std::sscanf(r.output.c_str() + at, "bodies     MPJPE %lf cm, PA-MPJPE %lf cm, MPVPE %lf cm", &mpjpe, &pa, &mpvpe), 3)
       << r.output.substr(at, 80);
 #ifdef HMR_HAVE_NET
-  const std::string engine = "lidar-hmr+fit";
-  const double bound[3] = {10.7, 8.3, 10.8};
+  const std::string engine = "lidar-hmr";
+  const double bound[3] = {11.1, 8.9, 13.1};
 #else
   const std::string engine = "smplify-cloud";
   const double bound[3] = {23.8, 14.6, 24.9};
@@ -678,13 +678,17 @@ TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("(2 worker threads)"), std::string::npos) << r.output;
   EXPECT_EQ(withoutTimings(readJsonFile(dir / "t2/frame_000001.json")), withoutTimings(readJsonFile(file)));
-  // --pose-prior and HMR_POSE_PRIOR: another prior gives other bodies, the same either way.
-  const std::string moved = movedPosePrior(dir).string();
-  r = runHmr(run + (dir / "pp").string() + " --threads 1 --pose-prior " + moved);
+  // --pose-prior and HMR_POSE_PRIOR: another prior gives other bodies, the same either way (with
+  // an engine that fits: the default lidar-hmr, where it is built, uses no prior).
+  const std::string moved = movedPosePrior(dir).string(), fit = " --threads 1 --engine smplify-cloud";
+  r = runHmr(run + (dir / "pf").string() + fit);
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = runHmr(run + (dir / "pp").string() + fit + " --pose-prior " + moved);
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json with_moved = withoutTimings(readJsonFile(dir / "pp/frame_000001.json"));
-  EXPECT_NE(with_moved, withoutTimings(readJsonFile(file))) << "--pose-prior ignored";
-  r = runHmr(run + (dir / "pe").string() + " --threads 1", "HMR_POSE_PRIOR=" + moved + " ");
+  EXPECT_NE(with_moved, withoutTimings(readJsonFile(dir / "pf/frame_000001.json")))
+      << "--pose-prior ignored";
+  r = runHmr(run + (dir / "pe").string() + fit, "HMR_POSE_PRIOR=" + moved + " ");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(withoutTimings(readJsonFile(dir / "pe/frame_000001.json")), with_moved)
       << "HMR_POSE_PRIOR ignored";
