@@ -79,6 +79,9 @@ NetworkBody networkBody(const NetResult& r) {
   for (const float c : r.person_confidence) sum += c;
   b.person_confidence = r.person_confidence.empty() ? 0.0 : sum / static_cast<double>(r.person_confidence.size());
   b.point_confidence = r.person_confidence;
+  b.fit_start = r.free_params;
+  b.fit_start_joints = r.free_joints;
+  b.has_fit_start = true;
   return b;
 }
 
@@ -166,7 +169,6 @@ void addNetCommands(CLI::App& app) {
     std::vector<double> plot_points, plot_net, plot_smplify;
     double net_ms = 0;
     const PipelineOptions pipeline;
-    const double fit_weight = pipeline.fit.keypoint_sigma_m / pipeline.network_joint_sigma_m;
     ProgressBar bar(!ea->quiet);
     const Faces3& faces = model->data().faces;
     for (std::size_t i = 0; i < n; ++i) {
@@ -193,8 +195,7 @@ void addNetCommands(CLI::App& app) {
       plot_net.push_back(100 * v_net);
       if (!ea->no_fit) {
         // As hmr run's lidar-hmr+fit does it (its default options).
-        const FitResult f = fitBody(*model, &prior, networkKeypoints(networkBody(r), {}, fit_weight),
-                                    s.points, pipeline.fit, &r.params);
+        const FitResult f = fitFromNetwork(*model, &prior, networkBody(r), {}, s.points, pipeline);
         add(3, evalJoints(f.body.joints), &f.body.vertices);
       }
       if (!ea->no_smplify) {

@@ -39,6 +39,10 @@ std::unique_ptr<LidarHmrNet::Impl> makeImpl(std::shared_ptr<const BodyModel> mod
   ik.joint_sigma_m = config.ik_joint_sigma_m;
   ik.polish_shape_weight = config.ik_shape_weight;
   impl->ik = std::make_unique<MeshIk>(impl->model, ik);
+  if (config.ik_pose_weight > 0) {
+    ik.polish_pose_weight = config.ik_pose_weight;
+    impl->ik_prior = std::make_unique<MeshIk>(impl->model, ik);
+  }
   return impl;
 }
 
@@ -156,7 +160,9 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
   const auto t2 = Clock::now();
   const net::MrnOutput mrn = m.module->mrn(prn);
   const auto t3 = Clock::now();
-  std::vector<MeshIkResult> ik;  // one after another: about 2 ms each, on this thread
+  // One after another, on this thread: the MeshIK and its polish without the pose prior (`free`),
+  // then the polish continued under it (`ik`; the same body when ik_pose_weight is 0).
+  std::vector<MeshIkResult> free, ik;
   for (std::size_t c = 0; c < crops.size(); ++c) {
     const auto ci = static_cast<int64_t>(c);
     KeypointSet joints;  // the PRN's, in the network's frame
@@ -165,7 +171,9 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
       joints.positions.row(kEvalJoints[e]) = prn_joints.row(static_cast<Eigen::Index>(e));
       joints.weight[static_cast<std::size_t>(kEvalJoints[e])] = 1;
     }
-    ik.push_back(m.ik->solve(net::toPoints(mrn.levels[0][ci]), nullptr, &joints));
+    const Points3 mesh = net::toPoints(mrn.levels[0][ci]);
+    free.push_back(m.ik->solve(mesh, nullptr, &joints));
+    ik.push_back(m.ik_prior ? m.ik_prior->refine(mesh, free.back().params, &joints) : free.back());
   }
   const auto t4 = Clock::now();
   NetTimings times;
@@ -193,20 +201,25 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
                                   : Eigen::RowVector3d::Constant(std::nan(""));
     }
     for (const torch::Tensor& level : mrn.levels) r.levels.push_back(back(net::toPoints(level[ci])));
-    const MeshIkResult& body = ik[c];
-    r.vertices = back(body.vertices);
-    ForwardOptions joints_only;
-    joints_only.vertices = false;
-    const Points3 ij = back(m.model->forward(body.params, joints_only).joints);
-    for (int k = 0; k < kNumJoints; ++k) r.joints.row(k) = ij.row(k);
-    r.params.pose = body.params.pose;
-    // The root's rotation is the body's in the network's frame: turn it back.
-    r.params.pose.row(0) = matrixToAxisAngle(frame.rotation.transpose() *
+    // A MeshIK body in the crop's frame: its joints, and its parameters with the root's
+    // rotation turned back (the body's in the network's frame).
+    const auto toCrop = [&](const MeshIkResult& body, BodyParams& params,
+                             JointPositions& body_joints) {
+      ForwardOptions joints_only;
+      joints_only.vertices = false;
+      const Points3 ij = back(m.model->forward(body.params, joints_only).joints);
+      for (int k = 0; k < kNumJoints; ++k) body_joints.row(k) = ij.row(k);
+      params.pose = body.params.pose;
+      params.pose.row(0) = matrixToAxisAngle(frame.rotation.transpose() *
                                              axisAngleToMatrix(body.params.pose.row(0).transpose()))
                                .transpose();
-    r.params.betas = body.params.betas;
-    r.params.transl = r.joints.row(0).transpose() -
-                      m.model->restJoints(r.params.betas).row(0).transpose();
+      params.betas = body.params.betas;
+      params.transl =
+          body_joints.row(0).transpose() - m.model->restJoints(params.betas).row(0).transpose();
+    };
+    r.vertices = back(ik[c].vertices);
+    toCrop(ik[c], r.params, r.joints);
+    toCrop(free[c], r.free_params, r.free_joints);
     // Per input point: the sampled copies' mean, or the nearest sampled point's value.
     const torch::Tensor bg = background[ci].contiguous();
     const auto bga = bg.accessor<float, 1>();

@@ -211,5 +211,6 @@ struct LidarHmrNet::Impl {
   // then the polish against the MRN mesh and the PRN joints (NetConfig::ik_polish_iterations);
   // no autograd bookkeeping, no batched small SVDs: a few ms a person instead of the layer's 30-36.
   std::unique_ptr<MeshIk> ik;
+  std::unique_ptr<MeshIk> ik_prior;  // the polish with the pose prior (null: ik_pose_weight 0)
 };
 }  // namespace hmr

@@ -130,6 +130,19 @@ KeypointSet networkKeypoints(const NetworkBody& net, const KeypointSet& given, d
   return k;
 }
 
+FitResult fitFromNetwork(const BodyModel& model, const PosePrior* prior, const NetworkBody& net,
+                         const KeypointSet& given, const std::vector<Eigen::Vector3f>& points,
+                         const PipelineOptions& options, const Control& control) {
+  NetworkBody start = net;
+  if (net.has_fit_start) {
+    start.params = net.fit_start;
+    start.joints = net.fit_start_joints;
+  }
+  const KeypointSet guided = networkKeypoints(
+      start, given, options.fit.keypoint_sigma_m / options.network_joint_sigma_m);
+  return fitBody(model, prior, guided, points, options.fit, &start.params, control);
+}
+
 const char* engineName(PersonEngine engine) {
   switch (engine) {
     case PersonEngine::kLidarHmr: return "lidar-hmr";
@@ -264,9 +277,7 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
       best.summary.message = "network";
       best.summary.points_used = static_cast<int>(crop.cloud.size());
     } else {
-      const KeypointSet guided = networkKeypoints(
-          net, keypoints, options.fit.keypoint_sigma_m / options.network_joint_sigma_m);
-      best = fitBody(model, prior, guided, points, options.fit, &net.params, inner);
+      best = fitFromNetwork(model, prior, net, keypoints, points, options, inner);
     }
     r.engine = engineName(options.engine);
     if (options.engine == PersonEngine::kLidarHmrFit && keypoints.count() > 0) r.engine += "+keypoints";

@@ -38,6 +38,7 @@ std::string MeshIkOptions::Check() const {
       .require(vertex_sigma_m > 0, "vertex_sigma_m", "be > 0", vertex_sigma_m)
       .require(joint_sigma_m > 0, "joint_sigma_m", "be > 0", joint_sigma_m)
       .require(polish_shape_weight >= 0, "polish_shape_weight", "be >= 0", polish_shape_weight)
+      .require(polish_pose_weight >= 0, "polish_pose_weight", "be >= 0", polish_pose_weight)
       .problem();
 }
 
@@ -53,7 +54,8 @@ const JsonFields<MeshIkOptions>& meshIkOptionsFields() {
           .add("shape_ridge", &MeshIkOptions::shape_ridge)
           .add("vertex_sigma_m", &MeshIkOptions::vertex_sigma_m)
           .add("joint_sigma_m", &MeshIkOptions::joint_sigma_m)
-          .add("polish_shape_weight", &MeshIkOptions::polish_shape_weight);
+          .add("polish_shape_weight", &MeshIkOptions::polish_shape_weight)
+          .add("polish_pose_weight", &MeshIkOptions::polish_pose_weight);
   return fields;
 }
 
@@ -131,17 +133,7 @@ void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, c
 
 MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas,
                            const KeypointSet* joints) const {
-  const int v = model_.numVertices();
-  if (mesh.rows() != v)
-    throw InputError(fmt::format("MeshIK: mesh has {} vertices, the model {}", mesh.rows(), v));
-  if (!mesh.allFinite()) throw InputError("MeshIK: mesh holds non-finite coordinates");
-  if (joints != nullptr) {
-    for (int k = 0; k < kNumJoints; ++k) {
-      const double wk = joints->weight[static_cast<std::size_t>(k)];
-      if (!std::isfinite(wk) || wk < 0 || (wk > 0 && !joints->positions.row(k).allFinite()))
-        throw InputError(fmt::format("MeshIK: given joint {} is not finite", k));
-    }
-  }
+  checkInputs(mesh, joints);
   const BodyModelData& d = model_.data();
   const SparseRow& w = d.weights;
   BodyParams params;
@@ -236,6 +228,38 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas,
   for (int k = 0; k < kNumJoints; ++k)
     params.pose.row(k) = matrixToAxisAngle(local[static_cast<std::size_t>(k)]).transpose();
   params.transl = root - model_.restJoints(params.betas).row(0).transpose();
+  return finish(mesh, polish(mesh, params, joints));
+}
+
+MeshIkResult MeshIk::refine(const Points3& mesh, const BodyParams& start,
+                            const KeypointSet* joints) const {
+  checkInputs(mesh, joints);
+  return finish(mesh, polish(mesh, start, joints));
+}
+
+MeshIkResult MeshIk::finish(const Points3& mesh, const BodyParams& params) const {
+  MeshIkResult result;
+  result.params = params;
+  result.vertices = model_.forward(params).vertices;
+  result.rms_error_m = std::sqrt((result.vertices - mesh).rowwise().squaredNorm().mean());
+  return result;
+}
+
+void MeshIk::checkInputs(const Points3& mesh, const KeypointSet* joints) const {
+  const int v = model_.numVertices();
+  if (mesh.rows() != v)
+    throw InputError(fmt::format("MeshIK: mesh has {} vertices, the model {}", mesh.rows(), v));
+  if (!mesh.allFinite()) throw InputError("MeshIK: mesh holds non-finite coordinates");
+  if (joints != nullptr) {
+    for (int k = 0; k < kNumJoints; ++k) {
+      const double wk = joints->weight[static_cast<std::size_t>(k)];
+      if (!std::isfinite(wk) || wk < 0 || (wk > 0 && !joints->positions.row(k).allFinite()))
+        throw InputError(fmt::format("MeshIK: given joint {} is not finite", k));
+    }
+  }
+}
+
+BodyParams MeshIk::polish(const Points3& mesh, BodyParams params, const KeypointSet* joints) const {
   if (options_.polish_iterations > 0) {
     // Levenberg-Marquardt: on a network's mesh (not one the model can produce) plain
     // Gauss-Newton steps overshoot.
@@ -245,7 +269,8 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas,
     std::vector<int> active;
     const double wv = 1 / (options_.vertex_sigma_m * options_.vertex_sigma_m),
                  wj = 1 / (options_.joint_sigma_m * options_.joint_sigma_m),
-                 ws = options_.polish_shape_weight * options_.polish_shape_weight;
+                 ws = options_.polish_shape_weight * options_.polish_shape_weight,
+                 wp = options_.polish_pose_weight * options_.polish_pose_weight;
     Eigen::MatrixXd jtj(n, n);
     Eigen::VectorXd jtr(n);
     std::array<std::vector<int>, kNumJoints> chains;  // ascending, as accumulate() wants
@@ -273,6 +298,18 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas,
           const Eigen::Vector3d r = joints->positions.row(k).transpose() - lin.joint(k, jac);
           cost += wj * wk * r.squaredNorm();
           if (normal) lin.accumulate(jac, chains[static_cast<std::size_t>(k)], r, wj * wk, jtj, jtr);
+        }
+      }
+      if (wp > 0) {
+        for (int k = 1; k < kNumJoints; ++k) {
+          const Eigen::Vector3d theta = p.pose.row(k).transpose();
+          cost += wp * theta.squaredNorm();
+          if (!normal) continue;
+          // dtheta_k depends on joint k's own increment only (lbs_jacobian.h); the 3 x 3 block
+          // is on the diagonal, so adding it whole keeps the lower triangle right.
+          const Eigen::Matrix3d j = lin.localRotationJacobian(k, theta);
+          jtj.block<3, 3>(3 * k, 3 * k) += wp * j.transpose() * j;
+          jtr.segment<3>(3 * k) -= wp * j.transpose() * theta;
         }
       }
       return cost;
@@ -305,11 +342,7 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas,
       }
     }
   }
-  MeshIkResult result;
-  result.params = params;
-  result.vertices = model_.forward(params).vertices;
-  result.rms_error_m = std::sqrt((result.vertices - mesh).rowwise().squaredNorm().mean());
-  return result;
+  return params;
 }
 
 std::vector<MeshIkResult> MeshIk::solve(const std::vector<Points3>& meshes,

@@ -145,6 +145,7 @@ TEST(OptionsJson, EveryStructRoundTrips) {
   ik.vertex_sigma_m = 0.08;
   ik.joint_sigma_m = 0.02;
   ik.polish_shape_weight = 0.5;
+  ik.polish_pose_weight = 2;
   expectRoundTrip(ik, meshIkOptionsFromJson);
 
   expectRoundTrip(changedPersonSynth(), personSynthOptionsFromJson);

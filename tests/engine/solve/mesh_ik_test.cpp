@@ -104,7 +104,7 @@ TEST(MeshIk, GivenJointsPullTheBodyTowardsThem) {
   guided.polish_shape_weight = 1;
   const MeshIk ik(openBody(), guided);
   std::mt19937_64 rng(7);
-  double plain_mpjpe = 0, guided_mpjpe = 0, plain_mpvpe = 0, guided_mpvpe = 0;
+  double plain_mpjpe = 0, guided_mpjpe = 0, refined_mpjpe = 0, plain_mpvpe = 0, guided_mpvpe = 0;
   const auto bodies = randomBodies(20, 3);
   const auto& w = openBody().data().weights;
   for (const BodyParams& truth : bodies) {
@@ -121,6 +121,9 @@ TEST(MeshIk, GivenJointsPullTheBodyTowardsThem) {
     };
     plain_mpjpe += jointError(a);
     guided_mpjpe += jointError(b);
+    // The polish alone from the plain answer (refine) reaches the guided one.
+    const MeshIkResult c = ik.refine(distorted, a.params, &joints);
+    refined_mpjpe += jointError(c);
     plain_mpvpe += mpvpe(a.vertices, clean.vertices);
     guided_mpvpe += mpvpe(b.vertices, clean.vertices);
     EXPECT_LT((openBody().forward(b.params).vertices - b.vertices).cwiseAbs().maxCoeff(), 1e-9);
@@ -131,6 +134,8 @@ TEST(MeshIk, GivenJointsPullTheBodyTowardsThem) {
               100 * plain_mpjpe / n, 100 * guided_mpjpe / n, 100 * plain_mpvpe / n,
               100 * guided_mpvpe / n);
   EXPECT_LT(guided_mpjpe, 0.5 * plain_mpjpe);
+  EXPECT_LT(refined_mpjpe, 0.5 * plain_mpjpe);
+  HMR_EXPECT_THROW_WITH(ik.refine(Points3::Zero(10, 3), bodies.front()), InputError, "mesh has 10");
   EXPECT_LT(guided_mpvpe, plain_mpvpe);
   // On an exact mesh with its exact joints (and no prior on the shape) nothing moves.
   guided.polish_shape_weight = 0;

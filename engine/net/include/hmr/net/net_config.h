@@ -33,11 +33,13 @@ struct NetConfig {
   int ik_shape_rounds = 2;  // MeshIK layer: pose-shape alternations
   // Inference only (infer(); training's layer does not polish): Levenberg-Marquardt steps after
   // the MeshIK on the MRN mesh's vertices and the PRN's 15 joints together (hmr/solve/mesh_ik.h),
-  // with these residual scales and prior weight on the betas. 0 steps: the paper's MeshIK.
+  // with these residual scales and prior weights on the betas and the local rotations. 0 steps:
+  // the paper's MeshIK.
   int ik_polish_iterations = 12;
   double ik_vertex_sigma_m = 0.1;
   double ik_joint_sigma_m = 0.01;
   double ik_shape_weight = 1;
+  double ik_pose_weight = 3;  // local rotations (not the root's) ~ N(0, 1 / w^2) rad
   // "mrn": the coarse-to-fine MRN; "direct": the paper's ablation baseline, the full mesh
   // regressed at once by an MLP from the pooled PRN features and the PRN joints.
   std::string mesh_head = "mrn";

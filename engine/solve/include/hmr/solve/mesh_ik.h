@@ -20,8 +20,9 @@
 // vertices) remove what the alternation leaves: pose and shape are coupled, and alternating
 // converges only linearly. Given joint positions (e.g. the PRN's, which are more accurate than a
 // network's mesh) join those steps as residuals (P_k - j_k) / joint_sigma_m beside the vertices'
-// (v_i - m_i) / vertex_sigma_m, with an optional N(0, 1 / polish_shape_weight^2) prior on the
-// betas.
+// (v_i - m_i) / vertex_sigma_m, with optional priors: betas ~ N(0, 1 / polish_shape_weight^2),
+// local rotations (axis-angle, not the root's) ~ N(0, 1 / polish_pose_weight^2) (on the network's
+// meshes the pose prior lowered MPVPE and MPERE: README, Learned engine).
 // The re-posed mesh is smooth by construction (what lowers MPERE on network output).
 // Throws hmr::InputError when the mesh's vertex count differs from the model's.
 #include <memory>
@@ -51,6 +52,7 @@ struct MeshIkOptions {
   double vertex_sigma_m = 0.05;
   double joint_sigma_m = 0.05;
   double polish_shape_weight = 0;  // betas ~ N(0, 1 / w^2) in the polish (0: no prior)
+  double polish_pose_weight = 0;   // local rotations (not the root's) ~ N(0, 1 / w^2) rad
   std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const MeshIkOptions&) const = default;
 };
@@ -78,6 +80,10 @@ class MeshIk {
   // hmr::InputError for a non-finite joint of non-zero weight.
   MeshIkResult solve(const Points3& mesh, const Eigen::VectorXd* betas = nullptr,
                      const KeypointSet* joints = nullptr) const;
+  // The polish alone, from `start` (e.g. another MeshIk's answer, to continue it under other
+  // priors); the same errors as solve().
+  MeshIkResult refine(const Points3& mesh, const BodyParams& start,
+                      const KeypointSet* joints = nullptr) const;
   // A batch, in parallel on `executor` (null: the shared pool); a worker's exception reaches
   // the caller.
   std::vector<MeshIkResult> solve(const std::vector<Points3>& meshes,
@@ -96,6 +102,9 @@ class MeshIk {
   void solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, const Points3& mesh,
                   Eigen::VectorXd& betas, Eigen::Vector3d& root) const;
   std::vector<int> polish_vertices_;
+  void checkInputs(const Points3& mesh, const KeypointSet* joints) const;
+  BodyParams polish(const Points3& mesh, BodyParams params, const KeypointSet* joints) const;
+  MeshIkResult finish(const Points3& mesh, const BodyParams& params) const;
 };
 
 }  // namespace hmr
