@@ -140,7 +140,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--engine", a->engine,
                   "auto (lidar-hmr when the learned engine's weights are found, else "
                   "smplify-cloud), lidar-hmr+fit (the network, then Smplify-Cloud from it), "
-                  "lidar-hmr (the network alone: 4x faster, MPVPE 2-3 cm worse) or smplify-cloud "
+                  "lidar-hmr (the network alone: 3x faster, MPVPE 0.7 cm worse) or smplify-cloud "
                   "(points and keypoints)")
       ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
       ->capture_default_str();

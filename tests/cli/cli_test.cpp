@@ -171,7 +171,7 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   // people: 15 of the 24 have 50 points or more) every eligible person is found, no false
   // person (a cut tree trunk the verifier scores 0.7 stays below 0.75), and the body errors
   // stay near what is measured (a 3 cm margin for noise). With the learned engine (the default where it
-  // is built: lidar-hmr with the shipped weights): MPJPE 8.1, PA-MPJPE 5.9, MPVPE 10.1 cm.
+  // is built: lidar-hmr with the shipped weights): MPJPE 7.6, PA-MPJPE 5.4, MPVPE 8.2 cm.
   // With Smplify-Cloud alone (builds without it, e.g. the sanitizer's): 20.8, 11.6, 21.9 cm.
   double mpjpe = 0, pa = 0, mpvpe = 0;
   const auto at = r.output.find("bodies     MPJPE");
@@ -180,7 +180,7 @@ TEST(Cli, DemoRunsTheSceneDemo) {
       << r.output.substr(at, 80);
 #ifdef HMR_HAVE_NET
   const std::string engine = "lidar-hmr";
-  const double bound[3] = {11.1, 8.9, 13.1};
+  const double bound[3] = {10.6, 8.4, 11.2};
 #else
   const std::string engine = "smplify-cloud";
   const double bound[3] = {23.8, 14.6, 24.9};
@@ -889,7 +889,7 @@ TEST(Cli, TheShippedNetworkAloneKeepsThePeople) {
   };
   const int fitted = matched("lidar-hmr+fit"), network = matched("lidar-hmr");
   ASSERT_GT(fitted, 0);
-  EXPECT_GE(network, fitted - 1) << "lidar-hmr+fit matched " << fitted;  // 7 and 7 measured
+  EXPECT_GE(network, fitted - 1) << "lidar-hmr+fit matched " << fitted;  // 10 and 10 measured
 }
 #endif
 
