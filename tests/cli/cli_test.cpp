@@ -171,7 +171,7 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   // people: 15 of the 24 have 50 points or more) every eligible person is found, no false
   // person (a cut tree trunk the verifier scores 0.7 stays below 0.75), and the body errors
   // stay near what is measured (a 3 cm margin for noise). With the learned engine (the default where it
-  // is built: lidar-hmr with the shipped weights): MPJPE 7.6, PA-MPJPE 5.4, MPVPE 8.2 cm.
+  // is built: lidar-hmr with the shipped weights): MPJPE 7.6, PA-MPJPE 5.4, MPVPE 8.3 cm.
   // With Smplify-Cloud alone (builds without it, e.g. the sanitizer's): 20.8, 11.6, 21.9 cm.
   double mpjpe = 0, pa = 0, mpvpe = 0;
   const auto at = r.output.find("bodies     MPJPE");

@@ -53,6 +53,7 @@ const JsonFields<NetConfig>& netFields() {
         .add("ik_joint_sigma_m", &NetConfig::ik_joint_sigma_m)
         .add("ik_shape_weight", &NetConfig::ik_shape_weight)
         .add("ik_pose_weight", &NetConfig::ik_pose_weight)
+        .add("ik_prior_shape_weight", &NetConfig::ik_prior_shape_weight)
         .add("mesh_head", &NetConfig::mesh_head);
     return f;
   }();
@@ -128,6 +129,7 @@ std::string NetConfig::Check() const {
       .require(ik_joint_sigma_m > 0, "ik_joint_sigma_m", "be > 0", ik_joint_sigma_m)
       .require(ik_shape_weight >= 0, "ik_shape_weight", "be >= 0", ik_shape_weight)
       .require(ik_pose_weight >= 0, "ik_pose_weight", "be >= 0", ik_pose_weight)
+      .require(ik_prior_shape_weight >= 0, "ik_prior_shape_weight", "be >= 0", ik_prior_shape_weight)
       .require(mesh_head == "mrn" || mesh_head == "direct", "mesh_head", "be mrn or direct",
                mesh_head);
   for (std::size_t i = 0; i < channels.size(); ++i)

@@ -41,6 +41,7 @@ std::unique_ptr<LidarHmrNet::Impl> makeImpl(std::shared_ptr<const BodyModel> mod
   impl->ik = std::make_unique<MeshIk>(impl->model, ik);
   if (config.ik_pose_weight > 0) {
     ik.polish_pose_weight = config.ik_pose_weight;
+    ik.polish_shape_weight = config.ik_prior_shape_weight;
     impl->ik_prior = std::make_unique<MeshIk>(impl->model, ik);
   }
   return impl;

@@ -80,7 +80,7 @@ TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
 
 // What ShippedWeightsLoadAndGiveTheRecordedErrors measures with the shipped weights and the
 // joint-guided MeshIK polish (NetConfig::ik_polish_iterations; 12.10 / 12.58 without it).
-constexpr double kShippedMpjpeCm = 8.42, kShippedMpvpeCm = 8.43;
+constexpr double kShippedMpjpeCm = 8.42, kShippedMpvpeCm = 8.41;
 
 PointCloud cloudOf(const TrainSample& s) {
   PointCloud c;

@@ -39,7 +39,10 @@ struct NetConfig {
   double ik_vertex_sigma_m = 0.1;
   double ik_joint_sigma_m = 0.01;
   double ik_shape_weight = 1;
-  double ik_pose_weight = 3;  // local rotations (not the root's) ~ N(0, 1 / w^2) rad
+  // The second polish (from the first's answer, NetResult::free_params): local rotations (not the
+  // root's) ~ N(0, 1 / ik_pose_weight^2) rad, and this prior weight on the betas.
+  double ik_pose_weight = 3;
+  double ik_prior_shape_weight = 3;
   // "mrn": the coarse-to-fine MRN; "direct": the paper's ablation baseline, the full mesh
   // regressed at once by an MLP from the pooled PRN features and the PRN joints.
   std::string mesh_head = "mrn";
