@@ -1,6 +1,7 @@
 #include "hmr/solve/lbs_jacobian.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 
 #include "hmr/body/rotation.h"
 
@@ -19,6 +20,11 @@ LbsLinearization::LbsLinearization(const BodyModel& model) : model_(model), nb_(
   for (int k = 0; k < kNumJoints; ++k) {
     for (int a = k; a >= 0; a = model.data().parents[static_cast<std::size_t>(a)])
       ancestors_[static_cast<std::size_t>(k)].push_back(a);
+    // Proper ancestors, ascending: the joint's non-zero rotation columns, as accumulate() wants.
+    auto& chain = chain_[static_cast<std::size_t>(k)];
+    chain.assign(ancestors_[static_cast<std::size_t>(k)].begin() + 1,
+                 ancestors_[static_cast<std::size_t>(k)].end());
+    std::sort(chain.begin(), chain.end());
   }
   for (int k = 0; k < kNumJoints; ++k)
     joint_dirs_[static_cast<std::size_t>(k)] = model.jointShapeDirs().middleRows(3 * k, 3);
@@ -133,10 +139,11 @@ void LbsLinearization::accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>
   }
 }
 
-Eigen::Vector3d LbsLinearization::joint(int k,
-                                        Eigen::Matrix<double, 3, Eigen::Dynamic>& jac) const {
+Eigen::Vector3d LbsLinearization::joint(int k, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
+                                        std::vector<int>* active) const {
   jac.setZero(3, numParams());
   const auto uk = static_cast<std::size_t>(k);
+  if (active != nullptr) *active = chain_[uk];
   for (const int a : ancestors_[uk]) {
     if (a != k) jac.middleCols<3>(3 * a) = -skew(posed_[uk] - posed_[static_cast<std::size_t>(a)]);
   }

@@ -273,11 +273,6 @@ BodyParams MeshIk::polish(const Points3& mesh, BodyParams params, const Keypoint
                  wp = options_.polish_pose_weight * options_.polish_pose_weight;
     Eigen::MatrixXd jtj(n, n);
     Eigen::VectorXd jtr(n);
-    std::array<std::vector<int>, kNumJoints> chains;  // ascending, as accumulate() wants
-    for (int k = 0; k < kNumJoints; ++k) {
-      chains[static_cast<std::size_t>(k)] = lin.ancestors(k);
-      std::sort(chains[static_cast<std::size_t>(k)].begin(), chains[static_cast<std::size_t>(k)].end());
-    }
     // The cost at `p`; with `normal` also the normal equations there.
     const auto evaluate = [&](const BodyParams& p, bool normal) {
       lin.setState(p);
@@ -295,9 +290,10 @@ BodyParams MeshIk::polish(const Points3& mesh, BodyParams params, const Keypoint
         for (int k = 0; k < kNumJoints; ++k) {
           const double wk = joints->weight[static_cast<std::size_t>(k)];
           if (wk <= 0) continue;
-          const Eigen::Vector3d r = joints->positions.row(k).transpose() - lin.joint(k, jac);
+          const Eigen::Vector3d r =
+              joints->positions.row(k).transpose() - lin.joint(k, jac, &active);
           cost += wj * wk * r.squaredNorm();
-          if (normal) lin.accumulate(jac, chains[static_cast<std::size_t>(k)], r, wj * wk, jtj, jtr);
+          if (normal) lin.accumulate(jac, active, r, wj * wk, jtj, jtr);
         }
       }
       if (wp > 0) {

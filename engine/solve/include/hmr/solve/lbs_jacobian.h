@@ -35,10 +35,10 @@ class LbsLinearization {
   void accumulate(const Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
                   const std::vector<int>& active, const Eigen::Vector3d& r, double weight,
                   Eigen::MatrixXd& jtj, Eigen::VectorXd& jtr) const;
-  // Joint k, then its ancestors up to the root.
-  const std::vector<int>& ancestors(int k) const { return ancestors_[static_cast<std::size_t>(k)]; }
-  // Posed joint k and its Jacobian; its rotation columns are non-zero for ancestors(k) only.
-  Eigen::Vector3d joint(int k, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac) const;
+  // Posed joint k and its Jacobian. `active` (optional) receives the joints whose rotation
+  // columns are non-zero (its proper ancestors), in the order accumulate() wants.
+  Eigen::Vector3d joint(int k, Eigen::Matrix<double, 3, Eigen::Dynamic>& jac,
+                        std::vector<int>* active = nullptr) const;
   // Parameters after a step (rotation increments composed down the tree, betas and
   // translation added). Uses only `params`, not the state.
   BodyParams retract(const BodyParams& params, const Eigen::VectorXd& step) const;
@@ -51,6 +51,7 @@ class LbsLinearization {
   const BodyModel& model_;
   int nb_;
   std::array<std::vector<int>, kNumJoints> ancestors_;  // self first, then up to the root
+  std::array<std::vector<int>, kNumJoints> chain_;      // proper ancestors, ascending
   std::array<Eigen::Matrix<double, 3, Eigen::Dynamic>, kNumJoints> joint_dirs_;  // dJ/db
   // State.
   Eigen::VectorXd betas_;

@@ -45,7 +45,7 @@ struct MeshIkOptions {
   int min_vertices = 8;
   int pose_sweeps = 1;
   int shape_rounds = 1;       // pose-shape alternations (0: keep the given betas)
-  int polish_iterations = 3;  // Gauss-Newton steps on all parameters at the end (at most)
+  int polish_iterations = 3;  // Levenberg-Marquardt steps on all parameters at the end (at most)
   int polish_vertices_per_joint = 6;
   double shape_ridge = 1e-6;  // lambda, in units of the normal matrix's mean beta diagonal
   // Polish residual scales (without a shape prior only their ratio matters).
