@@ -6,9 +6,14 @@ target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PA
 # hmr train / infer / eval: the learned engine (libtorch) lives in its own executable, hmr-net,
 # which `hmr train|infer|eval` runs, so that libtorch's start-up (about 1 s) does not slow every other command.
 if(HMR_BUILD_NET)
-  add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp model_paths.cpp
+  # The learned engine as the scene pipeline takes it (hmr-net, the studio, bench_net).
+  # network_loader.cpp registers it for loadNetwork: compiled with model_paths.cpp by its users.
+  add_library(hmr_network_body STATIC network_body.cpp)
+  target_include_directories(hmr_network_body PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(hmr_network_body PUBLIC hmr::net hmr::scene PRIVATE hmr_warnings)
+  add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp model_paths.cpp network_loader.cpp
                          run_command.cpp demo_command.cpp motions.cpp)
-  target_link_libraries(hmr-net PRIVATE hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
+  target_link_libraries(hmr-net PRIVATE hmr_network_body hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
                         hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
   if(HMR_HAVE_WIDGETS)
     target_link_libraries(hmr-net PRIVATE hmr::widgets)  # hmr eval --plot (VTK chart)

@@ -14,6 +14,7 @@
 #include "hmr/net/lidar_hmr.h"
 #include "hmr/sim/synth.h"
 #include "hmr/solve/fit.h"
+#include "network_body.h"
 #ifdef HMR_HAVE_RENDER
 #include "hmr/widgets/chart.h"
 #endif
@@ -67,35 +68,7 @@ struct Sums {
   }
 };
 
-// The learned engine's answer as the scene pipeline takes it.
-NetworkBody networkBody(const NetResult& r) {
-  NetworkBody b;
-  b.params = r.params;
-  b.joints = r.joints;
-  b.vertices = r.vertices;
-  b.prn_joints = r.prn_joints;
-  b.has_prn_joints = true;
-  double sum = 0;
-  for (const float c : r.person_confidence) sum += c;
-  b.person_confidence = r.person_confidence.empty() ? 0.0 : sum / static_cast<double>(r.person_confidence.size());
-  b.point_confidence = r.person_confidence;
-  b.fit_start = r.free_params;
-  b.fit_start_joints = r.free_joints;
-  b.has_fit_start = true;
-  return b;
-}
-
 }  // namespace
-
-void registerNetworkLoader() {
-  setNetworkLoader([](const std::filesystem::path& model_path, const std::filesystem::path& weights) {
-    auto model = std::make_shared<const BodyModel>(loadBodyModel(model_path));
-    auto net = std::make_shared<const LidarHmrNet>(LidarHmrNet::load(weights, model));
-    // The pipeline runs persons in parallel on its pool: one libtorch thread per person.
-    LidarHmrNet::setThreads(1);
-    return BodyNetwork([net](const PointCloud& crop) { return networkBody(net->infer(crop)); });
-  });
-}
 
 void addNetCommands(CLI::App& app) {
   // ---- hmr infer ----

@@ -132,10 +132,10 @@ void addTrainCommand(CLI::App& app) {
                  probe.numParameters(), f.total() / 1e9, f.prn / 1e9, f.mrn / 1e9,
                  f.mesh_ik / 1e9, ctx->model->data().name, bodyModelHash(*ctx->model));
       fmt::print("BLAS: {}\n", LidarHmrNet::blasLibrary());
-      fmt::print("training: {} PRN steps (batch {}), {} end-to-end steps (batch {}), {} "
-                 "threads; from step {}; run folder {}\n",
-                 cfg.prn_steps, cfg.prn_batch, cfg.e2e_steps, cfg.e2e_batch, cfg.threads,
-                 trainer.stepsDone(), dir.string());
+      fmt::print("training: {} PRN steps (batch {}), {} end-to-end steps (batch {}), {} shape "
+                 "head steps (batch {}), {} threads; from step {}; run folder {}\n",
+                 cfg.prn_steps, cfg.prn_batch, cfg.e2e_steps, cfg.e2e_batch, cfg.shape_steps,
+                 cfg.shape_batch, cfg.threads, trainer.stepsDone(), dir.string());
     }
     std::signal(SIGINT, onInterrupt);
     std::signal(SIGTERM, onInterrupt);
@@ -151,7 +151,13 @@ void addTrainCommand(CLI::App& app) {
                   return true;
                 }),
         *max_steps, [&](const TrainStep& st) {
+          if (st.stage == "shape" && st.step == trainer.config().prn_steps + trainer.config().e2e_steps + 1)
+            running = -1;  // another loss from here on
           running = running < 0 ? st.loss : 0.95 * running + 0.05 * st.loss;
+          if (st.stage == "shape") {
+            text = fmt::format(" rest-shape error {:.2f} cm   ", 100 * running);
+            return;
+          }
           const auto term = [&](const char* k) {
             const auto it = st.terms.find(k);
             return it == st.terms.end() ? 0.0 : it->second;
@@ -172,10 +178,14 @@ void addTrainCommand(CLI::App& app) {
       fmt::print("loss: first {:.4f}, last {:.4f} (log: {})\n", s.log.front().loss, s.log.back().loss,
                  (dir / "train.log").string());
     for (const TrainValidation& v : s.validations)
-      fmt::print("validation at step {}: PRN MPJPE {:.2f} cm{}\n", v.step, v.prn_mpjpe_cm,
+      fmt::print("validation at step {}: PRN MPJPE {:.2f} cm{}{}\n", v.step, v.prn_mpjpe_cm,
                  v.mrn_mpvpe_cm > 0 ? fmt::format(", MRN MPVPE {:.2f} cm, MeshIK MPVPE {:.2f} cm",
                                                   v.mrn_mpvpe_cm, v.ik_mpvpe_cm)
-                                    : std::string());
+                                    : std::string(),
+                 v.shape_rest_zero_cm > 0
+                     ? fmt::format(", shape head rest error {:.2f} cm (mean shape {:.2f})",
+                                   v.shape_rest_cm, v.shape_rest_zero_cm)
+                     : std::string());
     fmt::print("weights{}: {}\n",
                trainer.stepsDone() >= trainer.totalSteps()
                    ? std::string()

@@ -21,6 +21,11 @@ target_compile_definitions(hmr_studio PUBLIC HMR_VERSION="${PROJECT_VERSION}"
                            HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                            HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
                            HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
+if(TARGET hmr_network_body)  # the learned engine (hmr-studio --engine; default lidar-hmr)
+  target_sources(hmr_studio PRIVATE ../cli/network_loader.cpp)
+  target_link_libraries(hmr_studio PUBLIC hmr_network_body)
+  target_compile_definitions(hmr_studio PUBLIC HMR_HAVE_NET)
+endif()
 add_executable(hmr-studio main.cpp)
 target_link_libraries(hmr-studio PRIVATE hmr_studio hmr_malloc hmr_warnings)
 set(HMR_HAVE_STUDIO ON PARENT_SCOPE)

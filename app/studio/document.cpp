@@ -152,8 +152,8 @@ StudioFrame Document::loadFrame(std::size_t i, const Control& control) const {
     const std::filesystem::path file = results_ / (ref.id + ".json");
     f.result = frameResultFromJson(readJsonFile(file), file.string());
   } else {
-    f.result = processFrame(f.frame, *model_, prior_.get(), options_.pipeline, control, {},
-                            options_.verifier.get());
+    f.result = processFrame(f.frame, *model_, prior_.get(), options_.pipeline, control,
+                            options_.network, options_.verifier.get());
   }
   for (PersonResult& r : f.result.persons) {
     StudioPerson p;
@@ -224,7 +224,7 @@ StudioPerson Document::addPersonAt(const StudioFrame& f, const Eigen::Vector3d& 
   const Crop crop = makeCrop(f.frame.cloud, f.ground, c, options_.pipeline.localize);
   StudioPerson p;
   p.result = reconstructPerson(*model_, prior_.get(), crop, nullptr, nullptr, options_.pipeline,
-                               control);
+                               control, options_.network);
   int id = 0;
   for (const StudioPerson& q : f.persons) id = std::max(id, q.result.id + 1);
   p.result.id = id;

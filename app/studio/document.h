@@ -65,6 +65,9 @@ struct DocumentOptions {
   std::string user = "user";         // changed_by
   // Scores found candidates (hmr/scene/verify.h); none: every candidate is reconstructed.
   std::shared_ptr<const PersonVerifier> verifier;
+  // The learned engine, needed when pipeline.engine is lidar-hmr or lidar-hmr+fit (frames
+  // without a cached result and click-to-add; refits stay Smplify-Cloud fits to the keypoints).
+  BodyNetwork network;
 };
 
 class Document {

@@ -1,5 +1,5 @@
 // hmr-studio: the desktop application (Qt 5 + the VTK scene layer).
-//   hmr-studio [INPUT] [--results DIR] [--project FILE] [--screenshot FILE.png]
+//   hmr-studio [INPUT] [--results DIR] [--project FILE] [--engine NAME] [--screenshot FILE.png]
 #include <fmt/format.h>
 
 #include <QApplication>
@@ -43,16 +43,22 @@ int main(int argc, char** argv) {
   const QCommandLineOption user("user", "Name stored as who changed a person", "NAME");
   const QCommandLineOption show("show", "With --screenshot: the panel in front: persons (default) or failures", "PANEL", "persons");
   const QCommandLineOption load_all("load-all", "Load every frame in turn (as playback does), print the times and exit");
+  const QCommandLineOption engine(
+      "engine",
+      "Engine for frames without results and for added persons: auto (lidar-hmr when the learned "
+      "engine's weights are found, else smplify-cloud), lidar-hmr, lidar-hmr+fit or smplify-cloud",
+      "NAME", "auto");
+  const QCommandLineOption weights("weights", "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)", "FILE");
   const QCommandLineOption verifier(
       "verifier", "Person verifier JSON (default: resources/person_verifier.json; none: off)", "FILE");
-  parser.addOptions({verifier, results, project, model, prior, screenshot, person, recovery, restore, user, load_all, show});
+  parser.addOptions({engine, weights, verifier, results, project, model, prior, screenshot, person, recovery, restore, user, load_all, show});
   parser.process(app);
 
   std::shared_ptr<hmr::studio::Document> doc;
   try {
     hmr::builtinReaders();
-    auto body = std::make_shared<const hmr::BodyModel>(
-        hmr::loadBodyModel(hmr::cli::resolveModelPath(parser.value(model).toStdString())));
+    const std::filesystem::path model_path = hmr::cli::resolveModelPath(parser.value(model).toStdString());
+    auto body = std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(model_path));
     std::shared_ptr<const hmr::PosePrior> pose;
     const std::filesystem::path prior_path = hmr::cli::resolvePosePriorPath(parser.value(prior).toStdString());
     pose = std::make_shared<const hmr::PosePrior>(hmr::PosePrior::load(prior_path));
@@ -64,6 +70,12 @@ int main(int argc, char** argv) {
     else if (const char* u = std::getenv("USER")) options.user = u;
     if (auto v = hmr::cli::loadVerifier(parser.value(verifier).toStdString()))
       options.verifier = std::make_shared<const hmr::PersonVerifier>(std::move(*v));
+#ifdef HMR_HAVE_NET
+    hmr::cli::registerNetworkLoader();
+#endif
+    const std::filesystem::path weights_path = parser.value(weights).toStdString();
+    options.pipeline.engine = hmr::cli::resolveEngine(parser.value(engine).toStdString(), weights_path);
+    options.network = hmr::cli::loadNetwork(options.pipeline.engine, model_path, weights_path);
     doc = std::make_shared<hmr::studio::Document>(body, pose, options);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmr-studio: error: %s\n", e.what());

@@ -1028,8 +1028,10 @@ void MainWindow::showAbout() {
   QMessageBox::about(
       this, "About HMR Studio",
       q(fmt::format("HMR Studio {}\n\nHuman meshes from single-frame LiDAR (LiDAR-HMR).\nBody model: {} "
-                    "({} vertices)\nEngine: Smplify-Cloud (no learned weights shipped yet)",
-                    HMR_VERSION, doc_->model().data().name, doc_->model().numVertices())));
+                    "({} vertices)\nEngine: {} (frames without results, added persons); refits: "
+                    "smplify-cloud from the keypoints",
+                    HMR_VERSION, doc_->model().data().name, doc_->model().numVertices(),
+                    engineName(doc_->options().pipeline.engine))));
 }
 
 }  // namespace hmr::studio

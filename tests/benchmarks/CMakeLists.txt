@@ -26,7 +26,7 @@ if(TARGET hmr_studio)
 endif()
 if(HMR_BUILD_NET)
   add_executable(bench_net bench_net.cpp)
-  target_link_libraries(bench_net PRIVATE hmr::net hmr::scene hmr::sim nlohmann_json::nlohmann_json benchmark::benchmark hmr_malloc hmr_warnings)
+  target_link_libraries(bench_net PRIVATE hmr_network_body hmr::net hmr::scene hmr::sim nlohmann_json::nlohmann_json benchmark::benchmark hmr_malloc hmr_warnings)
   target_compile_definitions(bench_net PRIVATE HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}" HMR_TEST_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                                HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
 endif()

@@ -19,6 +19,7 @@
 #include "hmr/scene/pipeline.h"
 #include "hmr/sim/synth.h"
 #include "bench_motions.h"
+#include "network_body.h"
 
 namespace {
 
@@ -109,16 +110,9 @@ void BM_RunFrameLidarHmr(benchmark::State& state) {
     return f;
   }();
   hmr::LidarHmrNet::setThreads(1);
-  const hmr::BodyNetwork network = [](const hmr::PointCloud& crop) {
-    const hmr::NetResult r = net().infer(crop);
-    hmr::NetworkBody b;
-    b.params = r.params;
-    b.joints = r.joints;
-    b.vertices = r.vertices;
-    b.prn_joints = r.prn_joints;
-    b.has_prn_joints = true;
-    return b;
-  };
+  // As hmr run gives the network to the pipeline (a non-owning pointer to the static network).
+  const hmr::BodyNetwork network =
+      hmr::cli::bodyNetwork(std::shared_ptr<const hmr::LidarHmrNet>(&net(), [](const hmr::LidarHmrNet*) {}));
   hmr::PipelineOptions options;
   options.engine = hmr::PersonEngine::kLidarHmr;
   hmr::Executor pool(2);

@@ -10,14 +10,19 @@ add_executable(test_studio_gui studio_gui_test.cpp)
 target_link_libraries(test_studio_gui PRIVATE hmr_studio Qt5::Test GTest::gtest hmr_malloc hmr_warnings)
 target_compile_definitions(test_studio_gui PRIVATE HMR_GUI_DATA="${CMAKE_BINARY_DIR}/tests/render/data"
                            HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}"
-                           HMR_TEST_PRIOR="${CMAKE_SOURCE_DIR}/resources/pose_prior.npz")
+                           HMR_TEST_PRIOR="${CMAKE_SOURCE_DIR}/resources/pose_prior.npz"
+                           HMR_TEST_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
+set(net_case "")
+if(TARGET hmr_network_body)
+  set(net_case TheLearnedEngineReconstructsAFrameWithoutResults)
+endif()
 # One ctest entry per case (gtest discovery would start Qt without a display).
 foreach(name OpenSelectDragRefitUndoRedoDeleteAddSaveReload AutosaveWritesARecoveryFileThatRestores
              CorruptProjectGivesAClearMessageAndChangesNothing
              FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns
              FailurePanelListsPersonsAndAChartClickSelectsOne LoadEveryFrameRunsOnAWorkerAndFillsThePanel
              LevelSliderShowsTheStoredHierarchyLevels ExportsPersonsMetricsAndViewImages
-             RightClickOnASetJointResetsIt)
+             RightClickOnASetJointResetsIt ${net_case})
   add_test(NAME StudioGui.${name}
            COMMAND ${HMR_XVFB_RUN} -a -s "-screen 0 1400x900x24" $<TARGET_FILE:test_studio_gui>
                    --gtest_filter=StudioGui.${name})

@@ -27,6 +27,10 @@
 #include "main_window.h"
 #include "render_view.h"
 
+#ifdef HMR_HAVE_NET
+#include "network_body.h"
+#endif
+
 namespace fs = std::filesystem;
 using hmr::studio::Document;
 using hmr::studio::MainWindow;
@@ -36,11 +40,15 @@ namespace {
 
 const fs::path kData = HMR_GUI_DATA;  // the render fixture: scene/ (1 frame, 8 persons), results/
 
-std::shared_ptr<Document> makeDocument() {
+std::shared_ptr<Document> makeDocument(hmr::BodyNetwork network = {}) {
   hmr::builtinReaders();
   static auto model = std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(HMR_TEST_MODEL));
   static auto prior = std::make_shared<const hmr::PosePrior>(hmr::PosePrior::load(HMR_TEST_PRIOR));
   hmr::studio::DocumentOptions o;
+  if (network) {
+    o.pipeline.engine = hmr::PersonEngine::kLidarHmr;
+    o.network = std::move(network);
+  }
   o.drag_refit.rounds = 2;
   o.drag_refit.iterations_per_round = 15;
   o.refit.rounds = 3;
@@ -80,10 +88,11 @@ void click(QWidget* w, QPointF at, Qt::KeyboardModifiers mods = Qt::NoModifier) 
 }
 
 struct Window {
-  std::shared_ptr<Document> doc = makeDocument();
+  std::shared_ptr<Document> doc;
   fs::path recovery;
   std::unique_ptr<MainWindow> w;
-  explicit Window(const fs::path& dir) : recovery(dir / "recovery.json") {
+  explicit Window(const fs::path& dir, hmr::BodyNetwork network = {})
+      : doc(makeDocument(std::move(network))), recovery(dir / "recovery.json") {
     w = std::make_unique<MainWindow>(doc, recovery);
     w->setInteractive(false);
     w->resize(1280, 800);
@@ -302,6 +311,31 @@ TEST(StudioGui, FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns) {
   EXPECT_GE(win.doc->frame(0).persons.size(), 3U);
   for (const StudioPerson& p : win.doc->frame(0).persons) EXPECT_EQ(p.result.engine, "smplify-cloud");
 }
+
+#ifdef HMR_HAVE_NET
+// With the shipped weights the studio reconstructs with the learned engine (hmr-studio's
+// default when they are found), and an added person gets it too.
+TEST(StudioGui, TheLearnedEngineReconstructsAFrameWithoutResults) {
+  const fs::path dir = tempDir("net");
+  auto model = std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(HMR_TEST_MODEL));
+  hmr::LidarHmrNet::setThreads(1);
+  Window win(dir, hmr::cli::bodyNetwork(std::make_shared<const hmr::LidarHmrNet>(
+                      hmr::LidarHmrNet::load(fs::path(HMR_TEST_RESOURCES) / "lidar_hmr.pt", model))));
+  ASSERT_TRUE(win.open(kData / "scene" / "frame_000000.pcd", {}));
+  const auto& persons = win.doc->frame(0).persons;
+  ASSERT_GE(persons.size(), 3U);
+  for (const StudioPerson& p : persons) {
+    EXPECT_EQ(p.result.engine, "lidar-hmr");
+    EXPECT_EQ(p.result.vertices.rows(), model->numVertices());
+    EXPECT_TRUE(p.result.vertices.allFinite());
+    EXPECT_GT(p.result.network_confidence, 0.5) << "person " << p.result.id;
+  }
+  // Click-to-add at a found person's centre runs the network on its crop.
+  const StudioPerson added = win.doc->addPersonAt(win.doc->frame(0), persons[0].result.box.center);
+  EXPECT_EQ(added.result.engine, "lidar-hmr");
+  EXPECT_LT((added.result.joints.row(0) - persons[0].result.joints.row(0)).norm(), 0.3);
+}
+#endif
 
 TEST(StudioGui, FailurePanelListsPersonsAndAChartClickSelectsOne) {
   const fs::path dir = tempDir("failures");

@@ -54,7 +54,8 @@ const JsonFields<NetConfig>& netFields() {
         .add("ik_shape_weight", &NetConfig::ik_shape_weight)
         .add("ik_pose_weight", &NetConfig::ik_pose_weight)
         .add("ik_prior_shape_weight", &NetConfig::ik_prior_shape_weight)
-        .add("mesh_head", &NetConfig::mesh_head);
+        .add("mesh_head", &NetConfig::mesh_head)
+        .add("shape_head", &NetConfig::shape_head);
     return f;
   }();
   return fields;
@@ -91,7 +92,10 @@ const JsonFields<TrainConfig>& trainFields() {
         .add("e2e_batch", &TrainConfig::e2e_batch)
         .add("lr", &TrainConfig::lr)
         .add("e2e_lr", &TrainConfig::e2e_lr)
-        .add("e2e_prn_gradient", &TrainConfig::e2e_prn_gradient);
+        .add("e2e_prn_gradient", &TrainConfig::e2e_prn_gradient)
+        .add("shape_steps", &TrainConfig::shape_steps)
+        .add("shape_batch", &TrainConfig::shape_batch)
+        .add("shape_lr", &TrainConfig::shape_lr);
     addVector(f, "lr_halve_at", &TrainConfig::lr_halve_at);
     f.add("checkpoint_steps", &TrainConfig::checkpoint_steps)
         .add("checkpoint_minutes", &TrainConfig::checkpoint_minutes)
@@ -171,6 +175,11 @@ std::string TrainConfig::Check() const {
       .require(e2e_lr > 0, "e2e_lr", "be > 0", e2e_lr)
       .require(e2e_prn_gradient >= 0 && e2e_prn_gradient <= 1, "e2e_prn_gradient",
                "lie in [0, 1]", e2e_prn_gradient)
+      .require(shape_steps >= 0, "shape_steps", "be >= 0", shape_steps)
+      .require(shape_steps == 0 || net.shape_head, "shape_steps",
+               "be 0 unless net.shape_head is true (stage 3 trains that head)", shape_steps)
+      .require(shape_batch >= 1, "shape_batch", "be >= 1", shape_batch)
+      .require(shape_lr > 0, "shape_lr", "be > 0", shape_lr)
       .require(checkpoint_steps >= 1, "checkpoint_steps", "be >= 1", checkpoint_steps)
       .require(checkpoint_minutes > 0, "checkpoint_minutes", "be > 0", checkpoint_minutes)
       .require(log_steps >= 1, "log_steps", "be >= 1", log_steps)

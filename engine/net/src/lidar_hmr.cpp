@@ -31,9 +31,10 @@ std::unique_ptr<LidarHmrNet::Impl> makeImpl(std::shared_ptr<const BodyModel> mod
   impl->model_hash = bodyModelHash(*impl->model);
   impl->body = net::makeBodyTensors(*impl->model);
   impl->module = net::LidarHmrModule(config, impl->body);
+  if (config.shape_head) impl->shape_head = net::ShapeHead(config, impl->body);
   MeshIkOptions ik;
   ik.pose_sweeps = config.ik_pose_sweeps;
-  ik.shape_rounds = config.ik_shape_rounds;
+  ik.shape_rounds = config.shape_head ? 0 : config.ik_shape_rounds;  // 0: keep the head's betas
   ik.polish_iterations = config.ik_polish_iterations;
   ik.vertex_sigma_m = config.ik_vertex_sigma_m;
   ik.joint_sigma_m = config.ik_joint_sigma_m;
@@ -79,6 +80,9 @@ const BodyModel& LidarHmrNet::model() const { return *impl_->model; }
 std::int64_t LidarHmrNet::numParameters() const {
   std::int64_t n = 0;
   for (const auto& p : impl_->module->parameters()) n += p.numel();
+  if (impl_->shape_head) {
+    for (const auto& p : impl_->shape_head->parameters()) n += p.numel();
+  }
   return n;
 }
 
@@ -90,7 +94,7 @@ LidarHmrNet::Flops LidarHmrNet::flopsPerPerson() const {
 void LidarHmrNet::save(const std::filesystem::path& path) const {
   writeFileAtomically(path, [&](const std::filesystem::path& temp) {
     torch::serialize::OutputArchive archive;
-    net::writeModule(archive, impl_->module, impl_->config, impl_->model_hash);
+    net::writeModule(archive, impl_->module, impl_->shape_head, impl_->config, impl_->model_hash);
     archive.save_to(temp.string());
   });
 }
@@ -112,6 +116,11 @@ LidarHmrNet LidarHmrNet::load(const std::filesystem::path& path,
     torch::serialize::InputArchive sub;
     archive.read("model", sub);
     impl->module->load(sub);
+    if (impl->shape_head) {
+      torch::serialize::InputArchive head;
+      archive.read("shape_head", head);
+      impl->shape_head->load(head);
+    }
   } catch (const c10::Error& e) {
     throw InputError(fmt::format("{}: weights do not match the network they describe: {}",
                                  path.string(), e.what_without_backtrace()));
@@ -160,6 +169,8 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
   const net::PrnOutput prn = m.module->prn(points);
   const auto t2 = Clock::now();
   const net::MrnOutput mrn = m.module->mrn(prn);
+  const torch::Tensor head_betas =
+      m.shape_head ? m.shape_head->forward(prn, mrn).to(torch::kDouble).contiguous() : torch::Tensor();
   const auto t3 = Clock::now();
   // One after another, on this thread: the MeshIK and its polish without the pose prior (`free`),
   // then the polish continued under it (`ik`; the same body when ik_pose_weight is 0).
@@ -173,7 +184,10 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
       joints.weight[static_cast<std::size_t>(kEvalJoints[e])] = 1;
     }
     const Points3 mesh = net::toPoints(mrn.levels[0][ci]);
-    free.push_back(m.ik->solve(mesh, nullptr, &joints));
+    Eigen::VectorXd betas;
+    if (head_betas.defined())
+      betas = Eigen::Map<const Eigen::VectorXd>(head_betas[ci].data_ptr<double>(), head_betas.size(1));
+    free.push_back(m.ik->solve(mesh, head_betas.defined() ? &betas : nullptr, &joints));
     ik.push_back(m.ik_prior ? m.ik_prior->refine(mesh, free.back().params, &joints) : free.back());
   }
   const auto t4 = Clock::now();

@@ -418,6 +418,38 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
   }
 }
 
+namespace {
+// Pairwise distances of B x n x 3 points, the upper triangle: B x n(n-1)/2.
+torch::Tensor pairwiseDistances(const torch::Tensor& p) {
+  const int64_t n = p.size(1);
+  const torch::Tensor iu = torch::triu_indices(n, n, 1);
+  const torch::Tensor d = p.index_select(1, iu[0]) - p.index_select(1, iu[1]);
+  return (d.pow(2).sum(-1) + 1e-12).sqrt();
+}
+}  // namespace
+
+ShapeHeadImpl::ShapeHeadImpl(const NetConfig& config, const BodyTensors& body) {
+  const int64_t top = body.levels.back().num_vertices, c0 = config.channels[0];
+  const int64_t pooled = 2 * c0 + config.token_dim;
+  num_inputs = static_cast<int>(kNetJoints * (kNetJoints - 1) / 2 + top * (top - 1) / 2 + pooled);
+  pooled_norm = register_module("pooled_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({pooled})));
+  mlp = register_module("mlp", torch::nn::Sequential(torch::nn::Linear(num_inputs, 128), torch::nn::ReLU(),
+                                                     torch::nn::Linear(128, 128), torch::nn::ReLU(),
+                                                     torch::nn::Linear(128, body.num_betas)));
+  // Starts at the mean shape (betas 0).
+  torch::NoGradGuard guard;
+  auto last = mlp->ptr<torch::nn::LinearImpl>(4);
+  last->weight.mul_(0.1);
+  last->bias.zero_();
+}
+
+torch::Tensor ShapeHeadImpl::forward(const PrnOutput& prn, const MrnOutput& mrn) {
+  const torch::Tensor pooled = torch::cat(
+      {prn.features.mean(1), std::get<0>(prn.features.max(1)), prn.point_tokens.mean(1)}, 1);
+  return mlp->forward(torch::cat(
+      {pairwiseDistances(prn.joints), pairwiseDistances(mrn.levels.back()), pooled_norm(pooled)}, 1));
+}
+
 bool isMeshHeadParameter(const std::string& name) {
   // The modules the constructor registers after the PRN's (level{l}_* are per level).
   const std::string top = name.substr(0, name.find('.'));
@@ -811,16 +843,26 @@ torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOu
   return loss;
 }
 
+torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth) {
+  const torch::Tensor sd = body.shapedirs.index_select(0, body.shape_rows).to(betas.dtype());
+  return (torch::einsum("vck,bk->bvc", {sd, betas - truth}).pow(2).sum(-1) + 1e-12).sqrt().mean();
+}
+
 // ---------------------------------------------------------------- weights and FLOPs
 
 void writeModule(torch::serialize::OutputArchive& archive, LidarHmrModule& module,
-                 const NetConfig& config, const std::string& model_hash) {
+                 ShapeHead& shape_head, const NetConfig& config, const std::string& model_hash) {
   archive.write("format", c10::IValue(std::string(kWeightsFormat)));
   archive.write("body_model_hash", c10::IValue(model_hash));
   archive.write("config", c10::IValue(toJson(config).dump()));
   torch::serialize::OutputArchive sub;
   module->save(sub);
   archive.write("model", sub);
+  if (shape_head) {
+    torch::serialize::OutputArchive head;
+    shape_head->save(head);
+    archive.write("shape_head", head);
+  }
 }
 
 NetConfig readWeightsHeader(torch::serialize::InputArchive& archive, const std::string& model_hash,
@@ -892,6 +934,11 @@ FlopCount countFlops(const NetConfig& c, const BodyTensors& body) {
               2 * (v / 16) * 24 * 3 * 3 * nb * 2 +          // shape design matrix
               2 * (3 * v / 16) * (nb + 3) * (nb + 3) +      // normal equations
               2 * v * (24 * 9 + 9 + 3 * nb + 24 * 3);       // skinning
+  if (c.shape_head) {  // counted with MeshIK, whose betas it gives
+    const double nc = body.levels.back().num_vertices;
+    f.mesh_ik += 2 * (kNetJoints * (kNetJoints - 1) / 2 + nc * (nc - 1) / 2 + 2 * c0 + d) * 128 +
+                 2 * 128 * 128 + 2 * 128 * nb + 3 * nc * nc;
+  }
   return f;
 }
 

@@ -163,6 +163,19 @@ struct LidarHmrModuleImpl : torch::nn::Module {
   const BodyTensors* body_ = nullptr;
 };
 TORCH_MODULE(LidarHmrModule);
+// The shape head (NetConfig::shape_head): betas B x nb from rotation-invariant summaries of the
+// PRN and MRN outputs (pairwise distances of the 15 PRN joints and of the MRN's coarsest level,
+// mean- and max-pooled point features, mean point token). Kept apart from LidarHmrModule so
+// that weights and checkpoints made without it still load.
+struct ShapeHeadImpl : torch::nn::Module {
+  ShapeHeadImpl(const NetConfig& config, const BodyTensors& body);
+  torch::Tensor forward(const PrnOutput& prn, const MrnOutput& mrn);
+  int num_inputs = 0;
+  torch::nn::LayerNorm pooled_norm{nullptr};
+  torch::nn::Sequential mlp{nullptr};
+};
+TORCH_MODULE(ShapeHead);
+
 // Whether a parameter name of LidarHmrModule belongs to the mesh head (MRN or direct), not the
 // PRN.
 bool isMeshHeadParameter(const std::string& name);
@@ -179,15 +192,20 @@ struct Targets {
   torch::Tensor joints15;  // B x 15 x 3 (centred)
   torch::Tensor joints24;  // B x 24 x 3
   torch::Tensor vertices;  // B x V x 3
+  torch::Tensor betas;     // B x nb
 };
 torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::string, double>& terms);
 torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOutput& ik,
                        const Targets& t, std::map<std::string, double>& terms);
+// Mean rest-pose vertex distance (m) between the shapes of `betas` and `truth` (B x nb each),
+// over the shape solve's vertices (BodyTensors::shape_rows): what a beta error does to the body.
+torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth);
 
-// Weights file: an archive with "format", "body_model_hash", "config" and the module under
-// "model". readWeightsHeader throws InputError for a foreign file or another body model.
+// Weights file: an archive with "format", "body_model_hash", "config", the module under
+// "model" and the shape head (when the config has one) under "shape_head". readWeightsHeader
+// throws InputError for a foreign file or another body model.
 void writeModule(torch::serialize::OutputArchive& archive, LidarHmrModule& module,
-                 const NetConfig& config, const std::string& model_hash);
+                 ShapeHead& shape_head, const NetConfig& config, const std::string& model_hash);
 NetConfig readWeightsHeader(torch::serialize::InputArchive& archive, const std::string& model_hash,
                             const std::string& what);
 
@@ -206,6 +224,7 @@ struct LidarHmrNet::Impl {
   std::string model_hash;
   net::BodyTensors body;
   net::LidarHmrModule module{nullptr};  // holds &body: Impl never moves (behind a unique_ptr)
+  net::ShapeHead shape_head{nullptr};   // null unless config.shape_head
   // Inference's MeshIK: the solve layer's, with the layer's sweeps and rounds (what net::meshIk
   // computes, within 1 mm on model meshes without the polish: Net.MeshIkAgreesWithTheSolveLayer),
   // then the polish against the MRN mesh and the PRN joints (NetConfig::ik_polish_iterations);

@@ -22,9 +22,18 @@ constexpr const char* kCheckpointFormat = "hmr-lidar-hmr-checkpoint/1";
 // The parts of a config that a resumed run must share with the checkpoint's.
 nlohmann::json resumeKey(const TrainConfig& c) {
   nlohmann::json j = toJson(c);
-  for (const char* k : {"prn_steps", "e2e_steps", "checkpoint_steps", "checkpoint_minutes",
-                        "log_steps", "val_steps", "val_samples", "threads"})
+  for (const char* k : {"prn_steps", "e2e_steps", "shape_steps", "checkpoint_steps",
+                        "checkpoint_minutes", "log_steps", "val_steps", "val_samples", "threads"})
     j.erase(k);
+  return j;
+}
+
+// The same without stage 3's settings: a run made without the shape head may go on with one
+// (before stage 3 nothing reads them).
+nlohmann::json withoutShapeStage(nlohmann::json j) {
+  j.erase("shape_batch");
+  j.erase("shape_lr");
+  j["net"].erase("shape_head");
   return j;
 }
 
@@ -36,6 +45,7 @@ struct Trainer::Impl {
   SampleSource train, val;
   std::unique_ptr<LidarHmrNet> net;
   std::unique_ptr<torch::optim::Adam> adam;
+  std::unique_ptr<torch::optim::Adam> shape_adam;  // stage 3's, over the shape head only
   int step = 0;
   std::uint64_t samples = 0;
   Clock::time_point last_checkpoint = Clock::now();
@@ -52,6 +62,9 @@ struct Trainer::Impl {
     t.joints15 = torch::zeros({b, kNetJoints, 3});
     t.joints24 = torch::zeros({b, kNumJoints, 3});
     t.vertices = torch::zeros({b, v, 3});
+    const int64_t nb = m().body.num_betas;
+    t.betas = torch::zeros({b, nb});
+    auto ba = t.betas.accessor<float, 2>();
     auto pa = t.points.accessor<float, 3>();
     auto j15 = t.joints15.accessor<float, 3>();
     auto j24 = t.joints24.accessor<float, 3>();
@@ -77,6 +90,8 @@ struct Trainer::Impl {
         for (int d = 0; d < 3; ++d) j15[i][k][d] = static_cast<float>(q[d]);
       }
       check(x.vertices.rows() == v, "training sample without the model's vertices");
+      for (int k = 0; k < nb; ++k)
+        ba[i][k] = k < x.params.betas.size() ? static_cast<float>(x.params.betas[k]) : 0.0f;
       for (int64_t r = 0; r < v; ++r) {
         const Eigen::Vector3d q = frame.toNet(Eigen::Vector3d(x.vertices.row(r).transpose()));
         for (int d = 0; d < 3; ++d) va[i][r][d] = static_cast<float>(q[d]);
@@ -92,17 +107,38 @@ struct Trainer::Impl {
   }
 
   bool e2e() const { return step >= cfg.prn_steps; }
+  bool shapeStage() const { return step >= cfg.prn_steps + cfg.e2e_steps; }
+  std::string stage() const { return shapeStage() ? "shape" : e2e() ? "e2e" : "prn"; }
 
   // lr_halve_at applies to each stage in turn (fractions of its steps).
   double learningRate() const {
-    double lr = e2e() ? cfg.e2e_lr : cfg.lr;
-    const double progress =
-        !e2e() ? static_cast<double>(step) / std::max(1, cfg.prn_steps)
-               : cfg.e2e_steps > 0 ? static_cast<double>(step - cfg.prn_steps) / cfg.e2e_steps : 0.0;
+    const auto progress_in = [this](int first, int steps) {
+      return steps > 0 ? static_cast<double>(step - first) / steps : 0.0;
+    };
+    double lr = cfg.lr, progress = progress_in(0, cfg.prn_steps);
+    if (shapeStage()) {
+      lr = cfg.shape_lr;
+      progress = progress_in(cfg.prn_steps + cfg.e2e_steps, cfg.shape_steps);
+    } else if (e2e()) {
+      lr = cfg.e2e_lr;
+      progress = progress_in(cfg.prn_steps, cfg.e2e_steps);
+    }
     for (const double at : cfg.lr_halve_at) {
       if (progress >= at) lr *= 0.5;
     }
     return lr;
+  }
+
+  void finishStep(TrainStep& log, int batch, Clock::time_point start) {
+    samples += static_cast<std::uint64_t>(batch);
+    log.step = ++step;
+    log.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    if (log.step % cfg.log_steps == 0) {
+      nlohmann::json line = {{"step", log.step}, {"stage", log.stage}, {"loss", log.loss},
+                             {"lr", learningRate()}, {"seconds", log.seconds}};
+      for (const auto& [k, v] : log.terms) line["terms"][k] = v;
+      appendLog(line);
+    }
   }
 
   void appendLog(const nlohmann::json& line) const {
@@ -124,6 +160,9 @@ Trainer::Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config,
   t.net = std::make_unique<LidarHmrNet>(std::move(model), t.cfg.net, t.cfg.seed);
   t.adam = std::make_unique<torch::optim::Adam>(t.m().module->parameters(),
                                                 torch::optim::AdamOptions(t.cfg.lr));
+  if (t.m().shape_head)
+    t.shape_adam = std::make_unique<torch::optim::Adam>(t.m().shape_head->parameters(),
+                                                      torch::optim::AdamOptions(t.cfg.shape_lr));
   createDirectories(t.out);
 }
 
@@ -132,11 +171,14 @@ Trainer& Trainer::operator=(Trainer&&) noexcept = default;
 Trainer::~Trainer() = default;
 
 int Trainer::stepsDone() const { return impl_->step; }
-int Trainer::totalSteps() const { return impl_->cfg.prn_steps + impl_->cfg.e2e_steps; }
+int Trainer::totalSteps() const {
+  return impl_->cfg.prn_steps + impl_->cfg.e2e_steps + impl_->cfg.shape_steps;
+}
 const TrainConfig& Trainer::config() const { return impl_->cfg; }
 
 TrainStep Trainer::step() {
   Impl& t = *impl_;
+  if (t.shapeStage()) return shapeStep();
   const auto start = Clock::now();
   const bool e2e = t.e2e();
   const int b = e2e ? t.cfg.e2e_batch : t.cfg.prn_batch;
@@ -183,15 +225,44 @@ TrainStep Trainer::step() {
     log.terms["skipped"] = 1;  // a non-finite loss or gradient (e.g. a degenerate SVD)
     logger().warn("train step {}: non-finite loss or gradient, step skipped", t.step + 1);
   }
-  t.samples += static_cast<std::uint64_t>(b);
-  log.step = ++t.step;
-  log.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  if (log.step % t.cfg.log_steps == 0) {
-    nlohmann::json line = {{"step", log.step}, {"stage", log.stage}, {"loss", log.loss},
-                           {"lr", t.learningRate()}, {"seconds", log.seconds}};
-    for (const auto& [k, v] : log.terms) line["terms"][k] = v;
-    t.appendLog(line);
+  t.finishStep(log, b, start);
+  return log;
+}
+
+// Stage 3: the shape head on the frozen PRN and MRN (as inference runs them: eval mode).
+TrainStep Trainer::shapeStep() {
+  Impl& t = *impl_;
+  const auto start = Clock::now();
+  const int b = t.cfg.shape_batch;
+  const std::vector<TrainSample> samples = t.draw(t.train, t.samples, b);
+  const net::Targets target = t.batch(samples, mixSeed(t.cfg.seed, 0x7265736d + t.samples));
+  for (auto& group : t.shape_adam->param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(t.learningRate());
+  auto& module = t.m().module;
+  module->eval();
+  net::PrnOutput prn;
+  net::MrnOutput mrn;
+  {
+    torch::NoGradGuard guard;
+    prn = module->prn(target.points);
+    mrn = module->mrn(prn);
   }
+  t.m().shape_head->train();
+  t.shape_adam->zero_grad();
+  TrainStep log;
+  log.stage = "shape";
+  const torch::Tensor loss = net::restShapeError(t.m().body, t.m().shape_head->forward(prn, mrn), target.betas);
+  log.loss = loss.item<double>();
+  log.terms["rest_vertices"] = log.loss;
+  if (std::isfinite(log.loss)) {
+    loss.backward();
+    torch::nn::utils::clip_grad_norm_(t.m().shape_head->parameters(), 10.0);
+    t.shape_adam->step();
+  } else {
+    log.terms["skipped"] = 1;
+    logger().warn("train step {}: non-finite loss, step skipped", t.step + 1);
+  }
+  t.finishStep(log, b, start);
   return log;
 }
 
@@ -205,7 +276,7 @@ TrainValidation Trainer::validate() {
   auto& module = t.m().module;
   module->eval();
   const bool e2e = t.e2e();
-  double je = 0, ve = 0, ie = 0;
+  double je = 0, ve = 0, ie = 0, se = 0, s0 = 0;
   const std::size_t chunk = static_cast<std::size_t>(t.cfg.e2e_batch);
   for (std::size_t first = 0; first < t.val_cache.size(); first += chunk) {
     const std::vector<TrainSample> part(
@@ -219,16 +290,28 @@ TrainValidation Trainer::validate() {
       const net::IkOutput ik = net::meshIk(t.m().body, mrn.levels[0], net::ikSettings(t.cfg.net));
       ve += (mrn.levels[0] - target.vertices).norm(2, -1).mean(1).sum().item<double>();
       ie += (ik.vertices - target.vertices).norm(2, -1).mean(1).sum().item<double>();
+      if (t.m().shape_head) {
+        const double k = static_cast<double>(part.size());
+        t.m().shape_head->eval();
+        se += k * net::restShapeError(t.m().body, t.m().shape_head->forward(prn, mrn), target.betas).item<double>();
+        s0 += k * net::restShapeError(t.m().body, torch::zeros_like(target.betas), target.betas).item<double>();
+      }
     }
   }
   const double n = static_cast<double>(t.val_cache.size());
   v.prn_mpjpe_cm = 100 * je / n;
   v.mrn_mpvpe_cm = 100 * ve / n;
   v.ik_mpvpe_cm = 100 * ie / n;
+  v.shape_rest_cm = 100 * se / n;
+  v.shape_rest_zero_cm = 100 * s0 / n;
   nlohmann::json line = {{"validation", v.step}, {"prn_mpjpe_cm", v.prn_mpjpe_cm}};
   if (e2e) {
     line["mrn_mpvpe_cm"] = v.mrn_mpvpe_cm;
     line["ik_mpvpe_cm"] = v.ik_mpvpe_cm;
+    if (t.m().shape_head) {
+      line["shape_rest_cm"] = v.shape_rest_cm;
+      line["shape_rest_zero_cm"] = v.shape_rest_zero_cm;
+    }
   }
   t.appendLog(line);
   return v;
@@ -242,10 +325,15 @@ void Trainer::saveCheckpoint() {
     archive.write("train_config", c10::IValue(resumeKey(t.cfg).dump()));
     archive.write("step", c10::IValue(static_cast<int64_t>(t.step)));
     archive.write("samples", c10::IValue(static_cast<int64_t>(t.samples)));
-    net::writeModule(weights, t.m().module, t.cfg.net, t.m().model_hash);
+    net::writeModule(weights, t.m().module, t.m().shape_head, t.cfg.net, t.m().model_hash);
     archive.write("weights", weights);
     t.adam->save(optim);
     archive.write("optimizer", optim);
+    if (t.shape_adam) {
+      torch::serialize::OutputArchive shape_optim;
+      t.shape_adam->save(shape_optim);
+      archive.write("shape_optimizer", shape_optim);
+    }
     archive.save_to(temp.string());
   });
   t.last_checkpoint = Clock::now();
@@ -275,27 +363,41 @@ bool Trainer::resume() {
   } catch (const std::exception&) {
     saved = nullptr;
   }
-  if (saved != resumeKey(t.cfg))
+  torch::serialize::InputArchive weights, optim, head, shape_optim;
+  archive.read("weights", weights);
+  const NetConfig saved_net = net::readWeightsHeader(weights, t.m().model_hash, what);
+  // A run without the shape head may take one on before stage 3 (the head starts as
+  // initialised; a fresh run with the head makes the same first two stages).
+  const bool adds_head = !saved_net.shape_head && t.cfg.net.shape_head &&
+                         step.toInt() <= t.cfg.prn_steps + t.cfg.e2e_steps &&
+                         saved.is_object() && withoutShapeStage(saved) == withoutShapeStage(resumeKey(t.cfg));
+  if (saved != resumeKey(t.cfg) && !adds_head)
     throw InputError(fmt::format(
         "{}: the checkpoint was made with another training config (only the step counts, "
-        "checkpoint, log, validation and thread settings may change on --resume)",
+        "checkpoint, log, validation and thread settings may change on --resume, and a shape "
+        "head may join before stage 3)",
         what));
-  torch::serialize::InputArchive weights, optim;
-  archive.read("weights", weights);
-  net::readWeightsHeader(weights, t.m().model_hash, what);
   try {
     torch::serialize::InputArchive sub;
     weights.read("model", sub);
     t.m().module->load(sub);
     archive.read("optimizer", optim);
     t.adam->load(optim);
+    if (t.m().shape_head && !adds_head) {
+      weights.read("shape_head", head);
+      t.m().shape_head->load(head);
+      archive.read("shape_optimizer", shape_optim);
+      t.shape_adam->load(shape_optim);
+    }
   } catch (const c10::Error& e) {
     throw InputError(fmt::format("{}: checkpoint does not match the network: {}", what,
                                  e.what_without_backtrace()));
   }
   t.step = static_cast<int>(step.toInt());
   t.samples = static_cast<std::uint64_t>(samples.toInt());
-  t.appendLog({{"resumed", t.step}});
+  nlohmann::json line = {{"resumed", t.step}};
+  if (adds_head) line["shape_head_added"] = true;
+  t.appendLog(line);
   return true;
 }
 
@@ -345,7 +447,7 @@ TrainSummary Trainer::run(const Control& control, int max_steps,
   TrainSummary summary;
   const int total = totalSteps();
   int done = 0;
-  auto stage = [&] { return std::string(t.e2e() ? "train e2e" : "train prn"); };
+  auto stage = [&] { return "train " + t.stage(); };
   while (t.step < total && (max_steps < 0 || done < max_steps)) {
     if (control.cancelled()) {
       summary.termination = Termination::kCancelled;

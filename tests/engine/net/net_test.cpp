@@ -226,6 +226,61 @@ TEST(Net, ResumeContinuesWithTheSameLosses) {
   std::filesystem::remove_all(b);
 }
 
+// Stage 3 trains the shape head alone; a run made without the head takes it on at the end of
+// stage 2 and then goes on exactly as a run that had it from the start (which makes the same
+// first two stages); a run in stage 3 resumes exactly too.
+TEST(Net, TheShapeHeadTrainsInStage3AndJoinsAnEarlierRun) {
+  const auto a = tempDir("shape_a"), b = tempDir("shape_b");
+  const TrainConfig plain = tinyTraining(2, 1);
+  TrainConfig cfg = plain;
+  cfg.net.shape_head = true;
+  cfg.shape_steps = 8;
+  cfg.shape_batch = 4;  // the same four samples every step
+  cfg.shape_lr = 3e-3;
+  Trainer whole(openBody(), cfg, a, fourSamples(), fourSamples());
+  EXPECT_EQ(whole.totalSteps(), 11);
+  const TrainSummary all = whole.run();
+  ASSERT_EQ(all.steps, 11);
+  for (int i = 3; i < 11; ++i) EXPECT_EQ(all.log[static_cast<std::size_t>(i)].stage, "shape");
+  EXPECT_LT(std::min(all.log[9].loss, all.log[10].loss), all.log[3].loss) << "stage 3";
+  ASSERT_FALSE(all.validations.empty());
+  EXPECT_GT(all.validations.back().shape_rest_zero_cm, 0);
+  {
+    Trainer earlier(openBody(), plain, b, fourSamples(), fourSamples());
+    const TrainSummary first = earlier.run();
+    ASSERT_EQ(first.steps, 3);
+    for (int i = 0; i < 3; ++i)
+      EXPECT_DOUBLE_EQ(first.log[static_cast<std::size_t>(i)].loss, all.log[static_cast<std::size_t>(i)].loss);
+  }
+  {
+    Trainer joined(openBody(), cfg, b, fourSamples(), fourSamples());
+    ASSERT_TRUE(joined.resume());
+    const TrainSummary part = joined.run({}, 3);
+    ASSERT_EQ(part.steps, 3);
+    for (int i = 0; i < 3; ++i)
+      EXPECT_DOUBLE_EQ(part.log[static_cast<std::size_t>(i)].loss, all.log[static_cast<std::size_t>(3 + i)].loss);
+  }
+  Trainer rest(openBody(), cfg, b, fourSamples(), fourSamples());
+  ASSERT_TRUE(rest.resume());
+  EXPECT_EQ(rest.stepsDone(), 6);
+  const TrainSummary tail = rest.run();
+  ASSERT_EQ(tail.steps, 5);
+  for (int i = 0; i < 5; ++i)
+    EXPECT_DOUBLE_EQ(tail.log[static_cast<std::size_t>(i)].loss, all.log[static_cast<std::size_t>(6 + i)].loss);
+  // A checkpoint with a trained head does not resume without one.
+  Trainer without(openBody(), plain, b, fourSamples(), fourSamples());
+  HMR_EXPECT_THROW_WITH(without.resume(), InputError, "another training config");
+  // The weights carry the head; inference keeps its betas through MeshIK and both polishes.
+  const LidarHmrNet net = LidarHmrNet::load(a / "weights.pt", openBody());
+  EXPECT_TRUE(net.config().shape_head);
+  const NetResult r = net.infer(cloudOf(sampleOnBody(11)));
+  EXPECT_TRUE(r.params.betas.allFinite());
+  EXPECT_GT(r.params.betas.norm(), 0);
+  EXPECT_EQ(r.params.betas, r.free_params.betas);
+  std::filesystem::remove_all(a);
+  std::filesystem::remove_all(b);
+}
+
 // The mesh-head ablation: stage 2 of a "direct" head on the PRN of an MRN run.
 TEST(Net, TheDirectMeshHeadTrainsOnAnotherRunsPrn) {
   const auto a = tempDir("prn_a"), b = tempDir("prn_b");

@@ -46,6 +46,11 @@ struct NetConfig {
   // "mrn": the coarse-to-fine MRN; "direct": the paper's ablation baseline, the full mesh
   // regressed at once by an MLP from the pooled PRN features and the PRN joints.
   std::string mesh_head = "mrn";
+  // A shape head (the reference's MeshIK regresses the betas with a small MLP): the betas from
+  // the PRN joints' pairwise distances, the MRN's coarsest level's pairwise distances and pooled
+  // point features, trained in stage 3 (TrainConfig::shape_steps) on the frozen PRN and MRN.
+  // With it MeshIK and both polishes keep its betas (the shape is not solved from the mesh).
+  bool shape_head = false;
   std::string Check() const;
   bool operator==(const NetConfig&) const = default;
 };
@@ -86,6 +91,11 @@ struct TrainConfig {
   // PRN's, undid the pretraining: validation PRN MPJPE 13.2 -> 28.6 cm in 500 steps, at
   // e2e_lr 3e-4. 0 stops their gradient at the PRN's outputs.
   double e2e_prn_gradient = 0;
+  // Stage 3: the shape head alone (net.shape_head) on the frozen PRN and MRN, Adam at shape_lr
+  // (lr_halve_at applies to it too), loss the rest-pose vertex error of its betas.
+  int shape_steps = 0;
+  int shape_batch = 16;
+  double shape_lr = 1e-3;
   std::vector<double> lr_halve_at = {0.2, 0.4};  // fractions of each stage (PRN, then e2e)
   int checkpoint_steps = 200;
   double checkpoint_minutes = 10;

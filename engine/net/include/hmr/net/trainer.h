@@ -1,7 +1,8 @@
 #pragma once
 // Training the LiDAR-HMR network: stage 1 pretrains the PRN (joints, votes, offsets,
 // segmentation), stage 2 trains everything end to end (plus vertices at every hierarchy level,
-// normals, edges, joints from the mesh, MeshIK consistency and the MeshIK mesh).
+// normals, edges, joints from the mesh, MeshIK consistency and the MeshIK mesh), and stage 3
+// (when the net has a shape head) trains that head alone on the frozen PRN and MRN.
 //
 // Data come from a SampleSource, a function of the sample number alone (the app draws crops
 // from the person generator with seed mix(seed, i)), so a run is deterministic given the seed
@@ -34,7 +35,7 @@ using SampleSource = std::function<TrainSample(std::uint64_t index)>;
 
 struct TrainStep {
   int step = 0;  // 1-based, over both stages
-  std::string stage;  // "prn" or "e2e"
+  std::string stage;  // "prn", "e2e" or "shape"
   double loss = 0;
   std::map<std::string, double> terms;
   double seconds = 0;
@@ -45,6 +46,10 @@ struct TrainValidation {
   double prn_mpjpe_cm = 0;  // refined PRN joints (15)
   double mrn_mpvpe_cm = 0;  // MRN full mesh (stage 2 only)
   double ik_mpvpe_cm = 0;   // MeshIK mesh (stage 2 only)
+  // With a shape head (from stage 2 on): the rest-pose vertex error of its betas, and of the
+  // mean shape (betas 0) for comparison.
+  double shape_rest_cm = 0;
+  double shape_rest_zero_cm = 0;
 };
 
 struct TrainSummary {
@@ -71,12 +76,12 @@ class Trainer {
   // leaves the mesh head as initialised, and continues at step prn_steps with a fresh Adam.
   // hmr::InputError for an unreadable file, another body model or a PRN of another shape.
   void startFromPrn(const std::filesystem::path& path);
-  TrainStep step();  // one optimiser step
+  TrainStep step();  // one optimiser step (of the stage the run is in)
   TrainValidation validate();
   void saveCheckpoint();
   void saveWeights(const std::filesystem::path& path) const;
   // Runs until the configured steps are done (or `max_steps` more steps, when >= 0), with
-  // progress (done = step, stage "train prn" / "train e2e") and cancelling through `control`;
+  // progress (done = step, stage "train prn" / "train e2e" / "train shape") and cancelling through `control`;
   // checkpoints on the way and at the end, weights (out/weights.pt) at the end of every run.
   TrainSummary run(const Control& control = {}, int max_steps = -1,
                    const std::function<void(const TrainStep&)>& on_step = {});
@@ -86,6 +91,7 @@ class Trainer {
   const TrainConfig& config() const;
 
  private:
+  TrainStep shapeStep();  // stage 3
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
