@@ -155,7 +155,7 @@ void addTrainCommand(CLI::App& app) {
             running = -1;  // another loss from here on
           running = running < 0 ? st.loss : 0.95 * running + 0.05 * st.loss;
           if (st.stage == "shape") {
-            text = fmt::format(" rest-shape error {:.2f} cm   ", 100 * running);
+            text = fmt::format(" rest shape: loss {:.4f}   ", running);
             return;
           }
           const auto term = [&](const char* k) {
@@ -183,8 +183,9 @@ void addTrainCommand(CLI::App& app) {
                                                   v.mrn_mpvpe_cm, v.ik_mpvpe_cm)
                                     : std::string(),
                  v.shape_rest_zero_cm > 0
-                     ? fmt::format(", shape head rest error {:.2f} cm (mean shape {:.2f})",
-                                   v.shape_rest_cm, v.shape_rest_zero_cm)
+                     ? fmt::format(", shape head rest error {:.2f} cm, edges {:.3f} (mean shape {:.2f} cm, {:.3f})",
+                                   v.shape_rest_cm, v.shape_rest_mpere, v.shape_rest_zero_cm,
+                                   v.shape_rest_zero_mpere)
                      : std::string());
     fmt::print("weights{}: {}\n",
                trainer.stepsDone() >= trainer.totalSteps()

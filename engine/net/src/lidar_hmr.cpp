@@ -187,8 +187,10 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
     Eigen::VectorXd betas;
     if (head_betas.defined())
       betas = Eigen::Map<const Eigen::VectorXd>(head_betas[ci].data_ptr<double>(), head_betas.size(1));
-    free.push_back(m.ik->solve(mesh, head_betas.defined() ? &betas : nullptr, &joints));
-    ik.push_back(m.ik_prior ? m.ik_prior->refine(mesh, free.back().params, &joints) : free.back());
+    // With the shape head its betas start the shape and centre both polishes' betas priors.
+    const Eigen::VectorXd* head = head_betas.defined() ? &betas : nullptr;
+    free.push_back(m.ik->solve(mesh, head, &joints, head));
+    ik.push_back(m.ik_prior ? m.ik_prior->refine(mesh, free.back().params, &joints, head) : free.back());
   }
   const auto t4 = Clock::now();
   NetTimings times;

@@ -431,7 +431,8 @@ torch::Tensor pairwiseDistances(const torch::Tensor& p) {
 ShapeHeadImpl::ShapeHeadImpl(const NetConfig& config, const BodyTensors& body) {
   const int64_t top = body.levels.back().num_vertices, c0 = config.channels[0];
   const int64_t pooled = 2 * c0 + config.token_dim;
-  num_inputs = static_cast<int>(kNetJoints * (kNetJoints - 1) / 2 + top * (top - 1) / 2 + pooled);
+  num_inputs = static_cast<int>(kNetJoints * (kNetJoints - 1) / 2 + top * (top - 1) / 2 +
+                                2 * kNetJoints + pooled);
   pooled_norm = register_module("pooled_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({pooled})));
   mlp = register_module("mlp", torch::nn::Sequential(torch::nn::Linear(num_inputs, 128), torch::nn::ReLU(),
                                                      torch::nn::Linear(128, 128), torch::nn::ReLU(),
@@ -446,8 +447,15 @@ ShapeHeadImpl::ShapeHeadImpl(const NetConfig& config, const BodyTensors& body) {
 torch::Tensor ShapeHeadImpl::forward(const PrnOutput& prn, const MrnOutput& mrn) {
   const torch::Tensor pooled = torch::cat(
       {prn.features.mean(1), std::get<0>(prn.features.max(1)), prn.point_tokens.mean(1)}, 1);
-  return mlp->forward(torch::cat(
-      {pairwiseDistances(prn.joints), pairwiseDistances(mrn.levels.back()), pooled_norm(pooled)}, 1));
+  // Girth: per joint, the segmentation-weighted mean distance of its points from the joint (the
+  // surface lies about a limb's radius from its joint whichever side the sensor saw), and the
+  // log of their total weight (how much of that part was seen).
+  const torch::Tensor p = torch::softmax(prn.seg_logits, -1).index({Slice(), Slice(), Slice(0, kNetJoints)});
+  const torch::Tensor mass = p.sum(1);  // B x 15
+  const torch::Tensor radius = (p * torch::cdist(prn.points, prn.joints)).sum(1) / (mass + 1e-3);
+  return mlp->forward(torch::cat({pairwiseDistances(prn.joints), pairwiseDistances(mrn.levels.back()),
+                                  radius, torch::log1p(mass), pooled_norm(pooled)},
+                                 1));
 }
 
 bool isMeshHeadParameter(const std::string& name) {
@@ -483,6 +491,7 @@ PrnOutput LidarHmrModuleImpl::prn(const torch::Tensor& points) {
     x = dec[s - 1](x, pos[s - 1], nbr[s - 1]);
   }
   PrnOutput out;
+  out.points = points;
   out.features = x.view({b, n, -1});
   const torch::Tensor g = torch::cat(
       {out.features, std::get<0>(out.features.max(1, true)).expand_as(out.features),
@@ -848,6 +857,15 @@ torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas
   return (torch::einsum("vck,bk->bvc", {sd, betas - truth}).pow(2).sum(-1) + 1e-12).sqrt().mean();
 }
 
+torch::Tensor restShapeEdgeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth) {
+  const auto opt = betas.options();
+  const torch::Tensor sd = body.shapedirs.to(opt), vt = body.v_template.to(opt).unsqueeze(0);
+  const torch::Tensor& edges = body.levels[0].edges;
+  const torch::Tensor l = edgeLengths(vt + torch::einsum("vck,bk->bvc", {sd, betas}), edges);
+  const torch::Tensor l_gt = edgeLengths(vt + torch::einsum("vck,bk->bvc", {sd, truth}), edges);
+  return ((l - l_gt).abs() / l_gt.clamp_min(1e-6)).mean();
+}
+
 // ---------------------------------------------------------------- weights and FLOPs
 
 void writeModule(torch::serialize::OutputArchive& archive, LidarHmrModule& module,
@@ -936,8 +954,8 @@ FlopCount countFlops(const NetConfig& c, const BodyTensors& body) {
               2 * v * (24 * 9 + 9 + 3 * nb + 24 * 3);       // skinning
   if (c.shape_head) {  // counted with MeshIK, whose betas it gives
     const double nc = body.levels.back().num_vertices;
-    f.mesh_ik += 2 * (kNetJoints * (kNetJoints - 1) / 2 + nc * (nc - 1) / 2 + 2 * c0 + d) * 128 +
-                 2 * 128 * 128 + 2 * 128 * nb + 3 * nc * nc;
+    f.mesh_ik += 2 * (kNetJoints * (kNetJoints - 1) / 2 + nc * (nc - 1) / 2 + 2 * kNetJoints + 2 * c0 + d) * 128 +
+                 2 * 128 * 128 + 2 * 128 * nb + 3 * nc * nc + 2 * n * kNetJoints * 5;
   }
   return f;
 }

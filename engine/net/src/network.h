@@ -94,6 +94,7 @@ struct GraphConvImpl : torch::nn::Module {
 TORCH_MODULE(GraphConv);
 
 struct PrnOutput {
+  torch::Tensor points;      // B x N x 3, the input
   torch::Tensor features;    // B x N x C0
   torch::Tensor offsets;     // B x N x 3
   torch::Tensor seg_logits;  // B x N x 16 (background last)
@@ -165,7 +166,8 @@ struct LidarHmrModuleImpl : torch::nn::Module {
 TORCH_MODULE(LidarHmrModule);
 // The shape head (NetConfig::shape_head): betas B x nb from rotation-invariant summaries of the
 // PRN and MRN outputs (pairwise distances of the 15 PRN joints and of the MRN's coarsest level,
-// mean- and max-pooled point features, mean point token). Kept apart from LidarHmrModule so
+// per joint the mean distance of its segmented points from it and their total weight, mean- and
+// max-pooled point features, mean point token). Kept apart from LidarHmrModule so
 // that weights and checkpoints made without it still load.
 struct ShapeHeadImpl : torch::nn::Module {
   ShapeHeadImpl(const NetConfig& config, const BodyTensors& body);
@@ -200,6 +202,9 @@ torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOu
 // Mean rest-pose vertex distance (m) between the shapes of `betas` and `truth` (B x nb each),
 // over the shape solve's vertices (BodyTensors::shape_rows): what a beta error does to the body.
 torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth);
+// The mean relative edge-length error of the same rest-pose shapes (MPERE's shape part: at the
+// true pose, a body's MPERE comes from its betas alone).
+torch::Tensor restShapeEdgeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth);
 
 // Weights file: an archive with "format", "body_model_hash", "config", the module under
 // "model" and the shape head (when the config has one) under "shape_head". readWeightsHeader

@@ -25,6 +25,10 @@ nlohmann::json resumeKey(const TrainConfig& c) {
   for (const char* k : {"prn_steps", "e2e_steps", "shape_steps", "checkpoint_steps",
                         "checkpoint_minutes", "log_steps", "val_steps", "val_samples", "threads"})
     j.erase(k);
+  // Inference's polish settings: training never polishes.
+  for (const char* k : {"ik_polish_iterations", "ik_vertex_sigma_m", "ik_joint_sigma_m",
+                        "ik_shape_weight", "ik_pose_weight", "ik_prior_shape_weight"})
+    j["net"].erase(k);
   return j;
 }
 
@@ -251,9 +255,15 @@ TrainStep Trainer::shapeStep() {
   t.shape_adam->zero_grad();
   TrainStep log;
   log.stage = "shape";
-  const torch::Tensor loss = net::restShapeError(t.m().body, t.m().shape_head->forward(prn, mrn), target.betas);
+  // The rest-pose vertex error (m) plus MPERE's shape part: the first is dominated by the betas
+  // that move vertices far (stature), the second by those that change edge lengths (girth).
+  const torch::Tensor betas = t.m().shape_head->forward(prn, mrn);
+  const torch::Tensor vertices = net::restShapeError(t.m().body, betas, target.betas),
+                      edges = net::restShapeEdgeError(t.m().body, betas, target.betas);
+  const torch::Tensor loss = vertices + edges;
   log.loss = loss.item<double>();
-  log.terms["rest_vertices"] = log.loss;
+  log.terms["rest_vertices"] = vertices.item<double>();
+  log.terms["rest_edges"] = edges.item<double>();
   if (std::isfinite(log.loss)) {
     loss.backward();
     torch::nn::utils::clip_grad_norm_(t.m().shape_head->parameters(), 10.0);
@@ -276,7 +286,7 @@ TrainValidation Trainer::validate() {
   auto& module = t.m().module;
   module->eval();
   const bool e2e = t.e2e();
-  double je = 0, ve = 0, ie = 0, se = 0, s0 = 0;
+  double je = 0, ve = 0, ie = 0, se = 0, s0 = 0, ee = 0, e0 = 0;
   const std::size_t chunk = static_cast<std::size_t>(t.cfg.e2e_batch);
   for (std::size_t first = 0; first < t.val_cache.size(); first += chunk) {
     const std::vector<TrainSample> part(
@@ -293,8 +303,11 @@ TrainValidation Trainer::validate() {
       if (t.m().shape_head) {
         const double k = static_cast<double>(part.size());
         t.m().shape_head->eval();
-        se += k * net::restShapeError(t.m().body, t.m().shape_head->forward(prn, mrn), target.betas).item<double>();
-        s0 += k * net::restShapeError(t.m().body, torch::zeros_like(target.betas), target.betas).item<double>();
+        const torch::Tensor betas = t.m().shape_head->forward(prn, mrn), zero = torch::zeros_like(target.betas);
+        se += k * net::restShapeError(t.m().body, betas, target.betas).item<double>();
+        s0 += k * net::restShapeError(t.m().body, zero, target.betas).item<double>();
+        ee += k * net::restShapeEdgeError(t.m().body, betas, target.betas).item<double>();
+        e0 += k * net::restShapeEdgeError(t.m().body, zero, target.betas).item<double>();
       }
     }
   }
@@ -304,6 +317,8 @@ TrainValidation Trainer::validate() {
   v.ik_mpvpe_cm = 100 * ie / n;
   v.shape_rest_cm = 100 * se / n;
   v.shape_rest_zero_cm = 100 * s0 / n;
+  v.shape_rest_mpere = ee / n;
+  v.shape_rest_zero_mpere = e0 / n;
   nlohmann::json line = {{"validation", v.step}, {"prn_mpjpe_cm", v.prn_mpjpe_cm}};
   if (e2e) {
     line["mrn_mpvpe_cm"] = v.mrn_mpvpe_cm;
@@ -311,6 +326,8 @@ TrainValidation Trainer::validate() {
     if (t.m().shape_head) {
       line["shape_rest_cm"] = v.shape_rest_cm;
       line["shape_rest_zero_cm"] = v.shape_rest_zero_cm;
+      line["shape_rest_mpere"] = v.shape_rest_mpere;
+      line["shape_rest_zero_mpere"] = v.shape_rest_zero_mpere;
     }
   }
   t.appendLog(line);
@@ -374,8 +391,10 @@ bool Trainer::resume() {
   if (saved != resumeKey(t.cfg) && !adds_head)
     throw InputError(fmt::format(
         "{}: the checkpoint was made with another training config (only the step counts, "
-        "checkpoint, log, validation and thread settings may change on --resume, and a shape "
-        "head may join before stage 3)",
+        "checkpoint, log, validation and thread settings and the inference polish's (net "
+        "ik_polish_iterations, ik_vertex_sigma_m, ik_joint_sigma_m, ik_shape_weight, "
+        "ik_pose_weight, ik_prior_shape_weight) may change on --resume, and a shape head may join "
+        "before stage 3)",
         what));
   try {
     torch::serialize::InputArchive sub;

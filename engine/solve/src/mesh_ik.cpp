@@ -132,7 +132,7 @@ void MeshIk::solveShape(const std::array<Eigen::Matrix3d, kNumJoints>& global, c
 }
 
 MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas,
-                           const KeypointSet* joints) const {
+                           const KeypointSet* joints, const Eigen::VectorXd* shape_mean) const {
   checkInputs(mesh, joints);
   const BodyModelData& d = model_.data();
   const SparseRow& w = d.weights;
@@ -228,13 +228,13 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas,
   for (int k = 0; k < kNumJoints; ++k)
     params.pose.row(k) = matrixToAxisAngle(local[static_cast<std::size_t>(k)]).transpose();
   params.transl = root - model_.restJoints(params.betas).row(0).transpose();
-  return finish(mesh, polish(mesh, params, joints));
+  return finish(mesh, polish(mesh, params, joints, shape_mean));
 }
 
 MeshIkResult MeshIk::refine(const Points3& mesh, const BodyParams& start,
-                            const KeypointSet* joints) const {
+                            const KeypointSet* joints, const Eigen::VectorXd* shape_mean) const {
   checkInputs(mesh, joints);
-  return finish(mesh, polish(mesh, start, joints));
+  return finish(mesh, polish(mesh, start, joints, shape_mean));
 }
 
 MeshIkResult MeshIk::finish(const Points3& mesh, const BodyParams& params) const {
@@ -259,8 +259,15 @@ void MeshIk::checkInputs(const Points3& mesh, const KeypointSet* joints) const {
   }
 }
 
-BodyParams MeshIk::polish(const Points3& mesh, BodyParams params, const KeypointSet* joints) const {
+BodyParams MeshIk::polish(const Points3& mesh, BodyParams params, const KeypointSet* joints,
+                          const Eigen::VectorXd* shape_mean) const {
   if (options_.polish_iterations > 0) {
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(model_.numBetas());
+    if (shape_mean != nullptr) {
+      if (shape_mean->size() != mean.size() || !shape_mean->allFinite())
+        throw InputError(fmt::format("MeshIK: the shape mean needs {} finite betas", mean.size()));
+      mean = *shape_mean;
+    }
     // Levenberg-Marquardt: on a network's mesh (not one the model can produce) plain
     // Gauss-Newton steps overshoot.
     LbsLinearization lin(model_);
@@ -280,7 +287,7 @@ BodyParams MeshIk::polish(const Points3& mesh, BodyParams params, const Keypoint
         jtj.setZero();
         jtr.setZero();
       }
-      double cost = ws * p.betas.squaredNorm();
+      double cost = ws * (p.betas - mean).squaredNorm();
       for (const int i : polish_vertices_) {
         const Eigen::Vector3d r = mesh.row(i).transpose() - lin.vertex(i, jac, &active);
         cost += wv * r.squaredNorm();
@@ -316,8 +323,8 @@ BodyParams MeshIk::polish(const Points3& mesh, BodyParams params, const Keypoint
       Eigen::VectorXd g = jtr;
       a.triangularView<Eigen::StrictlyUpper>() = a.transpose();
       a.diagonal().segment(72, nb).array() += ws;
-      g.segment(72, nb) -= ws * params.betas;
-      if (options_.shape_rounds == 0) {  // the shape is given: freeze the betas
+      g.segment(72, nb) -= ws * (params.betas - mean);
+      if (options_.shape_rounds == 0 && shape_mean == nullptr) {  // the shape is given: freeze the betas
         a.block(72, 0, nb, n).setZero();
         a.block(0, 72, n, nb).setZero();
         a.block(72, 72, nb, nb).setIdentity();

@@ -78,9 +78,10 @@ TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
   return s;
 }
 
-// What ShippedWeightsLoadAndGiveTheRecordedErrors measures with the shipped weights and the
-// joint-guided MeshIK polish (NetConfig::ik_polish_iterations; 12.10 / 12.58 without it).
-constexpr double kShippedMpjpeCm = 8.42, kShippedMpvpeCm = 8.41;
+// What ShippedWeightsLoadAndGiveTheRecordedErrors measures with the shipped weights (with the
+// shape head; 8.42 / 8.41 before it) and the joint-guided MeshIK polish
+// (NetConfig::ik_polish_iterations; 12.10 / 12.58 without it, before the head).
+constexpr double kShippedMpjpeCm = 8.42, kShippedMpvpeCm = 8.20;
 
 PointCloud cloudOf(const TrainSample& s) {
   PointCloud c;
@@ -217,11 +218,18 @@ TEST(Net, ResumeContinuesWithTheSameLosses) {
   EXPECT_EQ(rest.log[0].step, 3);
   EXPECT_EQ(rest.log[0].stage, "e2e");
   EXPECT_DOUBLE_EQ(rest.log[0].loss, all.log[2].loss);
-  // A checkpoint of another config is refused.
+  // A checkpoint of another config is refused; the inference polish's settings may change.
   TrainConfig other = cfg;
   other.lr = 1e-4;
   Trainer wrong(openBody(), other, b, fourSamples(), fourSamples());
   EXPECT_THROW(wrong.resume(), InputError);
+  TrainConfig polish = cfg;
+  polish.net.ik_pose_weight = 5;
+  polish.net.ik_polish_iterations = 4;
+  Trainer repolished(openBody(), polish, b, fourSamples(), fourSamples());
+  EXPECT_TRUE(repolished.resume());
+  repolished.saveWeights(b / "repolished.pt");
+  EXPECT_EQ(LidarHmrNet::load(b / "repolished.pt", openBody()).config().ik_pose_weight, 5);
   std::filesystem::remove_all(a);
   std::filesystem::remove_all(b);
 }
@@ -270,13 +278,14 @@ TEST(Net, TheShapeHeadTrainsInStage3AndJoinsAnEarlierRun) {
   // A checkpoint with a trained head does not resume without one.
   Trainer without(openBody(), plain, b, fourSamples(), fourSamples());
   HMR_EXPECT_THROW_WITH(without.resume(), InputError, "another training config");
-  // The weights carry the head; inference keeps its betas through MeshIK and both polishes.
+  // The weights carry the head, whose betas centre the polishes' shape priors
+  // (MeshIk.AShapeMeanCentresThePolishsBetasPrior).
   const LidarHmrNet net = LidarHmrNet::load(a / "weights.pt", openBody());
   EXPECT_TRUE(net.config().shape_head);
   const NetResult r = net.infer(cloudOf(sampleOnBody(11)));
   EXPECT_TRUE(r.params.betas.allFinite());
   EXPECT_GT(r.params.betas.norm(), 0);
-  EXPECT_EQ(r.params.betas, r.free_params.betas);
+  EXPECT_NE(r.params.betas, r.free_params.betas) << "the second polish refines them";
   std::filesystem::remove_all(a);
   std::filesystem::remove_all(b);
 }

@@ -96,6 +96,33 @@ TEST(MeshIk, NoisyMeshesComeBackSmooth) {
 // A network's mesh errs smoothly, part by part: each joint's region shifted by its own 4 cm
 // offset (blended by the skinning weights). Given the true joints, the polish pulls the body's
 // joints to them, and the surface follows; the result stays a model mesh (smooth).
+// A shape mean (a network's estimate of the betas) centres the polish's betas prior: a strong
+// prior keeps the betas at the mean; with the mean the polish refines given betas (shape_rounds
+// 0), which it otherwise keeps; a mean of the wrong size is an error.
+TEST(MeshIk, AShapeMeanCentresThePolishsBetasPrior) {
+  MeshIkOptions o;
+  o.shape_rounds = 0;
+  o.polish_iterations = 12;
+  o.polish_shape_weight = 1e3;
+  const MeshIk ik(openBody(), o);
+  const BodyParams truth = randomBodies(1, 11).front();
+  const Points3 mesh = openBody().forward(truth).vertices;
+  Eigen::VectorXd mean = truth.betas;
+  mean[0] += 1.5;  // a wrong estimate
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(truth.betas.size());
+  const MeshIkResult held = ik.solve(mesh, &zero, nullptr, &mean);
+  EXPECT_LT((held.params.betas - mean).norm(), 0.01) << "the strong prior holds the mean";
+  const MeshIkResult kept = ik.solve(mesh, &zero);
+  EXPECT_EQ(kept.params.betas, zero) << "without a mean the given betas stay";
+  o.polish_shape_weight = 1e-3;
+  const MeshIk weak(openBody(), o);
+  const MeshIkResult fitted = weak.refine(mesh, held.params, nullptr, &mean);
+  EXPECT_LT((fitted.params.betas - truth.betas).norm(), 0.2 * (mean - truth.betas).norm())
+      << "a weak prior lets the mesh decide";
+  const Eigen::VectorXd short_mean = Eigen::VectorXd::Zero(3);
+  HMR_EXPECT_THROW_WITH(ik.solve(mesh, &zero, nullptr, &short_mean), InputError, "shape mean");
+}
+
 TEST(MeshIk, GivenJointsPullTheBodyTowardsThem) {
   MeshIkOptions guided;
   guided.polish_iterations = 12;

@@ -47,9 +47,10 @@ struct NetConfig {
   // regressed at once by an MLP from the pooled PRN features and the PRN joints.
   std::string mesh_head = "mrn";
   // A shape head (the reference's MeshIK regresses the betas with a small MLP): the betas from
-  // the PRN joints' pairwise distances, the MRN's coarsest level's pairwise distances and pooled
-  // point features, trained in stage 3 (TrainConfig::shape_steps) on the frozen PRN and MRN.
-  // With it MeshIK and both polishes keep its betas (the shape is not solved from the mesh).
+  // the PRN joints' pairwise distances, the MRN's coarsest level's pairwise distances, each
+  // joint's points' mean distance from it (girth) and pooled point features, trained in stage 3 (TrainConfig::shape_steps) on the frozen PRN and MRN.
+  // With it MeshIK starts from its betas (the alternation keeps them) and both polishes' betas
+  // priors (ik_shape_weight, ik_prior_shape_weight) are centred on them instead of 0.
   bool shape_head = false;
   std::string Check() const;
   bool operator==(const NetConfig&) const = default;
@@ -92,7 +93,8 @@ struct TrainConfig {
   // e2e_lr 3e-4. 0 stops their gradient at the PRN's outputs.
   double e2e_prn_gradient = 0;
   // Stage 3: the shape head alone (net.shape_head) on the frozen PRN and MRN, Adam at shape_lr
-  // (lr_halve_at applies to it too), loss the rest-pose vertex error of its betas.
+  // (lr_halve_at applies to it too), loss the rest-pose vertex error (m) plus the relative
+  // edge-length error (MPERE's shape part) of its betas.
   int shape_steps = 0;
   int shape_batch = 16;
   double shape_lr = 1e-3;

@@ -46,10 +46,12 @@ struct TrainValidation {
   double prn_mpjpe_cm = 0;  // refined PRN joints (15)
   double mrn_mpvpe_cm = 0;  // MRN full mesh (stage 2 only)
   double ik_mpvpe_cm = 0;   // MeshIK mesh (stage 2 only)
-  // With a shape head (from stage 2 on): the rest-pose vertex error of its betas, and of the
-  // mean shape (betas 0) for comparison.
+  // With a shape head (from stage 2 on): the rest-pose vertex and edge errors of its betas, and
+  // of the mean shape (betas 0) for comparison.
   double shape_rest_cm = 0;
   double shape_rest_zero_cm = 0;
+  double shape_rest_mpere = 0;  // the relative edge-length error of the same rest shapes
+  double shape_rest_zero_mpere = 0;
 };
 
 struct TrainSummary {

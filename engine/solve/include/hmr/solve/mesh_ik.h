@@ -20,7 +20,7 @@
 // vertices) remove what the alternation leaves: pose and shape are coupled, and alternating
 // converges only linearly. Given joint positions (e.g. the PRN's, which are more accurate than a
 // network's mesh) join those steps as residuals (P_k - j_k) / joint_sigma_m beside the vertices'
-// (v_i - m_i) / vertex_sigma_m, with optional priors: betas ~ N(0, 1 / polish_shape_weight^2),
+// (v_i - m_i) / vertex_sigma_m, with optional priors: betas ~ N(0 or a given mean, 1 / polish_shape_weight^2),
 // local rotations (axis-angle, not the root's) ~ N(0, 1 / polish_pose_weight^2) (on the network's
 // meshes the pose prior lowered MPVPE and MPERE: README, Learned engine).
 // The re-posed mesh is smooth by construction (what lowers MPERE on network output).
@@ -78,12 +78,16 @@ class MeshIk {
   // (optional): the joints of non-zero weight join the polish, each residual scaled by the
   // square root of its weight (nothing changes when polish_iterations == 0). Throws
   // hmr::InputError for a non-finite joint of non-zero weight.
+  // `shape_mean` (optional) centres the polish's betas prior instead of 0 (e.g. a network's
+  // shape estimate); with it the polish refines the betas even when shape_rounds == 0.
   MeshIkResult solve(const Points3& mesh, const Eigen::VectorXd* betas = nullptr,
-                     const KeypointSet* joints = nullptr) const;
+                     const KeypointSet* joints = nullptr,
+                     const Eigen::VectorXd* shape_mean = nullptr) const;
   // The polish alone, from `start` (e.g. another MeshIk's answer, to continue it under other
   // priors); the same errors as solve().
   MeshIkResult refine(const Points3& mesh, const BodyParams& start,
-                      const KeypointSet* joints = nullptr) const;
+                      const KeypointSet* joints = nullptr,
+                      const Eigen::VectorXd* shape_mean = nullptr) const;
   // A batch, in parallel on `executor` (null: the shared pool); a worker's exception reaches
   // the caller.
   std::vector<MeshIkResult> solve(const std::vector<Points3>& meshes,
@@ -103,7 +107,8 @@ class MeshIk {
                   Eigen::VectorXd& betas, Eigen::Vector3d& root) const;
   std::vector<int> polish_vertices_;
   void checkInputs(const Points3& mesh, const KeypointSet* joints) const;
-  BodyParams polish(const Points3& mesh, BodyParams params, const KeypointSet* joints) const;
+  BodyParams polish(const Points3& mesh, BodyParams params, const KeypointSet* joints,
+                    const Eigen::VectorXd* shape_mean) const;
   MeshIkResult finish(const Points3& mesh, const BodyParams& params) const;
 };
 
