@@ -81,7 +81,7 @@ TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
 // What ShippedWeightsLoadAndGiveTheRecordedErrors measures with the shipped weights (with the
 // shape head; 8.42 / 8.41 before it) and the joint-guided MeshIK polish
 // (NetConfig::ik_polish_iterations; 12.10 / 12.58 without it, before the head).
-constexpr double kShippedMpjpeCm = 8.42, kShippedMpvpeCm = 8.20;
+constexpr double kShippedMpjpeCm = 8.32, kShippedMpvpeCm = 8.06;
 
 PointCloud cloudOf(const TrainSample& s) {
   PointCloud c;
