@@ -428,15 +428,22 @@ torch::Tensor pairwiseDistances(const torch::Tensor& p) {
 }
 }  // namespace
 
+namespace {
+constexpr int kShapeHidden = 128;
+// The shape head's pooled features (mean and max of the point features, mean point token) and
+// all of its inputs (forward() concatenates them in this order).
+int64_t shapePooled(const NetConfig& c) { return 2 * c.channels[0] + c.token_dim; }
+int64_t shapeInputs(const NetConfig& c, const BodyTensors& body) {
+  const int64_t top = body.levels.back().num_vertices;
+  return kNetJoints * (kNetJoints - 1) / 2 + top * (top - 1) / 2 + 2 * kNetJoints + shapePooled(c);
+}
+}  // namespace
+
 ShapeHeadImpl::ShapeHeadImpl(const NetConfig& config, const BodyTensors& body) {
-  const int64_t top = body.levels.back().num_vertices, c0 = config.channels[0];
-  const int64_t pooled = 2 * c0 + config.token_dim;
-  num_inputs = static_cast<int>(kNetJoints * (kNetJoints - 1) / 2 + top * (top - 1) / 2 +
-                                2 * kNetJoints + pooled);
-  pooled_norm = register_module("pooled_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({pooled})));
-  mlp = register_module("mlp", torch::nn::Sequential(torch::nn::Linear(num_inputs, 128), torch::nn::ReLU(),
-                                                     torch::nn::Linear(128, 128), torch::nn::ReLU(),
-                                                     torch::nn::Linear(128, body.num_betas)));
+  pooled_norm = register_module("pooled_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({shapePooled(config)})));
+  mlp = register_module("mlp", torch::nn::Sequential(torch::nn::Linear(shapeInputs(config, body), kShapeHidden),
+                                                     torch::nn::ReLU(), torch::nn::Linear(kShapeHidden, kShapeHidden),
+                                                     torch::nn::ReLU(), torch::nn::Linear(kShapeHidden, body.num_betas)));
   // Starts at the mean shape (betas 0).
   torch::NoGradGuard guard;
   auto last = mlp->ptr<torch::nn::LinearImpl>(4);
@@ -953,9 +960,9 @@ FlopCount countFlops(const NetConfig& c, const BodyTensors& body) {
               2 * (3 * v / 16) * (nb + 3) * (nb + 3) +      // normal equations
               2 * v * (24 * 9 + 9 + 3 * nb + 24 * 3);       // skinning
   if (c.shape_head) {  // counted with MeshIK, whose betas it gives
-    const double nc = body.levels.back().num_vertices;
-    f.mesh_ik += 2 * (kNetJoints * (kNetJoints - 1) / 2 + nc * (nc - 1) / 2 + 2 * kNetJoints + 2 * c0 + d) * 128 +
-                 2 * 128 * 128 + 2 * 128 * nb + 3 * nc * nc + 2 * n * kNetJoints * 5;
+    const double nc = body.levels.back().num_vertices, h = kShapeHidden;
+    f.mesh_ik += 2 * static_cast<double>(shapeInputs(c, body)) * h + 2 * h * h + 2 * h * nb +
+                 3 * nc * nc + 2 * n * kNetJoints * 5;
   }
   return f;
 }

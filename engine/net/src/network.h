@@ -172,7 +172,6 @@ TORCH_MODULE(LidarHmrModule);
 struct ShapeHeadImpl : torch::nn::Module {
   ShapeHeadImpl(const NetConfig& config, const BodyTensors& body);
   torch::Tensor forward(const PrnOutput& prn, const MrnOutput& mrn);
-  int num_inputs = 0;
   torch::nn::LayerNorm pooled_norm{nullptr};
   torch::nn::Sequential mlp{nullptr};
 };

@@ -133,6 +133,15 @@ struct Trainer::Impl {
     return lr;
   }
 
+  // The next `b` training samples as a batch.
+  net::Targets nextBatch(int b) const {
+    return batch(draw(train, samples, b), mixSeed(cfg.seed, 0x7265736d + samples));
+  }
+  void setRate(torch::optim::Adam& optimizer) const {
+    for (auto& group : optimizer.param_groups())
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(learningRate());
+  }
+
   void finishStep(TrainStep& log, int batch, Clock::time_point start) {
     samples += static_cast<std::uint64_t>(batch);
     log.step = ++step;
@@ -186,10 +195,8 @@ TrainStep Trainer::step() {
   const auto start = Clock::now();
   const bool e2e = t.e2e();
   const int b = e2e ? t.cfg.e2e_batch : t.cfg.prn_batch;
-  const std::vector<TrainSample> samples = t.draw(t.train, t.samples, b);
-  const net::Targets target = t.batch(samples, mixSeed(t.cfg.seed, 0x7265736d + t.samples));
-  for (auto& group : t.adam->param_groups())
-    static_cast<torch::optim::AdamOptions&>(group.options()).lr(t.learningRate());
+  const net::Targets target = t.nextBatch(b);
+  t.setRate(*t.adam);
   auto& module = t.m().module;
   module->train();
   t.adam->zero_grad();
@@ -238,10 +245,8 @@ TrainStep Trainer::shapeStep() {
   Impl& t = *impl_;
   const auto start = Clock::now();
   const int b = t.cfg.shape_batch;
-  const std::vector<TrainSample> samples = t.draw(t.train, t.samples, b);
-  const net::Targets target = t.batch(samples, mixSeed(t.cfg.seed, 0x7265736d + t.samples));
-  for (auto& group : t.shape_adam->param_groups())
-    static_cast<torch::optim::AdamOptions&>(group.options()).lr(t.learningRate());
+  const net::Targets target = t.nextBatch(b);
+  t.setRate(*t.shape_adam);
   auto& module = t.m().module;
   module->eval();
   net::PrnOutput prn;
