@@ -35,9 +35,20 @@ Points3 asPoints(const M& m) {
   return out;
 }
 
-// The rows of the paper's table (Table 1 / the ablations), in order.
-constexpr std::array<const char*, 5> kRows = {"PRN", "PRN+MRN", "LiDAR-HMR", "LiDAR-HMR+fit",
-                                              "Smplify-Cloud"};
+// The rows of the paper's table (Table 1 / the ablations), in order, then --decompose's: bodies
+// that take the pose or the betas from the ground truth, which split LiDAR-HMR's mesh error into
+// its pose and shape parts.
+constexpr std::array<const char*, 8> kRows = {"PRN", "PRN+MRN", "LiDAR-HMR", "LiDAR-HMR+fit",
+                                              "Smplify-Cloud", "true pose, mean shape",
+                                              "true pose, LiDAR-HMR shape", "LiDAR-HMR pose, true shape"};
+constexpr std::size_t kFirstDecomposeRow = 5;
+
+// `params` with `betas`, moved so that its root joint stays where `params` puts it.
+BodyParams withBetas(const BodyModel& model, BodyParams params, const Eigen::VectorXd& betas) {
+  params.transl += model.restJoints(params.betas).row(0).transpose() - model.restJoints(betas).row(0).transpose();
+  params.betas = betas;
+  return params;
+}
 // Points per person bins of the paper's figure.
 constexpr std::array<const char*, 5> kBins = {"all", "<50", "50-100", "100-300", ">300"};
 int binOf(std::size_t points) {
@@ -113,7 +124,7 @@ void addNetCommands(CLI::App& app) {
     std::filesystem::path data, weights, model, prior, json, plot;
     std::string split = "val";
     int count = 200;
-    bool no_fit = false, no_smplify = false, quiet = false;
+    bool no_fit = false, no_smplify = false, decompose = false, quiet = false;
   };
   auto ea = std::make_shared<EvalArgs>();
   CLI::App* eval = app.add_subcommand(
@@ -128,6 +139,8 @@ void addNetCommands(CLI::App& app) {
   eval->add_option("--plot", ea->plot, "Write MPVPE against points per person as PNG (VTK chart)");
   eval->add_flag("--no-fit", ea->no_fit, "Leave out the LiDAR-HMR+fit row");
   eval->add_flag("--no-smplify", ea->no_smplify, "Leave out the Smplify-Cloud row (the slowest)");
+  eval->add_flag("--decompose", ea->decompose,
+                 "Add rows with the true pose or the true betas (the pose and shape parts of the error)");
   eval->add_flag("--quiet", ea->quiet, "No progress bar");
   eval->callback([ea] {
     if (ea->split != "train" && ea->split != "val")
@@ -175,21 +188,32 @@ void addNetCommands(CLI::App& app) {
         const FitResult f = fitFromColdStart(*model, &prior, KeypointSet{}, s.points, {}, 4);
         plot_smplify.push_back(100 * add(4, evalJoints(f.body.joints), &f.body.vertices));
       }
+      if (ea->decompose) {
+        const auto row = [&](std::size_t k, const BodyParams& p) {
+          const BodyOutput body = model->forward(p);
+          add(k, evalJoints(body.joints), &body.vertices);
+        };
+        row(kFirstDecomposeRow, withBetas(*model, s.params, Eigen::VectorXd::Zero(s.params.betas.size())));
+        row(kFirstDecomposeRow + 1, withBetas(*model, s.params, r.params.betas));
+        row(kFirstDecomposeRow + 2, withBetas(*model, r.params, s.params.betas));
+      }
     }
     bar.finish();
     nlohmann::json out = {{"data", ea->data.string()}, {"split", ea->split}, {"persons", n},
                           {"net_ms_per_person", net_ms / static_cast<double>(n)}};
     fmt::print("{} persons of {} ({}); LiDAR-HMR {:.1f} ms per person\n", n, ea->data.string(), ea->split,
                net_ms / static_cast<double>(n));
-    fmt::print("{:<15} {:>6} {:>9} {:>12} {:>9} {:>7}\n", "row", "bin", "MPJPE cm", "PA-MPJPE cm", "MPVPE cm", "MPERE");
+    fmt::print("{:<26} {:>6} {:>9} {:>12} {:>9} {:>7}\n", "row", "bin", "MPJPE cm", "PA-MPJPE cm", "MPVPE cm", "MPERE");
     for (std::size_t row = 0; row < kRows.size(); ++row) {
-      if ((row == 3 && ea->no_fit) || (row == 4 && ea->no_smplify)) continue;
+      if ((row == 3 && ea->no_fit) || (row == 4 && ea->no_smplify) ||
+          (row >= kFirstDecomposeRow && !ea->decompose))
+        continue;
       nlohmann::json bins;
       for (std::size_t b = 0; b < kBins.size(); ++b) {
         const Sums& x = table[row][b];
         bins[kBins[b]] = x.json();
         if (x.n == 0) continue;
-        fmt::print("{:<15} {:>6} {:>9.2f} {:>12.2f} {:>9} {:>7}\n", kRows[row], kBins[b], 100 * x.mpjpe / x.n,
+        fmt::print("{:<26} {:>6} {:>9.2f} {:>12.2f} {:>9} {:>7}\n", kRows[row], kBins[b], 100 * x.mpjpe / x.n,
                    100 * x.pa / x.n, x.n_mesh ? fmt::format("{:.2f}", 100 * x.mpvpe / x.n_mesh) : "-",
                    x.n_mesh ? fmt::format("{:.3f}", x.mpere / x.n_mesh) : "-");
       }

@@ -810,7 +810,7 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
   EXPECT_EQ(inf.at("prn_joints").size(), 15U);
   EXPECT_EQ(readMesh(dir / "infer.obj").vertices.rows(), loadBodyModel(HMR_TEST_MODEL).numVertices());
 
-  r = runHmr("eval --data " + (dir / "data").string() + " --split train --count 2 --no-smplify --quiet --json " +
+  r = runHmr("eval --data " + (dir / "data").string() + " --split train --count 2 --no-smplify --decompose --quiet --json " +
              (dir / "eval.json").string() + weights);
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json ev = readJsonFile(dir / "eval.json");
@@ -822,6 +822,13 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
   EXPECT_TRUE(ev["rows"]["PRN"]["all"]["mpvpe_cm"].is_null()) << "PRN gives joints only";
   EXPECT_TRUE(ev["rows"]["LiDAR-HMR"]["all"]["mpvpe_cm"].is_number());
   EXPECT_FALSE(ev["rows"].contains("Smplify-Cloud"));
+  // --decompose: the true pose (its root joint where the truth has it) leaves only the shape's
+  // error, a few cm at most, whatever the tiny network's betas.
+  for (const char* row : {"true pose, mean shape", "true pose, LiDAR-HMR shape", "LiDAR-HMR pose, true shape"}) {
+    ASSERT_TRUE(ev.at("rows").contains(row)) << row;
+    EXPECT_TRUE(ev["rows"][row]["all"]["mpere"].is_number()) << row;
+  }
+  EXPECT_LT(ev["rows"]["true pose, mean shape"]["all"]["mpjpe_cm"].get<double>(), 6.0);
 
   // hmr run with the learned engines (run in hmr-net): every person says which engine made it.
   r = runHmr("synth scene --persons 2 --frames 1 --seed 4 --quiet --out " + (dir / "scene").string());

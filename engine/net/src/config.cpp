@@ -54,6 +54,7 @@ const JsonFields<NetConfig>& netFields() {
         .add("ik_shape_weight", &NetConfig::ik_shape_weight)
         .add("ik_pose_weight", &NetConfig::ik_pose_weight)
         .add("ik_prior_shape_weight", &NetConfig::ik_prior_shape_weight)
+        .add("flip_test", &NetConfig::flip_test)
         .add("mesh_head", &NetConfig::mesh_head)
         .add("shape_head", &NetConfig::shape_head);
     return f;

@@ -3,6 +3,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -46,6 +47,41 @@ std::unique_ptr<LidarHmrNet::Impl> makeImpl(std::shared_ptr<const BodyModel> mod
     impl->ik_prior = std::make_unique<MeshIk>(impl->model, ik);
   }
   return impl;
+}
+
+// Flip test: the crop mirrored left to right (y -> -y in the network's frame, where the sensor
+// looks along +x) is a mirrored person seen the same way. Its joints, mirrored back with left and
+// right swapped, are a second estimate of the crop's.
+torch::Tensor mirrorY(const torch::Tensor& xyz) {
+  return xyz * torch::tensor({1.0f, -1.0f, 1.0f}, xyz.options());
+}
+
+torch::Tensor mirroredJointIndex() {
+  std::vector<int64_t> index(kNetJoints);
+  for (int e = 0; e < kNetJoints; ++e) {
+    const int twin = kMirrorJoint[static_cast<std::size_t>(kEvalJoints[static_cast<std::size_t>(e)])];
+    const auto it = std::find(kEvalJoints.begin(), kEvalJoints.end(), twin);
+    index[static_cast<std::size_t>(e)] = it - kEvalJoints.begin();
+  }
+  return torch::tensor(index, torch::kLong);
+}
+
+// The first `b` crops' PRN output, its joints and segmentation logits the mean of theirs and the
+// mirrored copies' (crops b..2b-1) brought back.
+net::PrnOutput averageFlips(const net::PrnOutput& both, int64_t b) {
+  const auto first = [&](const torch::Tensor& t) { return t.slice(0, 0, b); };
+  const torch::Tensor swap = mirroredJointIndex();
+  net::PrnOutput out = both;
+  out.points = first(both.points);
+  out.features = first(both.features);
+  out.offsets = first(both.offsets);
+  out.voted = first(both.voted);
+  out.voted_mask = first(both.voted_mask);
+  out.point_tokens = first(both.point_tokens);
+  out.joints = 0.5 * (first(both.joints) + mirrorY(both.joints.slice(0, b).index_select(1, swap)));
+  const torch::Tensor classes = torch::cat({swap, torch::tensor({int64_t{kNetJoints}}, torch::kLong)});
+  out.seg_logits = 0.5 * (first(both.seg_logits) + both.seg_logits.slice(0, b).index_select(2, classes));
+  return out;
 }
 
 }  // namespace
@@ -166,7 +202,9 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
     }
   }
   const auto t1 = Clock::now();
-  const net::PrnOutput prn = m.module->prn(points);
+  const net::PrnOutput prn = m.config.flip_test
+                                 ? averageFlips(m.module->prn(torch::cat({points, mirrorY(points)})), b)
+                                 : m.module->prn(points);
   const auto t2 = Clock::now();
   const net::MrnOutput mrn = m.module->mrn(prn);
   const torch::Tensor head_betas =

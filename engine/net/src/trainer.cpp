@@ -25,9 +25,9 @@ nlohmann::json resumeKey(const TrainConfig& c) {
   for (const char* k : {"prn_steps", "e2e_steps", "shape_steps", "checkpoint_steps",
                         "checkpoint_minutes", "log_steps", "val_steps", "val_samples", "threads"})
     j.erase(k);
-  // Inference's polish settings: training never polishes.
+  // Inference's polish and flip-test settings: training uses neither.
   for (const char* k : {"ik_polish_iterations", "ik_vertex_sigma_m", "ik_joint_sigma_m",
-                        "ik_shape_weight", "ik_pose_weight", "ik_prior_shape_weight"})
+                        "ik_shape_weight", "ik_pose_weight", "ik_prior_shape_weight", "flip_test"})
     j["net"].erase(k);
   return j;
 }
@@ -396,9 +396,9 @@ bool Trainer::resume() {
   if (saved != resumeKey(t.cfg) && !adds_head)
     throw InputError(fmt::format(
         "{}: the checkpoint was made with another training config (only the step counts, "
-        "checkpoint, log, validation and thread settings and the inference polish's (net "
+        "checkpoint, log, validation and thread settings and inference's (net "
         "ik_polish_iterations, ik_vertex_sigma_m, ik_joint_sigma_m, ik_shape_weight, "
-        "ik_pose_weight, ik_prior_shape_weight) may change on --resume, and a shape head may join "
+        "ik_pose_weight, ik_prior_shape_weight, flip_test) may change on --resume, and a shape head may join "
         "before stage 3)",
         what));
   try {

@@ -2,6 +2,7 @@
 // against the solve layer's, and weights for another body model.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -79,9 +80,10 @@ TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
 }
 
 // What ShippedWeightsLoadAndGiveTheRecordedErrors measures with the shipped weights (with the
-// shape head; 8.42 / 8.41 before it) and the joint-guided MeshIK polish
-// (NetConfig::ik_polish_iterations; 12.10 / 12.58 without it, before the head).
-constexpr double kShippedMpjpeCm = 8.32, kShippedMpvpeCm = 8.06;
+// shape head and the flip test; 8.32 / 8.06 without the flip test, 8.42 / 8.41 before the head)
+// and the joint-guided MeshIK polish (NetConfig::ik_polish_iterations; 12.10 / 12.58 without it,
+// before the head).
+constexpr double kShippedMpjpeCm = 7.77, kShippedMpvpeCm = 7.71;
 
 PointCloud cloudOf(const TrainSample& s) {
   PointCloud c;
@@ -133,6 +135,39 @@ TEST(Net, LargeCropsAndBatchesAgreeWithSingleCrops) {
   const NetResult single = net.infer(cloudOf(b));
   EXPECT_LT((single.prn_joints - both[1].prn_joints).cwiseAbs().maxCoeff(), 1e-4);
   EXPECT_LT((single.levels[0] - both[1].levels[0]).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// The flip test's joints are the mean of the crop's and of its mirror image's (brought back, left
+// and right swapped), each as the network without it gives them.
+TEST(Net, TheFlipTestAveragesTheCropAndItsMirrorImage) {
+  using Joints15 = Eigen::Matrix<double, kNetJoints, 3, Eigen::RowMajor>;
+  NetConfig with = tinyNet(), without = tinyNet();
+  with.flip_test = true;
+  without.flip_test = false;
+  const LidarHmrNet net(openBody(), with, 3), plain(openBody(), without, 3);
+  // A crop centred on the x axis, where the network's frame is the sensor's, and its mirror
+  // image across the vertical plane through the sensor and the crop.
+  PointCloud crop = cloudOf(sampleOnBody(4, 150)), mirrored;
+  float lo = crop.points[0].y(), hi = lo;
+  for (const auto& p : crop.points) lo = std::min(lo, p.y()), hi = std::max(hi, p.y());
+  for (auto& p : crop.points) p.y() -= 0.5f * (lo + hi);
+  for (const auto& p : crop.points) mirrored.points.emplace_back(p.x(), -p.y(), p.z());
+  const auto mirror = [](const Joints15& j) {
+    Joints15 out;
+    for (int e = 0; e < kNetJoints; ++e) {
+      const int twin = kMirrorJoint[static_cast<std::size_t>(kEvalJoints[static_cast<std::size_t>(e)])];
+      const auto k = std::find(kEvalJoints.begin(), kEvalJoints.end(), twin) - kEvalJoints.begin();
+      out.row(e) << j(k, 0), -j(k, 1), j(k, 2);
+    }
+    return out;
+  };
+  const Joints15 a = plain.infer(crop).prn_joints,
+                                             b = plain.infer(mirrored).prn_joints;
+  ASSERT_GT((a - mirror(b)).cwiseAbs().maxCoeff(), 1e-3);  // the plain network is not symmetric
+  const NetResult r = net.infer(crop);
+  EXPECT_LT((r.prn_joints - 0.5 * (a + mirror(b))).cwiseAbs().maxCoeff(), 1e-4);
+  // So the flip-tested network is: the mirror image gives the mirrored joints.
+  EXPECT_LT((net.infer(mirrored).prn_joints - mirror(r.prn_joints)).cwiseAbs().maxCoeff(), 1e-4);
 }
 
 TEST(Net, EmptyCropIsAnInputError) {

@@ -43,6 +43,9 @@ struct NetConfig {
   // root's) ~ N(0, 1 / ik_pose_weight^2) rad, and this prior weight on the betas.
   double ik_pose_weight = 3;
   double ik_prior_shape_weight = 3;
+  // Inference only: the PRN also sees the crop mirrored left to right, and its joints and
+  // segmentation are the mean of both (the mirrored copy's brought back, left and right swapped).
+  bool flip_test = true;
   // "mrn": the coarse-to-fine MRN; "direct": the paper's ablation baseline, the full mesh
   // regressed at once by an MLP from the pooled PRN features and the PRN joints.
   std::string mesh_head = "mrn";
