@@ -13,9 +13,6 @@ NetworkBody networkBody(const NetResult& r) {
   for (const float c : r.person_confidence) sum += c;
   b.person_confidence = r.person_confidence.empty() ? 0.0 : sum / static_cast<double>(r.person_confidence.size());
   b.point_confidence = r.person_confidence;
-  b.fit_start = r.free_params;
-  b.fit_start_joints = r.free_joints;
-  b.has_fit_start = true;
   return b;
 }
 

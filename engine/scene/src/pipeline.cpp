@@ -133,14 +133,9 @@ KeypointSet networkKeypoints(const NetworkBody& net, const KeypointSet& given, d
 FitResult fitFromNetwork(const BodyModel& model, const PosePrior* prior, const NetworkBody& net,
                          const KeypointSet& given, const std::vector<Eigen::Vector3f>& points,
                          const PipelineOptions& options, const Control& control) {
-  NetworkBody start = net;
-  if (net.has_fit_start) {
-    start.params = net.fit_start;
-    start.joints = net.fit_start_joints;
-  }
   const KeypointSet guided = networkKeypoints(
-      start, given, options.fit.keypoint_sigma_m / options.network_joint_sigma_m);
-  return fitBody(model, prior, guided, points, options.fit, &start.params, control);
+      net, given, options.fit.keypoint_sigma_m / options.network_joint_sigma_m);
+  return fitBody(model, prior, guided, points, options.fit, &net.params, control);
 }
 
 const char* engineName(PersonEngine engine) {

@@ -36,8 +36,7 @@ struct NetResult {
   BodyParams params;                     // MeshIK, in the crop's frame
   Points3 vertices;                      // the body model's mesh for `params`
   // The body before the polish's pose prior (NetConfig::ik_pose_weight; the same body without
-  // it): what lidar-hmr+fit starts from, its joints among the keypoints (the prior pulls hands,
-  // feet and twists towards the rest pose, which the fit would have to undo).
+  // it), where the second polish starts.
   BodyParams free_params;
   JointPositions free_joints;
   std::vector<float> person_confidence;  // per input point: 1 - p(background)

@@ -58,11 +58,6 @@ struct NetworkBody {
   bool has_prn_joints = false;
   double person_confidence = 0;  // mean over the crop's points of 1 - p(background)
   std::vector<float> point_confidence;  // per crop point, 1 - p(background); empty: unknown
-  // Where lidar-hmr+fit starts (NetResult::free_params / free_joints) when `has_fit_start`:
-  // the network's body before its pose prior.
-  BodyParams fit_start;
-  JointPositions fit_start_joints = JointPositions::Zero();
-  bool has_fit_start = false;
 };
 // lidar-hmr+fit's keypoints: `given` (a dataset's) where set; for the others the PRN's joints
 // (or the mesh's where it has none), with weight `weight`.
@@ -148,8 +143,8 @@ struct FrameResult {
   std::vector<char> is_ground;
   std::vector<std::vector<int>> clusters;
 };
-// lidar-hmr+fit's refinement: one Smplify-Cloud fit (options.fit) from the network's body
-// (fit_start where it has one), with networkKeypoints(given) at sigma
+// lidar-hmr+fit's refinement: one Smplify-Cloud fit (options.fit) from the network's body,
+// with networkKeypoints(given) at sigma
 // options.network_joint_sigma_m and the points. What hmr run and hmr eval's fit row do.
 FitResult fitFromNetwork(const BodyModel& model, const PosePrior* prior, const NetworkBody& net,
                          const KeypointSet& given, const std::vector<Eigen::Vector3f>& points,
