@@ -124,7 +124,7 @@ std::int64_t LidarHmrNet::numParameters() const {
 
 LidarHmrNet::Flops LidarHmrNet::flopsPerPerson() const {
   const net::FlopCount f = net::countFlops(impl_->config, impl_->body);
-  return {f.prn, f.mrn, f.mesh_ik};
+  return {impl_->config.flip_test ? 2 * f.prn : f.prn, f.mrn, f.mesh_ik};
 }
 
 void LidarHmrNet::save(const std::filesystem::path& path) const {

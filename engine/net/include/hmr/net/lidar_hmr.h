@@ -82,8 +82,9 @@ class LidarHmrNet {
   const NetConfig& config() const;
   const BodyModel& model() const;
   std::int64_t numParameters() const;
-  // Multiply-adds x 2 per person at batch 1, counted layer by layer (kNN, attention, MLPs,
-  // graph convolutions, MeshIK); a breakdown by stage.
+  // Multiply-adds x 2 per person at batch 1 in infer(), counted layer by layer (kNN, attention,
+  // MLPs, graph convolutions, MeshIK; the flip test's second PRN pass, not the polish); a
+  // breakdown by stage.
   struct Flops {
     double prn = 0, mrn = 0, mesh_ik = 0;
     double total() const { return prn + mrn + mesh_ik; }
