@@ -398,8 +398,8 @@ bool Trainer::resume() {
         "{}: the checkpoint was made with another training config (only the step counts, "
         "checkpoint, log, validation and thread settings and inference's (net "
         "ik_polish_iterations, ik_vertex_sigma_m, ik_joint_sigma_m, ik_shape_weight, "
-        "ik_pose_weight, ik_prior_shape_weight, flip_test) may change on --resume, and a shape head may join "
-        "before stage 3)",
+        "ik_pose_weight, ik_prior_shape_weight, flip_test) may change on --resume, and a shape "
+        "head may join before stage 3)",
         what));
   try {
     torch::serialize::InputArchive sub;

@@ -144,8 +144,8 @@ struct FrameResult {
   std::vector<std::vector<int>> clusters;
 };
 // lidar-hmr+fit's refinement: one Smplify-Cloud fit (options.fit) from the network's body,
-// with networkKeypoints(given) at sigma
-// options.network_joint_sigma_m and the points. What hmr run and hmr eval's fit row do.
+// with networkKeypoints(given) at sigma options.network_joint_sigma_m and the points. What hmr
+// run and hmr eval's fit row do.
 FitResult fitFromNetwork(const BodyModel& model, const PosePrior* prior, const NetworkBody& net,
                          const KeypointSet& given, const std::vector<Eigen::Vector3f>& points,
                          const PipelineOptions& options, const Control& control = {});
