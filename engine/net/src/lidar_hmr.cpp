@@ -56,21 +56,27 @@ torch::Tensor mirrorY(const torch::Tensor& xyz) {
   return xyz * torch::tensor({1.0f, -1.0f, 1.0f}, xyz.options());
 }
 
-torch::Tensor mirroredJointIndex() {
-  std::vector<int64_t> index(kNetJoints);
-  for (int e = 0; e < kNetJoints; ++e) {
-    const int twin = kMirrorJoint[static_cast<std::size_t>(kEvalJoints[static_cast<std::size_t>(e)])];
-    const auto it = std::find(kEvalJoints.begin(), kEvalJoints.end(), twin);
-    index[static_cast<std::size_t>(e)] = it - kEvalJoints.begin();
-  }
-  return torch::tensor(index, torch::kLong);
+// Each of the 15 joints' left/right counterpart (`with_background`: and the segmentation's
+// background class, last, its own), built once.
+const torch::Tensor& mirroredJointIndex(bool with_background) {
+  static const auto make = [](bool background) {
+    std::vector<int64_t> index;
+    for (const int joint : kEvalJoints) {
+      const int twin = kMirrorJoint[static_cast<std::size_t>(joint)];
+      index.push_back(std::find(kEvalJoints.begin(), kEvalJoints.end(), twin) - kEvalJoints.begin());
+    }
+    if (background) index.push_back(kNetJoints);
+    return torch::tensor(index, torch::kLong);
+  };
+  static const torch::Tensor joints = make(false), classes = make(true);
+  return with_background ? classes : joints;
 }
 
 // The first `b` crops' PRN output, its joints and segmentation logits the mean of theirs and the
 // mirrored copies' (crops b..2b-1) brought back.
 net::PrnOutput averageFlips(const net::PrnOutput& both, int64_t b) {
   const auto first = [&](const torch::Tensor& t) { return t.slice(0, 0, b); };
-  const torch::Tensor swap = mirroredJointIndex();
+  const torch::Tensor& swap = mirroredJointIndex(false);
   net::PrnOutput out = both;
   out.points = first(both.points);
   out.features = first(both.features);
@@ -79,8 +85,8 @@ net::PrnOutput averageFlips(const net::PrnOutput& both, int64_t b) {
   out.voted_mask = first(both.voted_mask);
   out.point_tokens = first(both.point_tokens);
   out.joints = 0.5 * (first(both.joints) + mirrorY(both.joints.slice(0, b).index_select(1, swap)));
-  const torch::Tensor classes = torch::cat({swap, torch::tensor({int64_t{kNetJoints}}, torch::kLong)});
-  out.seg_logits = 0.5 * (first(both.seg_logits) + both.seg_logits.slice(0, b).index_select(2, classes));
+  out.seg_logits =
+      0.5 * (first(both.seg_logits) + both.seg_logits.slice(0, b).index_select(2, mirroredJointIndex(true)));
   return out;
 }
 
