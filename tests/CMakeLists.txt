@@ -30,7 +30,7 @@ hmr_test(test_openbody LABELS integration SOURCES engine/body/openbody_test.cpp 
 hmr_test(test_sim LABELS unit SOURCES engine/sim/sensor_test.cpp engine/sim/bvh_test.cpp DEPS hmr::sim)
 hmr_test(test_sim_integration LABELS integration
          SOURCES engine/sim/retarget_test.cpp engine/sim/lidar_test.cpp engine/sim/synth_test.cpp DEPS hmr::sim fmt::fmt)
-hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp engine/solve/fit_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
+hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp engine/solve/fit_test.cpp engine/solve/refit_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
 if(HMR_BUILD_NET)
   hmr_test(test_net LABELS integration SOURCES engine/net/net_test.cpp engine/net/procrustes_test.cpp
            DEPS hmr::net hmr::solve hmr::sim nlohmann_json::nlohmann_json)
@@ -68,6 +68,10 @@ hmr_test(test_scene LABELS integration SOURCES engine/scene/scene_test.cpp engin
          DEPS hmr::scene hmr::sim hmr_plugins)
 hmr_test(test_bad_inputs LABELS unit SOURCES bad_inputs_test.cpp DEPS hmr::scene hmr::sim hmr_plugins)
 target_compile_definitions(test_bad_inputs PRIVATE HMR_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}")
+
+# The studio's editing session (no Qt, no X): undo history and refit scheduling.
+hmr_test(test_session LABELS unit SOURCES studio/session_test.cpp
+         DEPS hmr_studio_document hmr::sim hmr_plugins)
 
 # Durability: SIGKILL a writer of every file kind at random moments.
 add_executable(durability_writer durability/durability_writer.cpp)

@@ -12,8 +12,8 @@ if(HMR_BUILD_NET)
   target_include_directories(hmr_network_body PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(hmr_network_body PUBLIC hmr::net hmr::scene PRIVATE hmr_warnings)
   add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp model_paths.cpp network_loader.cpp
-                         run_command.cpp demo_command.cpp motions.cpp)
-  target_link_libraries(hmr-net PRIVATE hmr_network_body hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
+                         run_command.cpp demo_command.cpp motions.cpp annotate_command.cpp)
+  target_link_libraries(hmr-net PRIVATE hmr_network_body hmr_studio_document hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
                         hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
   if(HMR_HAVE_WIDGETS)
     target_link_libraries(hmr-net PRIVATE hmr::widgets)  # hmr eval --plot (VTK chart)

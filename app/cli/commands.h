@@ -27,6 +27,7 @@ void addFitCommand(CLI::App& app);  // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
 void addTrainCommand(CLI::App& app);  // hmr train (the learned engine)
 void addNetCommands(CLI::App& app);   // hmr infer, hmr eval (the learned engine)
+void addAnnotateCommand(CLI::App& app);  // hmr annotate-sim (the simulated annotator; in hmr-net)
 void registerNetworkLoader();          // hmr-net: the learned engine for hmr run / hmr demo
 void addRenderCommand(CLI::App& app);  // when built with the scene layer (HMR_HAVE_RENDER)
 // The pose prior ($HMR_POSE_PRIOR; default resources/pose_prior.npz).

@@ -13,6 +13,7 @@
 #include "hmr/io/mesh_io.h"
 #include "hmr/sim/pose_sampler.h"
 #include "hmr/solve/fit.h"
+#include "hmr/solve/refit.h"
 
 namespace hmr::cli {
 namespace {
@@ -37,7 +38,9 @@ void addFitCommand(CLI::App& app) {
   cmd->add_option("--out", a->out, "Result JSON")->required();
   cmd->add_option("--mesh", a->mesh, "Also write the fitted mesh (.obj or .ply)");
   cmd->add_option("--init", a->init,
-                  "Start from these parameters (JSON with smplx keys), e.g. to refit after an edit")
+                  "The body to correct (JSON with smplx keys, e.g. the studio's X_engine.json): the "
+                  "studio's correction refit from it, --keypoints the corrected joints (its "
+                  "defaults; --keypoint-sigma and --point-sigma do not apply)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)")
       ->check(CLI::ExistingFile);
@@ -70,11 +73,19 @@ void addFitCommand(CLI::App& app) {
       points = readCropPoints(a->points);
       if (points.empty()) throw InputError(a->points.string() + ": the point crop is empty");
     }
-    std::unique_ptr<BodyParams> init;
-    if (!a->init.empty()) init = std::make_unique<BodyParams>(readBodyParams(a->init));
-    const FitResult r =
-        init ? fitBody(model, prior.get(), kp, points, a->options, init.get())
-             : fitFromColdStart(model, prior.get(), kp, points, a->options, a->heading_starts);
+    FitResult r;
+    if (!a->init.empty()) {  // what the studio's refit does (Document::refit, the same defaults)
+      Corrections corrections;
+      for (int k = 0; k < kNumJoints; ++k) {
+        corrections.set[static_cast<std::size_t>(k)] = kp.weight[static_cast<std::size_t>(k)] > 0;
+        corrections.positions.row(k) = kp.positions.row(k);
+      }
+      RefitResult f = refitBody(model, prior.get(), readBodyParams(a->init), corrections, points,
+                                RefitOptions{}, RefitMode::kFinal);
+      r = {std::move(f.params), std::move(f.body), f.summary};
+    } else {
+      r = fitFromColdStart(model, prior.get(), kp, points, a->options, a->heading_starts);
+    }
     nlohmann::json out = bodyParamsToJson(r.params);
     out["joints"] = jointsToJson(r.body.joints);
     out["summary"] = fitSummaryToJson(r.summary);

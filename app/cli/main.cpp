@@ -69,7 +69,7 @@ bool needsNetwork(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   if (argc > 1 && (std::string_view(argv[1]) == "train" || std::string_view(argv[1]) == "infer" ||
-                   std::string_view(argv[1]) == "eval"))
+                   std::string_view(argv[1]) == "eval" || std::string_view(argv[1]) == "annotate-sim"))
     runTrainer(argv);
   if (needsNetwork(argc, argv)) runTrainer(argv);
   hmr::builtinReaders();  // every command reads frames through ReaderRegistry::global()
@@ -88,6 +88,9 @@ int main(int argc, char** argv) {
   app.add_subcommand("train", "Train the learned engine (hmr train --help; runs hmr-net)");
   app.add_subcommand("infer", "The learned engine on one crop (hmr infer --help; runs hmr-net)");
   app.add_subcommand("eval", "The paper's table on a person dataset (hmr eval --help; runs hmr-net)");
+  app.add_subcommand("annotate-sim",
+                     "The simulated annotator: corrections and refits as the studio makes them "
+                     "(hmr annotate-sim --help; runs hmr-net)");
 #ifdef HMR_HAVE_RENDER
   hmr::cli::addRenderCommand(app);
 #endif

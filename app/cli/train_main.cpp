@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   hmr::builtinReaders();
   hmr::cli::addTrainCommand(app);
   hmr::cli::addNetCommands(app);
+  hmr::cli::addAnnotateCommand(app);
   hmr::cli::addRunCommand(app);
   hmr::cli::addDemoCommand(app);
   hmr::cli::registerNetworkLoader();

@@ -1,10 +1,10 @@
 # hmr-studio: the Qt 5 desktop application over the scene layer (widgets/) and the engine.
 # The document (frames, corrections, the project file) has no Qt and no VTK: the durability test
 # writes projects through it in every build, the sanitizer one included.
-add_library(hmr_studio_document STATIC document.cpp)
+add_library(hmr_studio_document STATIC document.cpp session.cpp)
 target_include_directories(hmr_studio_document PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hmr_studio_document PUBLIC hmr::scene fmt::fmt nlohmann_json::nlohmann_json
-                      PRIVATE hmr_warnings)
+                      Threads::Threads PRIVATE hmr_warnings)
 find_package(Qt5 COMPONENTS Widgets Concurrent Test QUIET)
 if(NOT Qt5_FOUND OR NOT HMR_HAVE_WIDGETS)
   message(STATUS "Qt 5 or the scene layer missing: hmr-studio is not built")

@@ -14,6 +14,7 @@
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
 #include "hmr/io/npy.h"
+#include "hmr/io/point_cloud.h"
 
 namespace hmr::studio {
 namespace {
@@ -45,7 +46,12 @@ nlohmann::json personJson(const StudioPerson& p) {
                       {"fit_cost", p.result.fit.final_cost},
                       {"changed_by", p.changed_by},
                       {"changed_at", p.changed_at}};
-  if (p.result.reconstructed) j["params"] = bodyParamsToJson(p.result.params);
+  if (p.result.reconstructed) {
+    j["params"] = bodyParamsToJson(p.result.params);
+    j["reference"] = bodyParamsToJson(p.reference);
+  }
+  j["engine"] = p.result.engine;
+  j["person_score"] = p.result.person_score;
   nlohmann::json kp = nlohmann::json::object();
   for (int k = 0; k < kNumJoints; ++k) {
     if (!p.user_set[static_cast<std::size_t>(k)]) continue;
@@ -62,7 +68,7 @@ void checkPersonJson(const nlohmann::json& j, const std::string& where) {
   rejectUnknownKeys(j,
                     {"id", "source", "deleted", "edited", "reconstructed", "box", "params",
                      "keypoints", "num_points", "distance", "fit_cost", "changed_by",
-                     "changed_at"},
+                     "changed_at", "reference", "engine", "person_score"},
                     where);
   withJsonErrors(where, [&] {
     jsonInt(j.at("id"), where + ": key 'id'");
@@ -74,6 +80,9 @@ void checkPersonJson(const nlohmann::json& j, const std::string& where) {
     (void)j.at("edited").get<bool>();
     boxFromJson(j.at("box"), where + ": key 'box'");
     if (j.contains("params")) bodyParamsFromJson(j.at("params"), where + ": key 'params'");
+    if (j.contains("reference")) bodyParamsFromJson(j.at("reference"), where + ": key 'reference'");
+    if (j.contains("engine")) (void)j.at("engine").get<std::string>();
+    if (j.contains("person_score")) (void)j.at("person_score").get<double>();
     if (source == "user" && !j.contains("params"))
       throw InputError(where + ": a person added by the user needs 'params'");
     for (const auto& [name, value] : j.at("keypoints").items()) {
@@ -95,7 +104,12 @@ void applyPersonJson(const nlohmann::json& j, StudioPerson& p) {
   if (j.contains("params")) {
     p.result.params = bodyParamsFromJson(j.at("params"), "params");
     p.result.reconstructed = true;
+    p.reference = j.contains("reference") ? bodyParamsFromJson(j.at("reference"), "reference")
+                                          : p.result.params;
   }
+  if (j.contains("engine")) p.result.engine = j.at("engine").get<std::string>();
+  if (j.contains("person_score")) p.result.person_score = j.at("person_score").get<double>();
+  p.result.fit.final_cost = j.value("fit_cost", p.result.fit.final_cost);
   p.user_set.fill(false);
   for (const auto& [name, value] : j.at("keypoints").items()) {
     const int k = *smplJointIndex(name);
@@ -110,6 +124,22 @@ int StudioPerson::userSetCount() const {
   int n = 0;
   for (bool b : user_set) n += b ? 1 : 0;
   return n;
+}
+
+Corrections StudioPerson::corrections() const {
+  Corrections c;
+  c.set = user_set;
+  for (int k = 0; k < kNumJoints; ++k) {
+    if (user_set[static_cast<std::size_t>(k)]) c.positions.row(k) = keypoints.row(k);
+  }
+  return c;
+}
+
+bool StudioPerson::sameCorrections(const StudioPerson& o) const {
+  return result.id == o.result.id && user_set == o.user_set &&
+         corrections().positions == o.corrections().positions &&
+         reference.pose == o.reference.pose && reference.betas == o.reference.betas &&
+         reference.transl == o.reference.transl;
 }
 
 std::string nowIso8601() {
@@ -159,6 +189,7 @@ StudioFrame Document::loadFrame(std::size_t i, const Control& control) const {
     StudioPerson p;
     if (r.vertices.rows() == 0) completeBody(*model_, r);
     if (r.crop.empty()) r.crop = cropForBox(f, r.box, options_.pipeline.localize).cloud;
+    p.reference = r.params;
     p.result = std::move(r);
     f.persons.push_back(std::move(p));
   }
@@ -190,31 +221,18 @@ bool Document::isLoaded(std::size_t i) const { return frames_.at(i).loaded; }
 StudioFrame& Document::frame(std::size_t i) { return frames_.at(i); }
 const StudioFrame& Document::frame(std::size_t i) const { return frames_.at(i); }
 
-PersonResult Document::refit(const StudioPerson& person, bool drag, const Control& control) const {
+PersonResult Document::refit(const StudioPerson& person, RefitMode mode, const Control& control) const {
   if (!person.result.reconstructed)
     throw InputError(fmt::format("person {} has no body to refit", person.result.id));
-  PersonAnnotation keypoints;
-  keypoints.id = person.result.id;
-  for (int k = 0; k < kNumJoints; ++k) {
-    const auto K = static_cast<std::size_t>(k);
-    const bool user = person.user_set[K];
-    keypoints.keypoints.positions.row(k) = user ? person.keypoints.row(k) : person.result.joints.row(k);
-    keypoints.keypoints.weight[K] = user ? options_.user_keypoint_weight : 1.0;
-  }
-  Crop crop;
-  crop.cloud = person.result.crop;
-  crop.box = person.result.box;
-  crop.distance = person.result.distance;
-  PipelineOptions options = options_.pipeline;
-  options.fit = drag ? options_.drag_refit : options_.refit;
-  options.use_keypoints = true;
-  PersonResult r = reconstructPerson(*model_, prior_.get(), crop, &keypoints, &person.result.params,
-                                     options, control);
-  r.id = person.result.id;
-  r.box = person.result.box;
-  r.distance = person.result.distance;
-  r.annotation_id = person.result.annotation_id;
-  r.engine = "smplify-cloud (refit)";
+  const RefitResult f = refitBody(*model_, prior_.get(), person.reference, person.corrections(),
+                                  person.result.crop.points, options_.refit, mode,
+                                  &person.result.params, control);
+  PersonResult r = person.result;
+  r.params = f.params;
+  r.joints = f.body.joints;
+  r.vertices = f.body.vertices;
+  r.fit = f.summary;
+  r.self_check_mpere = selfCheckMpere(*model_, f.params, f.body.vertices);
   return r;
 }
 
@@ -228,6 +246,7 @@ StudioPerson Document::addPersonAt(const StudioFrame& f, const Eigen::Vector3d& 
   int id = 0;
   for (const StudioPerson& q : f.persons) id = std::max(id, q.result.id + 1);
   p.result.id = id;
+  p.reference = p.result.params;
   p.added = true;
   touch(p);
   return p;
@@ -339,14 +358,14 @@ void exportParams(const std::filesystem::path& path, const BodyParams& params) {
 }
 
 void exportKeypoints(const std::filesystem::path& path, const StudioPerson& person) {
-  nlohmann::json j = {{"joints", jointsToJson(person.result.joints)}};
+  nlohmann::json j = {{"body_joints", jointsToJson(person.result.joints)}};
   nlohmann::json user = nlohmann::json::object();
   for (int k = 0; k < kNumJoints; ++k) {
     if (!person.user_set[static_cast<std::size_t>(k)]) continue;
     const Eigen::Vector3d v = person.keypoints.row(k);
     user[kSmplJointNames[static_cast<std::size_t>(k)]] = {v.x(), v.y(), v.z()};
   }
-  j["user_keypoints"] = user;
+  j["joints"] = user;
   writeJsonFile(path, j);
 }
 
@@ -379,6 +398,10 @@ void exportPerson(const std::filesystem::path& dir, const std::string& frame_id,
   exportParams(dir / (stem + ".json"), person.result.params);
   writeMesh(dir / (stem + ".obj"), person.result.vertices, model.data().faces);
   exportKeypoints(dir / (stem + "_keypoints.json"), person);
+  exportParams(dir / (stem + "_engine.json"), person.reference);
+  PointCloud crop = person.result.crop;  // in the parameters' coordinates (the frame's origin off)
+  crop.origin.setZero();
+  writePcd(dir / (stem + "_points.pcd"), crop);
 }
 
 }  // namespace hmr::studio

@@ -12,7 +12,10 @@
 //    "frames": [{"id": "000003", "persons": [
 //       {"id": 2, "source": "engine" | "user", "deleted": false, "edited": true,
 //        "box": {...}, "params": {"global_orient", "body_pose", "betas", "transl"},
+//        "reference": {smplx keys} (the body the engine proposed, which corrections start from;
+//                     absent in older projects: then "params"),
 //        "keypoints": {"left_knee": [x, y, z], ...}  (the user-set ones, frame coordinates),
+//        "engine": "lidar-hmr", "person_score": 0.93,
 //        "num_points": 180, "distance": 8.4, "fit_cost": 0.21,
 //        "changed_by": "user name", "changed_at": "2026-12-15T20:40:55Z"}]}]}
 //   Frames not listed keep the engine's results. Coordinates are relative to the frame's origin
@@ -33,6 +36,7 @@
 #include "hmr/scene/pipeline.h"
 #include "hmr/scene/verify.h"
 #include "hmr/solve/pose_prior.h"
+#include "hmr/solve/refit.h"
 
 namespace hmr::studio {
 
@@ -40,13 +44,21 @@ inline constexpr int kProjectVersion = 1;
 
 struct StudioPerson {
   PersonResult result;  // the current body (params, joints, mesh, crop, fit summary)
+  // The body the engine proposed (or the user's click added): every correction refits from it
+  // (hmr/solve/refit.h), so the body is a function of it, the corrections and the points.
+  BodyParams reference;
   JointPositions keypoints = JointPositions::Zero();  // the user's keypoints where user_set
   std::array<bool, kNumJoints> user_set{};
+  // The corrections changed and the final refit has not replaced `result` yet.
+  bool refit_pending = false;
   bool deleted = false;
   bool added = false;   // added by the user (click), not found by the engine
   bool edited = false;  // moved keypoints or refitted
   std::string changed_by, changed_at;
   int userSetCount() const;
+  Corrections corrections() const;
+  // The same corrections and reference (what the final refit depends on).
+  bool sameCorrections(const StudioPerson& other) const;
 };
 
 struct StudioFrame {
@@ -59,9 +71,7 @@ struct StudioFrame {
 
 struct DocumentOptions {
   PipelineOptions pipeline;
-  FitOptions refit;        // a refit after an edit (from the current body)
-  FitOptions drag_refit;   // the continuous refits while a joint is dragged (fewer rounds)
-  double user_keypoint_weight = 25;  // the corrected keypoints' weight; the others get 1
+  RefitOptions refit;  // corrections (hmr/solve/refit.h); `hmr fit --init` has the same defaults
   std::string user = "user";         // changed_by
   // Scores found candidates (hmr/scene/verify.h); none: every candidate is reconstructed.
   std::shared_ptr<const PersonVerifier> verifier;
@@ -92,9 +102,9 @@ class Document {
   StudioFrame& frame(std::size_t i);
   const StudioFrame& frame(std::size_t i) const;
 
-  // Smplify-Cloud from the person's current body with its user-set keypoints (high weight), the
-  // other joints of the current body (weight 1) and its crop. `drag`: the faster options.
-  PersonResult refit(const StudioPerson& person, bool drag, const Control& control = {}) const;
+  // The correction refit (refitBody) from the person's reference with its user-set keypoints
+  // and its crop. kDrag starts from the body shown (faster options); kFinal from the reference.
+  PersonResult refit(const StudioPerson& person, RefitMode mode, const Control& control = {}) const;
   // A new person around `seed` (frame coordinates): its cluster, crop and reconstruction.
   // hmr::InputError when no point lies near the seed.
   StudioPerson addPersonAt(const StudioFrame& frame, const Eigen::Vector3d& seed,
@@ -109,6 +119,7 @@ class Document {
   // hmr::InputError naming the file and field on a bad project (nothing changes then).
   void loadProject(const std::filesystem::path& path);
   const std::filesystem::path& projectPath() const { return project_path_; }
+  void forgetProjectPath() { project_path_.clear(); }  // a recovery file is not the project
   bool modified() const { return modified_; }
   void setModified(bool m = true) { modified_ = m; }
 
@@ -128,12 +139,14 @@ class Document {
 };
 
 // Per-person exports: smplx-style parameters (.npz with global_orient (1,3), body_pose (1,69),
-// betas (1,B), transl (1,3); or .json), the mesh (.obj/.ply), keypoints (.json: the 24 joints
-// and the user-set ones). Files are written atomically; hmr::IoError on failure.
+// betas (1,B), transl (1,3); or .json), the mesh (.obj/.ply), keypoints (.json: "joints" the
+// user-set ones by name, as `hmr fit --keypoints` reads them, and "body_joints" the body's 24).
+// Files are written atomically; hmr::IoError on failure.
 void exportParams(const std::filesystem::path& path, const BodyParams& params);
 void exportKeypoints(const std::filesystem::path& path, const StudioPerson& person);
-// All of one person into `dir`: <frame>_person<id>.npz, .json (parameters), .obj (mesh) and
-// _keypoints.json.
+// All of one person into `dir`: <frame>_person<id>.npz, .json (parameters), .obj (mesh),
+// _keypoints.json, _engine.json (the reference body) and _points.pcd (the crop): `hmr fit
+// --init X_engine.json --keypoints X_keypoints.json --points X_points.pcd` gives the body again.
 void exportPerson(const std::filesystem::path& dir, const std::string& frame_id,
                   const StudioPerson& person, const BodyModel& model);
 // One CSV row per person of the loaded frames: frame, id, points, distance, engine, cost,

@@ -63,9 +63,6 @@ int main(int argc, char** argv) {
     const std::filesystem::path prior_path = hmr::cli::resolvePosePriorPath(parser.value(prior).toStdString());
     pose = std::make_shared<const hmr::PosePrior>(hmr::PosePrior::load(prior_path));
     hmr::studio::DocumentOptions options;
-    options.drag_refit.rounds = 2;
-    options.drag_refit.iterations_per_round = 15;
-    options.refit.rounds = 3;
     if (parser.isSet(user)) options.user = parser.value(user).toStdString();
     else if (const char* u = std::getenv("USER")) options.user = u;
     if (auto v = hmr::cli::loadVerifier(parser.value(verifier).toStdString()))
@@ -90,10 +87,12 @@ int main(int argc, char** argv) {
   }
   const auto start = std::chrono::steady_clock::now();
   hmr::studio::MainWindow window(doc, recovery_file);
-  window.show();
-
   const QStringList args = parser.positionalArguments();
   const bool shot = parser.isSet(screenshot);
+  // Scripted runs never wait on a dialog: errors are printed and the exit code says so.
+  if (shot || parser.isSet(load_all)) window.setInteractive(false);
+  window.show();
+
   bool opened = false;
   // A recovery file from a session that did not end cleanly: offer it.
   if (std::filesystem::exists(recovery_file) && parser.value(restore) != "no") {
@@ -101,14 +100,18 @@ int main(int argc, char** argv) {
                      (!shot && QMessageBox::question(&window, "Restore",
                                                      "HMR Studio did not close cleanly. Restore the "
                                                      "unsaved corrections?") == QMessageBox::Yes);
-    if (yes) opened = window.openProject(recovery_file);
+    if (yes) opened = window.openRecovery(recovery_file);
   }
+  auto failed = [&] {
+    std::fprintf(stderr, "hmr-studio: error: %s\n", window.lastError().c_str());
+    return 1;
+  };
   if (!opened && parser.isSet(project)) {
     opened = window.openProject(parser.value(project).toStdString());
-    if (!opened && shot) return 1;
+    if (!opened && !window.interactive()) return failed();
   } else if (!opened && !args.empty()) {
     opened = window.openInput(args.front().toStdString(), parser.value(results).toStdString());
-    if (!opened && shot) return 1;
+    if (!opened && !window.interactive()) return failed();
   }
   if (parser.isSet(load_all) && opened) {
     // Every frame in turn: the time to the first frame shown and to the last.

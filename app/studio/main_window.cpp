@@ -42,23 +42,6 @@ namespace {
 QString q(const std::string& s) { return QString::fromStdString(s); }
 std::filesystem::path p(const QString& s) { return std::filesystem::path(s.toStdString()); }
 
-// One undoable change of one person: before/after states (empty: the person does not exist).
-class PersonCommand : public QUndoCommand {
- public:
-  PersonCommand(MainWindow* window, std::size_t frame, int index, std::optional<StudioPerson> before,
-                std::optional<StudioPerson> after, const QString& text)
-      : QUndoCommand(text), w_(window), frame_(frame), index_(index),
-        before_(std::move(before)), after_(std::move(after)) {}
-  void redo() override { w_->applyPerson(frame_, index_, after_, !before_.has_value()); }
-  void undo() override { w_->applyPerson(frame_, index_, before_, !after_.has_value()); }
-
- private:
-  MainWindow* w_;
-  std::size_t frame_;
-  int index_;
-  std::optional<StudioPerson> before_, after_;
-};
-
 enum Column { kId, kPoints, kDistance, kEngine, kCost, kScore, kMpere, kMpjpe, kMpvpe, kEdited, kColumns };
 
 // A menu entry with a shortcut (Qt 5's addAction takes the shortcut last).
@@ -74,7 +57,13 @@ QAction* addItem(QMenu* menu, const QString& text, const QKeySequence& key, C* c
 
 MainWindow::MainWindow(std::shared_ptr<Document> document, std::filesystem::path recovery_file,
                        QWidget* parent)
-    : QMainWindow(parent), doc_(std::move(document)), recovery_(std::move(recovery_file)) {
+    : QMainWindow(parent), doc_(std::move(document)), recovery_(std::move(recovery_file)),
+      session_(std::make_unique<Session>(doc_)) {
+  // Refit results reach the GUI thread through the event loop.
+  session_->on_work = [this] {
+    QMetaObject::invokeMethod(this, [this] { session_->pump(); }, Qt::QueuedConnection);
+  };
+  session_->on_change = [this](const SessionChange& c) { onSessionChange(c); };
   scene_layers_.colour = widgets::ColourMode::kSegment;
   scene_layers_.point_size = 2;
   person_layers_.colour = widgets::ColourMode::kSolid;
@@ -108,7 +97,8 @@ MainWindow::~MainWindow() {
   load_all_.waitForFinished();
   if (load_cancel_) load_cancel_->cancel();
   if (load_watcher_) load_watcher_->waitForFinished();
-  if (refit_watcher_) refit_watcher_->waitForFinished();
+  session_->on_change = nullptr;
+  session_.reset();  // stops the refit worker before the window goes
 }
 
 void MainWindow::buildUi() {
@@ -282,12 +272,10 @@ void MainWindow::buildMenus() {
   addItem(file, "&Quit", QKeySequence::Quit, this, &QWidget::close);
 
   QMenu* edit = menuBar()->addMenu("&Edit");
-  QAction* undo = undo_.createUndoAction(this, "&Undo");
-  undo->setShortcut(QKeySequence::Undo);
-  QAction* redo = undo_.createRedoAction(this, "&Redo");
-  redo->setShortcut(QKeySequence::Redo);
-  edit->addAction(undo);
-  edit->addAction(redo);
+  undo_action_ = addItem(edit, "&Undo", QKeySequence::Undo, this, &MainWindow::undo);
+  redo_action_ = addItem(edit, "&Redo", QKeySequence::Redo, this, &MainWindow::redo);
+  redo_action_->setShortcuts({QKeySequence::Redo, QKeySequence("Ctrl+Y")});
+  updateUndoActions();
   edit->addSeparator();
   addItem(edit, "Re&fit person", QKeySequence("Ctrl+R"), this, &MainWindow::refitSelected);
   addItem(edit, "&Delete person (not a person)", QKeySequence::Delete, this, &MainWindow::deleteSelected);
@@ -383,9 +371,20 @@ bool MainWindow::openProject(const std::filesystem::path& path) {
   return true;
 }
 
+bool MainWindow::openRecovery(const std::filesystem::path& path) {
+  if (!openProject(path)) return false;
+  doc_->forgetProjectPath();
+  session_->markRestored();
+  doc_->setModified();
+  status_->setText("restored the unsaved corrections (not saved yet)");
+  updateTitle();
+  return true;
+}
+
 // After a successful open: a fresh undo history, the timeline over the new frames, frame 0.
 void MainWindow::showOpened(const std::filesystem::path& recent) {
-  undo_.clear();
+  session_->reset();
+  updateUndoActions();
   addRecent(q(recent.string()));
   timeline_->blockSignals(true);
   timeline_->setMaximum(static_cast<int>(doc_->frameCount()) - 1);
@@ -403,9 +402,10 @@ bool MainWindow::saveProject(const std::filesystem::path& path) {
     showError("Cannot save", q(e.what()));
     return false;
   }
-  undo_.setClean();
+  session_->markSaved();
   std::error_code ec;
-  if (!recovery_.empty()) std::filesystem::remove(recovery_, ec);
+  if (!recovery_.empty() && !std::filesystem::equivalent(recovery_, path, ec))
+    std::filesystem::remove(recovery_, ec);
   addRecent(q(path.string()));
   status_->setText(q(fmt::format("saved {}", path.string())));
   updateTitle();
@@ -413,7 +413,7 @@ bool MainWindow::saveProject(const std::filesystem::path& path) {
 }
 
 void MainWindow::autosave() {
-  if (recovery_.empty() || !doc_->modified()) return;
+  if (recovery_.empty() || !session_->modified()) return;
   try {
     writeJsonFile(recovery_, doc_->projectJson(std::filesystem::absolute(recovery_).parent_path()));
     status_->setText("autosaved");
@@ -446,10 +446,26 @@ void MainWindow::showError(const QString& title, const QString& message) {
 }
 
 bool MainWindow::confirmDiscard() {
-  if (!doc_->modified()) return true;
-  if (!interactive_) return true;
-  return QMessageBox::question(this, "Unsaved changes", "Discard the unsaved corrections?") ==
-         QMessageBox::Yes;
+  if (!session_->modified()) return true;
+  if (!interactive_) {  // no one to ask: the corrections stay in the recovery file
+    session_->waitIdle();
+    autosave();
+    return true;
+  }
+  const auto answer = QMessageBox::question(
+      this, "Unsaved changes", "Save the corrections before closing them?",
+      QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Save);
+  if (answer == QMessageBox::Cancel) return false;
+  if (answer == QMessageBox::Save) {
+    std::filesystem::path path = doc_->projectPath();
+    if (path.empty())
+      path = p(QFileDialog::getSaveFileName(this, "Save project", "annotation.json", "Projects (*.json)"));
+    return !path.empty() && saveProject(path);
+  }
+  std::error_code ec;  // discarded on purpose: the recovery file goes too
+  if (!recovery_.empty()) std::filesystem::remove(recovery_, ec);
+  session_->markSaved();
+  return true;
 }
 
 void MainWindow::closeEvent(QCloseEvent* e) {
@@ -461,7 +477,7 @@ void MainWindow::closeEvent(QCloseEvent* e) {
   settings.setValue("window/geometry", saveGeometry());
   settings.setValue("window/state", saveState());
   std::error_code ec;
-  if (!recovery_.empty() && !doc_->modified()) std::filesystem::remove(recovery_, ec);
+  if (!recovery_.empty() && !session_->modified()) std::filesystem::remove(recovery_, ec);
   e->accept();
 }
 
@@ -509,13 +525,13 @@ void MainWindow::updateRecentMenu() {
 void MainWindow::updateTitle() {
   QString title = "HMR Studio";
   if (!doc_->input().empty()) title += " - " + q(doc_->input().filename().string());
-  if (doc_->modified()) title += " *";
+  if (session_->modified()) title += " *";
   setWindowTitle(title);
 }
 
 // ---- frames ----
 
-bool MainWindow::busy() const { return loading_ || refit_running_.has_value(); }
+bool MainWindow::busy() const { return loading_ || session_->refitsPending(); }
 
 void MainWindow::startJob(const QString& what) {
   status_->setText(what);
@@ -532,6 +548,7 @@ void MainWindow::endJob() {
 void MainWindow::goToFrame(std::size_t index) {
   if (index >= doc_->frameCount()) return;
   frame_ = index;
+  session_->setFrame(index);
   timeline_->blockSignals(true);
   timeline_->setValue(static_cast<int>(index));
   timeline_->blockSignals(false);
@@ -722,6 +739,8 @@ void MainWindow::refreshTable() {
 
 void MainWindow::selectPerson(int index) {
   person_ = index;
+  const StudioPerson* selected = current();
+  session_->select(selected != nullptr ? selected->result.id : -1);
   const int k = sceneIndex(index);
   for (widgets::Panel& panel : scene_view_->panels()) panel.highlight = k;
   scene_view_->refresh();
@@ -740,56 +759,101 @@ void MainWindow::onSceneClicked(int panel, QPointF pixel, Qt::KeyboardModifiers 
   const int best_point = widgets::pickPoint(*r, panel, scene_, {pixel.x(), pixel.y()});
   if (best_point < 0) return;
   const int owner = scene_.point_owner[static_cast<std::size_t>(best_point)];
-  if (owner >= 0 && !(modifiers & Qt::ShiftModifier)) {
+  if (modifiers & Qt::ShiftModifier) {  // adding is always explicit
+    addPersonAt(scene_.cloud.points[static_cast<std::size_t>(best_point)].cast<double>());
+    return;
+  }
+  if (owner >= 0) {
     selectPerson(scene_to_doc_[static_cast<std::size_t>(owner)]);
     return;
   }
-  if (owner < 0 || (modifiers & Qt::ShiftModifier))
-    addPersonAt(scene_.cloud.points[static_cast<std::size_t>(best_point)].cast<double>());
+  selectPerson(-1);
+  status_->setText("no person there (Shift+click adds one)");
 }
 
-// ---- edits ----
+// ---- edits (the session holds them; the window shows what changed) ----
 
-void MainWindow::applyPerson(std::size_t frame, int index, const std::optional<StudioPerson>& state,
-                             bool insert) {
-  if (!doc_->isLoaded(frame)) return;
-  auto& persons = doc_->frame(frame).persons;
-  const auto at = static_cast<std::size_t>(index);
-  if (!state) {
-    if (at < persons.size()) persons.erase(persons.begin() + index);
-    if (person_ == index) person_ = -1;
-  } else if (insert) {
-    persons.insert(persons.begin() + static_cast<long>(std::min(at, persons.size())), *state);
-  } else if (at < persons.size()) {
-    persons[at] = *state;
+std::optional<PersonKey> MainWindow::currentKey() const {
+  const StudioPerson* sp = current();
+  if (sp == nullptr) return std::nullopt;
+  return PersonKey{frame_, sp->result.id};
+}
+
+void MainWindow::updateUndoActions() {
+  if (undo_action_ == nullptr) return;
+  undo_action_->setEnabled(session_->canUndo() || session_->dragging());
+  redo_action_->setEnabled(session_->canRedo());
+  undo_action_->setText(session_->canUndo() ? q("&Undo " + session_->undoText()) : QString("&Undo"));
+  redo_action_->setText(session_->canRedo() ? q("&Redo " + session_->redoText()) : QString("&Redo"));
+}
+
+void MainWindow::onSessionChange(const SessionChange& c) {
+  updateUndoActions();
+  updateTitle();
+  if (c.key.frame != frame_ || !doc_->isLoaded(frame_)) return;  // shown when its frame is
+  const int index = session_->index(c.key);
+  if (c.body && c.drag) {
+    ++drag_refits_;
+    drag_last_refit_ = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(drag_last_refit_ - drag_start_).count();
+    if (s > 0) drag_rate_ = drag_refits_ / s;
+    updateSceneLayer(index, false);
+    person_view_->refresh();
+    status_->setText(q(fmt::format("refit {:.0f} ms, {:.1f} refits/s while dragging",
+                                   c.refit_seconds * 1000, drag_rate_)));
+    return;
   }
-  doc_->setModified();
-  if (frame != frame_) goToFrame(frame);
-  const int keep = person_;
+  if (session_->dragging() && session_->dragKey() == c.key) {  // the dragged keypoint moved
+    updateSceneLayer(index, false);
+    person_view_->refresh();
+    return;
+  }
+  // Anything else (a final refit, an edit, undo, redo, add, delete): the frame again, the
+  // selection kept by id.
+  person_ = session_->index({frame_, session_->selected()});
   rebuildScene();
-  if (state && !state->deleted) selectPerson(index); else selectPerson(keep < static_cast<int>(persons.size()) ? keep : -1);
+  selectPerson(person_);
+  if (c.body) {
+    const StudioPerson* sp = session_->person(c.key);
+    if (sp != nullptr) {
+      status_->setText(q(fmt::format("person {}: refit {:.0f} ms ({})", c.key.id, c.refit_seconds * 1000,
+                                     terminationName(sp->result.fit.termination))));
+    }
+    emit refitDone();
+  }
+}
+
+void MainWindow::undo() {
+  const std::size_t at = session_->historyPosition();
+  const std::optional<std::size_t> frame =
+      session_->dragging() || at == 0 ? std::nullopt : std::optional(session_->history()[at - 1].key.frame);
+  if (frame && *frame != frame_) goToFrame(*frame);
+  session_->undo();
+}
+
+void MainWindow::redo() {
+  const std::size_t at = session_->historyPosition();
+  if (!session_->canRedo()) return;
+  const std::size_t frame = session_->history()[at].key.frame;
+  if (frame != frame_) goToFrame(frame);
+  session_->redo();
 }
 
 void MainWindow::deleteSelected() {
-  StudioPerson* sp = current();
-  if (sp == nullptr || sp->deleted) return;
-  StudioPerson after = *sp;
-  after.deleted = true;
-  doc_->touch(after);
-  undo_.push(new PersonCommand(this, frame_, person_, *sp, after,
-                               q(fmt::format("Delete person {}", sp->result.id))));
+  if (const auto key = currentKey()) session_->deletePerson(*key);
 }
 
 void MainWindow::addPersonAt(const Eigen::Vector3d& seed) {
-  if (!doc_->isLoaded(frame_) || busy()) return;
+  if (!doc_->isLoaded(frame_) || loading_) return;
   StudioPerson added;
+  const std::size_t frame = frame_;
   try {
     startJob("reconstructing the added person");
     QApplication::setOverrideCursor(Qt::BusyCursor);
-    // The worker gets its own copy of the frame: the window stays live (and editable) meanwhile.
+    // The worker gets its own copy of the frame: the window stays live meanwhile.
     std::shared_ptr<const Document> doc = doc_;
-    auto frame = std::make_shared<const StudioFrame>(doc_->frame(frame_));
-    QFuture<StudioPerson> future = QtConcurrent::run([doc, frame, seed] { return doc->addPersonAt(*frame, seed); });
+    auto copy = std::make_shared<const StudioFrame>(doc_->frame(frame));
+    QFuture<StudioPerson> future = QtConcurrent::run([doc, copy, seed] { return doc->addPersonAt(*copy, seed); });
     while (!future.isFinished()) QApplication::processEvents(QEventLoop::AllEvents, 20);
     added = future.result();
     QApplication::restoreOverrideCursor();
@@ -800,43 +864,28 @@ void MainWindow::addPersonAt(const Eigen::Vector3d& seed) {
     status_->setText(q(std::string("cannot add a person there: ") + e.what()));
     return;
   }
-  const int index = static_cast<int>(doc_->frame(frame_).persons.size());
-  undo_.push(new PersonCommand(this, frame_, index, std::nullopt, added,
-                               q(fmt::format("Add person {}", added.result.id))));
+  // A person added meanwhile (another click) took the id: take the next one.
+  for (const StudioPerson& other : doc_->frame(frame).persons) added.result.id = std::max(added.result.id, other.result.id + 1);
+  const int id = added.result.id;
+  if (session_->addPerson(frame, std::move(added)) && frame == frame_) {
+    selectPerson(session_->index({frame, id}));
+  }
 }
 
 void MainWindow::moveJoint(int joint, const Eigen::Vector3d& position) {
-  StudioPerson* sp = current();
-  if (sp == nullptr || joint < 0 || joint >= kNumJoints) return;
-  edit_before_ = *sp;
-  sp->keypoints.row(joint) = position.transpose();
-  sp->user_set[static_cast<std::size_t>(joint)] = true;
-  updateSceneLayer(person_, false);
-  refreshPersonView();
-  requestRefit(false, true, q(fmt::format("Move {} of person {}", kSmplJointNames[static_cast<std::size_t>(joint)], sp->result.id)));
+  if (const auto key = currentKey()) session_->moveJoint(*key, joint, position);
 }
 
 void MainWindow::refitSelected() {
-  StudioPerson* sp = current();
-  if (sp == nullptr || !sp->result.reconstructed) return;
-  edit_before_ = *sp;
-  requestRefit(false, true, q(fmt::format("Refit person {}", sp->result.id)));
+  if (const auto key = currentKey()) session_->refit(*key);
 }
 
 void MainWindow::resetJoint(int joint) {
-  StudioPerson* sp = current();
-  if (sp == nullptr || joint < 0 || joint >= kNumJoints || !sp->user_set[static_cast<std::size_t>(joint)]) return;
-  edit_before_ = *sp;
-  sp->user_set[static_cast<std::size_t>(joint)] = false;
-  requestRefit(false, true, q(fmt::format("Reset {} of person {}", kSmplJointNames[static_cast<std::size_t>(joint)], sp->result.id)));
+  if (const auto key = currentKey()) session_->resetJoint(*key, joint);
 }
 
 void MainWindow::resetAllJoints() {
-  StudioPerson* sp = current();
-  if (sp == nullptr || sp->userSetCount() == 0) return;
-  edit_before_ = *sp;
-  sp->user_set.fill(false);
-  requestRefit(false, true, q(fmt::format("Reset the joints of person {}", sp->result.id)));
+  if (const auto key = currentKey()) session_->resetAllJoints(*key);
 }
 
 int MainWindow::jointAt(int panel, QPointF pixel) const {
@@ -867,9 +916,9 @@ bool MainWindow::grabJoint(int panel, QPointF pixel) {
 }
 
 void MainWindow::beginJointDrag(int joint) {
-  StudioPerson* sp = current();
-  if (sp == nullptr) return;
-  edit_before_ = *sp;
+  const auto key = currentKey();
+  if (!key || !session_->beginDrag(*key, joint)) return;
+  const StudioPerson* sp = current();
   drag_joint_ = joint;
   drag_reference_ = sp->user_set[static_cast<std::size_t>(joint)] ? sp->keypoints.row(joint).transpose()
                                                                   : sp->result.joints.row(joint).transpose();
@@ -879,102 +928,18 @@ void MainWindow::beginJointDrag(int joint) {
 }
 
 void MainWindow::dragJointTo(const Eigen::Vector3d& position) {
-  StudioPerson* sp = current();
-  if (sp == nullptr || drag_joint_ < 0) return;
-  sp->keypoints.row(drag_joint_) = position.transpose();
-  sp->user_set[static_cast<std::size_t>(drag_joint_)] = true;
+  if (drag_joint_ < 0) return;
   drag_reference_ = position;
-  updateSceneLayer(person_, false);
-  person_view_->refresh();
-  requestRefit(true, false, {});
+  session_->dragTo(position);
 }
 
 void MainWindow::endJointDrag() {
-  StudioPerson* sp = current();
-  if (sp == nullptr || drag_joint_ < 0) return;
-  const int joint = drag_joint_;
+  if (drag_joint_ < 0) return;
   drag_joint_ = -1;
-  requestRefit(false, true, q(fmt::format("Move {} of person {}", kSmplJointNames[static_cast<std::size_t>(joint)], sp->result.id)));
+  session_->endDrag();
 }
 
 double MainWindow::dragRefitRate() const { return drag_rate_; }
-
-void MainWindow::requestRefit(bool drag, bool commit, const QString& text) {
-  StudioPerson* sp = current();
-  if (sp == nullptr) return;
-  RefitJob job{frame_, person_, *sp, drag};
-  if (commit) {
-    commit_pending_ = true;
-    commit_text_ = text;
-  }
-  if (refit_running_) {
-    refit_pending_ = std::move(job);  // supersedes an older pending one
-    return;
-  }
-  refit_running_ = std::move(job);
-  startRefit();
-}
-
-void MainWindow::startRefit() {
-  std::shared_ptr<const Document> doc = doc_;
-  const RefitJob running = *refit_running_;
-  refit_watcher_ = std::make_unique<QFutureWatcher<PersonResult>>();
-  connect(refit_watcher_.get(), &QFutureWatcher<PersonResult>::finished, this, [this] {
-    const RefitJob job = *refit_running_;
-    refit_running_.reset();
-    std::optional<PersonResult> result;
-    try {
-      result = refit_watcher_->result();
-    } catch (const std::exception& e) {
-      status_->setText(q(std::string("refit failed: ") + e.what()));
-    }
-    if (result && doc_->isLoaded(job.frame)) {
-      auto& persons = doc_->frame(job.frame).persons;
-      if (static_cast<std::size_t>(job.person) < persons.size()) {
-        StudioPerson& sp = persons[static_cast<std::size_t>(job.person)];
-        sp.result = *result;
-        sp.edited = true;
-        doc_->touch(sp);
-        doc_->setModified();
-        if (job.frame == frame_) {
-          updateSceneLayer(job.person, false);
-          person_view_->refresh();
-          if (!job.drag) scene_view_->refresh();  // the big view waits for the drag to end
-        }
-      }
-      if (job.drag) {
-        ++drag_refits_;
-        drag_last_refit_ = std::chrono::steady_clock::now();
-        const double s = std::chrono::duration<double>(drag_last_refit_ - drag_start_).count();
-        if (s > 0) drag_rate_ = drag_refits_ / s;
-        status_->setText(q(fmt::format("refit {:.0f} ms, {:.1f} refits/s while dragging", result->fit.seconds * 1000, drag_rate_)));
-      } else {
-        status_->setText(q(fmt::format("refit {:.0f} ms, cost {:.3f} ({})", result->fit.seconds * 1000,
-                                       result->fit.final_cost, terminationName(result->fit.termination))));
-      }
-    }
-    if (refit_pending_) {
-      refit_running_ = std::move(refit_pending_);
-      refit_pending_.reset();
-      // The pending job carries the keypoints at its request; take the latest state.
-      if (doc_->isLoaded(refit_running_->frame) &&
-          static_cast<std::size_t>(refit_running_->person) < doc_->frame(refit_running_->frame).persons.size())
-        refit_running_->input = doc_->frame(refit_running_->frame).persons[static_cast<std::size_t>(refit_running_->person)];
-      startRefit();
-      return;
-    }
-    if (commit_pending_ && edit_before_ && doc_->isLoaded(job.frame) &&
-        static_cast<std::size_t>(job.person) < doc_->frame(job.frame).persons.size()) {
-      commit_pending_ = false;
-      const StudioPerson after = doc_->frame(job.frame).persons[static_cast<std::size_t>(job.person)];
-      undo_.push(new PersonCommand(this, job.frame, job.person, *edit_before_, after, commit_text_));
-      edit_before_.reset();
-    }
-    if (job.frame == frame_) refreshTable();
-    emit refitDone();
-  });
-  refit_watcher_->setFuture(QtConcurrent::run([doc, running] { return doc->refit(running.input, running.drag); }));
-}
 
 // ---- exports ----
 

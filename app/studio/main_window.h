@@ -4,12 +4,12 @@
 // the engine, refits) on worker threads with progress and cancel in the status bar.
 #include <QFutureWatcher>
 #include <QMainWindow>
-#include <QUndoStack>
 #include <chrono>
 #include <memory>
 #include <optional>
 
 #include "document.h"
+#include "session.h"
 #include "hmr/widgets/renderer.h"
 #include "hmr/widgets/scene.h"
 
@@ -39,6 +39,9 @@ class MainWindow : public QMainWindow {
   // Opening (errors are shown in a message box and returned as false; nothing changes then).
   bool openInput(const std::filesystem::path& input, const std::filesystem::path& results);
   bool openProject(const std::filesystem::path& path);
+  // A recovery file: opened as a project whose corrections are unsaved (title *, Quit asks);
+  // saving asks for a project path (the recovery file is not the project).
+  bool openRecovery(const std::filesystem::path& path);
   bool saveProject(const std::filesystem::path& path);
   // The window (view == nullptr) or one view's rendered image, as PNG (written atomically).
   bool saveScreenshot(const std::filesystem::path& path, RenderView* view = nullptr);
@@ -53,10 +56,12 @@ class MainWindow : public QMainWindow {
   int selectedPerson() const { return person_; }
   void goToFrame(std::size_t index);
   void selectPerson(int index);
-  bool busy() const;  // a load or refit is running
+  bool busy() const;  // a load or refit is running (or a refit result waits)
 
   // Edits, each one undoable (also reachable through menus and the mouse).
   void moveJoint(int joint, const Eigen::Vector3d& position);  // sets the keypoint and refits
+  void undo();
+  void redo();
   void refitSelected();
   void deleteSelected();
   void addPersonAt(const Eigen::Vector3d& seed);
@@ -71,9 +76,10 @@ class MainWindow : public QMainWindow {
 
   // Tests: no modal dialogs (errors go to the status bar and lastError()).
   void setInteractive(bool on) { interactive_ = on; }
+  bool interactive() const { return interactive_; }
   const std::string& lastError() const { return last_error_; }
 
-  QUndoStack* undoStack() { return &undo_; }
+  Session& session() { return *session_; }
   Document& document() { return *doc_; }
   RenderView* sceneView() { return scene_view_; }
   RenderView* personView() { return person_view_; }
@@ -84,9 +90,6 @@ class MainWindow : public QMainWindow {
   const widgets::SceneData& scene() const { return scene_; }
   // The scene index of a document person (-1 when deleted / not shown).
   int sceneIndex(int person) const;
-  // Applies a person state (undo/redo): `state` empty removes the person at `index`.
-  void applyPerson(std::size_t frame, int index, const std::optional<StudioPerson>& state,
-                   bool insert);
 
  signals:
   void frameReady(std::size_t index);  // a frame was loaded and shown
@@ -111,11 +114,12 @@ class MainWindow : public QMainWindow {
   void onSceneClicked(int panel, QPointF pixel, Qt::KeyboardModifiers modifiers);
   bool grabJoint(int panel, QPointF pixel);
   int jointAt(int panel, QPointF pixel) const;  // the joint drawn within 10 pixels (-1: none)
-  void requestRefit(bool drag, bool commit, const QString& text);
-  void startRefit();
+  void onSessionChange(const SessionChange& change);
+  void updateUndoActions();
+  std::optional<PersonKey> currentKey() const;
   void addRecent(const QString& path);
   void updateRecentMenu();
-  bool confirmDiscard();
+  bool confirmDiscard();  // unsaved corrections: Save / Discard / Cancel (false: cancel)
   void exportSelected();
   void exportAll();
   void showAbout();
@@ -133,7 +137,9 @@ class MainWindow : public QMainWindow {
   int person_ = -1;
   widgets::SceneData scene_;
   std::vector<int> scene_to_doc_;  // scene person index -> document person index
-  QUndoStack undo_;
+  std::unique_ptr<Session> session_;
+  QAction* undo_action_ = nullptr;
+  QAction* redo_action_ = nullptr;
 
   RenderView* scene_view_ = nullptr;
   RenderView* person_view_ = nullptr;
@@ -166,18 +172,6 @@ class MainWindow : public QMainWindow {
   std::size_t loading_frame_ = 0;
   bool loading_ = false;
 
-  // Refits: one at a time; a newer request supersedes a pending one.
-  struct RefitJob {
-    std::size_t frame = 0;
-    int person = -1;
-    StudioPerson input;
-    bool drag = false;
-  };
-  std::unique_ptr<QFutureWatcher<PersonResult>> refit_watcher_;
-  std::optional<RefitJob> refit_running_, refit_pending_;
-  std::optional<StudioPerson> edit_before_;  // the person before the edit being refitted
-  QString commit_text_;
-  bool commit_pending_ = false;
   int drag_joint_ = -1;
   Eigen::Vector3d drag_reference_ = Eigen::Vector3d::Zero();
   int drag_refits_ = 0;

@@ -1,5 +1,6 @@
-// The studio's refit loop, stage by stage. Targets (issue 12): >= 10 refits per second while a
-// joint is dragged, a single refit <= 200 ms. One drag step is a refit on the worker (Drag) plus,
+// The studio's refit loop, stage by stage. Targets (issue 26): a drag refit >= 15 Hz (<= 66 ms),
+// a final refit <= 150 ms (the correction refit, hmr/solve/refit.h, with one correction far
+// enough for the turned hypotheses: the final refit's worst case). One drag step is a refit on the worker (Drag) plus,
 // on the GUI thread, the person's scene layer (Layer) and a render of the front and side views
 // (ViewRender, 800x480).
 #include <benchmark/benchmark.h>
@@ -22,10 +23,7 @@ std::shared_ptr<const hmr::BodyModel> model() {
 
 const hmr::studio::Document& document() {
   static const hmr::studio::Document d = [] {
-    hmr::studio::DocumentOptions o;  // as hmr-studio sets them
-    o.drag_refit.rounds = 2;
-    o.drag_refit.iterations_per_round = 15;
-    o.refit.rounds = 3;
+    hmr::studio::DocumentOptions o;  // as hmr-studio sets them (the defaults)
     return hmr::studio::Document(
         model(), std::make_shared<const hmr::PosePrior>(hmr::PosePrior::load(HMR_SOURCE_RESOURCES "/pose_prior.npz")), o);
   }();
@@ -46,12 +44,13 @@ const std::vector<hmr::studio::StudioPerson>& persons() {
       p.result.reconstructed = true;
       p.result.params = s.params;
       for (int q = 0; q < 72; ++q) p.result.params.pose.data()[q] += hmr::gaussian(rng, 0.05);
+      p.reference = p.result.params;
       const hmr::BodyOutput body = model()->forward(p.result.params);
       p.result.joints = body.joints;
       p.result.vertices = body.vertices;
       p.result.crop.points = s.points;
       const int wrist = 20;
-      p.keypoints.row(wrist) = s.joints.row(wrist) + Eigen::RowVector3d(0.05, 0.05, 0.05);
+      p.keypoints.row(wrist) = s.joints.row(wrist) + Eigen::RowVector3d(0.1, 0.1, 0.1);
       p.user_set[wrist] = true;
       v.push_back(std::move(p));
     }
@@ -63,14 +62,14 @@ const std::vector<hmr::studio::StudioPerson>& persons() {
 void BM_StudioRefitDrag(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state)
-    benchmark::DoNotOptimize(document().refit(persons()[i++ % persons().size()], true).fit.final_cost);
+    benchmark::DoNotOptimize(document().refit(persons()[i++ % persons().size()], hmr::RefitMode::kDrag).fit.final_cost);
 }
 BENCHMARK(BM_StudioRefitDrag)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_StudioRefit(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state)
-    benchmark::DoNotOptimize(document().refit(persons()[i++ % persons().size()], false).fit.final_cost);
+    benchmark::DoNotOptimize(document().refit(persons()[i++ % persons().size()], hmr::RefitMode::kFinal).fit.final_cost);
 }
 BENCHMARK(BM_StudioRefit)->Unit(benchmark::kMillisecond)->UseRealTime();
 

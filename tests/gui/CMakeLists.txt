@@ -17,7 +17,8 @@ if(TARGET hmr_network_body)
   set(net_case TheLearnedEngineReconstructsAFrameWithoutResults)
 endif()
 # One ctest entry per case (gtest discovery would start Qt without a display).
-foreach(name OpenSelectDragRefitUndoRedoDeleteAddSaveReload AutosaveWritesARecoveryFileThatRestores
+foreach(name OpenSelectDragRefitUndoRedoDeleteAddSaveReload QuickEditsOnTwoPersonsUndoOneAtATime
+             AutosaveWritesARecoveryFileThatRestores
              CorruptProjectGivesAClearMessageAndChangesNothing
              FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns
              FailurePanelListsPersonsAndAChartClickSelectsOne LoadEveryFrameRunsOnAWorkerAndFillsThePanel
@@ -38,3 +39,17 @@ add_test(NAME StudioGui.ScreenshotSmoke
                  --recovery ${CMAKE_CURRENT_BINARY_DIR}/smoke_recovery.json)
 set_tests_properties(StudioGui.ScreenshotSmoke PROPERTIES LABELS gui FIXTURES_REQUIRED render_data
                      PASS_REGULAR_EXPRESSION "wrote .*smoke.png" TIMEOUT 300)
+# Scripted runs never wait on a dialog: a missing input or a corrupt project prints the error
+# and exits 1 (a modal box would hang until the timeout).
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/corrupt_project.json "{\"format\": \"hmr-studio-project\", \"vers")
+foreach(case "missing;${CMAKE_CURRENT_BINARY_DIR}/no/such/scene;no/such/scene"
+             "corrupt;--project;${CMAKE_CURRENT_BINARY_DIR}/corrupt_project.json;corrupt_project.json")
+  list(GET case 0 name)
+  list(POP_FRONT case)
+  list(POP_BACK case expect)
+  string(JOIN " " args ${case})
+  add_test(NAME StudioGui.ScreenshotFailsWithoutADialog_${name}
+           COMMAND sh -c "${HMR_XVFB_RUN} -a -s '-screen 0 1400x900x24' $<TARGET_FILE:hmr-studio> ${args} --screenshot ${CMAKE_CURRENT_BINARY_DIR}/never.png --restore no --recovery ${CMAKE_CURRENT_BINARY_DIR}/never_recovery.json 2>&1; echo exit=$?")
+  set_tests_properties(StudioGui.ScreenshotFailsWithoutADialog_${name} PROPERTIES LABELS gui
+                       PASS_REGULAR_EXPRESSION "hmr-studio: error: .*${expect}.*exit=1" TIMEOUT 90)
+endforeach()

@@ -17,6 +17,7 @@
 #include <fstream>
 
 #include "document.h"
+#include "hmr/solve/refit.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/body/body_params.h"
 #include "hmr/io/json_file.h"
@@ -49,9 +50,6 @@ std::shared_ptr<Document> makeDocument(hmr::BodyNetwork network = {}) {
     o.pipeline.engine = hmr::PersonEngine::kLidarHmr;
     o.network = std::move(network);
   }
-  o.drag_refit.rounds = 2;
-  o.drag_refit.iterations_per_round = 15;
-  o.refit.rounds = 3;
   o.user = "gui-test";
   return std::make_shared<Document>(model, prior, o);
 }
@@ -168,7 +166,32 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
       << "the refit moved the body's wrist towards the dragged keypoint";
   EXPECT_TRUE(moved.edited);
   EXPECT_EQ(moved.changed_by, "gui-test");
-  EXPECT_EQ(w.undoStack()->count(), 1);
+  // The whole body, not only the wrist: the joints off the wrist's chain stay where the engine
+  // put them, and the joints the user did not touch are no further from the truth.
+  std::array<bool, hmr::kNumJoints> corrected{};
+  corrected[static_cast<std::size_t>(wrist)] = true;
+  const hmr::CorrectionReach reach = hmr::correctionReach(corrected, win.doc->options().refit.chain_depth);
+  double off_chain = 0;
+  int n_off = 0;
+  for (int j = 0; j < hmr::kNumJoints; ++j) {
+    if (reach.moves[static_cast<std::size_t>(j)]) continue;
+    off_chain += distance(moved.result.joints, j, before.result.joints.row(j).transpose());
+    ++n_off;
+  }
+  EXPECT_LT(off_chain / n_off, 0.02) << "mean movement of the joints off the wrist's chain";
+  for (const hmr::PersonAnnotation& t : win.doc->frame(0).frame.persons) {
+    if (t.id != before.result.annotation_id || !t.params) continue;
+    const hmr::JointPositions truth = win.doc->model().forward(*t.params).joints;
+    double e_before = 0, e_after = 0;
+    for (const int j : hmr::kEvalJoints) {
+      if (j == wrist) continue;
+      e_before += distance(before.result.joints, j, truth.row(j).transpose()) / 14;
+      e_after += distance(moved.result.joints, j, truth.row(j).transpose()) / 14;
+    }
+    std::printf("MPJPE of the untouched joints: %.2f -> %.2f cm\n", 100 * e_before, 100 * e_after);
+    EXPECT_LE(e_after, e_before + 0.01) << "the untouched joints did not get worse";
+  }
+  EXPECT_EQ(w.session().history().size(), 1U);
   std::printf("refits during the drag: %.1f per second\n", w.dragRefitRate());
   EXPECT_GT(w.dragRefitRate(), 0);
 
@@ -187,7 +210,7 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
   QTest::keyClick(&w, Qt::Key_Delete);
   EXPECT_TRUE(win.person(0).deleted);
   EXPECT_EQ(w.sceneIndex(0), -1) << "a deleted person leaves the views";
-  EXPECT_EQ(w.undoStack()->count(), 2);
+  EXPECT_EQ(w.session().history().size(), 2U);
 
   // Add a person by shift-clicking a point of the deleted person's cluster.
   scene->image();
@@ -207,12 +230,12 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
   EXPECT_TRUE(added.added);
   EXPECT_TRUE(added.result.reconstructed);
   EXPECT_GT(added.result.num_points, 10);
-  EXPECT_EQ(w.undoStack()->count(), 3);
+  EXPECT_EQ(w.session().history().size(), 3U);
 
   // Save, reload in a fresh document, compare.
   const fs::path project = dir / "annotation.json";
   ASSERT_TRUE(w.saveProject(project)) << w.lastError();
-  EXPECT_TRUE(w.undoStack()->isClean());
+  EXPECT_FALSE(w.session().modified());
   const nlohmann::json saved = hmr::readJsonFile(project);
   EXPECT_EQ(saved.at("format"), "hmr-studio-project");
   EXPECT_EQ(saved.at("version"), 1);
@@ -233,6 +256,52 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
   EXPECT_TRUE(reloaded.back().result.vertices.isApprox(added.result.vertices, 1e-9));
 }
 
+// Two persons edited in quick succession (the second before the first refit is back): two undo
+// steps, undone one at a time (Ctrl+Z), redone with Ctrl+Y; a plain click beside every person
+// selects nothing and adds nobody.
+TEST(StudioGui, QuickEditsOnTwoPersonsUndoOneAtATime) {
+  const fs::path dir = tempDir("two");
+  Window win(dir);
+  ASSERT_TRUE(win.open(kData / "scene", kData / "results"));
+  MainWindow& w = *win.w;
+  const int knee = *hmr::smplJointIndex("left_knee"), wrist = *hmr::smplJointIndex("right_wrist");
+  w.selectPerson(1);
+  const StudioPerson a0 = win.person(1);
+  w.moveJoint(knee, a0.result.joints.row(knee).transpose() + Eigen::Vector3d(0.1, 0, 0.05));
+  w.selectPerson(2);
+  const StudioPerson b0 = win.person(2);
+  w.moveJoint(wrist, b0.result.joints.row(wrist).transpose() + Eigen::Vector3d(0, 0.1, 0.1));
+  EXPECT_EQ(w.session().history().size(), 2U);
+  ASSERT_TRUE(win.settle());
+  const StudioPerson a1 = win.person(1);
+  EXPECT_FALSE(a1.refit_pending);
+  EXPECT_FALSE(win.person(2).refit_pending);
+  QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier);
+  EXPECT_FALSE(win.person(2).user_set[static_cast<std::size_t>(wrist)]);
+  EXPECT_EQ(win.person(2).result.params.pose, b0.result.params.pose);
+  EXPECT_TRUE(win.person(1).user_set[static_cast<std::size_t>(knee)]) << "the first edit stays";
+  QTest::keyClick(&w, Qt::Key_Z, Qt::ControlModifier);
+  EXPECT_FALSE(win.person(1).user_set[static_cast<std::size_t>(knee)]);
+  EXPECT_EQ(win.person(1).result.params.pose, a0.result.params.pose);
+  QTest::keyClick(&w, Qt::Key_Y, Qt::ControlModifier);
+  EXPECT_TRUE(win.person(1).user_set[static_cast<std::size_t>(knee)]);
+  EXPECT_EQ(win.person(1).result.params.pose, a1.result.params.pose) << "redo brings the refitted body";
+  EXPECT_TRUE(w.windowTitle().endsWith("*"));
+
+  hmr::studio::RenderView* scene = w.sceneView();
+  scene->image();
+  std::optional<Eigen::Vector2d> px;
+  for (std::size_t i = 0; i < w.scene().cloud.size() && !px; ++i) {
+    if (w.scene().point_owner[i] >= 0) continue;
+    px = scene->renderer()->toPixel(0, w.scene().cloud.points[i].cast<double>());
+  }
+  ASSERT_TRUE(px.has_value());
+  const std::size_t count = win.doc->frame(0).persons.size();
+  click(scene, {px->x(), px->y()});
+  QApplication::processEvents();
+  EXPECT_EQ(win.doc->frame(0).persons.size(), count) << "a plain click never adds a person";
+}
+
 TEST(StudioGui, AutosaveWritesARecoveryFileThatRestores) {
   const fs::path dir = tempDir("autosave");
   {
@@ -247,10 +316,17 @@ TEST(StudioGui, AutosaveWritesARecoveryFileThatRestores) {
     // The window is dropped without saving (a crash, as far as the project is concerned).
   }
   Window again(dir);
-  ASSERT_TRUE(again.w->openProject(again.recovery)) << again.w->lastError();
+  ASSERT_TRUE(again.w->openRecovery(again.recovery)) << again.w->lastError();
   ASSERT_TRUE(waitFor([&] { return again.doc->isLoaded(0) && !again.w->busy(); }));
   EXPECT_TRUE(again.doc->frame(0).persons.at(1).deleted);
   EXPECT_FALSE(again.doc->frame(0).persons.at(0).deleted);
+  // Restored corrections are unsaved: the title says so, and closing keeps the recovery file
+  // (no one to ask in this test, so nothing is discarded).
+  EXPECT_TRUE(again.w->session().modified());
+  EXPECT_TRUE(again.w->windowTitle().endsWith("*"));
+  EXPECT_TRUE(again.doc->projectPath().empty()) << "Save asks for a project, not the recovery file";
+  again.w->close();
+  EXPECT_TRUE(fs::exists(again.recovery)) << "quitting did not delete the restored corrections";
 }
 
 TEST(StudioGui, CorruptProjectGivesAClearMessageAndChangesNothing) {
@@ -293,7 +369,7 @@ TEST(StudioGui, CorruptProjectGivesAClearMessageAndChangesNothing) {
     ASSERT_TRUE(win.doc->isLoaded(0));
     EXPECT_EQ(win.doc->frame(0).persons.size(), persons);
     EXPECT_TRUE(win.doc->frame(0).persons[0].deleted);
-    EXPECT_EQ(win.w->undoStack()->count(), 1);
+    EXPECT_EQ(win.w->session().history().size(), 1U);
   }
 }
 
@@ -465,8 +541,8 @@ TEST(StudioGui, RightClickOnASetJointResetsIt) {
   QApplication::sendEvent(view, &press);
   ASSERT_TRUE(win.settle());
   EXPECT_FALSE(win.person(1).user_set[static_cast<std::size_t>(knee)]) << "the right click reset the joint";
-  EXPECT_EQ(win.w->undoStack()->count(), 2);
-  win.w->undoStack()->undo();
+  EXPECT_EQ(win.w->session().history().size(), 2U);
+  win.w->undo();
   EXPECT_TRUE(win.person(1).user_set[static_cast<std::size_t>(knee)]);
 }
 

@@ -225,6 +225,12 @@ PipelineOptions pipelineOptionsFromJson(const nlohmann::json& json, const std::s
   return readOptionsJson(pipelineOptionsFields(), json, what);
 }
 
+double selfCheckMpere(const BodyModel& model, const BodyParams& params, const Points3& vertices) {
+  BodyParams rest;
+  rest.betas = params.betas;
+  return mpere(vertices, model.forward(rest).vertices, model.data().faces).value;
+}
+
 double personScore(double verifier_score, double explained_share) {
   const double verified = verifier_score >= 0 ? verifier_score : 1.0;
   return verified * std::clamp((explained_share - 0.2) / 0.4, 0.0, 1.0);
@@ -288,10 +294,7 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
   r.joints = best.body.joints;
   r.vertices = best.body.vertices;
   r.fit = best.summary;
-  BodyParams rest;
-  rest.betas = best.params.betas;
-  r.self_check_mpere =
-      mpere(best.body.vertices, model.forward(rest).vertices, model.data().faces).value;
+  r.self_check_mpere = selfCheckMpere(model, best.params, best.body.vertices);
   // Points within this distance of the body count as explained: 5 cm for a body fitted to the
   // points, 15 cm for the network's own body (lidar-hmr), which is not fitted to them (about
   // 18 cm MPJPE on held-out scenes: at 5 cm it explained a median 28% of a true person's points).

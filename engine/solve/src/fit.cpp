@@ -221,7 +221,7 @@ struct Terms {
 
 Terms buildTerms(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
                  const std::vector<Correspondence>& corr, const FitOptions& o,
-                 const BodyParams& at) {
+                 const BodyParams& at, const FitAnchor* anchor = nullptr) {
   Terms t;
   const int nb = model.numBetas();
   for (int k = 0; k < kNumJoints; ++k) {
@@ -291,6 +291,36 @@ Terms buildTerms(const BodyModel& model, const PosePrior* prior, const KeypointS
         j->block(0, 72, nb, nb).diagonal().setConstant(w);
       }
     });
+  }
+  if (anchor != nullptr) {
+    for (int k = 0; k < kNumJoints; ++k) {
+      const double w = anchor->pose_weight[static_cast<std::size_t>(k)];
+      if (w <= 0) continue;
+      const Eigen::Vector3d ref = anchor->reference.pose.row(k).transpose();
+      t.add(fmt::format("stay close {}", kSmplJointNames[static_cast<std::size_t>(k)]), 3,
+            [k, w, ref](Shared& sh, double* r, RowJacobian* j) {
+              const Eigen::Vector3d theta = sh.params.pose.row(k).transpose();
+              Eigen::Map<Eigen::Vector3d> out(r);
+              out = w * (theta - ref);
+              if (j != nullptr) {
+                j->setZero(3, sh.n);
+                j->block<3, 3>(0, 3 * k) = w * sh.lin.localRotationJacobian(k, theta);
+              }
+            });
+    }
+    if (anchor->shape_weight > 0) {
+      const double w = anchor->shape_weight;
+      Eigen::VectorXd ref = anchor->reference.betas;
+      ref.conservativeResizeLike(Eigen::VectorXd::Zero(nb));
+      t.add("stay close shape", nb, [w, nb, ref](Shared& sh, double* r, RowJacobian* j) {
+        Eigen::Map<Eigen::VectorXd> out(r, nb);
+        out = w * (sh.params.betas - ref);
+        if (j != nullptr) {
+          j->setZero(nb, sh.n);
+          j->block(0, 72, nb, nb).diagonal().setConstant(w);
+        }
+      });
+    }
   }
   if (o.limit_weight > 0) {
     const double w = o.limit_weight;
@@ -443,16 +473,16 @@ FitOptions fitOptionsFromJson(const nlohmann::json& json, const std::string& wha
 FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior,
                           const KeypointSet& keypoints, const std::vector<Eigen::Vector3f>& points,
                           const FitOptions& options, const BodyParams& params,
-                          const BodyParams* correspondences_at) {
+                          const BodyParams* correspondences_at, const FitAnchor* anchor) {
   Shared shared(model);
   std::vector<double> x(static_cast<std::size_t>(shared.n));
   pack(params, model.numBetas(), x.data());
   shared.at(x.data());
   const std::vector<std::vector<int>> vertex_faces = vertexFaces(model);
-  const BodyParams& anchor = correspondences_at != nullptr ? *correspondences_at : params;
-  const auto corr = closestPoints(model.forward(anchor).vertices, model.data().faces, vertex_faces,
+  const BodyParams& corr_at = correspondences_at != nullptr ? *correspondences_at : params;
+  const auto corr = closestPoints(model.forward(corr_at).vertices, model.data().faces, vertex_faces,
                                   subsample(points, options.max_points));
-  const Terms terms = buildTerms(model, prior, keypoints, corr, options, anchor);
+  const Terms terms = buildTerms(model, prior, keypoints, corr, options, corr_at, anchor);
   FitTerms out;
   for (std::size_t i = 0; i < terms.fns.size(); ++i) {
     Eigen::VectorXd r(terms.sizes[i]);
@@ -487,7 +517,7 @@ class CancelCallback final : public ceres::IterationCallback {
 
 FitResult fitBody(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
                   const std::vector<Eigen::Vector3f>& points, const FitOptions& options,
-                  const BodyParams* init, const Control& control) {
+                  const BodyParams* init, const Control& control, const FitAnchor* anchor) {
   requireValid(options.Check(), "fit options");
   const auto start = std::chrono::steady_clock::now();
   if (keypoints.count() == 0 && points.empty())
@@ -522,7 +552,7 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
     if (use_points && !sample.empty())
       corr =
           closestPoints(model.forward(params).vertices, model.data().faces, vertex_faces, sample);
-    const Terms terms = buildTerms(model, prior, keypoints, corr, options, params);
+    const Terms terms = buildTerms(model, prior, keypoints, corr, options, params, anchor);
     pack(params, model.numBetas(), x.data());
     shared.x.clear();
     ceres::Problem::Options problem_options;

@@ -64,17 +64,21 @@ TEST(Fit, EveryResidualMatchesFiniteDifferences) {
   }
   ASSERT_GE(limits_active, 5) << "the check needs components outside their limits";
   ASSERT_LE(limits_active, 64) << "the check needs components inside their limits";
+  FitAnchor anchor;  // the correction refit's stay-close terms
+  anchor.reference = s.params;
+  anchor.pose_weight.fill(2.0);
+  anchor.shape_weight = 1.5;
   const FitTerms base =
-      evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o, at);
+      evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o, at, nullptr, &anchor);
   LbsLinearization lin(openBody());
   const int n = lin.numParams();
   const double h = 1e-6;
   std::vector<FitTerms> plus, minus;
   for (int c = 0; c < n; ++c) {
     plus.push_back(evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o,
-                                    lin.retract(at, Eigen::VectorXd::Unit(n, c) * h), &at));
+                                    lin.retract(at, Eigen::VectorXd::Unit(n, c) * h), &at, &anchor));
     minus.push_back(evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o,
-                                     lin.retract(at, -Eigen::VectorXd::Unit(n, c) * h), &at));
+                                     lin.retract(at, -Eigen::VectorXd::Unit(n, c) * h), &at, &anchor));
   }
   std::set<std::string> checked;
   for (std::size_t t = 0; t < base.names.size(); ++t) {
@@ -94,7 +98,8 @@ TEST(Fit, EveryResidualMatchesFiniteDifferences) {
   }
   EXPECT_TRUE(checked.count("point") && checked.count("pose prior") &&
               checked.count("shape prior") && checked.count("keypoint pelvis") &&
-              checked.count("joint limits"));
+              checked.count("joint limits") && checked.count("stay close pelvis") &&
+              checked.count("stay close left_elbow") && checked.count("stay close shape"));
 }
 
 struct Scores {

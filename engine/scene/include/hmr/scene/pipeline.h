@@ -176,6 +176,9 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
 // of their points at 5 cm, to remove 7 false ones; a penalty on betas far outside the prior
 // dropped two true close persons fitted with max |beta| 4.4 and 5.4 and no false one.)
 double personScore(double verifier_score, double explained_share);
+// PersonResult::self_check_mpere of a body: MPERE of `vertices` against the rest pose of
+// `params`' betas.
+double selfCheckMpere(const BodyModel& model, const BodyParams& params, const Points3& vertices);
 
 inline constexpr int kFrameResultVersion = 1;
 nlohmann::json frameResultToJson(const FrameResult& result);

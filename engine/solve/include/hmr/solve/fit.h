@@ -70,11 +70,21 @@ struct FitResult {
   FitSummary summary;
 };
 
+// Stay-close terms around a reference body (the correction refit, hmr/solve/refit.h):
+//   pose   sum_k (pose_weight_k)^2 |theta_k - theta_ref_k|^2   local axis-angle (root: global)
+//   shape  shape_weight^2 |b - b_ref|^2
+struct FitAnchor {
+  BodyParams reference;
+  std::array<double, kNumJoints> pose_weight{};  // 1 / sigma (radians); 0: no term
+  double shape_weight = 0;                       // 1 / sigma; 0: no term
+};
+
 // Throws hmr::InputError when there is nothing to fit (no keypoints and no points) or an
-// input holds non-finite values.
+// input holds non-finite values. `anchor` (optional) adds its stay-close terms.
 FitResult fitBody(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
                   const std::vector<Eigen::Vector3f>& points, const FitOptions& options = {},
-                  const BodyParams* init = nullptr, const Control& control = {});
+                  const BodyParams* init = nullptr, const Control& control = {},
+                  const FitAnchor* anchor = nullptr);
 // A cold start from the points when the keypoints cannot place the body (fewer than 5): the
 // body starts upright (z up) in the prior's most common pose, facing the sensor (the origin)
 // and turned by `heading_starts` equally spaced headings; the lowest cost wins (a points-only
@@ -103,6 +113,7 @@ struct FitTerms {
 FitTerms evaluateFitTerms(const BodyModel& model, const PosePrior* prior,
                           const KeypointSet& keypoints, const std::vector<Eigen::Vector3f>& points,
                           const FitOptions& options, const BodyParams& params,
-                          const BodyParams* correspondences_at = nullptr);
+                          const BodyParams* correspondences_at = nullptr,
+                          const FitAnchor* anchor = nullptr);
 
 }  // namespace hmr

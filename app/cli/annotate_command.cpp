@@ -1,0 +1,267 @@
+// hmr annotate-sim: the simulated annotator. A perfect user corrects the engine's bodies the way
+// the studio does (the same Document::refit): for each person the worst of the 15 evaluation
+// joints not corrected yet is moved to its true position and the body refitted, up to --steps
+// times. Per step: MPJPE / MPVPE / MPERE, the joints not touched yet before and after, the
+// share of persons made worse, and the refit times (drag and final).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "document.h"
+#include "hmr/body/model_npz.h"
+#include "hmr/core/progress.h"
+#include "hmr/io/json_file.h"
+#include "hmr/metrics/metrics.h"
+#include "hmr/sim/synth.h"
+#include "hmr/solve/refit.h"
+#include "network_body.h"
+
+namespace hmr::cli {
+namespace {
+
+struct Case {
+  studio::StudioPerson person;
+  BodyParams truth;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (const double x : v) s += x;
+  return v.empty() ? 0 : s / static_cast<double>(v.size());
+}
+
+// Mean distance over the evaluation joints `which` (indices into kEvalJoints).
+double jointError(const JointPositions& a, const JointPositions& b, const std::vector<int>& which) {
+  double s = 0;
+  for (const int e : which) {
+    const int k = kEvalJoints[static_cast<std::size_t>(e)];
+    s += (a.row(k) - b.row(k)).norm();
+  }
+  return which.empty() ? 0 : s / static_cast<double>(which.size());
+}
+
+struct Row {
+  std::string name;
+  std::vector<double> mpjpe, mpvpe, mpere, untouched_before, untouched_after, change, refit_ms,
+      drag_ms;
+  nlohmann::json json() const {
+    int worse = 0, worse_1cm = 0;
+    for (const double c : change) {
+      worse += c > 1e-4 ? 1 : 0;
+      worse_1cm += c > 0.01 ? 1 : 0;
+    }
+    return {{"step", name},
+            {"persons", mpjpe.size()},
+            {"mpjpe_cm", 100 * mean(mpjpe)},
+            {"mpjpe_median_cm", 100 * median(mpjpe)},
+            {"mpvpe_cm", 100 * mean(mpvpe)},
+            {"mpere", mean(mpere)},
+            {"untouched_before_cm", 100 * mean(untouched_before)},
+            {"untouched_after_cm", 100 * mean(untouched_after)},
+            {"worse", worse},
+            {"worse_by_1cm", worse_1cm},
+            {"refit_ms_median", median(refit_ms)},
+            {"refit_ms_p95", quantile(refit_ms, 0.95)},
+            {"drag_ms_median", median(drag_ms)},
+            {"drag_ms_p95", quantile(drag_ms, 0.95)}};
+  }
+};
+
+}  // namespace
+
+void addAnnotateCommand(CLI::App& app) {
+  struct Args {
+    std::filesystem::path data, input, results, json, weights, model, prior;
+    std::string split = "val", engine = "auto";
+    int count = 30, steps = 3;
+    bool turned = false, quiet = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "annotate-sim",
+      "The simulated annotator: a perfect user corrects the worst joint of each engine body and "
+      "refits, as the studio does; errors, untouched joints and refit times per step");
+  cmd->add_option("--data", a->data, "A person dataset (hmr synth persons --out)")->check(CLI::ExistingDirectory);
+  cmd->add_option("--split", a->split, "With --data: train or val")->capture_default_str();
+  cmd->add_option("--input", a->input, "Or a generated scene or sequence (its frames hold the true bodies)")
+      ->check(CLI::ExistingPath);
+  cmd->add_option("--results", a->results, "With --input: hmr run's results (none: the engine runs)")
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--count", a->count, "At most this many persons")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--steps", a->steps, "Corrections per person")->check(CLI::Range(1, 15))->capture_default_str();
+  cmd->add_option("--engine", a->engine, "With --data or without --results: the engine (auto, lidar-hmr, ...)")
+      ->capture_default_str();
+  cmd->add_flag("--turned", a->turned,
+                "Start from the engine's bodies turned 180 degrees about the vertical (front/back flips)");
+  cmd->add_option("--json", a->json, "Write the table as JSON");
+  cmd->add_option("--weights", a->weights, "Weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
+  cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)");
+  cmd->add_option("--prior", a->prior, "Pose prior .npz");
+  cmd->add_flag("--quiet", a->quiet, "No progress bar");
+  cmd->callback([a] {
+    if (a->data.empty() == a->input.empty()) throw InputError("annotate-sim: give --data or --input");
+    if (a->split != "train" && a->split != "val")
+      throw InputError(fmt::format("--split '{}': expected train or val", a->split));
+    const std::filesystem::path model_path = resolveModelPath(a->model);
+    auto model = std::make_shared<const BodyModel>(loadBodyModel(model_path));
+    auto prior = std::make_shared<const PosePrior>(PosePrior::load(resolvePosePriorPath(a->prior)));
+    studio::DocumentOptions options;
+    options.pipeline.engine = resolveEngine(a->engine, a->weights);
+    options.network = loadNetwork(options.pipeline.engine, model_path, a->weights);
+    studio::Document doc(model, prior, options);
+    ProgressBar bar(!a->quiet);
+
+    // The persons and their true bodies.
+    std::vector<Case> cases;
+    const auto count = static_cast<std::size_t>(a->count);
+    if (!a->data.empty()) {
+      const PersonDataset data = PersonDataset::open(a->data);
+      const std::size_t n = data.size(a->split);
+      for (std::size_t i = 0; i < n && cases.size() < count; ++i) {
+        bar.update({cases.size(), count, "engine"});
+        const PersonSample s = data.get(a->split, i);
+        if (s.points.size() < 10) continue;
+        Crop crop;
+        crop.cloud.points = s.points;
+        Eigen::Vector3d c = Eigen::Vector3d::Zero();
+        for (const auto& p : s.points) c += p.cast<double>();
+        c /= static_cast<double>(s.points.size());
+        crop.box.center = c;
+        crop.distance = c.head<2>().norm();
+        Case k;
+        k.person.result = reconstructPerson(*model, prior.get(), crop, nullptr, nullptr,
+                                            options.pipeline, {}, options.network);
+        if (!k.person.result.reconstructed) continue;
+        k.person.reference = k.person.result.params;
+        k.truth = s.params;
+        cases.push_back(std::move(k));
+      }
+    } else {
+      doc.open(a->input, a->results);
+      for (std::size_t i = 0; i < doc.frameCount() && cases.size() < count; ++i) {
+        bar.update({cases.size(), count, "frames"});
+        const studio::StudioFrame f = doc.loadFrame(i);
+        for (const studio::StudioPerson& p : f.persons) {
+          if (!p.result.reconstructed || p.result.annotation_id < 0 || cases.size() >= count) continue;
+          for (const PersonAnnotation& t : f.frame.persons) {
+            if (t.id == p.result.annotation_id && t.params) cases.push_back({p, *t.params});
+          }
+        }
+      }
+    }
+    if (cases.empty()) throw InputError("annotate-sim: no engine body with a true body to compare");
+    if (a->turned) {
+      for (Case& k : cases) {
+        k.person.reference = turnedAboutVertical(*model, k.person.reference, false);
+        k.person.result.params = k.person.reference;
+        const BodyOutput b = model->forward(k.person.reference);
+        k.person.result.joints = b.joints;
+        k.person.result.vertices = b.vertices;
+      }
+    }
+
+    std::vector<Row> rows(static_cast<std::size_t>(a->steps) + 2);
+    rows[0].name = a->turned ? "engine, turned" : "engine";
+    rows[1].name = "refit, no change";
+    for (int s = 1; s <= a->steps; ++s) rows[static_cast<std::size_t>(s) + 1].name = fmt::format("correction {}", s);
+    const Faces3& faces = model->data().faces;
+    std::vector<int> all(kEvalJoints.size());
+    for (std::size_t e = 0; e < all.size(); ++e) all[e] = static_cast<int>(e);
+    auto record = [&](Row& row, const PersonResult& r, const BodyOutput& truth, double before_mpjpe) {
+      const double j = jointError(r.joints, truth.joints, all);
+      row.mpjpe.push_back(j);
+      row.mpvpe.push_back(mpvpe(r.vertices, truth.vertices));
+      row.mpere.push_back(mpere(r.vertices, truth.vertices, faces).value);
+      row.change.push_back(j - before_mpjpe);
+    };
+    auto ms = [](auto since) {
+      return 1000 * std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+    };
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      bar.update({c, cases.size(), "annotating"});
+      studio::StudioPerson cur = cases[c].person;
+      const BodyOutput truth = model->forward(cases[c].truth);
+      const double engine_mpjpe = jointError(cur.result.joints, truth.joints, all);
+      record(rows[0], cur.result, truth, engine_mpjpe);
+      auto t0 = std::chrono::steady_clock::now();
+      record(rows[1], doc.refit(cur, RefitMode::kFinal), truth, engine_mpjpe);
+      rows[1].refit_ms.push_back(ms(t0));
+      std::vector<bool> touched(kEvalJoints.size(), false);
+      for (int s = 1; s <= a->steps; ++s) {
+        Row& row = rows[static_cast<std::size_t>(s) + 1];
+        int worst = -1;
+        double worst_error = -1;
+        for (std::size_t e = 0; e < kEvalJoints.size(); ++e) {
+          const int k = kEvalJoints[e];
+          const double err = (cur.result.joints.row(k) - truth.joints.row(k)).norm();
+          if (!touched[e] && err > worst_error) {
+            worst_error = err;
+            worst = static_cast<int>(e);
+          }
+        }
+        touched[static_cast<std::size_t>(worst)] = true;
+        std::vector<int> untouched;
+        for (std::size_t e = 0; e < touched.size(); ++e) {
+          if (!touched[e]) untouched.push_back(static_cast<int>(e));
+        }
+        const double before = jointError(cur.result.joints, truth.joints, all);
+        row.untouched_before.push_back(jointError(cur.result.joints, truth.joints, untouched));
+        const int k = kEvalJoints[static_cast<std::size_t>(worst)];
+        cur.keypoints.row(k) = truth.joints.row(k);
+        cur.user_set[static_cast<std::size_t>(k)] = true;
+        t0 = std::chrono::steady_clock::now();
+        (void)doc.refit(cur, RefitMode::kDrag);  // what a drag to there shows meanwhile
+        row.drag_ms.push_back(ms(t0));
+        t0 = std::chrono::steady_clock::now();
+        cur.result = doc.refit(cur, RefitMode::kFinal);
+        row.refit_ms.push_back(ms(t0));
+        record(row, cur.result, truth, before);
+        row.untouched_after.push_back(jointError(cur.result.joints, truth.joints, untouched));
+      }
+    }
+    bar.finish();
+
+    fmt::print("{} persons ({}){}\n", cases.size(), a->data.empty() ? a->input.string() : a->data.string(),
+               a->turned ? ", engine bodies turned 180 degrees" : "");
+    fmt::print("{:<18} {:>8} {:>8} {:>8} {:>7} {:>17} {:>7} {:>9} {:>13} {:>13}\n", "step", "MPJPE", "median",
+               "MPVPE", "MPERE", "untouched cm", "worse", ">1 cm", "refit ms", "drag ms");
+    nlohmann::json out = {{"persons", cases.size()}, {"turned", a->turned}};
+    for (const Row& r : rows) {
+      const nlohmann::json j = r.json();
+      out["steps"].push_back(j);
+      fmt::print("{:<18} {:>8.2f} {:>8.2f} {:>8.2f} {:>7.3f} {:>17} {:>7} {:>9} {:>13} {:>13}\n", r.name,
+                 j["mpjpe_cm"].get<double>(), j["mpjpe_median_cm"].get<double>(), j["mpvpe_cm"].get<double>(),
+                 j["mpere"].get<double>(),
+                 r.untouched_before.empty() ? std::string("-")
+                                            : fmt::format("{:.2f} -> {:.2f}", j["untouched_before_cm"].get<double>(),
+                                                          j["untouched_after_cm"].get<double>()),
+                 r.name == rows[0].name ? std::string("-") : fmt::format("{}", j["worse"].get<int>()),
+                 r.name == rows[0].name ? std::string("-") : fmt::format("{}", j["worse_by_1cm"].get<int>()),
+                 r.refit_ms.empty() ? std::string("-")
+                                    : fmt::format("{:.0f} (p95 {:.0f})", j["refit_ms_median"].get<double>(),
+                                                  j["refit_ms_p95"].get<double>()),
+                 r.drag_ms.empty() ? std::string("-")
+                                   : fmt::format("{:.0f} (p95 {:.0f})", j["drag_ms_median"].get<double>(),
+                                                 j["drag_ms_p95"].get<double>()));
+    }
+    if (!a->json.empty()) writeJsonFile(a->json, out);
+  });
+}
+
+}  // namespace hmr::cli

@@ -1,0 +1,162 @@
+#pragma once
+// The studio's editing session, without Qt: the document, the selection, the edits with their
+// undo history, and the refit scheduler. The window only observes it.
+//
+// Edits: each one is one undo step holding its own before- and after-state of one person
+// (frame, person id), whether or not its refit has finished. A state whose corrections changed
+// carries refit_pending until its final refit replaces the body; the body of a state depends
+// only on its reference, its corrections and its points (hmr/solve/refit.h), so a refit that
+// finishes updates every state in the history with the same corrections, and a state applied
+// by undo or redo with refit_pending gets its refit queued again.
+//
+// Refits run on one worker thread. Each person has at most one pending job: a newer request
+// for the same person supersedes only that person's pending job (and cancels its running one);
+// other persons' jobs are untouched. A result is applied only when the person still has the
+// corrections the job was made for (undo, redo, delete or a newer edit discard it cleanly).
+// Results are applied on the owner's thread by pump(); `on_work` (set by the owner) is called
+// from the worker when a result is waiting, so that the owner can schedule pump() (the window
+// posts it to the Qt event loop; tests call waitIdle()).
+//
+// Drags: beginDrag() .. dragTo()* .. endDrag() is one edit; dragTo() queues a fast drag refit
+// (from the body shown) and endDrag() the final one.
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "document.h"
+
+namespace hmr::studio {
+
+struct PersonKey {
+  std::size_t frame = 0;
+  int id = -1;
+  bool operator==(const PersonKey&) const = default;
+};
+
+struct Edit {
+  std::string text;
+  PersonKey key;
+  std::optional<StudioPerson> before, after;  // empty: the person does not exist
+};
+
+// What changed, for the window: a person's state (body, keypoints, existence) or the history.
+struct SessionChange {
+  PersonKey key;
+  bool body = false;  // a refit result was applied (key's body changed)
+  bool drag = false;  // ... by a drag refit
+  double refit_seconds = 0;
+};
+
+class Session {
+ public:
+  explicit Session(std::shared_ptr<Document> document);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  Document& document() { return *doc_; }
+  const Document& document() const { return *doc_; }
+
+  // Selection: the frame shown and the selected person's id (-1 none).
+  std::size_t frame() const { return frame_; }
+  int selected() const { return selected_; }
+  void setFrame(std::size_t frame);
+  void select(int id);
+
+  // The person (frame, id), or nullptr; index() its position in the frame (-1 none).
+  const StudioPerson* person(const PersonKey& key) const;
+  int index(const PersonKey& key) const;
+
+  // Edits (each one undo step; false when there is nothing to do).
+  bool moveJoint(const PersonKey& key, int joint, const Eigen::Vector3d& position);
+  bool resetJoint(const PersonKey& key, int joint);
+  bool resetAllJoints(const PersonKey& key);
+  bool refit(const PersonKey& key);  // Edit > Refit: the final refit of the corrections as they are
+  bool deletePerson(const PersonKey& key);
+  bool addPerson(std::size_t frame, StudioPerson person);  // appended; its id must be new
+  // A drag of one joint: one edit from beginDrag() to endDrag() (cancelDrag(): no edit).
+  bool beginDrag(const PersonKey& key, int joint);
+  void dragTo(const Eigen::Vector3d& position);
+  void endDrag();
+  void cancelDrag();
+  bool dragging() const { return drag_.has_value(); }
+  std::optional<PersonKey> dragKey() const;
+
+  bool canUndo() const { return done_ > 0; }
+  bool canRedo() const { return done_ < history_.size(); }
+  std::string undoText() const;
+  std::string redoText() const;
+  bool undo();
+  bool redo();
+  const std::vector<Edit>& history() const { return history_; }
+  std::size_t historyPosition() const { return done_; }
+
+  // Unsaved state: the history moved since the last save, or the document was restored from a
+  // recovery file (unsaved until saved or discarded).
+  bool modified() const;
+  void markSaved();              // after a save: the current position is clean
+  void markRestored();           // after opening a recovery file: unsaved
+  void reset();                  // after opening: empty history, nothing pending, clean
+
+  // Refits.
+  void pump();                   // applies finished refits (owner's thread)
+  bool refitsPending() const;    // queued or running
+  void waitIdle();               // waits for every queued refit and applies it (tests, saves)
+  std::function<void()> on_work;  // from the worker: a result waits for pump()
+  // Called after every change the window should show (owner's thread).
+  std::function<void(const SessionChange&)> on_change;
+  int refitsApplied() const { return applied_; }
+
+ private:
+  struct Job {
+    PersonKey key;
+    StudioPerson input;
+    RefitMode mode = RefitMode::kFinal;
+    std::uint64_t serial = 0;
+    std::shared_ptr<CancelToken> cancel;
+  };
+  struct Done {
+    Job job;
+    std::optional<PersonResult> result;
+    std::string error;
+  };
+  StudioPerson* mutablePerson(const PersonKey& key);
+  void push(Edit edit);
+  void apply(const PersonKey& key, const std::optional<StudioPerson>& state, bool insert);
+  void queueRefit(const PersonKey& key, RefitMode mode);
+  void notify(const SessionChange& change);
+  void work();
+
+  std::shared_ptr<Document> doc_;
+  std::size_t frame_ = 0;
+  int selected_ = -1;
+  std::vector<Edit> history_;
+  std::size_t done_ = 0;            // edits applied: history_[0, done_)
+  std::optional<std::size_t> clean_ = 0;  // the saved position (none: never clean)
+  struct Drag {
+    PersonKey key;
+    int joint = -1;
+    StudioPerson before;
+  };
+  std::optional<Drag> drag_;
+  int applied_ = 0;
+
+  // Worker state (guarded by mutex_).
+  mutable std::mutex mutex_;
+  std::condition_variable wake_, idle_;
+  std::deque<Job> queue_;
+  std::optional<Job> running_;
+  std::vector<Done> finished_;
+  std::uint64_t serial_ = 0;
+  bool stop_ = false;
+  std::thread worker_;
+};
+
+}  // namespace hmr::studio

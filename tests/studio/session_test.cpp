@@ -1,0 +1,288 @@
+// The studio's editing session without a window (and without X): overlapping refits on two
+// persons, fast repeated drags, undo and redo while a refit runs, add and delete during a refit,
+// a frame change during a refit, and the recovery round trip. Each case checks the exact person
+// states after every undo and redo. Runs in the sanitizer build too.
+#include "session.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "hmr/io/json_file.h"
+#include "hmr/plugins/builtin_readers.h"
+#include "hmr/io/point_cloud.h"
+#include "hmr/sim/synth.h"
+#include "shared_assets.h"
+
+namespace fs = std::filesystem;
+
+namespace hmr::studio {
+namespace {
+
+using test::openBody;
+
+// Two frames of three generated persons each, installed by hand (no engine run).
+struct Fixture {
+  fs::path dir;
+  std::shared_ptr<Document> doc;
+  std::unique_ptr<Session> session;
+
+  explicit Fixture(const std::string& name) {
+    builtinReaders();
+    dir = fs::temp_directory_path() / ("hmr_session_test_" + name);
+    fs::remove_all(dir);
+    fs::create_directories(dir / "seq");
+    DocumentOptions o;
+    o.refit.fit.rounds = 1;  // small refits: the sanitizer build runs these too
+    o.refit.fit.iterations_per_round = 6;
+    o.refit.fit.max_points = 60;
+    o.refit.drag_iterations = 3;
+    o.refit.drag_max_points = 30;
+    o.refit.flip_hypotheses = false;
+    o.user = "session-test";
+    static auto model = std::make_shared<const BodyModel>(openBody());
+    static auto prior = std::make_shared<const PosePrior>(test::shippedPosePrior());
+    doc = std::make_shared<Document>(model, prior, o);
+    const PoseSampler sampler(nullptr, openBody().numBetas());
+    PersonSynthOptions po;
+    po.occluder_probability = 0;
+    std::vector<StudioFrame> frames(2);
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+      StudioFrame& frame = frames[f];
+      for (int i = 0; i < 3; ++i) {
+        const PersonSample s = synthesizePerson(openBody(), sampler, builtinSensor("hdl64e"), po,
+                                                100 * f + static_cast<std::uint64_t>(i));
+        StudioPerson p;
+        p.result.id = i;
+        p.result.reconstructed = true;
+        p.result.params = s.params;
+        p.result.params.pose.row(18) += Eigen::RowVector3d(0.2, 0.3, 0.0);  // not quite right
+        const BodyOutput body = openBody().forward(p.result.params);
+        p.result.joints = body.joints;
+        p.result.vertices = body.vertices;
+        p.result.crop.points = s.points;
+        p.result.num_points = static_cast<int>(s.points.size());
+        p.result.engine = "test";
+        Eigen::Vector3d c = Eigen::Vector3d::Zero();
+        for (const auto& q : s.points) c += q.cast<double>();
+        p.result.box.center = c / static_cast<double>(s.points.size());
+        p.result.box.size = Eigen::Vector3d(1.2, 1.2, 2.2);
+        p.reference = p.result.params;
+        frame.frame.cloud.points.insert(frame.frame.cloud.points.end(), s.points.begin(), s.points.end());
+        frame.persons.push_back(p);
+      }
+      frame.loaded = true;
+      writePcd(dir / "seq" / fmt::format("{:06d}.pcd", f), frame.frame.cloud);
+      FrameResult cached;  // what hmr run would have written: a reopened project reads it
+      cached.id = fmt::format("{:06d}", f);
+      cached.body_model = openBody().data().name;
+      for (const StudioPerson& p : frame.persons) cached.persons.push_back(p.result);
+      fs::create_directories(dir / "results");
+      writeJsonFile(dir / "results" / (cached.id + ".json"), frameResultToJson(cached));
+    }
+    doc->open(dir / "seq", dir / "results");
+    for (std::size_t f = 0; f < frames.size(); ++f) doc->install(f, std::move(frames[f]));
+    session = std::make_unique<Session>(doc);
+  }
+  StudioPerson& at(std::size_t frame, int id) {
+    for (StudioPerson& p : doc->frame(frame).persons)
+      if (p.result.id == id) return p;
+    throw std::runtime_error("no such person");
+  }
+  // The body the final refit gives for `state` (deterministic: from its reference).
+  BodyParams finalBody(const StudioPerson& state) const { return doc->refit(state, RefitMode::kFinal).params; }
+};
+
+bool sameParams(const BodyParams& a, const BodyParams& b) {
+  return a.pose == b.pose && a.betas == b.betas && a.transl == b.transl;
+}
+
+void expectState(const StudioPerson& got, const StudioPerson& want, const std::string& what) {
+  EXPECT_TRUE(sameParams(got.result.params, want.result.params)) << what << ": body";
+  EXPECT_EQ(got.user_set, want.user_set) << what << ": corrected joints";
+  EXPECT_EQ(got.corrections().positions, want.corrections().positions) << what << ": keypoints";
+  EXPECT_EQ(got.deleted, want.deleted) << what << ": deleted";
+  EXPECT_EQ(got.refit_pending, want.refit_pending) << what << ": refit pending";
+}
+
+const int kWrist = 20;  // left_wrist
+const int kKnee = 4;    // left_knee
+
+Eigen::Vector3d offset(const StudioPerson& p, int joint, double dz) {
+  return p.result.joints.row(joint).transpose() + Eigen::Vector3d(0.05, 0.0, dz);
+}
+
+TEST(Session, OverlappingRefitsOnTwoPersonsUndoInOrder) {
+  Fixture fx("overlap");
+  Session& s = *fx.session;
+  const StudioPerson a0 = fx.at(0, 0), b0 = fx.at(0, 1);
+  ASSERT_TRUE(s.moveJoint({0, 0}, kWrist, offset(a0, kWrist, 0.1)));
+  ASSERT_TRUE(s.moveJoint({0, 1}, kKnee, offset(b0, kKnee, 0.08)));  // while A's refit runs
+  EXPECT_EQ(s.history().size(), 2U);
+  s.waitIdle();
+  const StudioPerson a1 = fx.at(0, 0), b1 = fx.at(0, 1);
+  EXPECT_FALSE(a1.refit_pending);
+  EXPECT_FALSE(b1.refit_pending);
+  EXPECT_TRUE(sameParams(a1.result.params, fx.finalBody(a1))) << "A got its own refit";
+  EXPECT_TRUE(sameParams(b1.result.params, fx.finalBody(b1))) << "B got its own refit";
+  ASSERT_TRUE(s.undo());
+  expectState(fx.at(0, 1), b0, "undo 1: B as before");
+  expectState(fx.at(0, 0), a1, "undo 1: A untouched");
+  ASSERT_TRUE(s.undo());
+  expectState(fx.at(0, 0), a0, "undo 2: A as before");
+  EXPECT_FALSE(s.undo());
+  s.waitIdle();
+  ASSERT_TRUE(s.redo());
+  expectState(fx.at(0, 0), a1, "redo 1: A refitted, nothing pending");
+  ASSERT_TRUE(s.redo());
+  expectState(fx.at(0, 1), b1, "redo 2: B refitted");
+  EXPECT_FALSE(s.refitsPending()) << "a redo of a settled state needs no refit";
+}
+
+TEST(Session, FastRepeatedDragsAreOneStepEach) {
+  Fixture fx("drags");
+  Session& s = *fx.session;
+  const StudioPerson a0 = fx.at(0, 0);
+  const Eigen::Vector3d from = a0.result.joints.row(kWrist).transpose();
+  ASSERT_TRUE(s.beginDrag({0, 0}, kWrist));
+  for (int i = 1; i <= 4; ++i) s.dragTo(from + Eigen::Vector3d(0, 0, 0.02 * i));
+  s.endDrag();
+  const StudioPerson after_first = fx.at(0, 0);  // keypoint set, refit pending
+  ASSERT_TRUE(s.beginDrag({0, 0}, kWrist));      // at once, before the first refit is done
+  for (int i = 1; i <= 4; ++i) s.dragTo(from + Eigen::Vector3d(0.02 * i, 0, 0.08));
+  s.endDrag();
+  EXPECT_EQ(s.history().size(), 2U) << "two drags, two undo steps";
+  s.waitIdle();
+  const StudioPerson a2 = fx.at(0, 0);
+  EXPECT_FALSE(a2.refit_pending);
+  EXPECT_TRUE(sameParams(a2.result.params, fx.finalBody(a2))) << "the final refit, not a drag refit, stays";
+  ASSERT_TRUE(s.undo());
+  // The first drag's state: its keypoint, and its own final body once its refit has run again.
+  EXPECT_EQ(fx.at(0, 0).corrections().positions, after_first.corrections().positions);
+  s.waitIdle();
+  const StudioPerson a1 = fx.at(0, 0);
+  EXPECT_FALSE(a1.refit_pending);
+  EXPECT_TRUE(sameParams(a1.result.params, fx.finalBody(after_first)));
+  ASSERT_TRUE(s.undo());
+  expectState(fx.at(0, 0), a0, "undo 2: the original body");
+  ASSERT_TRUE(s.redo());
+  expectState(fx.at(0, 0), a1, "redo 1: the first drag's settled body");
+  ASSERT_TRUE(s.redo());
+  expectState(fx.at(0, 0), a2, "redo 2");
+}
+
+TEST(Session, UndoAndRedoWhileARefitRuns) {
+  Fixture fx("undo_running");
+  Session& s = *fx.session;
+  const StudioPerson a0 = fx.at(0, 0);
+  ASSERT_TRUE(s.moveJoint({0, 0}, kWrist, offset(a0, kWrist, 0.12)));
+  ASSERT_TRUE(s.undo());  // the refit is queued or running
+  s.waitIdle();
+  expectState(fx.at(0, 0), a0, "undo during the refit: its result is discarded");
+  ASSERT_TRUE(s.redo());
+  EXPECT_TRUE(fx.at(0, 0).refit_pending);
+  ASSERT_TRUE(s.undo());
+  ASSERT_TRUE(s.redo());
+  s.waitIdle();
+  const StudioPerson a1 = fx.at(0, 0);
+  EXPECT_FALSE(a1.refit_pending);
+  EXPECT_TRUE(sameParams(a1.result.params, fx.finalBody(a1)));
+  ASSERT_TRUE(s.undo());
+  expectState(fx.at(0, 0), a0, "undo after the refit");
+}
+
+TEST(Session, AddAndDeleteDuringARefit) {
+  Fixture fx("add_delete");
+  Session& s = *fx.session;
+  const StudioPerson a0 = fx.at(0, 0);
+  ASSERT_TRUE(s.moveJoint({0, 0}, kWrist, offset(a0, kWrist, 0.1)));
+  ASSERT_TRUE(s.deletePerson({0, 0}));
+  StudioPerson added = fx.at(0, 2);
+  added.result.id = 7;
+  added.added = true;
+  ASSERT_TRUE(s.addPerson(0, added));
+  EXPECT_FALSE(s.addPerson(0, added)) << "an id is added once";
+  s.waitIdle();
+  EXPECT_TRUE(fx.at(0, 0).deleted);
+  EXPECT_FALSE(fx.at(0, 0).refit_pending) << "the refit finished for the deleted person's state";
+  EXPECT_EQ(fx.doc->frame(0).persons.size(), 4U);
+  ASSERT_TRUE(s.undo());
+  EXPECT_EQ(fx.doc->frame(0).persons.size(), 3U);
+  EXPECT_EQ(s.index({0, 7}), -1);
+  ASSERT_TRUE(s.undo());
+  EXPECT_FALSE(fx.at(0, 0).deleted);
+  EXPECT_FALSE(fx.at(0, 0).refit_pending) << "the state before the delete got the refit too";
+  EXPECT_TRUE(sameParams(fx.at(0, 0).result.params, fx.finalBody(fx.at(0, 0))));
+  ASSERT_TRUE(s.undo());
+  expectState(fx.at(0, 0), a0, "all undone");
+  ASSERT_TRUE(s.redo());
+  ASSERT_TRUE(s.redo());
+  ASSERT_TRUE(s.redo());
+  EXPECT_EQ(s.index({0, 7}), 3);
+  EXPECT_TRUE(fx.at(0, 0).deleted);
+}
+
+TEST(Session, AFrameChangeDuringARefitKeepsItsResult) {
+  Fixture fx("frames");
+  Session& s = *fx.session;
+  s.setFrame(0);
+  const StudioPerson a0 = fx.at(0, 1);
+  ASSERT_TRUE(s.moveJoint({0, 1}, kKnee, offset(a0, kKnee, 0.1)));
+  s.setFrame(1);
+  const StudioPerson b0 = fx.at(1, 1);
+  ASSERT_TRUE(s.moveJoint({1, 1}, kKnee, offset(b0, kKnee, 0.1)));  // the same id, another frame
+  s.waitIdle();
+  EXPECT_FALSE(fx.at(0, 1).refit_pending);
+  EXPECT_FALSE(fx.at(1, 1).refit_pending);
+  EXPECT_TRUE(sameParams(fx.at(0, 1).result.params, fx.finalBody(fx.at(0, 1))));
+  EXPECT_TRUE(sameParams(fx.at(1, 1).result.params, fx.finalBody(fx.at(1, 1))));
+  ASSERT_TRUE(s.undo());
+  expectState(fx.at(1, 1), b0, "frame 1 undone");
+  ASSERT_TRUE(s.undo());
+  expectState(fx.at(0, 1), a0, "frame 0 undone");
+}
+
+TEST(Session, UnsavedStateFollowsTheHistoryAndARestoredRecovery) {
+  Fixture fx("recovery");
+  Session& s = *fx.session;
+  EXPECT_FALSE(s.modified());
+  ASSERT_TRUE(s.moveJoint({0, 2}, kWrist, offset(fx.at(0, 2), kWrist, 0.1)));
+  EXPECT_TRUE(s.modified());
+  s.waitIdle();
+  s.markSaved();
+  EXPECT_FALSE(s.modified());
+  ASSERT_TRUE(s.undo());
+  EXPECT_TRUE(s.modified());
+  ASSERT_TRUE(s.redo());
+  EXPECT_FALSE(s.modified()) << "back at the saved position";
+  ASSERT_TRUE(s.deletePerson({0, 1}));
+  // The recovery file, as the window's autosave writes it, read into a fresh document.
+  const fs::path recovery = fx.dir / "recovery.json";
+  writeJsonFile(recovery, fx.doc->projectJson(fx.dir));
+  auto doc2 = std::make_shared<Document>(std::make_shared<const BodyModel>(openBody()),
+                                         std::make_shared<const PosePrior>(test::shippedPosePrior()),
+                                         fx.doc->options());
+  doc2->loadProject(recovery);
+  StudioFrame f = doc2->loadFrame(0);
+  ASSERT_EQ(f.persons.size(), 3U);
+  EXPECT_TRUE(f.persons[1].deleted);
+  const StudioPerson& edited = f.persons[2];
+  EXPECT_TRUE(edited.user_set[kWrist]);
+  EXPECT_TRUE(sameParams(edited.reference, fx.at(0, 2).reference)) << "the reference is saved";
+  EXPECT_TRUE(edited.result.params.pose.isApprox(fx.at(0, 2).result.params.pose, 1e-12));
+  EXPECT_EQ(edited.result.engine, "test") << "the engine column is saved";
+  doc2->install(0, std::move(f));
+  Session restored(doc2);
+  restored.markRestored();
+  EXPECT_TRUE(restored.modified()) << "restored corrections are unsaved";
+  ASSERT_TRUE(restored.refit({0, 2}));
+  ASSERT_TRUE(restored.undo());
+  EXPECT_TRUE(restored.modified()) << "still unsaved at the restored position";
+  restored.markSaved();
+  EXPECT_FALSE(restored.modified());
+}
+
+}  // namespace
+}  // namespace hmr::studio
