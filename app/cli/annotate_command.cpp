@@ -60,6 +60,7 @@ struct Row {
   std::string name;
   std::vector<double> mpjpe, mpvpe, mpere, untouched_before, untouched_after, change, refit_ms,
       drag_ms;
+  int turned = 0;  // refits that chose another hypothesis (turned, mirrored, limbs swapped)
   nlohmann::json json() const {
     int worse = 0, worse_1cm = 0;
     for (const double c : change) {
@@ -76,6 +77,7 @@ struct Row {
             {"untouched_after_cm", 100 * mean(untouched_after)},
             {"worse", worse},
             {"worse_by_1cm", worse_1cm},
+            {"other_hypothesis", turned},
             {"refit_ms_median", median(refit_ms)},
             {"refit_ms_p95", quantile(refit_ms, 0.95)},
             {"drag_ms_median", median(drag_ms)},
@@ -87,10 +89,10 @@ struct Row {
 
 void addAnnotateCommand(CLI::App& app) {
   struct Args {
-    std::filesystem::path data, input, results, json, weights, model, prior;
+    std::filesystem::path data, input, results, json, weights, model, prior, refit;
     std::string split = "val", engine = "auto";
     int count = 30, steps = 3;
-    bool turned = false, quiet = false;
+    bool turned = false, quiet = false, verbose = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -110,10 +112,13 @@ void addAnnotateCommand(CLI::App& app) {
   cmd->add_flag("--turned", a->turned,
                 "Start from the engine's bodies turned 180 degrees about the vertical (front/back flips)");
   cmd->add_option("--json", a->json, "Write the table as JSON");
+  cmd->add_option("--refit", a->refit, "Refit options JSON (default: the studio's; keys of RefitOptions)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--weights", a->weights, "Weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
   cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)");
   cmd->add_option("--prior", a->prior, "Pose prior .npz");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
+  cmd->add_flag("--verbose", a->verbose, "One line per person and correction");
   cmd->callback([a] {
     if (a->data.empty() == a->input.empty()) throw InputError("annotate-sim: give --data or --input");
     if (a->split != "train" && a->split != "val")
@@ -122,6 +127,7 @@ void addAnnotateCommand(CLI::App& app) {
     auto model = std::make_shared<const BodyModel>(loadBodyModel(model_path));
     auto prior = std::make_shared<const PosePrior>(PosePrior::load(resolvePosePriorPath(a->prior)));
     studio::DocumentOptions options;
+    if (!a->refit.empty()) options.refit = refitOptionsFromJson(readJsonFile(a->refit), a->refit.string());
     options.pipeline.engine = resolveEngine(a->engine, a->weights);
     options.network = loadNetwork(options.pipeline.engine, model_path, a->weights);
     studio::Document doc(model, prior, options);
@@ -221,6 +227,7 @@ void addAnnotateCommand(CLI::App& app) {
           if (!touched[e]) untouched.push_back(static_cast<int>(e));
         }
         const double before = jointError(cur.result.joints, truth.joints, all);
+        const JointPositions joints_before = cur.result.joints;
         row.untouched_before.push_back(jointError(cur.result.joints, truth.joints, untouched));
         const int k = kEvalJoints[static_cast<std::size_t>(worst)];
         cur.keypoints.row(k) = truth.joints.row(k);
@@ -231,21 +238,43 @@ void addAnnotateCommand(CLI::App& app) {
         t0 = std::chrono::steady_clock::now();
         cur.result = doc.refit(cur, RefitMode::kFinal);
         row.refit_ms.push_back(ms(t0));
+        const bool other = cur.result.fit.message.starts_with(kHypothesisPrefix);
+        row.turned += other ? 1 : 0;
         record(row, cur.result, truth, before);
         row.untouched_after.push_back(jointError(cur.result.joints, truth.joints, untouched));
+        if (a->verbose) {
+          int grew = 0;
+          double most = -1;
+          for (const int e : untouched) {
+            const int q = kEvalJoints[static_cast<std::size_t>(e)];
+            const double d = (cur.result.joints.row(q) - truth.joints.row(q)).norm() -
+                             (joints_before.row(q) - truth.joints.row(q)).norm();
+            if (d > most) {
+              most = d;
+              grew = q;
+            }
+          }
+          fmt::print("  most worse: {} +{:.1f} cm (moved {:.1f} cm)\n", kSmplJointNames[static_cast<std::size_t>(grew)],
+                     100 * most, 100 * (cur.result.joints.row(grew) - joints_before.row(grew)).norm());
+          fmt::print("person {:3} step {} {:<15} {:5.1f} cm off: MPJPE {:5.2f} -> {:5.2f}, untouched {:5.2f} -> {:5.2f}{}\n",
+                     c, s, kSmplJointNames[static_cast<std::size_t>(k)], 100 * worst_error, 100 * before,
+                     100 * row.mpjpe.back(), 100 * row.untouched_before.back(),
+                     100 * row.untouched_after.back(),
+                     other ? " (" + cur.result.fit.message + ")" : "");
+        }
       }
     }
     bar.finish();
 
     fmt::print("{} persons ({}){}\n", cases.size(), a->data.empty() ? a->input.string() : a->data.string(),
                a->turned ? ", engine bodies turned 180 degrees" : "");
-    fmt::print("{:<18} {:>8} {:>8} {:>8} {:>7} {:>17} {:>7} {:>9} {:>13} {:>13}\n", "step", "MPJPE", "median",
-               "MPVPE", "MPERE", "untouched cm", "worse", ">1 cm", "refit ms", "drag ms");
+    fmt::print("{:<18} {:>8} {:>8} {:>8} {:>7} {:>17} {:>7} {:>9} {:>13} {:>13} {:>7}\n", "step", "MPJPE", "median",
+               "MPVPE", "MPERE", "untouched cm", "worse", ">1 cm", "refit ms", "drag ms", "other");
     nlohmann::json out = {{"persons", cases.size()}, {"turned", a->turned}};
     for (const Row& r : rows) {
       const nlohmann::json j = r.json();
       out["steps"].push_back(j);
-      fmt::print("{:<18} {:>8.2f} {:>8.2f} {:>8.2f} {:>7.3f} {:>17} {:>7} {:>9} {:>13} {:>13}\n", r.name,
+      fmt::print("{:<18} {:>8.2f} {:>8.2f} {:>8.2f} {:>7.3f} {:>17} {:>7} {:>9} {:>13} {:>13} {:>7}\n", r.name,
                  j["mpjpe_cm"].get<double>(), j["mpjpe_median_cm"].get<double>(), j["mpvpe_cm"].get<double>(),
                  j["mpere"].get<double>(),
                  r.untouched_before.empty() ? std::string("-")
@@ -258,7 +287,8 @@ void addAnnotateCommand(CLI::App& app) {
                                                   j["refit_ms_p95"].get<double>()),
                  r.drag_ms.empty() ? std::string("-")
                                    : fmt::format("{:.0f} (p95 {:.0f})", j["drag_ms_median"].get<double>(),
-                                                 j["drag_ms_p95"].get<double>()));
+                                                 j["drag_ms_p95"].get<double>()),
+                 r.turned);
     }
     if (!a->json.empty()) writeJsonFile(a->json, out);
   });

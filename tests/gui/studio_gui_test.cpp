@@ -174,7 +174,7 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
   double off_chain = 0;
   int n_off = 0;
   for (int j = 0; j < hmr::kNumJoints; ++j) {
-    if (reach.moves[static_cast<std::size_t>(j)]) continue;
+    if (reach.moves[static_cast<std::size_t>(j)] || reach.follows[static_cast<std::size_t>(j)]) continue;
     off_chain += distance(moved.result.joints, j, before.result.joints.row(j).transpose());
     ++n_off;
   }

@@ -45,14 +45,16 @@ TEST(Refit, ReachOfAWristCorrection) {
   const int wrist = *smplJointIndex("left_wrist");
   corrected[static_cast<std::size_t>(wrist)] = true;
   const CorrectionReach r = correctionReach(corrected, 3);
-  for (const char* name : {"left_elbow", "left_shoulder", "left_collar"})
+  for (const char* name : {"left_wrist", "left_elbow", "left_shoulder", "left_collar"})
     EXPECT_TRUE(r.turns[static_cast<std::size_t>(*smplJointIndex(name))]) << name;
-  for (const char* name : {"pelvis", "spine3", "right_elbow", "left_wrist", "left_hand"})
+  for (const char* name : {"pelvis", "spine3", "right_elbow", "left_hand"})
     EXPECT_FALSE(r.turns[static_cast<std::size_t>(*smplJointIndex(name))]) << name;
-  for (const char* name : {"left_wrist", "left_hand", "left_elbow", "left_shoulder"})
+  for (const char* name : {"left_wrist", "left_elbow", "left_shoulder"})
     EXPECT_TRUE(r.moves[static_cast<std::size_t>(*smplJointIndex(name))]) << name;
-  for (const char* name : {"left_collar", "neck", "pelvis", "right_wrist", "left_knee"})
+  for (const char* name : {"left_collar", "left_hand", "neck", "pelvis", "right_wrist", "left_knee"})
     EXPECT_FALSE(r.moves[static_cast<std::size_t>(*smplJointIndex(name))]) << name;
+  EXPECT_TRUE(r.follows[static_cast<std::size_t>(*smplJointIndex("left_hand"))]);
+  EXPECT_FALSE(r.follows[static_cast<std::size_t>(*smplJointIndex("left_elbow"))]);
   corrected.fill(false);
   corrected[0] = true;  // the pelvis: the whole body moves, nothing turns
   const CorrectionReach all = correctionReach(corrected, 3);
@@ -95,7 +97,7 @@ TEST(Refit, ACorrectionMovesItsChainAndLeavesTheRest) {
   double moved = 0;
   int n = 0;
   for (int k = 0; k < kNumJoints; ++k) {
-    if (reach.moves[static_cast<std::size_t>(k)]) continue;
+    if (reach.moves[static_cast<std::size_t>(k)] || reach.follows[static_cast<std::size_t>(k)]) continue;
     moved += (r.body.joints.row(k) - before.joints.row(k)).norm();
     ++n;
   }

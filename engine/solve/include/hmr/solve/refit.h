@@ -7,21 +7,27 @@
 //   corrected   |P_k - u_k| / user_sigma_m              k in C (the user's positions)
 //   joints      |P_k - R_k| / joint_sigma_m             every joint whose position no
 //                                                       correction implies must move (R the
-//                                                       reference's joints)
+//                                                       reference's joints); follow_sigma_m
+//                                                       for the corrected joints' descendants
+//                                                       (they stay if the bones allow)
 //   rotations   |theta_k - theta_ref_k| / pose_sigma    local axis-angle of each joint (the
 //                                                       root's global); chain_pose_sigma for
-//                                                       the chain_depth ancestors of each
-//                                                       corrected joint (they may turn)
+//                                                       a corrected joint and its chain_depth
+//                                                       ancestors (they may turn)
 //   shape       |b - b_ref| / shape_sigma
 //   points, joint limits, pose prior: Smplify-Cloud's terms (hmr/solve/fit.h), `fit`'s weights.
-// "Must move": a corrected joint, its descendants, and the joints below a turning ancestor.
-// A corrected pelvis moves the whole body (translation), its pose kept by the rotation terms.
+// "Must move": a corrected joint and the ancestors between it and the top of its chain (the
+// top itself stays). A corrected pelvis moves the whole body, its pose kept by the rotations.
 //
-// Front/back: with corrections, the final refit also starts from the reference turned 180
-// degrees about the vertical (and turned and mirrored left to right), each with its own
-// stay-close terms; a turned hypothesis wins only when its cost is lower by flip_margin (a
-// fraction of the reference hypothesis' cost), so a body is turned only on the user's
-// evidence. Without corrections nothing is turned.
+// Front/back and left/right: when at least flip_min_corrections corrections lie flip_min_move_m
+// or more from the reference's joints, the final refit also tries the reference turned 180
+// degrees about the vertical, reflected through its frontal plane (turned and mirrored: front
+// and back swap, the limbs keep their sides in space) and mirrored left to right in place (the
+// limbs swap sides), each with its own stay-close terms. Each is screened by a short solve; the
+// best is solved fully and wins only when its cost is lower than the reference hypothesis' by
+// flip_margin (a fraction of it), so a body is turned only on the user's evidence. Likewise,
+// from one such correction, the legs swapped (each takes the other's mirrored pose: which leg
+// is in front, the commonest confusion seen from the side) and the arms swapped.
 //
 // kFinal starts from the reference (so the result depends only on the reference, the
 // corrections and the points: the studio and the command line agree); kDrag starts from
@@ -42,12 +48,15 @@ struct RefitOptions {
   double user_sigma_m = 0.005;
   double joint_sigma_m = 0.02;
   double pose_sigma_rad = 0.15;
-  double chain_pose_sigma_rad = 1.5;
-  int chain_depth = 3;
+  double chain_pose_sigma_rad = 0.5;
+  int chain_depth = 2;
+  double follow_sigma_m = 0.05;
   double shape_sigma = 0.3;
   bool flip_hypotheses = true;
-  double flip_margin = 0.1;
-  double flip_min_move_m = 0.15;  // turned hypotheses only for a correction this far
+  double flip_margin = 0.3;
+  double flip_min_move_m = 0.15;  // turned hypotheses only with corrections this far ...
+  int flip_min_corrections = 2;   // ... at least this many of them
+  int flip_screen_iterations = 6;  // each hypothesis is screened by a short solve first
   // Points, limits and the pose prior (its keypoint_sigma_m scales the joint terms' weights).
   FitOptions fit = defaultFit();
   int drag_rounds = 1;
@@ -68,11 +77,16 @@ struct Corrections {
   int count() const;
 };
 
+// A refit that chose another hypothesis says so in its summary's message: this prefix and the
+// hypothesis ("hypothesis: legs swapped").
+inline constexpr const char* kHypothesisPrefix = "hypothesis: ";
+
 struct RefitResult {
   BodyParams params;
   BodyOutput body;
   FitSummary summary;
-  int hypothesis = 0;  // 0: as proposed, 1: turned, 2: turned and mirrored
+  // 0: as proposed, 1: turned, 2: turned and mirrored, 3: mirrored, 4: legs swapped, 5: arms
+  int hypothesis = 0;
 };
 
 // Throws hmr::InputError on non-finite inputs.
@@ -81,15 +95,22 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
                       const RefitOptions& options, RefitMode mode,
                       const BodyParams* start = nullptr, const Control& control = {});
 
-// The reference turned by 180 degrees about the vertical (z) through its root joint; with
-// `mirror` also mirrored left to right first (the same silhouette seen from the other side).
+// The body turned by 180 degrees about the vertical (z) through its root joint; with `mirror`
+// also mirrored left to right first (the same silhouette seen from the other side).
 BodyParams turnedAboutVertical(const BodyModel& model, const BodyParams& params, bool mirror);
+// The body mirrored left to right about its own sagittal plane, in place (its limbs swap sides).
+BodyParams mirroredInPlace(const BodyModel& model, const BodyParams& params);
+// The legs (hips down) or the arms (collars down) swapped: each takes the other's mirrored
+// local rotations.
+BodyParams swappedLimbs(const BodyParams& params, bool legs);
 
-// The joints whose position a correction of `corrected` implies must move, and the joints that
-// may turn (chain_depth ancestors of each corrected joint).
+// What a correction of `corrected` reaches: the joints whose position it implies must move,
+// the joints that may turn (each corrected joint and its chain_depth ancestors, never the
+// root), and the descendants of corrected joints (held where they were, softly).
 struct CorrectionReach {
   std::array<bool, kNumJoints> moves{};
   std::array<bool, kNumJoints> turns{};
+  std::array<bool, kNumJoints> follows{};
 };
 CorrectionReach correctionReach(const std::array<bool, kNumJoints>& corrected, int chain_depth);
 
