@@ -816,8 +816,10 @@ void MainWindow::onSessionChange(const SessionChange& c) {
   if (c.body) {
     const StudioPerson* sp = session_->person(c.key);
     if (sp != nullptr) {
-      status_->setText(q(fmt::format("person {}: refit {:.0f} ms ({})", c.key.id, c.refit_seconds * 1000,
-                                     terminationName(sp->result.fit.termination))));
+      const std::string& m = sp->result.fit.message;
+      status_->setText(q(fmt::format("person {}: refit {:.0f} ms ({}{})", c.key.id, c.refit_seconds * 1000,
+                                     terminationName(sp->result.fit.termination),
+                                     m.starts_with(kHypothesisPrefix) ? "; " + m : std::string())));
     }
     emit refitDone();
   }

@@ -16,7 +16,9 @@
 #include <random>
 #include <thread>
 
+#include "document.h"
 #include "hmr/body/model_npz.h"
+#include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
 #include "hmr/io/npy.h"
@@ -398,8 +400,33 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
   EXPECT_NE(r.output.find("--scenes: at least 2"), std::string::npos) << r.output;
 }
 
+// Two .npz files hold the same arrays (names, dtypes, shapes) with values within `tolerance`
+// (absolute). Byte equality is not asked: glibc picks its libm kernels by the CPU (FMA, AVX-512),
+// so the same binary and inputs differ in the last bits from one machine to the next (seen
+// here: 7e-13 in OpenBody's template, 5e-6 in 205 of its joint-regressor weights, 3e-12 in the
+// prior's precision factors).
+void expectNpzClose(const std::filesystem::path& built, const std::filesystem::path& shipped,
+                    double tolerance, const std::string& stale) {
+  const NpzArchive a = readNpz(built), b = readNpz(shipped);
+  ASSERT_EQ(a.size(), b.size()) << stale;
+  for (const auto& [name, x] : b) {
+    ASSERT_TRUE(a.count(name)) << name << " is missing; " << stale;
+    const NpyArray& y = a.at(name);
+    ASSERT_EQ(x.shape, y.shape) << name << "; " << stale;
+    ASSERT_EQ(x.dtype, y.dtype) << name << "; " << stale;
+    if (x.dtype != DType::kFloat64 && x.dtype != DType::kFloat32) {
+      EXPECT_TRUE(x.bytes == y.bytes) << name << "; " << stale;
+      continue;
+    }
+    const std::vector<double> u = x.values<double>(), v = y.values<double>();
+    double worst = 0;
+    for (std::size_t i = 0; i < u.size(); ++i) worst = std::max(worst, std::abs(u[i] - v[i]));
+    EXPECT_LE(worst, tolerance) << name << ": largest difference; " << stale;
+  }
+}
+
 // The shipped OpenBody model (resources/openbody.npz) is what `hmr build-model` makes from the
-// MakeHuman assets: the same bytes.
+// MakeHuman assets (to 1e-5: see expectNpzClose).
 TEST(Cli, BuildModelReproducesTheShippedModel) {
   HMR_SKIP_WITHOUT_SHARED_ASSETS();
   const std::filesystem::path assets = test::sharedAssetsDir();
@@ -407,11 +434,50 @@ TEST(Cli, BuildModelReproducesTheShippedModel) {
   const CliRun r = runHmr("build-model --quiet --assets " + assets.string() + " --out " +
                           (dir / "m.npz").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  const std::string built = test::readText(dir / "m.npz"),
-                    shipped = test::readText(std::filesystem::path(HMR_TEST_RESOURCES) / "openbody.npz");
-  EXPECT_EQ(built.size(), shipped.size());
-  EXPECT_TRUE(built == shipped) << "resources/openbody.npz is stale: rerun `hmr build-model "
-                                   "--assets ../shared/makehuman --out resources/openbody.npz`";
+  expectNpzClose(dir / "m.npz", std::filesystem::path(HMR_TEST_RESOURCES) / "openbody.npz", 1e-5,
+                 "resources/openbody.npz is stale: rerun `hmr build-model --assets "
+                 "../shared/makehuman --out resources/openbody.npz`");
+}
+
+// The studio's correction refit and `hmr fit --init` are one function with one set of defaults:
+// a person corrected in the document, exported as the studio exports it, refitted by the
+// command line from those files, gives the same body to 1e-6 m.
+TEST(Cli, FitInitReproducesTheStudiosRefit) {
+  test::TempDir dir;
+  auto model = std::make_shared<const BodyModel>(loadBodyModel(HMR_TEST_MODEL));
+  auto prior = std::make_shared<const PosePrior>(PosePrior::load(std::string(HMR_SOURCE_RESOURCES) + "/pose_prior.npz"));
+  const PoseSampler sampler(nullptr, model->numBetas());
+  PersonSynthOptions po;
+  po.occluder_probability = 0;
+  const PersonSample s = synthesizePerson(*model, sampler, builtinSensor("hdl64e"), po, 61);
+  studio::StudioPerson p;
+  p.result.id = 3;
+  p.result.reconstructed = true;
+  std::mt19937_64 rng(61);
+  p.result.params = s.params;
+  for (int q = 3; q < 72; ++q) p.result.params.pose.data()[q] += gaussian(rng, 0.08);
+  p.reference = p.result.params;
+  p.result.crop.points = s.points;
+  for (const char* name : {"left_wrist", "right_ankle"}) {  // two corrections, one far
+    const int k = *smplJointIndex(name);
+    p.user_set[static_cast<std::size_t>(k)] = true;
+    p.keypoints.row(k) = s.joints.row(k);
+  }
+  const studio::Document doc(model, prior, {});
+  p.result = doc.refit(p, RefitMode::kFinal);  // what the studio shows after the correction
+  studio::exportPerson(dir.path(), "f", p, *model);
+  const CliRun r = runHmr("fit --init " + (dir / "f_person3_engine.json").string() + " --keypoints " +
+                          (dir / "f_person3_keypoints.json").string() + " --points " +
+                          (dir / "f_person3_points.pcd").string() + " --out " + (dir / "cli.json").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json cli = readJsonFile(dir / "cli.json");
+  double worst = 0;
+  for (int k = 0; k < kNumJoints; ++k) {
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(cli["joints"][static_cast<std::size_t>(k)][static_cast<std::size_t>(c)].get<double>() -
+                                       p.result.joints(k, c)));
+  }
+  EXPECT_LT(worst, 1e-6) << "largest joint coordinate difference, m; studio " << p.result.fit.points_used << " points, " << p.result.fit.iterations << " iterations, " << p.result.fit.message << "; cli " << cli["summary"].dump();
 }
 
 TEST(Cli, FitRecoversASyntheticPerson) {
@@ -776,9 +842,8 @@ TEST(Cli, TrainPosePriorReproducesTheShippedPrior) {
   test::TempDir dir;
   const CliRun r = runHmr("train-pose-prior --out " + (dir / "prior.npz").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(test::readText(dir / "prior.npz"),
-            test::readText(std::string(HMR_SOURCE_RESOURCES) + "/pose_prior.npz"))
-      << "resources/pose_prior.npz is not what `hmr train-pose-prior` makes now: regenerate it";
+  expectNpzClose(dir / "prior.npz", std::string(HMR_SOURCE_RESOURCES) + "/pose_prior.npz", 1e-9,
+                 "resources/pose_prior.npz is not what `hmr train-pose-prior` makes now: regenerate it");
 }
 
 }  // namespace

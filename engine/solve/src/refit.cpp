@@ -24,6 +24,7 @@ const JsonFields<RefitOptions>& refitOptionsFields() {
           .add("chain_pose_sigma_rad", &RefitOptions::chain_pose_sigma_rad)
           .add("chain_depth", &RefitOptions::chain_depth)
           .add("follow_sigma_m", &RefitOptions::follow_sigma_m)
+          .add("reach_slack", &RefitOptions::reach_slack)
           .add("shape_sigma", &RefitOptions::shape_sigma)
           .add("flip_hypotheses", &RefitOptions::flip_hypotheses)
           .add("flip_margin", &RefitOptions::flip_margin)
@@ -77,6 +78,7 @@ std::string RefitOptions::Check() const {
       .require(chain_depth >= 0 && chain_depth <= 8, "chain_depth", "lie in [0, 8]", chain_depth)
       .require(shape_sigma > 0, "shape_sigma", "be > 0", shape_sigma)
       .require(follow_sigma_m > 0, "follow_sigma_m", "be > 0", follow_sigma_m)
+      .require(reach_slack >= 1, "reach_slack", "be >= 1", reach_slack)
       .require(flip_margin >= 0 && flip_margin < 1, "flip_margin", "lie in [0, 1)", flip_margin)
       .require(flip_min_move_m >= 0, "flip_min_move_m", "be >= 0", flip_min_move_m)
       .require(flip_min_corrections >= 1, "flip_min_corrections", "be >= 1", flip_min_corrections)
@@ -180,6 +182,15 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
       throw InputError(fmt::format("refit: the corrected {} is not finite",
                                    kSmplJointNames[static_cast<std::size_t>(k)]));
   }
+  RefitResult out;
+  if (corrections.count() == 0) {  // nothing to correct: the engine's body, untouched
+    out.params = reference;
+    out.body = model.forward(reference);
+    out.summary.termination = Termination::kConverged;
+    out.summary.message = "no corrections: the reference body";
+    out.summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
+    return out;
+  }
   const CorrectionReach reach = correctionReach(corrections.set, options.chain_depth);
   FitOptions fit = options.fit;
   if (mode == RefitMode::kDrag) {
@@ -188,16 +199,35 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
     fit.max_points = options.drag_max_points;
   }
   const double user_w = std::pow(fit.keypoint_sigma_m / options.user_sigma_m, 2);
+  // A corrected joint beyond what its chain can reach (from the chain's top, which stays) is
+  // taken as far as the chain reaches towards it: an unreachable target must not turn the
+  // whole body against its points (a 60 px drag of a wrist did, seen in the studio).
+  auto reachable = [&](int k, const Eigen::Vector3d& target, const JointPositions& posed,
+                       const JointPositions& rest) -> Eigen::Vector3d {
+    if (k == 0 || options.chain_depth == 0) return target;
+    double length = 0;
+    int j = k;
+    for (int d = 0; d < options.chain_depth && kSmplParents[static_cast<std::size_t>(j)] > 0; ++d) {
+      const int p = kSmplParents[static_cast<std::size_t>(j)];
+      length += (rest.row(j) - rest.row(p)).norm();
+      j = p;
+    }
+    const Eigen::Vector3d top = posed.row(j).transpose();
+    const double d = (target - top).norm();
+    const double limit = length * options.reach_slack;
+    return d <= limit || d == 0 ? target : Eigen::Vector3d(top + (target - top) * (limit / d));
+  };
   const double joint_w = std::pow(fit.keypoint_sigma_m / options.joint_sigma_m, 2);
   const double follow_w = std::pow(fit.keypoint_sigma_m / options.follow_sigma_m, 2);
 
   auto solve = [&](const BodyParams& ref, const BodyParams& from, const FitOptions& o) {
     const JointPositions ref_joints = model.forward(ref).joints;
+    const JointPositions rest = model.restJoints(ref.betas);
     KeypointSet kp;
     for (int k = 0; k < kNumJoints; ++k) {
       const auto uk = static_cast<std::size_t>(k);
       if (corrections.set[uk]) {
-        kp.positions.row(k) = corrections.positions.row(k);
+        kp.positions.row(k) = reachable(k, corrections.positions.row(k).transpose(), ref_joints, rest).transpose();
         kp.weight[uk] = user_w;
       } else if (!reach.moves[uk]) {
         kp.positions.row(k) = ref_joints.row(k);
@@ -215,7 +245,6 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
     return fitBody(model, prior, kp, points, o, &from, control, &anchor);
   };
 
-  RefitResult out;
   FitResult best =
       solve(reference, start != nullptr && mode == RefitMode::kDrag ? *start : reference, fit);
   // Other hypotheses only on the user's evidence: enough corrections far from the reference.

@@ -71,9 +71,7 @@ TEST(Refit, WithoutCorrectionsTheBodyStays) {
     const BodyOutput before = openBody().forward(engine);
     const RefitResult r = refitBody(openBody(), &test::shippedPosePrior(), engine, {}, s.points,
                                     RefitOptions{}, RefitMode::kFinal);
-    EXPECT_LE(evalError(r.body.joints, s.joints), evalError(before.joints, s.joints) + 0.005)
-        << "seed " << seed << ": a refit with no correction does not make the body worse";
-    EXPECT_LT(evalError(r.body.joints, before.joints), 0.03) << "seed " << seed;
+    EXPECT_EQ(r.body.joints, before.joints) << "seed " << seed << ": a refit with no correction keeps the body";
     EXPECT_EQ(r.hypothesis, 0);
   }
 }

@@ -29,6 +29,9 @@
 // from one such correction, the legs swapped (each takes the other's mirrored pose: which leg
 // is in front, the commonest confusion seen from the side) and the arms swapped.
 //
+// Without corrections the result is the reference itself: a refit with no user change never
+// changes the body (fitting the engine's body to the points made 3 of 30 held-out persons
+// worse by more than 1 cm; README, the studio).
 // kFinal starts from the reference (so the result depends only on the reference, the
 // corrections and the points: the studio and the command line agree); kDrag starts from
 // `start` (the body shown, for continuity) with fewer points and iterations.
@@ -51,6 +54,9 @@ struct RefitOptions {
   double chain_pose_sigma_rad = 0.5;
   int chain_depth = 2;
   double follow_sigma_m = 0.05;
+  // A corrected joint farther from its chain's top than the chain's bones reach (times this)
+  // is taken as far as they reach towards it.
+  double reach_slack = 1.1;
   double shape_sigma = 0.3;
   bool flip_hypotheses = true;
   double flip_margin = 0.3;
