@@ -78,7 +78,7 @@ std::string RefitOptions::Check() const {
       .require(chain_depth >= 0 && chain_depth <= 8, "chain_depth", "lie in [0, 8]", chain_depth)
       .require(shape_sigma > 0, "shape_sigma", "be > 0", shape_sigma)
       .require(follow_sigma_m > 0, "follow_sigma_m", "be > 0", follow_sigma_m)
-      .require(reach_slack >= 1, "reach_slack", "be >= 1", reach_slack)
+      .require(reach_slack == 0 || reach_slack >= 1, "reach_slack", "be 0 (off) or >= 1", reach_slack)
       .require(flip_margin >= 0 && flip_margin < 1, "flip_margin", "lie in [0, 1)", flip_margin)
       .require(flip_min_move_m >= 0, "flip_min_move_m", "be >= 0", flip_min_move_m)
       .require(flip_min_corrections >= 1, "flip_min_corrections", "be >= 1", flip_min_corrections)
@@ -199,12 +199,12 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
     fit.max_points = options.drag_max_points;
   }
   const double user_w = std::pow(fit.keypoint_sigma_m / options.user_sigma_m, 2);
-  // A corrected joint beyond what its chain can reach (from the chain's top, which stays) is
-  // taken as far as the chain reaches towards it: an unreachable target must not turn the
-  // whole body against its points (a 60 px drag of a wrist did, seen in the studio).
+  // With reach_slack > 0, a corrected joint beyond what its chain can reach (from the chain's
+  // top, which stays) is taken as far as the chain reaches towards it, so that an unreachable
+  // drag does not turn the whole body (a 60 px drag of a wrist did, seen in the studio).
   auto reachable = [&](int k, const Eigen::Vector3d& target, const JointPositions& posed,
                        const JointPositions& rest) -> Eigen::Vector3d {
-    if (k == 0 || options.chain_depth == 0) return target;
+    if (k == 0 || options.chain_depth == 0 || options.reach_slack <= 0) return target;
     double length = 0;
     int j = k;
     for (int d = 0; d < options.chain_depth && kSmplParents[static_cast<std::size_t>(j)] > 0; ++d) {

@@ -54,9 +54,11 @@ struct RefitOptions {
   double chain_pose_sigma_rad = 0.5;
   int chain_depth = 2;
   double follow_sigma_m = 0.05;
-  // A corrected joint farther from its chain's top than the chain's bones reach (times this)
-  // is taken as far as they reach towards it.
-  double reach_slack = 1.1;
+  // > 0: a corrected joint farther from its chain's top than the chain's bones reach (times
+  // this) is taken as far as they reach towards it. Off by default: on held-out persons the
+  // true joints are often out of the engine body's reach (its torso or bone lengths are off),
+  // and clamping them raised MPJPE after three corrections from 4.23 to 5.40 cm (second split).
+  double reach_slack = 0;
   double shape_sigma = 0.3;
   bool flip_hypotheses = true;
   double flip_margin = 0.3;
