@@ -256,6 +256,8 @@ void addAnnotateCommand(CLI::App& app) {
           }
           fmt::print("  most worse: {} +{:.1f} cm (moved {:.1f} cm)\n", kSmplJointNames[static_cast<std::size_t>(grew)],
                      100 * most, 100 * (cur.result.joints.row(grew) - joints_before.row(grew)).norm());
+          fmt::print("  fit: {} iterations, cost {:.1f} -> {:.1f}, {}\n", cur.result.fit.iterations,
+                     cur.result.fit.initial_cost, cur.result.fit.final_cost, cur.result.fit.message);
           fmt::print("person {:3} step {} {:<15} {:5.1f} cm off: MPJPE {:5.2f} -> {:5.2f}, untouched {:5.2f} -> {:5.2f}{}\n",
                      c, s, kSmplJointNames[static_cast<std::size_t>(k)], 100 * worst_error, 100 * before,
                      100 * row.mpjpe.back(), 100 * row.untouched_before.back(),

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <nanoflann.hpp>
 #include <numbers>
 
 #include "hmr/body/rotation.h"
@@ -25,6 +26,7 @@ const JsonFields<RefitOptions>& refitOptionsFields() {
           .add("chain_depth", &RefitOptions::chain_depth)
           .add("follow_sigma_m", &RefitOptions::follow_sigma_m)
           .add("reach_slack", &RefitOptions::reach_slack)
+          .add("point_gate_m", &RefitOptions::point_gate_m)
           .add("shape_sigma", &RefitOptions::shape_sigma)
           .add("flip_hypotheses", &RefitOptions::flip_hypotheses)
           .add("flip_margin", &RefitOptions::flip_margin)
@@ -49,10 +51,36 @@ BodyParams rotatedAbout(const BodyModel& model, const BodyParams& params, const 
   return out;
 }
 
-struct Hypothesis {
-  BodyParams reference;
-  JointPositions joints;
+struct VertexAdaptor {
+  const Points3& v;
+  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(v.rows()); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const {
+    return v(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d));
+  }
+  template <class B>
+  bool kdtree_get_bbox(B&) const {
+    return false;
+  }
 };
+
+// The points within `gate` of the body's surface vertices.
+std::vector<Eigen::Vector3f> pointsNear(const Points3& vertices, const std::vector<Eigen::Vector3f>& points,
+                                        double gate) {
+  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, VertexAdaptor>,
+                                                   VertexAdaptor, 3>;
+  const VertexAdaptor adaptor{vertices};
+  Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  tree.buildIndex();
+  std::vector<Eigen::Vector3f> out;
+  for (const Eigen::Vector3f& p : points) {
+    const Eigen::Vector3d q = p.cast<double>();
+    unsigned nearest = 0;
+    double d2 = 0;
+    tree.knnSearch(q.data(), 1, &nearest, &d2);
+    if (d2 <= gate * gate) out.push_back(p);
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -62,6 +90,10 @@ FitOptions RefitOptions::defaultFit() {
   f.point_robust_m = 0.05;
   f.pose_prior_weight = 0.2;
   f.shape_weight = 0;  // the stay-close shape term replaces the N(0, I) prior
+  // No joint-limit term: the engine's bodies often sit outside the limits (made for cold fits),
+  // and pulling them in moved whole bodies by 20 cm for a 5 cm knee correction; without it,
+  // no correction of the simulated annotator made the untouched joints worse on average.
+  f.limit_weight = 0;
   f.max_points = 200;
   f.rounds = 2;
   f.iterations_per_round = 15;
@@ -78,6 +110,7 @@ std::string RefitOptions::Check() const {
       .require(chain_depth >= 0 && chain_depth <= 8, "chain_depth", "lie in [0, 8]", chain_depth)
       .require(shape_sigma > 0, "shape_sigma", "be > 0", shape_sigma)
       .require(follow_sigma_m > 0, "follow_sigma_m", "be > 0", follow_sigma_m)
+      .require(point_gate_m >= 0, "point_gate_m", "be >= 0", point_gate_m)
       .require(reach_slack == 0 || reach_slack >= 1, "reach_slack", "be 0 (off) or >= 1", reach_slack)
       .require(flip_margin >= 0 && flip_margin < 1, "flip_margin", "lie in [0, 1)", flip_margin)
       .require(flip_min_move_m >= 0, "flip_min_move_m", "be >= 0", flip_min_move_m)
@@ -192,6 +225,10 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
     return out;
   }
   const CorrectionReach reach = correctionReach(corrections.set, options.chain_depth);
+  // Only the points the engine's body explains take part: a neighbour's or an occluder's points
+  // in the crop must not pull the body away (seen on street scenes: 20 cm for a 5 cm knee).
+  const std::vector<Eigen::Vector3f> gated =
+      options.point_gate_m > 0 ? pointsNear(model.forward(reference).vertices, points, options.point_gate_m) : points;
   FitOptions fit = options.fit;
   if (mode == RefitMode::kDrag) {
     fit.rounds = options.drag_rounds;
@@ -242,7 +279,8 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
           1.0 / (reach.turns[uk] ? options.chain_pose_sigma_rad : options.pose_sigma_rad);
     }
     anchor.shape_weight = 1.0 / options.shape_sigma;
-    return fitBody(model, prior, kp, points, o, &from, control, &anchor);
+    if (kp.count() == 0 && gated.empty()) return FitResult{from, model.forward(from), {}};
+    return fitBody(model, prior, kp, gated, o, &from, control, &anchor);
   };
 
   FitResult best =

@@ -15,7 +15,9 @@
 //                                                       a corrected joint and its chain_depth
 //                                                       ancestors (they may turn)
 //   shape       |b - b_ref| / shape_sigma
-//   points, joint limits, pose prior: Smplify-Cloud's terms (hmr/solve/fit.h), `fit`'s weights.
+//   points, pose prior: Smplify-Cloud's terms (hmr/solve/fit.h), `fit`'s weights; only the
+//   points within point_gate_m of the reference body (not a neighbour's or an occluder's); no
+//   joint limits by default (the engine's bodies often lie outside them).
 // "Must move": a corrected joint and the ancestors between it and the top of its chain (the
 // top itself stays). A corrected pelvis moves the whole body, its pose kept by the rotations.
 //
@@ -59,6 +61,8 @@ struct RefitOptions {
   // true joints are often out of the engine body's reach (its torso or bone lengths are off),
   // and clamping them raised MPJPE after three corrections from 4.23 to 5.40 cm (second split).
   double reach_slack = 0;
+  // > 0: only the points within this distance of the reference body's vertices take part.
+  double point_gate_m = 0.10;
   double shape_sigma = 0.3;
   bool flip_hypotheses = true;
   double flip_margin = 0.3;
