@@ -1,3 +1,4 @@
+add_subdirectory(common)  # resources, engines, the network body: shared by every program
 add_subdirectory(cli)
 if(HMR_HAVE_WIDGETS)
   add_subdirectory(view)  # hmr-view, the light viewer

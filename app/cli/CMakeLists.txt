@@ -1,17 +1,12 @@
-add_executable(hmr main.cpp body_command.cpp build_model_command.cpp demo_command.cpp synth_command.cpp fit_command.cpp run_command.cpp model_paths.cpp motions.cpp)
-target_link_libraries(hmr PRIVATE hmr::body hmr::metrics hmr::sim hmr::solve hmr::scene hmr_plugins CLI11::CLI11 fmt::fmt hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
+add_executable(hmr main.cpp body_command.cpp build_model_command.cpp demo_command.cpp synth_command.cpp fit_command.cpp run_command.cpp command_line.cpp motions.cpp)
+target_link_libraries(hmr PRIVATE hmr_app_common hmr::body hmr::metrics hmr::sim hmr::solve hmr::scene hmr_plugins CLI11::CLI11 fmt::fmt hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
 target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                                        HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
                                        HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
 # hmr train / infer / eval: the learned engine (libtorch) lives in its own executable, hmr-net,
 # which `hmr train|infer|eval` runs, so that libtorch's start-up (about 1 s) does not slow every other command.
 if(HMR_BUILD_NET)
-  # The learned engine as the scene pipeline takes it (hmr-net, the studio, bench_net).
-  # network_loader.cpp registers it for loadNetwork: compiled with model_paths.cpp by its users.
-  add_library(hmr_network_body STATIC network_body.cpp)
-  target_include_directories(hmr_network_body PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(hmr_network_body PUBLIC hmr::net hmr::scene PRIVATE hmr_warnings)
-  add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp model_paths.cpp network_loader.cpp
+  add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp command_line.cpp
                          run_command.cpp demo_command.cpp motions.cpp annotate_command.cpp)
   target_link_libraries(hmr-net PRIVATE hmr_network_body hmr_studio_document hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
                         hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)

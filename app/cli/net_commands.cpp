@@ -181,7 +181,7 @@ void addNetCommands(CLI::App& app) {
       plot_net.push_back(100 * v_net);
       if (!ea->no_fit) {
         // As hmr run's lidar-hmr+fit does it (its default options).
-        const FitResult f = fitFromNetwork(*model, &prior, networkBody(r), {}, s.points, pipeline);
+        const FitResult f = fitFromNetwork(*model, &prior, app::networkBody(r), {}, s.points, pipeline);
         add(3, evalJoints(f.body.joints), &f.body.vertices);
       }
       if (!ea->no_smplify) {

@@ -12,17 +12,12 @@ if(NOT Qt5_FOUND OR NOT HMR_HAVE_WIDGETS)
 endif()
 set(CMAKE_AUTOMOC ON)
 # Everything but main(): the GUI tests drive the same window.
-add_library(hmr_studio STATIC render_view.cpp main_window.cpp failure_panel.cpp
-            ../cli/model_paths.cpp)
+add_library(hmr_studio STATIC render_view.cpp main_window.cpp failure_panel.cpp)
 target_include_directories(hmr_studio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(hmr_studio PUBLIC hmr_studio_document hmr::widgets hmr::scene hmr_plugins Qt5::Widgets Qt5::Concurrent
-                      CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json PRIVATE hmr_warnings)
-target_compile_definitions(hmr_studio PUBLIC HMR_VERSION="${PROJECT_VERSION}"
-                           HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
-                           HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
-                           HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
+target_link_libraries(hmr_studio PUBLIC hmr_studio_document hmr_app_common hmr::widgets hmr::scene hmr_plugins
+                      Qt5::Widgets Qt5::Concurrent fmt::fmt nlohmann_json::nlohmann_json PRIVATE hmr_warnings)
+target_compile_definitions(hmr_studio PUBLIC HMR_VERSION="${PROJECT_VERSION}")
 if(TARGET hmr_network_body)  # the learned engine (hmr-studio --engine; default lidar-hmr)
-  target_sources(hmr_studio PRIVATE ../cli/network_loader.cpp)
   target_link_libraries(hmr_studio PUBLIC hmr_network_body)
   target_compile_definitions(hmr_studio PUBLIC HMR_HAVE_NET)
 endif()

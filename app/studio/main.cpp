@@ -12,13 +12,13 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "../cli/commands.h"
 #include "document.h"
 #include "failure_panel.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/plugins/builtin_readers.h"
 #include "main_window.h"
 #include "render_view.h"
+#include "resources.h"
 
 int main(int argc, char** argv) {
   QApplication app(argc, argv);
@@ -57,22 +57,22 @@ int main(int argc, char** argv) {
   std::shared_ptr<hmr::studio::Document> doc;
   try {
     hmr::builtinReaders();
-    const std::filesystem::path model_path = hmr::cli::resolveModelPath(parser.value(model).toStdString());
+    const std::filesystem::path model_path = hmr::app::resolveModelPath(parser.value(model).toStdString());
     auto body = std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(model_path));
     std::shared_ptr<const hmr::PosePrior> pose;
-    const std::filesystem::path prior_path = hmr::cli::resolvePosePriorPath(parser.value(prior).toStdString());
+    const std::filesystem::path prior_path = hmr::app::resolvePosePriorPath(parser.value(prior).toStdString());
     pose = std::make_shared<const hmr::PosePrior>(hmr::PosePrior::load(prior_path));
     hmr::studio::DocumentOptions options;
     if (parser.isSet(user)) options.user = parser.value(user).toStdString();
     else if (const char* u = std::getenv("USER")) options.user = u;
-    if (auto v = hmr::cli::loadVerifier(parser.value(verifier).toStdString()))
+    if (auto v = hmr::app::loadVerifier(parser.value(verifier).toStdString()))
       options.verifier = std::make_shared<const hmr::PersonVerifier>(std::move(*v));
 #ifdef HMR_HAVE_NET
-    hmr::cli::registerNetworkLoader();
+    hmr::app::registerNetworkLoader();
 #endif
     const std::filesystem::path weights_path = parser.value(weights).toStdString();
-    options.pipeline.engine = hmr::cli::resolveEngine(parser.value(engine).toStdString(), weights_path);
-    options.network = hmr::cli::loadNetwork(options.pipeline.engine, model_path, weights_path);
+    options.pipeline.engine = hmr::app::resolveEngine(parser.value(engine).toStdString(), weights_path);
+    options.network = hmr::app::loadNetwork(options.pipeline.engine, model_path, weights_path);
     doc = std::make_shared<hmr::studio::Document>(body, pose, options);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hmr-studio: error: %s\n", e.what());

@@ -112,7 +112,7 @@ void BM_RunFrameLidarHmr(benchmark::State& state) {
   hmr::LidarHmrNet::setThreads(1);
   // As hmr run gives the network to the pipeline (a non-owning pointer to the static network).
   const hmr::BodyNetwork network =
-      hmr::cli::bodyNetwork(std::shared_ptr<const hmr::LidarHmrNet>(&net(), [](const hmr::LidarHmrNet*) {}));
+      hmr::app::bodyNetwork(std::shared_ptr<const hmr::LidarHmrNet>(&net(), [](const hmr::LidarHmrNet*) {}));
   hmr::PipelineOptions options;
   options.engine = hmr::PersonEngine::kLidarHmr;
   hmr::Executor pool(2);

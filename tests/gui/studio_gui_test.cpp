@@ -395,7 +395,7 @@ TEST(StudioGui, TheLearnedEngineReconstructsAFrameWithoutResults) {
   const fs::path dir = tempDir("net");
   auto model = std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(HMR_TEST_MODEL));
   hmr::LidarHmrNet::setThreads(1);
-  Window win(dir, hmr::cli::bodyNetwork(std::make_shared<const hmr::LidarHmrNet>(
+  Window win(dir, hmr::app::bodyNetwork(std::make_shared<const hmr::LidarHmrNet>(
                       hmr::LidarHmrNet::load(fs::path(HMR_TEST_RESOURCES) / "lidar_hmr.pt", model))));
   ASSERT_TRUE(win.open(kData / "scene" / "frame_000000.pcd", {}));
   const auto& persons = win.doc->frame(0).persons;

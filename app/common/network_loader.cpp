@@ -1,9 +1,9 @@
-// hmr-net and the studio: how loadNetwork (model_paths.cpp) loads the learned engine.
-#include "commands.h"
+// hmr-net and the studio: how loadNetwork (resources.h) loads the learned engine.
+#include "resources.h"
 #include "hmr/body/model_npz.h"
 #include "network_body.h"
 
-namespace hmr::cli {
+namespace hmr::app {
 
 void registerNetworkLoader() {
   setNetworkLoader([](const std::filesystem::path& model_path, const std::filesystem::path& weights) {
@@ -15,4 +15,4 @@ void registerNetworkLoader() {
   });
 }
 
-}  // namespace hmr::cli
+}  // namespace hmr::app

@@ -1,14 +1,13 @@
-#include <unistd.h>
-
+// Resources, engines and crops, found the same way by every program (resources.h).
 #include <cstdio>
 #include <cstdlib>
 #include <fmt/format.h>
 
-#include "commands.h"
+#include "resources.h"
 #include "hmr/core/error.h"
 #include "hmr/frame/reader.h"
 
-namespace hmr::cli {
+namespace hmr::app {
 
 std::filesystem::path resolveResource(const std::filesystem::path& explicit_path,
                                       const char* env_var, const char* file_name,
@@ -108,19 +107,4 @@ std::filesystem::path defaultAssetsDir() {
   return HMR_DEFAULT_ASSETS;
 }
 
-int runCommandLine(CLI::App& app, int argc, char** argv) {
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  } catch (const hmr::Error& e) {
-    std::fprintf(stderr, "hmr: error: %s\n", e.what());
-    return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "hmr: unexpected error: %s\n", e.what());
-    return 2;
-  }
-  return 0;
-}
-
-}  // namespace hmr::cli
+}  // namespace hmr::app

@@ -7,7 +7,7 @@
 #include "hmr/net/lidar_hmr.h"
 #include "hmr/scene/pipeline.h"
 
-namespace hmr::cli {
+namespace hmr::app {
 
 // The network's answer for one crop: its body, the PRN's joints, the per-point person
 // confidences (and their mean) and the first polish's body, where lidar-hmr+fit starts.
@@ -16,4 +16,4 @@ NetworkBody networkBody(const NetResult& r);
 // parallel, so give libtorch one thread each, LidarHmrNet::setThreads(1)).
 BodyNetwork bodyNetwork(std::shared_ptr<const LidarHmrNet> net);
 
-}  // namespace hmr::cli
+}  // namespace hmr::app

@@ -1,6 +1,6 @@
 #include "network_body.h"
 
-namespace hmr::cli {
+namespace hmr::app {
 
 NetworkBody networkBody(const NetResult& r) {
   NetworkBody b;
@@ -20,4 +20,4 @@ BodyNetwork bodyNetwork(std::shared_ptr<const LidarHmrNet> net) {
   return [net = std::move(net)](const PointCloud& crop) { return networkBody(net->infer(crop)); };
 }
 
-}  // namespace hmr::cli
+}  // namespace hmr::app
