@@ -21,6 +21,7 @@
 #include <QSlider>
 #include <QSplitter>
 #include <QStatusBar>
+#include <QTabBar>
 #include <QTableWidget>
 #include <QTimer>
 #include <QToolBar>
@@ -143,6 +144,21 @@ void MainWindow::buildUi() {
   table_->setSortingEnabled(true);
   table_->verticalHeader()->hide();
   table_->horizontalHeader()->setStretchLastSection(true);
+  const std::array<const char*, kColumns> tips = {
+      "The person's id in this frame",
+      "LiDAR points on the person (the crop the engine saw)",
+      "Distance from the sensor, metres",
+      "The engine that proposed the body (corrections refit from it)",
+      "The last fit's final cost (0: the engine's body, not refitted)",
+      "Evidence that this is a person, 0..1 (verifier times the share of points the body explains)",
+      "Mean per-edge relative error of the mesh: against the ground truth where the frame has it, "
+      "else against the body's own rest pose",
+      "Mean joint error against the ground truth, cm (15 evaluation joints)",
+      "Mean vertex error against the ground truth, cm",
+      "edited / added / deleted"};
+  for (int c = 0; c < kColumns; ++c)
+    table_->horizontalHeaderItem(c)->setToolTip(tips[static_cast<std::size_t>(c)]);
+  table_->horizontalHeader()->setMinimumSectionSize(60);
   layout->addWidget(filter_);
   layout->addWidget(table_);
   dock->setWidget(box);
@@ -163,6 +179,12 @@ void MainWindow::buildUi() {
   addDockWidget(Qt::BottomDockWidgetArea, fdock);
   tabifyDockWidget(dock, fdock);
   dock->raise();
+  dock->setToolTip("Every person of the frame shown; select a row to focus the views");
+  fdock->setToolTip("Every person of the loaded frames, worst MPERE first; MPERE against points per person");
+  for (QTabBar* tabs : findChildren<QTabBar*>()) {  // the docks' tabs
+    for (int t = 0; t < tabs->count(); ++t)
+      tabs->setTabToolTip(t, tabs->tabText(t) == "Failures" ? fdock->toolTip() : dock->toolTip());
+  }
   failure_timer_ = new QTimer(this);
   failure_timer_->setSingleShot(true);
   failure_timer_->setInterval(200);
@@ -193,6 +215,9 @@ void MainWindow::buildUi() {
   level_label_ = new QLabel("mesh level 0 (full)");
   level_slider_ = new QSlider(Qt::Horizontal);
   level_slider_->setObjectName("levelSlider");
+  level_slider_->setToolTip(
+      "Mesh level of the stored vertex hierarchy: 0 is the full mesh, higher levels are coarser "
+      "(each with its own edge errors)");
   level_slider_->setRange(0, std::max(0, doc_->model().data().hierarchy.numLevels() - 1));
   level_slider_->setMaximumWidth(200);
   levels->addWidget(level_label_);

@@ -149,7 +149,7 @@ Rgb pointColour(const SceneData& s, const PointColouring& c, std::size_t i) {
       return ramp(((s.cloud.points[i].cast<double>() + s.cloud.origin).norm() - c.lo) /
                   (c.hi - c.lo));
     case ColourMode::kSolid:
-      return {0.1, 0.25, 0.8};
+      return {0.10, 0.50, 0.25};  // green: not a colour of the MPERE ramp (blue-white-red)
     case ColourMode::kConfidence: {
       const float conf = s.confidence.empty() ? -1.0f : s.confidence[i];
       if (conf < 0) return ground ? Rgb{0.85, 0.85, 0.85} : Rgb{0.6, 0.6, 0.6};
