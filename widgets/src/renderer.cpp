@@ -84,8 +84,10 @@ constexpr std::array<Rgb, 8> kPersonColours = {{{0.90, 0.16, 0.16},
                                                 {0.80, 0.20, 0.55},
                                                 {0.45, 0.35, 0.15}}};
 
-Rgb personColour(std::size_t k) {
-  return kPersonColours[k % kPersonColours.size()];
+// A person's colour follows its id (not its row), so it keeps its colour across frames, edits
+// and views.
+Rgb personColour(int id) {
+  return kPersonColours[static_cast<std::size_t>(std::max(0, id)) % kPersonColours.size()];
 }
 
 // A perceptual ramp (viridis-like), t in [0, 1].
@@ -159,7 +161,7 @@ Rgb pointColour(const SceneData& s, const PointColouring& c, std::size_t i) {
       break;
   }
   const int owner = s.point_owner.empty() ? -1 : s.point_owner[i];
-  if (owner >= 0) return personColour(static_cast<std::size_t>(owner));
+  if (owner >= 0) return personColour(s.persons[static_cast<std::size_t>(owner)].id);
   return ground ? Rgb{0.78, 0.78, 0.78} : Rgb{0.45, 0.45, 0.45};
 }
 
@@ -769,14 +771,14 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
       }
       if (layers.boxes && !one) {
         Slot& slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
-          return linesActor(poly, personColour(k), static_cast<int>(k) == panel.highlight ? 5 : 2);
+          return linesActor(poly, personColour(p.id), static_cast<int>(k) == panel.highlight ? 5 : 2);
         });
         fillLines(slot.poly, boxEdges(p.box));
       }
       if (layers.labels && !one) {
         const Eigen::Vector3d top =
             p.box.center + Eigen::Vector3d(0, 0, 0.5 * p.box.size.z() + 0.35);
-        label(std::to_string(p.id), top, personColour(k), 18);
+        label(std::to_string(p.id), top, personColour(p.id), 18);
       }
     }
     if (!update && panel.colour_bar && (layers.mpere_colours || layers.mpere_edges)) {
