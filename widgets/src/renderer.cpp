@@ -743,25 +743,29 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
           return linesActor(poly, {0.1, 0.1, 0.1}, 3);
         });
         fillLines(slot.poly, bones);
-        // Joint dots (dark) and the user's keypoints (red) where they are set.
+        // Joint dots (yellow, outlined dark so that they stand out over the mesh's blue-white-red
+        // and over the points) and the user's keypoints (red, the same outline).
         std::vector<Eigen::Vector3d> dots;
-        std::vector<Rgb> dot_colours;
+        std::vector<Rgb> dot_colours, outline;
         for (int j = 0; j < kNumJoints; ++j) {
           dots.push_back(p.joints.row(j).transpose());
-          dot_colours.push_back({0.1, 0.1, 0.1});
+          dot_colours.push_back({1.0, 0.85, 0.1});
         }
         for (const Eigen::Vector3d& m : p.markers) {
           dots.push_back(m);
           dot_colours.push_back({0.95, 0.1, 0.1});
         }
-        Slot& dot_slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
-          LayerOptions big = layers;
-          big.point_size = 9;
-          auto actor = pointsActor(poly, big);
-          actor->GetProperty()->LightingOff();
-          return actor;
-        });
-        fillDots(dot_slot.poly, dots, dot_colours);
+        outline.assign(dots.size(), Rgb{0.05, 0.05, 0.05});
+        for (const bool inner : {false, true}) {
+          Slot& dot_slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
+            LayerOptions big = layers;
+            big.point_size = inner ? 8 : 12;
+            auto actor = pointsActor(poly, big);
+            actor->GetProperty()->LightingOff();
+            return actor;
+          });
+          fillDots(dot_slot.poly, dots, inner ? dot_colours : outline);
+        }
         if (layers.joint_names) {
           for (int j = 0; j < kNumJoints; ++j) {
             label(kSmplJointNames[static_cast<std::size_t>(j)], p.joints.row(j).transpose(),
