@@ -121,6 +121,18 @@ void MainWindow::buildUi() {
     dragJointTo(r->fromPixel(panel, {pixel.x(), pixel.y()}, drag_reference_));
   };
   person_view_->onRelease = [this] { endJointDrag(); };
+  // The joint under the cursor, named in the status bar (the names on the mesh overlap).
+  person_view_->setMouseTracking(true);
+  person_view_->onHover = [this](int panel, QPointF pixel) {
+    const int joint = jointAt(panel, pixel);
+    if (joint == hover_joint_) return;
+    hover_joint_ = joint;
+    const StudioPerson* sp = current();
+    if (joint < 0 || sp == nullptr) return;
+    const bool set = sp->user_set[static_cast<std::size_t>(joint)];
+    status_->setText(q(fmt::format("{}{}: drag to correct{}", kSmplJointNames[static_cast<std::size_t>(joint)],
+                                   set ? " (corrected)" : "", set ? ", right click to reset" : "")));
+  };
   // A right click on a joint the user set resets it (the body's own joint again, and a refit).
   connect(person_view_, &RenderView::rightClicked, this, [this](int panel, QPointF pixel) {
     const int joint = jointAt(panel, pixel);

@@ -173,6 +173,7 @@ class MainWindow : public QMainWindow {
   bool loading_ = false;
 
   int drag_joint_ = -1;
+  int hover_joint_ = -1;  // the joint under the cursor in the person views
   Eigen::Vector3d drag_reference_ = Eigen::Vector3d::Zero();
   int drag_refits_ = 0;
   std::chrono::steady_clock::time_point drag_start_, drag_last_refit_;

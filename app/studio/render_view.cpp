@@ -103,7 +103,11 @@ void RenderView::mousePressEvent(QMouseEvent* e) {
 }
 
 void RenderView::mouseMoveEvent(QMouseEvent* e) {
-  if (drag_ == Drag::kNone) return;
+  if (drag_ == Drag::kNone) {
+    if (onHover && renderer_)
+      onHover(renderer_->panelAt({e->localPos().x(), e->localPos().y()}), e->localPos());
+    return;
+  }
   const QPointF p = e->localPos();
   if ((p - press_).manhattanLength() > 3) moved_ = true;
   if (drag_ == Drag::kOwner) {

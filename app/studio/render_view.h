@@ -37,6 +37,8 @@ class RenderView : public QWidget {
   std::function<bool(int panel, QPointF pixel)> grab;
   std::function<void(int panel, QPointF pixel)> onDrag;
   std::function<void()> onRelease;
+  // The mouse moved over the view with no button down (set: the view tracks the mouse).
+  std::function<void(int panel, QPointF pixel)> onHover;
 
  signals:
   void clicked(int panel, QPointF pixel, Qt::KeyboardModifiers modifiers);
