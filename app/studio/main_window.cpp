@@ -593,6 +593,9 @@ void MainWindow::goToFrame(std::size_t index) {
   if (doc_->isLoaded(index)) {
     person_ = -1;
     rebuildScene();
+    // The status bar describes the frame shown (not a refit or a person of the last one).
+    status_->setText(q(fmt::format("frame {}: {} persons", doc_->frameRef(index).id,
+                                   doc_->frame(index).persons.size())));
     emit frameReady(index);
     return;
   }
