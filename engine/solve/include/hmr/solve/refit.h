@@ -72,8 +72,8 @@ struct RefitOptions {
   // Points, limits and the pose prior (its keypoint_sigma_m scales the joint terms' weights).
   FitOptions fit = defaultFit();
   int drag_rounds = 1;
-  int drag_iterations = 10;
-  int drag_max_points = 200;
+  int drag_iterations = 6;
+  int drag_max_points = 150;
   std::string Check() const;  // "" when valid, else what is wrong
   bool operator==(const RefitOptions&) const = default;
   static FitOptions defaultFit();
