@@ -1,7 +1,8 @@
 #pragma once
 // HMR Studio's main window: the scene view, the linked front and side views of the selected
-// person, the person table, the timeline; edits through a QUndoStack; long work (frame loading,
-// the engine, refits) on worker threads with progress and cancel in the status bar.
+// person, the person table, the timeline. Edits, their undo history and the refits live in the
+// Qt-free Session (session.h), which the window observes; long work (frame loading, the engine,
+// refits) runs on worker threads with progress and cancel in the status bar.
 #include <QFutureWatcher>
 #include <QMainWindow>
 #include <chrono>
