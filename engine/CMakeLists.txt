@@ -72,7 +72,7 @@ get_target_property(_hmr_ceres_libs Ceres::ceres INTERFACE_LINK_LIBRARIES)
 list(FILTER _hmr_ceres_libs EXCLUDE REGEX "libf77blas|libatlas")
 set_target_properties(Ceres::ceres PROPERTIES INTERFACE_LINK_LIBRARIES "${_hmr_ceres_libs}")
 hmr_engine_library(solve
-  SOURCES mesh_ik.cpp lbs_jacobian.cpp pose_prior.cpp fit.cpp refit.cpp
+  SOURCES mesh_ik.cpp lbs_jacobian.cpp pose_prior.cpp fit.cpp refit.cpp near_points.cpp
   PUBLIC_DEPS hmr::body hmr::pointcloud
   PRIVATE_DEPS Ceres::ceres fmt::fmt)
 

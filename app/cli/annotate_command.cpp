@@ -60,7 +60,7 @@ struct Row {
   std::string name;
   std::vector<double> mpjpe, mpvpe, mpere, untouched_before, untouched_after, change, refit_ms,
       drag_ms;
-  int turned = 0;  // refits that chose another hypothesis (turned, mirrored, limbs swapped)
+  int other = 0;  // refits that chose another hypothesis (turned, mirrored, limbs swapped)
   nlohmann::json json() const {
     int worse = 0, worse_1cm = 0;
     for (const double c : change) {
@@ -77,7 +77,7 @@ struct Row {
             {"untouched_after_cm", 100 * mean(untouched_after)},
             {"worse", worse},
             {"worse_by_1cm", worse_1cm},
-            {"other_hypothesis", turned},
+            {"other_hypothesis", other},
             {"refit_ms_median", median(refit_ms)},
             {"refit_ms_p95", quantile(refit_ms, 0.95)},
             {"drag_ms_median", median(drag_ms)},
@@ -239,7 +239,7 @@ void addAnnotateCommand(CLI::App& app) {
         cur.result = doc.refit(cur, RefitMode::kFinal);
         row.refit_ms.push_back(ms(t0));
         const bool other = cur.result.fit.message.starts_with(kHypothesisPrefix);
-        row.turned += other ? 1 : 0;
+        row.other += other ? 1 : 0;
         record(row, cur.result, truth, before);
         row.untouched_after.push_back(jointError(cur.result.joints, truth.joints, untouched));
         if (a->verbose) {
@@ -290,7 +290,7 @@ void addAnnotateCommand(CLI::App& app) {
                  r.drag_ms.empty() ? std::string("-")
                                    : fmt::format("{:.0f} (p95 {:.0f})", j["drag_ms_median"].get<double>(),
                                                  j["drag_ms_p95"].get<double>()),
-                 r.turned);
+                 r.other);
     }
     if (!a->json.empty()) writeJsonFile(a->json, out);
   });

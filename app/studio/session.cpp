@@ -82,21 +82,28 @@ void Session::apply(const PersonKey& key, const std::optional<StudioPerson>& sta
   notify({key});
 }
 
+void Session::edit(const PersonKey& key, StudioPerson& p, std::string text, bool refit,
+                   const std::function<void(StudioPerson&)>& change) {
+  Edit e{std::move(text), key, p, std::nullopt};
+  change(p);
+  if (refit) p.refit_pending = true;
+  doc_->touch(p);
+  e.after = p;
+  push(std::move(e));
+  if (refit) queueRefit(key, RefitMode::kFinal);
+  notify({key});
+}
+
 bool Session::moveJoint(const PersonKey& key, int joint, const Eigen::Vector3d& position) {
   StudioPerson* p = mutablePerson(key);
   if (p == nullptr || !p->result.reconstructed || joint < 0 || joint >= kNumJoints ||
       !position.allFinite())
     return false;
-  Edit e{fmt::format("Move {} of person {}", jointName(joint), key.id), key, *p, std::nullopt};
-  p->keypoints.row(joint) = position.transpose();
-  p->user_set[static_cast<std::size_t>(joint)] = true;
-  p->refit_pending = true;
-  p->edited = true;
-  doc_->touch(*p);
-  e.after = *p;
-  push(std::move(e));
-  queueRefit(key, RefitMode::kFinal);
-  notify({key});
+  edit(key, *p, fmt::format("Move {} of person {}", jointName(joint), key.id), true, [&](StudioPerson& q) {
+    q.keypoints.row(joint) = position.transpose();
+    q.user_set[static_cast<std::size_t>(joint)] = true;
+    q.edited = true;
+  });
   return true;
 }
 
@@ -104,55 +111,33 @@ bool Session::resetJoint(const PersonKey& key, int joint) {
   StudioPerson* p = mutablePerson(key);
   if (p == nullptr || joint < 0 || joint >= kNumJoints || !p->user_set[static_cast<std::size_t>(joint)])
     return false;
-  Edit e{fmt::format("Reset {} of person {}", jointName(joint), key.id), key, *p, std::nullopt};
-  p->user_set[static_cast<std::size_t>(joint)] = false;
-  p->refit_pending = true;
-  doc_->touch(*p);
-  e.after = *p;
-  push(std::move(e));
-  queueRefit(key, RefitMode::kFinal);
-  notify({key});
+  edit(key, *p, fmt::format("Reset {} of person {}", jointName(joint), key.id), true,
+       [&](StudioPerson& q) { q.user_set[static_cast<std::size_t>(joint)] = false; });
   return true;
 }
 
 bool Session::resetAllJoints(const PersonKey& key) {
   StudioPerson* p = mutablePerson(key);
   if (p == nullptr || p->userSetCount() == 0) return false;
-  Edit e{fmt::format("Reset the joints of person {}", key.id), key, *p, std::nullopt};
-  p->user_set.fill(false);
-  p->refit_pending = true;
-  doc_->touch(*p);
-  e.after = *p;
-  push(std::move(e));
-  queueRefit(key, RefitMode::kFinal);
-  notify({key});
+  edit(key, *p, fmt::format("Reset the joints of person {}", key.id), true,
+       [](StudioPerson& q) { q.user_set.fill(false); });
   return true;
 }
 
 bool Session::refit(const PersonKey& key) {
   StudioPerson* p = mutablePerson(key);
   if (p == nullptr || !p->result.reconstructed) return false;
-  Edit e{fmt::format("Refit person {}", key.id), key, *p, std::nullopt};
-  p->refit_pending = true;
-  p->edited = true;
-  doc_->touch(*p);
-  e.after = *p;
-  push(std::move(e));
-  queueRefit(key, RefitMode::kFinal);
-  notify({key});
+  edit(key, *p, fmt::format("Refit person {}", key.id), true, [](StudioPerson& q) { q.edited = true; });
   return true;
 }
 
 bool Session::deletePerson(const PersonKey& key) {
   StudioPerson* p = mutablePerson(key);
   if (p == nullptr || p->deleted) return false;
-  Edit e{fmt::format("Delete person {}", key.id), key, *p, std::nullopt};
-  p->deleted = true;
-  doc_->touch(*p);
-  e.after = *p;
-  push(std::move(e));
-  if (selected_ == key.id && key.frame == frame_) selected_ = -1;
-  notify({key});
+  edit(key, *p, fmt::format("Delete person {}", key.id), false, [&](StudioPerson& q) {
+    q.deleted = true;
+    if (selected_ == key.id && key.frame == frame_) selected_ = -1;
+  });
   return true;
 }
 

@@ -129,6 +129,10 @@ class Session {
   };
   StudioPerson* mutablePerson(const PersonKey& key);
   void push(Edit edit);
+  // One edit of `p` (the person `key`): `change` applied, stamped, one undo step; `refit` marks
+  // the body pending and queues its final refit.
+  void edit(const PersonKey& key, StudioPerson& p, std::string text, bool refit,
+            const std::function<void(StudioPerson&)>& change);
   void apply(const PersonKey& key, const std::optional<StudioPerson>& state, bool insert);
   void queueRefit(const PersonKey& key, RefitMode mode);
   void notify(const SessionChange& change);

@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstring>
 #include <mutex>
-#include <unordered_map>
 #include <nlohmann/json.hpp>
 
 #include "hmr/body/keypoints.h"
@@ -17,6 +16,7 @@
 #include "hmr/io/json_file.h"
 #include "hmr/metrics/metrics.h"
 #include "hmr/scene/verify.h"
+#include "hmr/solve/near_points.h"
 
 namespace hmr {
 namespace {
@@ -75,39 +75,13 @@ std::uint64_t cropSeed(const PointCloud& crop) {
 // in `weights` (empty: all 1).
 double explainedShare(const std::vector<Eigen::Vector3f>& points, const Points3& vertices,
                       double radius, const std::vector<float>& weights = {}) {
-  if (points.empty() || vertices.rows() == 0) return 0;
   const bool weighted = weights.size() == points.size();
-  // A hash grid of the vertices with cells of `radius`: a point's near vertices lie in the 27
-  // cells around its own.
-  const auto key = [&](const Eigen::Vector3d& p, int dx, int dy, int dz) {
-    const auto q = [&](double v, int d) {
-      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / radius)) + d +
-                                        (1 << 20));
-    };
-    return (q(p.x(), dx) << 42) ^ (q(p.y(), dy) << 21) ^ q(p.z(), dz);
-  };
-  std::unordered_map<std::uint64_t, std::vector<int>> grid;
-  for (Eigen::Index v = 0; v < vertices.rows(); ++v)
-    grid[key(vertices.row(v).transpose(), 0, 0, 0)].push_back(static_cast<int>(v));
+  const std::vector<char> hit = nearVertices(points, vertices, radius);
   double near = 0, total = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const Eigen::Vector3d p = points[i].cast<double>();
     const double w = weighted ? static_cast<double>(weights[i]) : 1.0;
     total += w;
-    bool hit = false;
-    for (int dx = -1; dx <= 1 && !hit; ++dx)
-      for (int dy = -1; dy <= 1 && !hit; ++dy)
-        for (int dz = -1; dz <= 1 && !hit; ++dz) {
-          const auto it = grid.find(key(p, dx, dy, dz));
-          if (it == grid.end()) continue;
-          for (const int v : it->second) {
-            if ((vertices.row(v).transpose() - p).squaredNorm() <= radius * radius) {
-              hit = true;
-              break;
-            }
-          }
-        }
-    near += hit ? w : 0;
+    near += hit[i] ? w : 0;
   }
   return total > 0 ? near / total : 0;
 }

@@ -6,12 +6,12 @@
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include <nanoflann.hpp>
 #include <numbers>
 
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
+#include "hmr/solve/near_points.h"
 
 namespace hmr {
 namespace {
@@ -25,7 +25,6 @@ const JsonFields<RefitOptions>& refitOptionsFields() {
           .add("chain_pose_sigma_rad", &RefitOptions::chain_pose_sigma_rad)
           .add("chain_depth", &RefitOptions::chain_depth)
           .add("follow_sigma_m", &RefitOptions::follow_sigma_m)
-          .add("reach_slack", &RefitOptions::reach_slack)
           .add("point_gate_m", &RefitOptions::point_gate_m)
           .add("shape_sigma", &RefitOptions::shape_sigma)
           .add("flip_hypotheses", &RefitOptions::flip_hypotheses)
@@ -48,37 +47,6 @@ BodyParams rotatedAbout(const BodyModel& model, const BodyParams& params, const 
   BodyParams out = params;
   out.pose.row(0) = matrixToAxisAngle(q * axisAngleToMatrix(params.pose.row(0).transpose())).transpose();
   out.transl = q * (root - centre) + centre - j0;
-  return out;
-}
-
-struct VertexAdaptor {
-  const Points3& v;
-  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(v.rows()); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const {
-    return v(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(d));
-  }
-  template <class B>
-  bool kdtree_get_bbox(B&) const {
-    return false;
-  }
-};
-
-// The points within `gate` of the body's surface vertices.
-std::vector<Eigen::Vector3f> pointsNear(const Points3& vertices, const std::vector<Eigen::Vector3f>& points,
-                                        double gate) {
-  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, VertexAdaptor>,
-                                                   VertexAdaptor, 3>;
-  const VertexAdaptor adaptor{vertices};
-  Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-  tree.buildIndex();
-  std::vector<Eigen::Vector3f> out;
-  for (const Eigen::Vector3f& p : points) {
-    const Eigen::Vector3d q = p.cast<double>();
-    unsigned nearest = 0;
-    double d2 = 0;
-    tree.knnSearch(q.data(), 1, &nearest, &d2);
-    if (d2 <= gate * gate) out.push_back(p);
-  }
   return out;
 }
 
@@ -111,7 +79,6 @@ std::string RefitOptions::Check() const {
       .require(shape_sigma > 0, "shape_sigma", "be > 0", shape_sigma)
       .require(follow_sigma_m > 0, "follow_sigma_m", "be > 0", follow_sigma_m)
       .require(point_gate_m >= 0, "point_gate_m", "be >= 0", point_gate_m)
-      .require(reach_slack == 0 || reach_slack >= 1, "reach_slack", "be 0 (off) or >= 1", reach_slack)
       .require(flip_margin >= 0 && flip_margin < 1, "flip_margin", "lie in [0, 1)", flip_margin)
       .require(flip_min_move_m >= 0, "flip_min_move_m", "be >= 0", flip_min_move_m)
       .require(flip_min_corrections >= 1, "flip_min_corrections", "be >= 1", flip_min_corrections)
@@ -216,9 +183,10 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
                                    kSmplJointNames[static_cast<std::size_t>(k)]));
   }
   RefitResult out;
+  const BodyOutput reference_body = model.forward(reference);
   if (corrections.count() == 0) {  // nothing to correct: the engine's body, untouched
     out.params = reference;
-    out.body = model.forward(reference);
+    out.body = reference_body;
     out.summary.termination = Termination::kConverged;
     out.summary.message = "no corrections: the reference body";
     out.summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
@@ -227,8 +195,15 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
   const CorrectionReach reach = correctionReach(corrections.set, options.chain_depth);
   // Only the points the engine's body explains take part: a neighbour's or an occluder's points
   // in the crop must not pull the body away (seen on street scenes: 20 cm for a 5 cm knee).
-  const std::vector<Eigen::Vector3f> gated =
-      options.point_gate_m > 0 ? pointsNear(model.forward(reference).vertices, points, options.point_gate_m) : points;
+  std::vector<Eigen::Vector3f> gated;
+  if (options.point_gate_m > 0) {
+    const std::vector<char> near = nearVertices(points, reference_body.vertices, options.point_gate_m);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (near[i]) gated.push_back(points[i]);
+    }
+  } else {
+    gated = points;
+  }
   FitOptions fit = options.fit;
   if (mode == RefitMode::kDrag) {
     fit.rounds = options.drag_rounds;
@@ -236,35 +211,16 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
     fit.max_points = options.drag_max_points;
   }
   const double user_w = std::pow(fit.keypoint_sigma_m / options.user_sigma_m, 2);
-  // With reach_slack > 0, a corrected joint beyond what its chain can reach (from the chain's
-  // top, which stays) is taken as far as the chain reaches towards it, so that an unreachable
-  // drag does not turn the whole body (a 60 px drag of a wrist did, seen in the studio).
-  auto reachable = [&](int k, const Eigen::Vector3d& target, const JointPositions& posed,
-                       const JointPositions& rest) -> Eigen::Vector3d {
-    if (k == 0 || options.chain_depth == 0 || options.reach_slack <= 0) return target;
-    double length = 0;
-    int j = k;
-    for (int d = 0; d < options.chain_depth && kSmplParents[static_cast<std::size_t>(j)] > 0; ++d) {
-      const int p = kSmplParents[static_cast<std::size_t>(j)];
-      length += (rest.row(j) - rest.row(p)).norm();
-      j = p;
-    }
-    const Eigen::Vector3d top = posed.row(j).transpose();
-    const double d = (target - top).norm();
-    const double limit = length * options.reach_slack;
-    return d <= limit || d == 0 ? target : Eigen::Vector3d(top + (target - top) * (limit / d));
-  };
   const double joint_w = std::pow(fit.keypoint_sigma_m / options.joint_sigma_m, 2);
   const double follow_w = std::pow(fit.keypoint_sigma_m / options.follow_sigma_m, 2);
 
   auto solve = [&](const BodyParams& ref, const BodyParams& from, const FitOptions& o) {
     const JointPositions ref_joints = model.forward(ref).joints;
-    const JointPositions rest = model.restJoints(ref.betas);
     KeypointSet kp;
     for (int k = 0; k < kNumJoints; ++k) {
       const auto uk = static_cast<std::size_t>(k);
       if (corrections.set[uk]) {
-        kp.positions.row(k) = reachable(k, corrections.positions.row(k).transpose(), ref_joints, rest).transpose();
+        kp.positions.row(k) = corrections.positions.row(k);
         kp.weight[uk] = user_w;
       } else if (!reach.moves[uk]) {
         kp.positions.row(k) = ref_joints.row(k);
@@ -288,10 +244,9 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
   // Other hypotheses only on the user's evidence: enough corrections far from the reference.
   int far = 0;
   if (mode == RefitMode::kFinal && options.flip_hypotheses) {
-    const JointPositions ref_joints = model.forward(reference).joints;
     for (int k = 0; k < kNumJoints; ++k) {
       if (corrections.set[static_cast<std::size_t>(k)] &&
-          (corrections.positions.row(k) - ref_joints.row(k)).norm() >= options.flip_min_move_m)
+          (corrections.positions.row(k) - reference_body.joints.row(k)).norm() >= options.flip_min_move_m)
         ++far;
     }
   }

@@ -56,11 +56,6 @@ struct RefitOptions {
   double chain_pose_sigma_rad = 0.5;
   int chain_depth = 2;
   double follow_sigma_m = 0.05;
-  // > 0: a corrected joint farther from its chain's top than the chain's bones reach (times
-  // this) is taken as far as they reach towards it. Off by default: on held-out persons the
-  // true joints are often out of the engine body's reach (its torso or bone lengths are off),
-  // and clamping them raised MPJPE after three corrections from 4.23 to 5.40 cm (second split).
-  double reach_slack = 0;
   // > 0: only the points within this distance of the reference body's vertices take part.
   double point_gate_m = 0.10;
   double shape_sigma = 0.3;
