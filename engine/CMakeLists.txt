@@ -88,7 +88,14 @@ target_include_directories(hmr_scene SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 if(HMR_BUILD_NET)
   find_package(Torch REQUIRED)
   hmr_engine_library(net
-    SOURCES config.cpp network.cpp lidar_hmr.cpp trainer.cpp
+    SOURCES config.cpp network.cpp lidar_hmr.cpp trainer.cpp distributed.cpp collective.cpp
     PUBLIC_DEPS hmr::body hmr::pointcloud
     PRIVATE_DEPS hmr::solve torch fmt::fmt)
+  # Data-parallel training on c10d's Gloo process group: Debian's libtorch_cpu has it, its
+  # headers need gloo's (libgloo-dev) and USE_C10D_GLOO.
+  find_path(HMR_GLOO_INCLUDE gloo/config.h)
+  if(NOT HMR_GLOO_INCLUDE)
+    message(FATAL_ERROR "gloo's headers (gloo/config.h) not found: install libgloo-dev (scripts/setup.sh)")
+  endif()
+  set_source_files_properties(net/src/collective.cpp PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO)
 endif()

@@ -11,7 +11,9 @@ packages=(
   # engine
   libeigen3-dev libzip-dev zlib1g-dev nlohmann-json3-dev libcli11-dev libspdlog-dev
   libfmt-dev libceres-dev libembree-dev libnanoflann-dev libpcl-dev
-  libtorch-dev libopenblas0-openmp libtcmalloc-minimal4 libgoogle-perftools-dev
+  libtorch-dev libgloo-dev libopenblas0-openmp libtcmalloc-minimal4 libgoogle-perftools-dev
+  # scale-out: Slurm's self-test (scripts/slurm/selftest.sh) and GNU parallel
+  slurm-wlm munge parallel
   # studio and viewers
   qtbase5-dev libvtk9-dev libvtk9-qt-dev libimgui-dev libglfw3-dev
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libpng-dev

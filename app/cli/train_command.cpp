@@ -8,6 +8,7 @@
 #include "hmr/body/model_npz.h"
 #include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
+#include "hmr/net/distributed.h"
 #include "hmr/net/lidar_hmr.h"
 #include "hmr/net/trainer.h"
 #include "hmr/sim/synth.h"
@@ -79,6 +80,11 @@ void addTrainCommand(CLI::App& app) {
   auto from_prn = std::make_shared<std::filesystem::path>();
   auto quiet = std::make_shared<bool>(false);
   auto max_steps = std::make_shared<int>(-1);
+  auto threads = std::make_shared<int>(0);
+  auto world = std::make_shared<int>(0), rank = std::make_shared<int>(-1);
+  auto master_addr = std::make_shared<std::string>();
+  auto master_port = std::make_shared<int>(0);
+  auto timeout_s = std::make_shared<double>(0);
   CLI::App* cmd = app.add_subcommand(
       "train", "Train the LiDAR-HMR network (PRN, then end to end) on generated person crops");
   cmd->add_option("--config", *config_path, "Training config JSON (see resources/train_small.json)")
@@ -97,8 +103,46 @@ void addTrainCommand(CLI::App& app) {
                   "Folder of BVH clips (default: the shared CMU and MakeHuman clips)");
   cmd->add_option("--max-steps", *max_steps, "Stop after this many steps (the run can be resumed)");
   cmd->add_flag("--quiet", *quiet, "No progress bar");
+  cmd->add_option("--threads", *threads, "Threads of this process (default: the config's; may "
+                                         "change on --resume)")
+      ->check(CLI::Range(1, 256));
+  const std::string dist = "Data-parallel (see README): ";
+  cmd->add_option("--world-size", *world,
+                  dist + "number of processes (default: torchrun's WORLD_SIZE, srun's "
+                         "SLURM_STEP_NUM_TASKS, else 1)")
+      ->check(CLI::Range(1, 1 << 20));
+  cmd->add_option("--rank", *rank, dist + "this process's rank, 0 .. world size - 1 (default: "
+                                          "RANK, SLURM_PROCID)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--master-addr", *master_addr,
+                  dist + "rank 0's host (default: MASTER_ADDR, the job's first node, 127.0.0.1)");
+  cmd->add_option("--master-port", *master_port,
+                  dist + "rank 0's rendezvous port (default: MASTER_PORT, 29500 + job id % 1000 "
+                         "under Slurm, 29500)")
+      ->check(CLI::Range(1, 65535));
+  cmd->add_option("--dist-timeout", *timeout_s,
+                  dist + "seconds before a rendezvous or collective fails (default 300)")
+      ->check(CLI::PositiveNumber);
   cmd->callback([=] {
-    const TrainConfig cfg = trainConfigFromJson(readJsonFile(*config_path), config_path->string());
+    TrainConfig cfg = trainConfigFromJson(readJsonFile(*config_path), config_path->string());
+    if (*threads > 0) cfg.threads = *threads;
+    DistributedConfig distributed = distributedFromEnvironment();
+    if (*world > 0 || *rank >= 0) {
+      if (*world == 0 || *rank < 0)
+        throw InputError("--world-size and --rank go together");
+      distributed.world_size = *world;
+      distributed.rank = *rank;
+      distributed.launcher = "flags";
+    }
+    if (!master_addr->empty()) distributed.master_addr = *master_addr;
+    if (*master_port > 0) distributed.master_port = *master_port;
+    if (*timeout_s > 0) distributed.timeout_s = *timeout_s;
+    requireValidOptions(distributed.Check(), {{"rank", "--rank"}, {"world_size", "--world-size"},
+                                              {"master_port", "--master-port"},
+                                              {"master_addr", "--master-addr"},
+                                              {"timeout_s", "--dist-timeout"}});
+    const bool root = distributed.rank == 0;
+    const bool show = root && !*quiet;
     const std::filesystem::path dir =
         out->empty() ? std::filesystem::path("train_" + config_path->stem().string()) : *out;
     if (!*resume && std::filesystem::exists(dir / "checkpoint.pt"))
@@ -109,7 +153,7 @@ void addTrainCommand(CLI::App& app) {
     ctx->model = std::make_shared<const BodyModel>(loadBodyModel(resolveModelPath(*model_path)));
     ctx->data = cfg.data;
     for (const std::string& s : cfg.data.sensors) ctx->sensors.push_back(loadSensor(s));
-    ctx->motions = loadMotionsOrProcedural(*motions_dir, *ctx->model, *quiet);
+    ctx->motions = loadMotionsOrProcedural(*motions_dir, *ctx->model, !show);
     // Validation draws from the held-out clips, training from the rest.
     PoseSamplerOptions train_poses, val_poses;
     train_poses.clips = ClipSplit::kTrain;
@@ -120,11 +164,12 @@ void addTrainCommand(CLI::App& app) {
     const std::uint64_t val_seed = mixSeed(cfg.seed, 0x76616c);
     Trainer trainer(
         ctx->model, cfg, dir, [ctx, train_seed](std::uint64_t i) { return drawSample(*ctx, *ctx->train_poses, mixSeed(train_seed, i)); },
-        [ctx, val_seed](std::uint64_t i) { return drawSample(*ctx, *ctx->val_poses, mixSeed(val_seed, i)); });
+        [ctx, val_seed](std::uint64_t i) { return drawSample(*ctx, *ctx->val_poses, mixSeed(val_seed, i)); },
+        distributed);
     if (*resume && !trainer.resume())
       throw InputError(fmt::format("--resume: {} holds no checkpoint.pt", dir.string()));
     if (!from_prn->empty()) trainer.startFromPrn(*from_prn);
-    {
+    if (root) {
       const LidarHmrNet probe(ctx->model, cfg.net, cfg.seed);
       const auto f = probe.flopsPerPerson();
       fmt::print("network: {} parameters, {:.2f} GFLOPs per person (PRN {:.2f}, MRN {:.2f}, "
@@ -136,18 +181,24 @@ void addTrainCommand(CLI::App& app) {
                  "head steps (batch {}), {} threads; from step {}; run folder {}\n",
                  cfg.prn_steps, cfg.prn_batch, cfg.e2e_steps, cfg.e2e_batch, cfg.shape_steps,
                  cfg.shape_batch, cfg.threads, trainer.stepsDone(), dir.string());
+      if (distributed.world_size > 1)
+        fmt::print("data-parallel: {} ranks ({}), rendezvous {}:{}; each draws 1/{} of every "
+                   "batch, one allreduce of {} gradients ({:.1f} MB) a step\n",
+                   distributed.world_size, distributed.launcher, distributed.master_addr,
+                   distributed.master_port, distributed.world_size, probe.numParameters(),
+                   4e-6 * static_cast<double>(probe.numParameters()));
     }
     std::signal(SIGINT, onInterrupt);
     std::signal(SIGTERM, onInterrupt);
     Executor pool(cfg.threads);
-    ProgressBar bar(!*quiet);
+    ProgressBar bar(show);
     double running = -1;
     std::string text;
     const TrainSummary s = trainer.run(
         Control(&pool, &g_cancel,
                 [&](const Progress& p) {
                   bar.update(p);
-                  if (!*quiet) std::fprintf(stderr, "%s", text.c_str());
+                  if (show) std::fprintf(stderr, "%s", text.c_str());
                   return true;
                 }),
         *max_steps, [&](const TrainStep& st) {
@@ -171,8 +222,14 @@ void addTrainCommand(CLI::App& app) {
     bar.finish();
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
-    fmt::print("{} steps in {:.1f} s ({:.2f} s/step), now at step {}/{}{}\n", s.steps, s.seconds,
-               s.seconds / std::max(1, s.steps), trainer.stepsDone(), trainer.totalSteps(),
+    if (!root) return;  // rank 0 reports for all
+    double samples = 0;
+    for (const TrainStep& st : s.log)
+      samples += st.stage == "prn" ? cfg.prn_batch : st.stage == "e2e" ? cfg.e2e_batch : cfg.shape_batch;
+    fmt::print("{} steps in {:.1f} s ({:.2f} s/step, {:.1f} samples/s over {} rank{}), now at step {}/{}{}\n",
+               s.steps, s.seconds, s.seconds / std::max(1, s.steps), samples / std::max(1e-9, s.seconds),
+               distributed.world_size, distributed.world_size > 1 ? "s" : "", trainer.stepsDone(),
+               trainer.totalSteps(),
                s.termination == Termination::kCancelled ? " (stopped; --resume continues)" : "");
     if (!s.log.empty())
       fmt::print("loss: first {:.4f}, last {:.4f} (log: {})\n", s.log.front().loss, s.log.back().loss,

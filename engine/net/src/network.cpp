@@ -775,11 +775,19 @@ IkOutput meshIk(const BodyTensors& body, const torch::Tensor& mesh, const IkSett
 
 // ---------------------------------------------------------------- losses
 
-torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::string, double>& terms) {
-  const torch::Tensor lj = (out.joints - t.joints15).norm(2, -1).mean();
+torch::Tensor BatchShare::mean(const torch::Tensor& x) const {
+  return fraction == 1 ? x.mean() : x.mean() * fraction;
+}
+
+torch::Tensor BatchShare::ratio(const torch::Tensor& num, const torch::Tensor& den) const {
+  return num / (total ? total(den.detach()) : den).clamp_min(1.0);
+}
+
+torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::string, double>& terms,
+                      const BatchShare& share) {
+  const torch::Tensor lj = share.mean((out.joints - t.joints15).norm(2, -1));
   const torch::Tensor maskf = out.voted_mask.to(lj.dtype());
-  const torch::Tensor lv =
-      ((out.voted - t.joints15).norm(2, -1) * maskf).sum() / maskf.sum().clamp_min(1.0);
+  const torch::Tensor lv = share.ratio(((out.voted - t.joints15).norm(2, -1) * maskf).sum(), maskf.sum());
   torch::Tensor label, fg;
   {
     torch::NoGradGuard guard;
@@ -787,12 +795,12 @@ torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::stri
     label = torch::where(dist < 0.25, nearest, torch::full_like(nearest, kNetJoints));
     fg = (label < kNetJoints).to(lj.dtype());
   }
-  const torch::Tensor lq = torch::nn::functional::cross_entropy(
+  const torch::Tensor lq_mean = torch::nn::functional::cross_entropy(
       out.seg_logits.reshape({-1, kNetJoints + 1}), label.reshape({-1}));
+  const torch::Tensor lq = share.fraction == 1 ? lq_mean : lq_mean * share.fraction;
   const torch::Tensor target = torch::gather(
       t.joints15, 1, label.clamp_max(kNetJoints - 1).unsqueeze(-1).expand({-1, -1, 3}));
-  const torch::Tensor lmu =
-      ((t.points + out.offsets - target).norm(2, -1) * fg).sum() / fg.sum().clamp_min(1.0);
+  const torch::Tensor lmu = share.ratio(((t.points + out.offsets - target).norm(2, -1) * fg).sum(), fg.sum());
   terms["joints"] = lj.item<double>();
   terms["votes"] = lv.item<double>();
   terms["seg"] = lq.item<double>();
@@ -845,7 +853,8 @@ torch::Tensor finalMeshLoss(const BodyTensors& body, const torch::Tensor& v, con
 }  // namespace
 
 torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOutput& ik,
-                       const Targets& t, std::map<std::string, double>& terms) {
+                       const Targets& t, std::map<std::string, double>& terms,
+                       const BatchShare& share) {
   const std::vector<torch::Tensor> gt = coarsenLevels(body, t.vertices);
   torch::Tensor inter = torch::zeros({}, t.vertices.options());
   for (std::size_t l = 1; l < gt.size(); ++l) inter = inter + l1Vertices(mrn.levels[l], gt[l]);
@@ -856,7 +865,12 @@ torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOu
   const torch::Tensor consistency = (mrn.levels[0] - ik.vertices).pow(2).sum(-1).mean();
   terms["ik_consistency"] = consistency.item<double>();
   loss = loss + consistency + finalMeshLoss(body, ik.vertices, ik.joints, t, "ik_", terms);
-  return loss;
+  if (share.fraction == 1) return loss;
+  // Every term is a mean over the samples: this rank's share of the batch's.
+  for (const char* k : {"levels", "ik_consistency", "mrn_vertices", "mrn_mesh_joints", "mrn_normals",
+                        "mrn_edges", "ik_vertices", "ik_mesh_joints", "ik_normals", "ik_edges"})
+    terms[k] *= share.fraction;
+  return loss * share.fraction;
 }
 
 torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth) {

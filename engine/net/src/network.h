@@ -3,6 +3,7 @@
 // lidar_hmr.cpp and trainer.cpp only, the three translation units that pay for torch.h).
 #include <torch/torch.h>
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -195,9 +196,22 @@ struct Targets {
   torch::Tensor vertices;  // B x V x 3
   torch::Tensor betas;     // B x nb
 };
-torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::string, double>& terms);
+// A rank's part of a batch in data-parallel training: each loss (and term) a rank returns is its
+// share of the whole batch's, so that the sum over the ranks is the loss one process would
+// compute on the whole batch: means over samples are scaled by `fraction` (this rank's samples
+// over the batch's), and the denominators of masked means are summed over the ranks by
+// `total`. The default is the whole batch in one process (fraction 1, total = identity).
+struct BatchShare {
+  double fraction = 1;
+  std::function<torch::Tensor(const torch::Tensor&)> total;  // sums a count over the ranks
+  torch::Tensor mean(const torch::Tensor& x) const;            // x.mean() * fraction
+  torch::Tensor ratio(const torch::Tensor& num, const torch::Tensor& den) const;  // num / total(den)
+};
+torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::string, double>& terms,
+                      const BatchShare& share = {});
 torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOutput& ik,
-                       const Targets& t, std::map<std::string, double>& terms);
+                       const Targets& t, std::map<std::string, double>& terms,
+                       const BatchShare& share = {});
 // Mean rest-pose vertex distance (m) between the shapes of `betas` and `truth` (B x nb each),
 // over the shape solve's vertices (BodyTensors::shape_rows): what a beta error does to the body.
 torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth);

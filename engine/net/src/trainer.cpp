@@ -11,6 +11,7 @@
 #include "hmr/core/error.h"
 #include "hmr/core/log.h"
 #include "hmr/core/random.h"
+#include "collective.h"
 #include "network.h"
 
 namespace hmr {
@@ -53,12 +54,14 @@ struct Trainer::Impl {
   int step = 0;
   std::uint64_t samples = 0;
   Clock::time_point last_checkpoint = Clock::now();
-  std::vector<TrainSample> val_cache;
+  std::vector<std::pair<std::uint64_t, std::vector<TrainSample>>> val_cache;  // this rank's chunks
   Executor* pool = nullptr;
+  std::unique_ptr<net::Collective> comm;
 
   LidarHmrNet::Impl& m() const { return net->impl(); }
 
-  net::Targets batch(const std::vector<TrainSample>& s, std::uint64_t salt) const {
+  // `offset`: the first sample's place in the whole batch (its resampling seed).
+  net::Targets batch(const std::vector<TrainSample>& s, std::uint64_t salt, std::uint64_t offset = 0) const {
     const auto b = static_cast<int64_t>(s.size());
     const int64_t n = cfg.net.num_points, v = m().body.num_vertices;
     net::Targets t;
@@ -79,7 +82,7 @@ struct Trainer::Impl {
       if (pts.empty()) pts.push_back(x.joints.row(0).transpose().cast<float>());
       const net::CropFrame frame = net::cropFrame(pts);
       const std::vector<int> idx =
-          resampleIndices(pts.size(), static_cast<std::size_t>(n), mixSeed(salt, static_cast<std::uint64_t>(i)));
+          resampleIndices(pts.size(), static_cast<std::size_t>(n), mixSeed(salt, offset + static_cast<std::uint64_t>(i)));
       for (int64_t j = 0; j < n; ++j) {
         const Eigen::Vector3f p = frame.toNet(pts[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])]);
         for (int k = 0; k < 3; ++k) pa[i][j][k] = p[k];
@@ -133,9 +136,67 @@ struct Trainer::Impl {
     return lr;
   }
 
-  // The next `b` training samples as a batch.
+  // This rank's part of a batch of `b`: samples [first, first + count) of it.
+  std::pair<int, int> share(int b) const {
+    const int first = b * comm->rank() / comm->size(), last = b * (comm->rank() + 1) / comm->size();
+    return {first, last - first};
+  }
+  // This rank's part of the next `b` training samples as a batch.
   net::Targets nextBatch(int b) const {
-    return batch(draw(train, samples, b), mixSeed(cfg.seed, 0x7265736d + samples));
+    const auto [first, count] = share(b);
+    return batch(draw(train, samples + static_cast<std::uint64_t>(first), count),
+                 mixSeed(cfg.seed, 0x7265736d + samples), static_cast<std::uint64_t>(first));
+  }
+  net::BatchShare lossShare(int b) const {
+    net::BatchShare s;
+    if (comm->size() == 1) return s;
+    s.fraction = static_cast<double>(share(b).second) / b;
+    s.total = [this](const torch::Tensor& x) {
+      std::vector<torch::Tensor> v = {x.clone()};
+      comm->sum(v, "a loss normaliser");
+      return v[0];
+    };
+    return s;
+  }
+  // The whole batch's loss and terms from every rank's share (the same on every rank).
+  void reduceLog(TrainStep& log) const {
+    if (comm->size() == 1) return;
+    std::vector<double> values = {log.loss};
+    for (const auto& [k, v] : log.terms) values.push_back(v);
+    std::vector<torch::Tensor> t = {torch::tensor(values, torch::kDouble)};
+    comm->sum(t, "the loss");
+    log.loss = t[0][0].item<double>();
+    std::size_t i = 1;
+    for (auto& [k, v] : log.terms) v = t[0][static_cast<int64_t>(i++)].item<double>();
+  }
+  // Sums the gradients over the ranks (each rank's loss is its share: the sum is the batch's).
+  void reduceGradients(const std::vector<torch::Tensor>& parameters) const {
+    if (comm->size() == 1) return;
+    std::vector<torch::Tensor> grads;
+    for (const auto& p : parameters) {
+      if (p.grad().defined()) grads.push_back(p.grad());
+    }
+    comm->sum(grads, "the gradient allreduce");
+  }
+  std::vector<torch::Tensor> weights() const {
+    std::vector<torch::Tensor> w = m().module->parameters();
+    if (m().shape_head) {
+      for (const auto& p : m().shape_head->parameters()) w.push_back(p);
+    }
+    return w;
+  }
+  // Every rank must hold the same weights (they start alike and apply the same averaged
+  // gradient); with more than one rank, rank 0 logs every rank's checksum.
+  void checkReplicas() const {
+    if (comm->size() == 1) return;
+    const std::vector<std::int64_t> sums = comm->gather(net::checksum(weights()), "the weights check");
+    if (comm->root()) appendLog({{"replicas_at_step", step}, {"weights_checksums", sums}});
+    for (std::size_t r = 1; r < sums.size(); ++r) {
+      if (sums[r] != sums[0])
+        throw InvariantError(fmt::format("distributed training: rank {} holds other weights than "
+                                         "rank 0 at step {}",
+                                         r, step));
+    }
   }
   void setRate(torch::optim::Adam& optimizer) const {
     for (auto& group : optimizer.param_groups())
@@ -155,15 +216,25 @@ struct Trainer::Impl {
   }
 
   void appendLog(const nlohmann::json& line) const {
+    if (!comm->root()) return;
     std::ofstream f(out / "train.log", std::ios::app);
     f << line.dump() << '\n';
   }
 };
 
 Trainer::Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config,
-                 std::filesystem::path out_dir, SampleSource train, SampleSource val)
+                 std::filesystem::path out_dir, SampleSource train, SampleSource val,
+                 const DistributedConfig& distributed)
     : impl_(std::make_unique<Impl>()) {
   requireValid(config.Check(), "training config");
+  requireValid(distributed.Check(), "distributed training");
+  for (const auto& [name, b] : {std::pair{"prn_batch", config.prn_batch}, {"e2e_batch", config.e2e_batch},
+                                {"shape_batch", config.shape_batch}}) {
+    if (b < distributed.world_size)
+      throw InputError(fmt::format("training config: {} ({}) is smaller than the world size ({}): "
+                                   "every rank needs at least one sample of each batch",
+                                   name, b, distributed.world_size));
+  }
   Impl& t = *impl_;
   t.cfg = std::move(config);
   t.out = std::move(out_dir);
@@ -177,6 +248,8 @@ Trainer::Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config,
     t.shape_adam = std::make_unique<torch::optim::Adam>(t.m().shape_head->parameters(),
                                                       torch::optim::AdamOptions(t.cfg.shape_lr));
   createDirectories(t.out);
+  t.comm = std::make_unique<net::Collective>(distributed);
+  t.checkReplicas();
 }
 
 Trainer::Trainer(Trainer&&) noexcept = default;
@@ -188,6 +261,8 @@ int Trainer::totalSteps() const {
   return impl_->cfg.prn_steps + impl_->cfg.e2e_steps + impl_->cfg.shape_steps;
 }
 const TrainConfig& Trainer::config() const { return impl_->cfg; }
+int Trainer::rank() const { return impl_->comm->rank(); }
+int Trainer::worldSize() const { return impl_->comm->size(); }
 
 TrainStep Trainer::step() {
   Impl& t = *impl_;
@@ -202,8 +277,9 @@ TrainStep Trainer::step() {
   t.adam->zero_grad();
   TrainStep log;
   log.stage = e2e ? "e2e" : "prn";
+  const net::BatchShare share = t.lossShare(b);
   const net::PrnOutput prn = module->prn(target.points);
-  torch::Tensor loss = net::prnLoss(prn, target, log.terms);
+  torch::Tensor loss = net::prnLoss(prn, target, log.terms, share);
   if (e2e) {
     // The mesh head sees the PRN's outputs with their gradient scaled by e2e_prn_gradient.
     const double g = t.cfg.e2e_prn_gradient;
@@ -216,12 +292,14 @@ TrainStep Trainer::step() {
     to_mesh.point_tokens = scaled(prn.point_tokens);
     const net::MrnOutput mrn = module->mrn(to_mesh);
     const net::IkOutput ik = net::meshIk(t.m().body, mrn.levels[0], net::ikSettings(t.cfg.net));
-    loss = loss + net::meshLoss(t.m().body, mrn, ik, target, log.terms);
+    loss = loss + net::meshLoss(t.m().body, mrn, ik, target, log.terms, share);
   }
   log.loss = loss.item<double>();
+  t.reduceLog(log);
   bool finite = std::isfinite(log.loss);
   if (finite) {
     loss.backward();
+    t.reduceGradients(module->parameters());
     for (const auto& p : module->parameters()) {
       if (p.grad().defined() && !torch::isfinite(p.grad()).all().item<bool>()) {
         finite = false;
@@ -263,14 +341,21 @@ TrainStep Trainer::shapeStep() {
   // The rest-pose vertex error (m) plus MPERE's shape part: the first is dominated by the betas
   // that move vertices far (stature), the second by those that change edge lengths (girth).
   const torch::Tensor betas = t.m().shape_head->forward(prn, mrn);
-  const torch::Tensor vertices = net::restShapeError(t.m().body, betas, target.betas),
-                      edges = net::restShapeEdgeError(t.m().body, betas, target.betas);
+  const net::BatchShare share = t.lossShare(b);
+  torch::Tensor vertices = net::restShapeError(t.m().body, betas, target.betas),
+                edges = net::restShapeEdgeError(t.m().body, betas, target.betas);
+  if (share.fraction != 1) {
+    vertices = vertices * share.fraction;
+    edges = edges * share.fraction;
+  }
   const torch::Tensor loss = vertices + edges;
   log.loss = loss.item<double>();
   log.terms["rest_vertices"] = vertices.item<double>();
   log.terms["rest_edges"] = edges.item<double>();
+  t.reduceLog(log);
   if (std::isfinite(log.loss)) {
     loss.backward();
+    t.reduceGradients(t.m().shape_head->parameters());
     torch::nn::utils::clip_grad_norm_(t.m().shape_head->parameters(), 10.0);
     t.shape_adam->step();
   } else {
@@ -283,20 +368,23 @@ TrainStep Trainer::shapeStep() {
 
 TrainValidation Trainer::validate() {
   Impl& t = *impl_;
-  if (t.val_cache.empty() && t.cfg.val_samples > 0) t.val_cache = t.draw(t.val, 0, t.cfg.val_samples);
+  const std::size_t chunk = static_cast<std::size_t>(t.cfg.e2e_batch);
+  const std::size_t total = static_cast<std::size_t>(std::max(0, t.cfg.val_samples));
+  // The validation samples in chunks of e2e_batch; chunk k is rank k % world size's.
+  if (t.val_cache.empty()) {
+    for (std::size_t first = chunk * static_cast<std::size_t>(t.comm->rank()); first < total;
+         first += chunk * static_cast<std::size_t>(t.comm->size()))
+      t.val_cache.emplace_back(first, t.draw(t.val, first, static_cast<int>(std::min(chunk, total - first))));
+  }
   TrainValidation v;
   v.step = t.step;
-  if (t.val_cache.empty()) return v;
+  if (total == 0) return v;
   torch::NoGradGuard guard;
   auto& module = t.m().module;
   module->eval();
   const bool e2e = t.e2e();
   double je = 0, ve = 0, ie = 0, se = 0, s0 = 0, ee = 0, e0 = 0;
-  const std::size_t chunk = static_cast<std::size_t>(t.cfg.e2e_batch);
-  for (std::size_t first = 0; first < t.val_cache.size(); first += chunk) {
-    const std::vector<TrainSample> part(
-        t.val_cache.begin() + static_cast<std::ptrdiff_t>(first),
-        t.val_cache.begin() + static_cast<std::ptrdiff_t>(std::min(first + chunk, t.val_cache.size())));
+  for (const auto& [first, part] : t.val_cache) {
     const net::Targets target = t.batch(part, mixSeed(t.cfg.seed, 0x76616c + first));
     const net::PrnOutput prn = module->prn(target.points);
     je += (prn.joints - target.joints15).norm(2, -1).mean(1).sum().item<double>();
@@ -316,7 +404,13 @@ TrainValidation Trainer::validate() {
       }
     }
   }
-  const double n = static_cast<double>(t.val_cache.size());
+  if (t.comm->size() > 1) {
+    std::vector<torch::Tensor> sums = {torch::tensor(std::vector<double>{je, ve, ie, se, s0, ee, e0}, torch::kDouble)};
+    t.comm->sum(sums, "the validation");
+    const auto at = [&](int64_t i) { return sums[0][i].item<double>(); };
+    je = at(0), ve = at(1), ie = at(2), se = at(3), s0 = at(4), ee = at(5), e0 = at(6);
+  }
+  const double n = static_cast<double>(total);
   v.prn_mpjpe_cm = 100 * je / n;
   v.mrn_mpvpe_cm = 100 * ve / n;
   v.ik_mpvpe_cm = 100 * ie / n;
@@ -341,6 +435,8 @@ TrainValidation Trainer::validate() {
 
 void Trainer::saveCheckpoint() {
   Impl& t = *impl_;
+  t.last_checkpoint = Clock::now();
+  if (!t.comm->root()) return;  // rank 0 writes for all (they hold the same state)
   writeFileAtomically(t.out / "checkpoint.pt", [&](const std::filesystem::path& temp) {
     torch::serialize::OutputArchive archive, weights, optim;
     archive.write("format", c10::IValue(std::string(kCheckpointFormat)));
@@ -362,6 +458,33 @@ void Trainer::saveCheckpoint() {
 }
 
 bool Trainer::resume() {
+  Impl& t = *impl_;
+  // Every rank reads the checkpoint (the run folder is shared) and they compare what they
+  // found, so that a rank that cannot read it stops all of them instead of leaving them to
+  // time out.
+  int found = -2;  // -2: failed, -1: no checkpoint, else the step resumed at
+  std::exception_ptr failure;
+  try {
+    found = resumeLocal() ? t.step : -1;
+  } catch (const std::exception&) {
+    failure = std::current_exception();
+  }
+  const std::vector<std::int64_t> all = t.comm->gather(found, "the resume check");
+  if (failure) std::rethrow_exception(failure);
+  for (std::size_t r = 0; r < all.size(); ++r) {
+    if (all[r] == found) continue;
+    throw IoError(fmt::format(
+        "distributed training: rank {} {} {} but rank {} {}: every rank must see the same run "
+        "folder (a shared file system)",
+        r, all[r] == -2 ? "could not read" : all[r] == -1 ? "found no checkpoint in" : "resumed",
+        (t.out / "checkpoint.pt").string(), t.comm->rank(),
+        found == -1 ? "found none" : fmt::format("resumed at step {}", found)));
+  }
+  if (found >= 0) t.checkReplicas();
+  return found >= 0;
+}
+
+bool Trainer::resumeLocal() {
   Impl& t = *impl_;
   const std::filesystem::path path = t.out / "checkpoint.pt";
   if (!std::filesystem::exists(path)) return false;
@@ -472,8 +595,10 @@ TrainSummary Trainer::run(const Control& control, int max_steps,
   const int total = totalSteps();
   int done = 0;
   auto stage = [&] { return "train " + t.stage(); };
+  bool stop = false;  // this rank was cancelled or its progress callback asked to stop
   while (t.step < total && (max_steps < 0 || done < max_steps)) {
-    if (control.cancelled()) {
+    // All ranks stop together, after the same step (Slurm signals every task, not at once).
+    if (t.comm->any(stop || control.cancelled(), "the stop check")) {
       summary.termination = Termination::kCancelled;
       break;
     }
@@ -484,13 +609,14 @@ TrainSummary Trainer::run(const Control& control, int max_steps,
     if (t.step % t.cfg.val_steps == 0 || t.step == total) summary.validations.push_back(validate());
     const double minutes = std::chrono::duration<double>(Clock::now() - t.last_checkpoint).count() / 60;
     if (t.step % t.cfg.checkpoint_steps == 0 || minutes >= t.cfg.checkpoint_minutes) saveCheckpoint();
-    if (control.report({static_cast<std::size_t>(t.step), static_cast<std::size_t>(total), stage()})) {
-      summary.termination = Termination::kCancelled;
-      break;
-    }
+    if (t.step % t.cfg.checkpoint_steps == 0) t.checkReplicas();
+    stop = control.report({static_cast<std::size_t>(t.step), static_cast<std::size_t>(total), stage()});
   }
+  if (stop) summary.termination = Termination::kCancelled;
   saveCheckpoint();
-  saveWeights(t.out / "weights.pt");  // also when stopped early: usable while training goes on
+  // also when stopped early: usable while training goes on
+  if (t.comm->root()) saveWeights(t.out / "weights.pt");
+  t.checkReplicas();
   summary.steps = done;
   summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   t.pool = nullptr;

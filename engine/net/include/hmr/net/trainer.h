@@ -11,6 +11,17 @@
 // atomically every checkpoint_steps steps or checkpoint_minutes; out/train.log gets one JSON
 // line per logged step and validation; out/weights.pt holds the weights at the end of the last
 // run() (the final ones once every step is done; `--max-steps 0 --resume` writes the current).
+//
+// Data-parallel (a DistributedConfig with world_size > 1, hmr/net/distributed.h): every rank
+// runs a Trainer on the same config and run folder (a shared file system). Each draws only its
+// part of every batch (samples [b*r/W, b*(r+1)/W) of the batch, by their global sample numbers,
+// so the batch is the one a single process draws) and returns its share of the batch's loss
+// (hmr/net/network.h's BatchShare); the gradients are summed with one allreduce per step, so
+// every rank applies the same update and the run follows the single-process run to float
+// rounding. Rank 0 alone writes the checkpoint, train.log and weights.pt; the checkpoint holds
+// global counters, so a run resumes at any world size. Every collective times out (IoError
+// naming the rank) instead of hanging when a rank dies; the ranks compare a checksum of their
+// weights at every checkpoint step and at the end (logged by rank 0 as weights_checksums).
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -21,6 +32,7 @@
 
 #include "hmr/body/body_model.h"
 #include "hmr/core/control.h"
+#include "hmr/net/distributed.h"
 #include "hmr/net/net_config.h"
 
 namespace hmr {
@@ -64,8 +76,11 @@ struct TrainSummary {
 
 class Trainer {
  public:
+  // Joins the other ranks (world_size > 1) before it returns; InputError when a batch of the
+  // config is smaller than the world size.
   Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config,
-          std::filesystem::path out_dir, SampleSource train, SampleSource val);
+          std::filesystem::path out_dir, SampleSource train, SampleSource val,
+          const DistributedConfig& distributed = {});
   Trainer(Trainer&&) noexcept;
   Trainer& operator=(Trainer&&) noexcept;
   ~Trainer();
@@ -91,8 +106,11 @@ class Trainer {
   int stepsDone() const;
   int totalSteps() const;
   const TrainConfig& config() const;
+  int rank() const;
+  int worldSize() const;
 
  private:
+  bool resumeLocal();
   TrainStep shapeStep();  // stage 3
   struct Impl;
   std::unique_ptr<Impl> impl_;
