@@ -39,6 +39,7 @@ void addSynthCommand(CLI::App& app);
 void addTrainVerifierCommand(CLI::App& app);  // hmr train-verifier (in synth_command.cpp)
 void addFitCommand(CLI::App& app);  // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
+void addMergeCommand(CLI::App& app);  // hmr merge (in run_command.cpp)
 void addTrainCommand(CLI::App& app);  // hmr train (the learned engine)
 void addNetCommands(CLI::App& app);   // hmr infer, hmr eval (the learned engine)
 void addAnnotateCommand(CLI::App& app);  // hmr annotate-sim (the simulated annotator; in hmr-net)

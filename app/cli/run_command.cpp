@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
 #include "hmr/scene/batch.h"
 
 namespace hmr::cli {
@@ -124,7 +126,13 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("input", a->input, "A frame file, a folder of frames, or a dataset folder")
       ->required();
   cmd->add_option("--out", a->out, "Folder for the per-frame result JSON files")->required();
-  cmd->add_option("--shard", a->shard, "Process shard i of N (frames i, i+N, ...)")
+  cmd->add_option("--shard", a->shard, "Process shard i of N (frames i, i+N, ...; `hmr merge` "
+                                       "checks and adds up the shards)")
+      ->capture_default_str();
+  cmd->add_option("--shard-by", a->options.shard_by,
+                  "frame (frames i, i+N, ...) or sequence (whole sequences: a frame's sequence "
+                  "is its id up to the last '/')")
+      ->check(CLI::IsMember({"frame", "sequence"}))
       ->capture_default_str();
   cmd->add_flag("--no-resume", a->no_resume, "Redo frames whose result already exists");
   cmd->add_option("--find", a->find,
@@ -189,6 +197,44 @@ void addRunCommand(CLI::App& app) {
                  a->weights, a->verifier);
     if (s.failed > 0 && s.processed + s.skipped_existing == 0)
       throw InputError(fmt::format("no frame of {} could be processed", a->input.string()));
+  });
+}
+
+void addMergeCommand(CLI::App& app) {
+  auto dir = std::make_shared<std::filesystem::path>();
+  auto out = std::make_shared<std::filesystem::path>();
+  auto quiet = std::make_shared<bool>(false);
+  CLI::App* cmd = app.add_subcommand(
+      "merge", "Check that the shards of an `hmr run --shard i/N` cover every frame once and "
+               "merge their summaries");
+  cmd->add_option("dir", *dir, "The --out folder the shards wrote to")->required();
+  cmd->add_option("--out", *out, "Merged summary JSON (default DIR/summary.json)");
+  cmd->add_flag("--quiet", *quiet, "Only the verdict line");
+  cmd->callback([=] {
+    const MergedRun run = mergeBatchSummaries(*dir);
+    const std::filesystem::path file = out->empty() ? *dir / "summary.json" : *out;
+    writeJsonFile(file, mergedRunToJson(run));
+    const BatchSummary& s = run.summary;
+    if (!*quiet) {
+      fmt::print("{} shard summaries; ", run.parts.size());
+      printSummary(s, *dir);
+    }
+    const auto list = [](const std::vector<std::string>& v) {
+      std::string text;
+      for (std::size_t i = 0; i < std::min<std::size_t>(v.size(), 20); ++i) text += "\n  " + v[i];
+      if (v.size() > 20) text += fmt::format("\n  ... and {} more ({})", v.size() - 20, "merged summary");
+      return text;
+    };
+    if (!run.complete())
+      throw InputError(fmt::format(
+          "{}: incomplete: {} of {} frames missing, {} done more than once (merged summary "
+          "{}){}{}{}{}",
+          dir->string(), run.missing.size(), s.frames_total, run.duplicated.size(), file.string(),
+          run.missing.empty() ? "" : "\nmissing:", list(run.missing),
+          run.duplicated.empty() ? "" : "\ndone more than once (remove the stale summaries):",
+          list(run.duplicated)));
+    fmt::print("{}: complete: every one of {} frames done exactly once; merged summary {}\n",
+               dir->string(), s.frames_total, file.string());
   });
 }
 

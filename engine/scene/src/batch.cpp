@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <tuple>
@@ -42,6 +43,8 @@ std::string BatchOptions::Check() const {
       .require(shards >= 1, "shards", "be >= 1", shards)
       .require(shard >= 0 && shard < shards, "shard",
                fmt::format("lie in [0, shards) with shards = {}", shards), shard)
+      .require(shard_by == "frame" || shard_by == "sequence", "shard_by", "be frame or sequence",
+               shard_by)
       .require(eval_min_points >= 0, "eval_min_points", "be >= 0", eval_min_points)
       .require(eval_max_distance_m > 0, "eval_max_distance_m", "be > 0", eval_max_distance_m)
       .problem();
@@ -57,6 +60,7 @@ const JsonFields<BatchOptions>& batchOptionsFields() {
           .addObject("read", &B::read, readOptionsFields())
           .add("shard", &B::shard)
           .add("shards", &B::shards)
+          .add("shard_by", &B::shard_by)
           .add("resume", &B::resume)
           .add("eval_min_points", &B::eval_min_points)
           .add("eval_max_distance_m", &B::eval_max_distance_m);
@@ -159,9 +163,19 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
                                                 : nlohmann::json(nullptr)}});
   }
   const Evaluation& e = s.evaluation;
+  nlohmann::json frames = nlohmann::json::array();
+  for (const BatchFrameEntry& f : s.frame_log) {
+    nlohmann::json j = {{"index", f.index}, {"id", f.id}, {"status", f.status}, {"persons", f.persons}};
+    if (f.status == "processed") j["localize_ms"] = f.localize_ms;
+    frames.push_back(std::move(j));
+  }
   nlohmann::json out = {{"format", "hmr-run-summary"},
                         {"version", 1},
                         {"layout", s.layout},
+                        {"input", s.input},
+                        {"shard", s.shard},
+                        {"shards", s.shards},
+                        {"shard_by", s.shard_by},
                         {"frames_total", s.frames_total},
                         {"frames_in_shard", s.frames_in_shard},
                         {"processed", s.processed},
@@ -170,7 +184,8 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
                         {"failures", s.failures},
                         {"persons", s.persons},
                         {"seconds", s.seconds},
-                        {"termination", terminationName(s.termination)}};
+                        {"termination", terminationName(s.termination)},
+                        {"frames", frames}};
   if (e.frames > 0) {
     out["evaluation"] = {
         {"frames", e.frames},
@@ -205,15 +220,31 @@ BatchSummary runFrames(
   const auto start = Clock::now();
   BatchSummary summary;
   summary.frames_total = frames.size();
-  std::vector<const FrameRef*> mine;
-  for (std::size_t i = static_cast<std::size_t>(options.shard); i < frames.size();
-       i += static_cast<std::size_t>(options.shards))
-    mine.push_back(&frames[i]);
+  summary.shard = options.shard;
+  summary.shards = options.shards;
+  summary.shard_by = options.shard_by;
+  std::vector<std::size_t> mine;
+  if (options.shard_by == "sequence") {
+    std::map<std::string, std::size_t> sequences;  // sequence -> its number, by first appearance
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      const std::size_t slash = frames[i].id.rfind('/');
+      const std::string seq = slash == std::string::npos ? std::string() : frames[i].id.substr(0, slash);
+      const std::size_t k = sequences.emplace(seq, sequences.size()).first->second;
+      if (k % static_cast<std::size_t>(options.shards) == static_cast<std::size_t>(options.shard))
+        mine.push_back(i);
+    }
+  } else {
+    for (std::size_t i = static_cast<std::size_t>(options.shard); i < frames.size();
+         i += static_cast<std::size_t>(options.shards))
+      mine.push_back(i);
+  }
   summary.frames_in_shard = mine.size();
   // Frames cancel through the same token; the batch's own progress is per frame.
   const Control inner = control.quiet();
   std::size_t done = 0;
-  for (const FrameRef* ref : mine) {
+  for (const std::size_t index : mine) {
+    const FrameRef* ref = &frames[index];
+    BatchFrameEntry entry{index, ref->id, "failed", 0, 0};
     if (control.report(Progress{done, mine.size(), "frames"})) {
       summary.termination = Termination::kCancelled;
       break;
@@ -224,6 +255,7 @@ BatchSummary runFrames(
       std::optional<Frame> frame;
       if (result) {
         ++summary.skipped_existing;
+        entry.status = "existing";
         if (ref->annotate) {
           Frame annotations;
           ref->annotate(annotations);
@@ -245,9 +277,12 @@ BatchSummary runFrames(
         if (store) store(*ref, *result);
         ++summary.processed;
         summary.localize_ms.push_back(result->localize_ms);
+        entry.status = "processed";
+        entry.localize_ms = result->localize_ms;
         truth = frame->persons;
       }
       summary.persons += result->persons.size();
+      entry.persons = result->persons.size();
       const bool has_truth = std::any_of(truth.begin(), truth.end(), [](const auto& a) {
         return a.params.has_value() || a.box.has_value();
       });
@@ -257,6 +292,7 @@ BatchSummary runFrames(
       ++summary.failed;
       summary.failures.push_back(fmt::format("{}: {}", ref->id, e.what()));
     }
+    summary.frame_log.push_back(entry);
     ++done;
   }
   if (summary.termination != Termination::kCancelled)
@@ -297,9 +333,188 @@ BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem:
       },
       on_frame, network, verifier);
   summary.layout = layout;
+  summary.input = input.string();
   writeJsonFile(out_dir / fmt::format("summary_{}_of_{}.json", options.shard, options.shards),
                 batchSummaryToJson(summary));
   return summary;
+}
+
+BatchSummary batchSummaryFromJson(const nlohmann::json& j, const std::string& what) {
+  BatchSummary s;
+  try {
+    if (!j.is_object() || j.value("format", "") != "hmr-run-summary")
+      throw InputError(fmt::format("{}: not an hmr run summary (format 'hmr-run-summary' expected)", what));
+    s.layout = j.value("layout", "");
+    s.input = j.value("input", "");
+    s.shard = j.at("shard").get<int>();
+    s.shards = j.at("shards").get<int>();
+    s.shard_by = j.value("shard_by", "frame");
+    s.frames_total = j.at("frames_total").get<std::size_t>();
+    s.frames_in_shard = j.at("frames_in_shard").get<std::size_t>();
+    s.processed = j.at("processed").get<std::size_t>();
+    s.skipped_existing = j.at("skipped_existing").get<std::size_t>();
+    s.failed = j.at("failed").get<std::size_t>();
+    s.failures = j.at("failures").get<std::vector<std::string>>();
+    s.persons = j.at("persons").get<std::size_t>();
+    s.seconds = j.at("seconds").get<double>();
+    s.termination = j.at("termination") == "cancelled" ? Termination::kCancelled : Termination::kConverged;
+    for (const auto& f : j.at("frames")) {
+      BatchFrameEntry e;
+      e.index = f.at("index").get<std::size_t>();
+      e.id = f.at("id").get<std::string>();
+      e.status = f.at("status").get<std::string>();
+      e.persons = f.at("persons").get<std::size_t>();
+      e.localize_ms = f.value("localize_ms", 0.0);
+      if (e.status != "processed" && e.status != "existing" && e.status != "failed")
+        throw InputError(fmt::format("{}: frames: status '{}' of frame '{}' (processed, existing "
+                                     "or failed expected)",
+                                     what, e.status, e.id));
+      if (e.index >= s.frames_total)
+        throw InputError(fmt::format("{}: frames: index {} of frame '{}' is not below frames_total {}",
+                                     what, e.index, e.id, s.frames_total));
+      if (e.status == "processed") s.localize_ms.push_back(e.localize_ms);
+      s.frame_log.push_back(std::move(e));
+    }
+    if (j.contains("evaluation")) {
+      const auto& v = j.at("evaluation");
+      Evaluation& e = s.evaluation;
+      e.frames = v.at("frames").get<int>();
+      e.truth_persons = v.at("truth_persons").get<int>();
+      e.predictions = v.at("predictions").get<int>();
+      e.false_positives = v.at("false_positives").get<int>();
+      for (const auto& b : v.at("bands"))
+        e.bands.push_back({b.at("from_m").get<double>(), b.at("to_m").get<double>(),
+                           b.at("persons").get<int>(), b.at("found").get<int>()});
+      e.bodies = v.at("bodies").get<int>();
+      e.mpjpe_m = v.at("mpjpe_m").get<double>();
+      e.pa_mpjpe_m = v.at("pa_mpjpe_m").get<double>();
+      e.mpvpe_m = v.at("mpvpe_m").get<double>();
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(fmt::format("{}: {} (written by an older hmr run? run the shard again)", what, e.what()));
+  }
+  return s;
+}
+
+void mergeEvaluation(Evaluation& into, const Evaluation& part) {
+  if (part.frames == 0) return;
+  if (into.frames == 0) {
+    into = part;
+    return;
+  }
+  into.frames += part.frames;
+  into.truth_persons += part.truth_persons;
+  into.predictions += part.predictions;
+  into.false_positives += part.false_positives;
+  if (into.bands.size() != part.bands.size())
+    throw InputError("the shards were evaluated with other distance bands (eval_max_distance_m)");
+  for (std::size_t b = 0; b < into.bands.size(); ++b) {
+    into.bands[b].persons += part.bands[b].persons;
+    into.bands[b].found += part.bands[b].found;
+  }
+  const double n = into.bodies + part.bodies;
+  if (n > 0) {
+    const auto mix = [&](double a, double b) { return (a * into.bodies + b * part.bodies) / n; };
+    into.mpjpe_m = mix(into.mpjpe_m, part.mpjpe_m);
+    into.pa_mpjpe_m = mix(into.pa_mpjpe_m, part.pa_mpjpe_m);
+    into.mpvpe_m = mix(into.mpvpe_m, part.mpvpe_m);
+  }
+  into.bodies += part.bodies;
+}
+
+MergedRun mergeBatchSummaries(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec))
+    throw InputError(fmt::format("{}: not a folder (the --out of hmr run)", dir.string()));
+  MergedRun run;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("summary_", 0) == 0 && name.find("_of_") != std::string::npos &&
+        entry.path().extension() == ".json")
+      run.parts.push_back(entry.path());
+  }
+  std::sort(run.parts.begin(), run.parts.end());
+  if (run.parts.empty())
+    throw InputError(fmt::format("{}: no shard summary (summary_<i>_of_<N>.json) in it", dir.string()));
+  BatchSummary& m = run.summary;
+  // Per frame index: the summaries that did it, and its id where one names it.
+  std::map<std::size_t, std::vector<std::string>> done;
+  std::map<std::size_t, std::string> ids;
+  std::string first_file;
+  for (const auto& path : run.parts) {
+    const BatchSummary s = batchSummaryFromJson(readJsonFile(path), path.string());
+    const std::string file = path.filename().string();
+    if (first_file.empty()) {
+      first_file = file;
+      m.layout = s.layout;
+      m.input = s.input;
+      m.frames_total = s.frames_total;
+      m.shard_by = s.shard_by;
+    } else if (s.frames_total != m.frames_total) {
+      throw InputError(fmt::format("{}: {} frames in the input, {} has {}: the shards ran on "
+                                   "different inputs",
+                                   path.string(), s.frames_total, first_file, m.frames_total));
+    }
+    m.frames_in_shard += s.frames_in_shard;
+    m.processed += s.processed;
+    m.skipped_existing += s.skipped_existing;
+    m.failed += s.failed;
+    m.persons += s.persons;
+    m.seconds += s.seconds;
+    run.wall_seconds = std::max(run.wall_seconds, s.seconds);
+    m.failures.insert(m.failures.end(), s.failures.begin(), s.failures.end());
+    m.localize_ms.insert(m.localize_ms.end(), s.localize_ms.begin(), s.localize_ms.end());
+    if (s.termination == Termination::kCancelled) m.termination = Termination::kCancelled;
+    mergeEvaluation(m.evaluation, s.evaluation);
+    for (const BatchFrameEntry& f : s.frame_log) {
+      ids[f.index] = f.id;
+      if (f.status != "failed") done[f.index].push_back(file);
+      m.frame_log.push_back(f);
+    }
+  }
+  std::sort(m.frame_log.begin(), m.frame_log.end(),
+            [](const auto& a, const auto& b) { return a.index < b.index; });
+  // Frames no summary names: their ids from the input, when it can still be listed here.
+  std::vector<FrameRef> listed;
+  if (ids.size() < m.frames_total && !m.input.empty()) {
+    try {
+      listed = enumerateFrames(m.input);
+    } catch (const std::exception&) {
+      listed.clear();
+    }
+    if (listed.size() != m.frames_total) listed.clear();
+  }
+  for (std::size_t i = 0; i < m.frames_total; ++i) {
+    const auto it = done.find(i);
+    const std::string id = ids.count(i) != 0 ? ids[i] : !listed.empty() ? listed[i].id : fmt::format("#{}", i);
+    if (it == done.end()) {
+      run.missing.push_back(id);
+    } else if (it->second.size() > 1) {
+      std::string files;
+      for (const auto& f : it->second) files += (files.empty() ? "" : ", ") + f;
+      run.duplicated.push_back(fmt::format("{} ({})", id, files));
+    }
+  }
+  return run;
+}
+
+nlohmann::json mergedRunToJson(const MergedRun& run) {
+  nlohmann::json j = batchSummaryToJson(run.summary);
+  j.erase("shard");
+  j.erase("shards");
+  nlohmann::json parts = nlohmann::json::array();
+  for (const auto& p : run.parts) parts.push_back(p.filename().string());
+  j["merged_from"] = parts;
+  j["wall_seconds"] = run.wall_seconds;
+  j["complete"] = run.complete();
+  j["missing"] = run.missing;
+  j["duplicated"] = run.duplicated;
+  if (!run.summary.localize_ms.empty()) {
+    std::vector<double> t = run.summary.localize_ms;
+    std::nth_element(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(t.size() / 2), t.end());
+    j["localize_ms_median"] = t[t.size() / 2];
+  }
+  return j;
 }
 
 }  // namespace hmr

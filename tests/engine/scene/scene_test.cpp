@@ -320,5 +320,37 @@ TEST(Batch, ShardsResumeAndSkipBadFrames) {
       "batch options: shard must lie in [0, shards) with shards = 2 (got 3)");
 }
 
+// shard_by "sequence" deals whole sequences (id up to the last '/') round robin; every frame
+// a shard handled is in its summary's frame log, also when it failed, and the log survives JSON.
+TEST(Batch, ShardBySequenceKeepsSequencesWhole) {
+  test::TempDir dir;
+  std::vector<FrameRef> frames;
+  for (const char* id : {"walk/0", "walk/1", "run/0", "walk/2", "run/1", "idle/0", "lone"})
+    frames.push_back({dir / "missing.pcd", id, {}});
+  BatchOptions options;
+  options.shards = 2;
+  options.shard_by = "sequence";
+  std::vector<std::vector<std::size_t>> got(2);
+  for (int shard = 0; shard < 2; ++shard) {
+    options.shard = shard;
+    const BatchSummary s = runBatch(frames, openBody(), "openbody", nullptr, options, {});
+    EXPECT_EQ(s.failed, s.frame_log.size());
+    for (const BatchFrameEntry& e : s.frame_log) {
+      EXPECT_EQ(e.status, "failed");
+      EXPECT_EQ(e.id, frames[e.index].id);
+      got[static_cast<std::size_t>(shard)].push_back(e.index);
+    }
+    const BatchSummary back = batchSummaryFromJson(batchSummaryToJson(s), "summary");
+    EXPECT_EQ(back.frame_log, s.frame_log);
+    EXPECT_EQ(back.shard, shard);
+    EXPECT_EQ(back.shard_by, "sequence");
+  }
+  // walk (0), run (1), idle (2), "" (3): walk and idle to shard 0, run and the lone frame to 1.
+  EXPECT_EQ(got[0], (std::vector<std::size_t>{0, 1, 3, 5}));
+  EXPECT_EQ(got[1], (std::vector<std::size_t>{2, 4, 6}));
+  options.shard_by = "frames";
+  EXPECT_NE(options.Check().find("shard_by"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace hmr

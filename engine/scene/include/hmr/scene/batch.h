@@ -3,6 +3,11 @@
 // result JSON per frame (hmr/scene/pipeline.h) at OUT/<frame id>.json, written atomically.
 //  - Sharding: shard i of N (0 <= i < N) takes frames i, i + N, i + 2N, ... of the ordered
 //    list, so N machines (GNU parallel, Slurm array jobs) split a dataset without coordinating.
+//    With shard_by "sequence", whole sequences are dealt instead (a frame's sequence is its id
+//    up to the last '/'; sequence k goes to shard k % N in order of appearance), so that
+//    whatever links the frames of a sequence sees all of them in one process.
+//  - Merging: mergeBatchSummaries(OUT) checks that the shards' summaries cover every frame of
+//    the input exactly once and adds them up (`hmr merge`).
 //  - Resumable: a frame whose result file exists and parses is skipped; a killed run is simply
 //    started again. Bad frames are reported and skipped (no result is written for them, so a
 //    later run retries them).
@@ -27,6 +32,7 @@ struct BatchOptions {
   PipelineOptions pipeline;
   ReadOptions read;
   int shard = 0, shards = 1;
+  std::string shard_by = "frame";  // "frame" or "sequence"
   bool resume = true;
   int eval_min_points = 50;
   double eval_max_distance_m = 30;
@@ -60,12 +66,26 @@ struct Evaluation {
 void evaluateFrame(const FrameResult& result, const std::vector<PersonAnnotation>& truth,
                    const BodyModel& model, const BatchOptions& options, Evaluation& eval);
 
+// What a shard did with one frame of the input.
+struct BatchFrameEntry {
+  std::size_t index = 0;  // in the input's ordered frame list
+  std::string id;
+  std::string status;  // "processed", "existing" (an earlier run's result) or "failed"
+  std::size_t persons = 0;
+  double localize_ms = 0;  // processed frames only
+  bool operator==(const BatchFrameEntry&) const = default;
+};
+
 struct BatchSummary {
   std::string layout;
+  std::string input;  // the input as given to the run
+  int shard = 0, shards = 1;
+  std::string shard_by = "frame";
   std::size_t frames_total = 0, frames_in_shard = 0, processed = 0, skipped_existing = 0,
               failed = 0, persons = 0;
   std::vector<std::string> failures;  // "frame id: message"
   std::vector<double> localize_ms;    // per processed frame
+  std::vector<BatchFrameEntry> frame_log;  // every frame of the shard handled, in order
   double seconds = 0;
   Evaluation evaluation;
   // kConverged when every frame of the shard was handled, kCancelled when the run was
@@ -73,6 +93,28 @@ struct BatchSummary {
   Termination termination = Termination::kConverged;
 };
 nlohmann::json batchSummaryToJson(const BatchSummary& summary);
+// The summary batchSummaryToJson wrote (hmr::InputError naming `what` and the key).
+BatchSummary batchSummaryFromJson(const nlohmann::json& json, const std::string& what);
+
+// Adds one shard's evaluation to another (counts summed, means weighted by their bodies).
+void mergeEvaluation(Evaluation& into, const Evaluation& part);
+
+// The shards of a run merged (hmr merge): every OUT/summary_<i>_of_<N>.json read; a frame is
+// done when a shard processed it or found its earlier result; it must be done exactly once
+// over all summaries. The merged summary adds up counts, evaluations and timings (seconds is
+// the sum over the shards, wall_seconds the slowest).
+struct MergedRun {
+  BatchSummary summary;  // shard 0 of 1, frame_log of every summary
+  std::vector<std::filesystem::path> parts;
+  std::vector<std::string> missing;     // frames no shard did: id, or "#index" when unknown
+  std::vector<std::string> duplicated;  // "id (file, file)"
+  double wall_seconds = 0;
+  bool complete() const { return missing.empty() && duplicated.empty(); }
+};
+// hmr::InputError when `dir` holds no summary, an unreadable one, or summaries of inputs of
+// different lengths.
+MergedRun mergeBatchSummaries(const std::filesystem::path& dir);
+nlohmann::json mergedRunToJson(const MergedRun& run);
 
 // What a batch run tells of each frame as soon as it is done (on the calling thread).
 struct FrameOutcome {
