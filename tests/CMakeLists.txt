@@ -88,3 +88,10 @@ hmr_test(test_resource_bounds LABELS integration SOURCES durability/resource_bou
          DEPS hmr::pointcloud)
 target_compile_definitions(test_resource_bounds PRIVATE HMR_LOAD_FRAME="$<TARGET_FILE:load_frame>")
 add_dependencies(test_resource_bounds load_frame)
+
+# A real single-node Slurm (slurm-wlm, munge) running hmr run as a 3-task array job, merged and
+# compared with a local run (scripts/slurm/selftest.sh; exits 77, a skip, when not root).
+add_test(NAME Slurm.ArrayJobEqualsALocalRun
+         COMMAND ${CMAKE_SOURCE_DIR}/scripts/slurm/selftest.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(Slurm.ArrayJobEqualsALocalRun PROPERTIES LABELS integration SKIP_RETURN_CODE 77
+                     TIMEOUT 900)

@@ -51,7 +51,7 @@ Collective::Collective(const DistributedConfig& config) : config_(config) {
   guarded(config_, "the rendezvous", [&] {
     c10d::TCPStoreOptions o;
     o.port = static_cast<std::uint16_t>(config.master_port);
-    o.isServer = config.rank == 0;
+    o.isServer = config.rank == 0 && !config.agent_store;
     o.numWorkers = config.world_size;
     o.waitWorkers = true;
     o.timeout = timeout;

@@ -72,6 +72,7 @@ DistributedConfig distributedFromEnvironment(const EnvironmentLookup& env) {
     c.local_rank = static_cast<int>(number("LOCAL_RANK", 0, kMaxRanks).value_or(0));
     c.master_addr = env("MASTER_ADDR").value_or(c.master_addr);
     c.master_port = port(c.master_port);
+    c.agent_store = env("TORCHELASTIC_USE_AGENT_STORE").value_or("") == "True";
   } else if (const auto tasks = number("SLURM_STEP_NUM_TASKS", 1, kMaxRanks)) {
     c.launcher = "slurm";
     c.world_size = static_cast<int>(*tasks);

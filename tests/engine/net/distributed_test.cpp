@@ -37,6 +37,9 @@ TEST(Distributed, TorchrunsVariables) {
   EXPECT_EQ(c.local_rank, 1);
   EXPECT_EQ(c.master_addr, "node7");
   EXPECT_EQ(c.master_port, 1234);
+  EXPECT_FALSE(c.agent_store);
+  EXPECT_TRUE(distributedFromEnvironment(environment({{"WORLD_SIZE", "2"}, {"TORCHELASTIC_USE_AGENT_STORE", "True"}}))
+                  .agent_store);
 }
 
 TEST(Distributed, SrunsVariables) {

@@ -5,7 +5,8 @@
 //
 // The launchers people already use set it through the environment:
 //  - torchrun (and `python -m torch.distributed.launch`, mpirun wrappers that copy its
-//    convention): RANK, WORLD_SIZE, LOCAL_RANK, MASTER_ADDR, MASTER_PORT;
+//    convention): RANK, WORLD_SIZE, LOCAL_RANK, MASTER_ADDR, MASTER_PORT, and
+//    TORCHELASTIC_USE_AGENT_STORE when torchrun's agent already serves the store;
 //  - Slurm's srun: SLURM_PROCID, SLURM_STEP_NUM_TASKS (set by srun only, so a batch script
 //    that calls `hmr train` without srun stays one process), SLURM_LOCALID, and the first
 //    host of SLURM_STEP_NODELIST / SLURM_NODELIST (else SLURM_LAUNCH_NODE_IPADDR) as master;
@@ -25,6 +26,9 @@ struct DistributedConfig {
   std::string master_addr = "127.0.0.1";
   int master_port = 29500;
   double timeout_s = 300;    // every rendezvous and collective fails after this (no hang)
+  // The store at master_addr:master_port is already served (torchrun's agent store,
+  // TORCHELASTIC_USE_AGENT_STORE=True): rank 0 joins it as a client instead of serving it.
+  bool agent_store = false;
   std::string launcher = "single";  // "single", "torchrun", "slurm" or "flags": who set it
   std::string Check() const;  // "" when valid (hmr/core/error.h)
   bool operator==(const DistributedConfig&) const = default;
