@@ -91,7 +91,9 @@ add_dependencies(test_resource_bounds load_frame)
 
 # A real single-node Slurm (slurm-wlm, munge) running hmr run as a 3-task array job, merged and
 # compared with a local run (scripts/slurm/selftest.sh; exits 77, a skip, when not root).
-add_test(NAME Slurm.ArrayJobEqualsALocalRun
-         COMMAND ${CMAKE_SOURCE_DIR}/scripts/slurm/selftest.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(Slurm.ArrayJobEqualsALocalRun PROPERTIES LABELS integration SKIP_RETURN_CODE 77
-                     TIMEOUT 900)
+if(NOT HMR_SANITIZE)  # the same scripts and daemons; the sanitized hmr adds nothing here
+  add_test(NAME Slurm.ArrayJobEqualsALocalRun
+           COMMAND ${CMAKE_SOURCE_DIR}/scripts/slurm/selftest.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(Slurm.ArrayJobEqualsALocalRun PROPERTIES LABELS integration SKIP_RETURN_CODE 77
+                       TIMEOUT 900)
+endif()

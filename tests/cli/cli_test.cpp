@@ -29,22 +29,11 @@
 namespace hmr {
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string output;  // stdout and stderr
-};
+using CliRun = test::ShellRun;
 
 // `env`: variable assignments for the shell, e.g. "HMR_MODEL=x.npz ".
 CliRun runHmr(const std::string& args, const std::string& env = "") {
-  CliRun r;
-  const std::string cmd = env + std::string(HMR_EXE) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), pipe) != nullptr) r.output += buf.data();
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return test::runShell(env + std::string(HMR_EXE) + " " + args);
 }
 
 const std::string kData = HMR_CLI_DATA;

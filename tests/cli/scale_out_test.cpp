@@ -24,21 +24,8 @@ namespace {
 
 const std::string kHmr = HMR_EXE;
 
-struct Shell {
-  int status = -1;
-  std::string output;
-};
-
-Shell shell(const std::string& command) {
-  Shell r;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), pipe) != nullptr) r.output += buf.data();
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Shell = test::ShellRun;
+Shell shell(const std::string& command) { return test::runShell(command); }
 
 // A port per test process and call, so parallel ctest runs do not meet.
 int freshPort() {

@@ -2,15 +2,35 @@
 // Shared test helpers: a temporary folder per test and geometric matchers.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
 
 namespace hmr::test {
+
+// A shell command's exit status (-1 when it did not exit normally) and its stdout and stderr.
+struct ShellRun {
+  int status = -1;
+  std::string output;
+};
+inline ShellRun runShell(const std::string& command) {
+  ShellRun r;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), pipe) != nullptr) r.output += buf.data();
+  const int status = pclose(pipe);
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
 
 // A fresh folder under the system temp dir, removed when the object dies.
 class TempDir {

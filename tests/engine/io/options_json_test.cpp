@@ -109,6 +109,7 @@ BatchOptions changedBatch() {
   o.read.max_points = 1000;
   o.shard = 1;
   o.shards = 3;
+  o.shard_by = "sequence";
   o.resume = false;
   o.eval_min_points = 20;
   o.eval_max_distance_m = 25;
