@@ -11,7 +11,8 @@ if(HMR_BUILD_NET)
   target_link_libraries(hmr-net PRIVATE hmr_network_body hmr_studio_document hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
                         hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
   if(HMR_HAVE_WIDGETS)
-    target_link_libraries(hmr-net PRIVATE hmr::widgets)  # hmr eval --plot (VTK chart)
+    target_sources(hmr-net PRIVATE render_command.cpp)  # hmr render with the learned engine
+    target_link_libraries(hmr-net PRIVATE hmr::widgets)  # and hmr eval --plot (VTK chart)
     target_compile_definitions(hmr-net PRIVATE HMR_HAVE_RENDER)
   endif()
   target_compile_definitions(hmr-net PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"

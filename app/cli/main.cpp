@@ -29,17 +29,22 @@ namespace {
   std::exit(1);
 }
 
-// `hmr run` and `hmr demo` with a learned engine (--engine lidar-hmr or lidar-hmr+fit, or the
-// default "auto" when weights are found) need libtorch: they run in hmr-net too.
+// `hmr run`, `hmr demo` and `hmr render` (without --results) with a learned engine (--engine
+// lidar-hmr or lidar-hmr+fit, or the default "auto" when weights are found) need libtorch: they
+// run in hmr-net too.
 bool needsNetwork(int argc, char** argv) {
 #ifdef HMR_HAVE_NET
-  if (argc < 2 || (std::string_view(argv[1]) != "run" && std::string_view(argv[1]) != "demo"))
+  if (argc < 2 || (std::string_view(argv[1]) != "run" && std::string_view(argv[1]) != "demo" &&
+                    std::string_view(argv[1]) != "render"))
     return false;
   std::string engine = "auto";
   std::filesystem::path weights;
   for (int i = 2; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--help" || a == "-h") return false;
+    // hmr render --results draws bodies made earlier: no engine runs.
+    if (std::string_view(argv[1]) == "render" && (a == "--results" || a.rfind("--results=", 0) == 0))
+      return false;
     for (const std::string_view flag : {"--engine", "--weights"}) {
       std::string value;
       if (a == flag && i + 1 < argc) {

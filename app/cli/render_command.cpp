@@ -21,7 +21,8 @@ namespace {
 struct RenderArgs {
   std::vector<std::string> inputs;
   std::filesystem::path out, results, model, pose_prior;
-  std::string frame, view = "scene", size, colour = "height", camera = "behind";
+  std::string frame, view = "scene", size, colour = "height", camera = "behind", engine = "auto";
+  std::filesystem::path weights;
   int person = -1;
   bool person_given = false, no_ground = false, no_meshes = false, skeletons = false,
        wireframe = false, no_boxes = false, quiet = false, edges = false, zup = false,
@@ -148,10 +149,13 @@ void renderCommand(const RenderArgs& a) {
     const PosePrior prior = PosePrior::load(resolvePosePriorPath(a.pose_prior));
     PipelineOptions options;
     options.heading_starts = a.heading_starts;
+    options.engine = resolveEngine(a.engine, a.weights);
     requireValidOptions(options.Check(), {{"heading_starts", "--heading-starts"}});
     Executor pool(a.threads);
     const std::optional<PersonVerifier> verifier = loadVerifier({});
-    result = processFrame(frame, model, &prior, options, Control{&pool}, {},
+    const BodyNetwork network = loadNetwork(options.engine, resolveModelPath(a.model), a.weights);
+    if (!a.quiet) fmt::print("engine: {} (the bodies of {})\n", engineName(options.engine), ref.id);
+    result = processFrame(frame, model, &prior, options, Control{&pool}, network,
                           verifier ? &*verifier : nullptr);
   }
   const widgets::SceneData scene = widgets::buildScene(std::move(frame), result, model);
@@ -235,6 +239,13 @@ void addRenderCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--title", a->title, "--view meshes: caption of the first column");
   cmd->add_flag("--wireframe", a->wireframe, "Meshes as wireframes");
+  cmd->add_option("--engine", a->engine,
+                  "Without --results: the engine that makes the bodies, as for hmr run (auto: "
+                  "lidar-hmr when its weights are found, else smplify-cloud)")
+      ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
+      ->capture_default_str();
+  cmd->add_option("--weights", a->weights,
+                  "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
   cmd->add_option("--heading-starts", a->heading_starts,
                   "Without --results: starting headings of the points-only fit")
       ->capture_default_str();

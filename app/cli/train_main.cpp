@@ -12,6 +12,9 @@ int main(int argc, char** argv) {
   hmr::cli::addAnnotateCommand(app);
   hmr::cli::addRunCommand(app);
   hmr::cli::addDemoCommand(app);
+#ifdef HMR_HAVE_RENDER
+  hmr::cli::addRenderCommand(app);  // without --results, with the learned engine
+#endif
   hmr::cli::registerNetworkLoader();
   return hmr::cli::runCommandLine(app, argc, argv);
 }

@@ -9,6 +9,5 @@ endif()
 find_package(OpenGL COMPONENTS OpenGL)
 add_executable(hmr-view main.cpp)
 target_include_directories(hmr-view SYSTEM PRIVATE ${IMGUI_INCLUDE_DIRS})
-target_link_libraries(hmr-view PRIVATE hmr::widgets hmr::scene hmr_plugins PkgConfig::IMGUI PkgConfig::GLFW
+target_link_libraries(hmr-view PRIVATE hmr::widgets hmr::scene hmr_app_common hmr_plugins PkgConfig::IMGUI PkgConfig::GLFW
                       OpenGL::OpenGL CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json hmr_malloc hmr_warnings)
-target_compile_definitions(hmr-view PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}")

@@ -30,6 +30,7 @@
 #include "hmr/plugins/builtin_readers.h"
 #include "hmr/scene/pipeline.h"
 #include "hmr/widgets/renderer.h"
+#include "resources.h"
 
 namespace {
 
@@ -280,7 +281,7 @@ int main(int argc, char** argv) {
   int frames_to_render = 0, width = 1280, height = 720;
   app.add_option("input", input, "A frame file, a sequence folder or a dataset folder")->required();
   app.add_option("--results", results, "Results folder of hmr run (bodies, boxes)");
-  app.add_option("--model", model_path, "Body model .npz (default: the built OpenBody)");
+  app.add_option("--model", model_path, "Body model .npz (default: $HMR_MODEL, else the shipped OpenBody)");
   bool realtime = false;
   app.add_option("--frames", frames_to_render,
                  "Render N frames, advancing one each, and exit (a smoke test)");
@@ -296,8 +297,7 @@ int main(int argc, char** argv) {
     Viewer v;
     v.frames = hmr::enumerateFrames(input);
     v.results = results;
-    const hmr::BodyModel model = hmr::loadBodyModel(
-        model_path.empty() ? std::filesystem::path(HMR_DEFAULT_MODEL) : model_path);
+    const hmr::BodyModel model = hmr::loadBodyModel(hmr::app::resolveModelPath(model_path));
     v.model = &model;
     v.prefetch = std::make_unique<Prefetcher>(v.frames, v.results, model);
     struct StopPrefetch {  // the worker stops before `model` goes, also when unwinding
