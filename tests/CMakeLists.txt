@@ -61,7 +61,7 @@ endif()
 
 # The scene layer with every reader plugin linked in.
 find_package(PCL 1.13 REQUIRED COMPONENTS common io)
-hmr_test(test_readers LABELS unit SOURCES engine/scene/readers_test.cpp
+hmr_test(test_readers LABELS unit SOURCES engine/scene/readers_datasets_test.cpp engine/scene/readers_kitti_nuscenes_test.cpp engine/scene/readers_las_test.cpp engine/scene/readers_pcd_test.cpp engine/scene/readers_ply_test.cpp engine/scene/readers_registry_test.cpp
          DEPS hmr::scene hmr_plugins ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
 target_include_directories(test_readers SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 hmr_test(test_scene LABELS integration SOURCES engine/scene/scene_test.cpp engine/scene/engine_api_test.cpp

@@ -1,5 +1,6 @@
 # End-to-end tests of the hmr command line on real files.
-add_executable(test_cli cli_test.cpp)
+add_executable(test_cli cli_body_test.cpp cli_demo_test.cpp cli_fit_test.cpp cli_net_test.cpp cli_run_test.cpp
+                        cli_synth_test.cpp scale_out_test.cpp)
 target_link_libraries(test_cli PRIVATE hmr::io hmr::sim hmr_studio_document hmr_test_support hmr_warnings fmt::fmt)
 target_compile_definitions(test_cli PRIVATE HMR_EXE="$<TARGET_FILE:hmr>" HMR_CLI_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                             HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
@@ -9,14 +10,3 @@ if(HMR_BUILD_NET)
   target_compile_definitions(test_cli PRIVATE HMR_HAVE_NET)  # hmr train / infer / eval (hmr-net)
 endif()
 
-# Scale-out with real processes: data-parallel hmr train (two ranks on localhost), sharded
-# hmr run and hmr merge.
-add_executable(test_scale_out scale_out_test.cpp)
-target_link_libraries(test_scale_out PRIVATE hmr::io hmr_test_support hmr_warnings fmt::fmt)
-target_compile_definitions(test_scale_out PRIVATE HMR_EXE="$<TARGET_FILE:hmr>"
-                                                  HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
-add_dependencies(test_scale_out hmr)
-if(HMR_BUILD_NET)
-  add_dependencies(test_scale_out hmr-net)
-  gtest_discover_tests(test_scale_out PROPERTIES LABELS integration)
-endif()

@@ -1,24 +1,9 @@
 // Scale-out, with real processes: `hmr train` data-parallel over two ranks on localhost (c10d
 // Gloo), a rank killed or stopped mid-run, --resume at another world size; `hmr run` in three
 // shards as three processes and `hmr merge`.
-#include <fmt/format.h>
-#include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include "cli_support.h"
 
-#include <array>
-#include <chrono>
-#include <cmath>
-#include <cstdio>
-#include <fstream>
-#include <nlohmann/json.hpp>
-#include <thread>
-
-#include "hmr/io/json_file.h"
-#include "shared_dirs.h"
-#include "test_util.h"
-
+#ifdef HMR_HAVE_NET
 namespace hmr {
 namespace {
 
@@ -200,14 +185,10 @@ TEST(ScaleOut, ThreeShardsMergeToOneRun) {
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("complete: every one of 7 frames done exactly once"), std::string::npos) << r.output;
 
-  const auto withoutTimings = [](nlohmann::json j) {
-    j.erase("timings_ms");
-    for (auto& p : j.at("persons")) p.erase("seconds");
-    return j.dump(1);
-  };
   for (int i = 0; i < 7; ++i) {
     const std::string name = fmt::format("frame_{:06d}.json", i);
-    EXPECT_EQ(withoutTimings(readJsonFile(dir / "a" / name)), withoutTimings(readJsonFile(dir / "b" / name))) << name;
+    EXPECT_EQ(withoutTimings(readJsonFile(dir / "a" / name)).dump(1), withoutTimings(readJsonFile(dir / "b" / name)).dump(1))
+        << name;
   }
   const nlohmann::json merged = readJsonFile(dir / "a" / "summary.json");
   const nlohmann::json single = readJsonFile(dir / "b" / "summary_0_of_1.json");
@@ -249,3 +230,4 @@ TEST(ScaleOut, ThreeShardsMergeToOneRun) {
 
 }  // namespace
 }  // namespace hmr
+#endif
