@@ -9,3 +9,10 @@ if(NOT EXISTS "${HMR_MAKEHUMAN_DIR}/3dobjs/base.obj")
   message(STATUS "MakeHuman assets not found at '${HMR_MAKEHUMAN_DIR}': the shipped OpenBody "
                  "model is used; tests that need the assets or the motion clips skip")
 endif()
+
+# cmake --install: the programs find these in PREFIX/share/lidar-hmr-studio (app/common's
+# resolveResource), so an installed hmr demo or hmr-studio needs no source tree.
+install(FILES openbody.npz pose_prior.npz person_verifier.json lidar_hmr.pt train.json train_small.json
+              README.md
+        DESTINATION share/lidar-hmr-studio)
+install(DIRECTORY sensors DESTINATION share/lidar-hmr-studio)

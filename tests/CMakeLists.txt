@@ -97,3 +97,10 @@ if(NOT HMR_SANITIZE)  # the same scripts and daemons; the sanitized hmr adds not
   set_tests_properties(Slurm.ArrayJobEqualsALocalRun PROPERTIES LABELS integration SKIP_RETURN_CODE 77
                        TIMEOUT 900)
 endif()
+
+# cmake --install into a temp prefix; the installed hmr demo and hmr-studio --screenshot run there.
+if(TARGET hmr-studio AND TARGET hmr-net AND TARGET hmr-view AND NOT HMR_SANITIZE)
+  add_test(NAME Install.DemoAndStudioRunFromThePrefix
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(Install.DemoAndStudioRunFromThePrefix PROPERTIES LABELS integration TIMEOUT 600)
+endif()

@@ -1,4 +1,4 @@
-add_executable(hmr main.cpp body_command.cpp build_model_command.cpp demo_command.cpp synth_command.cpp fit_command.cpp run_command.cpp command_line.cpp motions.cpp)
+add_executable(hmr main.cpp paths_command.cpp body_command.cpp build_model_command.cpp demo_command.cpp synth_command.cpp fit_command.cpp run_command.cpp command_line.cpp motions.cpp)
 target_link_libraries(hmr PRIVATE hmr_app_common hmr::body hmr::metrics hmr::sim hmr::solve hmr::scene hmr_plugins CLI11::CLI11 fmt::fmt hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
 target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                                        HMR_DEFAULT_ASSETS="${HMR_MAKEHUMAN_DIR}"
@@ -21,6 +21,10 @@ if(HMR_BUILD_NET)
   add_dependencies(hmr hmr-net)
   target_compile_definitions(hmr PRIVATE HMR_HAVE_NET)
   target_compile_definitions(hmr-net PRIVATE HMR_HAVE_NET)
+endif()
+install(TARGETS hmr RUNTIME DESTINATION bin)
+if(TARGET hmr-net)
+  install(TARGETS hmr-net RUNTIME DESTINATION bin)
 endif()
 # hmr render: the scene layer (VTK) is linked only here, through render_command.cpp.
 if(HMR_HAVE_WIDGETS)

@@ -40,6 +40,7 @@ void addTrainVerifierCommand(CLI::App& app);  // hmr train-verifier (in synth_co
 void addFitCommand(CLI::App& app);  // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
 void addMergeCommand(CLI::App& app);  // hmr merge (in run_command.cpp)
+void addPathsCommand(CLI::App& app);
 void addTrainCommand(CLI::App& app);  // hmr train (the learned engine)
 void addNetCommands(CLI::App& app);   // hmr infer, hmr eval (the learned engine)
 void addAnnotateCommand(CLI::App& app);  // hmr annotate-sim (the simulated annotator; in hmr-net)

@@ -17,8 +17,13 @@ std::filesystem::path resolveResource(const std::filesystem::path& explicit_path
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const std::filesystem::path beside = exe.parent_path().parent_path() / "resources" / file_name;
-    if (std::filesystem::is_regular_file(beside, ec)) return beside;
+    // Installed (cmake --install): PREFIX/bin/hmr and PREFIX/share/lidar-hmr-studio/; or a
+    // resources/ folder beside the executables' bin/.
+    const std::filesystem::path prefix = exe.parent_path().parent_path();
+    for (const std::filesystem::path& beside :
+         {prefix / "share" / "lidar-hmr-studio" / file_name, prefix / "resources" / file_name}) {
+      if (std::filesystem::is_regular_file(beside, ec)) return beside;
+    }
   }
   if (std::filesystem::is_regular_file(fallback, ec)) return fallback;
   throw InputError(missing);
@@ -56,11 +61,15 @@ std::filesystem::path resolveWeightsPath(const std::filesystem::path& explicit_p
 
 std::optional<PersonVerifier> loadVerifier(const std::filesystem::path& explicit_path) {
   if (explicit_path == "none") return std::nullopt;
-  return PersonVerifier::load(resolveResource(
+  return PersonVerifier::load(resolveVerifierPath(explicit_path));
+}
+
+std::filesystem::path resolveVerifierPath(const std::filesystem::path& explicit_path) {
+  return resolveResource(
       explicit_path, "HMR_VERIFIER", "person_verifier.json",
       HMR_SOURCE_RESOURCES "/person_verifier.json",
       "no person verifier found: train one with `hmr train-verifier --out FILE.json` and pass "
-      "--verifier FILE.json (or set HMR_VERIFIER), or pass --verifier none"));
+      "--verifier FILE.json (or set HMR_VERIFIER), or pass --verifier none");
 }
 
 PersonEngine resolveEngine(const std::string& name, const std::filesystem::path& weights) {

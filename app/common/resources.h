@@ -16,8 +16,9 @@
 
 namespace hmr::app {
 
-// Resources: `explicit_path` if given, else the environment variable, else the file in
-// resources/ next to the executable's folder, else `fallback`; hmr::InputError(`missing`) if none.
+// Resources: `explicit_path` if given, else the environment variable, else the installed file
+// (PREFIX/share/lidar-hmr-studio/ for PREFIX/bin/<program>), else the file in resources/ next to
+// the executable's folder, else `fallback` (the source tree's); hmr::InputError(`missing`) if none.
 std::filesystem::path resolveResource(const std::filesystem::path& explicit_path,
                                       const char* env_var, const char* file_name,
                                       const std::filesystem::path& fallback, const char* missing);
@@ -33,6 +34,7 @@ std::filesystem::path defaultAssetsDir();
 // The person verifier: `explicit_path`, else $HMR_VERIFIER, else resources/person_verifier.json;
 // none for the path "none".
 std::optional<PersonVerifier> loadVerifier(const std::filesystem::path& explicit_path);
+std::filesystem::path resolveVerifierPath(const std::filesystem::path& explicit_path);
 // --engine: "auto" is lidar-hmr when the build has the learned engine and weights are found,
 // else smplify-cloud; or an engine's name (InputError for another word).
 PersonEngine resolveEngine(const std::string& name, const std::filesystem::path& weights);

@@ -11,3 +11,4 @@ add_executable(hmr-view main.cpp)
 target_include_directories(hmr-view SYSTEM PRIVATE ${IMGUI_INCLUDE_DIRS})
 target_link_libraries(hmr-view PRIVATE hmr::widgets hmr::scene hmr_app_common hmr_plugins PkgConfig::IMGUI PkgConfig::GLFW
                       OpenGL::OpenGL CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json hmr_malloc hmr_warnings)
+install(TARGETS hmr-view RUNTIME DESTINATION bin)

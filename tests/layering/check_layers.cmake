@@ -1,29 +1,47 @@
 # The engine's layering, checked on the sources: every `#include "hmr/<dir>/<file>"` in
-# engine/<layer>/{include,src} must name a header of <layer> itself or of a layer below it, and
-# each hmr_engine_library() in engine/CMakeLists.txt may link only those layers. The graph is
-# the one engine/CMakeLists.txt documents (bottom to top); a header belongs to the layer whose
-# include/ folder holds it (hmr/io/point_cloud.h is the pointcloud layer's).
+# engine/<layer>/{include,src} must name a header of <layer> itself or of a layer it links
+# (directly or through others). The graph is read from engine/CMakeLists.txt itself: its
+# hmr_engine_library() calls, in order, with their hmr::<layer> dependencies. A library may
+# link only libraries defined before it (bottom to top), and none may link scene or net (the
+# two top layers side by side: scene finds people, net is the only one with libtorch). A header
+# belongs to the layer whose include/ folder holds it (hmr/io/point_cloud.h is pointcloud's).
 #
 #   cmake -DENGINE_DIR=<the engine folder> -P check_layers.cmake
 #
 # Fails naming each file and include (or target and dependency) that breaks the graph.
 cmake_minimum_required(VERSION 3.25)  # policies for a script run with -P
-set(layers core io pointcloud body metrics frame sim solve scene net)
-set(below_core "")
-set(below_io core)
-set(below_pointcloud io core)
-set(below_body io core)
-set(below_metrics core)
-set(below_frame body pointcloud io core)
-set(below_sim frame body pointcloud io core)
-set(below_solve body pointcloud io core)
-set(below_scene solve metrics frame body pointcloud io core)
-set(below_net solve body pointcloud io core)
+set(top_layers scene net)
 
 if(NOT IS_DIRECTORY "${ENGINE_DIR}")
   message(FATAL_ERROR "layering: ENGINE_DIR '${ENGINE_DIR}' is not a folder")
 endif()
 set(errors "")
+
+# The graph: each library's direct hmr:: dependencies, then their closure.
+file(READ "${ENGINE_DIR}/CMakeLists.txt" cmake_text)
+string(REGEX MATCHALL "hmr_engine_library\\([^)]*\\)" libraries "${cmake_text}")
+set(layers "")
+foreach(library IN LISTS libraries)
+  string(REGEX MATCH "^hmr_engine_library\\(([a-z]+)" _ "${library}")
+  set(layer "${CMAKE_MATCH_1}")
+  string(REGEX MATCHALL "hmr::[a-z]+" deps "${library}")
+  set(below_${layer} "")
+  foreach(dep IN LISTS deps)
+    string(REPLACE "hmr::" "" dep "${dep}")
+    if(dep IN_LIST top_layers)
+      list(APPEND errors "engine/CMakeLists.txt: ${layer} links hmr::${dep}, a top layer nothing may link")
+    elseif(NOT dep IN_LIST layers)
+      list(APPEND errors "engine/CMakeLists.txt: ${layer} links hmr::${dep}, not defined before it")
+    else()
+      list(APPEND below_${layer} ${dep} ${below_${dep}})
+    endif()
+  endforeach()
+  list(REMOVE_DUPLICATES below_${layer})
+  list(APPEND layers ${layer})
+endforeach()
+if(NOT layers)
+  message(FATAL_ERROR "layering: no hmr_engine_library() in ${ENGINE_DIR}/CMakeLists.txt")
+endif()
 
 # Every folder of engine/ holding files is a layer of the table.
 file(GLOB entries RELATIVE "${ENGINE_DIR}" "${ENGINE_DIR}/*")
@@ -31,7 +49,7 @@ foreach(entry IN LISTS entries)
   if(IS_DIRECTORY "${ENGINE_DIR}/${entry}" AND NOT entry IN_LIST layers)
     file(GLOB_RECURSE files "${ENGINE_DIR}/${entry}/*")
     if(files)
-      list(APPEND errors "engine/${entry}: a layer missing from tests/layering/check_layers.cmake")
+      list(APPEND errors "engine/${entry}: a folder with no hmr_engine_library(${entry} ...) in engine/CMakeLists.txt")
     endif()
   endif()
 endforeach()
@@ -74,36 +92,11 @@ if(checked EQUAL 0)
   list(APPEND errors "no hmr/ include found under ${ENGINE_DIR}: wrong folder?")
 endif()
 
-# The link graph of engine/CMakeLists.txt.
-file(READ "${ENGINE_DIR}/CMakeLists.txt" cmake_text)
-string(REGEX MATCHALL "hmr_engine_library\\([^)]*\\)" libraries "${cmake_text}")
-set(defined "")
-foreach(library IN LISTS libraries)
-  string(REGEX MATCH "^hmr_engine_library\\(([a-z]+)" _ "${library}")
-  set(layer "${CMAKE_MATCH_1}")
-  list(APPEND defined ${layer})
-  if(NOT layer IN_LIST layers)
-    list(APPEND errors "engine/CMakeLists.txt: library '${layer}' is not a layer of the table")
-    continue()
-  endif()
-  string(REGEX MATCHALL "hmr::[a-z]+" deps "${library}")
-  foreach(dep IN LISTS deps)
-    string(REPLACE "hmr::" "" dep "${dep}")
-    if(NOT dep IN_LIST below_${layer})
-      list(APPEND errors "engine/CMakeLists.txt: ${layer} links hmr::${dep}, not below it")
-    endif()
-  endforeach()
-endforeach()
-foreach(layer IN LISTS layers)
-  if(NOT layer IN_LIST defined)
-    list(APPEND errors "engine/CMakeLists.txt: no hmr_engine_library(${layer} ...) found")
-  endif()
-endforeach()
-
 if(errors)
   list(LENGTH errors count)
   list(JOIN errors "\n  " text)
   message(FATAL_ERROR
           "layering: ${count} break(s) of the graph in engine/CMakeLists.txt:\n  ${text}")
 endif()
-message(STATUS "layering: ${checked} includes in ${ENGINE_DIR} follow the layer graph")
+list(JOIN layers " " order)
+message(STATUS "layering: ${checked} includes in ${ENGINE_DIR} follow the layer graph of engine/CMakeLists.txt (${order})")

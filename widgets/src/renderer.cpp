@@ -8,6 +8,7 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <fmt/format.h>
+#include <optional>
 #include <vtkActor.h>
 #include <vtkActor2D.h>
 #include <vtkCamera.h>
@@ -540,31 +541,45 @@ struct PanelCache {
   vtkSmartPointer<vtkTextActor> caption;
 };
 
-// Everything setPanels() decides the set of actors by; equal keys: the actors can be reused.
-std::string layoutKey(const SceneData& s, const std::vector<Panel>& panels, int width,
-                      int height) {
-  std::string key = fmt::format("{}x{};{};", width, height, s.persons.size());
+// Everything setPanels() decides the set of actors by; equal layouts: the actors can be reused
+// (captions' texts and the cameras' orbits change without new actors).
+struct PersonLayout {
+  std::size_t markers = 0;
+  bool edge_errors = false, reconstructed = false, vertices = false, face_errors = false;
+  bool operator==(const PersonLayout&) const = default;
+};
+struct PanelLayout {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  CameraPreset camera = CameraPreset::kSceneBehind;
+  int person = -1, highlight = -1;
+  bool captioned = false, colour_bar = false;
+  LayerOptions layers;
+  bool operator==(const PanelLayout&) const = default;
+};
+struct Layout {
+  int width = 0, height = 0;
+  std::vector<PersonLayout> persons;
+  std::vector<PanelLayout> panels;
+  bool operator==(const Layout&) const = default;
+};
+
+Layout layoutOf(const SceneData& s, const std::vector<Panel>& panels, int width, int height) {
+  Layout l{width, height, {}, {}};
   for (const PersonLayer& p : s.persons) {
-    key += fmt::format("m{}e{}", p.markers.size(), p.edge_error.edges.empty() ? 0 : 1);
     const Faces3& faces = p.faces.rows() > 0 ? p.faces : s.faces;
-    key += fmt::format("{}{}{},", p.reconstructed ? 1 : 0, p.vertices.rows() > 0 ? 1 : 0,
-                       p.face_error.size() == static_cast<std::size_t>(faces.rows()) ? 1 : 0);
+    l.persons.push_back({p.markers.size(), !p.edge_error.edges.empty(), p.reconstructed, p.vertices.rows() > 0,
+                         p.face_error.size() == static_cast<std::size_t>(faces.rows())});
   }
-  for (const Panel& q : panels) {
-    const LayerOptions& l = q.layers;
-    key += fmt::format("|{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", q.x0,
-                       q.y0, q.x1, q.y1, static_cast<int>(q.camera), q.person, q.highlight, q.caption.empty(),
-                       q.colour_bar, static_cast<int>(l.colour), l.point_size, l.points, l.ground,
-                       l.meshes, l.mesh_opacity, l.wireframe, l.edges, l.mpere_colours + 2 * l.mpere_edges,
-                       l.mpere_max, l.skeletons, l.joint_names, l.boxes, l.labels);
-  }
-  return key;
+  for (const Panel& q : panels)
+    l.panels.push_back({q.x0, q.y0, q.x1, q.y1, q.camera, q.person, q.highlight, !q.caption.empty(), q.colour_bar,
+                        q.layers});
+  return l;
 }
 
 }  // namespace
 
 struct Renderer::Impl {
-  std::string key;  // layoutKey() of what is drawn
+  std::optional<Layout> layout;  // layoutOf() what is drawn
   std::vector<PanelCache> cache;
   bool own_context = false;
   EGLDisplay display = EGL_NO_DISPLAY;
@@ -648,9 +663,9 @@ void Renderer::resize(int width, int height) {
 void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
   impl_->makeCurrent();
   vtkRenderWindow* window = impl_->window;
-  std::string key = layoutKey(s, panels, impl_->width, impl_->height);
+  Layout layout = layoutOf(s, panels, impl_->width, impl_->height);
   // Same layout as drawn (playback): keep every actor and mapper, refill their data only.
-  const bool update = key == impl_->key && impl_->cache.size() == panels.size();
+  const bool update = impl_->layout == layout && impl_->cache.size() == panels.size();
   vtkSmartPointer<vtkRenderer> overlay;
   if (!update) {
     impl_->cache.clear();
@@ -825,7 +840,7 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
     if (!update) window->AddRenderer(renderer);
   }
   if (!update) window->AddRenderer(overlay);
-  impl_->key = std::move(key);
+  impl_->layout = std::move(layout);
 }
 
 void Renderer::render() {
@@ -858,7 +873,7 @@ Image Renderer::capture() {
 void Renderer::drawWith(const std::function<void(vtkRenderWindow*)>& draw) {
   impl_->makeCurrent();
   impl_->cache.clear();
-  impl_->key.clear();
+  impl_->layout.reset();
   impl_->window->GetRenderers()->RemoveAllItems();
   impl_->window->SetNumberOfLayers(1);
   draw(impl_->window);

@@ -44,6 +44,8 @@ struct LayerOptions {
   bool joint_names = false;
   bool boxes = true;
   bool labels = true;  // person ids beside boxes
+  // Every field decides which actors a panel has: equal options reuse them (Renderer).
+  bool operator==(const LayerOptions&) const = default;
 };
 
 // One viewport of the image, in normalised coordinates (0,0 bottom left).
