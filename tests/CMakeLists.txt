@@ -104,3 +104,13 @@ if(TARGET hmr-studio AND TARGET hmr-net AND TARGET hmr-view AND NOT HMR_SANITIZE
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(Install.DemoAndStudioRunFromThePrefix PROPERTIES LABELS integration TIMEOUT 600)
 endif()
+
+# The manual: docs/cli.md is the programs' --help; every screenshot shown, every link resolves.
+if(TARGET hmr-studio AND TARGET hmr-view AND TARGET hmr-net)
+  add_test(NAME Docs.CliReferenceIsTheProgramsHelp
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.sh cli ${CMAKE_BINARY_DIR})
+  set_tests_properties(Docs.CliReferenceIsTheProgramsHelp PROPERTIES LABELS unit)
+endif()
+add_test(NAME Docs.EveryScreenshotIsShownAndEveryLinkResolves
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.sh links)
+set_tests_properties(Docs.EveryScreenshotIsShownAndEveryLinkResolves PROPERTIES LABELS unit)
