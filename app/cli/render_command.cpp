@@ -13,6 +13,7 @@
 #include "hmr/core/executor.h"
 #include "hmr/io/json_file.h"
 #include "hmr/scene/batch.h"
+#include "hmr/scene/frame_source.h"
 #include "hmr/widgets/renderer.h"
 
 namespace hmr::cli {
@@ -47,30 +48,6 @@ std::pair<int, int> parseSize(const std::string& text, const std::string& view) 
   return {w, h};
 }
 
-// The frame to draw: INPUT a frame file (its dataset's annotations found through its folder
-// when the folder has a known layout) or a folder (--frame ID, else the first frame).
-FrameRef pickFrame(const std::filesystem::path& input, const std::string& id) {
-  if (!std::filesystem::exists(input))
-    throw InputError(fmt::format("{}: no such file or folder", input.string()));
-  if (std::filesystem::is_directory(input)) {
-    const std::vector<FrameRef> refs = enumerateFrames(input);
-    if (id.empty()) return refs.front();
-    for (const FrameRef& r : refs)
-      if (r.id == id) return r;
-    throw InputError(fmt::format("--frame {}: no such frame in {} (first: {})", id, input.string(),
-                                 refs.front().id));
-  }
-  try {  // a file inside a dataset folder: take its annotations too
-    const std::vector<FrameRef> refs = enumerateFrames(input.parent_path());
-    for (const FrameRef& r : refs) {
-      std::error_code ec;
-      if (std::filesystem::equivalent(r.cloud, input, ec)) return r;
-    }
-  } catch (const InputError&) {
-  }
-  return enumerateFrames(input).front();
-}
-
 // --view meshes: OBJ/PLY files in columns (A+B: points over a mesh), front above, side below.
 void renderMeshes(const RenderArgs& a, int width, int height, widgets::LayerOptions layers) {
   std::vector<std::vector<std::string>> columns;
@@ -95,7 +72,7 @@ void renderMeshes(const RenderArgs& a, int width, int height, widgets::LayerOpti
     width = a.cell * static_cast<int>(columns.size());
     height = 2 * a.cell;
   }
-  layers.point_size = a.point_size > 0 ? a.point_size : 4.0f;
+  layers.point_size = a.point_size > 0 ? a.point_size : widgets::kPersonPointSize;
   widgets::Renderer renderer(width, height);
   renderer.setPanels(scene, widgets::columnPanels(scene, labels, layers));
   renderer.render();
@@ -113,7 +90,9 @@ void renderCommand(const RenderArgs& a) {
   layers.colour = widgets::colourModeFromName(
       a.view == "meshes" && a.colour == "height" ? std::string("solid") : a.colour);
   layers.edges = a.edges;
-  layers.point_size = a.point_size > 0 ? a.point_size : (a.view == "scene" ? 2.0f : 4.0f);
+  layers.point_size = a.point_size > 0 ? a.point_size
+                                       : a.view == "scene" ? widgets::kScenePointSize
+                                                           : widgets::kPersonPointSize;
   layers.ground = !a.no_ground;
   layers.meshes = !a.no_meshes;
   layers.skeletons = a.skeletons;
@@ -134,17 +113,17 @@ void renderCommand(const RenderArgs& a) {
   if (a.inputs.size() != 1)
     throw InputError(
         fmt::format("--view {} draws one frame: got {} inputs", a.view, a.inputs.size()));
-  const FrameRef ref = pickFrame(a.inputs.front(), a.frame);
-  Frame frame = ReaderRegistry::global().read(ref.cloud);
-  if (ref.annotate) ref.annotate(frame);
+  const FrameSource source({FrameSource::pick(a.inputs.front(), a.frame)}, a.results);
+  const FrameRef& ref = source.ref(0);
+  Frame frame = source.read(0);
   const BodyModel model = loadBodyModel(resolveModelPath(a.model));
   FrameResult result;
   if (!a.results.empty()) {
-    const std::filesystem::path file = a.results / (ref.id + ".json");
-    if (!std::filesystem::exists(file))
+    std::optional<FrameResult> cached = source.result(0);
+    if (!cached)
       throw InputError(fmt::format("--results {}: no result for frame {} ({} is missing)",
-                                   a.results.string(), ref.id, file.filename().string()));
-    result = frameResultFromJson(readJsonFile(file), file.string());
+                                   a.results.string(), ref.id, source.resultFile(0).filename().string()));
+    result = std::move(*cached);
   } else {
     const PosePrior prior = PosePrior::load(resolvePosePriorPath(a.pose_prior));
     PipelineOptions options;
@@ -222,7 +201,9 @@ void addRenderCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--camera", a->camera, "Scene view: behind (the sensor) or top")
       ->capture_default_str();
-  cmd->add_option("--point-size", a->point_size, "Point size in pixels");
+  cmd->add_option("--point-size", a->point_size,
+                  "Point size in pixels (default 2 for the scene view, 4 for a person's views, as "
+                  "in the studio and hmr-view)");
   cmd->add_option("--opacity", a->opacity, "Mesh opacity")->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--mpere-max", a->mpere_max, "Top of the edge-error colour scale")
       ->capture_default_str();

@@ -156,31 +156,25 @@ Document::Document(std::shared_ptr<const BodyModel> model, std::shared_ptr<const
     : model_(std::move(model)), prior_(std::move(prior)), options_(std::move(options)) {}
 
 void Document::open(const std::filesystem::path& input, const std::filesystem::path& results) {
-  std::vector<FrameRef> refs = enumerateFrames(input);
-  if (!results.empty() && !std::filesystem::is_directory(results))
-    throw InputError(fmt::format("{}: not a results folder (hmr run --out)", results.string()));
-  refs_ = std::move(refs);
+  FrameSource source(input, results);
+  source_ = std::move(source);
   input_ = input;
-  results_ = results;
-  frames_.assign(refs_.size(), StudioFrame{});
+  frames_.assign(source_.size(), StudioFrame{});
   saved_.clear();
   project_path_.clear();
   modified_ = false;
 }
 
 bool Document::hasCachedResult(std::size_t i) const {
-  return !results_.empty() && std::filesystem::exists(results_ / (refs_.at(i).id + ".json"));
+  return source_.hasResult(i);
 }
 
 StudioFrame Document::loadFrame(std::size_t i, const Control& control) const {
-  const FrameRef& ref = refs_.at(i);
   StudioFrame f;
-  f.frame = ReaderRegistry::global().read(ref.cloud);
-  if (ref.annotate) ref.annotate(f.frame);
+  f.frame = source_.read(i);
   f.ground = localizePersons(f.frame.cloud, options_.pipeline.localize);
-  if (hasCachedResult(i)) {
-    const std::filesystem::path file = results_ / (ref.id + ".json");
-    f.result = frameResultFromJson(readJsonFile(file), file.string());
+  if (std::optional<FrameResult> cached = source_.result(i)) {
+    f.result = std::move(*cached);
   } else {
     f.result = processFrame(f.frame, *model_, prior_.get(), options_.pipeline, control,
                             options_.network, options_.verifier.get());
@@ -195,7 +189,7 @@ StudioFrame Document::loadFrame(std::size_t i, const Control& control) const {
   }
   f.result.persons.clear();
   // The project's corrections for this frame replace the engine's persons.
-  if (auto it = saved_.find(ref.id); it != saved_.end()) {
+  if (auto it = saved_.find(source_.ref(i).id); it != saved_.end()) {
     std::vector<StudioPerson> persons;
     for (const nlohmann::json& j : it->second) {
       StudioPerson p;
@@ -268,18 +262,18 @@ nlohmann::json Document::projectJson(const std::filesystem::path& project_dir) c
   for (std::size_t i = 0; i < frames_.size(); ++i) {
     const StudioFrame& f = frames_[i];
     if (!f.loaded) {  // not opened this time: keep what the project held
-      if (auto it = saved_.find(refs_[i].id); it != saved_.end())
-        frames.push_back({{"id", refs_[i].id}, {"persons", it->second}});
+      if (auto it = saved_.find(source_.ref(i).id); it != saved_.end())
+        frames.push_back({{"id", source_.ref(i).id}, {"persons", it->second}});
       continue;
     }
     nlohmann::json persons = nlohmann::json::array();
     for (const StudioPerson& p : f.persons) persons.push_back(personJson(p));
-    frames.push_back({{"id", refs_[i].id},
+    frames.push_back({{"id", source_.ref(i).id},
                       {"origin", {f.frame.cloud.origin.x(), f.frame.cloud.origin.y(), f.frame.cloud.origin.z()}},
                       {"persons", persons}});
   }
   return {{"format", kProjectFormat},      {"version", kProjectVersion},
-          {"input", relative(input_)},     {"results", relative(results_)},
+          {"input", relative(input_)},     {"results", relative(source_.resultsDir())},
           {"body_model", model_->data().name},  {"saved_at", nowIso8601()},
           {"frames", frames}};
 }

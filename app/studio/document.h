@@ -32,6 +32,7 @@
 #include "hmr/body/body_model.h"
 #include "hmr/core/control.h"
 #include "hmr/frame/reader.h"
+#include "hmr/scene/frame_source.h"
 #include "hmr/scene/localize.h"
 #include "hmr/scene/pipeline.h"
 #include "hmr/scene/verify.h"
@@ -89,9 +90,9 @@ class Document {
   // none) and forgets everything else. `results` may be empty.
   void open(const std::filesystem::path& input, const std::filesystem::path& results);
   const std::filesystem::path& input() const { return input_; }
-  const std::filesystem::path& results() const { return results_; }
-  std::size_t frameCount() const { return refs_.size(); }
-  const FrameRef& frameRef(std::size_t i) const { return refs_.at(i); }
+  const std::filesystem::path& results() const { return source_.resultsDir(); }
+  std::size_t frameCount() const { return source_.size(); }
+  const FrameRef& frameRef(std::size_t i) const { return source_.ref(i); }
 
   // Reads frame i, its cached result (results/<id>.json) or runs the engine, and applies the
   // project's saved corrections for it. Const: runs on a worker thread.
@@ -131,8 +132,8 @@ class Document {
   std::shared_ptr<const BodyModel> model_;
   std::shared_ptr<const PosePrior> prior_;
   DocumentOptions options_;
-  std::filesystem::path input_, results_, project_path_;
-  std::vector<FrameRef> refs_;
+  std::filesystem::path input_, project_path_;
+  FrameSource source_;  // the frames, their annotations and the results folder
   std::vector<StudioFrame> frames_;
   std::map<std::string, nlohmann::json> saved_;  // frame id -> its persons from the project
   bool modified_ = false;

@@ -66,9 +66,9 @@ MainWindow::MainWindow(std::shared_ptr<Document> document, std::filesystem::path
   };
   session_->on_change = [this](const SessionChange& c) { onSessionChange(c); };
   scene_layers_.colour = widgets::ColourMode::kSegment;
-  scene_layers_.point_size = 2;
+  scene_layers_.point_size = widgets::kScenePointSize;
   person_layers_.colour = widgets::ColourMode::kSolid;
-  person_layers_.point_size = 5;
+  person_layers_.point_size = widgets::kPersonPointSize;
   person_layers_.mesh_opacity = 0.55;
   person_layers_.mpere_colours = true;
   person_layers_.skeletons = true;

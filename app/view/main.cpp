@@ -28,6 +28,7 @@
 #include "hmr/frame/reader.h"
 #include "hmr/io/json_file.h"
 #include "hmr/plugins/builtin_readers.h"
+#include "hmr/scene/frame_source.h"
 #include "hmr/scene/pipeline.h"
 #include "hmr/widgets/renderer.h"
 #include "resources.h"
@@ -36,16 +37,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Reads a frame with its results and builds its scene (the only place that reads).
-hmr::widgets::SceneData readScene(const hmr::FrameRef& ref, const std::filesystem::path& results,
+// Reads a frame with its result (the points alone when there is none) and builds its scene.
+hmr::widgets::SceneData readScene(const hmr::FrameSource& source, std::size_t i,
                                   const hmr::BodyModel& model) {
-  hmr::Frame frame = hmr::ReaderRegistry::global().read(ref.cloud);
-  if (ref.annotate) ref.annotate(frame);
-  hmr::FrameResult result;
-  const std::filesystem::path file = results / (ref.id + ".json");
-  if (!results.empty() && std::filesystem::exists(file))
-    result = hmr::frameResultFromJson(hmr::readJsonFile(file), file.string());
-  return hmr::widgets::buildScene(std::move(frame), result, model);
+  return hmr::widgets::buildScene(source.read(i), source.result(i).value_or(hmr::FrameResult{}), model);
 }
 
 // Builds the scenes of the frames after the current one on a worker thread, so that playback
@@ -53,9 +48,8 @@ hmr::widgets::SceneData readScene(const hmr::FrameRef& ref, const std::filesyste
 class Prefetcher {
  public:
   static constexpr int kAhead = 6;
-  Prefetcher(const std::vector<hmr::FrameRef>& frames, std::filesystem::path results,
-             const hmr::BodyModel& model)
-      : frames_(frames), results_(std::move(results)), model_(model), worker_([this] { run(); }) {}
+  Prefetcher(const hmr::FrameSource& source, const hmr::BodyModel& model)
+      : source_(source), model_(model), worker_([this] { run(); }) {}
   ~Prefetcher() {
     {
       std::lock_guard lock(mutex_);
@@ -83,7 +77,7 @@ class Prefetcher {
   }
 
  private:
-  int size() const { return static_cast<int>(frames_.size()); }
+  int size() const { return static_cast<int>(source_.size()); }
   void run() {
     std::unique_lock lock(mutex_);
     while (!stop_) {
@@ -103,7 +97,7 @@ class Prefetcher {
       std::optional<hmr::widgets::SceneData> scene;
       std::exception_ptr error;
       try {
-        scene = readScene(frames_[static_cast<std::size_t>(next)], results_, model_);
+        scene = readScene(source_, static_cast<std::size_t>(next), model_);
       } catch (...) {
         error = std::current_exception();
       }
@@ -119,8 +113,7 @@ class Prefetcher {
       cv_.notify_all();
     }
   }
-  const std::vector<hmr::FrameRef>& frames_;
-  const std::filesystem::path results_;
+  const hmr::FrameSource& source_;
   const hmr::BodyModel& model_;
   std::mutex mutex_;
   std::condition_variable cv_;
@@ -134,8 +127,7 @@ class Prefetcher {
 };
 
 struct Viewer {
-  std::vector<hmr::FrameRef> frames;
-  std::filesystem::path results;
+  hmr::FrameSource source;  // the frames and the results folder
   const hmr::BodyModel* model = nullptr;
   std::unique_ptr<Prefetcher> prefetch;
   int current = -1;
@@ -196,7 +188,7 @@ constexpr const char* kColours[] = {"height", "intensity", "range", "segment", "
 void keys(Viewer& v) {
   const ImGuiIO& io = ImGui::GetIO();
   if (io.WantCaptureKeyboard) return;
-  const int n = static_cast<int>(v.frames.size());
+  const int n = static_cast<int>(v.source.size());
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Space))) v.playing = !v.playing;
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_RightArrow))) v.load((v.current + 1) % n);
   if (ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_LeftArrow))) v.load((v.current + n - 1) % n);
@@ -217,8 +209,8 @@ void keys(Viewer& v) {
 void panels(Viewer& v) {
   ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
   ImGui::Begin("hmr-view", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
-  const int n = static_cast<int>(v.frames.size());
-  ImGui::Text("%s (%d/%d)", v.frames[static_cast<std::size_t>(v.current)].id.c_str(), v.current + 1,
+  const int n = static_cast<int>(v.source.size());
+  ImGui::Text("%s (%d/%d)", v.source.ref(static_cast<std::size_t>(v.current)).id.c_str(), v.current + 1,
               n);
   if (ImGui::Button(v.playing ? "Pause" : "Play")) v.playing = !v.playing;
   ImGui::SameLine();
@@ -295,11 +287,10 @@ int main(int argc, char** argv) {
   try {
     hmr::builtinReaders();
     Viewer v;
-    v.frames = hmr::enumerateFrames(input);
-    v.results = results;
+    v.source = hmr::FrameSource(input, results);
     const hmr::BodyModel model = hmr::loadBodyModel(hmr::app::resolveModelPath(model_path));
     v.model = &model;
-    v.prefetch = std::make_unique<Prefetcher>(v.frames, v.results, model);
+    v.prefetch = std::make_unique<Prefetcher>(v.source, model);
     struct StopPrefetch {  // the worker stops before `model` goes, also when unwinding
       Viewer& v;
       ~StopPrefetch() { v.prefetch.reset(); }
@@ -359,7 +350,7 @@ int main(int argc, char** argv) {
       bool stepped = false;
       if (v.playing && (step_mode || now >= next_step)) {
         if (rendered > 0 || frames_to_render == 0)
-          v.load((v.current + 1) % static_cast<int>(v.frames.size()));
+          v.load((v.current + 1) % static_cast<int>(v.source.size()));
         next_step += kPeriod;
         if (next_step <= now) next_step = now + kPeriod;
         stepped = true;

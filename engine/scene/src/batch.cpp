@@ -13,6 +13,7 @@
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
 #include "hmr/metrics/metrics.h"
+#include "hmr/scene/frame_source.h"
 
 namespace hmr {
 namespace {
@@ -21,17 +22,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-// A previous run's result for this frame, if it is complete (parses as a version-1 result).
-std::optional<FrameResult> finishedResult(const std::filesystem::path& file) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec)) return std::nullopt;
-  try {
-    return frameResultFromJson(readJsonFile(file), file.string());
-  } catch (const InputError&) {
-    return std::nullopt;  // damaged or from another version: redo the frame
-  }
 }
 
 }  // namespace
@@ -208,14 +198,14 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
 
 namespace {
 
-// The loop shared by both forms: `cached` gives an earlier run's result of a frame (or none),
-// `store` keeps a new one.
+// The loop shared by both forms: with a results folder (the source's), earlier results are
+// taken (options.resume) and new ones written there.
 BatchSummary runFrames(
-    const std::vector<FrameRef>& frames, const BodyModel& model, const std::string& model_name,
+    const FrameSource& source, const BodyModel& model, const std::string& model_name,
     const PosePrior* prior, const BatchOptions& options, const Control& control,
-    const std::function<std::optional<FrameResult>(const FrameRef&)>& cached,
-    const std::function<void(const FrameRef&, const FrameResult&)>& store,
     const FrameCallback& on_frame, const BodyNetwork& network, const PersonVerifier* verifier) {
+  const std::vector<FrameRef>& frames = source.refs();
+  const bool files = !source.resultsDir().empty();
   requireValid(options.Check(), "batch options");
   const auto start = Clock::now();
   BatchSummary summary;
@@ -250,21 +240,17 @@ BatchSummary runFrames(
       break;
     }
     try {
-      std::optional<FrameResult> result = cached ? cached(*ref) : std::nullopt;
+      std::optional<FrameResult> result =
+          files && options.resume ? source.finishedResult(index) : std::nullopt;
       std::vector<PersonAnnotation> truth;
       std::optional<Frame> frame;
       if (result) {
         ++summary.skipped_existing;
         entry.status = "existing";
-        if (ref->annotate) {
-          Frame annotations;
-          ref->annotate(annotations);
-          truth = annotations.persons;
-        }
+        truth = source.annotations(index);
       } else {
         const auto read_start = Clock::now();
-        frame = ReaderRegistry::global().read(ref->cloud, options.read);
-        if (ref->annotate) ref->annotate(*frame);
+        frame = source.read(index, options.read);
         const double read_ms = 1000 * seconds(read_start);
         result = processFrame(*frame, model, prior, options.pipeline, inner, network, verifier);
         result->id = ref->id;
@@ -274,7 +260,11 @@ BatchSummary runFrames(
           summary.termination = Termination::kCancelled;
           break;  // an incomplete frame is neither kept nor counted
         }
-        if (store) store(*ref, *result);
+        if (files) {
+          const std::filesystem::path file = source.resultFile(index);
+          createDirectories(file.parent_path());
+          writeJsonFile(file, frameResultToJson(*result));
+        }
         ++summary.processed;
         summary.localize_ms.push_back(result->localize_ms);
         entry.status = "processed";
@@ -308,8 +298,8 @@ BatchSummary runBatch(const std::vector<FrameRef>& frames, const BodyModel& mode
                       const BatchOptions& options, const FrameCallback& on_frame,
                       const Control& control, const BodyNetwork& network,
                       const PersonVerifier* verifier) {
-  return runFrames(frames, model, model_name, prior, options, control, {}, {}, on_frame, network,
-                   verifier);
+  return runFrames(FrameSource(frames, {}), model, model_name, prior, options, control, on_frame,
+                   network, verifier);
 }
 
 BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem::path& out_dir,
@@ -321,17 +311,8 @@ BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem:
   std::string layout;
   const std::vector<FrameRef> frames = enumerateFrames(input, &layout);
   createDirectories(out_dir);
-  const auto fileOf = [&](const FrameRef& ref) { return out_dir / (ref.id + ".json"); };
-  BatchSummary summary = runFrames(
-      frames, model, model_name, prior, options, control,
-      [&](const FrameRef& ref) {
-        return options.resume ? finishedResult(fileOf(ref)) : std::nullopt;
-      },
-      [&](const FrameRef& ref, const FrameResult& result) {
-        createDirectories(fileOf(ref).parent_path());
-        writeJsonFile(fileOf(ref), frameResultToJson(result));
-      },
-      on_frame, network, verifier);
+  BatchSummary summary = runFrames(FrameSource(frames, out_dir), model, model_name, prior, options,
+                                   control, on_frame, network, verifier);
   summary.layout = layout;
   summary.input = input.string();
   writeJsonFile(out_dir / fmt::format("summary_{}_of_{}.json", options.shard, options.shards),

@@ -28,9 +28,14 @@ enum class CameraPreset {
   kPersonTop,    // the same, from above
 };
 
+// Point sizes in screen pixels (a point is a square of that side at any distance), the one
+// default of every front end: hmr render, hmr-view and the studio.
+inline constexpr float kScenePointSize = 2;   // a whole frame
+inline constexpr float kPersonPointSize = 4;  // one person's front, side and top views
+
 struct LayerOptions {
   ColourMode colour = ColourMode::kHeight;
-  float point_size = 2;
+  float point_size = kScenePointSize;
   bool points = true;
   bool ground = true;  // draw ground points
   bool meshes = true;
