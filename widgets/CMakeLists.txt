@@ -19,7 +19,8 @@ if(NOT VTK_FOUND OR NOT EGL_FOUND OR NOT PNG_FOUND)
 endif()
 set(HMR_HAVE_WIDGETS ON PARENT_SCOPE)
 
-add_library(hmr_widgets STATIC src/image.cpp src/scene.cpp src/renderer.cpp src/chart.cpp)
+add_library(hmr_widgets STATIC src/image.cpp src/scene.cpp src/renderer.cpp src/renderer_layouts.cpp
+                               src/drawing_colours.cpp src/drawing_actors.cpp src/drawing_cameras.cpp src/chart.cpp)
 add_library(hmr::widgets ALIAS hmr_widgets)
 target_include_directories(hmr_widgets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmr_widgets PUBLIC hmr::scene hmr::metrics hmr::body
