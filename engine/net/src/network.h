@@ -183,6 +183,14 @@ TORCH_MODULE(ShapeHead);
 bool isMeshHeadParameter(const std::string& name);
 
 // Multiply-add counts x 2 per person at batch 1.
+// The weights file's format tag, and the shape head's hidden width and inputs: its pooled
+// features (mean and max of the point features, mean point token) and all of its inputs
+// (ShapeHead::forward concatenates them in this order).
+inline constexpr const char* kWeightsFormat = "hmr-lidar-hmr-weights/1";
+inline constexpr int kShapeHidden = 128;
+int64_t shapePooled(const NetConfig& c);
+int64_t shapeInputs(const NetConfig& c, const BodyTensors& body);
+
 struct FlopCount {
   double prn = 0, mrn = 0, mesh_ik = 0;
 };
