@@ -114,3 +114,11 @@ endif()
 add_test(NAME Docs.EveryScreenshotIsShownAndEveryLinkResolves
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.sh links)
 set_tests_properties(Docs.EveryScreenshotIsShownAndEveryLinkResolves PROPERTIES LABELS unit)
+
+# The code's format: .clang-format applied everywhere, lines of at most 110 columns (a check).
+find_program(HMR_CLANG_FORMAT clang-format)
+find_program(HMR_GIT git)
+if(HMR_CLANG_FORMAT AND HMR_GIT AND EXISTS ${CMAKE_SOURCE_DIR}/.git)
+  add_test(NAME Style.ClangFormatAndLineLength COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/style_test.sh)
+  set_tests_properties(Style.ClangFormatAndLineLength PROPERTIES LABELS unit)
+endif()

@@ -8,16 +8,16 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "builtin_readers_env.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
+#include "hmr/frame/reader.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
 #include "hmr/io/npy.h"
 #include "hmr/scene/pipeline.h"
-#include "hmr/frame/reader.h"
 #include "hmr/sim/bvh.h"
 #include "hmr/sim/sensor.h"
-#include "builtin_readers_env.h"
 #include "test_util.h"
 
 namespace hmr {

@@ -99,35 +99,48 @@ void addAnnotateCommand(CLI::App& app) {
       "annotate-sim",
       "The simulated annotator: a perfect user corrects the worst joint of each engine body and "
       "refits, as the studio does; errors, untouched joints and refit times per step");
-  cmd->add_option("--data", a->data, "A person dataset (hmr synth persons --out)")->check(CLI::ExistingDirectory);
-  cmd->add_option("--split", a->split, "With --data: train or val")->capture_default_str();
-  cmd->add_option("--input", a->input, "Or a generated scene or sequence (its frames hold the true bodies)")
-      ->check(CLI::ExistingPath);
-  cmd->add_option("--results", a->results, "With --input: hmr run's results (none: the engine runs)")
+  cmd->add_option("--data", a->data, "A person dataset (hmr synth persons --out)")
       ->check(CLI::ExistingDirectory);
-  cmd->add_option("--count", a->count, "At most this many persons")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--steps", a->steps, "Corrections per person")->check(CLI::Range(1, 15))->capture_default_str();
-  cmd->add_option("--engine", a->engine, "With --data or without --results: the engine (auto, lidar-hmr, ...)")
+  cmd->add_option("--split", a->split, "With --data: train or val")->capture_default_str();
+  cmd->add_option("--input", a->input,
+                  "Or a generated scene or sequence (its frames hold the true bodies)")
+      ->check(CLI::ExistingPath);
+  cmd->add_option("--results", a->results,
+                  "With --input: hmr run's results (none: the engine runs)")
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--count", a->count, "At most this many persons")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_flag("--turned", a->turned,
-                "Start from the engine's bodies turned 180 degrees about the vertical (front/back flips)");
+  cmd->add_option("--steps", a->steps, "Corrections per person")
+      ->check(CLI::Range(1, 15))
+      ->capture_default_str();
+  cmd->add_option("--engine", a->engine,
+                  "With --data or without --results: the engine (auto, lidar-hmr, ...)")
+      ->capture_default_str();
+  cmd->add_flag(
+      "--turned", a->turned,
+      "Start from the engine's bodies turned 180 degrees about the vertical (front/back flips)");
   cmd->add_option("--json", a->json, "Write the table as JSON");
-  cmd->add_option("--refit", a->refit, "Refit options JSON (default: the studio's; keys of RefitOptions)")
+  cmd->add_option("--refit", a->refit,
+                  "Refit options JSON (default: the studio's; keys of RefitOptions)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--weights", a->weights, "Weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
+  cmd->add_option("--weights", a->weights,
+                  "Weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
   cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)");
   cmd->add_option("--prior", a->prior, "Pose prior .npz");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->add_flag("--verbose", a->verbose, "One line per person and correction");
   cmd->callback([a] {
-    if (a->data.empty() == a->input.empty()) throw InputError("annotate-sim: give --data or --input");
+    if (a->data.empty() == a->input.empty())
+      throw InputError("annotate-sim: give --data or --input");
     if (a->split != "train" && a->split != "val")
       throw InputError(fmt::format("--split '{}': expected train or val", a->split));
     const std::filesystem::path model_path = resolveModelPath(a->model);
     auto model = std::make_shared<const BodyModel>(loadBodyModel(model_path));
     auto prior = std::make_shared<const PosePrior>(PosePrior::load(resolvePosePriorPath(a->prior)));
     studio::DocumentOptions options;
-    if (!a->refit.empty()) options.refit = refitOptionsFromJson(readJsonFile(a->refit), a->refit.string());
+    if (!a->refit.empty())
+      options.refit = refitOptionsFromJson(readJsonFile(a->refit), a->refit.string());
     options.pipeline.engine = resolveEngine(a->engine, a->weights);
     options.network = loadNetwork(options.pipeline.engine, model_path, a->weights);
     studio::Document doc(model, prior, options);
@@ -164,7 +177,8 @@ void addAnnotateCommand(CLI::App& app) {
         bar.update({cases.size(), count, "frames"});
         const studio::StudioFrame f = doc.loadFrame(i);
         for (const studio::StudioPerson& p : f.persons) {
-          if (!p.result.reconstructed || p.result.annotation_id < 0 || cases.size() >= count) continue;
+          if (!p.result.reconstructed || p.result.annotation_id < 0 || cases.size() >= count)
+            continue;
           for (const PersonAnnotation& t : f.frame.persons) {
             if (t.id == p.result.annotation_id && t.params) cases.push_back({p, *t.params});
           }
@@ -185,11 +199,13 @@ void addAnnotateCommand(CLI::App& app) {
     std::vector<Row> rows(static_cast<std::size_t>(a->steps) + 2);
     rows[0].name = a->turned ? "engine, turned" : "engine";
     rows[1].name = "refit, no change";
-    for (int s = 1; s <= a->steps; ++s) rows[static_cast<std::size_t>(s) + 1].name = fmt::format("correction {}", s);
+    for (int s = 1; s <= a->steps; ++s)
+      rows[static_cast<std::size_t>(s) + 1].name = fmt::format("correction {}", s);
     const Faces3& faces = model->data().faces;
     std::vector<int> all(kEvalJoints.size());
     for (std::size_t e = 0; e < all.size(); ++e) all[e] = static_cast<int>(e);
-    auto record = [&](Row& row, const PersonResult& r, const BodyOutput& truth, double before_mpjpe) {
+    auto record = [&](Row& row, const PersonResult& r, const BodyOutput& truth,
+                      double before_mpjpe) {
       const double j = jointError(r.joints, truth.joints, all);
       row.mpjpe.push_back(j);
       row.mpvpe.push_back(mpvpe(r.vertices, truth.vertices));
@@ -254,43 +270,52 @@ void addAnnotateCommand(CLI::App& app) {
               grew = q;
             }
           }
-          fmt::print("  most worse: {} +{:.1f} cm (moved {:.1f} cm)\n", kSmplJointNames[static_cast<std::size_t>(grew)],
-                     100 * most, 100 * (cur.result.joints.row(grew) - joints_before.row(grew)).norm());
+          fmt::print("  most worse: {} +{:.1f} cm (moved {:.1f} cm)\n",
+                     kSmplJointNames[static_cast<std::size_t>(grew)], 100 * most,
+                     100 * (cur.result.joints.row(grew) - joints_before.row(grew)).norm());
           fmt::print("  fit: {} iterations, cost {:.1f} -> {:.1f}, {}\n", cur.result.fit.iterations,
-                     cur.result.fit.initial_cost, cur.result.fit.final_cost, cur.result.fit.message);
-          fmt::print("person {:3} step {} {:<15} {:5.1f} cm off: MPJPE {:5.2f} -> {:5.2f}, untouched {:5.2f} -> {:5.2f}{}\n",
-                     c, s, kSmplJointNames[static_cast<std::size_t>(k)], 100 * worst_error, 100 * before,
-                     100 * row.mpjpe.back(), 100 * row.untouched_before.back(),
-                     100 * row.untouched_after.back(),
-                     other ? " (" + cur.result.fit.message + ")" : "");
+                     cur.result.fit.initial_cost, cur.result.fit.final_cost,
+                     cur.result.fit.message);
+          fmt::print(
+              "person {:3} step {} {:<15} {:5.1f} cm off: MPJPE {:5.2f} -> {:5.2f}, untouched "
+              "{:5.2f} -> {:5.2f}{}\n",
+              c, s, kSmplJointNames[static_cast<std::size_t>(k)], 100 * worst_error, 100 * before,
+              100 * row.mpjpe.back(), 100 * row.untouched_before.back(),
+              100 * row.untouched_after.back(), other ? " (" + cur.result.fit.message + ")" : "");
         }
       }
     }
     bar.finish();
 
-    fmt::print("{} persons ({}){}\n", cases.size(), a->data.empty() ? a->input.string() : a->data.string(),
+    fmt::print("{} persons ({}){}\n", cases.size(),
+               a->data.empty() ? a->input.string() : a->data.string(),
                a->turned ? ", engine bodies turned 180 degrees" : "");
-    fmt::print("{:<18} {:>8} {:>8} {:>8} {:>7} {:>17} {:>7} {:>9} {:>13} {:>13} {:>7}\n", "step", "MPJPE", "median",
-               "MPVPE", "MPERE", "untouched cm", "worse", ">1 cm", "refit ms", "drag ms", "other");
+    fmt::print("{:<18} {:>8} {:>8} {:>8} {:>7} {:>17} {:>7} {:>9} {:>13} {:>13} {:>7}\n", "step",
+               "MPJPE", "median", "MPVPE", "MPERE", "untouched cm", "worse", ">1 cm", "refit ms",
+               "drag ms", "other");
     nlohmann::json out = {{"persons", cases.size()}, {"turned", a->turned}};
     for (const Row& r : rows) {
       const nlohmann::json j = r.json();
       out["steps"].push_back(j);
-      fmt::print("{:<18} {:>8.2f} {:>8.2f} {:>8.2f} {:>7.3f} {:>17} {:>7} {:>9} {:>13} {:>13} {:>7}\n", r.name,
-                 j["mpjpe_cm"].get<double>(), j["mpjpe_median_cm"].get<double>(), j["mpvpe_cm"].get<double>(),
-                 j["mpere"].get<double>(),
-                 r.untouched_before.empty() ? std::string("-")
-                                            : fmt::format("{:.2f} -> {:.2f}", j["untouched_before_cm"].get<double>(),
-                                                          j["untouched_after_cm"].get<double>()),
-                 r.name == rows[0].name ? std::string("-") : fmt::format("{}", j["worse"].get<int>()),
-                 r.name == rows[0].name ? std::string("-") : fmt::format("{}", j["worse_by_1cm"].get<int>()),
-                 r.refit_ms.empty() ? std::string("-")
-                                    : fmt::format("{:.0f} (p95 {:.0f})", j["refit_ms_median"].get<double>(),
-                                                  j["refit_ms_p95"].get<double>()),
-                 r.drag_ms.empty() ? std::string("-")
-                                   : fmt::format("{:.0f} (p95 {:.0f})", j["drag_ms_median"].get<double>(),
-                                                 j["drag_ms_p95"].get<double>()),
-                 r.other);
+      fmt::print(
+          "{:<18} {:>8.2f} {:>8.2f} {:>8.2f} {:>7.3f} {:>17} {:>7} {:>9} {:>13} {:>13} {:>7}\n",
+          r.name, j["mpjpe_cm"].get<double>(), j["mpjpe_median_cm"].get<double>(),
+          j["mpvpe_cm"].get<double>(), j["mpere"].get<double>(),
+          r.untouched_before.empty()
+              ? std::string("-")
+              : fmt::format("{:.2f} -> {:.2f}", j["untouched_before_cm"].get<double>(),
+                            j["untouched_after_cm"].get<double>()),
+          r.name == rows[0].name ? std::string("-") : fmt::format("{}", j["worse"].get<int>()),
+          r.name == rows[0].name ? std::string("-")
+                                 : fmt::format("{}", j["worse_by_1cm"].get<int>()),
+          r.refit_ms.empty()
+              ? std::string("-")
+              : fmt::format("{:.0f} (p95 {:.0f})", j["refit_ms_median"].get<double>(),
+                            j["refit_ms_p95"].get<double>()),
+          r.drag_ms.empty() ? std::string("-")
+                            : fmt::format("{:.0f} (p95 {:.0f})", j["drag_ms_median"].get<double>(),
+                                          j["drag_ms_p95"].get<double>()),
+          r.other);
     }
     if (!a->json.empty()) writeJsonFile(a->json, out);
   });

@@ -37,14 +37,14 @@ void addBuildModelCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
 void addSynthCommand(CLI::App& app);
 void addTrainVerifierCommand(CLI::App& app);  // hmr train-verifier (in synth_command.cpp)
-void addFitCommand(CLI::App& app);  // fit and train-pose-prior
+void addFitCommand(CLI::App& app);            // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
 void addMergeCommand(CLI::App& app);  // hmr merge (in run_command.cpp)
 void addPathsCommand(CLI::App& app);
-void addTrainCommand(CLI::App& app);  // hmr train (the learned engine)
-void addNetCommands(CLI::App& app);   // hmr infer, hmr eval (the learned engine)
+void addTrainCommand(CLI::App& app);     // hmr train (the learned engine)
+void addNetCommands(CLI::App& app);      // hmr infer, hmr eval (the learned engine)
 void addAnnotateCommand(CLI::App& app);  // hmr annotate-sim (the simulated annotator; in hmr-net)
-void addRenderCommand(CLI::App& app);  // when built with the scene layer (HMR_HAVE_RENDER)
+void addRenderCommand(CLI::App& app);    // when built with the scene layer (HMR_HAVE_RENDER)
 // Parses and runs `app`; errors print as "hmr: error: ..." (exit 1; 2 for unexpected ones).
 int runCommandLine(CLI::App& app, int argc, char** argv);
 

@@ -135,8 +135,8 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
       "cm noise): "
       "MPVPE {:.1f} cm, MPERE {:.3f}, {} in {:.0f} ms\n",
       crop.points.size(), crop.source, 100 * mpvpe(fit.body.vertices, crop.vertices),
-      mpere(fit.body.vertices, crop.vertices, faces).value, terminationName(fit.summary.termination),
-      1000 * fit.summary.seconds);
+      mpere(fit.body.vertices, crop.vertices, faces).value,
+      terminationName(fit.summary.termination), 1000 * fit.summary.seconds);
   // MeshIK on the true mesh with 1 cm noise: the parameters and a smooth mesh come back.
   Points3 noisy = crop.vertices;
   for (Eigen::Index i = 0; i < noisy.size(); ++i) noisy.data()[i] += gaussian(rng, 0.01);
@@ -155,9 +155,10 @@ void runDemo(const std::filesystem::path& out_dir, const std::filesystem::path& 
   scene.seed = 2;
   const auto scene_dir = out_dir / "scene";
   writeScene(scene_dir, model, &motions, builtinSensor("hdl64e"), scene);
-  fmt::print("\nscene: {} HDL-64E frames with {} people along a street (trees, bushes, posts, "
-             "bicycles, benches, fences, facades, cars) in {}\n",
-             scene.frames, scene.persons, scene_dir.string());
+  fmt::print(
+      "\nscene: {} HDL-64E frames with {} people along a street (trees, bushes, posts, "
+      "bicycles, benches, fences, facades, cars) in {}\n",
+      scene.frames, scene.persons, scene_dir.string());
   BatchOptions run;
   run.resume = false;
   run.pipeline.engine = resolveEngine(engine, weights);
@@ -217,7 +218,8 @@ void addDemoCommand(CLI::App& app) {
   auto engine = std::make_shared<std::string>("auto");
   auto weights = std::make_shared<std::filesystem::path>();
   cmd->add_option("--model", *model, "SMPL-layout .npz (default: the built OpenBody model)");
-  cmd->add_option("--engine", *engine, "auto, lidar-hmr+fit, lidar-hmr or smplify-cloud (as hmr run)")
+  cmd->add_option("--engine", *engine,
+                  "auto, lidar-hmr+fit, lidar-hmr or smplify-cloud (as hmr run)")
       ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
       ->capture_default_str();
   cmd->add_option("--weights", *weights, "The learned engine's weights (as hmr run)");

@@ -16,9 +16,7 @@
 #include "hmr/solve/refit.h"
 
 namespace hmr::cli {
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 void addFitCommand(CLI::App& app) {
   struct Args {
@@ -37,10 +35,11 @@ void addFitCommand(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", a->out, "Result JSON")->required();
   cmd->add_option("--mesh", a->mesh, "Also write the fitted mesh (.obj or .ply)");
-  cmd->add_option("--init", a->init,
-                  "The body to correct (JSON with smplx keys, e.g. the studio's X_engine.json): the "
-                  "studio's correction refit from it, --keypoints the corrected joints (its "
-                  "defaults; --keypoint-sigma and --point-sigma do not apply)")
+  cmd->add_option(
+         "--init", a->init,
+         "The body to correct (JSON with smplx keys, e.g. the studio's X_engine.json): the "
+         "studio's correction refit from it, --keypoints the corrected joints (its "
+         "defaults; --keypoint-sigma and --point-sigma do not apply)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)")
       ->check(CLI::ExistingFile);

@@ -22,10 +22,13 @@ namespace {
 [[noreturn]] void runTrainer(char** argv) {
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const std::filesystem::path trainer = (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "hmr-net";
+  const std::filesystem::path trainer =
+      (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "hmr-net";
   ::execv(trainer.c_str(), argv);
-  std::fprintf(stderr, "hmr: error: cannot run %s (%s); it is built with the learned engine (HMR_BUILD_NET)\n",
-               trainer.c_str(), std::strerror(errno));
+  std::fprintf(
+      stderr,
+      "hmr: error: cannot run %s (%s); it is built with the learned engine (HMR_BUILD_NET)\n",
+      trainer.c_str(), std::strerror(errno));
   std::exit(1);
 }
 
@@ -35,7 +38,7 @@ namespace {
 bool needsNetwork(int argc, char** argv) {
 #ifdef HMR_HAVE_NET
   if (argc < 2 || (std::string_view(argv[1]) != "run" && std::string_view(argv[1]) != "demo" &&
-                    std::string_view(argv[1]) != "render"))
+                   std::string_view(argv[1]) != "render"))
     return false;
   std::string engine = "auto";
   std::filesystem::path weights;
@@ -43,19 +46,23 @@ bool needsNetwork(int argc, char** argv) {
     const std::string_view a = argv[i];
     if (a == "--help" || a == "-h") return false;
     // hmr render --results draws bodies made earlier: no engine runs.
-    if (std::string_view(argv[1]) == "render" && (a == "--results" || a.rfind("--results=", 0) == 0))
+    if (std::string_view(argv[1]) == "render" &&
+        (a == "--results" || a.rfind("--results=", 0) == 0))
       return false;
     for (const std::string_view flag : {"--engine", "--weights"}) {
       std::string value;
       if (a == flag && i + 1 < argc) {
         value = argv[i + 1];
-      } else if (a.size() > flag.size() && a.substr(0, flag.size()) == flag && a[flag.size()] == '=') {
+      } else if (a.size() > flag.size() && a.substr(0, flag.size()) == flag &&
+                 a[flag.size()] == '=') {
         value = std::string(a.substr(flag.size() + 1));
       } else {
         continue;
       }
-      if (flag == "--engine") engine = value;
-      else weights = value;
+      if (flag == "--engine")
+        engine = value;
+      else
+        weights = value;
     }
   }
   try {
@@ -73,8 +80,9 @@ bool needsNetwork(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc > 1 && (std::string_view(argv[1]) == "train" || std::string_view(argv[1]) == "infer" ||
-                   std::string_view(argv[1]) == "eval" || std::string_view(argv[1]) == "annotate-sim"))
+  if (argc > 1 &&
+      (std::string_view(argv[1]) == "train" || std::string_view(argv[1]) == "infer" ||
+       std::string_view(argv[1]) == "eval" || std::string_view(argv[1]) == "annotate-sim"))
     runTrainer(argv);
   if (needsNetwork(argc, argv)) runTrainer(argv);
   hmr::builtinReaders();  // every command reads frames through ReaderRegistry::global()
@@ -94,7 +102,8 @@ int main(int argc, char** argv) {
   hmr::cli::addPathsCommand(app);
   app.add_subcommand("train", "Train the learned engine (hmr train --help; runs hmr-net)");
   app.add_subcommand("infer", "The learned engine on one crop (hmr infer --help; runs hmr-net)");
-  app.add_subcommand("eval", "The paper's table on a person dataset (hmr eval --help; runs hmr-net)");
+  app.add_subcommand("eval",
+                     "The paper's table on a person dataset (hmr eval --help; runs hmr-net)");
   app.add_subcommand("annotate-sim",
                      "The simulated annotator: corrections and refits as the studio makes them "
                      "(hmr annotate-sim --help; runs hmr-net)");

@@ -10,12 +10,14 @@ namespace hmr::cli {
 
 MotionLibrary loadMotionsOrProcedural(const std::filesystem::path& explicit_dir,
                                       const BodyModel& model, bool quiet) {
-  const std::filesystem::path dir = explicit_dir.empty() ? defaultAssetsDir() / "motions" : explicit_dir;
+  const std::filesystem::path dir =
+      explicit_dir.empty() ? defaultAssetsDir() / "motions" : explicit_dir;
   std::error_code ec;
   if (explicit_dir.empty() && !std::filesystem::is_directory(dir, ec)) {
-    fmt::print("motions: no clip folder at {} (set HMR_MAKEHUMAN_DIR or pass --motions): "
-               "procedural poses only\n",
-               dir.string());
+    fmt::print(
+        "motions: no clip folder at {} (set HMR_MAKEHUMAN_DIR or pass --motions): "
+        "procedural poses only\n",
+        dir.string());
     return {};
   }
   ProgressBar bar(!quiet);

@@ -23,8 +23,9 @@ void addPathsCommand(CLI::App& app) {
     show("verifier", [] { return app::resolveVerifierPath({}); });
     const std::filesystem::path assets = defaultAssetsDir();
     std::error_code ec;
-    fmt::print("{:<12} {} ({})\n", "assets", assets.string(),
-               std::filesystem::is_directory(assets, ec) ? "present" : "missing: procedural poses only");
+    fmt::print(
+        "{:<12} {} ({})\n", "assets", assets.string(),
+        std::filesystem::is_directory(assets, ec) ? "present" : "missing: procedural poses only");
   });
 }
 

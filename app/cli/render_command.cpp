@@ -90,9 +90,9 @@ void renderCommand(const RenderArgs& a) {
   layers.colour = widgets::colourModeFromName(
       a.view == "meshes" && a.colour == "height" ? std::string("solid") : a.colour);
   layers.edges = a.edges;
-  layers.point_size = a.point_size > 0 ? a.point_size
-                                       : a.view == "scene" ? widgets::kScenePointSize
-                                                           : widgets::kPersonPointSize;
+  layers.point_size = a.point_size > 0    ? a.point_size
+                      : a.view == "scene" ? widgets::kScenePointSize
+                                          : widgets::kPersonPointSize;
   layers.ground = !a.no_ground;
   layers.meshes = !a.no_meshes;
   layers.skeletons = a.skeletons;
@@ -122,7 +122,8 @@ void renderCommand(const RenderArgs& a) {
     std::optional<FrameResult> cached = source.result(0);
     if (!cached)
       throw InputError(fmt::format("--results {}: no result for frame {} ({} is missing)",
-                                   a.results.string(), ref.id, source.resultFile(0).filename().string()));
+                                   a.results.string(), ref.id,
+                                   source.resultFile(0).filename().string()));
     result = std::move(*cached);
   } else {
     const PosePrior prior = PosePrior::load(resolvePosePriorPath(a.pose_prior));

@@ -126,8 +126,9 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("input", a->input, "A frame file, a folder of frames, or a dataset folder")
       ->required();
   cmd->add_option("--out", a->out, "Folder for the per-frame result JSON files")->required();
-  cmd->add_option("--shard", a->shard, "Process shard i of N (frames i, i+N, ...; `hmr merge` "
-                                       "checks and adds up the shards)")
+  cmd->add_option("--shard", a->shard,
+                  "Process shard i of N (frames i, i+N, ...; `hmr merge` "
+                  "checks and adds up the shards)")
       ->capture_default_str();
   cmd->add_option("--shard-by", a->options.shard_by,
                   "frame (frames i, i+N, ...) or sequence (whole sequences: a frame's sequence "
@@ -192,9 +193,8 @@ void addRunCommand(CLI::App& app) {
                                              {"pipeline.heading_starts", "--heading-starts"},
                                              {"pipeline.min_person_score", "--min-person-score"},
                                              {"read.max_points", "--max-points"}});
-    const BatchSummary s =
-        runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet, a->threads, {},
-                 a->weights, a->verifier);
+    const BatchSummary s = runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet,
+                                    a->threads, {}, a->weights, a->verifier);
     if (s.failed > 0 && s.processed + s.skipped_existing == 0)
       throw InputError(fmt::format("no frame of {} could be processed", a->input.string()));
   });
@@ -205,8 +205,9 @@ void addMergeCommand(CLI::App& app) {
   auto out = std::make_shared<std::filesystem::path>();
   auto quiet = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
-      "merge", "Check that the shards of an `hmr run --shard i/N` cover every frame once and "
-               "merge their summaries");
+      "merge",
+      "Check that the shards of an `hmr run --shard i/N` cover every frame once and "
+      "merge their summaries");
   cmd->add_option("dir", *dir, "The --out folder the shards wrote to")->required();
   cmd->add_option("--out", *out, "Merged summary JSON (default DIR/summary.json)");
   cmd->add_flag("--quiet", *quiet, "Only the verdict line");
@@ -222,7 +223,8 @@ void addMergeCommand(CLI::App& app) {
     const auto list = [](const std::vector<std::string>& v) {
       std::string text;
       for (std::size_t i = 0; i < std::min<std::size_t>(v.size(), 20); ++i) text += "\n  " + v[i];
-      if (v.size() > 20) text += fmt::format("\n  ... and {} more ({})", v.size() - 20, "merged summary");
+      if (v.size() > 20)
+        text += fmt::format("\n  ... and {} more ({})", v.size() - 20, "merged summary");
       return text;
     };
     if (!run.complete())

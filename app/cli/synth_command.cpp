@@ -220,7 +220,8 @@ void addTrainVerifierCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "train-verifier",
       "Train the person verifier on generated street scenes (people against trees, posts, "
-      "bicycles, fences, ...); writes the JSON that hmr run loads (resources/person_verifier.json)");
+      "bicycles, fences, ...); writes the JSON that hmr run loads "
+      "(resources/person_verifier.json)");
   addCommon(cmd, a->common);
   cmd->get_option("--out")->description("Output JSON file");
   cmd->add_option("--scenes", a->scenes, "Scenes to generate")->capture_default_str();
@@ -264,8 +265,7 @@ void addTrainVerifierCommand(CLI::App& app) {
                  Control{&pool});
       std::mt19937_64 rng(mixSeed(so.seed, 3));
       for (int f = 0; f < so.frames; ++f) {
-        const Frame frame =
-            ReaderRegistry::global().read(tmp / fmt::format("frame_{:06d}.pcd", f));
+        const Frame frame = ReaderRegistry::global().read(tmp / fmt::format("frame_{:06d}.pcd", f));
         // Dropout: keep each point with probability 1 - d.
         const double d = uniformIn(rng, 0, a->max_dropout);
         PointCloud cloud;
@@ -286,8 +286,8 @@ void addTrainVerifierCommand(CLI::App& app) {
           labels[split].push_back(share >= 0.6 ? 1 : 0);
         }
       }
-      bar.update(Progress{static_cast<std::size_t>(s + 1), static_cast<std::size_t>(a->scenes),
-                          "scenes"});
+      bar.update(
+          Progress{static_cast<std::size_t>(s + 1), static_cast<std::size_t>(a->scenes), "scenes"});
     }
     bar.finish();
     std::filesystem::remove_all(tmp);
@@ -298,12 +298,15 @@ void addTrainVerifierCommand(CLI::App& app) {
         const bool said = v.score(rows[split][k]) >= kDefaultMinPersonScore;
         (labels[split][k] ? (said ? tp : fn) : (said ? fp : tn))++;
       }
-      fmt::print("{}: {} candidates ({} persons): at {:.2f} persons kept {:.1f}%, other objects "
-                 "kept {:.1f}%\n",
-                 split == 0 ? "train" : "val", rows[split].size(), tp + fn, kDefaultMinPersonScore,
-                 100.0 * tp / std::max(1, tp + fn), 100.0 * fp / std::max(1, fp + tn));
-      return nlohmann::json{{"candidates", rows[split].size()}, {"persons", tp + fn},
-                            {"persons_kept", tp}, {"others_kept", fp}};
+      fmt::print(
+          "{}: {} candidates ({} persons): at {:.2f} persons kept {:.1f}%, other objects "
+          "kept {:.1f}%\n",
+          split == 0 ? "train" : "val", rows[split].size(), tp + fn, kDefaultMinPersonScore,
+          100.0 * tp / std::max(1, tp + fn), 100.0 * fp / std::max(1, fp + tn));
+      return nlohmann::json{{"candidates", rows[split].size()},
+                            {"persons", tp + fn},
+                            {"persons_kept", tp},
+                            {"others_kept", fp}};
     };
     const nlohmann::json train = report(0), val = report(1);
     v.save(a->common.out, {{"command", "hmr train-verifier"},

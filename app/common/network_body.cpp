@@ -11,7 +11,8 @@ NetworkBody networkBody(const NetResult& r) {
   b.has_prn_joints = true;
   double sum = 0;
   for (const float c : r.person_confidence) sum += c;
-  b.person_confidence = r.person_confidence.empty() ? 0.0 : sum / static_cast<double>(r.person_confidence.size());
+  b.person_confidence =
+      r.person_confidence.empty() ? 0.0 : sum / static_cast<double>(r.person_confidence.size());
   b.point_confidence = r.person_confidence;
   return b;
 }

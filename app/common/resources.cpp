@@ -1,9 +1,11 @@
 // Resources, engines and crops, found the same way by every program (resources.h).
-#include <cstdio>
-#include <cstdlib>
+#include "resources.h"
+
 #include <fmt/format.h>
 
-#include "resources.h"
+#include <cstdio>
+#include <cstdlib>
+
 #include "hmr/core/error.h"
 #include "hmr/frame/reader.h"
 
@@ -98,15 +100,18 @@ NetworkLoader& loaderSlot() {
 }
 }  // namespace
 
-void setNetworkLoader(NetworkLoader loader) { loaderSlot() = std::move(loader); }
+void setNetworkLoader(NetworkLoader loader) {
+  loaderSlot() = std::move(loader);
+}
 
 BodyNetwork loadNetwork(PersonEngine engine, const std::filesystem::path& model,
                         const std::filesystem::path& weights) {
   if (engine == PersonEngine::kSmplifyCloud) return {};
   if (!loaderSlot())
-    throw InputError(fmt::format("engine {} runs in hmr-net, which this build lacks "
-                                 "(configure with HMR_BUILD_NET=ON)",
-                                 engineName(engine)));
+    throw InputError(
+        fmt::format("engine {} runs in hmr-net, which this build lacks "
+                    "(configure with HMR_BUILD_NET=ON)",
+                    engineName(engine)));
   return loaderSlot()(resolveModelPath(model), resolveWeightsPath(weights));
 }
 

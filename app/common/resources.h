@@ -3,13 +3,12 @@
 // model, the pose prior, the weights, the verifier and the assets (flag, environment variable,
 // the resources/ folder beside the executable's, the build's default), the engine by name, the
 // learned engine's loader, and person crops through the reader registry. No CLI11, no Qt.
+#include <Eigen/Core>
 #include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "hmr/scene/pipeline.h"
 #include "hmr/scene/verify.h"
@@ -41,8 +40,8 @@ PersonEngine resolveEngine(const std::string& name, const std::filesystem::path&
 // The learned engine is loaded by whoever links libtorch (hmr-net, the studio): it registers the
 // loader (registerNetworkLoader, in the network library). loadNetwork gives an empty
 // BodyNetwork for smplify-cloud, and an InputError where no loader is registered.
-using NetworkLoader =
-    std::function<BodyNetwork(const std::filesystem::path& model, const std::filesystem::path& weights)>;
+using NetworkLoader = std::function<BodyNetwork(const std::filesystem::path& model,
+                                                const std::filesystem::path& weights)>;
 void setNetworkLoader(NetworkLoader loader);
 BodyNetwork loadNetwork(PersonEngine engine, const std::filesystem::path& model,
                         const std::filesystem::path& weights);

@@ -67,8 +67,8 @@ void checkPersonJson(const nlohmann::json& j, const std::string& where) {
   if (!j.is_object()) throw InputError(where + ": not an object");
   rejectUnknownKeys(j,
                     {"id", "source", "deleted", "edited", "reconstructed", "box", "params",
-                     "keypoints", "num_points", "distance", "fit_cost", "changed_by",
-                     "changed_at", "reference", "engine", "person_score"},
+                     "keypoints", "num_points", "distance", "fit_cost", "changed_by", "changed_at",
+                     "reference", "engine", "person_score"},
                     where);
   withJsonErrors(where, [&] {
     jsonInt(j.at("id"), where + ": key 'id'");
@@ -199,7 +199,8 @@ StudioFrame Document::loadFrame(std::size_t i, const Control& control) const {
       }
       applyPersonJson(j, p);
       completeBody(*model_, p.result);
-      if (p.result.crop.empty()) p.result.crop = cropForBox(f, p.result.box, options_.pipeline.localize).cloud;
+      if (p.result.crop.empty())
+        p.result.crop = cropForBox(f, p.result.box, options_.pipeline.localize).cloud;
       if (p.result.engine.empty()) p.result.engine = "user";
       p.result.num_points = static_cast<int>(p.result.crop.size());
       persons.push_back(std::move(p));
@@ -210,17 +211,26 @@ StudioFrame Document::loadFrame(std::size_t i, const Control& control) const {
   return f;
 }
 
-void Document::install(std::size_t i, StudioFrame frame) { frames_.at(i) = std::move(frame); }
-bool Document::isLoaded(std::size_t i) const { return frames_.at(i).loaded; }
-StudioFrame& Document::frame(std::size_t i) { return frames_.at(i); }
-const StudioFrame& Document::frame(std::size_t i) const { return frames_.at(i); }
+void Document::install(std::size_t i, StudioFrame frame) {
+  frames_.at(i) = std::move(frame);
+}
+bool Document::isLoaded(std::size_t i) const {
+  return frames_.at(i).loaded;
+}
+StudioFrame& Document::frame(std::size_t i) {
+  return frames_.at(i);
+}
+const StudioFrame& Document::frame(std::size_t i) const {
+  return frames_.at(i);
+}
 
-PersonResult Document::refit(const StudioPerson& person, RefitMode mode, const Control& control) const {
+PersonResult Document::refit(const StudioPerson& person, RefitMode mode,
+                             const Control& control) const {
   if (!person.result.reconstructed)
     throw InputError(fmt::format("person {} has no body to refit", person.result.id));
-  const RefitResult f = refitBody(*model_, prior_.get(), person.reference, person.corrections(),
-                                  person.result.crop.points, options_.refit, mode,
-                                  &person.result.params, control);
+  const RefitResult f =
+      refitBody(*model_, prior_.get(), person.reference, person.corrections(),
+                person.result.crop.points, options_.refit, mode, &person.result.params, control);
   PersonResult r = person.result;
   r.params = f.params;
   r.joints = f.body.joints;
@@ -255,7 +265,8 @@ nlohmann::json Document::projectJson(const std::filesystem::path& project_dir) c
   auto relative = [&](const std::filesystem::path& p) {
     if (p.empty()) return std::string();
     std::error_code ec;
-    const std::filesystem::path r = std::filesystem::relative(std::filesystem::absolute(p), project_dir, ec);
+    const std::filesystem::path r =
+        std::filesystem::relative(std::filesystem::absolute(p), project_dir, ec);
     return (ec || r.empty()) ? p.string() : r.string();
   };
   nlohmann::json frames = nlohmann::json::array();
@@ -268,13 +279,17 @@ nlohmann::json Document::projectJson(const std::filesystem::path& project_dir) c
     }
     nlohmann::json persons = nlohmann::json::array();
     for (const StudioPerson& p : f.persons) persons.push_back(personJson(p));
-    frames.push_back({{"id", source_.ref(i).id},
-                      {"origin", {f.frame.cloud.origin.x(), f.frame.cloud.origin.y(), f.frame.cloud.origin.z()}},
-                      {"persons", persons}});
+    frames.push_back(
+        {{"id", source_.ref(i).id},
+         {"origin", {f.frame.cloud.origin.x(), f.frame.cloud.origin.y(), f.frame.cloud.origin.z()}},
+         {"persons", persons}});
   }
-  return {{"format", kProjectFormat},      {"version", kProjectVersion},
-          {"input", relative(input_)},     {"results", relative(source_.resultsDir())},
-          {"body_model", model_->data().name},  {"saved_at", nowIso8601()},
+  return {{"format", kProjectFormat},
+          {"version", kProjectVersion},
+          {"input", relative(input_)},
+          {"results", relative(source_.resultsDir())},
+          {"body_model", model_->data().name},
+          {"saved_at", nowIso8601()},
           {"frames", frames}};
 }
 
@@ -289,15 +304,16 @@ void Document::loadProject(const std::filesystem::path& path) {
   const nlohmann::json j = readJsonFile(path);
   const std::string what = path.string();
   if (!j.is_object() || j.value("format", std::string()) != kProjectFormat)
-    throw InputError(what + ": not an HMR Studio project (key 'format' is not \"hmr-studio-project\")");
+    throw InputError(what +
+                     ": not an HMR Studio project (key 'format' is not \"hmr-studio-project\")");
   withJsonErrors(what, [&] {
     const int version = jsonInt(j.at("version"), what + ": key 'version'");
     if (version != kProjectVersion)
       throw InputError(fmt::format("{}: project version {} (this studio reads version {})", what,
                                    version, kProjectVersion));
   });
-  rejectUnknownKeys(j, {"format", "version", "input", "results", "body_model", "saved_at", "frames"},
-                    what);
+  rejectUnknownKeys(
+      j, {"format", "version", "input", "results", "body_model", "saved_at", "frames"}, what);
   std::filesystem::path input, results;
   std::map<std::string, nlohmann::json> saved;
   withJsonErrors(what, [&] {
@@ -311,9 +327,10 @@ void Document::loadProject(const std::filesystem::path& path) {
     results = resolve(j.value("results", std::string()));
     const std::string model = j.value("body_model", std::string());
     if (!model.empty() && model != model_->data().name)
-      throw InputError(fmt::format("{}: made with body model '{}', but '{}' is loaded (pass "
-                                   "--model)",
-                                   what, model, model_->data().name));
+      throw InputError(
+          fmt::format("{}: made with body model '{}', but '{}' is loaded (pass "
+                      "--model)",
+                      what, model, model_->data().name));
     const nlohmann::json& frames = j.at("frames");
     if (!frames.is_array()) throw InputError(what + ": key 'frames' is not an array");
     for (std::size_t i = 0; i < frames.size(); ++i) {
@@ -339,7 +356,8 @@ void exportParams(const std::filesystem::path& path, const BodyParams& params) {
     writeJsonFile(path, bodyParamsToJson(params));
     return;
   }
-  std::vector<double> orient(3), body(69), betas(params.betas.data(), params.betas.data() + params.betas.size());
+  std::vector<double> orient(3), body(69),
+      betas(params.betas.data(), params.betas.data() + params.betas.size());
   for (int c = 0; c < 3; ++c) orient[static_cast<std::size_t>(c)] = params.pose(0, c);
   for (int k = 1; k < kNumJoints; ++k)
     for (int c = 0; c < 3; ++c) body[static_cast<std::size_t>(3 * (k - 1) + c)] = params.pose(k, c);
@@ -347,7 +365,8 @@ void exportParams(const std::filesystem::path& path, const BodyParams& params) {
   npz["global_orient"] = NpyArray::fromValues<double>({1, 3}, orient);
   npz["body_pose"] = NpyArray::fromValues<double>({1, 69}, body);
   npz["betas"] = NpyArray::fromValues<double>({1, betas.size()}, betas);
-  npz["transl"] = NpyArray::fromValues<double>({1, 3}, {params.transl.x(), params.transl.y(), params.transl.z()});
+  npz["transl"] = NpyArray::fromValues<double>(
+      {1, 3}, {params.transl.x(), params.transl.y(), params.transl.z()});
   writeNpz(path, npz);
 }
 

@@ -73,7 +73,7 @@ struct StudioFrame {
 struct DocumentOptions {
   PipelineOptions pipeline;
   RefitOptions refit;  // corrections (hmr/solve/refit.h); `hmr fit --init` has the same defaults
-  std::string user = "user";         // changed_by
+  std::string user = "user";  // changed_by
   // Scores found candidates (hmr/scene/verify.h); none: every candidate is reconstructed.
   std::shared_ptr<const PersonVerifier> verifier;
   // The learned engine, needed when pipeline.engine is lidar-hmr or lidar-hmr+fit (frames

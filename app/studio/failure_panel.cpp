@@ -33,9 +33,12 @@ void ChartView::mouseReleaseEvent(QMouseEvent* e) {
   if (e->button() == Qt::LeftButton) emit clickedAt(e->localPos());
 }
 
-void ChartView::resizeEvent(QResizeEvent*) { emit resized(); }
+void ChartView::resizeEvent(QResizeEvent*) {
+  emit resized();
+}
 
-FailurePanel::FailurePanel(const Document& document, QWidget* parent) : QWidget(parent), doc_(document) {
+FailurePanel::FailurePanel(const Document& document, QWidget* parent)
+    : QWidget(parent), doc_(document) {
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(2, 2, 2, 2);
   auto* top = new QHBoxLayout;
@@ -48,7 +51,8 @@ FailurePanel::FailurePanel(const Document& document, QWidget* parent) : QWidget(
   auto* split = new QSplitter(Qt::Horizontal);
   table_ = new QTableWidget(0, 7);
   table_->setObjectName("failureTable");
-  table_->setHorizontalHeaderLabels({"frame", "id", "points", "MPERE", "MPJPE cm", "MPVPE cm", "fit cost"});
+  table_->setHorizontalHeaderLabels(
+      {"frame", "id", "points", "MPERE", "MPJPE cm", "MPVPE cm", "fit cost"});
   table_->setSelectionBehavior(QAbstractItemView::SelectRows);
   table_->setSelectionMode(QAbstractItemView::SingleSelection);
   table_->verticalHeader()->hide();
@@ -96,15 +100,16 @@ void FailurePanel::refresh() {
     for (std::size_t i = 0; i < frame.persons.size(); ++i) {
       const StudioPerson& p = frame.persons[i];
       if (p.deleted || !p.result.reconstructed) continue;
-      const widgets::PersonLayer layer = widgets::personLayer(p.result, frame.frame.persons, doc_.model());
+      const widgets::PersonLayer layer =
+          widgets::personLayer(p.result, frame.frame.persons, doc_.model());
       const widgets::PersonMetrics& m = layer.metrics;
       entries_.push_back({f, static_cast<int>(i), p.result.id, p.result.num_points,
-                          m.has_truth ? m.mpere : m.self_mpere, m.mpjpe, m.mpvpe, p.result.fit.final_cost,
-                          m.has_truth});
+                          m.has_truth ? m.mpere : m.self_mpere, m.mpjpe, m.mpvpe,
+                          p.result.fit.final_cost, m.has_truth});
     }
   }
-  summary_->setText(QString::fromStdString(fmt::format("{} persons in {} of {} frames", entries_.size(),
-                                                       frames, doc_.frameCount())));
+  summary_->setText(QString::fromStdString(
+      fmt::format("{} persons in {} of {} frames", entries_.size(), frames, doc_.frameCount())));
   table_->blockSignals(true);
   table_->setSortingEnabled(false);
   table_->setRowCount(static_cast<int>(entries_.size()));
@@ -150,7 +155,8 @@ void FailurePanel::drawChart() {
   try {
     chart_image_ = widgets::renderScatterChart(chart_, w, h);
     const widgets::Image& im = chart_image_.image;
-    chart_view_->setImage(QImage(im.rgb.data(), im.width, im.height, im.width * 3, QImage::Format_RGB888).copy());
+    chart_view_->setImage(
+        QImage(im.rgb.data(), im.width, im.height, im.width * 3, QImage::Format_RGB888).copy());
   } catch (const std::exception& e) {
     logger().error("failure panel chart: {}", e.what());
   }

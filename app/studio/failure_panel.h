@@ -27,7 +27,9 @@ class FailurePanel : public QWidget {
   // The chart's layout and data, for tests: where each row's point is drawn.
   const widgets::ChartImage& chartImage() const { return chart_image_; }
   const widgets::ScatterChart& chart() const { return chart_; }
-  std::pair<std::size_t, int> entryPerson(std::size_t i) const { return {entries_.at(i).frame, entries_.at(i).person}; }
+  std::pair<std::size_t, int> entryPerson(std::size_t i) const {
+    return {entries_.at(i).frame, entries_.at(i).person};
+  }
   ChartView* chartView() { return chart_view_; }
   QTableWidget* table() { return table_; }
   QPushButton* loadAllButton() { return load_all_; }

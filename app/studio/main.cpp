@@ -34,44 +34,62 @@ int main(int argc, char** argv) {
   parser.addPositionalArgument("input", "A frame, a sequence folder or a dataset folder");
   const QCommandLineOption results({"r", "results"}, "Results folder of hmr run", "DIR");
   const QCommandLineOption project("project", "Open an annotation project (JSON)", "FILE");
-  const QCommandLineOption model("model", "Body model .npz (default: the built OpenBody; $HMR_MODEL)", "FILE");
-  const QCommandLineOption prior("prior", "Pose prior .npz (default: resources/pose_prior.npz)", "FILE");
-  const QCommandLineOption screenshot("screenshot", "Open, render, save the window as PNG and exit", "FILE");
-  const QCommandLineOption person("person", "With --screenshot: select the person with this id", "ID");
-  const QCommandLineOption recovery("recovery", "Autosave (recovery) file (default: in the app data folder)", "FILE");
-  const QCommandLineOption restore("restore", "Restore the recovery file: ask (default), yes, no", "MODE", "ask");
+  const QCommandLineOption model(
+      "model", "Body model .npz (default: the built OpenBody; $HMR_MODEL)", "FILE");
+  const QCommandLineOption prior("prior", "Pose prior .npz (default: resources/pose_prior.npz)",
+                                 "FILE");
+  const QCommandLineOption screenshot("screenshot", "Open, render, save the window as PNG and exit",
+                                      "FILE");
+  const QCommandLineOption person("person", "With --screenshot: select the person with this id",
+                                  "ID");
+  const QCommandLineOption recovery(
+      "recovery", "Autosave (recovery) file (default: in the app data folder)", "FILE");
+  const QCommandLineOption restore("restore", "Restore the recovery file: ask (default), yes, no",
+                                   "MODE", "ask");
   const QCommandLineOption user("user", "Name stored as who changed a person", "NAME");
-  const QCommandLineOption show("show", "With --screenshot: the panel in front: persons (default) or failures", "PANEL", "persons");
-  const QCommandLineOption load_all("load-all", "Load every frame in turn (as playback does), print the times and exit");
+  const QCommandLineOption show(
+      "show", "With --screenshot: the panel in front: persons (default) or failures", "PANEL",
+      "persons");
+  const QCommandLineOption load_all(
+      "load-all", "Load every frame in turn (as playback does), print the times and exit");
   const QCommandLineOption engine(
       "engine",
       "Engine for frames without results and for added persons: auto (lidar-hmr when the learned "
       "engine's weights are found, else smplify-cloud), lidar-hmr, lidar-hmr+fit or smplify-cloud",
       "NAME", "auto");
-  const QCommandLineOption weights("weights", "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)", "FILE");
+  const QCommandLineOption weights(
+      "weights", "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)",
+      "FILE");
   const QCommandLineOption verifier(
-      "verifier", "Person verifier JSON (default: resources/person_verifier.json; none: off)", "FILE");
-  parser.addOptions({engine, weights, verifier, results, project, model, prior, screenshot, person, recovery, restore, user, load_all, show});
+      "verifier", "Person verifier JSON (default: resources/person_verifier.json; none: off)",
+      "FILE");
+  parser.addOptions({engine, weights, verifier, results, project, model, prior, screenshot, person,
+                     recovery, restore, user, load_all, show});
   parser.process(app);
 
   std::shared_ptr<hmr::studio::Document> doc;
   try {
     hmr::builtinReaders();
-    const std::filesystem::path model_path = hmr::app::resolveModelPath(parser.value(model).toStdString());
+    const std::filesystem::path model_path =
+        hmr::app::resolveModelPath(parser.value(model).toStdString());
     auto body = std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(model_path));
     std::shared_ptr<const hmr::PosePrior> pose;
-    const std::filesystem::path prior_path = hmr::app::resolvePosePriorPath(parser.value(prior).toStdString());
+    const std::filesystem::path prior_path =
+        hmr::app::resolvePosePriorPath(parser.value(prior).toStdString());
     pose = std::make_shared<const hmr::PosePrior>(hmr::PosePrior::load(prior_path));
     hmr::studio::DocumentOptions options;
-    if (parser.isSet(user)) options.user = parser.value(user).toStdString();
-    else if (const char* u = std::getenv("USER")) options.user = u;
+    if (parser.isSet(user))
+      options.user = parser.value(user).toStdString();
+    else if (const char* u = std::getenv("USER"))
+      options.user = u;
     if (auto v = hmr::app::loadVerifier(parser.value(verifier).toStdString()))
       options.verifier = std::make_shared<const hmr::PersonVerifier>(std::move(*v));
 #ifdef HMR_HAVE_NET
     hmr::app::registerNetworkLoader();
 #endif
     const std::filesystem::path weights_path = parser.value(weights).toStdString();
-    options.pipeline.engine = hmr::app::resolveEngine(parser.value(engine).toStdString(), weights_path);
+    options.pipeline.engine =
+        hmr::app::resolveEngine(parser.value(engine).toStdString(), weights_path);
     options.network = hmr::app::loadNetwork(options.pipeline.engine, model_path, weights_path);
     doc = std::make_shared<hmr::studio::Document>(body, pose, options);
   } catch (const std::exception& e) {
@@ -96,10 +114,11 @@ int main(int argc, char** argv) {
   bool opened = false;
   // A recovery file from a session that did not end cleanly: offer it.
   if (std::filesystem::exists(recovery_file) && parser.value(restore) != "no") {
-    const bool yes = parser.value(restore) == "yes" ||
-                     (!shot && QMessageBox::question(&window, "Restore",
-                                                     "HMR Studio did not close cleanly. Restore the "
-                                                     "unsaved corrections?") == QMessageBox::Yes);
+    const bool yes =
+        parser.value(restore) == "yes" ||
+        (!shot && QMessageBox::question(&window, "Restore",
+                                        "HMR Studio did not close cleanly. Restore the "
+                                        "unsaved corrections?") == QMessageBox::Yes);
     if (yes) opened = window.openRecovery(recovery_file);
   }
   auto failed = [&] {
@@ -117,17 +136,20 @@ int main(int argc, char** argv) {
     // Every frame in turn: the time to the first frame shown and to the last.
     double first_s = -1;
     QObject::connect(&window, &hmr::studio::MainWindow::frameReady, &window, [&](std::size_t i) {
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (first_s < 0) first_s = s;
       if (i + 1 < doc->frameCount()) {
         QTimer::singleShot(0, [&window, i] { window.goToFrame(i + 1); });
         return;
       }
-      std::printf("loaded %zu frames in %.2f s (first frame shown after %.2f s since the window opened)\n",
-                  doc->frameCount(), s, first_s);
+      std::printf(
+          "loaded %zu frames in %.2f s (first frame shown after %.2f s since the window opened)\n",
+          doc->frameCount(), s, first_s);
       QApplication::quit();
     });
-    if (doc->isLoaded(window.currentFrame())) QTimer::singleShot(0, [&] { emit window.frameReady(0); });
+    if (doc->isLoaded(window.currentFrame()))
+      QTimer::singleShot(0, [&] { emit window.frameReady(0); });
     QApplication::exec();
     return 0;
   }
@@ -164,7 +186,8 @@ int main(int argc, char** argv) {
   if (doc->frameCount() > 0 && doc->isLoaded(window.currentFrame())) {
     QTimer::singleShot(0, finish);
   } else {
-    QObject::connect(&window, &hmr::studio::MainWindow::frameReady, &window, [&] { QTimer::singleShot(0, finish); });
+    QObject::connect(&window, &hmr::studio::MainWindow::frameReady, &window,
+                     [&] { QTimer::singleShot(0, finish); });
   }
   QTimer::singleShot(300000, [&] {
     std::fprintf(stderr, "hmr-studio: error: the frame did not load within 5 minutes\n");

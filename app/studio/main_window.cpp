@@ -1,16 +1,20 @@
 // The studio window: building its widgets and docks, the title and the busy state.
 #include "main_window.h"
+
 #include "main_window_parts.h"
 
 namespace hmr::studio {
 
 MainWindow::MainWindow(std::shared_ptr<Document> document, std::filesystem::path recovery_file,
                        QWidget* parent)
-    : QMainWindow(parent), doc_(std::move(document)), recovery_(std::move(recovery_file)),
+    : QMainWindow(parent),
+      doc_(std::move(document)),
+      recovery_(std::move(recovery_file)),
       session_(std::make_unique<Session>(doc_)) {
   // Refit results reach the GUI thread through the event loop.
   session_->on_work = [this] {
-    QMetaObject::invokeMethod(this, [this] { session_->pump(); }, Qt::QueuedConnection);
+    QMetaObject::invokeMethod(
+        this, [this] { session_->pump(); }, Qt::QueuedConnection);
   };
   session_->on_change = [this](const SessionChange& c) { onSessionChange(c); };
   scene_layers_.colour = widgets::ColourMode::kSegment;
@@ -78,8 +82,9 @@ void MainWindow::buildUi() {
     const StudioPerson* sp = current();
     if (joint < 0 || sp == nullptr) return;
     const bool set = sp->user_set[static_cast<std::size_t>(joint)];
-    status_->setText(q(fmt::format("{}{}: drag to correct{}", kSmplJointNames[static_cast<std::size_t>(joint)],
-                                   set ? " (corrected)" : "", set ? ", right click to reset" : "")));
+    status_->setText(
+        q(fmt::format("{}{}: drag to correct{}", kSmplJointNames[static_cast<std::size_t>(joint)],
+                      set ? " (corrected)" : "", set ? ", right click to reset" : "")));
   };
   // A right click on a joint the user set resets it (the body's own joint again, and a refit).
   connect(person_view_, &RenderView::rightClicked, this, [this](int panel, QPointF pixel) {
@@ -140,7 +145,8 @@ void MainWindow::buildUi() {
   tabifyDockWidget(dock, fdock);
   dock->raise();
   dock->setToolTip("Every person of the frame shown; select a row to focus the views");
-  fdock->setToolTip("Every person of the loaded frames, worst MPERE first; MPERE against points per person");
+  fdock->setToolTip(
+      "Every person of the loaded frames, worst MPERE first; MPERE against points per person");
   for (QTabBar* tabs : findChildren<QTabBar*>()) {  // the docks' tabs
     for (int t = 0; t < tabs->count(); ++t)
       tabs->setTabToolTip(t, tabs->tabText(t) == "Failures" ? fdock->toolTip() : dock->toolTip());
@@ -148,7 +154,10 @@ void MainWindow::buildUi() {
   failure_timer_ = new QTimer(this);
   failure_timer_->setSingleShot(true);
   failure_timer_->setInterval(200);
-  connect(failure_timer_, &QTimer::timeout, this, [this] { failures_->refresh(); failures_->showPerson(frame_, person_); });
+  connect(failure_timer_, &QTimer::timeout, this, [this] {
+    failures_->refresh();
+    failures_->showPerson(frame_, person_);
+  });
   connect(failures_, &FailurePanel::personActivated, this, [this](std::size_t f, int person) {
     goToFrame(f);
     if (doc_->isLoaded(f)) selectPerson(person);
@@ -186,8 +195,9 @@ void MainWindow::buildUi() {
   connect(level_slider_, &QSlider::valueChanged, this, [this](int l) {
     level_ = l;
     const auto& h = doc_->model().data().hierarchy;
-    level_label_->setText(q(l == 0 ? std::string("mesh level 0 (full)")
-                                   : fmt::format("mesh level {} ({} vertices)", l, h.level(l).num_vertices)));
+    level_label_->setText(
+        q(l == 0 ? std::string("mesh level 0 (full)")
+                 : fmt::format("mesh level {} ({} vertices)", l, h.level(l).num_vertices)));
     const int keep = person_;
     rebuildScene();
     selectPerson(keep);
@@ -225,7 +235,9 @@ void MainWindow::updateTitle() {
 
 // ---- long jobs ----
 
-bool MainWindow::busy() const { return loading_ || session_->refitsPending(); }
+bool MainWindow::busy() const {
+  return loading_ || session_->refitsPending();
+}
 
 void MainWindow::startJob(const QString& what) {
   status_->setText(what);

@@ -10,9 +10,9 @@
 #include <optional>
 
 #include "document.h"
-#include "session.h"
 #include "hmr/widgets/renderer.h"
 #include "hmr/widgets/scene.h"
+#include "session.h"
 
 class QLabel;
 class QLineEdit;
@@ -94,7 +94,7 @@ class MainWindow : public QMainWindow {
 
  signals:
   void frameReady(std::size_t index);  // a frame was loaded and shown
-  void refitDone();                     // a refit finished and was applied
+  void refitDone();                    // a refit finished and was applied
 
  protected:
   void closeEvent(QCloseEvent*) override;

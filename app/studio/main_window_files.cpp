@@ -5,7 +5,8 @@
 
 namespace hmr::studio {
 
-bool MainWindow::openInput(const std::filesystem::path& input, const std::filesystem::path& results) {
+bool MainWindow::openInput(const std::filesystem::path& input,
+                           const std::filesystem::path& results) {
   try {
     doc_->open(input, results);
   } catch (const std::exception& e) {
@@ -80,7 +81,9 @@ void MainWindow::autosave() {
 
 bool MainWindow::saveScreenshot(const std::filesystem::path& path, RenderView* view) {
   const QImage scene = scene_view_->image(), person = person_view_->image();
-  const QImage image = view == scene_view_ ? scene : view == person_view_ ? person : grab().toImage();
+  const QImage image = view == scene_view_    ? scene
+                       : view == person_view_ ? person
+                                              : grab().toImage();
   const std::filesystem::path temp = path.string() + ".tmp.png";
   if (!image.save(q(temp.string()), "PNG")) {
     showError("Screenshot", q("cannot write " + path.string()));
@@ -109,7 +112,8 @@ bool MainWindow::confirmDiscard() {
   if (answer == QMessageBox::Save) {
     std::filesystem::path path = doc_->projectPath();
     if (path.empty())
-      path = p(QFileDialog::getSaveFileName(this, "Save project", "annotation.json", "Projects (*.json)"));
+      path = p(QFileDialog::getSaveFileName(this, "Save project", "annotation.json",
+                                            "Projects (*.json)"));
     return !path.empty() && saveProject(path);
   }
   std::error_code ec;  // discarded on purpose: the recovery file goes too
@@ -138,7 +142,8 @@ void MainWindow::goToFrame(std::size_t index) {
   timeline_->blockSignals(true);
   timeline_->setValue(static_cast<int>(index));
   timeline_->blockSignals(false);
-  frame_label_->setText(q(fmt::format("frame {} / {}  {}", index + 1, doc_->frameCount(), doc_->frameRef(index).id)));
+  frame_label_->setText(
+      q(fmt::format("frame {} / {}  {}", index + 1, doc_->frameCount(), doc_->frameRef(index).id)));
   if (doc_->isLoaded(index)) {
     person_ = -1;
     rebuildScene();
@@ -189,11 +194,14 @@ void MainWindow::goToFrame(std::size_t index) {
   });
   load_watcher_->setFuture(QtConcurrent::run([doc, index, token, bar]() -> StudioFrame {
     Control control(nullptr, token.get(), [bar](const Progress& pr) {
-      QMetaObject::invokeMethod(bar, [bar, pr] {
-        if (!bar) return;
-        bar->setRange(0, static_cast<int>(pr.total));
-        bar->setValue(static_cast<int>(pr.done));
-      }, Qt::QueuedConnection);
+      QMetaObject::invokeMethod(
+          bar,
+          [bar, pr] {
+            if (!bar) return;
+            bar->setRange(0, static_cast<int>(pr.total));
+            bar->setValue(static_cast<int>(pr.done));
+          },
+          Qt::QueuedConnection);
       return true;
     });
     try {
@@ -253,7 +261,9 @@ void MainWindow::exportAll() {
   if (!dir.isEmpty()) exportAllTo(p(dir));
 }
 
-void MainWindow::scheduleFailureRefresh() { failure_timer_->start(); }
+void MainWindow::scheduleFailureRefresh() {
+  failure_timer_->start();
+}
 
 void MainWindow::loadAllFrames() {
   if (load_all_.isRunning()) return;
@@ -284,18 +294,24 @@ void MainWindow::loadAllFrames() {
       }
       if (token->cancelled()) break;
       const std::size_t index = todo[k];
-      QMetaObject::invokeMethod(this, [this, f, index, k] {
-        if (!doc_->isLoaded(index)) doc_->install(index, std::move(*f));
-        progress_->setValue(static_cast<int>(k + 1));
-        scheduleFailureRefresh();
-        if (index == frame_) goToFrame(frame_);
-      }, Qt::QueuedConnection);
+      QMetaObject::invokeMethod(
+          this,
+          [this, f, index, k] {
+            if (!doc_->isLoaded(index)) doc_->install(index, std::move(*f));
+            progress_->setValue(static_cast<int>(k + 1));
+            scheduleFailureRefresh();
+            if (index == frame_) goToFrame(frame_);
+          },
+          Qt::QueuedConnection);
     }
-    QMetaObject::invokeMethod(this, [this, token] {
-      if (!loading_) endJob();
-      status_->setText(token->cancelled() ? "loading cancelled" : "every frame loaded");
-      scheduleFailureRefresh();
-    }, Qt::QueuedConnection);
+    QMetaObject::invokeMethod(
+        this,
+        [this, token] {
+          if (!loading_) endJob();
+          status_->setText(token->cancelled() ? "loading cancelled" : "every frame loaded");
+          scheduleFailureRefresh();
+        },
+        Qt::QueuedConnection);
   });
 }
 

@@ -7,19 +7,23 @@ namespace hmr::studio {
 void MainWindow::buildMenus() {
   QMenu* file = menuBar()->addMenu("&File");
   addItem(file, "&Open scene...", QKeySequence::Open, this, [this] {
-    const QString f = QFileDialog::getOpenFileName(this, "Open a frame (a sequence: any file in it)");
+    const QString f =
+        QFileDialog::getOpenFileName(this, "Open a frame (a sequence: any file in it)");
     if (f.isEmpty() || !confirmDiscard()) return;
-    const QString results = QFileDialog::getExistingDirectory(this, "Results folder of hmr run (cancel: none)");
+    const QString results =
+        QFileDialog::getExistingDirectory(this, "Results folder of hmr run (cancel: none)");
     openInput(p(f), p(results));
   });
   addItem(file, "Open &folder...", QKeySequence("Ctrl+Shift+O"), this, [this] {
     const QString d = QFileDialog::getExistingDirectory(this, "Open a sequence or dataset folder");
     if (d.isEmpty() || !confirmDiscard()) return;
-    const QString results = QFileDialog::getExistingDirectory(this, "Results folder of hmr run (cancel: none)");
+    const QString results =
+        QFileDialog::getExistingDirectory(this, "Results folder of hmr run (cancel: none)");
     openInput(p(d), p(results));
   });
   addItem(file, "Open &project...", QKeySequence("Ctrl+Alt+O"), this, [this] {
-    const QString f = QFileDialog::getOpenFileName(this, "Open an annotation project", {}, "Projects (*.json)");
+    const QString f =
+        QFileDialog::getOpenFileName(this, "Open an annotation project", {}, "Projects (*.json)");
     if (!f.isEmpty() && confirmDiscard()) openProject(p(f));
   });
   recent_menu_ = file->addMenu("Open &recent");
@@ -27,26 +31,33 @@ void MainWindow::buildMenus() {
   file->addSeparator();
   addItem(file, "&Save project", QKeySequence::Save, this, [this] {
     std::filesystem::path path = doc_->projectPath();
-    if (path.empty()) path = p(QFileDialog::getSaveFileName(this, "Save project", "annotation.json", "Projects (*.json)"));
+    if (path.empty())
+      path = p(QFileDialog::getSaveFileName(this, "Save project", "annotation.json",
+                                            "Projects (*.json)"));
     if (!path.empty()) saveProject(path);
   });
   addItem(file, "Save project &as...", QKeySequence::SaveAs, this, [this] {
-    const QString f = QFileDialog::getSaveFileName(this, "Save project", "annotation.json", "Projects (*.json)");
+    const QString f =
+        QFileDialog::getSaveFileName(this, "Save project", "annotation.json", "Projects (*.json)");
     if (!f.isEmpty()) saveProject(p(f));
   });
   file->addSeparator();
-  addItem(file, "&Export selected person...", QKeySequence("Ctrl+E"), this, &MainWindow::exportSelected);
-  addItem(file, "Export &all persons...", QKeySequence("Ctrl+Shift+E"), this, &MainWindow::exportAll);
+  addItem(file, "&Export selected person...", QKeySequence("Ctrl+E"), this,
+          &MainWindow::exportSelected);
+  addItem(file, "Export &all persons...", QKeySequence("Ctrl+Shift+E"), this,
+          &MainWindow::exportAll);
   addItem(file, "Screens&hot...", QKeySequence("F12"), this, [this] {
     const QString f = QFileDialog::getSaveFileName(this, "Screenshot", "studio.png", "PNG (*.png)");
     if (!f.isEmpty()) saveScreenshot(p(f));
   });
   addItem(file, "Save scene &view image...", QKeySequence("Shift+F12"), this, [this] {
-    const QString f = QFileDialog::getSaveFileName(this, "Scene view", "scene_view.png", "PNG (*.png)");
+    const QString f =
+        QFileDialog::getSaveFileName(this, "Scene view", "scene_view.png", "PNG (*.png)");
     if (!f.isEmpty()) saveScreenshot(p(f), scene_view_);
   });
   addItem(file, "Save &person views image...", QKeySequence("Ctrl+F12"), this, [this] {
-    const QString f = QFileDialog::getSaveFileName(this, "Person views", "person_views.png", "PNG (*.png)");
+    const QString f =
+        QFileDialog::getSaveFileName(this, "Person views", "person_views.png", "PNG (*.png)");
     if (!f.isEmpty()) saveScreenshot(p(f), person_view_);
   });
   file->addSeparator();
@@ -59,8 +70,10 @@ void MainWindow::buildMenus() {
   updateUndoActions();
   edit->addSeparator();
   addItem(edit, "Re&fit person", QKeySequence("Ctrl+R"), this, &MainWindow::refitSelected);
-  addItem(edit, "&Delete person (not a person)", QKeySequence::Delete, this, &MainWindow::deleteSelected);
-  addItem(edit, "Reset all &joints", QKeySequence("Ctrl+Shift+J"), this, &MainWindow::resetAllJoints);
+  addItem(edit, "&Delete person (not a person)", QKeySequence::Delete, this,
+          &MainWindow::deleteSelected);
+  addItem(edit, "Reset all &joints", QKeySequence("Ctrl+Shift+J"), this,
+          &MainWindow::resetAllJoints);
 
   QMenu* view = menuBar()->addMenu("&View");
   QMenu* colour = view->addMenu("Point &colour");
@@ -95,7 +108,9 @@ void MainWindow::buildMenus() {
   wire_action_ = toggle("&Wireframe", &person_layers_.wireframe, "W");
   names_action_ = toggle("Joint &names", &person_layers_.joint_names, "N");
   addItem(view, "Mesh &opacity 30/55/100%", QKeySequence("O"), this, [this] {
-    person_layers_.mesh_opacity = person_layers_.mesh_opacity > 0.9 ? 0.3 : person_layers_.mesh_opacity < 0.4 ? 0.55 : 1.0;
+    person_layers_.mesh_opacity = person_layers_.mesh_opacity > 0.9   ? 0.3
+                                  : person_layers_.mesh_opacity < 0.4 ? 0.55
+                                                                      : 1.0;
     rebuildScene();
   });
   addItem(view, "&Reset cameras", QKeySequence("Home"), this, [this] {
@@ -121,7 +136,10 @@ void MainWindow::buildMenus() {
     if (n > 0) selectPerson((person_ + n - 1) % n);
   });
   addItem(go, "Play / &pause (10 Hz)", QKeySequence("Space"), this, [this] {
-    if (play_timer_->isActive()) play_timer_->stop(); else play_timer_->start();
+    if (play_timer_->isActive())
+      play_timer_->stop();
+    else
+      play_timer_->start();
   });
 
   QMenu* help = menuBar()->addMenu("&Help");
@@ -164,7 +182,10 @@ void MainWindow::updateRecentMenu() {
     recent_menu_->addAction(f, this, [this, f] {
       if (!confirmDiscard()) return;
       const std::filesystem::path path = p(f);
-      if (path.extension() == ".json") openProject(path); else openInput(path, {});
+      if (path.extension() == ".json")
+        openProject(path);
+      else
+        openInput(path, {});
     });
   }
 }
@@ -172,11 +193,12 @@ void MainWindow::updateRecentMenu() {
 void MainWindow::showAbout() {
   QMessageBox::about(
       this, "About HMR Studio",
-      q(fmt::format("HMR Studio {}\n\nHuman meshes from single-frame LiDAR (LiDAR-HMR).\nBody model: {} "
-                    "({} vertices)\nEngine: {} (frames without results, added persons); refits: "
-                    "smplify-cloud from the keypoints",
-                    HMR_VERSION, doc_->model().data().name, doc_->model().numVertices(),
-                    engineName(doc_->options().pipeline.engine))));
+      q(fmt::format(
+          "HMR Studio {}\n\nHuman meshes from single-frame LiDAR (LiDAR-HMR).\nBody model: {} "
+          "({} vertices)\nEngine: {} (frames without results, added persons); refits: "
+          "smplify-cloud from the keypoints",
+          HMR_VERSION, doc_->model().data().name, doc_->model().numVertices(),
+          engineName(doc_->options().pipeline.engine))));
 }
 
 }  // namespace hmr::studio

@@ -30,20 +30,36 @@
 #include <QtConcurrent/QtConcurrentRun>
 #include <utility>
 
+#include "failure_panel.h"
 #include "hmr/core/error.h"
 #include "hmr/core/log.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
-#include "failure_panel.h"
 #include "render_view.h"
 #include "table_items.h"
 
 namespace hmr::studio {
 
-inline QString q(const std::string& s) { return QString::fromStdString(s); }
-inline std::filesystem::path p(const QString& s) { return std::filesystem::path(s.toStdString()); }
+inline QString q(const std::string& s) {
+  return QString::fromStdString(s);
+}
+inline std::filesystem::path p(const QString& s) {
+  return std::filesystem::path(s.toStdString());
+}
 
-enum Column { kId, kPoints, kDistance, kEngine, kCost, kScore, kMpere, kMpjpe, kMpvpe, kEdited, kColumns };
+enum Column {
+  kId,
+  kPoints,
+  kDistance,
+  kEngine,
+  kCost,
+  kScore,
+  kMpere,
+  kMpjpe,
+  kMpvpe,
+  kEdited,
+  kColumns
+};
 
 // A menu entry with a shortcut (Qt 5's addAction takes the shortcut last).
 template <class C, class F>

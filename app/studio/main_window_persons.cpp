@@ -12,7 +12,9 @@ StudioPerson* MainWindow::current() {
 const StudioPerson* MainWindow::current() const {
   if (!doc_->isLoaded(frame_) || person_ < 0) return nullptr;
   const auto& persons = doc_->frame(frame_).persons;
-  return static_cast<std::size_t>(person_) < persons.size() ? &persons[static_cast<std::size_t>(person_)] : nullptr;
+  return static_cast<std::size_t>(person_) < persons.size()
+             ? &persons[static_cast<std::size_t>(person_)]
+             : nullptr;
 }
 
 int MainWindow::sceneIndex(int person) const {
@@ -41,7 +43,9 @@ void MainWindow::rebuildScene() {
   std::vector<widgets::Panel> panels = widgets::scenePanels(scene_, scene_layers_);
   for (widgets::Panel& panel : panels) {
     panel.highlight = sceneIndex(person_);
-    panel.caption = doc_->frameCount() ? fmt::format("{}: {} persons", doc_->frameRef(frame_).id, scene_.persons.size()) : "";
+    panel.caption = doc_->frameCount() ? fmt::format("{}: {} persons", doc_->frameRef(frame_).id,
+                                                     scene_.persons.size())
+                                       : "";
   }
   scene_view_->setScene(&scene_);
   scene_view_->setPanels(std::move(panels));
@@ -56,9 +60,11 @@ void MainWindow::updateSceneLayer(int person, bool reassign) {
   if (k < 0) return;
   const StudioFrame& f = doc_->frame(frame_);
   const StudioPerson& sp = f.persons[static_cast<std::size_t>(person)];
-  widgets::PersonLayer layer = widgets::personLayer(sp.result, f.frame.persons, doc_->model(), level_);
+  widgets::PersonLayer layer =
+      widgets::personLayer(sp.result, f.frame.persons, doc_->model(), level_);
   for (int j = 0; j < kNumJoints; ++j) {
-    if (sp.user_set[static_cast<std::size_t>(j)]) layer.markers.push_back(sp.keypoints.row(j).transpose());
+    if (sp.user_set[static_cast<std::size_t>(j)])
+      layer.markers.push_back(sp.keypoints.row(j).transpose());
   }
   widgets::PersonLayer& slot = scene_.persons[static_cast<std::size_t>(k)];
   if (!reassign) layer.points = std::move(slot.points);  // the box did not change
@@ -72,7 +78,8 @@ void MainWindow::refreshPersonView() {
     person_view_->setScene(nullptr);
     return;
   }
-  std::vector<widgets::Panel> panels = widgets::mperePanels(scene_, static_cast<std::size_t>(k), person_layers_);
+  std::vector<widgets::Panel> panels =
+      widgets::mperePanels(scene_, static_cast<std::size_t>(k), person_layers_);
   for (widgets::Panel& panel : panels) {
     panel.layers = person_layers_;
     panel.layers.skeletons = true;
@@ -93,11 +100,14 @@ void MainWindow::refreshTable() {
       const StudioPerson& sp = persons[i];
       const PersonResult& r = sp.result;
       const int k = sceneIndex(static_cast<int>(i));
-      const widgets::PersonMetrics* m = k >= 0 ? &scene_.persons[static_cast<std::size_t>(k)].metrics : nullptr;
-      const QString state = sp.deleted ? "deleted" : sp.added ? (sp.edited ? "added, edited" : "added")
-                                                              : (sp.edited ? "edited" : "");
+      const widgets::PersonMetrics* m =
+          k >= 0 ? &scene_.persons[static_cast<std::size_t>(k)].metrics : nullptr;
+      const QString state = sp.deleted ? "deleted"
+                            : sp.added ? (sp.edited ? "added, edited" : "added")
+                                       : (sp.edited ? "edited" : "");
       const QString engine = q(r.engine.empty() ? "-" : r.engine);
-      if (!filter.isEmpty() && !QString::number(r.id).contains(filter) && !engine.contains(filter, Qt::CaseInsensitive) &&
+      if (!filter.isEmpty() && !QString::number(r.id).contains(filter) &&
+          !engine.contains(filter, Qt::CaseInsensitive) &&
           !state.contains(filter, Qt::CaseInsensitive))
         continue;
       const int row = table_->rowCount();
@@ -114,8 +124,10 @@ void MainWindow::refreshTable() {
       table_->setItem(row, kScore, numberItem(r.person_score, 2));
       const double mpere = m ? (m->has_truth ? m->mpere : m->self_mpere) : 0;
       table_->setItem(row, kMpere, numberItem(mpere, 3));
-      table_->setItem(row, kMpjpe, m && m->has_truth ? numberItem(100 * m->mpjpe, 1) : textItem("-"));
-      table_->setItem(row, kMpvpe, m && m->has_truth ? numberItem(100 * m->mpvpe, 1) : textItem("-"));
+      table_->setItem(row, kMpjpe,
+                      m && m->has_truth ? numberItem(100 * m->mpjpe, 1) : textItem("-"));
+      table_->setItem(row, kMpvpe,
+                      m && m->has_truth ? numberItem(100 * m->mpvpe, 1) : textItem("-"));
       table_->setItem(row, kEdited, textItem(state));
       if (static_cast<int>(i) == person_) table_->selectRow(row);
     }
@@ -135,8 +147,9 @@ void MainWindow::selectPerson(int index) {
   refreshTable();
   if (!failure_timer_->isActive()) failures_->showPerson(frame_, person_);
   if (const StudioPerson* sp = current()) {
-    status_->setText(q(fmt::format("person {}: {} points, {:.1f} m{}", sp->result.id, sp->result.num_points,
-                                   sp->result.distance, sp->deleted ? " (deleted)" : "")));
+    status_->setText(
+        q(fmt::format("person {}: {} points, {:.1f} m{}", sp->result.id, sp->result.num_points,
+                      sp->result.distance, sp->deleted ? " (deleted)" : "")));
   }
 }
 
@@ -168,8 +181,10 @@ void MainWindow::updateUndoActions() {
   if (undo_action_ == nullptr) return;
   undo_action_->setEnabled(session_->canUndo() || session_->dragging());
   redo_action_->setEnabled(session_->canRedo());
-  undo_action_->setText(session_->canUndo() ? q("&Undo " + session_->undoText()) : QString("&Undo"));
-  redo_action_->setText(session_->canRedo() ? q("&Redo " + session_->redoText()) : QString("&Redo"));
+  undo_action_->setText(session_->canUndo() ? q("&Undo " + session_->undoText())
+                                            : QString("&Undo"));
+  redo_action_->setText(session_->canRedo() ? q("&Redo " + session_->redoText())
+                                            : QString("&Redo"));
 }
 
 void MainWindow::onSessionChange(const SessionChange& c) {
@@ -202,9 +217,10 @@ void MainWindow::onSessionChange(const SessionChange& c) {
     const StudioPerson* sp = session_->person(c.key);
     if (sp != nullptr) {
       const std::string& m = sp->result.fit.message;
-      status_->setText(q(fmt::format("person {}: refit {:.0f} ms ({}{})", c.key.id, c.refit_seconds * 1000,
-                                     terminationName(sp->result.fit.termination),
-                                     m.starts_with(kHypothesisPrefix) ? "; " + m : std::string())));
+      status_->setText(
+          q(fmt::format("person {}: refit {:.0f} ms ({}{})", c.key.id, c.refit_seconds * 1000,
+                        terminationName(sp->result.fit.termination),
+                        m.starts_with(kHypothesisPrefix) ? "; " + m : std::string())));
     }
     emit refitDone();
   }
@@ -213,7 +229,8 @@ void MainWindow::onSessionChange(const SessionChange& c) {
 void MainWindow::undo() {
   const std::size_t at = session_->historyPosition();
   const std::optional<std::size_t> frame =
-      session_->dragging() || at == 0 ? std::nullopt : std::optional(session_->history()[at - 1].key.frame);
+      session_->dragging() || at == 0 ? std::nullopt
+                                      : std::optional(session_->history()[at - 1].key.frame);
   if (frame && *frame != frame_) goToFrame(*frame);
   session_->undo();
 }
@@ -240,7 +257,8 @@ void MainWindow::addPersonAt(const Eigen::Vector3d& seed) {
     // The worker gets its own copy of the frame: the window stays live meanwhile.
     std::shared_ptr<const Document> doc = doc_;
     auto copy = std::make_shared<const StudioFrame>(doc_->frame(frame));
-    QFuture<StudioPerson> future = QtConcurrent::run([doc, copy, seed] { return doc->addPersonAt(*copy, seed); });
+    QFuture<StudioPerson> future =
+        QtConcurrent::run([doc, copy, seed] { return doc->addPersonAt(*copy, seed); });
     while (!future.isFinished()) QApplication::processEvents(QEventLoop::AllEvents, 20);
     added = future.result();
     QApplication::restoreOverrideCursor();
@@ -252,7 +270,8 @@ void MainWindow::addPersonAt(const Eigen::Vector3d& seed) {
     return;
   }
   // A person added meanwhile (another click) took the id: take the next one.
-  for (const StudioPerson& other : doc_->frame(frame).persons) added.result.id = std::max(added.result.id, other.result.id + 1);
+  for (const StudioPerson& other : doc_->frame(frame).persons)
+    added.result.id = std::max(added.result.id, other.result.id + 1);
   const int id = added.result.id;
   if (session_->addPerson(frame, std::move(added)) && frame == frame_) {
     selectPerson(session_->index({frame, id}));
@@ -282,11 +301,13 @@ int MainWindow::jointAt(int panel, QPointF pixel) const {
   double best = 100;  // 10 pixels
   int joint = -1;
   for (int j = 0; j < kNumJoints; ++j) {
-    const Eigen::Vector3d at = sp->user_set[static_cast<std::size_t>(j)] ? sp->keypoints.row(j).transpose()
-                                                                         : sp->result.joints.row(j).transpose();
+    const Eigen::Vector3d at = sp->user_set[static_cast<std::size_t>(j)]
+                                   ? sp->keypoints.row(j).transpose()
+                                   : sp->result.joints.row(j).transpose();
     const auto px = r->toPixel(panel, at);
     if (!px) continue;
-    const double d2 = (px->x() - pixel.x()) * (px->x() - pixel.x()) + (px->y() - pixel.y()) * (px->y() - pixel.y());
+    const double d2 = (px->x() - pixel.x()) * (px->x() - pixel.x()) +
+                      (px->y() - pixel.y()) * (px->y() - pixel.y());
     if (d2 < best) {
       best = d2;
       joint = j;
@@ -307,8 +328,9 @@ void MainWindow::beginJointDrag(int joint) {
   if (!key || !session_->beginDrag(*key, joint)) return;
   const StudioPerson* sp = current();
   drag_joint_ = joint;
-  drag_reference_ = sp->user_set[static_cast<std::size_t>(joint)] ? sp->keypoints.row(joint).transpose()
-                                                                  : sp->result.joints.row(joint).transpose();
+  drag_reference_ = sp->user_set[static_cast<std::size_t>(joint)]
+                        ? sp->keypoints.row(joint).transpose()
+                        : sp->result.joints.row(joint).transpose();
   drag_refits_ = 0;
   drag_start_ = std::chrono::steady_clock::now();
   status_->setText(q(fmt::format("dragging {}", kSmplJointNames[static_cast<std::size_t>(joint)])));
@@ -326,6 +348,8 @@ void MainWindow::endJointDrag() {
   session_->endDrag();
 }
 
-double MainWindow::dragRefitRate() const { return drag_rate_; }
+double MainWindow::dragRefitRate() const {
+  return drag_rate_;
+}
 
 }  // namespace hmr::studio

@@ -67,13 +67,15 @@ void RenderView::renderNow() {
     renderer_->setPanels(*scene_, panels_);
     renderer_->render();
     const widgets::Image img = renderer_->capture();
-    image_ = QImage(img.rgb.data(), img.width, img.height, img.width * 3, QImage::Format_RGB888).copy();
+    image_ =
+        QImage(img.rgb.data(), img.width, img.height, img.width * 3, QImage::Format_RGB888).copy();
   } catch (const std::exception& e) {
     logger().error("studio view: {}", e.what());
     image_ = QImage(w, h, QImage::Format_RGB888);
     image_.fill(Qt::lightGray);
   }
-  render_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  render_ms_ =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   emit rendered();
 }
 

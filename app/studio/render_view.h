@@ -23,7 +23,7 @@ class RenderView : public QWidget {
   explicit RenderView(QWidget* parent = nullptr);
   ~RenderView() override;
 
-  void setScene(const widgets::SceneData* scene);  // not owned; nullptr: blank
+  void setScene(const widgets::SceneData* scene);      // not owned; nullptr: blank
   void setPanels(std::vector<widgets::Panel> panels);  // keeps the current orbit and zoom
   std::vector<widgets::Panel>& panels() { return panels_; }
   void resetCamera();

@@ -9,7 +9,9 @@
 namespace hmr::studio {
 namespace {
 
-std::string jointName(int joint) { return kSmplJointNames[static_cast<std::size_t>(joint)]; }
+std::string jointName(int joint) {
+  return kSmplJointNames[static_cast<std::size_t>(joint)];
+}
 
 }  // namespace
 
@@ -32,7 +34,9 @@ void Session::setFrame(std::size_t frame) {
   frame_ = frame;
 }
 
-void Session::select(int id) { selected_ = id; }
+void Session::select(int id) {
+  selected_ = id;
+}
 
 int Session::index(const PersonKey& key) const {
   if (key.frame >= doc_->frameCount() || !doc_->isLoaded(key.frame)) return -1;
@@ -99,17 +103,19 @@ bool Session::moveJoint(const PersonKey& key, int joint, const Eigen::Vector3d& 
   if (p == nullptr || !p->result.reconstructed || joint < 0 || joint >= kNumJoints ||
       !position.allFinite())
     return false;
-  edit(key, *p, fmt::format("Move {} of person {}", jointName(joint), key.id), true, [&](StudioPerson& q) {
-    q.keypoints.row(joint) = position.transpose();
-    q.user_set[static_cast<std::size_t>(joint)] = true;
-    q.edited = true;
-  });
+  edit(key, *p, fmt::format("Move {} of person {}", jointName(joint), key.id), true,
+       [&](StudioPerson& q) {
+         q.keypoints.row(joint) = position.transpose();
+         q.user_set[static_cast<std::size_t>(joint)] = true;
+         q.edited = true;
+       });
   return true;
 }
 
 bool Session::resetJoint(const PersonKey& key, int joint) {
   StudioPerson* p = mutablePerson(key);
-  if (p == nullptr || joint < 0 || joint >= kNumJoints || !p->user_set[static_cast<std::size_t>(joint)])
+  if (p == nullptr || joint < 0 || joint >= kNumJoints ||
+      !p->user_set[static_cast<std::size_t>(joint)])
     return false;
   edit(key, *p, fmt::format("Reset {} of person {}", jointName(joint), key.id), true,
        [&](StudioPerson& q) { q.user_set[static_cast<std::size_t>(joint)] = false; });
@@ -127,7 +133,8 @@ bool Session::resetAllJoints(const PersonKey& key) {
 bool Session::refit(const PersonKey& key) {
   StudioPerson* p = mutablePerson(key);
   if (p == nullptr || !p->result.reconstructed) return false;
-  edit(key, *p, fmt::format("Refit person {}", key.id), true, [](StudioPerson& q) { q.edited = true; });
+  edit(key, *p, fmt::format("Refit person {}", key.id), true,
+       [](StudioPerson& q) { q.edited = true; });
   return true;
 }
 
@@ -196,8 +203,12 @@ void Session::cancelDrag() {
   apply(d.key, d.before, false);
 }
 
-std::string Session::undoText() const { return canUndo() ? history_[done_ - 1].text : ""; }
-std::string Session::redoText() const { return canRedo() ? history_[done_].text : ""; }
+std::string Session::undoText() const {
+  return canUndo() ? history_[done_ - 1].text : "";
+}
+std::string Session::redoText() const {
+  return canRedo() ? history_[done_].text : "";
+}
 
 bool Session::undo() {
   if (drag_) {  // the drag under way is the newest step
@@ -219,9 +230,15 @@ bool Session::redo() {
   return true;
 }
 
-bool Session::modified() const { return !clean_ || *clean_ != done_; }
-void Session::markSaved() { clean_ = done_; }
-void Session::markRestored() { clean_.reset(); }
+bool Session::modified() const {
+  return !clean_ || *clean_ != done_;
+}
+void Session::markSaved() {
+  clean_ = done_;
+}
+void Session::markRestored() {
+  clean_.reset();
+}
 
 void Session::reset() {
   {
@@ -301,7 +318,8 @@ void Session::pump() {
       continue;  // the person changed since: discarded
     }
     if (d.job.mode == RefitMode::kDrag) {
-      if (!drag_ || !(drag_->key == d.job.key)) continue;  // the drag ended: its final refit decides
+      if (!drag_ || !(drag_->key == d.job.key))
+        continue;  // the drag ended: its final refit decides
       p->result = *d.result;
       ++applied_;
       notify({d.job.key, true, true, d.result->fit.seconds});

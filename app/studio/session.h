@@ -101,14 +101,14 @@ class Session {
   // Unsaved state: the history moved since the last save, or the document was restored from a
   // recovery file (unsaved until saved or discarded).
   bool modified() const;
-  void markSaved();              // after a save: the current position is clean
-  void markRestored();           // after opening a recovery file: unsaved
-  void reset();                  // after opening: empty history, nothing pending, clean
+  void markSaved();     // after a save: the current position is clean
+  void markRestored();  // after opening a recovery file: unsaved
+  void reset();         // after opening: empty history, nothing pending, clean
 
   // Refits.
-  void pump();                   // applies finished refits (owner's thread)
-  bool refitsPending() const;    // queued or running
-  void waitIdle();               // waits for every queued refit and applies it (tests, saves)
+  void pump();                    // applies finished refits (owner's thread)
+  bool refitsPending() const;     // queued or running
+  void waitIdle();                // waits for every queued refit and applies it (tests, saves)
   std::function<void()> on_work;  // from the worker: a result waits for pump()
   // Called after every change the window should show (owner's thread).
   std::function<void(const SessionChange&)> on_change;
@@ -142,7 +142,7 @@ class Session {
   std::size_t frame_ = 0;
   int selected_ = -1;
   std::vector<Edit> history_;
-  std::size_t done_ = 0;            // edits applied: history_[0, done_)
+  std::size_t done_ = 0;                  // edits applied: history_[0, done_)
   std::optional<std::size_t> clean_ = 0;  // the saved position (none: never clean)
   struct Drag {
     PersonKey key;

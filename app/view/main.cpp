@@ -18,9 +18,9 @@
 #include <exception>
 #include <map>
 #include <mutex>
-#include <thread>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <thread>
 #include <vector>
 
 #include "hmr/body/model_npz.h"
@@ -40,7 +40,8 @@ using Clock = std::chrono::steady_clock;
 // Reads a frame with its result (the points alone when there is none) and builds its scene.
 hmr::widgets::SceneData readScene(const hmr::FrameSource& source, std::size_t i,
                                   const hmr::BodyModel& model) {
-  return hmr::widgets::buildScene(source.read(i), source.result(i).value_or(hmr::FrameResult{}), model);
+  return hmr::widgets::buildScene(source.read(i), source.result(i).value_or(hmr::FrameResult{}),
+                                  model);
 }
 
 // Builds the scenes of the frames after the current one on a worker thread, so that playback
@@ -177,10 +178,11 @@ void printPlayback(const std::vector<Clock::time_point>& shown) {
     longest = std::max(longest, ms);
   }
   const double seconds = std::chrono::duration<double>(shown.back() - shown[1]).count();
-  std::printf("hmr-view: played %zu frames at %.2f Hz (sensor rate 10 Hz); %d of %zu intervals "
-              "over 110 ms, the longest %.0f ms\n",
-              shown.size() - 1, static_cast<double>(shown.size() - 2) / seconds, late,
-              shown.size() - 2, longest);
+  std::printf(
+      "hmr-view: played %zu frames at %.2f Hz (sensor rate 10 Hz); %d of %zu intervals "
+      "over 110 ms, the longest %.0f ms\n",
+      shown.size() - 1, static_cast<double>(shown.size() - 2) / seconds, late, shown.size() - 2,
+      longest);
 }
 
 constexpr const char* kColours[] = {"height", "intensity", "range", "segment", "confidence"};
@@ -210,8 +212,8 @@ void panels(Viewer& v) {
   ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
   ImGui::Begin("hmr-view", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
   const int n = static_cast<int>(v.source.size());
-  ImGui::Text("%s (%d/%d)", v.source.ref(static_cast<std::size_t>(v.current)).id.c_str(), v.current + 1,
-              n);
+  ImGui::Text("%s (%d/%d)", v.source.ref(static_cast<std::size_t>(v.current)).id.c_str(),
+              v.current + 1, n);
   if (ImGui::Button(v.playing ? "Pause" : "Play")) v.playing = !v.playing;
   ImGui::SameLine();
   int f = v.current;
@@ -273,7 +275,8 @@ int main(int argc, char** argv) {
   int frames_to_render = 0, width = 1280, height = 720;
   app.add_option("input", input, "A frame file, a sequence folder or a dataset folder")->required();
   app.add_option("--results", results, "Results folder of hmr run (bodies, boxes)");
-  app.add_option("--model", model_path, "Body model .npz (default: $HMR_MODEL, else the shipped OpenBody)");
+  app.add_option("--model", model_path,
+                 "Body model .npz (default: $HMR_MODEL, else the shipped OpenBody)");
   bool realtime = false;
   app.add_option("--frames", frames_to_render,
                  "Render N frames, advancing one each, and exit (a smoke test)");
@@ -328,10 +331,10 @@ int main(int argc, char** argv) {
         glfwPollEvents();
       } else {
         // A change made by the last pass (a key, a click, a checkbox) is drawn at once.
-        const double wait =
-            v.dirty     ? 0
-            : v.playing ? std::chrono::duration<double>(next_step - Clock::now()).count()
-                        : 0.25;
+        const double wait = v.dirty ? 0
+                            : v.playing
+                                ? std::chrono::duration<double>(next_step - Clock::now()).count()
+                                : 0.25;
         if (wait > 0) glfwWaitEventsTimeout(wait);
         glfwPollEvents();
       }

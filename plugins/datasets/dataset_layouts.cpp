@@ -70,24 +70,23 @@ class HumanM3Layout final : public DatasetLayout {
     for (const fs::path& scene : scenes(dir)) {
       std::string prefix = fs::relative(scene, dir).generic_string();
       prefix = prefix == "." ? "" : prefix + "/";
-      auto f =
-          pairedFrames(scene / "pointcloud", scene / "smpl_estimated", ".json", prefix,
-                       [](const fs::path& ann, Frame& frame) {
-                         const nlohmann::json j = readJsonFile(ann);
-                         if (!j.is_object())
-                           throw InputError(ann.string() + ": expected {person id: parameters}");
-                         for (const auto& [id, params] : j.items()) {
-                           PersonAnnotation a;
-                           const char* end = id.data() + id.size();
-                           const auto [at, ec] = std::from_chars(id.data(), end, a.id);
-                           if (id.empty() || ec != std::errc() || at != end || a.id < 0)
-                             throw InputError(fmt::format(
-                                 "{}: person id '{}' is not a non-negative integer",
-                                 ann.string(), id));
-                           a.params = bodyParamsFromJson(params, ann.string() + ": person " + id);
-                           frame.persons.push_back(a);
-                         }
-                       });
+      auto f = pairedFrames(
+          scene / "pointcloud", scene / "smpl_estimated", ".json", prefix,
+          [](const fs::path& ann, Frame& frame) {
+            const nlohmann::json j = readJsonFile(ann);
+            if (!j.is_object())
+              throw InputError(ann.string() + ": expected {person id: parameters}");
+            for (const auto& [id, params] : j.items()) {
+              PersonAnnotation a;
+              const char* end = id.data() + id.size();
+              const auto [at, ec] = std::from_chars(id.data(), end, a.id);
+              if (id.empty() || ec != std::errc() || at != end || a.id < 0)
+                throw InputError(fmt::format("{}: person id '{}' is not a non-negative integer",
+                                             ann.string(), id));
+              a.params = bodyParamsFromJson(params, ann.string() + ": person " + id);
+              frame.persons.push_back(a);
+            }
+          });
       out.insert(out.end(), f.begin(), f.end());
     }
     return out;

@@ -158,7 +158,8 @@ class KittiLayout final : public DatasetLayout {
       if (e.path().extension() != ".bin" || !e.is_regular_file(ec)) continue;
       out.push_back({e.path(), e.path().stem().string(), {}});
     }
-    std::sort(out.begin(), out.end(), [](const FrameRef& a, const FrameRef& b) { return naturalLess(a.id, b.id); });
+    std::sort(out.begin(), out.end(),
+              [](const FrameRef& a, const FrameRef& b) { return naturalLess(a.id, b.id); });
     if (out.empty()) throw InputError(velodyne.string() + ": no .bin scans");
     return out;
   }
@@ -169,7 +170,8 @@ class KittiLayout final : public DatasetLayout {
     std::error_code ec;
     const auto is = [&](const std::filesystem::path& d) {
       return std::filesystem::is_directory(d / "velodyne", ec) &&
-             (std::filesystem::is_directory(d / "label_2", ec) || std::filesystem::is_directory(d / "calib", ec));
+             (std::filesystem::is_directory(d / "label_2", ec) ||
+              std::filesystem::is_directory(d / "calib", ec));
     };
     if (is(dir)) return dir;
     for (const char* sub : {"training", "testing"}) {

@@ -1,8 +1,8 @@
 // PCD frames (ascii, binary, binary_compressed) through hmr::readPcd (which checks the header
 // against the file before decoding; see hmr/io/point_cloud.h); NaN/Inf points are dropped and
 // counted here.
-#include "hmr/io/point_cloud.h"
 #include "hmr/frame/reader.h"
+#include "hmr/io/point_cloud.h"
 
 namespace hmr {
 namespace {

@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "hmr/core/error.h"
-#include "hmr/io/ply.h"
 #include "hmr/frame/reader.h"
+#include "hmr/io/ply.h"
 
 namespace hmr {
 namespace {

@@ -9,16 +9,15 @@
 
 #include <filesystem>
 #include <memory>
-
 #include <nlohmann/json.hpp>
 
+#include "bench_motions.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/net/lidar_hmr.h"
 #include "hmr/scene/pipeline.h"
 #include "hmr/sim/synth.h"
-#include "bench_motions.h"
 #include "network_body.h"
 
 namespace {
@@ -88,8 +87,8 @@ void BM_NetBatchOfEight(benchmark::State& state) {
   std::vector<hmr::PointCloud> crops;
   for (std::uint64_t s = 0; s < 8; ++s) crops.push_back(personCrop(20 + s));
   for (auto _ : state) benchmark::DoNotOptimize(net().infer(crops).size());
-  state.counters["persons_per_s"] =
-      benchmark::Counter(8.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["persons_per_s"] = benchmark::Counter(
+      8.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel(weightsLabel());
 }
 BENCHMARK(BM_NetBatchOfEight)->Unit(benchmark::kMillisecond);
@@ -111,8 +110,8 @@ void BM_RunFrameLidarHmr(benchmark::State& state) {
   }();
   hmr::LidarHmrNet::setThreads(1);
   // As hmr run gives the network to the pipeline (a non-owning pointer to the static network).
-  const hmr::BodyNetwork network =
-      hmr::app::bodyNetwork(std::shared_ptr<const hmr::LidarHmrNet>(&net(), [](const hmr::LidarHmrNet*) {}));
+  const hmr::BodyNetwork network = hmr::app::bodyNetwork(
+      std::shared_ptr<const hmr::LidarHmrNet>(&net(), [](const hmr::LidarHmrNet*) {}));
   hmr::PipelineOptions options;
   options.engine = hmr::PersonEngine::kLidarHmr;
   hmr::Executor pool(2);
@@ -123,8 +122,9 @@ void BM_RunFrameLidarHmr(benchmark::State& state) {
     persons = r.persons.size();
   }
   state.counters["persons"] = static_cast<double>(persons);
-  state.counters["persons_per_s"] = benchmark::Counter(
-      static_cast<double>(persons) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["persons_per_s"] =
+      benchmark::Counter(static_cast<double>(persons) * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate);
   state.SetLabel(weightsLabel());
 }
 BENCHMARK(BM_RunFrameLidarHmr)->Unit(benchmark::kMillisecond)->UseRealTime();

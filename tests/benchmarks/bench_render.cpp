@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "bench_motions.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/frame/reader.h"
 #include "hmr/plugins/builtin_readers.h"
@@ -14,7 +15,6 @@
 #include "hmr/sim/pose_sampler.h"
 #include "hmr/sim/synth.h"
 #include "hmr/widgets/renderer.h"
-#include "bench_motions.h"
 
 namespace {
 

@@ -6,13 +6,13 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "bench_motions.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/scene/localize.h"
 #include "hmr/scene/pipeline.h"
 #include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
-#include "bench_motions.h"
 
 namespace {
 
@@ -68,8 +68,8 @@ void BM_LocalizeAndVerifyStreetFrame(benchmark::State& state) {
     hmr::Localization loc = hmr::localizePersons(streetFrame());
     hmr::scoreCandidates(streetFrame(), verifier, loc);
     candidates = loc.persons.size();
-    kept = static_cast<std::size_t>(std::count_if(
-        loc.persons.begin(), loc.persons.end(), [](const hmr::PersonCandidate& c) {
+    kept = static_cast<std::size_t>(
+        std::count_if(loc.persons.begin(), loc.persons.end(), [](const hmr::PersonCandidate& c) {
           return c.verifier_score >= hmr::kDefaultMinPersonScore;
         }));
     benchmark::DoNotOptimize(kept);

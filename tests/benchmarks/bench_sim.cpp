@@ -5,11 +5,11 @@
 #include <atomic>
 #include <thread>
 
+#include "bench_motions.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/sim/lidar.h"
 #include "hmr/sim/synth.h"
 #include "hmr/sim/world.h"
-#include "bench_motions.h"
 
 namespace {
 

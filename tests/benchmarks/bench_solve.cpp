@@ -3,12 +3,12 @@
 
 #include <random>
 
+#include "bench_motions.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/core/random.h"
 #include "hmr/sim/synth.h"
 #include "hmr/solve/fit.h"
 #include "hmr/solve/mesh_ik.h"
-#include "bench_motions.h"
 
 namespace {
 

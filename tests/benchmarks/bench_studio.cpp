@@ -1,18 +1,18 @@
 // The studio's refit loop, stage by stage. Targets (issue 26): a drag refit >= 15 Hz (<= 66 ms),
 // a final refit <= 150 ms (the correction refit, hmr/solve/refit.h, with one correction far
-// enough for the turned hypotheses: the final refit's worst case). One drag step is a refit on the worker (Drag) plus,
-// on the GUI thread, the person's scene layer (Layer) and a render of the front and side views
-// (ViewRender, 800x480).
+// enough for the turned hypotheses: the final refit's worst case). One drag step is a refit on the
+// worker (Drag) plus, on the GUI thread, the person's scene layer (Layer) and a render of the front
+// and side views (ViewRender, 800x480).
 #include <benchmark/benchmark.h>
 
 #include <random>
 
+#include "bench_motions.h"
 #include "document.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/core/random.h"
 #include "hmr/sim/synth.h"
 #include "hmr/widgets/renderer.h"
-#include "bench_motions.h"
 
 namespace {
 
@@ -24,8 +24,10 @@ std::shared_ptr<const hmr::BodyModel> model() {
 const hmr::studio::Document& document() {
   static const hmr::studio::Document d = [] {
     hmr::studio::DocumentOptions o;  // as hmr-studio sets them (the defaults)
-    return hmr::studio::Document(
-        model(), std::make_shared<const hmr::PosePrior>(hmr::PosePrior::load(HMR_SOURCE_RESOURCES "/pose_prior.npz")), o);
+    return hmr::studio::Document(model(),
+                                 std::make_shared<const hmr::PosePrior>(
+                                     hmr::PosePrior::load(HMR_SOURCE_RESOURCES "/pose_prior.npz")),
+                                 o);
   }();
   return d;
 }
@@ -38,8 +40,9 @@ const std::vector<hmr::studio::StudioPerson>& persons() {
     std::mt19937_64 rng(5);
     std::vector<hmr::studio::StudioPerson> v;
     for (int i = 0; i < 6; ++i) {
-      const hmr::PersonSample s = hmr::synthesizePerson(*model(), sampler, hmr::builtinSensor("hdl64e"),
-                                                        hmr::PersonSynthOptions{}, 700 + static_cast<std::uint64_t>(i));
+      const hmr::PersonSample s =
+          hmr::synthesizePerson(*model(), sampler, hmr::builtinSensor("hdl64e"),
+                                hmr::PersonSynthOptions{}, 700 + static_cast<std::uint64_t>(i));
       hmr::studio::StudioPerson p;
       p.result.reconstructed = true;
       p.result.params = s.params;
@@ -62,21 +65,25 @@ const std::vector<hmr::studio::StudioPerson>& persons() {
 void BM_StudioRefitDrag(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state)
-    benchmark::DoNotOptimize(document().refit(persons()[i++ % persons().size()], hmr::RefitMode::kDrag).fit.final_cost);
+    benchmark::DoNotOptimize(
+        document().refit(persons()[i++ % persons().size()], hmr::RefitMode::kDrag).fit.final_cost);
 }
 BENCHMARK(BM_StudioRefitDrag)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_StudioRefit(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state)
-    benchmark::DoNotOptimize(document().refit(persons()[i++ % persons().size()], hmr::RefitMode::kFinal).fit.final_cost);
+    benchmark::DoNotOptimize(
+        document().refit(persons()[i++ % persons().size()], hmr::RefitMode::kFinal).fit.final_cost);
 }
 BENCHMARK(BM_StudioRefit)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_StudioLayer(benchmark::State& state) {
   std::size_t i = 0;
   for (auto _ : state)
-    benchmark::DoNotOptimize(hmr::widgets::personLayer(persons()[i++ % persons().size()].result, {}, *model()).metrics.self_mpere);
+    benchmark::DoNotOptimize(
+        hmr::widgets::personLayer(persons()[i++ % persons().size()].result, {}, *model())
+            .metrics.self_mpere);
 }
 BENCHMARK(BM_StudioLayer)->Unit(benchmark::kMillisecond)->UseRealTime();
 

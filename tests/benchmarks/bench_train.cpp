@@ -37,14 +37,16 @@ void BM_TrainRanks(benchmark::State& state) {
   {
     std::ifstream in(std::string(HMR_SOURCE_RESOURCES) + "/train_small.json");
     std::string config((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    config = std::regex_replace(config, std::regex("\"val_steps\": *[0-9]+"), "\"val_steps\": 100000");
+    config =
+        std::regex_replace(config, std::regex("\"val_steps\": *[0-9]+"), "\"val_steps\": 100000");
     std::ofstream(dir / "config.json") << config;
   }
   static int port = 21000 + static_cast<int>(getpid() % 10000);
   for (auto _ : state) {
     std::filesystem::remove_all(dir / "out");
-    const std::string common = fmt::format("{} train --config {} --out {} --max-steps 12 --threads {} --quiet",
-                                           HMR_EXE, (dir / "config.json").string(), (dir / "out").string(), threads);
+    const std::string common =
+        fmt::format("{} train --config {} --out {} --max-steps 12 --threads {} --quiet", HMR_EXE,
+                    (dir / "config.json").string(), (dir / "out").string(), threads);
     std::string out;
     if (ranks == 1) {
       out = run(common);
@@ -53,7 +55,8 @@ void BM_TrainRanks(benchmark::State& state) {
       out = run(fmt::format("{0} --rank 1 > /dev/null 2>&1 & {0} --rank 0; wait", dist));
     }
     std::smatch m;
-    if (!std::regex_search(out, m, std::regex("in ([0-9.]+) s \\([0-9.]+ s/step, ([0-9.]+) samples/s"))) {
+    if (!std::regex_search(out, m,
+                           std::regex("in ([0-9.]+) s \\([0-9.]+ s/step, ([0-9.]+) samples/s"))) {
       state.SkipWithError(("hmr train failed: " + out).c_str());
       break;
     }

@@ -13,7 +13,8 @@ TEST(Cli, DemoWritesEveryFileTheReadmeNamesAndItsExampleFigures) {
   const CliRun r = runHmr("demo --out " + (dir / "demo").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const std::filesystem::path out = dir / "demo";
-  std::vector<std::string> files = {"rest.obj", "crop_points.ply", "crop_fit.obj", "crop_truth.obj"};
+  std::vector<std::string> files = {"rest.obj", "crop_points.ply", "crop_fit.obj",
+                                    "crop_truth.obj"};
   for (const char* pose : {"walk", "sit", "phone"}) {
     files.push_back(std::string(pose) + ".obj");
     files.push_back(std::string(pose) + ".json");
@@ -40,17 +41,22 @@ TEST(Cli, DemoWritesEveryFileTheReadmeNamesAndItsExampleFigures) {
   EXPECT_NE(r.output.find("hierarchy vertex counts: 6889 3624 1910 1014 544 291 155 83 45 24"),
             std::string::npos)
       << r.output;
-  for (const char* line : {"rest.obj            height 1.699 m", "beta0_minus2.obj    height 1.509 m",
-                           "beta0_plus2.obj     height 1.890 m",
-                           "walk.obj            MPERE vs rest 0.0203, MPJPE vs rest 21.2 cm"})
+  for (const char* line :
+       {"rest.obj            height 1.699 m", "beta0_minus2.obj    height 1.509 m",
+        "beta0_plus2.obj     height 1.890 m",
+        "walk.obj            MPERE vs rest 0.0203, MPJPE vs rest 21.2 cm"})
     EXPECT_NE(r.output.find(line), std::string::npos) << line << "\n" << r.output;
   double fit_mpvpe = 0, fit_mpere = 0, ik_mpvpe = 0, ik_mpere = 0;
   const auto fit_at = r.output.find("(2 cm noise): MPVPE");
   const auto ik_at = r.output.find("with 1 cm noise: MPVPE");
   ASSERT_NE(fit_at, std::string::npos) << r.output;
   ASSERT_NE(ik_at, std::string::npos) << r.output;
-  ASSERT_EQ(std::sscanf(r.output.c_str() + fit_at, "(2 cm noise): MPVPE %lf cm, MPERE %lf", &fit_mpvpe, &fit_mpere), 2);
-  ASSERT_EQ(std::sscanf(r.output.c_str() + ik_at, "with 1 cm noise: MPVPE %lf cm, MPERE %lf", &ik_mpvpe, &ik_mpere), 2);
+  ASSERT_EQ(std::sscanf(r.output.c_str() + fit_at, "(2 cm noise): MPVPE %lf cm, MPERE %lf",
+                        &fit_mpvpe, &fit_mpere),
+            2);
+  ASSERT_EQ(std::sscanf(r.output.c_str() + ik_at, "with 1 cm noise: MPVPE %lf cm, MPERE %lf",
+                        &ik_mpvpe, &ik_mpere),
+            2);
   EXPECT_LT(fit_mpvpe, 3.5);
   EXPECT_LT(ik_mpvpe, 0.8);
   EXPECT_LT(ik_mpere, 0.04);
@@ -66,13 +72,16 @@ TEST(Cli, DemoRunsTheSceneDemo) {
   // The figures, not just the word: on the street scene (trees, posts, bicycles, ... occlude
   // people: 15 of the 24 have 50 points or more) every eligible person is found, no false
   // person (a cut tree trunk the verifier scores 0.7 stays below 0.75), and the body errors
-  // stay near what is measured (a 3 cm margin for noise). With the learned engine (the default where it
-  // is built: lidar-hmr with the shipped weights): MPJPE 7.6, PA-MPJPE 5.4, MPVPE 8.3 cm.
+  // stay near what is measured (a 3 cm margin for noise). With the learned engine (the default
+  // where it is built: lidar-hmr with the shipped weights): MPJPE 7.6, PA-MPJPE 5.4, MPVPE 8.3 cm.
   // With Smplify-Cloud alone (builds without it, e.g. the sanitizer's): 20.8, 11.6, 21.9 cm.
   double mpjpe = 0, pa = 0, mpvpe = 0;
   const auto at = r.output.find("bodies     MPJPE");
   ASSERT_NE(at, std::string::npos) << r.output;
-  ASSERT_EQ(std::sscanf(r.output.c_str() + at, "bodies     MPJPE %lf cm, PA-MPJPE %lf cm, MPVPE %lf cm", &mpjpe, &pa, &mpvpe), 3)
+  ASSERT_EQ(
+      std::sscanf(r.output.c_str() + at, "bodies     MPJPE %lf cm, PA-MPJPE %lf cm, MPVPE %lf cm",
+                  &mpjpe, &pa, &mpvpe),
+      3)
       << r.output.substr(at, 80);
 #ifdef HMR_HAVE_NET
   const std::string engine = "lidar-hmr";

@@ -10,7 +10,8 @@ namespace {
 TEST(Cli, FitInitReproducesTheStudiosRefit) {
   test::TempDir dir;
   auto model = std::make_shared<const BodyModel>(loadBodyModel(HMR_TEST_MODEL));
-  auto prior = std::make_shared<const PosePrior>(PosePrior::load(std::string(HMR_SOURCE_RESOURCES) + "/pose_prior.npz"));
+  auto prior = std::make_shared<const PosePrior>(
+      PosePrior::load(std::string(HMR_SOURCE_RESOURCES) + "/pose_prior.npz"));
   const PoseSampler sampler(nullptr, model->numBetas());
   PersonSynthOptions po;
   po.occluder_probability = 0;
@@ -31,18 +32,24 @@ TEST(Cli, FitInitReproducesTheStudiosRefit) {
   const studio::Document doc(model, prior, {});
   p.result = doc.refit(p, RefitMode::kFinal);  // what the studio shows after the correction
   studio::exportPerson(dir.path(), "f", p, *model);
-  const CliRun r = runHmr("fit --init " + (dir / "f_person3_engine.json").string() + " --keypoints " +
-                          (dir / "f_person3_keypoints.json").string() + " --points " +
-                          (dir / "f_person3_points.pcd").string() + " --out " + (dir / "cli.json").string());
+  const CliRun r =
+      runHmr("fit --init " + (dir / "f_person3_engine.json").string() + " --keypoints " +
+             (dir / "f_person3_keypoints.json").string() + " --points " +
+             (dir / "f_person3_points.pcd").string() + " --out " + (dir / "cli.json").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json cli = readJsonFile(dir / "cli.json");
   double worst = 0;
   for (int k = 0; k < kNumJoints; ++k) {
     for (int c = 0; c < 3; ++c)
-      worst = std::max(worst, std::abs(cli["joints"][static_cast<std::size_t>(k)][static_cast<std::size_t>(c)].get<double>() -
-                                       p.result.joints(k, c)));
+      worst = std::max(
+          worst, std::abs(cli["joints"][static_cast<std::size_t>(k)][static_cast<std::size_t>(c)]
+                              .get<double>() -
+                          p.result.joints(k, c)));
   }
-  EXPECT_LT(worst, 1e-6) << "largest joint coordinate difference, m; studio " << p.result.fit.points_used << " points, " << p.result.fit.iterations << " iterations, " << p.result.fit.message << "; cli " << cli["summary"].dump();
+  EXPECT_LT(worst, 1e-6) << "largest joint coordinate difference, m; studio "
+                         << p.result.fit.points_used << " points, " << p.result.fit.iterations
+                         << " iterations, " << p.result.fit.message << "; cli "
+                         << cli["summary"].dump();
 }
 
 TEST(Cli, FitRecoversASyntheticPerson) {
@@ -176,8 +183,9 @@ TEST(Cli, TrainPosePriorReproducesTheShippedPrior) {
   test::TempDir dir;
   const CliRun r = runHmr("train-pose-prior --out " + (dir / "prior.npz").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  expectNpzClose(dir / "prior.npz", std::string(HMR_SOURCE_RESOURCES) + "/pose_prior.npz", 1e-9,
-                 "resources/pose_prior.npz is not what `hmr train-pose-prior` makes now: regenerate it");
+  expectNpzClose(
+      dir / "prior.npz", std::string(HMR_SOURCE_RESOURCES) + "/pose_prior.npz", 1e-9,
+      "resources/pose_prior.npz is not what `hmr train-pose-prior` makes now: regenerate it");
 }
 
 }  // namespace

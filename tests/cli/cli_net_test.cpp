@@ -1,4 +1,5 @@
-// Runs the real `hmr` executable: The learned engine's commands: `hmr train`, `hmr infer`, `hmr eval`.
+// Runs the real `hmr` executable: The learned engine's commands: `hmr train`, `hmr infer`, `hmr
+// eval`.
 #include "cli_support.h"
 
 #ifdef HMR_HAVE_NET
@@ -15,7 +16,8 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
       "prn_steps": 1, "e2e_steps": 1, "prn_batch": 2, "e2e_batch": 2, "val_steps": 10,
       "val_samples": 2, "log_steps": 1, "checkpoint_steps": 10})";
   }
-  CliRun r = runHmr("train --config " + (dir / "tiny.json").string() + " --out " + (dir / "run").string() + " --quiet");
+  CliRun r = runHmr("train --config " + (dir / "tiny.json").string() + " --out " +
+                    (dir / "run").string() + " --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
   ASSERT_TRUE(std::filesystem::exists(dir / "run" / "weights.pt")) << r.output;
   const std::string weights = " --weights " + (dir / "run" / "weights.pt").string();
@@ -23,43 +25,49 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
   ASSERT_EQ(r.status, 0) << r.output;
   writeCropPly(PersonDataset::open(dir / "data").get("train", 0), dir / "crop.ply");
 
-  r = runHmr("infer --points " + (dir / "crop.ply").string() + " --out " + (dir / "infer.json").string() +
-             " --mesh " + (dir / "infer.obj").string() + weights);
+  r = runHmr("infer --points " + (dir / "crop.ply").string() + " --out " +
+             (dir / "infer.json").string() + " --mesh " + (dir / "infer.obj").string() + weights);
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json inf = readJsonFile(dir / "infer.json");
-  for (const char* k : {"global_orient", "body_pose", "betas", "transl", "joints", "prn_joints", "timings_ms"})
+  for (const char* k :
+       {"global_orient", "body_pose", "betas", "transl", "joints", "prn_joints", "timings_ms"})
     EXPECT_TRUE(inf.contains(k)) << k;
   EXPECT_EQ(inf.at("prn_joints").size(), 15U);
-  EXPECT_EQ(readMesh(dir / "infer.obj").vertices.rows(), loadBodyModel(HMR_TEST_MODEL).numVertices());
+  EXPECT_EQ(readMesh(dir / "infer.obj").vertices.rows(),
+            loadBodyModel(HMR_TEST_MODEL).numVertices());
 
-  r = runHmr("eval --data " + (dir / "data").string() + " --split train --count 2 --no-smplify --decompose --quiet --json " +
+  r = runHmr("eval --data " + (dir / "data").string() +
+             " --split train --count 2 --no-smplify --decompose --quiet --json " +
              (dir / "eval.json").string() + weights);
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json ev = readJsonFile(dir / "eval.json");
   for (const char* row : {"PRN", "PRN+MRN", "LiDAR-HMR", "LiDAR-HMR+fit"}) {
     ASSERT_TRUE(ev.at("rows").contains(row)) << row;
     EXPECT_EQ(ev["rows"][row]["all"]["persons"], 2) << row;
-    for (const char* bin : {"<50", "50-100", "100-300", ">300"}) EXPECT_TRUE(ev["rows"][row].contains(bin));
+    for (const char* bin : {"<50", "50-100", "100-300", ">300"})
+      EXPECT_TRUE(ev["rows"][row].contains(bin));
   }
   EXPECT_TRUE(ev["rows"]["PRN"]["all"]["mpvpe_cm"].is_null()) << "PRN gives joints only";
   EXPECT_TRUE(ev["rows"]["LiDAR-HMR"]["all"]["mpvpe_cm"].is_number());
   EXPECT_FALSE(ev["rows"].contains("Smplify-Cloud"));
   // --decompose: the true pose (its root joint where the truth has it) leaves only the shape's
   // error, a few cm at most, whatever the tiny network's betas.
-  for (const char* row : {"true pose, mean shape", "true pose, LiDAR-HMR shape", "LiDAR-HMR pose, true shape"}) {
+  for (const char* row :
+       {"true pose, mean shape", "true pose, LiDAR-HMR shape", "LiDAR-HMR pose, true shape"}) {
     ASSERT_TRUE(ev.at("rows").contains(row)) << row;
     EXPECT_TRUE(ev["rows"][row]["all"]["mpere"].is_number()) << row;
   }
   EXPECT_LT(ev["rows"]["true pose, mean shape"]["all"]["mpjpe_cm"].get<double>(), 6.0);
 
   // hmr run with the learned engines (run in hmr-net): every person says which engine made it.
-  r = runHmr("synth scene --persons 2 --frames 1 --seed 4 --quiet --out " + (dir / "scene").string());
+  r = runHmr("synth scene --persons 2 --frames 1 --seed 4 --quiet --out " +
+             (dir / "scene").string());
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* engine : {"lidar-hmr", "lidar-hmr+fit"}) {
     const auto out = dir / (std::string("run_") + engine);
     // A two-step network's bodies explain few points: keep every candidate.
-    r = runHmr("run " + (dir / "scene").string() + " --out " + out.string() + " --engine " + engine +
-               weights + " --min-person-score 0 --quiet");
+    r = runHmr("run " + (dir / "scene").string() + " --out " + out.string() + " --engine " +
+               engine + weights + " --min-person-score 0 --quiet");
     ASSERT_EQ(r.status, 0) << r.output;
     EXPECT_NE(r.output.find(std::string("engine: ") + engine), std::string::npos) << r.output;
     const nlohmann::json frame = readJsonFile(out / "frame_000000.json");
@@ -87,7 +95,8 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
   EXPECT_NE(r.output.find("missing.pt"), std::string::npos) << r.output;
 
   // Bad input: one line naming the problem.
-  r = runHmr("infer --points " + (dir / "crop.ply").string() + " --out x.json --weights " + (dir / "tiny.json").string());
+  r = runHmr("infer --points " + (dir / "crop.ply").string() + " --out x.json --weights " +
+             (dir / "tiny.json").string());
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("tiny.json"), std::string::npos) << r.output;
   r = runHmr("eval --data " + (dir / "data").string() + " --split test" + weights);
@@ -103,7 +112,8 @@ TEST(Cli, TrainInferEvalOnATinyNetwork) {
 // bodies' 5 cm one it dropped every person (0 of 78 on the held-out sequence 401).
 TEST(Cli, TheShippedNetworkAloneKeepsThePeople) {
   test::TempDir dir;
-  CliRun r = runHmr("synth scene --persons 6 --frames 2 --seed 31 --quiet --out " + (dir / "s").string());
+  CliRun r =
+      runHmr("synth scene --persons 6 --frames 2 --seed 31 --quiet --out " + (dir / "s").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const auto matched = [&](const std::string& engine) {
     const CliRun run = runHmr("run " + (dir / "s").string() + " --quiet --engine " + engine +
@@ -126,7 +136,8 @@ TEST(Cli, TheShippedNetworkAloneKeepsThePeople) {
 TEST(Cli, NoLibraryNoiseInInferAndRun) {
   HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;
-  CliRun r = runHmr("synth scene --frames 1 --persons 3 --seed 12 --out " + (dir / "scene").string() + " --quiet");
+  CliRun r = runHmr("synth scene --frames 1 --persons 3 --seed 12 --out " +
+                    (dir / "scene").string() + " --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
   r = runHmr("synth persons --count 2 --seed 4 --out " + (dir / "data").string() + " --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -136,12 +147,14 @@ TEST(Cli, NoLibraryNoiseInInferAndRun) {
        {"infer --points " + (dir / "crop.ply").string() + " --out " + (dir / "i.json").string(),
         "run " + (dir / "scene").string() + " --out " + (dir / "a").string(),
         "run " + (dir / "scene").string() + " --engine lidar-hmr+fit --out " + (dir / "b").string(),
-        "run " + (dir / "scene").string() + " --engine smplify-cloud --out " + (dir / "c").string()}) {
+        "run " + (dir / "scene").string() + " --engine smplify-cloud --out " +
+            (dir / "c").string()}) {
     r = runHmr(args);
     EXPECT_EQ(r.status, 0) << args << "\n" << r.output;
     all += r.output;
   }
-  for (const char* noise : {"scatter_reduce", "is in beta", "InitGoogleLogging", "[W ", "WARNING: Logging"})
+  for (const char* noise :
+       {"scatter_reduce", "is in beta", "InitGoogleLogging", "[W ", "WARNING: Logging"})
     EXPECT_EQ(all.find(noise), std::string::npos) << "'" << noise << "' in:\n" << all;
 }
 

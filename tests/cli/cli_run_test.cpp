@@ -210,7 +210,8 @@ TEST(Cli, RunOptionsTakeEffect) {
 // the results, and another pose prior (--pose-prior, HMR_POSE_PRIOR) changes them.
 TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
   test::TempDir dir;
-  CliRun r = runHmr("synth scene --persons 4 --frames 2 --seed 8 --quiet --out " + (dir / "s").string());
+  CliRun r =
+      runHmr("synth scene --persons 4 --frames 2 --seed 8 --quiet --out " + (dir / "s").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const std::string run = "run " + (dir / "s").string() + " --quiet --heading-starts 1 --out ";
   r = runHmr(run + (dir / "a").string() + " --threads 1");
@@ -223,7 +224,8 @@ TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
   r = runHmr(run + (dir / "a").string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("0 processed, 2 already done"), std::string::npos) << r.output;
-  EXPECT_EQ(readJsonFile(file)["id"], "marked") << "a finished frame was recomputed without --no-resume";
+  EXPECT_EQ(readJsonFile(file)["id"], "marked")
+      << "a finished frame was recomputed without --no-resume";
   r = runHmr(run + (dir / "a").string() + " --no-resume --threads 1");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("2 processed, 0 already done"), std::string::npos) << r.output;
@@ -234,10 +236,12 @@ TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
   r = runHmr(run + (dir / "t2").string() + " --threads 2");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("(2 worker threads)"), std::string::npos) << r.output;
-  EXPECT_EQ(withoutTimings(readJsonFile(dir / "t2/frame_000001.json")), withoutTimings(readJsonFile(file)));
+  EXPECT_EQ(withoutTimings(readJsonFile(dir / "t2/frame_000001.json")),
+            withoutTimings(readJsonFile(file)));
   // --pose-prior and HMR_POSE_PRIOR: another prior gives other bodies, the same either way (with
   // an engine that fits: the default lidar-hmr, where it is built, uses no prior).
-  const std::string moved = movedPosePrior(dir).string(), fit = " --threads 1 --engine smplify-cloud";
+  const std::string moved = movedPosePrior(dir).string(),
+                    fit = " --threads 1 --engine smplify-cloud";
   r = runHmr(run + (dir / "pf").string() + fit);
   ASSERT_EQ(r.status, 0) << r.output;
   r = runHmr(run + (dir / "pp").string() + fit + " --pose-prior " + moved);
@@ -262,7 +266,8 @@ TEST(Cli, RunNoResumeFindBoxesAndThreadsTakeEffect) {
     bool found = false;
     for (const auto& g : gt["persons"]) {
       double d = 0;
-      for (int k = 0; k < 3; ++k) d += std::abs(p["box"]["center"][k].get<double>() - g["box"]["center"][k].get<double>());
+      for (int k = 0; k < 3; ++k)
+        d += std::abs(p["box"]["center"][k].get<double>() - g["box"]["center"][k].get<double>());
       found = found || d < 1e-6;
     }
     EXPECT_TRUE(found) << "a person outside the annotated boxes: " << p["box"].dump();
@@ -282,9 +287,9 @@ TEST(Cli, RunUsesDatasetKeypointsUnlessNoKeypoints) {
   std::filesystem::create_directories(dir / "w/keypoints_3d");
   std::filesystem::copy_file(dir / "s/frame_000000.pcd", dir / "w/pointcloud/000001.pcd");
   const std::pair<const char*, int> waymo[] = {
-      {"left_shoulder", 16}, {"left_elbow", 18},  {"left_wrist", 20},  {"left_hip", 1},
-      {"left_knee", 4},      {"left_ankle", 7},   {"right_shoulder", 17}, {"right_elbow", 19},
-      {"right_wrist", 21},   {"right_hip", 2},    {"right_knee", 5},   {"right_ankle", 8},
+      {"left_shoulder", 16}, {"left_elbow", 18}, {"left_wrist", 20},     {"left_hip", 1},
+      {"left_knee", 4},      {"left_ankle", 7},  {"right_shoulder", 17}, {"right_elbow", 19},
+      {"right_wrist", 21},   {"right_hip", 2},   {"right_knee", 5},      {"right_ankle", 8},
       {"head", 15}};
   nlohmann::json persons = nlohmann::json::array();
   std::map<int, nlohmann::json> truth;
@@ -295,8 +300,8 @@ TEST(Cli, RunUsesDatasetKeypointsUnlessNoKeypoints) {
     truth[p["id"].get<int>()] = p["joints"];
   }
   writeJsonFile(dir / "w/keypoints_3d/000001.json", {{"persons", persons}});
-  const std::string run = "run " + (dir / "w").string() +
-                          " --engine smplify-cloud --heading-starts 1 --quiet --out ";
+  const std::string run =
+      "run " + (dir / "w").string() + " --engine smplify-cloud --heading-starts 1 --quiet --out ";
   // Mean joint error of the matched persons against the truth, and how many were matched.
   const auto errors = [&](const std::filesystem::path& out) {
     const nlohmann::json res = readJsonFile(out / "000001.json");
@@ -321,7 +326,8 @@ TEST(Cli, RunUsesDatasetKeypointsUnlessNoKeypoints) {
   r = runHmr(run + (dir / "nokp").string() + " --no-keypoints");
   ASSERT_EQ(r.status, 0) << r.output;
   const auto [without_kp, matched_nokp] = errors(dir / "nokp");
-  EXPECT_EQ(matched, static_cast<int>(gt["persons"].size())) << "every person matched its keypoints";
+  EXPECT_EQ(matched, static_cast<int>(gt["persons"].size()))
+      << "every person matched its keypoints";
   EXPECT_EQ(matched_nokp, matched);
   // Measured: 2.3 cm with the keypoints, 31.5 cm from the points alone (one heading start).
   EXPECT_LT(with_kp, 0.04);

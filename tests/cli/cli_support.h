@@ -62,7 +62,7 @@ inline nlohmann::json withoutTimings(nlohmann::json j) {
 // here: 7e-13 in OpenBody's template, 5e-6 in 205 of its joint-regressor weights, 3e-12 in the
 // prior's precision factors).
 inline void expectNpzClose(const std::filesystem::path& built, const std::filesystem::path& shipped,
-                    double tolerance, const std::string& stale) {
+                           double tolerance, const std::string& stale) {
   const NpzArchive a = readNpz(built), b = readNpz(shipped);
   ASSERT_EQ(a.size(), b.size()) << stale;
   for (const auto& [name, x] : b) {

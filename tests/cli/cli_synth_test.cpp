@@ -11,8 +11,9 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
   std::map<std::string, std::uintmax_t> bytes;
   for (const char* clutter : {"none", "boxes", "street"}) {
     const auto out = dir / clutter;
-    const CliRun r = runHmr(std::string("synth scene --persons 2 --frames 1 --seed 5 --quiet --clutter ") +
-                            clutter + " --out " + out.string());
+    const CliRun r =
+        runHmr(std::string("synth scene --persons 2 --frames 1 --seed 5 --quiet --clutter ") +
+               clutter + " --out " + out.string());
     ASSERT_EQ(r.status, 0) << r.output;
     EXPECT_EQ(readJsonFile(out / "scene.json").at("clutter"), clutter);
     bytes[clutter] = std::filesystem::file_size(out / "frame_000000.pcd");
@@ -24,7 +25,8 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
             readJsonFile(dir / "street/frame_000000.gt.json").at("persons").dump());
   CliRun r = runHmr("synth scene --clutter forest --quiet --out " + (dir / "x").string());
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("--clutter: forest not in {none,boxes,street}"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--clutter: forest not in {none,boxes,street}"), std::string::npos)
+      << r.output;
 
   const auto v = dir / "v.json";
   r = runHmr("train-verifier --scenes 3 --frames 1 --persons 4 --quiet --out " + v.string());
@@ -33,7 +35,8 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
   const nlohmann::json trained = readJsonFile(v);
   EXPECT_EQ(trained.at("format"), "hmr-person-verifier");
   EXPECT_EQ(trained.at("trained_on").at("scenes"), 3);
-  const std::string run = "run " + (dir / "street").string() + " --engine smplify-cloud --heading-starts 1 --quiet";
+  const std::string run =
+      "run " + (dir / "street").string() + " --engine smplify-cloud --heading-starts 1 --quiet";
   r = runHmr(run + " --verifier " + v.string() + " --out " + (dir / "r1").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const nlohmann::json verified = readJsonFile(dir / "r1/frame_000000.json");
@@ -48,7 +51,8 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
   for (const auto& p : all) EXPECT_EQ(p.at("verifier_score"), -1) << "not verified";
   EXPECT_GT(all.size(), readJsonFile(dir / "r1/frame_000000.json").at("persons").size())
       << "street clutter is found without the verifier and dropped with it";
-  r = runHmr(run + " --verifier " + (dir / "missing.json").string() + " --out " + (dir / "r3").string());
+  r = runHmr(run + " --verifier " + (dir / "missing.json").string() + " --out " +
+             (dir / "r3").string());
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("missing.json"), std::string::npos) << r.output;
   r = runHmr("train-verifier --scenes 1 --quiet --out " + v.string());
@@ -84,8 +88,7 @@ TEST(Cli, SynthExportWritesTheNamedSample) {
         << "point " << i;
   const TriangleMesh mesh = readMesh(dir / "ex_mesh.obj");
   EXPECT_GT(mesh.faces.rows(), 0);
-  const Points3 truth =
-      loadBodyModel(HMR_TEST_MODEL).forward(s.params).vertices * turn.transpose();
+  const Points3 truth = loadBodyModel(HMR_TEST_MODEL).forward(s.params).vertices * turn.transpose();
   ASSERT_EQ(mesh.vertices.rows(), truth.rows());
   EXPECT_LT((mesh.vertices - truth).cwiseAbs().maxCoeff(), 1e-4);  // OBJ's printed digits
 }

@@ -70,8 +70,8 @@ long versionOf(const std::filesystem::path& dir, const std::string& name) {
 TEST(Durability, EveryFileSurvivesSigkillAtRandomMoments) {
   test::TempDir dir;
   test::writeStickModelNpz(dir / "stick.npz");
-  const char* names[] = {"result.json", "config.json", "shard.npz",
-                         "model.npz",   "frame.pcd",   "mesh.ply", "project.json"};
+  const char* names[] = {"result.json", "config.json", "shard.npz",   "model.npz",
+                         "frame.pcd",   "mesh.ply",    "project.json"};
   std::map<std::string, long> last;
   for (const char* n : names) last[n] = -1;
   std::mt19937 rng(42);

@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
   tiny.points.assign(10, Eigen::Vector3f(5, 0, 0));
   std::filesystem::create_directories(dir / "input");
   hmr::writePcd(dir / "input" / "f.pcd", tiny);
-  hmr::studio::Document doc(std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(dir / "stick.npz")), nullptr);
+  hmr::studio::Document doc(
+      std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(dir / "stick.npz")), nullptr);
   doc.open(dir / "input", {});
   hmr::studio::StudioFrame frame;
   frame.loaded = true;

@@ -112,7 +112,8 @@ int main(int argc, char** argv) {
     sweep.append(reinterpret_cast<const char*>(q), 20);
   }
   const std::string boxes =
-      R"({"objects": [{"category": "pedestrian", "center": [1, 2, 0.8], "size_lwh": [0.6, 0.6, 1.7], "yaw": 0.3, "num_lidar_pts": 40}]})";
+      R"({"objects": [{"category": "pedestrian", "center": [1, 2, 0.8], "size_lwh": [0.6, 0.6,)"
+      R"( 1.7], "yaw": 0.3, "num_lidar_pts": 40}]})";
   std::string nus(2, '\0');
   nus[0] = static_cast<char>(boxes.size());
   seed("nuscenes", nus + boxes + sweep);
@@ -170,11 +171,12 @@ int main(int argc, char** argv) {
   seed("dataset_json", nlohmann::json{{"3", bodyParamsToJson(params)}}.dump());
   {  // LiDARHuman26M's SMPL-style pose file
     std::vector<double> pose(params.pose.data(), params.pose.data() + 72);
-    seed("dataset_json",
-         nlohmann::json{{"beta", std::vector<double>(params.betas.data(), params.betas.data() + 10)},
-                        {"pose", pose},
-                        {"trans", {params.transl.x(), params.transl.y(), params.transl.z()}}}
-             .dump());
+    seed(
+        "dataset_json",
+        nlohmann::json{{"beta", std::vector<double>(params.betas.data(), params.betas.data() + 10)},
+                       {"pose", pose},
+                       {"trans", {params.transl.x(), params.transl.y(), params.transl.z()}}}
+            .dump());
   }
   seed("dataset_json",
        R"({"persons": [{"id": 2, "keypoints": {"left_knee": [1, 2, 3], "nose": [0, 0, 0]}}]})");

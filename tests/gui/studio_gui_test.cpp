@@ -17,14 +17,14 @@
 #include <fstream>
 
 #include "document.h"
-#include "hmr/solve/refit.h"
-#include "hmr/body/model_npz.h"
+#include "failure_panel.h"
 #include "hmr/body/body_params.h"
+#include "hmr/body/model_npz.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/mesh_io.h"
 #include "hmr/io/npy.h"
 #include "hmr/plugins/builtin_readers.h"
-#include "failure_panel.h"
+#include "hmr/solve/refit.h"
 #include "main_window.h"
 #include "render_view.h"
 
@@ -73,9 +73,11 @@ bool waitFor(const std::function<bool()>& done, double seconds = 120) {
   return true;
 }
 
-void sendMouse(QWidget* w, QEvent::Type type, QPointF at, Qt::KeyboardModifiers mods = Qt::NoModifier) {
+void sendMouse(QWidget* w, QEvent::Type type, QPointF at,
+               Qt::KeyboardModifiers mods = Qt::NoModifier) {
   const Qt::MouseButton button = type == QEvent::MouseMove ? Qt::NoButton : Qt::LeftButton;
-  const Qt::MouseButtons buttons = type == QEvent::MouseButtonRelease ? Qt::NoButton : Qt::LeftButton;
+  const Qt::MouseButtons buttons =
+      type == QEvent::MouseButtonRelease ? Qt::NoButton : Qt::LeftButton;
   QMouseEvent e(type, at, w->mapToGlobal(at.toPoint()), button, buttons, mods);
   QApplication::sendEvent(w, &e);
 }
@@ -104,8 +106,12 @@ struct Window {
     if (!w->openInput(input, results)) return false;
     return waitFor([&] { return doc->isLoaded(w->currentFrame()) && !w->busy(); });
   }
-  bool settle() { return waitFor([&] { return !w->busy(); }); }
-  StudioPerson& person(int i) { return doc->frame(w->currentFrame()).persons.at(static_cast<std::size_t>(i)); }
+  bool settle() {
+    return waitFor([&] { return !w->busy(); });
+  }
+  StudioPerson& person(int i) {
+    return doc->frame(w->currentFrame()).persons.at(static_cast<std::size_t>(i));
+  }
 };
 
 double distance(const hmr::JointPositions& a, int j, const Eigen::Vector3d& to) {
@@ -132,7 +138,8 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
   ASSERT_FALSE(pts.empty());
   std::optional<Eigen::Vector2d> px;
   for (int i : pts) {  // a point of this person that no other person's point covers
-    px = scene->renderer()->toPixel(0, w.scene().cloud.points[static_cast<std::size_t>(i)].cast<double>());
+    px = scene->renderer()->toPixel(
+        0, w.scene().cloud.points[static_cast<std::size_t>(i)].cast<double>());
     if (px) break;
   }
   ASSERT_TRUE(px.has_value());
@@ -170,11 +177,13 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
   // put them, and the joints the user did not touch are no further from the truth.
   std::array<bool, hmr::kNumJoints> corrected{};
   corrected[static_cast<std::size_t>(wrist)] = true;
-  const hmr::CorrectionReach reach = hmr::correctionReach(corrected, win.doc->options().refit.chain_depth);
+  const hmr::CorrectionReach reach =
+      hmr::correctionReach(corrected, win.doc->options().refit.chain_depth);
   double off_chain = 0;
   int n_off = 0;
   for (int j = 0; j < hmr::kNumJoints; ++j) {
-    if (reach.moves[static_cast<std::size_t>(j)] || reach.follows[static_cast<std::size_t>(j)]) continue;
+    if (reach.moves[static_cast<std::size_t>(j)] || reach.follows[static_cast<std::size_t>(j)])
+      continue;
     off_chain += distance(moved.result.joints, j, before.result.joints.row(j).transpose());
     ++n_off;
   }
@@ -225,7 +234,8 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
   ASSERT_TRUE(add_px.has_value());
   const std::size_t count = win.doc->frame(0).persons.size();
   click(scene, {add_px->x(), add_px->y()}, Qt::ShiftModifier);
-  ASSERT_TRUE(waitFor([&] { return win.doc->frame(0).persons.size() == count + 1; }, 60)) << w.lastError();
+  ASSERT_TRUE(waitFor([&] { return win.doc->frame(0).persons.size() == count + 1; }, 60))
+      << w.lastError();
   const StudioPerson added = win.doc->frame(0).persons.back();
   EXPECT_TRUE(added.added);
   EXPECT_TRUE(added.result.reconstructed);
@@ -250,7 +260,8 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
   EXPECT_TRUE(reloaded[static_cast<std::size_t>(target)].user_set[static_cast<std::size_t>(wrist)]);
   EXPECT_TRUE(reloaded[static_cast<std::size_t>(target)].keypoints.row(wrist).isApprox(
       win.person(target).keypoints.row(wrist), 1e-9));
-  EXPECT_TRUE(reloaded[static_cast<std::size_t>(target)].result.params.pose.isApprox(refitted.pose, 1e-9));
+  EXPECT_TRUE(
+      reloaded[static_cast<std::size_t>(target)].result.params.pose.isApprox(refitted.pose, 1e-9));
   EXPECT_TRUE(reloaded.back().added);
   EXPECT_TRUE(reloaded.back().result.params.betas.isApprox(added.result.params.betas, 1e-9));
   EXPECT_TRUE(reloaded.back().result.vertices.isApprox(added.result.vertices, 1e-9));
@@ -285,7 +296,8 @@ TEST(StudioGui, QuickEditsOnTwoPersonsUndoOneAtATime) {
   EXPECT_EQ(win.person(1).result.params.pose, a0.result.params.pose);
   QTest::keyClick(&w, Qt::Key_Y, Qt::ControlModifier);
   EXPECT_TRUE(win.person(1).user_set[static_cast<std::size_t>(knee)]);
-  EXPECT_EQ(win.person(1).result.params.pose, a1.result.params.pose) << "redo brings the refitted body";
+  EXPECT_EQ(win.person(1).result.params.pose, a1.result.params.pose)
+      << "redo brings the refitted body";
   EXPECT_TRUE(w.windowTitle().endsWith("*"));
 
   hmr::studio::RenderView* scene = w.sceneView();
@@ -351,20 +363,27 @@ TEST(StudioGui, CorruptProjectGivesAClearMessageAndChangesNothing) {
        "project version 2"},
       {"source.json",
        R"({"format": "hmr-studio-project", "version": 1, "input": ")" + scene +
-           R"(", "frames": [{"id": "frame_000000", "persons": [{"id": 1, "source": "robot", "deleted": false, "edited": false, "box": {"center": [0,0,0], "size": [1,1,1], "yaw": 0}, "keypoints": {}}]}]})",
+           R"(", "frames": [{"id": "frame_000000", "persons": [{"id": 1, "source": "robot",)"
+           R"( "deleted": false, "edited": false, "box": {"center": [0,0,0],)"
+           R"( "size": [1,1,1], "yaw": 0}, "keypoints": {}}]}]})",
        "frames[0]: persons[0]: key 'source' must be \"engine\" or \"user\""},
       {"joint.json",
        R"({"format": "hmr-studio-project", "version": 1, "input": ")" + scene +
-           R"(", "frames": [{"id": "frame_000000", "persons": [{"id": 1, "source": "engine", "deleted": false, "edited": false, "box": {"center": [0,0,0], "size": [1,1,1], "yaw": 0}, "keypoints": {"left_tail": [0,0,0]}}]}]})",
+           R"(", "frames": [{"id": "frame_000000", "persons": [{"id": 1, "source": "engine",)"
+           R"( "deleted": false, "edited": false, "box": {"center": [0,0,0],)"
+           R"( "size": [1,1,1], "yaw": 0}, "keypoints": {"left_tail": [0,0,0]}}]}]})",
        "unknown joint 'left_tail'"},
-      {"noinput.json", R"({"format": "hmr-studio-project", "version": 1, "input": "no/such/dir", "frames": []})",
+      {"noinput.json",
+       R"({"format": "hmr-studio-project", "version": 1, "input": "no/such/dir", "frames": []})",
        "does not exist"},
   };
   for (const Case& c : cases) {
     const fs::path f = write(c.file, c.text);
     EXPECT_FALSE(win.w->openProject(f)) << c.file;
-    EXPECT_NE(win.w->lastError().find(c.message), std::string::npos) << c.file << ": " << win.w->lastError();
-    EXPECT_NE(win.w->lastError().find(c.file), std::string::npos) << "names the file: " << win.w->lastError();
+    EXPECT_NE(win.w->lastError().find(c.message), std::string::npos)
+        << c.file << ": " << win.w->lastError();
+    EXPECT_NE(win.w->lastError().find(c.file), std::string::npos)
+        << "names the file: " << win.w->lastError();
     // Nothing changed: the same input, the edit still there, still undoable.
     ASSERT_TRUE(win.doc->isLoaded(0));
     EXPECT_EQ(win.doc->frame(0).persons.size(), persons);
@@ -385,7 +404,8 @@ TEST(StudioGui, FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns) {
   ASSERT_TRUE(waitFor([&] { return win.doc->isLoaded(0) && !win.w->busy(); }, 300));
   EXPECT_GE(ticks, 3) << "the event loop ran during the reconstruction";
   EXPECT_GE(win.doc->frame(0).persons.size(), 3U);
-  for (const StudioPerson& p : win.doc->frame(0).persons) EXPECT_EQ(p.result.engine, "smplify-cloud");
+  for (const StudioPerson& p : win.doc->frame(0).persons)
+    EXPECT_EQ(p.result.engine, "smplify-cloud");
 }
 
 #ifdef HMR_HAVE_NET
@@ -395,8 +415,9 @@ TEST(StudioGui, TheLearnedEngineReconstructsAFrameWithoutResults) {
   const fs::path dir = tempDir("net");
   auto model = std::make_shared<const hmr::BodyModel>(hmr::loadBodyModel(HMR_TEST_MODEL));
   hmr::LidarHmrNet::setThreads(1);
-  Window win(dir, hmr::app::bodyNetwork(std::make_shared<const hmr::LidarHmrNet>(
-                      hmr::LidarHmrNet::load(fs::path(HMR_TEST_RESOURCES) / "lidar_hmr.pt", model))));
+  Window win(dir,
+             hmr::app::bodyNetwork(std::make_shared<const hmr::LidarHmrNet>(
+                 hmr::LidarHmrNet::load(fs::path(HMR_TEST_RESOURCES) / "lidar_hmr.pt", model))));
   ASSERT_TRUE(win.open(kData / "scene" / "frame_000000.pcd", {}));
   const auto& persons = win.doc->frame(0).persons;
   ASSERT_GE(persons.size(), 3U);
@@ -420,7 +441,8 @@ TEST(StudioGui, FailurePanelListsPersonsAndAChartClickSelectsOne) {
   hmr::studio::FailurePanel* panel = win.w->failurePanel();
   panel->refresh();
   std::size_t reconstructed = 0;
-  for (const StudioPerson& p : win.doc->frame(0).persons) reconstructed += p.result.reconstructed ? 1 : 0;
+  for (const StudioPerson& p : win.doc->frame(0).persons)
+    reconstructed += p.result.reconstructed ? 1 : 0;
   ASSERT_EQ(panel->rows(), reconstructed);
   ASSERT_EQ(panel->table()->rowCount(), static_cast<int>(reconstructed));
   // Sorted worst first: the MPERE column descends.
@@ -435,7 +457,8 @@ TEST(StudioGui, FailurePanelListsPersonsAndAChartClickSelectsOne) {
   ASSERT_TRUE(hit.has_value());
   const auto want = panel->entryPerson(hit->second);
   QWidget* chart = reinterpret_cast<QWidget*>(panel->chartView());
-  QTest::mouseClick(chart, Qt::LeftButton, Qt::NoModifier, QPoint(static_cast<int>(px), static_cast<int>(py)));
+  QTest::mouseClick(chart, Qt::LeftButton, Qt::NoModifier,
+                    QPoint(static_cast<int>(px), static_cast<int>(py)));
   EXPECT_EQ(win.w->currentFrame(), want.first);
   EXPECT_EQ(win.w->selectedPerson(), want.second);
 }
@@ -475,7 +498,8 @@ TEST(StudioGui, LevelSliderShowsTheStoredHierarchyLevels) {
   ASSERT_EQ(slider->maximum(), h.numLevels() - 1);
   const int k = win.w->sceneIndex(1);
   ASSERT_GE(k, 0);
-  EXPECT_EQ(win.w->scene().persons[static_cast<std::size_t>(k)].vertices.rows(), win.doc->model().numVertices());
+  EXPECT_EQ(win.w->scene().persons[static_cast<std::size_t>(k)].vertices.rows(),
+            win.doc->model().numVertices());
   for (int l : {3, 6}) {
     slider->setValue(l);
     const auto& layer = win.w->scene().persons[static_cast<std::size_t>(win.w->sceneIndex(1))];
@@ -504,7 +528,8 @@ TEST(StudioGui, ExportsPersonsMetricsAndViewImages) {
   EXPECT_NEAR(npz.at("body_pose").values<double>()[3], sp.result.params.pose(2, 0), 1e-12);
   const hmr::BodyParams json = hmr::readBodyParams(dir / "one" / (stem + ".json"));
   EXPECT_TRUE(json.pose.isApprox(sp.result.params.pose, 1e-9));
-  EXPECT_EQ(hmr::readMesh(dir / "one" / (stem + ".obj")).vertices.rows(), win.doc->model().numVertices());
+  EXPECT_EQ(hmr::readMesh(dir / "one" / (stem + ".obj")).vertices.rows(),
+            win.doc->model().numVertices());
   EXPECT_TRUE(hmr::readJsonFile(dir / "one" / (stem + "_keypoints.json")).contains("joints"));
   ASSERT_TRUE(win.w->exportAllTo(dir / "all")) << win.w->lastError();
   std::ifstream csv(dir / "all" / "metrics.csv");
@@ -529,7 +554,8 @@ TEST(StudioGui, RightClickOnASetJointResetsIt) {
   ASSERT_TRUE(win.open(kData / "scene", kData / "results"));
   win.w->selectPerson(1);
   const int knee = *hmr::smplJointIndex("left_knee");
-  const Eigen::Vector3d target = win.person(1).result.joints.row(knee).transpose() + Eigen::Vector3d(0.1, 0, 0.05);
+  const Eigen::Vector3d target =
+      win.person(1).result.joints.row(knee).transpose() + Eigen::Vector3d(0.1, 0, 0.05);
   win.w->moveJoint(knee, target);
   ASSERT_TRUE(win.settle());
   ASSERT_TRUE(win.person(1).user_set[static_cast<std::size_t>(knee)]);
@@ -537,10 +563,12 @@ TEST(StudioGui, RightClickOnASetJointResetsIt) {
   view->image();
   const auto px = view->renderer()->toPixel(0, win.person(1).keypoints.row(knee).transpose());
   ASSERT_TRUE(px.has_value());
-  QMouseEvent press(QEvent::MouseButtonPress, QPointF(px->x(), px->y()), Qt::RightButton, Qt::RightButton, Qt::NoModifier);
+  QMouseEvent press(QEvent::MouseButtonPress, QPointF(px->x(), px->y()), Qt::RightButton,
+                    Qt::RightButton, Qt::NoModifier);
   QApplication::sendEvent(view, &press);
   ASSERT_TRUE(win.settle());
-  EXPECT_FALSE(win.person(1).user_set[static_cast<std::size_t>(knee)]) << "the right click reset the joint";
+  EXPECT_FALSE(win.person(1).user_set[static_cast<std::size_t>(knee)])
+      << "the right click reset the joint";
   EXPECT_EQ(win.w->session().history().size(), 2U);
   win.w->undo();
   EXPECT_TRUE(win.person(1).user_set[static_cast<std::size_t>(knee)]);

@@ -1,8 +1,9 @@
 // VTK scatter charts, headless: points land where the layout says (so a click selects them).
+#include "hmr/widgets/chart.h"
+
 #include <gtest/gtest.h>
 
 #include "hmr/core/error.h"
-#include "hmr/widgets/chart.h"
 
 namespace {
 
@@ -44,7 +45,8 @@ TEST(Chart, PointsLandWhereTheLayoutSaysAndNearestFindsThem) {
   EXPECT_GE(out.x_max, 900);
   for (std::size_t i = 0; i < s.x.size(); ++i) {
     const auto [px, py] = out.toPixel(s.x[i], s.y[i]);
-    EXPECT_GT(colourNear(out.image, px, py, 2, s.colour), 0.3) << "point " << i << " at " << px << "," << py;
+    EXPECT_GT(colourNear(out.image, px, py, 2, s.colour), 0.3)
+        << "point " << i << " at " << px << "," << py;
     const auto hit = out.nearest(chart, px + 2, py - 2);
     ASSERT_TRUE(hit.has_value());
     EXPECT_EQ(hit->second, i);
@@ -66,7 +68,8 @@ TEST(Chart, LogAxisAndHighlight) {
   const auto [px, py] = out.toPixel(100, 2);
   EXPECT_GT(colourNear(out.image, px, py, 4, {230, 30, 30}), 0.3) << "the highlighted point is red";
   if (out.log_x) {  // equal steps on a log axis
-    const double a = out.toPixel(10, 1).first, b = out.toPixel(100, 2).first, c = out.toPixel(1000, 3).first;
+    const double a = out.toPixel(10, 1).first, b = out.toPixel(100, 2).first,
+                 c = out.toPixel(1000, 3).first;
     EXPECT_NEAR(b - a, c - b, 2);
   }
 }

@@ -4,15 +4,14 @@
 // states after every undo and redo. Runs in the sanitizer build too.
 #include "session.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
-#include <fmt/format.h>
-
 #include "hmr/io/json_file.h"
-#include "hmr/plugins/builtin_readers.h"
 #include "hmr/io/point_cloud.h"
+#include "hmr/plugins/builtin_readers.h"
 #include "hmr/sim/synth.h"
 #include "shared_assets.h"
 
@@ -70,7 +69,8 @@ struct Fixture {
         p.result.box.center = c / static_cast<double>(s.points.size());
         p.result.box.size = Eigen::Vector3d(1.2, 1.2, 2.2);
         p.reference = p.result.params;
-        frame.frame.cloud.points.insert(frame.frame.cloud.points.end(), s.points.begin(), s.points.end());
+        frame.frame.cloud.points.insert(frame.frame.cloud.points.end(), s.points.begin(),
+                                        s.points.end());
         frame.persons.push_back(p);
       }
       frame.loaded = true;
@@ -92,7 +92,9 @@ struct Fixture {
     throw std::runtime_error("no such person");
   }
   // The body the final refit gives for `state` (deterministic: from its reference).
-  BodyParams finalBody(const StudioPerson& state) const { return doc->refit(state, RefitMode::kFinal).params; }
+  BodyParams finalBody(const StudioPerson& state) const {
+    return doc->refit(state, RefitMode::kFinal).params;
+  }
 };
 
 bool sameParams(const BodyParams& a, const BodyParams& b) {
@@ -157,7 +159,8 @@ TEST(Session, FastRepeatedDragsAreOneStepEach) {
   s.waitIdle();
   const StudioPerson a2 = fx.at(0, 0);
   EXPECT_FALSE(a2.refit_pending);
-  EXPECT_TRUE(sameParams(a2.result.params, fx.finalBody(a2))) << "the final refit, not a drag refit, stays";
+  EXPECT_TRUE(sameParams(a2.result.params, fx.finalBody(a2)))
+      << "the final refit, not a drag refit, stays";
   ASSERT_TRUE(s.undo());
   // The first drag's state: its keypoint, and its own final body once its refit has run again.
   EXPECT_EQ(fx.at(0, 0).corrections().positions, after_first.corrections().positions);
@@ -261,9 +264,9 @@ TEST(Session, UnsavedStateFollowsTheHistoryAndARestoredRecovery) {
   // The recovery file, as the window's autosave writes it, read into a fresh document.
   const fs::path recovery = fx.dir / "recovery.json";
   writeJsonFile(recovery, fx.doc->projectJson(fx.dir));
-  auto doc2 = std::make_shared<Document>(std::make_shared<const BodyModel>(openBody()),
-                                         std::make_shared<const PosePrior>(test::shippedPosePrior()),
-                                         fx.doc->options());
+  auto doc2 = std::make_shared<Document>(
+      std::make_shared<const BodyModel>(openBody()),
+      std::make_shared<const PosePrior>(test::shippedPosePrior()), fx.doc->options());
   doc2->loadProject(recovery);
   StudioFrame f = doc2->loadFrame(0);
   ASSERT_EQ(f.persons.size(), 3U);

@@ -1,7 +1,6 @@
 #pragma once
 // Shared test helpers: a temporary folder per test and geometric matchers.
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <Eigen/Core>

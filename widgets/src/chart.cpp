@@ -31,8 +31,8 @@ std::pair<double, double> ChartImage::toPixel(double x, double y) const {
 }
 
 std::optional<std::pair<std::size_t, std::size_t>> ChartImage::nearest(const ScatterChart& chart,
-                                                                      double px, double py,
-                                                                      double radius) const {
+                                                                       double px, double py,
+                                                                       double radius) const {
   std::optional<std::pair<std::size_t, std::size_t>> best;
   double best_d2 = radius * radius;
   for (std::size_t s = 0; s < chart.series.size(); ++s) {
@@ -70,8 +70,9 @@ ChartImage renderScatterChart(const ScatterChart& chart, int width, int height) 
     xy->GetAxis(vtkAxis::BOTTOM)->SetLogScale(chart.log_x);
     xy->SetShowLegend(chart.series.size() > 1);
     std::vector<vtkSmartPointer<vtkTable>> tables;
-    auto add = [&](const std::string& name, const std::vector<double>& x, const std::vector<double>& y,
-                   const std::array<unsigned char, 3>& rgb, float width_px) {
+    auto add = [&](const std::string& name, const std::vector<double>& x,
+                   const std::vector<double>& y, const std::array<unsigned char, 3>& rgb,
+                   float width_px) {
       auto table = vtkSmartPointer<vtkTable>::New();
       vtkNew<vtkDoubleArray> ax, ay;
       ax->SetName("x");
@@ -93,10 +94,12 @@ ChartImage renderScatterChart(const ScatterChart& chart, int width, int height) 
     for (const ScatterSeries& s : chart.series) {
       if (!s.x.empty()) add(s.name, s.x, s.y, s.colour, 6);
     }
-    if (chart.highlight_series >= 0 && static_cast<std::size_t>(chart.highlight_series) < chart.series.size()) {
+    if (chart.highlight_series >= 0 &&
+        static_cast<std::size_t>(chart.highlight_series) < chart.series.size()) {
       const ScatterSeries& s = chart.series[static_cast<std::size_t>(chart.highlight_series)];
       if (chart.highlight_index < s.x.size())
-        add("selected", {s.x[chart.highlight_index]}, {s.y[chart.highlight_index]}, {230, 30, 30}, 14);
+        add("selected", {s.x[chart.highlight_index]}, {s.y[chart.highlight_index]}, {230, 30, 30},
+            14);
     }
     window->Render();  // lays the chart out (axes ranges, plot area)
     xy->RecalculateBounds();

@@ -40,7 +40,8 @@ PointColouring colouring(const SceneData& s, ColourMode mode);
 Rgb pointColour(const SceneData& s, const PointColouring& c, std::size_t i);
 
 // Fills (or refills, between frames) the points polydata of a panel.
-void fillPoints(vtkPolyData* poly, const SceneData& s, const std::vector<int>* subset, const LayerOptions& layers);
+void fillPoints(vtkPolyData* poly, const SceneData& s, const std::vector<int>* subset,
+                const LayerOptions& layers);
 
 vtkSmartPointer<vtkActor> pointsActor(vtkPolyData* poly, const LayerOptions& layers);
 
@@ -63,7 +64,8 @@ void fillLines(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& ends);
 void fillEdges(vtkPolyData* poly, const Points3& vertices, const EdgeErrors& e);
 
 // Coloured dots (joints, keypoint markers).
-void fillDots(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& at, const std::vector<Rgb>& rgb);
+void fillDots(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& at,
+              const std::vector<Rgb>& rgb);
 
 vtkSmartPointer<vtkActor> linesActor(vtkPolyData* poly, const Rgb& colour, float width);
 
@@ -71,13 +73,15 @@ std::vector<Eigen::Vector3d> boxEdges(const Box3& box);
 
 // A label anchored at a 3D point, drawn flat over the scene (a 2D actor: no translucent pass,
 // which a 3D billboard's alpha would start at the cost of a full-window blend every frame).
-vtkSmartPointer<vtkTextActor> label3d(const std::string& text, const Eigen::Vector3d& at, const Rgb& colour, int size);
+vtkSmartPointer<vtkTextActor> label3d(const std::string& text, const Eigen::Vector3d& at,
+                                      const Rgb& colour, int size);
 
 // Turns a viewing direction about the vertical by `orbit_deg` and raises it by `elevation_deg`.
 Eigen::Vector3d orbitDirection(const Eigen::Vector3d& dir, double orbit_deg, double elevation_deg);
 
 // Camera for one person: looking along -dir at the person, framed on its mesh and points.
-void framePerson(vtkRenderer* renderer, const SceneData& s, const PersonLayer& p, const Panel& panel, double aspect);
+void framePerson(vtkRenderer* renderer, const SceneData& s, const PersonLayer& p,
+                 const Panel& panel, double aspect);
 
 void frameScene(vtkRenderer* renderer, const SceneData& s, const Panel& panel, double aspect);
 

@@ -1,6 +1,4 @@
 // VTK actors filled from the scene layer's data: points, meshes, lines, edges, dots, boxes, labels.
-#include "drawing.h"
-
 #include <vtkActor.h>
 #include <vtkActor2D.h>
 #include <vtkCamera.h>
@@ -30,6 +28,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "drawing.h"
 #include "hmr/core/error.h"
 
 namespace hmr::widgets::draw {
@@ -183,7 +182,8 @@ void fillEdges(vtkPolyData* poly, const Points3& vertices, const EdgeErrors& e) 
   for (Eigen::Index i = 0; i < vertices.rows(); ++i)
     points->SetPoint(i, vertices(i, 0), vertices(i, 1), vertices(i, 2));
   vtkNew<vtkCellArray> lines;
-  lines->AllocateExact(static_cast<vtkIdType>(e.edges.size()), 2 * static_cast<vtkIdType>(e.edges.size()));
+  lines->AllocateExact(static_cast<vtkIdType>(e.edges.size()),
+                       2 * static_cast<vtkIdType>(e.edges.size()));
   vtkNew<vtkDoubleArray> error;
   error->SetNumberOfValues(static_cast<vtkIdType>(e.edges.size()));
   for (std::size_t k = 0; k < e.edges.size(); ++k) {
@@ -197,7 +197,8 @@ void fillEdges(vtkPolyData* poly, const Points3& vertices, const EdgeErrors& e) 
 }
 
 // Coloured dots (joints, keypoint markers).
-void fillDots(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& at, const std::vector<Rgb>& rgb) {
+void fillDots(vtkPolyData* poly, const std::vector<Eigen::Vector3d>& at,
+              const std::vector<Rgb>& rgb) {
   vtkNew<vtkPoints> points;
   vtkNew<vtkCellArray> verts;
   vtkNew<vtkUnsignedCharArray> colours;

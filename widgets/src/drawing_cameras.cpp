@@ -1,6 +1,4 @@
 // Cameras: a person's front, side and top views and the whole scene, turned by the panel's orbit.
-#include "drawing.h"
-
 #include <vtkActor.h>
 #include <vtkActor2D.h>
 #include <vtkCamera.h>
@@ -30,6 +28,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "drawing.h"
 #include "hmr/core/error.h"
 
 namespace hmr::widgets::draw {
@@ -125,9 +124,11 @@ void frameScene(vtkRenderer* renderer, const SceneData& s, const Panel& panel, d
   const double span = std::max(hi.x() - lo.x(), (hi.y() - lo.y()) / aspect);
   camera->SetViewAngle(45);
   const Eigen::Vector3d focal(centre.x(), centre.y(), centre.z() - 0.5);
-  const Eigen::Vector3d offset = Eigen::Vector3d(lo.x() - 0.55 * span, centre.y(), 0.45 * span + 2) - focal;
+  const Eigen::Vector3d offset =
+      Eigen::Vector3d(lo.x() - 0.55 * span, centre.y(), 0.45 * span + 2) - focal;
   const Eigen::Vector3d eye =
-      focal + offset.norm() / zoom * orbitDirection(offset.normalized(), panel.orbit_deg, panel.elevation_deg);
+      focal + offset.norm() / zoom *
+                  orbitDirection(offset.normalized(), panel.orbit_deg, panel.elevation_deg);
   camera->SetFocalPoint(focal.data());
   camera->SetPosition(eye.data());
   camera->SetViewUp(0, 0, 1);

@@ -1,6 +1,4 @@
 // Colours: persons by id, the error ramp, point colouring by mode, the MPERE lookup table.
-#include "drawing.h"
-
 #include <vtkActor.h>
 #include <vtkActor2D.h>
 #include <vtkCamera.h>
@@ -30,6 +28,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "drawing.h"
 #include "hmr/core/error.h"
 
 namespace hmr::widgets::draw {
@@ -42,7 +41,6 @@ constexpr std::array<Rgb, 8> kPersonColours = {{{0.90, 0.16, 0.16},
                                                 {0.08, 0.67, 0.75},
                                                 {0.80, 0.20, 0.55},
                                                 {0.45, 0.35, 0.15}}};
-
 
 // A person's colour follows its id (not its row), so it keeps its colour across frames, edits
 // and views.

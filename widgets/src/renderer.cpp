@@ -1,16 +1,14 @@
-// The scene layer's VTK side: actors for points, meshes, skeletons, boxes and labels, camera
-// presets, and the headless OpenGL context (Mesa surfaceless EGL; see README "Headless").
+// The scene layer's renderer: panels assembled from the drawing pieces (drawing.h: colours,
+// actors, cameras), kept while the layout stays (playback), and the headless OpenGL context
+// (Mesa surfaceless EGL; see docs/figures.md).
 // clang-format off
 #include <vtk_glew.h>  // before any other OpenGL header
 // clang-format on
 #include "hmr/widgets/renderer.h"
 
-#include "drawing.h"
-
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <fmt/format.h>
-#include <optional>
 #include <vtkActor.h>
 #include <vtkActor2D.h>
 #include <vtkCamera.h>
@@ -40,7 +38,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 
+#include "drawing.h"
 #include "hmr/core/error.h"
 
 namespace {
@@ -84,7 +84,8 @@ ColourMode colourModeFromName(const std::string& name) {
   if (name == "segment") return ColourMode::kSegment;
   if (name == "confidence") return ColourMode::kConfidence;
   if (name == "solid") return ColourMode::kSolid;
-  throw InputError("--colour '" + name + "': expected height, intensity, range, segment, confidence or solid");
+  throw InputError("--colour '" + name +
+                   "': expected height, intensity, range, segment, confidence or solid");
 }
 
 namespace {
@@ -127,12 +128,13 @@ Layout layoutOf(const SceneData& s, const std::vector<Panel>& panels, int width,
   Layout l{width, height, {}, {}};
   for (const PersonLayer& p : s.persons) {
     const Faces3& faces = p.faces.rows() > 0 ? p.faces : s.faces;
-    l.persons.push_back({p.markers.size(), !p.edge_error.edges.empty(), p.reconstructed, p.vertices.rows() > 0,
+    l.persons.push_back({p.markers.size(), !p.edge_error.edges.empty(), p.reconstructed,
+                         p.vertices.rows() > 0,
                          p.face_error.size() == static_cast<std::size_t>(faces.rows())});
   }
   for (const Panel& q : panels)
-    l.panels.push_back({q.x0, q.y0, q.x1, q.y1, q.camera, q.person, q.highlight, !q.caption.empty(), q.colour_bar,
-                        q.layers});
+    l.panels.push_back({q.x0, q.y0, q.x1, q.y1, q.camera, q.person, q.highlight, !q.caption.empty(),
+                        q.colour_bar, q.layers});
   return l;
 }
 
@@ -275,11 +277,10 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
     const double vh = (panel.y1 - panel.y0) * impl_->height;
     const bool one = panel.person >= 0 && static_cast<std::size_t>(panel.person) < s.persons.size();
     if (layers.points) {
-      Slot& slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
-        return pointsActor(poly, layers);
-      });
-      fillPoints(slot.poly, s, one ? &s.persons[static_cast<std::size_t>(panel.person)].points : nullptr,
-                 layers);
+      Slot& slot = next(
+          [&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> { return pointsActor(poly, layers); });
+      fillPoints(slot.poly, s,
+                 one ? &s.persons[static_cast<std::size_t>(panel.person)].points : nullptr, layers);
     }
     for (std::size_t k = 0; k < s.persons.size(); ++k) {
       if (one && k != static_cast<std::size_t>(panel.person)) continue;
@@ -350,7 +351,8 @@ void Renderer::setPanels(const SceneData& s, const std::vector<Panel>& panels) {
       }
       if (layers.boxes && !one) {
         Slot& slot = next([&](vtkPolyData* poly) -> vtkSmartPointer<vtkProp> {
-          return linesActor(poly, personColour(p.id), static_cast<int>(k) == panel.highlight ? 5 : 2);
+          return linesActor(poly, personColour(p.id),
+                            static_cast<int>(k) == panel.highlight ? 5 : 2);
         });
         fillLines(slot.poly, boxEdges(p.box));
       }
@@ -472,8 +474,8 @@ Eigen::Vector3d Renderer::fromPixel(int panel, const Eigen::Vector2d& pixel,
   return Eigen::Vector3d(w[0] / w[3], w[1] / w[3], w[2] / w[3]);
 }
 
-int pickPoint(const Renderer& renderer, int panel, const SceneData& scene, const Eigen::Vector2d& pixel,
-              double radius) {
+int pickPoint(const Renderer& renderer, int panel, const SceneData& scene,
+              const Eigen::Vector2d& pixel, double radius) {
   double best = radius * radius;
   int found = -1;
   for (std::size_t i = 0; i < scene.cloud.size(); ++i) {

@@ -1,8 +1,8 @@
 // Panel layouts: the scene view, a person's views, the MPERE view, mesh columns, the report sheet.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <fmt/format.h>
 
 #include "hmr/core/error.h"
 #include "hmr/widgets/renderer.h"

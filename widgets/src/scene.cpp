@@ -103,7 +103,8 @@ void assignPoints(SceneData& scene, std::size_t k) {
     if (scene.point_owner[i] == static_cast<int>(k)) scene.point_owner[i] = -1;
   }
   p.points.clear();
-  if (scene.confidence.size() != scene.cloud.size()) scene.confidence.assign(scene.cloud.size(), -1.0f);
+  if (scene.confidence.size() != scene.cloud.size())
+    scene.confidence.assign(scene.cloud.size(), -1.0f);
   const double reach = 0.5 * p.box.size.head<2>().norm() + 0.05;
   for (std::size_t i = 0; i < scene.cloud.size(); ++i) {
     const Eigen::Vector3d q = scene.cloud.points[i].cast<double>();
@@ -115,7 +116,8 @@ void assignPoints(SceneData& scene, std::size_t k) {
     if (scene.point_owner[i] < 0) scene.point_owner[i] = static_cast<int>(k);
     if (p.vertices.rows() > 0) {
       const double d2 = (p.vertices.rowwise() - q.transpose()).rowwise().squaredNorm().minCoeff();
-      scene.confidence[i] = std::max(scene.confidence[i], static_cast<float>(std::exp(-d2 / (2 * 0.05 * 0.05))));
+      scene.confidence[i] =
+          std::max(scene.confidence[i], static_cast<float>(std::exp(-d2 / (2 * 0.05 * 0.05))));
     }
   }
 }

@@ -28,9 +28,9 @@ JointPositions jointsFromJson(const nlohmann::json& json, const std::string& wha
   if (!json.is_array() || json.size() != kNumJoints)
     throw InputError(what + ": 'joints' must hold 24 [x, y, z]");
   for (int a = 0; a < kNumJoints; ++a) {
-    joints.row(a) = keypointFromJson(json[static_cast<std::size_t>(a)],
-                                     fmt::format("{}: joint {}", what, a))
-                        .transpose();
+    joints.row(a) =
+        keypointFromJson(json[static_cast<std::size_t>(a)], fmt::format("{}: joint {}", what, a))
+            .transpose();
   }
   return joints;
 }

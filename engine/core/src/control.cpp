@@ -10,10 +10,14 @@ bool Control::report(const Progress& p) const {
 
 const char* terminationName(Termination t) {
   switch (t) {
-    case Termination::kConverged: return "converged";
-    case Termination::kNoConvergence: return "no_convergence";
-    case Termination::kFailure: return "failure";
-    case Termination::kCancelled: return "cancelled";
+    case Termination::kConverged:
+      return "converged";
+    case Termination::kNoConvergence:
+      return "no_convergence";
+    case Termination::kFailure:
+      return "failure";
+    case Termination::kCancelled:
+      return "cancelled";
   }
   return "failure";
 }

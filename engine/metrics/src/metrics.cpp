@@ -88,11 +88,14 @@ EdgeErrors perEdgeError(const Points3& predicted, const Points3& truth, const Fa
     for (int k = 0; k < 3; ++k) {
       int a = faces(f, k), b = faces(f, (k + 1) % 3);
       if (a > b) std::swap(a, b);
-      if (!seen.insert((static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b)).second) continue;
+      if (!seen.insert((static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b))
+               .second)
+        continue;
       const double gt = (truth.row(a) - truth.row(b)).norm();
       out.edges.push_back({a, b});
-      out.error.push_back(gt == 0.0 ? std::numeric_limits<double>::quiet_NaN()
-                                    : std::abs((predicted.row(a) - predicted.row(b)).norm() - gt) / gt);
+      out.error.push_back(gt == 0.0
+                              ? std::numeric_limits<double>::quiet_NaN()
+                              : std::abs((predicted.row(a) - predicted.row(b)).norm() - gt) / gt);
     }
   }
   return out;

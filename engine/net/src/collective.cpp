@@ -3,10 +3,10 @@
 #include "collective.h"
 
 #include <fmt/format.h>
-#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
-#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include <chrono>
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include "hmr/core/error.h"
 #include "hmr/core/log.h"
@@ -47,7 +47,8 @@ Collective::Collective(const DistributedConfig& config) : config_(config) {
   requireValid(config.Check(), "distributed training");
   if (config.world_size == 1) return;
   impl_ = std::make_unique<Impl>();
-  const auto timeout = std::chrono::milliseconds(static_cast<std::int64_t>(config.timeout_s * 1000));
+  const auto timeout =
+      std::chrono::milliseconds(static_cast<std::int64_t>(config.timeout_s * 1000));
   guarded(config_, "the rendezvous", [&] {
     c10d::TCPStoreOptions o;
     o.port = static_cast<std::uint16_t>(config.master_port);
@@ -65,7 +66,7 @@ Collective::Collective(const DistributedConfig& config) : config_(config) {
                                    ? c10d::ProcessGroupGloo::createDeviceForInterface(ifname)
                                    : c10d::ProcessGroupGloo::createDefaultDevice());
     impl_->group = c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, config.rank,
-                                                              config.world_size, options);
+                                                               config.world_size, options);
     return 0;
   });
   logger().info("distributed training: rank {} of {} (local rank {}, {}), rendezvous {}:{}",
@@ -78,7 +79,8 @@ Collective::~Collective() = default;
 void Collective::sum(std::vector<torch::Tensor>& tensors, const char* what) {
   if (!impl_ || tensors.empty()) return;
   std::vector<torch::Tensor> flat;
-  for (const auto& t : tensors) flat.push_back(t.detach().to(tensors[0].scalar_type()).reshape({-1}));
+  for (const auto& t : tensors)
+    flat.push_back(t.detach().to(tensors[0].scalar_type()).reshape({-1}));
   std::vector<torch::Tensor> buffer = {torch::cat(flat)};
   guarded(config_, what, [&] {
     impl_->group->allreduce(buffer)->wait();

@@ -112,8 +112,7 @@ const JsonFields<TrainConfig>& trainFields() {
 
 std::string NetConfig::Check() const {
   OptionCheck c;
-  c.require(num_points >= 16 && num_points <= 65536, "num_points", "lie in [16, 65536]",
-            num_points)
+  c.require(num_points >= 16 && num_points <= 65536, "num_points", "lie in [16, 65536]", num_points)
       .require(point_tokens >= 1 && point_tokens <= num_points, "point_tokens",
                "lie in [1, num_points]", point_tokens)
       .require(channels.size() == grid_m.size() + 1 && !channels.empty(), "channels",
@@ -134,12 +133,13 @@ std::string NetConfig::Check() const {
       .require(ik_joint_sigma_m > 0, "ik_joint_sigma_m", "be > 0", ik_joint_sigma_m)
       .require(ik_shape_weight >= 0, "ik_shape_weight", "be >= 0", ik_shape_weight)
       .require(ik_pose_weight >= 0, "ik_pose_weight", "be >= 0", ik_pose_weight)
-      .require(ik_prior_shape_weight >= 0, "ik_prior_shape_weight", "be >= 0", ik_prior_shape_weight)
+      .require(ik_prior_shape_weight >= 0, "ik_prior_shape_weight", "be >= 0",
+               ik_prior_shape_weight)
       .require(mesh_head == "mrn" || mesh_head == "direct", "mesh_head", "be mrn or direct",
                mesh_head);
   for (std::size_t i = 0; i < channels.size(); ++i)
-    c.require(channels[i] >= groups && channels[i] % groups == 0,
-              fmt::format("channels[{}]", i), "be a multiple of groups", channels[i]);
+    c.require(channels[i] >= groups && channels[i] % groups == 0, fmt::format("channels[{}]", i),
+              "be a multiple of groups", channels[i]);
   for (std::size_t i = 0; i < grid_m.size(); ++i)
     c.require(grid_m[i] > 0, fmt::format("grid_m[{}]", i), "be > 0", grid_m[i]);
   return c.problem();
@@ -174,8 +174,8 @@ std::string TrainConfig::Check() const {
       .require(e2e_batch >= 1, "e2e_batch", "be >= 1", e2e_batch)
       .require(lr > 0, "lr", "be > 0", lr)
       .require(e2e_lr > 0, "e2e_lr", "be > 0", e2e_lr)
-      .require(e2e_prn_gradient >= 0 && e2e_prn_gradient <= 1, "e2e_prn_gradient",
-               "lie in [0, 1]", e2e_prn_gradient)
+      .require(e2e_prn_gradient >= 0 && e2e_prn_gradient <= 1, "e2e_prn_gradient", "lie in [0, 1]",
+               e2e_prn_gradient)
       .require(shape_steps >= 0, "shape_steps", "be >= 0", shape_steps)
       .require(shape_steps == 0 || net.shape_head, "shape_steps",
                "be 0 unless net.shape_head is true (stage 3 trains that head)", shape_steps)

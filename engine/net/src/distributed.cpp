@@ -51,13 +51,15 @@ std::string firstSlurmHost(const std::string& nodelist) {
   // prefix[a-b,c]: the prefix and the first number as written (its zero padding kept).
   const std::size_t end = nodelist.find_first_of("-,]", bracket + 1);
   return nodelist.substr(0, bracket) +
-         nodelist.substr(bracket + 1, (end == std::string::npos ? nodelist.size() : end) - bracket - 1);
+         nodelist.substr(bracket + 1,
+                         (end == std::string::npos ? nodelist.size() : end) - bracket - 1);
 }
 
 DistributedConfig distributedFromEnvironment(const EnvironmentLookup& env) {
   DistributedConfig c;
   constexpr long long kMaxRanks = 1 << 20;
-  const auto number = [&](const char* name, long long lo, long long hi) -> std::optional<long long> {
+  const auto number = [&](const char* name, long long lo,
+                          long long hi) -> std::optional<long long> {
     const std::optional<std::string> v = env(name);
     if (!v) return std::nullopt;
     return integerOf(name, *v, lo, hi);
@@ -84,7 +86,7 @@ DistributedConfig distributedFromEnvironment(const EnvironmentLookup& env) {
     if (const auto addr = env("MASTER_ADDR")) {
       c.master_addr = *addr;
     } else if (const auto nodes = env("SLURM_STEP_NODELIST") ? env("SLURM_STEP_NODELIST")
-                                                               : env("SLURM_NODELIST")) {
+                                                             : env("SLURM_NODELIST")) {
       c.master_addr = firstSlurmHost(*nodes);
     } else if (const auto launch = env("SLURM_LAUNCH_NODE_IPADDR")) {
       c.master_addr = *launch;

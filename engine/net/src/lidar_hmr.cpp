@@ -1,7 +1,6 @@
 // The inference API of the learned engine.
-#include <fmt/format.h>
-
 #include <dlfcn.h>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
@@ -63,7 +62,8 @@ const torch::Tensor& mirroredJointIndex(bool with_background) {
     std::vector<int64_t> index;
     for (const int joint : kEvalJoints) {
       const int twin = kMirrorJoint[static_cast<std::size_t>(joint)];
-      index.push_back(std::find(kEvalJoints.begin(), kEvalJoints.end(), twin) - kEvalJoints.begin());
+      index.push_back(std::find(kEvalJoints.begin(), kEvalJoints.end(), twin) -
+                      kEvalJoints.begin());
     }
     if (background) index.push_back(kNetJoints);
     return torch::tensor(index, torch::kLong);
@@ -85,8 +85,8 @@ net::PrnOutput averageFlips(const net::PrnOutput& both, int64_t b) {
   out.voted_mask = first(both.voted_mask);
   out.point_tokens = first(both.point_tokens);
   out.joints = 0.5 * (first(both.joints) + mirrorY(both.joints.slice(0, b).index_select(1, swap)));
-  out.seg_logits =
-      0.5 * (first(both.seg_logits) + both.seg_logits.slice(0, b).index_select(2, mirroredJointIndex(true)));
+  out.seg_logits = 0.5 * (first(both.seg_logits) +
+                          both.seg_logits.slice(0, b).index_select(2, mirroredJointIndex(true)));
   return out;
 }
 
@@ -104,7 +104,9 @@ LidarHmrNet::LidarHmrNet(LidarHmrNet&&) noexcept = default;
 LidarHmrNet& LidarHmrNet::operator=(LidarHmrNet&&) noexcept = default;
 LidarHmrNet::~LidarHmrNet() = default;
 
-void LidarHmrNet::setThreads(int threads) { at::set_num_threads(std::max(1, threads)); }
+void LidarHmrNet::setThreads(int threads) {
+  at::set_num_threads(std::max(1, threads));
+}
 
 std::string LidarHmrNet::blasLibrary() {
   Dl_info info{};
@@ -116,8 +118,12 @@ std::string LidarHmrNet::blasLibrary() {
   return ec || real == file ? file.string() : fmt::format("{} ({})", file.string(), real.string());
 }
 
-const NetConfig& LidarHmrNet::config() const { return impl_->config; }
-const BodyModel& LidarHmrNet::model() const { return *impl_->model; }
+const NetConfig& LidarHmrNet::config() const {
+  return impl_->config;
+}
+const BodyModel& LidarHmrNet::model() const {
+  return *impl_->model;
+}
 
 std::int64_t LidarHmrNet::numParameters() const {
   std::int64_t n = 0;
@@ -208,13 +214,14 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
     }
   }
   const auto t1 = Clock::now();
-  const net::PrnOutput prn = m.config.flip_test
-                                 ? averageFlips(m.module->prn(torch::cat({points, mirrorY(points)})), b)
-                                 : m.module->prn(points);
+  const net::PrnOutput prn =
+      m.config.flip_test ? averageFlips(m.module->prn(torch::cat({points, mirrorY(points)})), b)
+                         : m.module->prn(points);
   const auto t2 = Clock::now();
   const net::MrnOutput mrn = m.module->mrn(prn);
   const torch::Tensor head_betas =
-      m.shape_head ? m.shape_head->forward(prn, mrn).to(torch::kDouble).contiguous() : torch::Tensor();
+      m.shape_head ? m.shape_head->forward(prn, mrn).to(torch::kDouble).contiguous()
+                   : torch::Tensor();
   const auto t3 = Clock::now();
   // One after another, on this thread: the MeshIK and its polish without the pose prior (`free`),
   // then the polish continued under it (`ik`; the same body when ik_pose_weight is 0).
@@ -230,11 +237,13 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
     const Points3 mesh = net::toPoints(mrn.levels[0][ci]);
     Eigen::VectorXd betas;
     if (head_betas.defined())
-      betas = Eigen::Map<const Eigen::VectorXd>(head_betas[ci].data_ptr<double>(), head_betas.size(1));
+      betas =
+          Eigen::Map<const Eigen::VectorXd>(head_betas[ci].data_ptr<double>(), head_betas.size(1));
     // With the shape head its betas start the shape and centre both polishes' betas priors.
     const Eigen::VectorXd* head = head_betas.defined() ? &betas : nullptr;
     free.push_back(m.ik->solve(mesh, head, &joints, head));
-    ik.push_back(m.ik_prior ? m.ik_prior->refine(mesh, free.back().params, &joints, head) : free.back());
+    ik.push_back(m.ik_prior ? m.ik_prior->refine(mesh, free.back().params, &joints, head)
+                            : free.back());
   }
   const auto t4 = Clock::now();
   NetTimings times;
@@ -253,7 +262,8 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
       for (Eigen::Index i = 0; i < q.rows(); ++i) p.row(i) = frame.fromNet(q.row(i));
       return p;
     };
-    const Points3 joints = back(net::toPoints(prn.joints[ci])), voted = back(net::toPoints(prn.voted[ci]));
+    const Points3 joints = back(net::toPoints(prn.joints[ci])),
+                  voted = back(net::toPoints(prn.voted[ci]));
     for (int k = 0; k < kNetJoints; ++k) {
       r.prn_joints.row(k) = joints.row(k);
       r.voted[static_cast<std::size_t>(k)] = prn.voted_mask[ci][k].item<bool>();
@@ -261,11 +271,12 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
                                   ? Eigen::RowVector3d(voted.row(k))
                                   : Eigen::RowVector3d::Constant(std::nan(""));
     }
-    for (const torch::Tensor& level : mrn.levels) r.levels.push_back(back(net::toPoints(level[ci])));
+    for (const torch::Tensor& level : mrn.levels)
+      r.levels.push_back(back(net::toPoints(level[ci])));
     // A MeshIK body in the crop's frame: its joints, and its parameters with the root's
     // rotation turned back (the body's in the network's frame).
     const auto toCrop = [&](const MeshIkResult& body, BodyParams& params,
-                             JointPositions& body_joints) {
+                            JointPositions& body_joints) {
       ForwardOptions joints_only;
       joints_only.vertices = false;
       const Points3 ij = back(m.model->forward(body.params, joints_only).joints);
@@ -306,7 +317,8 @@ std::vector<NetResult> LidarHmrNet::infer(const std::vector<PointCloud>& crops) 
       torch::Tensor q = torch::empty({static_cast<int64_t>(missing.size()), 3}, torch::kFloat);
       auto qa = q.accessor<float, 2>();
       for (std::size_t i = 0; i < missing.size(); ++i) {
-        const Eigen::Vector3f p = frames[c].toNet(crop.points[static_cast<std::size_t>(missing[i])]);
+        const Eigen::Vector3f p =
+            frames[c].toNet(crop.points[static_cast<std::size_t>(missing[i])]);
         for (int k = 0; k < 3; ++k) qa[static_cast<int64_t>(i)][k] = p[k];
       }
       const torch::Tensor nearest = torch::cdist(q, points[ci]).argmin(1).contiguous();
@@ -331,7 +343,8 @@ LidarHmrNet::IkResult LidarHmrNet::meshIk(const Points3& mesh) const {
     throw InputError(fmt::format("MeshIK: mesh has {} vertices, the model {}", mesh.rows(),
                                  m.body.num_vertices));
   torch::NoGradGuard guard;
-  const net::IkOutput ik = net::meshIk(m.body, net::toTensor(mesh).unsqueeze(0), net::ikSettings(m.config));
+  const net::IkOutput ik =
+      net::meshIk(m.body, net::toTensor(mesh).unsqueeze(0), net::ikSettings(m.config));
   IkResult r;
   r.vertices = net::toPoints(ik.vertices[0]);
   const Points3 j = net::toPoints(ik.joints[0]);
@@ -345,7 +358,8 @@ LidarHmrNet::IkResult LidarHmrNet::meshIk(const Points3& mesh) const {
   }
   const torch::Tensor betas = ik.betas[0].contiguous();
   r.params.betas = Eigen::Map<const Eigen::VectorXd>(betas.data_ptr<double>(), betas.numel());
-  r.params.transl = r.joints.row(0).transpose() - m.model->restJoints(r.params.betas).row(0).transpose();
+  r.params.transl =
+      r.joints.row(0).transpose() - m.model->restJoints(r.params.betas).row(0).transpose();
   return r;
 }
 

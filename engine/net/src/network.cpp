@@ -57,7 +57,8 @@ struct ProcrustesFn : torch::autograd::Function<ProcrustesFn> {
                                                  torch::autograd::variable_list grads) {
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor &u = saved[0], &sigma = saved[1], &r = saved[2];
-    const torch::Tensor k = torch::matmul(u.transpose(1, 2), torch::matmul(r.transpose(1, 2), torch::matmul(grads[0], u)));
+    const torch::Tensor k = torch::matmul(
+        u.transpose(1, 2), torch::matmul(r.transpose(1, 2), torch::matmul(grads[0], u)));
     const torch::Tensor floor = 1e-6 * sigma.abs().amax(1, true).view({-1, 1, 1}) + 1e-12;
     const torch::Tensor sum = torch::max(sigma.unsqueeze(2) + sigma.unsqueeze(1), floor);
     torch::Tensor z = k / sum;
@@ -66,7 +67,6 @@ struct ProcrustesFn : torch::autograd::Function<ProcrustesFn> {
     return {torch::matmul(y.transpose(1, 2) - y, r.transpose(1, 2))};
   }
 };
-
 
 // k nearest neighbours within each sample of B x N x 3: flat indices into the B*N rows.
 torch::Tensor knnDense(const torch::Tensor& points, int k) {
@@ -78,7 +78,8 @@ torch::Tensor knnDense(const torch::Tensor& points, int k) {
   torch::Tensor d = torch::cdist(points, points);
   d = d.masked_fill((d < 1e-6) & torch::eye(n, torch::kBool).logical_not().unsqueeze(0), 1e3);
   torch::Tensor idx = std::get<1>(d.topk(kk, -1, false, true));
-  if (kk < k) idx = torch::cat({idx, idx.index({Slice(), Slice(), Slice(0, 1)}).expand({b, n, k - kk})}, 2);
+  if (kk < k)
+    idx = torch::cat({idx, idx.index({Slice(), Slice(), Slice(0, 1)}).expand({b, n, k - kk})}, 2);
   idx = idx + (torch::arange(b, torch::kLong) * n).view({b, 1, 1});
   return idx.reshape({b * n, k});
 }
@@ -109,8 +110,9 @@ struct Pooled {
 Pooled gridPool(const torch::Tensor& pos, const torch::Tensor& batch, double grid, int64_t b) {
   torch::NoGradGuard guard;
   const torch::Tensor cell = torch::floor(pos / grid).to(torch::kLong).clamp(-32000, 32000) + 32768;
-  const torch::Tensor key = (((batch * 65536 + cell.select(1, 0)) * 65536 + cell.select(1, 1)) *
-                             65536) + cell.select(1, 2);
+  const torch::Tensor key =
+      (((batch * 65536 + cell.select(1, 0)) * 65536 + cell.select(1, 1)) * 65536) +
+      cell.select(1, 2);
   auto [uniq, inverse] = at::_unique(key, /*sorted=*/true, /*return_inverse=*/true);
   const int64_t m = uniq.size(0);
   Pooled p;
@@ -130,7 +132,9 @@ torch::nn::Sequential mlp(int in, int hidden, int out) {
 
 }  // namespace
 
-torch::Tensor procrustes(const torch::Tensor& h) { return ProcrustesFn::apply(h); }
+torch::Tensor procrustes(const torch::Tensor& h) {
+  return ProcrustesFn::apply(h);
+}
 
 torch::Tensor toTensor(const Points3& p) {
   return torch::from_blob(const_cast<double*>(p.data()), {p.rows(), 3}, torch::kDouble).clone();
@@ -139,7 +143,8 @@ torch::Tensor toTensor(const Points3& p) {
 Points3 toPoints(const torch::Tensor& t) {
   const torch::Tensor d = t.detach().to(torch::kDouble).contiguous().view({-1, 3});
   Points3 out(d.size(0), 3);
-  std::memcpy(out.data(), d.data_ptr<double>(), sizeof(double) * static_cast<std::size_t>(d.numel()));
+  std::memcpy(out.data(), d.data_ptr<double>(),
+              sizeof(double) * static_cast<std::size_t>(d.numel()));
   return out;
 }
 
@@ -288,7 +293,8 @@ torch::Tensor GvaBlockImpl::forward(const torch::Tensor& x, const torch::Tensor&
   const torch::Tensor qi = q(h).unsqueeze(1);
   const torch::Tensor kj = k(h).index_select(0, flat).view({m, kn, c_});
   const torch::Tensor vj = v(h).index_select(0, flat).view({m, kn, c_});
-  const torch::Tensor rel = (pos.index_select(0, flat).view({m, kn, 3}) - pos.unsqueeze(1)) / scale_;
+  const torch::Tensor rel =
+      (pos.index_select(0, flat).view({m, kn, 3}) - pos.unsqueeze(1)) / scale_;
   const torch::Tensor pe = pe2(torch::relu(pe1(rel)));
   const torch::Tensor w = torch::softmax(w2(torch::relu(w1(qi - kj + pe))), 1);  // M x K x G
   const torch::Tensor val = (vj + pe).view({m, kn, g_, c_ / g_});
@@ -313,7 +319,9 @@ torch::Tensor GraphConvImpl::forward(const torch::Tensor& x, const torch::Tensor
 CropFrame cropFrame(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& finite) {
   CropFrame f;
   if (points.empty()) return f;
-  const auto at = [&](std::size_t k) { return points[finite.empty() ? k : static_cast<std::size_t>(finite[k])]; };
+  const auto at = [&](std::size_t k) {
+    return points[finite.empty() ? k : static_cast<std::size_t>(finite[k])];
+  };
   const std::size_t n = finite.empty() ? points.size() : finite.size();
   Eigen::Vector3f lo = at(0), hi = lo;
   for (std::size_t k = 1; k < n; ++k) {
@@ -332,7 +340,8 @@ namespace {
 // libtorch 1.13 warns on stderr that scatter_reduce (the grid pooling's max) "is in beta" the
 // first time it runs; every user command printed it. Other warnings still print.
 struct QuietBetaWarnings : c10::WarningHandler {
-  void process(const c10::SourceLocation& where, const std::string& msg, const bool verbatim) override {
+  void process(const c10::SourceLocation& where, const std::string& msg,
+               const bool verbatim) override {
     if (msg.find("is in beta") != std::string::npos) return;
     c10::WarningHandler::process(where, msg, verbatim);
   }
@@ -349,13 +358,18 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
   embed = register_module("embed", torch::nn::Linear(3, c0));
   // The neighbour spacing of level s: about half the first grid cell at the points, the cell
   // size of the grid that pooled the level otherwise.
-  const auto spacing = [&](std::size_t s) { return s == 0 ? 0.5 * cfg.grid_m[0] : cfg.grid_m[s - 1]; };
+  const auto spacing = [&](std::size_t s) {
+    return s == 0 ? 0.5 * cfg.grid_m[0] : cfg.grid_m[s - 1];
+  };
   for (std::size_t s = 0; s < ch.size(); ++s) {
-    enc.push_back(register_module(fmt::format("enc{}", s), GvaBlock(ch[s], cfg.groups, spacing(s))));
+    enc.push_back(
+        register_module(fmt::format("enc{}", s), GvaBlock(ch[s], cfg.groups, spacing(s))));
     if (s > 0) {
-      down.push_back(register_module(fmt::format("down{}", s), torch::nn::Linear(ch[s - 1], ch[s])));
+      down.push_back(
+          register_module(fmt::format("down{}", s), torch::nn::Linear(ch[s - 1], ch[s])));
       up.push_back(register_module(fmt::format("up{}", s), torch::nn::Linear(ch[s], ch[s - 1])));
-      dec.push_back(register_module(fmt::format("dec{}", s), GvaBlock(ch[s - 1], cfg.groups, spacing(s - 1))));
+      dec.push_back(register_module(fmt::format("dec{}", s),
+                                    GvaBlock(ch[s - 1], cfg.groups, spacing(s - 1))));
     }
   }
   offset_head = register_module("offset_head", mlp(3 * c0, 64, 3));
@@ -380,7 +394,8 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
   }
   // MRN
   const int top = static_cast<int>(body.levels.size()) - 1;
-  start_tokens = register_module("start_tokens", torch::nn::Linear(3 * kNetJoints, level_sizes[top] * d));
+  start_tokens =
+      register_module("start_tokens", torch::nn::Linear(3 * kNetJoints, level_sizes[top] * d));
   start_pos = register_module("start_pos", torch::nn::Linear(3 * kNetJoints, level_sizes[top] * 3));
   mrn_points = register_module("mrn_points", torch::nn::Linear(d, d));
   for (int l = 0; l <= top; ++l) {
@@ -393,10 +408,10 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
       attention_index.push_back(-1);
     }
     level_gcn.push_back(register_module(fmt::format("level{}_gcn", l), GraphConv(d)));
-    level_embed.push_back(n <= cfg.embed_max_vertices
-                              ? register_parameter(fmt::format("level{}_embed", l),
-                                                   torch::randn({n, d}) * 0.02)
-                              : torch::Tensor());
+    level_embed.push_back(
+        n <= cfg.embed_max_vertices
+            ? register_parameter(fmt::format("level{}_embed", l), torch::randn({n, d}) * 0.02)
+            : torch::Tensor());
   }
   child0 = register_module("child0", torch::nn::Linear(d, d));
   child1 = register_module("child1", torch::nn::Linear(d, d));
@@ -405,15 +420,17 @@ LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensor
   // those start as the model's template at the coarsest level (centred on its bounding box,
   // as the network frame centres a crop), not as a random cloud metres wide, which kept the
   // first end-to-end steps far from any body.
-  decoder = register_module("decoder", torch::nn::Sequential(torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})),
-                                                             torch::nn::Linear(d, 32), torch::nn::ReLU(),
-                                                             torch::nn::Linear(32, 3)));
+  decoder = register_module(
+      "decoder",
+      torch::nn::Sequential(torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})),
+                            torch::nn::Linear(d, 32), torch::nn::ReLU(), torch::nn::Linear(32, 3)));
   {
     torch::NoGradGuard guard;
     auto last = decoder->ptr<torch::nn::LinearImpl>(3);
     last->weight.zero_();
     last->bias.zero_();
-    const torch::Tensor coarse = coarsenLevels(body, centred.unsqueeze(0))[static_cast<std::size_t>(top)][0];
+    const torch::Tensor coarse =
+        coarsenLevels(body, centred.unsqueeze(0))[static_cast<std::size_t>(top)][0];
     start_pos->weight.mul_(0.1);
     start_pos->bias.copy_(coarse.reshape({-1}));
   }
@@ -429,17 +446,22 @@ torch::Tensor pairwiseDistances(const torch::Tensor& p) {
 }
 }  // namespace
 
-int64_t shapePooled(const NetConfig& c) { return 2 * c.channels[0] + c.token_dim; }
+int64_t shapePooled(const NetConfig& c) {
+  return 2 * c.channels[0] + c.token_dim;
+}
 int64_t shapeInputs(const NetConfig& c, const BodyTensors& body) {
   const int64_t top = body.levels.back().num_vertices;
   return kNetJoints * (kNetJoints - 1) / 2 + top * (top - 1) / 2 + 2 * kNetJoints + shapePooled(c);
 }
 
 ShapeHeadImpl::ShapeHeadImpl(const NetConfig& config, const BodyTensors& body) {
-  pooled_norm = register_module("pooled_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({shapePooled(config)})));
-  mlp = register_module("mlp", torch::nn::Sequential(torch::nn::Linear(shapeInputs(config, body), kShapeHidden),
-                                                     torch::nn::ReLU(), torch::nn::Linear(kShapeHidden, kShapeHidden),
-                                                     torch::nn::ReLU(), torch::nn::Linear(kShapeHidden, body.num_betas)));
+  pooled_norm = register_module(
+      "pooled_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({shapePooled(config)})));
+  mlp = register_module(
+      "mlp",
+      torch::nn::Sequential(torch::nn::Linear(shapeInputs(config, body), kShapeHidden),
+                            torch::nn::ReLU(), torch::nn::Linear(kShapeHidden, kShapeHidden),
+                            torch::nn::ReLU(), torch::nn::Linear(kShapeHidden, body.num_betas)));
   // Starts at the mean shape (betas 0).
   torch::NoGradGuard guard;
   auto last = mlp->ptr<torch::nn::LinearImpl>(4);
@@ -453,12 +475,14 @@ torch::Tensor ShapeHeadImpl::forward(const PrnOutput& prn, const MrnOutput& mrn)
   // Girth: per joint, the segmentation-weighted mean distance of its points from the joint (the
   // surface lies about a limb's radius from its joint whichever side the sensor saw), and the
   // log of their total weight (how much of that part was seen).
-  const torch::Tensor p = torch::softmax(prn.seg_logits, -1).index({Slice(), Slice(), Slice(0, kNetJoints)});
+  const torch::Tensor p =
+      torch::softmax(prn.seg_logits, -1).index({Slice(), Slice(), Slice(0, kNetJoints)});
   const torch::Tensor mass = p.sum(1);  // B x 15
   const torch::Tensor radius = (p * torch::cdist(prn.points, prn.joints)).sum(1) / (mass + 1e-3);
-  return mlp->forward(torch::cat({pairwiseDistances(prn.joints), pairwiseDistances(mrn.levels.back()),
-                                  radius, torch::log1p(mass), pooled_norm(pooled)},
-                                 1));
+  return mlp->forward(
+      torch::cat({pairwiseDistances(prn.joints), pairwiseDistances(mrn.levels.back()), radius,
+                  torch::log1p(mass), pooled_norm(pooled)},
+                 1));
 }
 
 bool isMeshHeadParameter(const std::string& name) {
@@ -496,10 +520,10 @@ PrnOutput LidarHmrModuleImpl::prn(const torch::Tensor& points) {
   PrnOutput out;
   out.points = points;
   out.features = x.view({b, n, -1});
-  const torch::Tensor g = torch::cat(
-      {out.features, std::get<0>(out.features.max(1, true)).expand_as(out.features),
-       out.features.mean(1, true).expand_as(out.features)},
-      2);
+  const torch::Tensor g =
+      torch::cat({out.features, std::get<0>(out.features.max(1, true)).expand_as(out.features),
+                  out.features.mean(1, true).expand_as(out.features)},
+                 2);
   out.offsets = offset_head->forward(g);
   out.seg_logits = seg_head->forward(g);
   const torch::Tensor prob = torch::softmax(out.seg_logits, -1);
@@ -518,9 +542,9 @@ PrnOutput LidarHmrModuleImpl::prn(const torch::Tensor& points) {
     gate = torch::one_hot(arg.clamp_max(kNetJoints - 1), kNetJoints).to(points.dtype()) *
            keep.to(points.dtype()).unsqueeze(-1);
   }
-  const torch::Tensor w = fg * gate;                               // B x N x 15
-  const torch::Tensor cand = points + out.offsets;                 // B x N x 3
-  const torch::Tensor mass = w.sum(1);                             // B x 15
+  const torch::Tensor w = fg * gate;                // B x N x 15
+  const torch::Tensor cand = points + out.offsets;  // B x N x 3
+  const torch::Tensor mass = w.sum(1);              // B x 15
   out.voted_mask = (mass > cfg.vote_min_mass).detach();
   const torch::Tensor maskf = out.voted_mask.to(points.dtype()).unsqueeze(-1);
   out.voted = torch::einsum("bnj,bnc->bjc", {w, cand}) / (mass.unsqueeze(-1) + 1e-6) * maskf;
@@ -528,9 +552,8 @@ PrnOutput LidarHmrModuleImpl::prn(const torch::Tensor& points) {
   const int64_t t = cfg.point_tokens;
   torch::Tensor z = torch::cat(
       {joint_in(torch::cat({out.voted, 1 - maskf}, 2)) + joint_embed.unsqueeze(0),
-       point_in(torch::cat({out.features.index({Slice(), Slice(0, t)}),
-                            points.index({Slice(), Slice(0, t)})},
-                           2))},
+       point_in(torch::cat(
+           {out.features.index({Slice(), Slice(0, t)}), points.index({Slice(), Slice(0, t)})}, 2))},
       1);
   for (auto& blk : refine) z = blk(z);
   out.joints = out.voted + refine_out->forward(z.index({Slice(), Slice(0, kNetJoints)}));
@@ -559,8 +582,8 @@ MrnOutput LidarHmrModuleImpl::mrn(const PrnOutput& prn) {
     const auto ul = static_cast<std::size_t>(l);
     const int64_t n = level_sizes[ul];
     if (attention_index[ul] >= 0) {
-      const torch::Tensor z =
-          level_attention[static_cast<std::size_t>(attention_index[ul])](torch::cat({tokens, pts}, 1));
+      const torch::Tensor z = level_attention[static_cast<std::size_t>(attention_index[ul])](
+          torch::cat({tokens, pts}, 1));
       tokens = z.index({Slice(), Slice(0, n)});
       pts = z.index({Slice(), Slice(n, torch::indexing::None)});
     }

@@ -16,24 +16,24 @@ namespace hmr::net {
 // Body-model constants as tensors (double; cast to the input's dtype where used).
 struct BodyTensors {
   int num_vertices = 0, num_betas = 0;
-  torch::Tensor v_template;  // V x 3
-  torch::Tensor shapedirs;   // V x 3 x B
-  torch::Tensor posedirs;    // V x 3 x 207 or undefined
-  torch::Tensor j_regressor; // 24 x V (dense)
-  torch::Tensor weights;     // V x 24 (dense)
-  torch::Tensor faces;       // F x 3 (long)
+  torch::Tensor v_template;   // V x 3
+  torch::Tensor shapedirs;    // V x 3 x B
+  torch::Tensor posedirs;     // V x 3 x 207 or undefined
+  torch::Tensor j_regressor;  // 24 x V (dense)
+  torch::Tensor weights;      // V x 24 (dense)
+  torch::Tensor faces;        // F x 3 (long)
   std::vector<int> parents;
   // MeshIK: per joint the vertex set and its V x 24 weight rows.
   std::vector<torch::Tensor> ik_sets, ik_weights;  // long (n_k), double (n_k x 24)
-  torch::Tensor shape_rows;  // vertices used by the shape solve (every 16th)
+  torch::Tensor shape_rows;                        // vertices used by the shape solve (every 16th)
   struct Level {
     int num_vertices = 0;
-    torch::Tensor parent;      // long, per vertex of the next finer level (level > 0)
-    torch::Tensor child_slot;  // long, 0 or 1, per vertex of the next finer level
-    torch::Tensor child_count; // double, per vertex of this level
-    torch::Tensor adjacency;   // sparse, row-normalised (I + A), float
-    torch::Tensor edges;       // long E x 2
-    torch::Tensor faces;       // long F x 3
+    torch::Tensor parent;       // long, per vertex of the next finer level (level > 0)
+    torch::Tensor child_slot;   // long, 0 or 1, per vertex of the next finer level
+    torch::Tensor child_count;  // double, per vertex of this level
+    torch::Tensor adjacency;    // sparse, row-normalised (I + A), float
+    torch::Tensor edges;        // long E x 2
+    torch::Tensor faces;        // long F x 3
   };
   std::vector<Level> levels;  // 0: full mesh
 };
@@ -55,7 +55,8 @@ struct CropFrame {
   }
 };
 // From the points (their bounding box; `finite` lists the ones to use, empty: all).
-CropFrame cropFrame(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& finite = {});
+CropFrame cropFrame(const std::vector<Eigen::Vector3f>& points,
+                    const std::vector<int>& finite = {});
 
 // Ground-truth mesh at every level (recursive mean of children), from B x V x 3.
 std::vector<torch::Tensor> coarsenLevels(const BodyTensors& body, const torch::Tensor& level0);
@@ -95,13 +96,13 @@ struct GraphConvImpl : torch::nn::Module {
 TORCH_MODULE(GraphConv);
 
 struct PrnOutput {
-  torch::Tensor points;      // B x N x 3, the input
-  torch::Tensor features;    // B x N x C0
-  torch::Tensor offsets;     // B x N x 3
-  torch::Tensor seg_logits;  // B x N x 16 (background last)
-  torch::Tensor voted;       // B x 15 x 3 (0 where not voted)
-  torch::Tensor voted_mask;  // B x 15 bool
-  torch::Tensor joints;      // B x 15 x 3, refined
+  torch::Tensor points;        // B x N x 3, the input
+  torch::Tensor features;      // B x N x C0
+  torch::Tensor offsets;       // B x N x 3
+  torch::Tensor seg_logits;    // B x N x 16 (background last)
+  torch::Tensor voted;         // B x 15 x 3 (0 where not voted)
+  torch::Tensor voted_mask;    // B x 15 bool
+  torch::Tensor joints;        // B x 15 x 3, refined
   torch::Tensor point_tokens;  // B x T x D
 };
 
@@ -130,7 +131,9 @@ torch::Tensor procrustes(const torch::Tensor& h);
 
 // MeshIK as a differentiable layer (solve layer's MeshIk without its Gauss-Newton polish).
 IkOutput meshIk(const BodyTensors& body, const torch::Tensor& mesh, const IkSettings& s = {});
-inline IkSettings ikSettings(const NetConfig& c) { return {c.ik_pose_sweeps, c.ik_shape_rounds, 1e-6}; }
+inline IkSettings ikSettings(const NetConfig& c) {
+  return {c.ik_pose_sweeps, c.ik_shape_rounds, 1e-6};
+}
 // LBS of the model for global rotations (B x 24 x 3 x 3), betas and the posed root.
 IkOutput skin(const BodyTensors& body, const torch::Tensor& global, const torch::Tensor& betas,
               const torch::Tensor& root);
@@ -155,7 +158,7 @@ struct LidarHmrModuleImpl : torch::nn::Module {
   // MRN
   torch::nn::Linear start_tokens{nullptr}, start_pos{nullptr}, mrn_points{nullptr};
   std::vector<AttentionBlock> level_attention;  // per level that has attention (else empty)
-  std::vector<int> attention_index;            // level -> index into level_attention or -1
+  std::vector<int> attention_index;             // level -> index into level_attention or -1
   std::vector<GraphConv> level_gcn;
   std::vector<torch::Tensor> level_embed;  // undefined where a level has none
   torch::nn::Linear child0{nullptr}, child1{nullptr};
@@ -212,8 +215,9 @@ struct Targets {
 struct BatchShare {
   double fraction = 1;
   std::function<torch::Tensor(const torch::Tensor&)> total;  // sums a count over the ranks
-  torch::Tensor mean(const torch::Tensor& x) const;            // x.mean() * fraction
-  torch::Tensor ratio(const torch::Tensor& num, const torch::Tensor& den) const;  // num / total(den)
+  torch::Tensor mean(const torch::Tensor& x) const;          // x.mean() * fraction
+  torch::Tensor ratio(const torch::Tensor& num,
+                      const torch::Tensor& den) const;  // num / total(den)
 };
 torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::string, double>& terms,
                       const BatchShare& share = {});
@@ -222,10 +226,12 @@ torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOu
                        const BatchShare& share = {});
 // Mean rest-pose vertex distance (m) between the shapes of `betas` and `truth` (B x nb each),
 // over the shape solve's vertices (BodyTensors::shape_rows): what a beta error does to the body.
-torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth);
+torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas,
+                             const torch::Tensor& truth);
 // The mean relative edge-length error of the same rest-pose shapes (MPERE's shape part: at the
 // true pose, a body's MPERE comes from its betas alone).
-torch::Tensor restShapeEdgeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth);
+torch::Tensor restShapeEdgeError(const BodyTensors& body, const torch::Tensor& betas,
+                                 const torch::Tensor& truth);
 
 // Weights file: an archive with "format", "body_model_hash", "config", the module under
 // "model" and the shape head (when the config has one) under "shape_head". readWeightsHeader

@@ -1,7 +1,5 @@
 // The differentiable body: skinning and MeshIK as torch layers (training; inference runs the solve
 // layer's MeshIk).
-#include "network.h"
-
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
@@ -11,7 +9,7 @@
 #include <set>
 
 #include "hmr/core/error.h"
-
+#include "network.h"
 
 namespace hmr::net {
 
@@ -26,8 +24,9 @@ std::vector<torch::Tensor> unstackJoints(const torch::Tensor& t) {
 }
 
 // Chain positions: P_0 = root, P_k = P_p + G_p (J_k - J_p).
-std::vector<torch::Tensor> chain(const std::vector<int>& parents, const std::vector<torch::Tensor>& g,
-                                 const torch::Tensor& j, const torch::Tensor& root) {
+std::vector<torch::Tensor> chain(const std::vector<int>& parents,
+                                 const std::vector<torch::Tensor>& g, const torch::Tensor& j,
+                                 const torch::Tensor& root) {
   std::vector<torch::Tensor> p(kNumJoints);
   for (int k = 0; k < kNumJoints; ++k) {
     const int q = parents[static_cast<std::size_t>(k)];
@@ -41,7 +40,8 @@ std::vector<torch::Tensor> chain(const std::vector<int>& parents, const std::vec
   return p;
 }
 
-torch::Tensor localFromGlobalT(const std::vector<int>& parents, const std::vector<torch::Tensor>& g) {
+torch::Tensor localFromGlobalT(const std::vector<int>& parents,
+                               const std::vector<torch::Tensor>& g) {
   std::vector<torch::Tensor> l;
   for (int k = 0; k < kNumJoints; ++k) {
     const int q = parents[static_cast<std::size_t>(k)];
@@ -78,7 +78,7 @@ void solveShape(const BodyTensors& body, const std::vector<torch::Tensor>& g,
       pb[uk] = pb[uq] + torch::matmul(g[uq], js[k] - js[q]);
     }
   }
-  const torch::Tensor gg = torch::stack(g, 1);                       // B x 24 x 3 x 3
+  const torch::Tensor gg = torch::stack(g, 1);  // B x 24 x 3 x 3
   const torch::Tensor pcs = torch::stack(pc, 1), pbs = torch::stack(pb, 1);
   const torch::Tensor gx = torch::einsum("bjcd,vd->bvjc", {gg, x0});
   const torch::Tensor gj = torch::einsum("bjcd,jd->bjc", {gg, j0});
@@ -143,8 +143,7 @@ IkOutput meshIk(const BodyTensors& body, const torch::Tensor& mesh, const IkSett
   const torch::Tensor jr = body.j_regressor.to(opt);
   torch::Tensor betas = torch::zeros({b, body.num_betas}, opt);
   const torch::Tensor eye = torch::eye(3, opt).unsqueeze(0).expand({b, 3, 3});
-  std::vector<torch::Tensor> local(kNumJoints, eye), g(kNumJoints), rot(kNumJoints),
-      tr(kNumJoints);
+  std::vector<torch::Tensor> local(kNumJoints, eye), g(kNumJoints), rot(kNumJoints), tr(kNumJoints);
   torch::Tensor root = mesh.mean(1);
   for (int round = 0; round <= s.shape_rounds; ++round) {
     const torch::Tensor rest = vt.unsqueeze(0) + torch::einsum("vck,bk->bvc", {sd, betas});
@@ -189,8 +188,8 @@ IkOutput meshIk(const BodyTensors& body, const torch::Tensor& mesh, const IkSett
         const torch::Tensor sw = wk.sum();
         const torch::Tensor ww = wk.view({1, -1, 1});
         const torch::Tensor ma = (ww * x).sum(1) / sw, mb = (ww * dst).sum(1) / sw;
-        const torch::Tensor h = torch::einsum(
-            "n,bni,bnj->bij", {wk, x - ma.unsqueeze(1), dst - mb.unsqueeze(1)});
+        const torch::Tensor h =
+            torch::einsum("n,bni,bnj->bij", {wk, x - ma.unsqueeze(1), dst - mb.unsqueeze(1)});
         g[uk] = procrustes(h);
         rot[uk] = g[uk];
         tr[uk] = mb - torch::matmul(g[uk], ma.unsqueeze(-1)).squeeze(-1);

@@ -1,7 +1,5 @@
 // The training losses: the PRN's, the meshes' (every hierarchy level, normals, edges, MeshIK
 // consistency) and the shape head's; a rank's share of them in data-parallel training.
-#include "network.h"
-
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
@@ -11,7 +9,7 @@
 #include <set>
 
 #include "hmr/core/error.h"
-
+#include "network.h"
 
 namespace hmr::net {
 
@@ -27,7 +25,8 @@ torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::stri
                       const BatchShare& share) {
   const torch::Tensor lj = share.mean((out.joints - t.joints15).norm(2, -1));
   const torch::Tensor maskf = out.voted_mask.to(lj.dtype());
-  const torch::Tensor lv = share.ratio(((out.voted - t.joints15).norm(2, -1) * maskf).sum(), maskf.sum());
+  const torch::Tensor lv =
+      share.ratio(((out.voted - t.joints15).norm(2, -1) * maskf).sum(), maskf.sum());
   torch::Tensor label, fg;
   {
     torch::NoGradGuard guard;
@@ -40,7 +39,8 @@ torch::Tensor prnLoss(const PrnOutput& out, const Targets& t, std::map<std::stri
   const torch::Tensor lq = share.fraction == 1 ? lq_mean : lq_mean * share.fraction;
   const torch::Tensor target = torch::gather(
       t.joints15, 1, label.clamp_max(kNetJoints - 1).unsqueeze(-1).expand({-1, -1, 3}));
-  const torch::Tensor lmu = share.ratio(((t.points + out.offsets - target).norm(2, -1) * fg).sum(), fg.sum());
+  const torch::Tensor lmu =
+      share.ratio(((t.points + out.offsets - target).norm(2, -1) * fg).sum(), fg.sum());
   terms["joints"] = lj.item<double>();
   terms["votes"] = lv.item<double>();
   terms["seg"] = lq.item<double>();
@@ -55,17 +55,19 @@ torch::Tensor l1Vertices(const torch::Tensor& a, const torch::Tensor& b) {
 }
 
 torch::Tensor edgeLengths(const torch::Tensor& v, const torch::Tensor& edges) {
-  return (v.index_select(1, edges.select(1, 0)) - v.index_select(1, edges.select(1, 1))).norm(2, -1);
+  return (v.index_select(1, edges.select(1, 0)) - v.index_select(1, edges.select(1, 1)))
+      .norm(2, -1);
 }
 
 // L_F of Pose2Mesh / the reference: L1 vertices + L1 joints + 0.1 normals + 20 edges.
-torch::Tensor finalMeshLoss(const BodyTensors& body, const torch::Tensor& v, const torch::Tensor& joints,
-                            const Targets& t, const std::string& prefix,
-                            std::map<std::string, double>& terms) {
+torch::Tensor finalMeshLoss(const BodyTensors& body, const torch::Tensor& v,
+                            const torch::Tensor& joints, const Targets& t,
+                            const std::string& prefix, std::map<std::string, double>& terms) {
   const auto& L = body.levels[0];
   const torch::Tensor lv = l1Vertices(v, t.vertices);
   const torch::Tensor lj = l1Vertices(joints, t.joints24);
-  const torch::Tensor f0 = L.faces.select(1, 0), f1 = L.faces.select(1, 1), f2 = L.faces.select(1, 2);
+  const torch::Tensor f0 = L.faces.select(1, 0), f1 = L.faces.select(1, 1),
+                      f2 = L.faces.select(1, 2);
   torch::Tensor n;
   {
     torch::NoGradGuard guard;
@@ -75,14 +77,17 @@ torch::Tensor finalMeshLoss(const BodyTensors& body, const torch::Tensor& v, con
         torch::nn::functional::NormalizeFuncOptions().dim(-1));
   }
   const auto unit = [](const torch::Tensor& e) {
-    return torch::nn::functional::normalize(e, torch::nn::functional::NormalizeFuncOptions().dim(-1));
+    return torch::nn::functional::normalize(e,
+                                            torch::nn::functional::NormalizeFuncOptions().dim(-1));
   };
-  const torch::Tensor p0 = v.index_select(1, f0), p1 = v.index_select(1, f1), p2 = v.index_select(1, f2);
+  const torch::Tensor p0 = v.index_select(1, f0), p1 = v.index_select(1, f1),
+                      p2 = v.index_select(1, f2);
   const torch::Tensor ln = ((unit(p1 - p0) * n).sum(-1).abs() + (unit(p2 - p0) * n).sum(-1).abs() +
                             (unit(p2 - p1) * n).sum(-1).abs())
                                .mean() /
                            3;
-  const torch::Tensor le = (edgeLengths(v, L.edges) - edgeLengths(t.vertices, L.edges)).abs().mean();
+  const torch::Tensor le =
+      (edgeLengths(v, L.edges) - edgeLengths(t.vertices, L.edges)).abs().mean();
   terms[prefix + "vertices"] = lv.item<double>();
   terms[prefix + "mesh_joints"] = lj.item<double>();
   terms[prefix + "normals"] = ln.item<double>();
@@ -107,18 +112,21 @@ torch::Tensor meshLoss(const BodyTensors& body, const MrnOutput& mrn, const IkOu
   loss = loss + consistency + finalMeshLoss(body, ik.vertices, ik.joints, t, "ik_", terms);
   if (share.fraction == 1) return loss;
   // Every term is a mean over the samples: this rank's share of the batch's.
-  for (const char* k : {"levels", "ik_consistency", "mrn_vertices", "mrn_mesh_joints", "mrn_normals",
-                        "mrn_edges", "ik_vertices", "ik_mesh_joints", "ik_normals", "ik_edges"})
+  for (const char* k :
+       {"levels", "ik_consistency", "mrn_vertices", "mrn_mesh_joints", "mrn_normals", "mrn_edges",
+        "ik_vertices", "ik_mesh_joints", "ik_normals", "ik_edges"})
     terms[k] *= share.fraction;
   return loss * share.fraction;
 }
 
-torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth) {
+torch::Tensor restShapeError(const BodyTensors& body, const torch::Tensor& betas,
+                             const torch::Tensor& truth) {
   const torch::Tensor sd = body.shapedirs.index_select(0, body.shape_rows).to(betas.dtype());
   return (torch::einsum("vck,bk->bvc", {sd, betas - truth}).pow(2).sum(-1) + 1e-12).sqrt().mean();
 }
 
-torch::Tensor restShapeEdgeError(const BodyTensors& body, const torch::Tensor& betas, const torch::Tensor& truth) {
+torch::Tensor restShapeEdgeError(const BodyTensors& body, const torch::Tensor& betas,
+                                 const torch::Tensor& truth) {
   const auto opt = betas.options();
   const torch::Tensor sd = body.shapedirs.to(opt), vt = body.v_template.to(opt).unsqueeze(0);
   const torch::Tensor& edges = body.levels[0].edges;

@@ -1,6 +1,4 @@
 // The weights file (format, body-model hash, config, modules) and the FLOP count per person.
-#include "network.h"
-
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
@@ -10,7 +8,7 @@
 #include <set>
 
 #include "hmr/core/error.h"
-
+#include "network.h"
 
 namespace hmr::net {
 
@@ -57,7 +55,7 @@ FlopCount countFlops(const NetConfig& c, const BodyTensors& body) {
   FlopCount f;
   const double n = c.num_points, k = c.neighbours, g = c.groups, d = c.token_dim;
   const auto gva = [&](double m, double ch) {
-    return 2 * m * (3 * ch * ch + ch * ch + 4 * ch * ch) +     // q k v, proj, feed-forward
+    return 2 * m * (3 * ch * ch + ch * ch + 4 * ch * ch) +        // q k v, proj, feed-forward
            2 * m * k * (3 * ch + ch * ch + ch * g + g * g + ch);  // pos enc, weights, sum
   };
   const auto attention = [&](double s) {
@@ -70,14 +68,14 @@ FlopCount countFlops(const NetConfig& c, const BodyTensors& body) {
     if (s > 0) {
       m /= 4;  // a grid pool keeps about a quarter of the points (measured on synthetic crops)
       f.prn += 2 * m * 4 * prev * ch + 6 * m * m + 2 * 2 * m * ch * prev;  // down, kNN, up
-      f.prn += gva(m * 4, prev);                                         // decoder block
+      f.prn += gva(m * 4, prev);                                           // decoder block
     }
     f.prn += gva(m, ch);
     prev = ch;
   }
   const double c0 = c.channels[0];
   f.prn += 2 * n * (3 * c0 * 64 * 2 + 64 * 3 + 64 * 16);  // heads
-  f.prn += 2 * n * kNetJoints * 3 * 2;                     // votes
+  f.prn += 2 * n * kNetJoints * 3 * 2;                    // votes
   f.prn += 2 * attention(kNetJoints + c.point_tokens) + 2 * kNetJoints * (4 * d + 2 * d * d);
   const int top = static_cast<int>(body.levels.size()) - 1;
   if (c.mesh_head == "direct") {
@@ -89,16 +87,16 @@ FlopCount countFlops(const NetConfig& c, const BodyTensors& body) {
       const double nv = L.num_vertices;
       if (nv <= c.attention_max_vertices) f.mrn += attention(nv + c.point_tokens);
       f.mrn += 2 * nv * 2 * d * d + 2 * static_cast<double>(L.adjacency._nnz()) * d;  // gcn
-      f.mrn += 2 * nv * (d * 32 + 32 * 3);                                             // decoder
-      if (l > 0) f.mrn += 2 * 2 * nv * d * d;                                          // children
+      f.mrn += 2 * nv * (d * 32 + 32 * 3);                                            // decoder
+      if (l > 0) f.mrn += 2 * 2 * nv * d * d;                                         // children
     }
   }
   const double v = body.num_vertices, nb = body.num_betas;
-  f.mesh_ik = 2 * v * 24 * 12 * 2 +                       // sets, removal of the other joints
-              2 * (v / 16) * 24 * 3 * 3 * nb * 2 +          // shape design matrix
-              2 * (3 * v / 16) * (nb + 3) * (nb + 3) +      // normal equations
-              2 * v * (24 * 9 + 9 + 3 * nb + 24 * 3);       // skinning
-  if (c.shape_head) {  // counted with MeshIK, whose betas it gives
+  f.mesh_ik = 2 * v * 24 * 12 * 2 +                     // sets, removal of the other joints
+              2 * (v / 16) * 24 * 3 * 3 * nb * 2 +      // shape design matrix
+              2 * (3 * v / 16) * (nb + 3) * (nb + 3) +  // normal equations
+              2 * v * (24 * 9 + 9 + 3 * nb + 24 * 3);   // skinning
+  if (c.shape_head) {                                   // counted with MeshIK, whose betas it gives
     const double nc = body.levels.back().num_vertices, h = kShapeHidden;
     f.mesh_ik += 2 * static_cast<double>(shapeInputs(c, body)) * h + 2 * h * h + 2 * h * nb +
                  3 * nc * nc + 2 * n * kNetJoints * 5;

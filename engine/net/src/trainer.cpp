@@ -7,11 +7,11 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "collective.h"
 #include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
 #include "hmr/core/log.h"
 #include "hmr/core/random.h"
-#include "collective.h"
 #include "network.h"
 
 namespace hmr {
@@ -61,7 +61,8 @@ struct Trainer::Impl {
   LidarHmrNet::Impl& m() const { return net->impl(); }
 
   // `offset`: the first sample's place in the whole batch (its resampling seed).
-  net::Targets batch(const std::vector<TrainSample>& s, std::uint64_t salt, std::uint64_t offset = 0) const {
+  net::Targets batch(const std::vector<TrainSample>& s, std::uint64_t salt,
+                     std::uint64_t offset = 0) const {
     const auto b = static_cast<int64_t>(s.size());
     const int64_t n = cfg.net.num_points, v = m().body.num_vertices;
     net::Targets t;
@@ -82,9 +83,11 @@ struct Trainer::Impl {
       if (pts.empty()) pts.push_back(x.joints.row(0).transpose().cast<float>());
       const net::CropFrame frame = net::cropFrame(pts);
       const std::vector<int> idx =
-          resampleIndices(pts.size(), static_cast<std::size_t>(n), mixSeed(salt, offset + static_cast<std::uint64_t>(i)));
+          resampleIndices(pts.size(), static_cast<std::size_t>(n),
+                          mixSeed(salt, offset + static_cast<std::uint64_t>(i)));
       for (int64_t j = 0; j < n; ++j) {
-        const Eigen::Vector3f p = frame.toNet(pts[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])]);
+        const Eigen::Vector3f p =
+            frame.toNet(pts[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])]);
         for (int k = 0; k < 3; ++k) pa[i][j][k] = p[k];
       }
       for (int k = 0; k < kNumJoints; ++k) {
@@ -92,8 +95,8 @@ struct Trainer::Impl {
         for (int d = 0; d < 3; ++d) j24[i][k][d] = static_cast<float>(q[d]);
       }
       for (int k = 0; k < kNetJoints; ++k) {
-        const Eigen::Vector3d q =
-            frame.toNet(Eigen::Vector3d(x.joints.row(kEvalJoints[static_cast<std::size_t>(k)]).transpose()));
+        const Eigen::Vector3d q = frame.toNet(
+            Eigen::Vector3d(x.joints.row(kEvalJoints[static_cast<std::size_t>(k)]).transpose()));
         for (int d = 0; d < 3; ++d) j15[i][k][d] = static_cast<float>(q[d]);
       }
       check(x.vertices.rows() == v, "training sample without the model's vertices");
@@ -189,13 +192,15 @@ struct Trainer::Impl {
   // gradient); with more than one rank, rank 0 logs every rank's checksum.
   void checkReplicas() const {
     if (comm->size() == 1) return;
-    const std::vector<std::int64_t> sums = comm->gather(net::checksum(weights()), "the weights check");
+    const std::vector<std::int64_t> sums =
+        comm->gather(net::checksum(weights()), "the weights check");
     if (comm->root()) appendLog({{"replicas_at_step", step}, {"weights_checksums", sums}});
     for (std::size_t r = 1; r < sums.size(); ++r) {
       if (sums[r] != sums[0])
-        throw InvariantError(fmt::format("distributed training: rank {} holds other weights than "
-                                         "rank 0 at step {}",
-                                         r, step));
+        throw InvariantError(
+            fmt::format("distributed training: rank {} holds other weights than "
+                        "rank 0 at step {}",
+                        r, step));
     }
   }
   void setRate(torch::optim::Adam& optimizer) const {
@@ -208,8 +213,11 @@ struct Trainer::Impl {
     log.step = ++step;
     log.seconds = std::chrono::duration<double>(Clock::now() - start).count();
     if (log.step % cfg.log_steps == 0) {
-      nlohmann::json line = {{"step", log.step}, {"stage", log.stage}, {"loss", log.loss},
-                             {"lr", learningRate()}, {"seconds", log.seconds}};
+      nlohmann::json line = {{"step", log.step},
+                             {"stage", log.stage},
+                             {"loss", log.loss},
+                             {"lr", learningRate()},
+                             {"seconds", log.seconds}};
       for (const auto& [k, v] : log.terms) line["terms"][k] = v;
       appendLog(line);
     }
@@ -228,12 +236,14 @@ Trainer::Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config,
     : impl_(std::make_unique<Impl>()) {
   requireValid(config.Check(), "training config");
   requireValid(distributed.Check(), "distributed training");
-  for (const auto& [name, b] : {std::pair{"prn_batch", config.prn_batch}, {"e2e_batch", config.e2e_batch},
+  for (const auto& [name, b] : {std::pair{"prn_batch", config.prn_batch},
+                                {"e2e_batch", config.e2e_batch},
                                 {"shape_batch", config.shape_batch}}) {
     if (b < distributed.world_size)
-      throw InputError(fmt::format("training config: {} ({}) is smaller than the world size ({}): "
-                                   "every rank needs at least one sample of each batch",
-                                   name, b, distributed.world_size));
+      throw InputError(
+          fmt::format("training config: {} ({}) is smaller than the world size ({}): "
+                      "every rank needs at least one sample of each batch",
+                      name, b, distributed.world_size));
   }
   Impl& t = *impl_;
   t.cfg = std::move(config);
@@ -246,7 +256,7 @@ Trainer::Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config,
                                                 torch::optim::AdamOptions(t.cfg.lr));
   if (t.m().shape_head)
     t.shape_adam = std::make_unique<torch::optim::Adam>(t.m().shape_head->parameters(),
-                                                      torch::optim::AdamOptions(t.cfg.shape_lr));
+                                                        torch::optim::AdamOptions(t.cfg.shape_lr));
   createDirectories(t.out);
   t.comm = std::make_unique<net::Collective>(distributed);
   t.checkReplicas();
@@ -256,13 +266,21 @@ Trainer::Trainer(Trainer&&) noexcept = default;
 Trainer& Trainer::operator=(Trainer&&) noexcept = default;
 Trainer::~Trainer() = default;
 
-int Trainer::stepsDone() const { return impl_->step; }
+int Trainer::stepsDone() const {
+  return impl_->step;
+}
 int Trainer::totalSteps() const {
   return impl_->cfg.prn_steps + impl_->cfg.e2e_steps + impl_->cfg.shape_steps;
 }
-const TrainConfig& Trainer::config() const { return impl_->cfg; }
-int Trainer::rank() const { return impl_->comm->rank(); }
-int Trainer::worldSize() const { return impl_->comm->size(); }
+const TrainConfig& Trainer::config() const {
+  return impl_->cfg;
+}
+int Trainer::rank() const {
+  return impl_->comm->rank();
+}
+int Trainer::worldSize() const {
+  return impl_->comm->size();
+}
 
 TrainStep Trainer::step() {
   Impl& t = *impl_;
@@ -374,7 +392,8 @@ TrainValidation Trainer::validate() {
   if (t.val_cache.empty()) {
     for (std::size_t first = chunk * static_cast<std::size_t>(t.comm->rank()); first < total;
          first += chunk * static_cast<std::size_t>(t.comm->size()))
-      t.val_cache.emplace_back(first, t.draw(t.val, first, static_cast<int>(std::min(chunk, total - first))));
+      t.val_cache.emplace_back(
+          first, t.draw(t.val, first, static_cast<int>(std::min(chunk, total - first))));
   }
   TrainValidation v;
   v.step = t.step;
@@ -396,7 +415,8 @@ TrainValidation Trainer::validate() {
       if (t.m().shape_head) {
         const double k = static_cast<double>(part.size());
         t.m().shape_head->eval();
-        const torch::Tensor betas = t.m().shape_head->forward(prn, mrn), zero = torch::zeros_like(target.betas);
+        const torch::Tensor betas = t.m().shape_head->forward(prn, mrn),
+                            zero = torch::zeros_like(target.betas);
         se += k * net::restShapeError(t.m().body, betas, target.betas).item<double>();
         s0 += k * net::restShapeError(t.m().body, zero, target.betas).item<double>();
         ee += k * net::restShapeEdgeError(t.m().body, betas, target.betas).item<double>();
@@ -405,7 +425,8 @@ TrainValidation Trainer::validate() {
     }
   }
   if (t.comm->size() > 1) {
-    std::vector<torch::Tensor> sums = {torch::tensor(std::vector<double>{je, ve, ie, se, s0, ee, e0}, torch::kDouble)};
+    std::vector<torch::Tensor> sums = {
+        torch::tensor(std::vector<double>{je, ve, ie, se, s0, ee, e0}, torch::kDouble)};
     t.comm->sum(sums, "the validation");
     const auto at = [&](int64_t i) { return sums[0][i].item<double>(); };
     je = at(0), ve = at(1), ie = at(2), se = at(3), s0 = at(4), ee = at(5), e0 = at(6);
@@ -476,7 +497,10 @@ bool Trainer::resume() {
     throw IoError(fmt::format(
         "distributed training: rank {} {} {} but rank {} {}: every rank must see the same run "
         "folder (a shared file system)",
-        r, all[r] == -2 ? "could not read" : all[r] == -1 ? "found no checkpoint in" : "resumed",
+        r,
+        all[r] == -2   ? "could not read"
+        : all[r] == -1 ? "found no checkpoint in"
+                       : "resumed",
         (t.out / "checkpoint.pt").string(), t.comm->rank(),
         found == -1 ? "found none" : fmt::format("resumed at step {}", found)));
   }
@@ -514,8 +538,8 @@ bool Trainer::resumeLocal() {
   // A run without the shape head may take one on before stage 3 (the head starts as
   // initialised; a fresh run with the head makes the same first two stages).
   const bool adds_head = !saved_net.shape_head && t.cfg.net.shape_head &&
-                         step.toInt() <= t.cfg.prn_steps + t.cfg.e2e_steps &&
-                         saved.is_object() && withoutShapeStage(saved) == withoutShapeStage(resumeKey(t.cfg));
+                         step.toInt() <= t.cfg.prn_steps + t.cfg.e2e_steps && saved.is_object() &&
+                         withoutShapeStage(saved) == withoutShapeStage(resumeKey(t.cfg));
   if (saved != resumeKey(t.cfg) && !adds_head)
     throw InputError(fmt::format(
         "{}: the checkpoint was made with another training config (only the step counts, "
@@ -573,18 +597,22 @@ void Trainer::startFromPrn(const std::filesystem::path& path) {
     if (net::isMeshHeadParameter(p.key())) continue;
     const torch::Tensor* q = from.find(p.key());
     if (q == nullptr || !q->sizes().equals(p.value().sizes()))
-      throw InputError(fmt::format("{}: its PRN has no parameter '{}' of the shape this config "
-                                   "needs",
-                                   what, p.key()));
+      throw InputError(
+          fmt::format("{}: its PRN has no parameter '{}' of the shape this config "
+                      "needs",
+                      what, p.key()));
     p.value().copy_(*q);
     ++copied;
   }
   t.step = t.cfg.prn_steps;
-  t.samples = static_cast<std::uint64_t>(t.cfg.prn_steps) * static_cast<std::uint64_t>(t.cfg.prn_batch);
+  t.samples =
+      static_cast<std::uint64_t>(t.cfg.prn_steps) * static_cast<std::uint64_t>(t.cfg.prn_batch);
   t.appendLog({{"from_prn", what}, {"parameters", copied}});
 }
 
-void Trainer::saveWeights(const std::filesystem::path& path) const { impl_->net->save(path); }
+void Trainer::saveWeights(const std::filesystem::path& path) const {
+  impl_->net->save(path);
+}
 
 TrainSummary Trainer::run(const Control& control, int max_steps,
                           const std::function<void(const TrainStep&)>& on_step) {
@@ -607,10 +635,13 @@ TrainSummary Trainer::run(const Control& control, int max_steps,
     summary.log.push_back(s);
     if (on_step) on_step(s);
     if (t.step % t.cfg.val_steps == 0 || t.step == total) summary.validations.push_back(validate());
-    const double minutes = std::chrono::duration<double>(Clock::now() - t.last_checkpoint).count() / 60;
-    if (t.step % t.cfg.checkpoint_steps == 0 || minutes >= t.cfg.checkpoint_minutes) saveCheckpoint();
+    const double minutes =
+        std::chrono::duration<double>(Clock::now() - t.last_checkpoint).count() / 60;
+    if (t.step % t.cfg.checkpoint_steps == 0 || minutes >= t.cfg.checkpoint_minutes)
+      saveCheckpoint();
     if (t.step % t.cfg.checkpoint_steps == 0) t.checkReplicas();
-    stop = control.report({static_cast<std::size_t>(t.step), static_cast<std::size_t>(total), stage()});
+    stop = control.report(
+        {static_cast<std::size_t>(t.step), static_cast<std::size_t>(total), stage()});
   }
   if (stop) summary.termination = Termination::kCancelled;
   saveCheckpoint();

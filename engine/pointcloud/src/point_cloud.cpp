@@ -290,10 +290,10 @@ std::optional<Eigen::Vector3d> automaticOrigin(const Eigen::Vector3d& p) {
 void checkPointLimit(const std::filesystem::path& path, std::uint64_t count,
                      std::uint64_t max_points) {
   if (count > max_points) {
-    throw InputError(fmt::format(
-        "{}: {} points exceed the limit of {} points a frame (memory bound; raise the "
-        "read option max_points or split the file)",
-        path.string(), count, max_points));
+    throw InputError(
+        fmt::format("{}: {} points exceed the limit of {} points a frame (memory bound; raise the "
+                    "read option max_points or split the file)",
+                    path.string(), count, max_points));
   }
 }
 

@@ -145,17 +145,19 @@ void evaluateFrame(const FrameResult& result, const std::vector<PersonAnnotation
 nlohmann::json batchSummaryToJson(const BatchSummary& s) {
   nlohmann::json bands = nlohmann::json::array();
   for (const auto& b : s.evaluation.bands) {
-    bands.push_back({{"from_m", b.from_m},
-                     {"to_m", b.to_m},
-                     {"persons", b.persons},
-                     {"found", b.found},
-                     {"recall", b.persons > 0 ? nlohmann::json(static_cast<double>(b.found) / b.persons)
-                                                : nlohmann::json(nullptr)}});
+    bands.push_back(
+        {{"from_m", b.from_m},
+         {"to_m", b.to_m},
+         {"persons", b.persons},
+         {"found", b.found},
+         {"recall", b.persons > 0 ? nlohmann::json(static_cast<double>(b.found) / b.persons)
+                                  : nlohmann::json(nullptr)}});
   }
   const Evaluation& e = s.evaluation;
   nlohmann::json frames = nlohmann::json::array();
   for (const BatchFrameEntry& f : s.frame_log) {
-    nlohmann::json j = {{"index", f.index}, {"id", f.id}, {"status", f.status}, {"persons", f.persons}};
+    nlohmann::json j = {
+        {"index", f.index}, {"id", f.id}, {"status", f.status}, {"persons", f.persons}};
     if (f.status == "processed") j["localize_ms"] = f.localize_ms;
     frames.push_back(std::move(j));
   }
@@ -186,7 +188,7 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
         {"eligible", e.eligible()},
         {"found", e.found()},
         {"recall", e.eligible() > 0 ? nlohmann::json(static_cast<double>(e.found()) / e.eligible())
-                                     : nlohmann::json(nullptr)},
+                                    : nlohmann::json(nullptr)},
         {"bands", bands},
         {"bodies", e.bodies},
         {"mpjpe_m", e.mpjpe_m},
@@ -200,10 +202,11 @@ namespace {
 
 // The loop shared by both forms: with a results folder (the source's), earlier results are
 // taken (options.resume) and new ones written there.
-BatchSummary runFrames(
-    const FrameSource& source, const BodyModel& model, const std::string& model_name,
-    const PosePrior* prior, const BatchOptions& options, const Control& control,
-    const FrameCallback& on_frame, const BodyNetwork& network, const PersonVerifier* verifier) {
+BatchSummary runFrames(const FrameSource& source, const BodyModel& model,
+                       const std::string& model_name, const PosePrior* prior,
+                       const BatchOptions& options, const Control& control,
+                       const FrameCallback& on_frame, const BodyNetwork& network,
+                       const PersonVerifier* verifier) {
   const std::vector<FrameRef>& frames = source.refs();
   const bool files = !source.resultsDir().empty();
   requireValid(options.Check(), "batch options");
@@ -218,7 +221,8 @@ BatchSummary runFrames(
     std::map<std::string, std::size_t> sequences;  // sequence -> its number, by first appearance
     for (std::size_t i = 0; i < frames.size(); ++i) {
       const std::size_t slash = frames[i].id.rfind('/');
-      const std::string seq = slash == std::string::npos ? std::string() : frames[i].id.substr(0, slash);
+      const std::string seq =
+          slash == std::string::npos ? std::string() : frames[i].id.substr(0, slash);
       const std::size_t k = sequences.emplace(seq, sequences.size()).first->second;
       if (k % static_cast<std::size_t>(options.shards) == static_cast<std::size_t>(options.shard))
         mine.push_back(i);
@@ -324,7 +328,8 @@ BatchSummary batchSummaryFromJson(const nlohmann::json& j, const std::string& wh
   BatchSummary s;
   try {
     if (!j.is_object() || j.value("format", "") != "hmr-run-summary")
-      throw InputError(fmt::format("{}: not an hmr run summary (format 'hmr-run-summary' expected)", what));
+      throw InputError(
+          fmt::format("{}: not an hmr run summary (format 'hmr-run-summary' expected)", what));
     s.layout = j.value("layout", "");
     s.input = j.value("input", "");
     s.shard = j.at("shard").get<int>();
@@ -338,7 +343,8 @@ BatchSummary batchSummaryFromJson(const nlohmann::json& j, const std::string& wh
     s.failures = j.at("failures").get<std::vector<std::string>>();
     s.persons = j.at("persons").get<std::size_t>();
     s.seconds = j.at("seconds").get<double>();
-    s.termination = j.at("termination") == "cancelled" ? Termination::kCancelled : Termination::kConverged;
+    s.termination =
+        j.at("termination") == "cancelled" ? Termination::kCancelled : Termination::kConverged;
     for (const auto& f : j.at("frames")) {
       BatchFrameEntry e;
       e.index = f.at("index").get<std::size_t>();
@@ -347,12 +353,14 @@ BatchSummary batchSummaryFromJson(const nlohmann::json& j, const std::string& wh
       e.persons = f.at("persons").get<std::size_t>();
       e.localize_ms = f.value("localize_ms", 0.0);
       if (e.status != "processed" && e.status != "existing" && e.status != "failed")
-        throw InputError(fmt::format("{}: frames: status '{}' of frame '{}' (processed, existing "
-                                     "or failed expected)",
-                                     what, e.status, e.id));
+        throw InputError(
+            fmt::format("{}: frames: status '{}' of frame '{}' (processed, existing "
+                        "or failed expected)",
+                        what, e.status, e.id));
       if (e.index >= s.frames_total)
-        throw InputError(fmt::format("{}: frames: index {} of frame '{}' is not below frames_total {}",
-                                     what, e.index, e.id, s.frames_total));
+        throw InputError(
+            fmt::format("{}: frames: index {} of frame '{}' is not below frames_total {}", what,
+                        e.index, e.id, s.frames_total));
       if (e.status == "processed") s.localize_ms.push_back(e.localize_ms);
       s.frame_log.push_back(std::move(e));
     }
@@ -372,7 +380,8 @@ BatchSummary batchSummaryFromJson(const nlohmann::json& j, const std::string& wh
       e.mpvpe_m = v.at("mpvpe_m").get<double>();
     }
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: {} (written by an older hmr run? run the shard again)", what, e.what()));
+    throw InputError(
+        fmt::format("{}: {} (written by an older hmr run? run the shard again)", what, e.what()));
   }
   return s;
 }
@@ -416,7 +425,8 @@ MergedRun mergeBatchSummaries(const std::filesystem::path& dir) {
   }
   std::sort(run.parts.begin(), run.parts.end());
   if (run.parts.empty())
-    throw InputError(fmt::format("{}: no shard summary (summary_<i>_of_<N>.json) in it", dir.string()));
+    throw InputError(
+        fmt::format("{}: no shard summary (summary_<i>_of_<N>.json) in it", dir.string()));
   BatchSummary& m = run.summary;
   // Per frame index: the summaries that did it, and its id where one names it.
   std::map<std::size_t, std::vector<std::string>> done;
@@ -432,9 +442,10 @@ MergedRun mergeBatchSummaries(const std::filesystem::path& dir) {
       m.frames_total = s.frames_total;
       m.shard_by = s.shard_by;
     } else if (s.frames_total != m.frames_total) {
-      throw InputError(fmt::format("{}: {} frames in the input, {} has {}: the shards ran on "
-                                   "different inputs",
-                                   path.string(), s.frames_total, first_file, m.frames_total));
+      throw InputError(
+          fmt::format("{}: {} frames in the input, {} has {}: the shards ran on "
+                      "different inputs",
+                      path.string(), s.frames_total, first_file, m.frames_total));
     }
     m.frames_in_shard += s.frames_in_shard;
     m.processed += s.processed;
@@ -467,7 +478,9 @@ MergedRun mergeBatchSummaries(const std::filesystem::path& dir) {
   }
   for (std::size_t i = 0; i < m.frames_total; ++i) {
     const auto it = done.find(i);
-    const std::string id = ids.count(i) != 0 ? ids[i] : !listed.empty() ? listed[i].id : fmt::format("#{}", i);
+    const std::string id = ids.count(i) != 0 ? ids[i]
+                           : !listed.empty() ? listed[i].id
+                                             : fmt::format("#{}", i);
     if (it == done.end()) {
       run.missing.push_back(id);
     } else if (it->second.size() > 1) {

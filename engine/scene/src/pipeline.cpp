@@ -107,16 +107,19 @@ KeypointSet networkKeypoints(const NetworkBody& net, const KeypointSet& given, d
 FitResult fitFromNetwork(const BodyModel& model, const PosePrior* prior, const NetworkBody& net,
                          const KeypointSet& given, const std::vector<Eigen::Vector3f>& points,
                          const PipelineOptions& options, const Control& control) {
-  const KeypointSet guided = networkKeypoints(
-      net, given, options.fit.keypoint_sigma_m / options.network_joint_sigma_m);
+  const KeypointSet guided =
+      networkKeypoints(net, given, options.fit.keypoint_sigma_m / options.network_joint_sigma_m);
   return fitBody(model, prior, guided, points, options.fit, &net.params, control);
 }
 
 const char* engineName(PersonEngine engine) {
   switch (engine) {
-    case PersonEngine::kLidarHmr: return "lidar-hmr";
-    case PersonEngine::kLidarHmrFit: return "lidar-hmr+fit";
-    case PersonEngine::kSmplifyCloud: break;
+    case PersonEngine::kLidarHmr:
+      return "lidar-hmr";
+    case PersonEngine::kLidarHmrFit:
+      return "lidar-hmr+fit";
+    case PersonEngine::kSmplifyCloud:
+      break;
   }
   return "smplify-cloud";
 }
@@ -138,8 +141,8 @@ std::string PipelineOptions::Check() const {
       .require(min_points >= 0, "min_points", "be >= 0", min_points)
       .require(network_joint_sigma_m > 0 && network_joint_sigma_m < 10, "network_joint_sigma_m",
                "lie in (0, 10)", network_joint_sigma_m)
-      .require(min_person_score >= 0 && min_person_score <= 1, "min_person_score",
-               "lie in [0, 1]", min_person_score)
+      .require(min_person_score >= 0 && min_person_score <= 1, "min_person_score", "lie in [0, 1]",
+               min_person_score)
       .problem();
 }
 
@@ -234,9 +237,9 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
     r.engine = "none (too few points)";
     return r;
   }
-  const std::vector<Eigen::Vector3f> points = resamplePoints(
-      crop.cloud.points, static_cast<std::size_t>(options.engine_points), cropSeed(crop.cloud),
-      false);
+  const std::vector<Eigen::Vector3f> points =
+      resamplePoints(crop.cloud.points, static_cast<std::size_t>(options.engine_points),
+                     cropSeed(crop.cloud), false);
   const Control inner = control.quiet();
   FitResult best;
   std::vector<float> point_weights;  // for the explained share (empty: every point counts 1)
@@ -255,12 +258,12 @@ PersonResult reconstructPerson(const BodyModel& model, const PosePrior* prior, c
       best = fitFromNetwork(model, prior, net, keypoints, points, options, inner);
     }
     r.engine = engineName(options.engine);
-    if (options.engine == PersonEngine::kLidarHmrFit && keypoints.count() > 0) r.engine += "+keypoints";
+    if (options.engine == PersonEngine::kLidarHmrFit && keypoints.count() > 0)
+      r.engine += "+keypoints";
   } else {
-    best = init != nullptr
-               ? fitBody(model, prior, keypoints, points, options.fit, init, inner)
-               : fitFromColdStart(model, prior, keypoints, points, options.fit,
-                                  options.heading_starts, inner);
+    best = init != nullptr ? fitBody(model, prior, keypoints, points, options.fit, init, inner)
+                           : fitFromColdStart(model, prior, keypoints, points, options.fit,
+                                              options.heading_starts, inner);
     r.engine = keypoints.count() > 0 ? "smplify-cloud+keypoints" : "smplify-cloud";
   }
   r.reconstructed = true;
@@ -294,7 +297,7 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
   out.origin = frame.cloud.origin;
   const auto start = Clock::now();
   std::vector<Crop> crops;
-  std::vector<int> annotations;  // per crop: index into frame.persons, or -1
+  std::vector<int> annotations;         // per crop: index into frame.persons, or -1
   std::vector<double> verifier_scores;  // per crop (-1: not verified)
   if (frame.single_person) {
     out.finder = "segmented";
@@ -368,8 +371,8 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
       r.engine = "none (cancelled)";
     } else {
       r = reconstructPerson(model, prior, crops[k],
-                            a >= 0 ? &frame.persons[static_cast<std::size_t>(a)] : nullptr,
-                            nullptr, options, control, network);
+                            a >= 0 ? &frame.persons[static_cast<std::size_t>(a)] : nullptr, nullptr,
+                            options, control, network);
       if (r.fit.termination == Termination::kCancelled) stop = true;
       r.verifier_score = verifier_scores[k];
       if (r.reconstructed) r.person_score = personScore(r.verifier_score, r.explained_share);

@@ -17,7 +17,9 @@ namespace {
 constexpr int kBands = 5;
 constexpr const char* kFormat = "hmr-person-verifier";
 
-double sigmoid(double x) { return 1 / (1 + std::exp(-x)); }
+double sigmoid(double x) {
+  return 1 / (1 + std::exp(-x));
+}
 
 std::vector<double> numbers(const nlohmann::json& j, const char* key, std::size_t n,
                             const std::string& what) {
@@ -26,7 +28,8 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, std::size_
   std::vector<double> out;
   for (const auto& v : j[key]) {
     if (!v.is_number() || !std::isfinite(v.get<double>()))
-      throw InputError(fmt::format("{}: key '{}' holds a value that is not a finite number", what, key));
+      throw InputError(
+          fmt::format("{}: key '{}' holds a value that is not a finite number", what, key));
     out.push_back(v.get<double>());
   }
   return out;
@@ -36,11 +39,11 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, std::size_
 
 const std::array<const char*, kVerifierFeatures>& verifierFeatureNames() {
   static const std::array<const char*, kVerifierFeatures> names = {
-      "top_m",           "extent_m",        "bottom_m",        "length_m",        "width_m",
-      "log_points",      "log_distance",    "linearity",       "planarity",       "scatter",
-      "verticality",     "band1_spread_m",  "band2_spread_m",  "band3_spread_m",  "band4_spread_m",
-      "band5_spread_m",  "band1_share",     "band2_share",     "band3_share",     "band4_share",
-      "band5_share",     "depth_spread_m",  "top_spread_m"};
+      "top_m",          "extent_m",       "bottom_m",       "length_m",       "width_m",
+      "log_points",     "log_distance",   "linearity",      "planarity",      "scatter",
+      "verticality",    "band1_spread_m", "band2_spread_m", "band3_spread_m", "band4_spread_m",
+      "band5_spread_m", "band1_share",    "band2_share",    "band3_share",    "band4_share",
+      "band5_share",    "depth_spread_m", "top_spread_m"};
   return names;
 }
 
@@ -84,9 +87,11 @@ VerifierFeatures verifierFeatures(const PointCloud& cloud, const PersonCandidate
   std::array<int, kBands> count{};
   lo.fill(Eigen::Vector2d::Constant(1e30));
   hi.fill(Eigen::Vector2d::Constant(-1e30));
-  const Eigen::Vector2d major(std::cos(c.box.yaw), std::sin(c.box.yaw)), minor(-major.y(), major.x());
-  const Eigen::Vector2d ray = mean.head<2>().norm() > 1e-6 ? Eigen::Vector2d(mean.head<2>().normalized())
-                                                           : Eigen::Vector2d::UnitX();
+  const Eigen::Vector2d major(std::cos(c.box.yaw), std::sin(c.box.yaw)),
+      minor(-major.y(), major.x());
+  const Eigen::Vector2d ray = mean.head<2>().norm() > 1e-6
+                                  ? Eigen::Vector2d(mean.head<2>().normalized())
+                                  : Eigen::Vector2d::UnitX();
   double depth_sum = 0, depth_sq = 0;
   for (const int i : c.indices) {
     const Eigen::Vector3d p = cloud.points[static_cast<std::size_t>(i)].cast<double>();
@@ -158,7 +163,8 @@ PersonVerifier PersonVerifier::train(const std::vector<VerifierFeatures>& rows,
   Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), kDim);
   for (std::size_t r = 0; r < rows.size(); ++r) {
     const auto t = v.terms(rows[r]);
-    for (int k = 0; k < kTerms; ++k) x(static_cast<Eigen::Index>(r), k) = t[static_cast<std::size_t>(k)];
+    for (int k = 0; k < kTerms; ++k)
+      x(static_cast<Eigen::Index>(r), k) = t[static_cast<std::size_t>(k)];
     x(static_cast<Eigen::Index>(r), kTerms) = 1;
   }
   Eigen::VectorXd y(static_cast<Eigen::Index>(rows.size()));
@@ -200,16 +206,18 @@ PersonVerifier PersonVerifier::fromJson(const nlohmann::json& j, const std::stri
   PersonVerifier v;
   withJsonErrors(what, [&] {
     if (!j.is_object()) throw InputError(fmt::format("{}: not a JSON object", what));
-    rejectUnknownKeys(j, {"format", "version", "features", "mean", "scale", "weights", "bias", "trained_on"},
-                      what);
+    rejectUnknownKeys(
+        j, {"format", "version", "features", "mean", "scale", "weights", "bias", "trained_on"},
+        what);
     if (j.value("format", std::string()) != kFormat)
       throw InputError(fmt::format("{}: key 'format' must be '{}'", what, kFormat));
     if (jsonInt(j, "version", 0, what) != 1)
       throw InputError(fmt::format("{}: unsupported version (this build reads version 1)", what));
     const auto& names = verifierFeatureNames();
     if (!j.contains("features") || j["features"] != nlohmann::json(names))
-      throw InputError(fmt::format("{}: key 'features' must list this build's {} features ({}, ...)",
-                                   what, kVerifierFeatures, names[0]));
+      throw InputError(
+          fmt::format("{}: key 'features' must list this build's {} features ({}, ...)", what,
+                      kVerifierFeatures, names[0]));
     const auto mean = numbers(j, "mean", kVerifierFeatures, what),
                scale = numbers(j, "scale", kVerifierFeatures, what),
                weights = numbers(j, "weights", kTerms, what);
@@ -230,14 +238,16 @@ PersonVerifier PersonVerifier::load(const std::filesystem::path& file) {
   return fromJson(readJsonFile(file), file.string());
 }
 
-void PersonVerifier::save(const std::filesystem::path& file, const nlohmann::json& trained_on) const {
+void PersonVerifier::save(const std::filesystem::path& file,
+                          const nlohmann::json& trained_on) const {
   nlohmann::json j = toJson();
   j["trained_on"] = trained_on;
   writeJsonFile(file, j);
 }
 
 void scoreCandidates(const PointCloud& cloud, const PersonVerifier& verifier, Localization& found) {
-  for (PersonCandidate& c : found.persons) c.verifier_score = verifier.score(verifierFeatures(cloud, c));
+  for (PersonCandidate& c : found.persons)
+    c.verifier_score = verifier.score(verifierFeatures(cloud, c));
 }
 
 }  // namespace hmr

@@ -507,7 +507,8 @@ PersonSample PersonDataset::get(const std::string& split, std::size_t i) const {
   for (std::size_t r = first; r < last; ++r)
     s.points.emplace_back(Eigen::Map<const Eigen::Vector3f>(d.points.data() + 3 * r));
   s.centre = Eigen::Map<const Eigen::Vector3f>(d.centre.data() + 3 * local);
-  for (int c = 0; c < 3; ++c) s.params.pose(0, c) = d.orient[3 * local + static_cast<std::size_t>(c)];
+  for (int c = 0; c < 3; ++c)
+    s.params.pose(0, c) = d.orient[3 * local + static_cast<std::size_t>(c)];
   for (int k = 0; k < 69; ++k)
     s.params.pose(1 + k / 3, k % 3) = d.body[69 * local + static_cast<std::size_t>(k)];
   s.params.betas = Eigen::Map<const Eigen::VectorXd>(d.betas.data() + 10 * local, 10);

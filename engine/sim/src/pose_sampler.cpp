@@ -12,7 +12,6 @@
 namespace hmr {
 namespace {
 
-
 void setLeftRight(BodyParams& p, int left, const Eigen::Vector3d& aa) {
   p.pose.row(left) = aa.transpose();
   p.pose.row(kMirrorJoint[static_cast<std::size_t>(left)]) << aa.x(), -aa.y(), -aa.z();
@@ -31,7 +30,6 @@ BodyParams standing(std::mt19937_64& rng) {
 }
 
 }  // namespace
-
 
 const char* activityName(Activity a) {
   switch (a) {
@@ -90,9 +88,12 @@ std::size_t MotionLibrary::totalFrames() const {
 
 const char* clipSplitName(ClipSplit s) {
   switch (s) {
-    case ClipSplit::kTrain: return "train";
-    case ClipSplit::kHeldOut: return "held-out";
-    case ClipSplit::kAll: break;
+    case ClipSplit::kTrain:
+      return "train";
+    case ClipSplit::kHeldOut:
+      return "held-out";
+    case ClipSplit::kAll:
+      break;
   }
   return "all";
 }
@@ -116,7 +117,6 @@ PoseSampler::PoseSampler(const MotionLibrary* library, int num_betas, PoseSample
     if (clipInSplit(i, options_.clips)) clips_.push_back(i);
   }
 }
-
 
 BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) const {
   BodyParams p = standing(rng);
@@ -191,7 +191,8 @@ BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) cons
 PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
   PoseSample s;
   if (!clips_.empty() && uniformIn(rng, 0, 1) < options_.clip_fraction) {
-    const PoseClip& clip = library_->clips()[clips_[static_cast<std::size_t>(rng() % clips_.size())]];
+    const PoseClip& clip =
+        library_->clips()[clips_[static_cast<std::size_t>(rng() % clips_.size())]];
     const std::size_t f = static_cast<std::size_t>(rng() % clip.frames.size());
     s.params.pose = clip.frames[f].pose;
     s.params.pose.row(0) = clip.frames[f].pose.row(0);

@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -192,8 +192,9 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
   };
   auto addBox = [&](const Eigen::Vector2d& at, const Eigen::Vector3d& size, double yaw,
                     float refl) {
-    addMesh(boxMesh(Eigen::Vector3d(at.x(), at.y(), ground.height(at.x(), at.y()) - 0.05), size, yaw),
-            refl);
+    addMesh(
+        boxMesh(Eigen::Vector3d(at.x(), at.y(), ground.height(at.x(), at.y()) - 0.05), size, yaw),
+        refl);
   };
   if (options.clutter == SceneClutter::kBoxes) {
     const int cars = 5 + static_cast<int>(rng() % 11), poles = 5 + static_cast<int>(rng() % 11),
@@ -206,7 +207,8 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
         const Eigen::Vector2d at(d * std::cos(a), d * std::sin(a));
         if (!clearOfPeople(at, car ? 3.5 : 1.5)) continue;
         if (car) {
-          addBox(at, {uniformIn(rng, 3.9, 4.9), uniformIn(rng, 1.7, 1.9), uniformIn(rng, 1.35, 1.7)},
+          addBox(at,
+                 {uniformIn(rng, 3.9, 4.9), uniformIn(rng, 1.7, 1.9), uniformIn(rng, 1.35, 1.7)},
                  uniformIn(rng, 0, std::numbers::pi), 0.7f);
         } else if (pole) {
           addBox(at, {0.2, 0.2, uniformIn(rng, 3, 7)}, 0, 0.4f);
@@ -226,15 +228,20 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
       double near, far;
       float refl;
     };
-    static const Kind kinds[] = {
-        {StreetObject::kCar, 5, 12, 6, 45, 0.7f},      {StreetObject::kTree, 4, 12, 4, 40, 0.25f},
-        {StreetObject::kBush, 3, 10, 3.5, 35, 0.25f},  {StreetObject::kHedge, 0, 2, 5, 35, 0.25f},
-        {StreetObject::kSignPost, 2, 6, 3.5, 35, 0.6f}, {StreetObject::kLampPost, 2, 6, 4, 40, 0.4f},
-        {StreetObject::kBicycle, 1, 5, 3.5, 30, 0.4f}, {StreetObject::kBench, 0, 3, 3.5, 30, 0.35f},
-        {StreetObject::kBollard, 2, 10, 3.5, 30, 0.4f}, {StreetObject::kFence, 0, 2, 5, 35, 0.35f},
-        {StreetObject::kFacade, 1, 3, 18, 40, 0.35f}};
+    static const Kind kinds[] = {{StreetObject::kCar, 5, 12, 6, 45, 0.7f},
+                                 {StreetObject::kTree, 4, 12, 4, 40, 0.25f},
+                                 {StreetObject::kBush, 3, 10, 3.5, 35, 0.25f},
+                                 {StreetObject::kHedge, 0, 2, 5, 35, 0.25f},
+                                 {StreetObject::kSignPost, 2, 6, 3.5, 35, 0.6f},
+                                 {StreetObject::kLampPost, 2, 6, 4, 40, 0.4f},
+                                 {StreetObject::kBicycle, 1, 5, 3.5, 30, 0.4f},
+                                 {StreetObject::kBench, 0, 3, 3.5, 30, 0.35f},
+                                 {StreetObject::kBollard, 2, 10, 3.5, 30, 0.4f},
+                                 {StreetObject::kFence, 0, 2, 5, 35, 0.35f},
+                                 {StreetObject::kFacade, 1, 3, 18, 40, 0.35f}};
     for (const Kind& k : kinds) {
-      const int count = k.lo + static_cast<int>(rng() % static_cast<std::uint64_t>(k.hi - k.lo + 1));
+      const int count =
+          k.lo + static_cast<int>(rng() % static_cast<std::uint64_t>(k.hi - k.lo + 1));
       const StreetFootprint foot = streetObjectFootprint(k.kind);
       for (int i = 0; i < count; ++i) {
         for (int tries = 0; tries < 50; ++tries) {

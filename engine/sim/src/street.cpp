@@ -66,8 +66,12 @@ void bicycle(TriangleSoup& m, const Frame2& f, std::mt19937_64& rng) {
   }
   const Eigen::Vector3d rear = f(-hub, 0, r), front = f(hub, 0, r), bracket = f(-0.08, 0, 0.3),
                         seat = f(-0.22, 0, 0.85), head = f(0.36, 0, 0.9);
-  for (const auto& [a, b] : {std::pair{rear, seat}, {seat, bracket}, {bracket, head}, {head, front},
-                             {seat, head}, {rear, bracket}})
+  for (const auto& [a, b] : {std::pair{rear, seat},
+                             {seat, bracket},
+                             {bracket, head},
+                             {head, front},
+                             {seat, head},
+                             {rear, bracket}})
     appendMesh(m, cylinderMesh(a, b, tube, 6));
   appendMesh(m, cylinderMesh(f(-0.24, 0, 0.85), f(-0.24, 0, 0.95), tube, 6));
   appendMesh(m, cylinderMesh(f(-0.36, 0, 0.97), f(-0.1, 0, 0.97), 0.05, 6));  // saddle
@@ -114,7 +118,8 @@ void facade(TriangleSoup& m, const Frame2& f, double yaw, std::mt19937_64& rng) 
         appendMesh(m, localBox(f, yaw, pu + s * (gap + col) / 4, 0, z + sill,
                                {(col - gap) / 2, thick, top - sill}));
       if (!is_door)  // a protruding sill
-        appendMesh(m, localBox(f, yaw, pu, thick / 2 + 0.06, z + sill - 0.08, {gap + 0.2, 0.12, 0.08}));
+        appendMesh(
+            m, localBox(f, yaw, pu, thick / 2 + 0.06, z + sill - 0.08, {gap + 0.2, 0.12, 0.08}));
     }
   }
 }
@@ -211,38 +216,69 @@ TriangleSoup streetObject(StreetObject kind, const Eigen::Vector2d& at, double y
                  Eigen::Vector2d(-std::sin(yaw), std::cos(yaw)), ground.height(at.x(), at.y())};
   TriangleSoup m;
   switch (kind) {
-    case StreetObject::kTree: tree(m, f, rng); break;
-    case StreetObject::kBush: bush(m, f, yaw, rng, uniformIn(rng, 0.8, 2.4)); break;
-    case StreetObject::kHedge: bush(m, f, yaw, rng, uniformIn(rng, 3, 8)); break;
-    case StreetObject::kSignPost: signPost(m, f, yaw, rng); break;
-    case StreetObject::kLampPost: lampPost(m, f, yaw, rng); break;
-    case StreetObject::kBicycle: bicycle(m, f, rng); break;
-    case StreetObject::kBench: bench(m, f, yaw, rng); break;
+    case StreetObject::kTree:
+      tree(m, f, rng);
+      break;
+    case StreetObject::kBush:
+      bush(m, f, yaw, rng, uniformIn(rng, 0.8, 2.4));
+      break;
+    case StreetObject::kHedge:
+      bush(m, f, yaw, rng, uniformIn(rng, 3, 8));
+      break;
+    case StreetObject::kSignPost:
+      signPost(m, f, yaw, rng);
+      break;
+    case StreetObject::kLampPost:
+      lampPost(m, f, yaw, rng);
+      break;
+    case StreetObject::kBicycle:
+      bicycle(m, f, rng);
+      break;
+    case StreetObject::kBench:
+      bench(m, f, yaw, rng);
+      break;
     case StreetObject::kBollard: {
       const double h = uniformIn(rng, 0.8, 1.1);
       m = cylinderMesh(f(0, 0, -0.1), f(0, 0, h), uniformIn(rng, 0.08, 0.13));
       break;
     }
-    case StreetObject::kFence: fence(m, f, yaw, rng); break;
-    case StreetObject::kFacade: facade(m, f, yaw, rng); break;
-    case StreetObject::kCar: car(m, f, yaw, rng); break;
+    case StreetObject::kFence:
+      fence(m, f, yaw, rng);
+      break;
+    case StreetObject::kFacade:
+      facade(m, f, yaw, rng);
+      break;
+    case StreetObject::kCar:
+      car(m, f, yaw, rng);
+      break;
   }
   return m;
 }
 
 StreetFootprint streetObjectFootprint(StreetObject kind) {
   switch (kind) {
-    case StreetObject::kTree: return {0, 2.6};
-    case StreetObject::kBush: return {1.2, 0.7};
-    case StreetObject::kHedge: return {4.0, 0.7};
-    case StreetObject::kSignPost: return {0, 0.5};
-    case StreetObject::kLampPost: return {0.8, 0.5};
-    case StreetObject::kBicycle: return {0.9, 0.35};
-    case StreetObject::kBench: return {1.0, 0.35};
-    case StreetObject::kBollard: return {0, 0.15};
-    case StreetObject::kFence: return {6.0, 0.1};
-    case StreetObject::kFacade: return {15.0, 0.5};
-    case StreetObject::kCar: return {2.5, 1.0};
+    case StreetObject::kTree:
+      return {0, 2.6};
+    case StreetObject::kBush:
+      return {1.2, 0.7};
+    case StreetObject::kHedge:
+      return {4.0, 0.7};
+    case StreetObject::kSignPost:
+      return {0, 0.5};
+    case StreetObject::kLampPost:
+      return {0.8, 0.5};
+    case StreetObject::kBicycle:
+      return {0.9, 0.35};
+    case StreetObject::kBench:
+      return {1.0, 0.35};
+    case StreetObject::kBollard:
+      return {0, 0.15};
+    case StreetObject::kFence:
+      return {6.0, 0.1};
+    case StreetObject::kFacade:
+      return {15.0, 0.5};
+    case StreetObject::kCar:
+      return {2.5, 1.0};
   }
   return {0, 1};
 }

@@ -76,7 +76,6 @@ std::optional<TriangleSoup> chairFor(const BodyOutput& body, double heading, con
                  {0.45, 0.45, seat + 0.05}, heading);
 }
 
-
 BodyParams placeBody(const BodyModel& model, const BodyParams& model_params, double heading,
                      const Eigen::Vector2d& xy, const Ground& ground) {
   const Eigen::Matrix3d r = worldFromModelRotation(heading);

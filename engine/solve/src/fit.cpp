@@ -12,11 +12,11 @@
 #include <numbers>
 #include <optional>
 
+#include "hmr/body/joint_limits.h"
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/core/procrustes.h"
 #include "hmr/io/json_file.h"
-#include "hmr/body/joint_limits.h"
 #include "hmr/solve/lbs_jacobian.h"
 
 namespace hmr {
@@ -220,8 +220,8 @@ struct Terms {
 };
 
 Terms buildTerms(const BodyModel& model, const PosePrior* prior, const KeypointSet& keypoints,
-                 const std::vector<Correspondence>& corr, const FitOptions& o,
-                 const BodyParams& at, const FitAnchor* anchor = nullptr) {
+                 const std::vector<Correspondence>& corr, const FitOptions& o, const BodyParams& at,
+                 const FitAnchor* anchor = nullptr) {
   Terms t;
   const int nb = model.numBetas();
   for (int k = 0; k < kNumJoints; ++k) {
@@ -543,7 +543,8 @@ FitResult fitBody(const BodyModel& model, const PosePrior* prior, const Keypoint
   bool all_converged = true;
   std::optional<Termination> stopped;
   for (int round = 0; round < rounds; ++round) {
-    if (control.report({static_cast<std::size_t>(round), static_cast<std::size_t>(rounds), "fit"})) {
+    if (control.report(
+            {static_cast<std::size_t>(round), static_cast<std::size_t>(rounds), "fit"})) {
       stopped = Termination::kCancelled;
       break;
     }

@@ -231,8 +231,8 @@ MeshIkResult MeshIk::solve(const Points3& mesh, const Eigen::VectorXd* betas,
   return finish(mesh, polish(mesh, params, joints, shape_mean));
 }
 
-MeshIkResult MeshIk::refine(const Points3& mesh, const BodyParams& start,
-                            const KeypointSet* joints, const Eigen::VectorXd* shape_mean) const {
+MeshIkResult MeshIk::refine(const Points3& mesh, const BodyParams& start, const KeypointSet* joints,
+                            const Eigen::VectorXd* shape_mean) const {
   checkInputs(mesh, joints);
   return finish(mesh, polish(mesh, start, joints, shape_mean));
 }
@@ -324,7 +324,8 @@ BodyParams MeshIk::polish(const Points3& mesh, BodyParams params, const Keypoint
       a.triangularView<Eigen::StrictlyUpper>() = a.transpose();
       a.diagonal().segment(72, nb).array() += ws;
       g.segment(72, nb) -= ws * (params.betas - mean);
-      if (options_.shape_rounds == 0 && shape_mean == nullptr) {  // the shape is given: freeze the betas
+      if (options_.shape_rounds == 0 &&
+          shape_mean == nullptr) {  // the shape is given: freeze the betas
         a.block(72, 0, nb, n).setZero();
         a.block(0, 72, n, nb).setZero();
         a.block(72, 72, nb, nb).setIdentity();
@@ -349,9 +350,10 @@ BodyParams MeshIk::polish(const Points3& mesh, BodyParams params, const Keypoint
 }
 
 std::vector<MeshIkResult> MeshIk::solve(const std::vector<Points3>& meshes,
-                                         Executor* executor) const {
+                                        Executor* executor) const {
   std::vector<MeshIkResult> out(meshes.size());
-  executorOr(executor).parallelFor(meshes.size(), [&](std::size_t i) { out[i] = solve(meshes[i]); });
+  executorOr(executor).parallelFor(meshes.size(),
+                                   [&](std::size_t i) { out[i] = solve(meshes[i]); });
   return out;
 }
 

@@ -45,7 +45,8 @@ BodyParams rotatedAbout(const BodyModel& model, const BodyParams& params, const 
   const Eigen::Vector3d j0 = model.restJoints(params.betas).row(0).transpose();
   const Eigen::Vector3d root = j0 + params.transl;
   BodyParams out = params;
-  out.pose.row(0) = matrixToAxisAngle(q * axisAngleToMatrix(params.pose.row(0).transpose())).transpose();
+  out.pose.row(0) =
+      matrixToAxisAngle(q * axisAngleToMatrix(params.pose.row(0).transpose())).transpose();
   out.transl = q * (root - centre) + centre - j0;
   return out;
 }
@@ -82,7 +83,8 @@ std::string RefitOptions::Check() const {
       .require(flip_margin >= 0 && flip_margin < 1, "flip_margin", "lie in [0, 1)", flip_margin)
       .require(flip_min_move_m >= 0, "flip_min_move_m", "be >= 0", flip_min_move_m)
       .require(flip_min_corrections >= 1, "flip_min_corrections", "be >= 1", flip_min_corrections)
-      .require(flip_screen_iterations >= 1, "flip_screen_iterations", "be >= 1", flip_screen_iterations)
+      .require(flip_screen_iterations >= 1, "flip_screen_iterations", "be >= 1",
+               flip_screen_iterations)
       .require(drag_rounds >= 1, "drag_rounds", "be >= 1", drag_rounds)
       .require(drag_iterations >= 1, "drag_iterations", "be >= 1", drag_iterations)
       .require(drag_max_points >= 0, "drag_max_points", "be >= 0", drag_max_points)
@@ -141,10 +143,12 @@ BodyParams mirroredInPlace(const BodyModel& model, const BodyParams& params) {
   // mirrorParams reflects world x; the body is first turned to face along world y (its
   // sagittal plane then is x = root.x), mirrored, put back on its root and turned back.
   const Eigen::Vector3d root = model.restJoints(params.betas).row(0).transpose() + params.transl;
-  const Eigen::Vector3d facing = axisAngleToMatrix(params.pose.row(0).transpose()) * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d facing =
+      axisAngleToMatrix(params.pose.row(0).transpose()) * Eigen::Vector3d::UnitZ();
   const double heading = std::atan2(facing.y(), facing.x());
   const Eigen::Matrix3d to_y =
-      Eigen::AngleAxisd(std::numbers::pi / 2 - heading, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      Eigen::AngleAxisd(std::numbers::pi / 2 - heading, Eigen::Vector3d::UnitZ())
+          .toRotationMatrix();
   BodyParams m = mirrorParams(rotatedAbout(model, params, to_y, root));
   m.transl = root - model.restJoints(m.betas).row(0).transpose();
   return rotatedAbout(model, m, to_y.transpose(), root);
@@ -189,7 +193,8 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
     out.body = reference_body;
     out.summary.termination = Termination::kConverged;
     out.summary.message = "no corrections: the reference body";
-    out.summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
+    out.summary.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
     return out;
   }
   const CorrectionReach reach = correctionReach(corrections.set, options.chain_depth);
@@ -197,7 +202,8 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
   // in the crop must not pull the body away (seen on street scenes: 20 cm for a 5 cm knee).
   std::vector<Eigen::Vector3f> gated;
   if (options.point_gate_m > 0) {
-    const std::vector<char> near = nearVertices(points, reference_body.vertices, options.point_gate_m);
+    const std::vector<char> near =
+        nearVertices(points, reference_body.vertices, options.point_gate_m);
     for (std::size_t i = 0; i < points.size(); ++i) {
       if (near[i]) gated.push_back(points[i]);
     }
@@ -246,7 +252,8 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
   if (mode == RefitMode::kFinal && options.flip_hypotheses) {
     for (int k = 0; k < kNumJoints; ++k) {
       if (corrections.set[static_cast<std::size_t>(k)] &&
-          (corrections.positions.row(k) - reference_body.joints.row(k)).norm() >= options.flip_min_move_m)
+          (corrections.positions.row(k) - reference_body.joints.row(k)).norm() >=
+              options.flip_min_move_m)
         ++far;
     }
   }
@@ -266,7 +273,8 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
                                       : turnedAboutVertical(model, reference, h == 2);
       FitResult f = solve(alt, alt, screen);
       if (f.summary.termination == Termination::kCancelled) break;
-      if (f.summary.final_cost < keep && (pick == 0 || f.summary.final_cost < pick_fit.summary.final_cost)) {
+      if (f.summary.final_cost < keep &&
+          (pick == 0 || f.summary.final_cost < pick_fit.summary.final_cost)) {
         pick = h;
         pick_ref = alt;
         pick_fit = std::move(f);
@@ -284,10 +292,15 @@ RefitResult refitBody(const BodyModel& model, const PosePrior* prior, const Body
   out.body = std::move(best.body);
   out.summary = best.summary;
   if (out.hypothesis != 0)
-    out.summary.message = std::string(kHypothesisPrefix) + std::array{"", "turned about the vertical", "turned and mirrored",
-                                     "mirrored left to right", "legs swapped",
+    out.summary.message = std::string(kHypothesisPrefix) +
+                          std::array{"",
+                                     "turned about the vertical",
+                                     "turned and mirrored",
+                                     "mirrored left to right",
+                                     "legs swapped",
                                      "arms swapped"}[static_cast<std::size_t>(out.hypothesis)];
-  out.summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
+  out.summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
   return out;
 }
 

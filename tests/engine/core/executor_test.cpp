@@ -1,5 +1,7 @@
 // The shared thread pool: every item runs once, a worker's exception reaches the caller (the
 // process does not abort), nested loops do not deadlock; cancel tokens and terminations.
+#include "hmr/core/executor.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,7 +13,6 @@
 
 #include "hmr/core/control.h"
 #include "hmr/core/error.h"
-#include "hmr/core/executor.h"
 #include "test_util.h"
 
 namespace hmr {

@@ -1,6 +1,7 @@
 // The learned engine (engine/net): shapes and masks, training steps, exact resume, MeshIK
 // against the solve layer's, and weights for another body model.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -8,7 +9,6 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
-#include <unistd.h>
 
 #include "hmr/body/model_npz.h"
 #include "hmr/body/rotation.h"
@@ -72,9 +72,10 @@ TrainSample sampleOnBody(std::uint64_t seed, int n = 200) {
   std::mt19937_64 rng(mixSeed(seed, 7));
   for (int i = 0; i < n; ++i) {
     const auto v = static_cast<Eigen::Index>(rng() % static_cast<std::uint64_t>(m.numVertices()));
-    s.points.push_back((out.vertices.row(v).transpose() +
-                        Eigen::Vector3d(gaussian(rng, 0.01), gaussian(rng, 0.01), gaussian(rng, 0.01)))
-                           .cast<float>());
+    s.points.push_back(
+        (out.vertices.row(v).transpose() +
+         Eigen::Vector3d(gaussian(rng, 0.01), gaussian(rng, 0.01), gaussian(rng, 0.01)))
+            .cast<float>());
   }
   return s;
 }
@@ -155,14 +156,14 @@ TEST(Net, TheFlipTestAveragesTheCropAndItsMirrorImage) {
   const auto mirror = [](const Joints15& j) {
     Joints15 out;
     for (int e = 0; e < kNetJoints; ++e) {
-      const int twin = kMirrorJoint[static_cast<std::size_t>(kEvalJoints[static_cast<std::size_t>(e)])];
+      const int twin =
+          kMirrorJoint[static_cast<std::size_t>(kEvalJoints[static_cast<std::size_t>(e)])];
       const auto k = std::find(kEvalJoints.begin(), kEvalJoints.end(), twin) - kEvalJoints.begin();
       out.row(e) << j(k, 0), -j(k, 1), j(k, 2);
     }
     return out;
   };
-  const Joints15 a = plain.infer(crop).prn_joints,
-                                             b = plain.infer(mirrored).prn_joints;
+  const Joints15 a = plain.infer(crop).prn_joints, b = plain.infer(mirrored).prn_joints;
   ASSERT_GT((a - mirror(b)).cwiseAbs().maxCoeff(), 1e-3);  // the plain network is not symmetric
   const NetResult r = net.infer(crop);
   EXPECT_LT((r.prn_joints - 0.5 * (a + mirror(b))).cwiseAbs().maxCoeff(), 1e-4);
@@ -293,7 +294,8 @@ TEST(Net, TheShapeHeadTrainsInStage3AndJoinsAnEarlierRun) {
     const TrainSummary first = earlier.run();
     ASSERT_EQ(first.steps, 3);
     for (int i = 0; i < 3; ++i)
-      EXPECT_DOUBLE_EQ(first.log[static_cast<std::size_t>(i)].loss, all.log[static_cast<std::size_t>(i)].loss);
+      EXPECT_DOUBLE_EQ(first.log[static_cast<std::size_t>(i)].loss,
+                       all.log[static_cast<std::size_t>(i)].loss);
   }
   {
     Trainer joined(openBody(), cfg, b, fourSamples(), fourSamples());
@@ -301,7 +303,8 @@ TEST(Net, TheShapeHeadTrainsInStage3AndJoinsAnEarlierRun) {
     const TrainSummary part = joined.run({}, 3);
     ASSERT_EQ(part.steps, 3);
     for (int i = 0; i < 3; ++i)
-      EXPECT_DOUBLE_EQ(part.log[static_cast<std::size_t>(i)].loss, all.log[static_cast<std::size_t>(3 + i)].loss);
+      EXPECT_DOUBLE_EQ(part.log[static_cast<std::size_t>(i)].loss,
+                       all.log[static_cast<std::size_t>(3 + i)].loss);
   }
   Trainer rest(openBody(), cfg, b, fourSamples(), fourSamples());
   ASSERT_TRUE(rest.resume());
@@ -309,7 +312,8 @@ TEST(Net, TheShapeHeadTrainsInStage3AndJoinsAnEarlierRun) {
   const TrainSummary tail = rest.run();
   ASSERT_EQ(tail.steps, 5);
   for (int i = 0; i < 5; ++i)
-    EXPECT_DOUBLE_EQ(tail.log[static_cast<std::size_t>(i)].loss, all.log[static_cast<std::size_t>(6 + i)].loss);
+    EXPECT_DOUBLE_EQ(tail.log[static_cast<std::size_t>(i)].loss,
+                     all.log[static_cast<std::size_t>(6 + i)].loss);
   // A checkpoint with a trained head does not resume without one.
   Trainer without(openBody(), plain, b, fourSamples(), fourSamples());
   HMR_EXPECT_THROW_WITH(without.resume(), InputError, "another training config");
@@ -377,15 +381,18 @@ TEST(Net, MeshIkAgreesWithTheSolveLayer) {
     const BodyParams truth = randomBody(seed);
     const Points3 mesh = openBody()->forward(truth).vertices;
     const LidarHmrNet::IkResult t = net.meshIk(mesh);
-    worst_mirror = std::max(worst_mirror, (t.vertices - mirror.solve(mesh).vertices).rowwise().norm().maxCoeff());
-    worst_solver = std::max(worst_solver, (t.vertices - solver.solve(mesh).vertices).rowwise().norm().mean());
+    worst_mirror = std::max(worst_mirror,
+                            (t.vertices - mirror.solve(mesh).vertices).rowwise().norm().maxCoeff());
+    worst_solver =
+        std::max(worst_solver, (t.vertices - solver.solve(mesh).vertices).rowwise().norm().mean());
     worst_truth = std::max(worst_truth, (t.vertices - mesh).rowwise().norm().mean());
     const Points3 again = openBody()->forward(t.params).vertices;  // the params give the mesh
     EXPECT_LT((again - t.vertices).rowwise().norm().maxCoeff(), 1e-6);
   }
-  std::printf("torch MeshIK: vs solve MeshIk without polish (same sweeps): worst vertex %.3f mm; "
-              "vs the polished solver: worst mean %.2f mm; vs the true mesh: worst mean %.2f mm\n",
-              worst_mirror * 1000, worst_solver * 1000, worst_truth * 1000);
+  std::printf(
+      "torch MeshIK: vs solve MeshIk without polish (same sweeps): worst vertex %.3f mm; "
+      "vs the polished solver: worst mean %.2f mm; vs the true mesh: worst mean %.2f mm\n",
+      worst_mirror * 1000, worst_solver * 1000, worst_truth * 1000);
   EXPECT_LT(worst_mirror, 0.001);
   EXPECT_LT(worst_solver, 0.02);
   EXPECT_LT(worst_truth, 0.02);
@@ -399,8 +406,9 @@ TEST(Net, ShippedWeightsLoadAndGiveTheRecordedErrors) {
   const std::filesystem::path weights = std::filesystem::path(HMR_TEST_RESOURCES) / "lidar_hmr.pt";
   ASSERT_TRUE(std::filesystem::exists(weights)) << weights;
   const LidarHmrNet net = LidarHmrNet::load(weights, openBody());
-  const TrainConfig shipped = trainConfigFromJson(
-      readJsonFile(std::filesystem::path(HMR_TEST_RESOURCES) / "train.json"), "resources/train.json");
+  const TrainConfig shipped =
+      trainConfigFromJson(readJsonFile(std::filesystem::path(HMR_TEST_RESOURCES) / "train.json"),
+                          "resources/train.json");
   EXPECT_EQ(net.config(), shipped.net);
   // HDL-64E crops at 8-15 m as the generator makes them (the sampler's own poses).
   const PoseSampler sampler(nullptr, openBody()->numBetas());
@@ -420,7 +428,8 @@ TEST(Net, ShippedWeightsLoadAndGiveTheRecordedErrors) {
     vertices += (r.vertices - s.vertices).rowwise().norm().mean();
   }
   const double mpjpe_cm = 100 * joints / kCrops, mpvpe_cm = 100 * vertices / kCrops;
-  std::printf("shipped weights on %d fixed HDL-64E crops: MPJPE %.2f cm, MPVPE %.2f cm\n", kCrops, mpjpe_cm, mpvpe_cm);
+  std::printf("shipped weights on %d fixed HDL-64E crops: MPJPE %.2f cm, MPVPE %.2f cm\n", kCrops,
+              mpjpe_cm, mpvpe_cm);
   EXPECT_NEAR(mpjpe_cm, kShippedMpjpeCm, 0.5);
   EXPECT_NEAR(mpvpe_cm, kShippedMpvpeCm, 0.5);
 }

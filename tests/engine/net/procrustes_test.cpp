@@ -49,8 +49,11 @@ TEST(NetProcrustes, RotationAndGradientMatchTheSvdOnesForDistinctSingularValues)
         torch::Tensor hp = h.index({Slice(b, b + 1)}).clone(), hm = hp.clone();
         hp[0][i][j] += 1e-6;
         hm[0][i][j] -= 1e-6;
-        const double fd = ((procrustes(hp) - procrustes(hm)) * w.index({Slice(b, b + 1)})).sum().item<double>() / 2e-6;
-        EXPECT_NEAR(ours[b][i][j].item<double>(), fd, 1e-6 * (1 + std::abs(fd))) << b << " " << i << j;
+        const double fd =
+            ((procrustes(hp) - procrustes(hm)) * w.index({Slice(b, b + 1)})).sum().item<double>() /
+            2e-6;
+        EXPECT_NEAR(ours[b][i][j].item<double>(), fd, 1e-6 * (1 + std::abs(fd)))
+            << b << " " << i << j;
       }
     }
   }
@@ -60,8 +63,9 @@ TEST(NetProcrustes, GradientIsFiniteForRepeatedAndZeroSingularValues) {
   const torch::Tensor eye = torch::eye(3, torch::kDouble);
   const torch::Tensor rank1 = torch::tensor({1.0, 2.0, 3.0}, torch::kDouble).view({3, 1}) *
                               torch::tensor({0.5, -1.0, 2.0}, torch::kDouble).view({1, 3});
-  const torch::Tensor h = torch::stack({eye, 2 * eye, torch::diag(torch::tensor({1.0, 1.0, 0.0}, torch::kDouble)),
-                                        rank1, torch::zeros({3, 3}, torch::kDouble)});
+  const torch::Tensor h =
+      torch::stack({eye, 2 * eye, torch::diag(torch::tensor({1.0, 1.0, 0.0}, torch::kDouble)),
+                    rank1, torch::zeros({3, 3}, torch::kDouble)});
   const torch::Tensor w = torch::randn({5, 3, 3}, torch::kDouble);
   EXPECT_TRUE(torch::isfinite(gradOf(procrustes, h, w)).all().item<bool>());
   EXPECT_FALSE(torch::isfinite(gradOf(svdProcrustes, h, w)).all().item<bool>())

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <nlohmann/json.hpp>
 
+#include "builtin_readers_env.h"
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
@@ -13,7 +14,6 @@
 #include "hmr/scene/batch.h"
 #include "hmr/sim/synth.h"
 #include "hmr/solve/mesh_ik.h"
-#include "builtin_readers_env.h"
 #include "shared_assets.h"
 #include "test_util.h"
 
@@ -94,8 +94,8 @@ TEST(EngineApi, ReconstructPersonGivesTheBodyOfTheFramePipeline) {
   }
   // A refit from the result stays where it was.
   const Crop crop = makeCrop(frame.cloud, loc, loc.persons[0], options.localize);
-  const PersonResult refit = reconstructPerson(openBody(), &test::shippedPosePrior(), crop,
-                                               nullptr, &r.persons[0].params, options);
+  const PersonResult refit = reconstructPerson(openBody(), &test::shippedPosePrior(), crop, nullptr,
+                                               &r.persons[0].params, options);
   EXPECT_LT((refit.joints - r.persons[0].joints).rowwise().norm().maxCoeff(), 0.05);
 }
 
@@ -144,8 +144,8 @@ TEST(EngineApi, TooFewPointsGiveNoBodyUnlessKeypointsPlaceIt) {
   }
   // Without keypoints (--no-keypoints) the annotation's keypoints are not used.
   options.use_keypoints = false;
-  EXPECT_FALSE(
-      reconstructPerson(openBody(), &test::shippedPosePrior(), crop, &a, nullptr, options).reconstructed);
+  EXPECT_FALSE(reconstructPerson(openBody(), &test::shippedPosePrior(), crop, &a, nullptr, options)
+                   .reconstructed);
 }
 
 // A segmented single-person frame (the lidarhuman26m and sloper4d layouts): the whole cloud is
@@ -159,14 +159,16 @@ TEST(EngineApi, SegmentedPersonFramesAndDatasetKeypoints) {
   const Eigen::Vector3d centre = body.joints.row(0).transpose();
   for (Eigen::Index v = 0; v < body.vertices.rows(); v += 4) {  // the side facing the sensor
     const Eigen::Vector3d x = body.vertices.row(v).transpose();
-    if ((x - centre).head<2>().dot(centre.head<2>()) < 0) frame.cloud.points.push_back(x.cast<float>());
+    if ((x - centre).head<2>().dot(centre.head<2>()) < 0)
+      frame.cloud.points.push_back(x.cast<float>());
   }
   PersonAnnotation a;
   a.id = 7;
   a.params = truth;
   frame.persons.push_back(a);
   PipelineOptions options;
-  const FrameResult points_only = processFrame(frame, openBody(), &test::shippedPosePrior(), options);
+  const FrameResult points_only =
+      processFrame(frame, openBody(), &test::shippedPosePrior(), options);
   EXPECT_EQ(points_only.finder, "segmented");
   ASSERT_EQ(points_only.persons.size(), 1u);
   const PersonResult& p = points_only.persons[0];
@@ -237,8 +239,8 @@ TEST(EngineApi, CancelEndsAFitWithCancelledAndItsParameters) {
                                  ++rounds_seen;
                                  return p.done < 1;
                                }};
-  const FitResult r = fitBody(openBody(), &test::shippedPosePrior(), KeypointSet{}, points,
-                              options, nullptr, stop_at_second);
+  const FitResult r = fitBody(openBody(), &test::shippedPosePrior(), KeypointSet{}, points, options,
+                              nullptr, stop_at_second);
   EXPECT_EQ(r.summary.termination, Termination::kCancelled);
   EXPECT_FALSE(r.summary.converged());
   EXPECT_EQ(rounds_seen, 2);
@@ -276,10 +278,9 @@ TEST(EngineApi, CancelEndsAFrameAndABatchWithAWrittenSummary) {
   options.heading_starts = 1;
   Executor one(1);
   // Frame: stop after the first person.
-  const FrameResult r = processFrame(frame, openBody(), &test::shippedPosePrior(), options,
-                                     Control{&one, nullptr, [](const Progress& p) {
-                                               return p.done < 1;
-                                             }});
+  const FrameResult r =
+      processFrame(frame, openBody(), &test::shippedPosePrior(), options,
+                   Control{&one, nullptr, [](const Progress& p) { return p.done < 1; }});
   ASSERT_GE(r.persons.size(), 2u);
   EXPECT_EQ(r.termination, Termination::kCancelled);
   EXPECT_TRUE(r.persons[0].reconstructed);
@@ -291,12 +292,11 @@ TEST(EngineApi, CancelEndsAFrameAndABatchWithAWrittenSummary) {
   batch.pipeline = options;
   CancelToken token;
   const auto out = dir / "out";
-  const BatchSummary s =
-      runBatch(scene, out, openBody(), "openbody", &test::shippedPosePrior(), batch,
-               Control{&one, &token, [&](const Progress& p) {
-                         if (p.done >= 1) token.cancel();
-                         return true;
-                       }});
+  const BatchSummary s = runBatch(scene, out, openBody(), "openbody", &test::shippedPosePrior(),
+                                  batch, Control{&one, &token, [&](const Progress& p) {
+                                                   if (p.done >= 1) token.cancel();
+                                                   return true;
+                                                 }});
   EXPECT_EQ(s.termination, Termination::kCancelled);
   EXPECT_EQ(s.processed, 1u);
   EXPECT_TRUE(std::filesystem::exists(out / "frame_000000.json"));
@@ -398,8 +398,7 @@ TEST(EngineApi, ResultsAreInTheFilesOwnCoordinates) {
   EXPECT_NEAR(p["box"]["center"][0].get<double>(), origin.x() + local.persons[0].box.center.x(),
               1e-6);
   EXPECT_NEAR(p["joints"][0][1].get<double>(), origin.y() + local.persons[0].joints(0, 1), 1e-6);
-  EXPECT_NEAR(p["transl"][2].get<double>(), origin.z() + local.persons[0].params.transl.z(),
-              1e-6);
+  EXPECT_NEAR(p["transl"][2].get<double>(), origin.z() + local.persons[0].params.transl.z(), 1e-6);
   // Reading subtracts the origin again.
   const FrameResult back = frameResultFromJson(j, "geo.json");
   EXPECT_EQ(back.origin, origin);

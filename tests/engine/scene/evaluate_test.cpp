@@ -122,7 +122,7 @@ TEST(Evaluate, MatchingBandsMinimumPointsAndBodyErrorsByHand) {
   EXPECT_EQ(eval.bodies, 2);
   EXPECT_NEAR(eval.mpjpe_m, 0.075, 1e-9);  // (5 + 10) / 2 cm
   EXPECT_NEAR(eval.mpvpe_m, 0.075, 1e-9);
-  EXPECT_NEAR(eval.pa_mpjpe_m, 0, 1e-6);   // a shift is removed by the alignment
+  EXPECT_NEAR(eval.pa_mpjpe_m, 0, 1e-6);  // a shift is removed by the alignment
 }
 
 }  // namespace

@@ -6,9 +6,11 @@ namespace {
 
 TEST(DatasetLayouts, KittiObjectLayoutFromTheSplitOrTheRoot) {
   test::TempDir dir;
-  for (const char* sub : {"training/velodyne", "training/label_2", "training/calib", "testing/velodyne", "testing/calib"})
+  for (const char* sub : {"training/velodyne", "training/label_2", "training/calib",
+                          "testing/velodyne", "testing/calib"})
     std::filesystem::create_directories(dir / sub);
-  for (const char* id : {"000010", "000002"}) writeKittiScan(dir / "training/velodyne" / (std::string(id) + ".bin"), {{{5, 0, -1, 0.2f}}});
+  for (const char* id : {"000010", "000002"})
+    writeKittiScan(dir / "training/velodyne" / (std::string(id) + ".bin"), {{{5, 0, -1, 0.2f}}});
   writeKittiScan(dir / "testing/velodyne/000001.bin", {{{5, 0, -1, 0.2f}}});
   std::string layout;
   std::vector<FrameRef> frames = enumerateFrames(dir.path(), &layout);
@@ -58,9 +60,9 @@ TEST(DatasetLayouts, HumanM3ScenesPairCloudsWithBodies) {
     SCOPED_TRACE(std::string("id '") + bad + "'");
     writeJsonFile(scene / "smpl_estimated/3.json", {{"7", smplJson(1.0)}, {bad, smplJson(2.0)}});
     Frame g = registry().read(frames[0].cloud);
-    HMR_EXPECT_THROW_WITH(frames[0].annotate(g), InputError,
-                          "3.json: person id '" + std::string(bad) +
-                              "' is not a non-negative integer");
+    HMR_EXPECT_THROW_WITH(
+        frames[0].annotate(g), InputError,
+        "3.json: person id '" + std::string(bad) + "' is not a non-negative integer");
   }
 }
 

@@ -89,19 +89,22 @@ TEST(NuScenesReader, BadInputIsReported) {
     "center": [1, 2, 0], "size_lwh": [0.5, 0, 1.7], "yaw": 0}]})");
   HMR_EXPECT_THROW_WITH(registry().read(dir / "s.pcd.bin"), InputError,
                         "s.boxes.json: objects[0]: key 'size_lwh' must be positive");
-  test::writeText(dir / "s.boxes.json", R"({"objects": [{"category": "pedestrian", "center": [1, 2]}]})");
+  test::writeText(dir / "s.boxes.json",
+                  R"({"objects": [{"category": "pedestrian", "center": [1, 2]}]})");
   HMR_EXPECT_THROW_WITH(registry().read(dir / "s.pcd.bin"), InputError,
                         "s.boxes.json: objects[0]: key 'center' needs 3 numbers");
   test::writeText(dir / "s.boxes.json", R"({"objects": [{"category": "car", "center": [1, 2]}]})");
   EXPECT_TRUE(registry().read(dir / "s.pcd.bin").persons.empty()) << "only pedestrians are persons";
   test::writeText(dir / "s.boxes.json", R"({"objects": 3})");
-  HMR_EXPECT_THROW_WITH(registry().read(dir / "s.pcd.bin"), InputError, "key 'objects' is not an array");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "s.pcd.bin"), InputError,
+                        "key 'objects' is not an array");
   // Ring indices that are not whole numbers: not a nuScenes sweep (and not KITTI either).
   std::string odd = sweep;
   const float bad = 7.5f;
   std::memcpy(odd.data() + 16, &bad, 4);
   test::writeText(dir / "odd.bin", odd);
-  HMR_EXPECT_THROW_WITH(registry().read(dir / "odd.bin"), InputError, "no reader recognises this file");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "odd.bin"), InputError,
+                        "no reader recognises this file");
 }
 
 }  // namespace

@@ -12,11 +12,11 @@
 #include <nlohmann/json.hpp>
 
 #include "builtin_readers_env.h"
+#include "fixtures.h"
 #include "hmr/core/error.h"
+#include "hmr/frame/reader.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
-#include "hmr/frame/reader.h"
-#include "fixtures.h"
 #include "las_writer.h"
 #include "shared_dirs.h"
 #include "test_util.h"

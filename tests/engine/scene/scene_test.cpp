@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "builtin_readers_env.h"
 #include "hmr/body/model_npz.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
@@ -12,7 +13,6 @@
 #include "hmr/scene/batch.h"
 #include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
-#include "builtin_readers_env.h"
 #include "localization_result.h"
 #include "shared_assets.h"
 #include "test_util.h"
@@ -68,7 +68,8 @@ TEST(Pipeline, NetworkKeypointsPreferGivenThenPrnThenMeshJoints) {
   EXPECT_EQ(k.positions.row(kEvalJoints[3]), Eigen::RowVector3d(7, 7, 7));
   for (std::size_t e = 0; e < kEvalJoints.size(); ++e) {
     if (e == 3) continue;
-    EXPECT_EQ(k.positions.row(kEvalJoints[e]), net.prn_joints.row(static_cast<Eigen::Index>(e))) << e;
+    EXPECT_EQ(k.positions.row(kEvalJoints[e]), net.prn_joints.row(static_cast<Eigen::Index>(e)))
+        << e;
     EXPECT_EQ(k.weight[static_cast<std::size_t>(kEvalJoints[e])], 0.5);
   }
   EXPECT_EQ(k.positions.row(3), net.joints.row(3));  // spine1: not a PRN joint

@@ -1,21 +1,22 @@
 // Person verification: the features of hand-made clusters, training and the file format, and
 // the shipped verifier (resources/person_verifier.json) on generated street scenes and on the
 // two real frames of ../shared/realdata.
+#include "hmr/scene/verify.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "builtin_readers_env.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
 #include "hmr/scene/batch.h"
-#include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
-#include "builtin_readers_env.h"
 #include "localization_result.h"
-#include "shared_dirs.h"
 #include "shared_assets.h"
+#include "shared_dirs.h"
 #include "test_util.h"
 
 namespace hmr {
@@ -46,13 +47,13 @@ TEST(Verifier, FeaturesOfAVerticalPoleAreItsGeometry) {
   box.center = {10, 0, 1.04};
   box.size = {0.0, 0.0, 2.08};
   const VerifierFeatures f = verifierFeatures(pole, wholeCloud(pole, box));
-  EXPECT_NEAR(f[0], 2.08, 1e-5);          // top above the ground (z = 0)
-  EXPECT_NEAR(f[1], 1.98, 1e-5);          // extent
-  EXPECT_NEAR(f[2], 0.1, 1e-5);           // bottom
+  EXPECT_NEAR(f[0], 2.08, 1e-5);  // top above the ground (z = 0)
+  EXPECT_NEAR(f[1], 1.98, 1e-5);  // extent
+  EXPECT_NEAR(f[2], 0.1, 1e-5);   // bottom
   EXPECT_NEAR(f[5], std::log(100.0), 1e-12);
   EXPECT_NEAR(f[6], std::log(10.0), 1e-12);
-  EXPECT_NEAR(f[7], 1.0, 1e-6);           // linearity: one principal axis
-  EXPECT_NEAR(f[10], 1.0, 1e-6);          // verticality: that axis is z
+  EXPECT_NEAR(f[7], 1.0, 1e-6);   // linearity: one principal axis
+  EXPECT_NEAR(f[10], 1.0, 1e-6);  // verticality: that axis is z
   for (int b = 0; b < 5; ++b) {
     EXPECT_NEAR(f[11 + static_cast<std::size_t>(b)], 0.0, 1e-6) << "no spread in band " << b;
     EXPECT_NEAR(f[16 + static_cast<std::size_t>(b)], 0.2, 1e-12) << "20 points in band " << b;
@@ -92,7 +93,8 @@ TEST(Verifier, TrainsSavesAndLoadsTheSameScores) {
   }
   const PersonVerifier v = PersonVerifier::train(rows, labels);
   int right = 0;
-  for (std::size_t i = 0; i < rows.size(); ++i) right += (v.score(rows[i]) >= 0.5) == (labels[i] == 1);
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    right += (v.score(rows[i]) >= 0.5) == (labels[i] == 1);
   EXPECT_GE(right, 392) << "of 400 (395 measured: 23 noise features and their squares, L2 1e-2)";
   VerifierFeatures person{}, tall{};
   person[0] = 1.7;
@@ -172,9 +174,10 @@ TEST(Verifier, ShippedVerifierOnGeneratedStreetScenes) {
   const double recall = static_cast<double>(verified.found()) / verified.eligible();
   const double fp = static_cast<double>(verified.false_positives) / verified.frames;
   const double fp_before = static_cast<double>(unverified.false_positives) / unverified.frames;
-  std::printf("  street scenes: recall %.3f (%d of %d), false persons per frame %.2f (%.2f "
-              "before verification)\n",
-              recall, verified.found(), verified.eligible(), fp, fp_before);
+  std::printf(
+      "  street scenes: recall %.3f (%d of %d), false persons per frame %.2f (%.2f "
+      "before verification)\n",
+      recall, verified.found(), verified.eligible(), fp, fp_before);
   EXPECT_GE(recall, 0.95);
   EXPECT_EQ(verified.found(), unverified.found()) << "verification lost a person";
   EXPECT_LE(fp, 0.5);
@@ -203,7 +206,8 @@ TEST(Verifier, RealFramesHaveAtMostTwoFalsePersons) {
       for (const PersonResult& p : result.persons) {
         bool near = false;
         for (const PersonAnnotation& a : frame.persons)
-          near = near || (a.box && (a.box->center.head<2>() - p.box.center.head<2>()).norm() <= 1.0);
+          near =
+              near || (a.box && (a.box->center.head<2>() - p.box.center.head<2>()).norm() <= 1.0);
         n += near ? 0 : 1;
       }
       return n;

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
-
 #include <cmath>
 #include <numbers>
 
@@ -124,7 +123,8 @@ TEST(Lidar, DeterministicWhateverTheThreadCount) {
   EXPECT_GT(a.size(), 5000u);
   for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.cloud.points[i], b.cloud.points[i]);
   const LidarScan c = scanScene(scene, sensor, sensor.worldFromSensor(), 43, one);
-  EXPECT_NE(a.cloud.points.size() == c.cloud.points.size() && a.cloud.points == c.cloud.points, true);
+  EXPECT_NE(a.cloud.points.size() == c.cloud.points.size() && a.cloud.points == c.cloud.points,
+            true);
 }
 
 TEST(Lidar, DynamicObjectsMoveAndCanBeHidden) {
@@ -210,9 +210,9 @@ TEST(Lidar, RangeNoiseIsGaussianWithTheStatedSigma) {
   }
   const double n = static_cast<double>(scan.size());
   const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
-  EXPECT_NEAR(mean, 0, 4.5 * sigma / std::sqrt(n));              // unbiased
-  EXPECT_NEAR(sd, sigma, 4.5 * sigma / std::sqrt(2 * n));        // the stated sigma
-  const double p1 = 0.682689, p2 = 0.954500;                      // Gaussian shares
+  EXPECT_NEAR(mean, 0, 4.5 * sigma / std::sqrt(n));        // unbiased
+  EXPECT_NEAR(sd, sigma, 4.5 * sigma / std::sqrt(2 * n));  // the stated sigma
+  const double p1 = 0.682689, p2 = 0.954500;               // Gaussian shares
   EXPECT_NEAR(within1 / n, p1, 4.5 * std::sqrt(p1 * (1 - p1) / n));
   EXPECT_NEAR(within2 / n, p2, 4.5 * std::sqrt(p2 * (1 - p2) / n));
 }
@@ -289,7 +289,8 @@ TEST(Lidar, MountPitchAndRollTiltTheGroundAsStated) {
     Eigen::Vector3d n = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
     if (n.z() < 0) n = -n;
     const double th = pitch * kDeg, ro = roll * kDeg;
-    const Eigen::Vector3d up(-std::sin(th) * std::cos(ro), std::sin(ro), std::cos(th) * std::cos(ro));
+    const Eigen::Vector3d up(-std::sin(th) * std::cos(ro), std::sin(ro),
+                             std::cos(th) * std::cos(ro));
     EXPECT_LT(std::acos(std::min(1.0, n.dot(up))), 1e-4) << "normal " << n.transpose();
     EXPECT_NEAR(-n.dot(c), s.mount_height_m, 1e-3);
   }

@@ -21,8 +21,7 @@ const BodyModel& openBody() {
 }
 
 const MotionLibrary& motions() {
-  static const MotionLibrary lib =
-      MotionLibrary::load(test::sharedMotionsDir(), openBody());
+  static const MotionLibrary lib = MotionLibrary::load(test::sharedMotionsDir(), openBody());
   return lib;
 }
 
@@ -184,10 +183,11 @@ TEST(Scene, FramesCarryLabelsMatchingTheGroundTruth) {
       for (int k = 0; k < kNumJoints; ++k) {
         ASSERT_EQ(person["joints"][static_cast<std::size_t>(k)].size(), 3u);
         for (int c = 0; c < 3; ++c)
-          worst = std::max(worst, std::abs(out.joints(k, c) -
-                                           person["joints"][static_cast<std::size_t>(k)]
-                                                 [static_cast<std::size_t>(c)]
-                                                     .get<double>()));
+          worst = std::max(
+              worst,
+              std::abs(out.joints(k, c) -
+                       person["joints"][static_cast<std::size_t>(k)][static_cast<std::size_t>(c)]
+                           .get<double>()));
       }
       EXPECT_LT(worst, 1e-6) << "person " << id << ": joints differ from the parameters' by "
                              << worst << " m";

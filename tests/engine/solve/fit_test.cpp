@@ -68,17 +68,19 @@ TEST(Fit, EveryResidualMatchesFiniteDifferences) {
   anchor.reference = s.params;
   anchor.pose_weight.fill(2.0);
   anchor.shape_weight = 1.5;
-  const FitTerms base =
-      evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o, at, nullptr, &anchor);
+  const FitTerms base = evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o, at,
+                                         nullptr, &anchor);
   LbsLinearization lin(openBody());
   const int n = lin.numParams();
   const double h = 1e-6;
   std::vector<FitTerms> plus, minus;
   for (int c = 0; c < n; ++c) {
     plus.push_back(evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o,
-                                    lin.retract(at, Eigen::VectorXd::Unit(n, c) * h), &at, &anchor));
+                                    lin.retract(at, Eigen::VectorXd::Unit(n, c) * h), &at,
+                                    &anchor));
     minus.push_back(evaluateFitTerms(openBody(), &test::shippedPosePrior(), kp, s.points, o,
-                                     lin.retract(at, -Eigen::VectorXd::Unit(n, c) * h), &at, &anchor));
+                                     lin.retract(at, -Eigen::VectorXd::Unit(n, c) * h), &at,
+                                     &anchor));
   }
   std::set<std::string> checked;
   for (std::size_t t = 0; t < base.names.size(); ++t) {

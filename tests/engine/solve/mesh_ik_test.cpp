@@ -156,10 +156,10 @@ TEST(MeshIk, GivenJointsPullTheBodyTowardsThem) {
     EXPECT_LT((openBody().forward(b.params).vertices - b.vertices).cwiseAbs().maxCoeff(), 1e-9);
   }
   const double n = static_cast<double>(bodies.size());
-  std::printf("smooth 4 cm distortion: MPJPE %.2f -> %.2f cm, MPVPE %.2f -> %.2f cm with the "
-              "true joints\n",
-              100 * plain_mpjpe / n, 100 * guided_mpjpe / n, 100 * plain_mpvpe / n,
-              100 * guided_mpvpe / n);
+  std::printf(
+      "smooth 4 cm distortion: MPJPE %.2f -> %.2f cm, MPVPE %.2f -> %.2f cm with the "
+      "true joints\n",
+      100 * plain_mpjpe / n, 100 * guided_mpjpe / n, 100 * plain_mpvpe / n, 100 * guided_mpvpe / n);
   EXPECT_LT(guided_mpjpe, 0.5 * plain_mpjpe);
   EXPECT_LT(refined_mpjpe, 0.5 * plain_mpjpe);
   HMR_EXPECT_THROW_WITH(ik.refine(Points3::Zero(10, 3), bodies.front()), InputError, "mesh has 10");

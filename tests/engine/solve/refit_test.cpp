@@ -51,7 +51,8 @@ TEST(Refit, ReachOfAWristCorrection) {
     EXPECT_FALSE(r.turns[static_cast<std::size_t>(*smplJointIndex(name))]) << name;
   for (const char* name : {"left_wrist", "left_elbow", "left_shoulder"})
     EXPECT_TRUE(r.moves[static_cast<std::size_t>(*smplJointIndex(name))]) << name;
-  for (const char* name : {"left_collar", "left_hand", "neck", "pelvis", "right_wrist", "left_knee"})
+  for (const char* name :
+       {"left_collar", "left_hand", "neck", "pelvis", "right_wrist", "left_knee"})
     EXPECT_FALSE(r.moves[static_cast<std::size_t>(*smplJointIndex(name))]) << name;
   EXPECT_TRUE(r.follows[static_cast<std::size_t>(*smplJointIndex("left_hand"))]);
   EXPECT_FALSE(r.follows[static_cast<std::size_t>(*smplJointIndex("left_elbow"))]);
@@ -71,7 +72,8 @@ TEST(Refit, WithoutCorrectionsTheBodyStays) {
     const BodyOutput before = openBody().forward(engine);
     const RefitResult r = refitBody(openBody(), &test::shippedPosePrior(), engine, {}, s.points,
                                     RefitOptions{}, RefitMode::kFinal);
-    EXPECT_EQ(r.body.joints, before.joints) << "seed " << seed << ": a refit with no correction keeps the body";
+    EXPECT_EQ(r.body.joints, before.joints)
+        << "seed " << seed << ": a refit with no correction keeps the body";
     EXPECT_EQ(r.hypothesis, 0);
   }
 }
@@ -84,18 +86,21 @@ TEST(Refit, ACorrectionMovesItsChainAndLeavesTheRest) {
   engine.pose.row(shoulder) += Eigen::RowVector3d(0.3, 0.0, -0.4);
   const BodyOutput before = openBody().forward(engine);
   const int wrist = *smplJointIndex("left_wrist");
-  ASSERT_GT((before.joints.row(wrist) - s.joints.row(wrist)).norm(), 0.15) << "the wrist starts wrong";
+  ASSERT_GT((before.joints.row(wrist) - s.joints.row(wrist)).norm(), 0.15)
+      << "the wrist starts wrong";
   Corrections c;
   c.set[static_cast<std::size_t>(wrist)] = true;
   c.positions.row(wrist) = s.joints.row(wrist);
   const RefitResult r = refitBody(openBody(), &test::shippedPosePrior(), engine, c, s.points,
                                   RefitOptions{}, RefitMode::kFinal);
-  EXPECT_LT((r.body.joints.row(wrist) - s.joints.row(wrist)).norm(), 0.015) << "the corrected joint is met";
+  EXPECT_LT((r.body.joints.row(wrist) - s.joints.row(wrist)).norm(), 0.015)
+      << "the corrected joint is met";
   const CorrectionReach reach = correctionReach(c.set, RefitOptions{}.chain_depth);
   double moved = 0;
   int n = 0;
   for (int k = 0; k < kNumJoints; ++k) {
-    if (reach.moves[static_cast<std::size_t>(k)] || reach.follows[static_cast<std::size_t>(k)]) continue;
+    if (reach.moves[static_cast<std::size_t>(k)] || reach.follows[static_cast<std::size_t>(k)])
+      continue;
     moved += (r.body.joints.row(k) - before.joints.row(k)).norm();
     ++n;
   }
@@ -140,7 +145,8 @@ TEST(Refit, ATurnedBodyIsFixedByThreeCorrections) {
       shown = r.body.joints;
     }
     EXPECT_LE(evalError(shown, unturned.body.joints), 0.02)
-        << "seed " << seed << " after " << steps << " corrections (hypothesis " << r.hypothesis << ")";
+        << "seed " << seed << " after " << steps << " corrections (hypothesis " << r.hypothesis
+        << ")";
   }
 }
 
@@ -176,7 +182,8 @@ TEST(Refit, OptionsRoundTripAndBadOnesAreNamed) {
   c.set[3] = true;
   c.positions(3, 0) = std::nan("");
   const PersonSample s = person(51);
-  EXPECT_THROW(refitBody(openBody(), nullptr, s.params, c, s.points, o, RefitMode::kFinal), InputError);
+  EXPECT_THROW(refitBody(openBody(), nullptr, s.params, c, s.points, o, RefitMode::kFinal),
+               InputError);
 }
 
 }  // namespace

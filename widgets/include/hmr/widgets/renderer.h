@@ -108,8 +108,8 @@ class Renderer {
 // Picking: the non-ground point of `scene` nearest to `pixel` in `panel` of the renderer's last
 // setPanels(), within `radius` pixels; -1 when none. (The studio and hmr-view select a person
 // through its owner, scene.point_owner.)
-int pickPoint(const Renderer& renderer, int panel, const SceneData& scene, const Eigen::Vector2d& pixel,
-              double radius = 8);
+int pickPoint(const Renderer& renderer, int panel, const SceneData& scene,
+              const Eigen::Vector2d& pixel, double radius = 8);
 
 // Panel layouts of `hmr render --view ...` (the light viewer uses the same ones).
 std::vector<Panel> scenePanels(const SceneData& scene, const LayerOptions& layers);

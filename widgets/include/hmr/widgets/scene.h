@@ -36,7 +36,7 @@ struct PersonLayer {
   // else against the body model's rest-pose edges for the same betas. NaN: not measured.
   std::vector<double> face_error;
   bool face_error_from_truth = false;
-  EdgeErrors edge_error;  // per edge, against the same reference (drawn with mpere_edges)
+  EdgeErrors edge_error;    // per edge, against the same reference (drawn with mpere_edges)
   std::vector<int> points;  // indices of the frame's points that belong to this person
   std::vector<Eigen::Vector3d> markers;  // keypoints the user set (the studio), drawn red
   PersonMetrics metrics;

@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "hmr/body/body_params.h"
-#include "hmr/io/point_cloud.h"
 #include "hmr/body/keypoints.h"
+#include "hmr/io/point_cloud.h"
 
 namespace hmr {
 

@@ -26,8 +26,8 @@
 #include <utility>
 #include <vector>
 
-#include "hmr/io/mapped_file.h"
 #include "hmr/frame/frame.h"
+#include "hmr/io/mapped_file.h"
 
 namespace hmr {
 
@@ -145,4 +145,3 @@ std::vector<FrameRef> pairedFrames(
 bool naturalLess(const std::string& a, const std::string& b);
 
 }  // namespace hmr
-

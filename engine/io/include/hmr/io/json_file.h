@@ -62,8 +62,9 @@ void jsonPutSigned(nlohmann::json& v, std::int64_t x);
 void jsonPutUnsigned(nlohmann::json& v, std::uint64_t x);
 
 template <class I>
-  requires(std::is_integral_v<I> && !std::is_same_v<I, bool>)
-void jsonGet(const nlohmann::json& v, I& out, const std::string& where) {
+requires(std::is_integral_v<I> && !std::is_same_v<I, bool>) void jsonGet(const nlohmann::json& v,
+                                                                         I& out,
+                                                                         const std::string& where) {
   if constexpr (std::is_signed_v<I>) {
     out = static_cast<I>(
         jsonSigned(v, where, std::numeric_limits<I>::min(), std::numeric_limits<I>::max()));
@@ -72,8 +73,7 @@ void jsonGet(const nlohmann::json& v, I& out, const std::string& where) {
   }
 }
 template <class I>
-  requires(std::is_integral_v<I> && !std::is_same_v<I, bool>)
-void jsonPut(nlohmann::json& v, I x) {
+requires(std::is_integral_v<I> && !std::is_same_v<I, bool>) void jsonPut(nlohmann::json& v, I x) {
   if constexpr (std::is_signed_v<I>) {
     jsonPutSigned(v, x);
   } else {

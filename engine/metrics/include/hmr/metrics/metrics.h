@@ -7,8 +7,8 @@
 //   MPVPE     mean over vertices of |v_i - g_i|, no alignment
 //   MPERE     mean over faces of (1/3) sum over the face's edges of |l - l_gt| / l_gt
 // Inputs of different sizes throw hmr::InputError.
-#include <string>
 #include <array>
+#include <string>
 #include <vector>
 
 #include "hmr/core/types.h"

@@ -25,12 +25,12 @@ struct DistributedConfig {
   int local_rank = 0;  // rank on its node (logged; CPU training uses no device index)
   std::string master_addr = "127.0.0.1";
   int master_port = 29500;
-  double timeout_s = 300;    // every rendezvous and collective fails after this (no hang)
+  double timeout_s = 300;  // every rendezvous and collective fails after this (no hang)
   // The store at master_addr:master_port is already served (torchrun's agent store,
   // TORCHELASTIC_USE_AGENT_STORE=True): rank 0 joins it as a client instead of serving it.
   bool agent_store = false;
   std::string launcher = "single";  // "single", "torchrun", "slurm" or "flags": who set it
-  std::string Check() const;  // "" when valid (hmr/core/error.h)
+  std::string Check() const;        // "" when valid (hmr/core/error.h)
   bool operator==(const DistributedConfig&) const = default;
 };
 

@@ -3,11 +3,11 @@
 // mesh over the body model's vertex hierarchy) -> MeshIK (body parameters, re-posed mesh).
 //
 // Input: one person crop (hmr::PointCloud, points in the sensor frame, relative to the cloud's
-// origin). Outputs are in the same frame as crop.points. The network works in the crop's own frame: centred on
-// its bounding-box centre, turned about the vertical so that the sensor lies along -x, and
-// resampled to NetConfig::num_points (random subset, or every point plus duplicates).
-// Weights files record the body model's hash (bodyModelHash); loading them with another body
-// model throws hmr::InputError saying so. libtorch stays behind the pimpl.
+// origin). Outputs are in the same frame as crop.points. The network works in the crop's own frame:
+// centred on its bounding-box centre, turned about the vertical so that the sensor lies along -x,
+// and resampled to NetConfig::num_points (random subset, or every point plus duplicates). Weights
+// files record the body model's hash (bodyModelHash); loading them with another body model throws
+// hmr::InputError saying so. libtorch stays behind the pimpl.
 #include <array>
 #include <filesystem>
 #include <memory>

@@ -17,20 +17,20 @@ namespace hmr {
 inline constexpr int kNetJoints = 15;  // kEvalJoints (hmr/body/body_model.h)
 
 struct NetConfig {
-  int num_points = 1024;    // points per crop after resampling
-  int point_tokens = 128;   // point features that join the refinement and MRN attention
+  int num_points = 1024;   // points per crop after resampling
+  int point_tokens = 128;  // point features that join the refinement and MRN attention
   std::vector<int> channels = {32, 64, 96};  // PRN backbone stages (full res, pooled, pooled)
   std::vector<double> grid_m = {0.1, 0.2};   // grid-pooling cell between stages
-  int neighbours = 16;      // k of the grouped vector attention
-  int groups = 4;           // attention groups (divides every channel count)
-  int token_dim = 64;       // refinement / MRN token width
-  int heads = 4;            // divides token_dim
-  int attention_max_vertices = 600;  // MRN levels with more vertices skip attention
-  int embed_max_vertices = 2000;     // levels up to this size get a learned vertex embedding
-  double vote_keep = 0.6;   // a point votes when p_background < keep and max p > keep
-  double vote_min_mass = 0.5;  // a joint with less total vote weight counts as not voted
-  int ik_pose_sweeps = 2;   // MeshIK layer: Procrustes sweeps per round
-  int ik_shape_rounds = 2;  // MeshIK layer: pose-shape alternations
+  int neighbours = 16;                       // k of the grouped vector attention
+  int groups = 4;                            // attention groups (divides every channel count)
+  int token_dim = 64;                        // refinement / MRN token width
+  int heads = 4;                             // divides token_dim
+  int attention_max_vertices = 600;          // MRN levels with more vertices skip attention
+  int embed_max_vertices = 2000;  // levels up to this size get a learned vertex embedding
+  double vote_keep = 0.6;         // a point votes when p_background < keep and max p > keep
+  double vote_min_mass = 0.5;     // a joint with less total vote weight counts as not voted
+  int ik_pose_sweeps = 2;         // MeshIK layer: Procrustes sweeps per round
+  int ik_shape_rounds = 2;        // MeshIK layer: pose-shape alternations
   // Inference only (infer(); training's layer does not polish): Levenberg-Marquardt steps after
   // the MeshIK on the MRN mesh's vertices and the PRN's 15 joints together (hmr/solve/mesh_ik.h),
   // with these residual scales and prior weights on the betas and the local rotations. 0 steps:
@@ -51,9 +51,10 @@ struct NetConfig {
   std::string mesh_head = "mrn";
   // A shape head (the reference's MeshIK regresses the betas with a small MLP): the betas from
   // the PRN joints' pairwise distances, the MRN's coarsest level's pairwise distances, each
-  // joint's points' mean distance from it (girth) and pooled point features, trained in stage 3 (TrainConfig::shape_steps) on the frozen PRN and MRN.
-  // With it MeshIK starts from its betas (the alternation keeps them) and both polishes' betas
-  // priors (ik_shape_weight, ik_prior_shape_weight) are centred on them instead of 0.
+  // joint's points' mean distance from it (girth) and pooled point features, trained in stage 3
+  // (TrainConfig::shape_steps) on the frozen PRN and MRN. With it MeshIK starts from its betas (the
+  // alternation keeps them) and both polishes' betas priors (ik_shape_weight,
+  // ik_prior_shape_weight) are centred on them instead of 0.
   bool shape_head = false;
   std::string Check() const;
   bool operator==(const NetConfig&) const = default;
@@ -66,12 +67,12 @@ NetConfig netConfigFromJson(const nlohmann::json& json, const std::string& what)
 struct TrainDataConfig {
   std::vector<std::string> sensors = {"hdl64e", "vlp16", "vls128", "waymo64"};
   double min_distance_m = 3, max_distance_m = 35;
-  double perturb_beams_deg = 0.3;     // per-beam elevation jitter (uniform +-)
-  double perturb_azimuth = 0.3;       // azimuth step scaled by 1 +- this
-  double perturb_mount_m = 0.3;       // mount height +- this
-  double max_dropout = 0.5;           // random point dropout in [0, max]
+  double perturb_beams_deg = 0.3;  // per-beam elevation jitter (uniform +-)
+  double perturb_azimuth = 0.3;    // azimuth step scaled by 1 +- this
+  double perturb_mount_m = 0.3;    // mount height +- this
+  double max_dropout = 0.5;        // random point dropout in [0, max]
   double occluder_probability = 0.3;
-  double ground_points = 0.5;         // probability of adding ground remnants to the crop
+  double ground_points = 0.5;  // probability of adding ground remnants to the crop
   int min_points = 5;
   std::string Check() const;
   bool operator==(const TrainDataConfig&) const = default;
@@ -82,11 +83,11 @@ struct TrainConfig {
   TrainDataConfig data;
   std::uint64_t seed = 1;
   int threads = 2;
-  int prn_steps = 2000;      // stage 1: PRN pretraining
-  int e2e_steps = 4000;      // stage 2: end to end
+  int prn_steps = 2000;  // stage 1: PRN pretraining
+  int e2e_steps = 4000;  // stage 2: end to end
   int prn_batch = 16;
   int e2e_batch = 4;
-  double lr = 5e-4;          // Adam's learning rate in stage 1
+  double lr = 5e-4;  // Adam's learning rate in stage 1
   // Stage 2 starts lower: at stage 1's rate its batches (smaller, with the mesh losses) undid
   // much of the PRN pretraining (validation PRN MPJPE 17.7 -> 28.5 cm in the first 250 steps).
   double e2e_lr = 2.5e-4;
@@ -105,7 +106,7 @@ struct TrainConfig {
   int checkpoint_steps = 200;
   double checkpoint_minutes = 10;
   int log_steps = 10;
-  int val_steps = 200;       // validation every this many steps (and at the end)
+  int val_steps = 200;  // validation every this many steps (and at the end)
   int val_samples = 32;
   std::string Check() const;
   bool operator==(const TrainConfig&) const = default;

@@ -46,7 +46,7 @@ struct TrainSample {
 using SampleSource = std::function<TrainSample(std::uint64_t index)>;
 
 struct TrainStep {
-  int step = 0;  // 1-based, over both stages
+  int step = 0;       // 1-based, over both stages
   std::string stage;  // "prn", "e2e" or "shape"
   double loss = 0;
   std::map<std::string, double> terms;
@@ -78,9 +78,8 @@ class Trainer {
  public:
   // Joins the other ranks (world_size > 1) before it returns; InputError when a batch of the
   // config is smaller than the world size.
-  Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config,
-          std::filesystem::path out_dir, SampleSource train, SampleSource val,
-          const DistributedConfig& distributed = {});
+  Trainer(std::shared_ptr<const BodyModel> model, TrainConfig config, std::filesystem::path out_dir,
+          SampleSource train, SampleSource val, const DistributedConfig& distributed = {});
   Trainer(Trainer&&) noexcept;
   Trainer& operator=(Trainer&&) noexcept;
   ~Trainer();
@@ -98,8 +97,9 @@ class Trainer {
   void saveCheckpoint();
   void saveWeights(const std::filesystem::path& path) const;
   // Runs until the configured steps are done (or `max_steps` more steps, when >= 0), with
-  // progress (done = step, stage "train prn" / "train e2e" / "train shape") and cancelling through `control`;
-  // checkpoints on the way and at the end, weights (out/weights.pt) at the end of every run.
+  // progress (done = step, stage "train prn" / "train e2e" / "train shape") and cancelling through
+  // `control`; checkpoints on the way and at the end, weights (out/weights.pt) at the end of every
+  // run.
   TrainSummary run(const Control& control = {}, int max_steps = -1,
                    const std::function<void(const TrainStep&)>& on_step = {});
 

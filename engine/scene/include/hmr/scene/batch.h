@@ -23,8 +23,8 @@
 #include <vector>
 
 #include "hmr/core/control.h"
-#include "hmr/scene/pipeline.h"
 #include "hmr/frame/reader.h"
+#include "hmr/scene/pipeline.h"
 
 namespace hmr {
 
@@ -83,8 +83,8 @@ struct BatchSummary {
   std::string shard_by = "frame";
   std::size_t frames_total = 0, frames_in_shard = 0, processed = 0, skipped_existing = 0,
               failed = 0, persons = 0;
-  std::vector<std::string> failures;  // "frame id: message"
-  std::vector<double> localize_ms;    // per processed frame
+  std::vector<std::string> failures;       // "frame id: message"
+  std::vector<double> localize_ms;         // per processed frame
   std::vector<BatchFrameEntry> frame_log;  // every frame of the shard handled, in order
   double seconds = 0;
   Evaluation evaluation;

@@ -24,7 +24,8 @@ class FrameSource {
  public:
   FrameSource() = default;
   // InputError when the input lists no frame, or `results` is given and is not a folder.
-  explicit FrameSource(const std::filesystem::path& input, const std::filesystem::path& results = {});
+  explicit FrameSource(const std::filesystem::path& input,
+                       const std::filesystem::path& results = {});
   FrameSource(std::vector<FrameRef> frames, std::filesystem::path results);
   // One frame file (with its dataset's annotations when its folder has a known layout), or a
   // folder's frame `id` (the first frame when `id` is empty; InputError naming the first one

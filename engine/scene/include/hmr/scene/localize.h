@@ -51,7 +51,7 @@ struct LocalizeOptions {
   double crop_margin_m = 0.2;
   bool cube_crop = false;       // a 2 m cube around the centre instead of box + margin
   double foot_height_m = 0.06;  // crops keep points this far above the ground (feet)
-  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  std::string Check() const;    // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const LocalizeOptions&) const = default;
 };
 // As JSON, every field by its name; reading starts from the defaults, takes the keys present and
@@ -76,10 +76,10 @@ class GroundModel {
 };
 
 struct PersonCandidate {
-  Box3 box;                  // tight oriented box of the person's points
-  std::vector<int> indices;  // the person's points (non-ground) in the cloud
-  double ground_z = 0;       // ground height under the centre
-  double distance = 0;       // horizontal distance of the centre from the sensor
+  Box3 box;                    // tight oriented box of the person's points
+  std::vector<int> indices;    // the person's points (non-ground) in the cloud
+  double ground_z = 0;         // ground height under the centre
+  double distance = 0;         // horizontal distance of the centre from the sensor
   double verifier_score = -1;  // P(person) from the verifier (hmr/scene/verify.h); -1 unscored
 };
 

@@ -53,10 +53,11 @@ struct NetworkBody {
   Points3 vertices;
   // The PRN's joints (kEvalJoints order); more accurate than the mesh's where the network has
   // them (`has_prn_joints`).
-  using EvalJoints = Eigen::Matrix<double, static_cast<int>(kEvalJoints.size()), 3, Eigen::RowMajor>;
+  using EvalJoints =
+      Eigen::Matrix<double, static_cast<int>(kEvalJoints.size()), 3, Eigen::RowMajor>;
   EvalJoints prn_joints = EvalJoints::Zero();
   bool has_prn_joints = false;
-  double person_confidence = 0;  // mean over the crop's points of 1 - p(background)
+  double person_confidence = 0;         // mean over the crop's points of 1 - p(background)
   std::vector<float> point_confidence;  // per crop point, 1 - p(background); empty: unknown
 };
 // lidar-hmr+fit's keypoints: `given` (a dataset's) where set; for the others the PRN's joints

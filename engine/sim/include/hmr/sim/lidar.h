@@ -29,7 +29,7 @@ struct ScanOptions {
   double azimuth_max_deg = 180.0;
   double elevation_min_deg = -90.0;
   double elevation_max_deg = 90.0;
-  Executor* executor = nullptr;  // beams in parallel on this pool; null: on the calling thread
+  Executor* executor = nullptr;     // beams in parallel on this pool; null: on the calling thread
   std::vector<float> reflectivity;  // per object (default 0.5)
 };
 

@@ -34,7 +34,6 @@ class MotionLibrary {
   std::vector<PoseClip> clips_;
 };
 
-
 enum class Activity { kClip, kStand, kIdle, kTurn, kGesture, kPhone, kCarry, kBend, kSit };
 const char* activityName(Activity a);
 
@@ -50,7 +49,8 @@ struct PoseSample {
 // never saw. A split with no clip (a library of one or two clips) gives procedural poses only.
 enum class ClipSplit { kAll, kTrain, kHeldOut };
 const char* clipSplitName(ClipSplit s);
-ClipSplit parseClipSplit(const std::string& text, const std::string& what);  // InputError if unknown
+ClipSplit parseClipSplit(const std::string& text,
+                         const std::string& what);  // InputError if unknown
 bool clipInSplit(std::size_t index, ClipSplit s);
 
 struct PoseSamplerOptions {

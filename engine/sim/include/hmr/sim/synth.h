@@ -88,8 +88,7 @@ struct DatasetSummary {
 // progress counts samples.
 DatasetSummary writePersonDataset(const std::filesystem::path& dir, const BodyModel& model,
                                   const PoseSampler& sampler, const SensorModel& sensor,
-                                  const PersonDatasetOptions& options,
-                                  const Control& control = {});
+                                  const PersonDatasetOptions& options, const Control& control = {});
 
 // Reads a dataset written by writePersonDataset. Throws hmr::InputError naming the file.
 class PersonDataset {

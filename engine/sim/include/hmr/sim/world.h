@@ -59,17 +59,17 @@ BodyParams placeBody(const BodyModel& model, const BodyParams& model_params, dou
 
 // Street furniture and vegetation for scenes: what real streets hold beside people.
 enum class StreetObject {
-  kTree,       // trunk and crown (some crowns high enough to leave the trunk bare)
-  kBush,       // a lumpy ellipsoid on the ground
-  kHedge,      // a long lumpy row
-  kSignPost,   // a thin post with a board
-  kLampPost,   // a tall post with an arm
-  kBicycle,    // parked: wheels, frame, saddle, handlebar
-  kBench,      // seat, backrest, legs
-  kBollard,    // a short post
-  kFence,      // posts with rails
-  kFacade,     // a wall with window sills, pillars and a door recess
-  kCar,        // body, cabin and wheels
+  kTree,      // trunk and crown (some crowns high enough to leave the trunk bare)
+  kBush,      // a lumpy ellipsoid on the ground
+  kHedge,     // a long lumpy row
+  kSignPost,  // a thin post with a board
+  kLampPost,  // a tall post with an arm
+  kBicycle,   // parked: wheels, frame, saddle, handlebar
+  kBench,     // seat, backrest, legs
+  kBollard,   // a short post
+  kFence,     // posts with rails
+  kFacade,    // a wall with window sills, pillars and a door recess
+  kCar,       // body, cabin and wheels
 };
 // The object standing at `at` (x, y) on the ground, turned by `yaw`; sizes drawn from `rng`.
 TriangleSoup streetObject(StreetObject kind, const Eigen::Vector2d& at, double yaw,

@@ -20,11 +20,11 @@
 // vertices) remove what the alternation leaves: pose and shape are coupled, and alternating
 // converges only linearly. Given joint positions (e.g. the PRN's, which are more accurate than a
 // network's mesh) join those steps as residuals (P_k - j_k) / joint_sigma_m beside the vertices'
-// (v_i - m_i) / vertex_sigma_m, with optional priors: betas ~ N(0 or a given mean, 1 / polish_shape_weight^2),
-// local rotations (axis-angle, not the root's) ~ N(0, 1 / polish_pose_weight^2) (on the network's
-// meshes the pose prior lowered MPVPE and MPERE: README, Learned engine).
-// The re-posed mesh is smooth by construction (what lowers MPERE on network output).
-// Throws hmr::InputError when the mesh's vertex count differs from the model's.
+// (v_i - m_i) / vertex_sigma_m, with optional priors: betas ~ N(0 or a given mean, 1 /
+// polish_shape_weight^2), local rotations (axis-angle, not the root's) ~ N(0, 1 /
+// polish_pose_weight^2) (on the network's meshes the pose prior lowered MPVPE and MPERE: README,
+// Learned engine). The re-posed mesh is smooth by construction (what lowers MPERE on network
+// output). Throws hmr::InputError when the mesh's vertex count differs from the model's.
 #include <memory>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
@@ -53,7 +53,7 @@ struct MeshIkOptions {
   double joint_sigma_m = 0.05;
   double polish_shape_weight = 0;  // betas ~ N(0, 1 / w^2) in the polish (0: no prior)
   double polish_pose_weight = 0;   // local rotations (not the root's) ~ N(0, 1 / w^2) rad
-  std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
+  std::string Check() const;       // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const MeshIkOptions&) const = default;
 };
 // As JSON, every field by its name; reading starts from the defaults, takes the keys present and

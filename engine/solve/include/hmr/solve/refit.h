@@ -61,8 +61,8 @@ struct RefitOptions {
   double shape_sigma = 0.3;
   bool flip_hypotheses = true;
   double flip_margin = 0.3;
-  double flip_min_move_m = 0.15;  // turned hypotheses only with corrections this far ...
-  int flip_min_corrections = 2;   // ... at least this many of them
+  double flip_min_move_m = 0.15;   // turned hypotheses only with corrections this far ...
+  int flip_min_corrections = 2;    // ... at least this many of them
   int flip_screen_iterations = 6;  // each hypothesis is screened by a short solve first
   // Points, limits and the pose prior (its keypoint_sigma_m scales the joint terms' weights).
   FitOptions fit = defaultFit();
