@@ -114,9 +114,7 @@ void addAnnotateCommand(CLI::App& app) {
   cmd->add_option("--steps", a->steps, "Corrections per person")
       ->check(CLI::Range(1, 15))
       ->capture_default_str();
-  cmd->add_option("--engine", a->engine,
-                  "With --data or without --results: the engine (auto, lidar-hmr, ...)")
-      ->capture_default_str();
+  addEngineOptions(cmd, a->engine, a->weights, "With --data or without --results: ");
   cmd->add_flag(
       "--turned", a->turned,
       "Start from the engine's bodies turned 180 degrees about the vertical (front/back flips)");
@@ -124,8 +122,6 @@ void addAnnotateCommand(CLI::App& app) {
   cmd->add_option("--refit", a->refit,
                   "Refit options JSON (default: the studio's; keys of RefitOptions)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--weights", a->weights,
-                  "Weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
   cmd->add_option("--model", a->model, "SMPL-layout .npz (default: the built OpenBody model)");
   cmd->add_option("--prior", a->prior, "Pose prior .npz");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");

@@ -20,4 +20,18 @@ int runCommandLine(CLI::App& app, int argc, char** argv) {
   return 0;
 }
 
+void addEngineOptions(CLI::App* cmd, std::string& engine, std::filesystem::path& weights,
+                      const std::string& when) {
+  cmd->add_option("--engine", engine,
+                  when +
+                      "auto (lidar-hmr when the learned engine's weights are found, else "
+                      "smplify-cloud), lidar-hmr+fit (the network, then Smplify-Cloud from it), "
+                      "lidar-hmr (the network alone: 3x faster, MPVPE 0.7 cm worse) or "
+                      "smplify-cloud (points and keypoints)")
+      ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
+      ->capture_default_str();
+  cmd->add_option("--weights", weights,
+                  "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
+}
+
 }  // namespace hmr::cli

@@ -40,6 +40,10 @@ void addTrainVerifierCommand(CLI::App& app);  // hmr train-verifier (in synth_co
 void addFitCommand(CLI::App& app);            // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
 void addMergeCommand(CLI::App& app);  // hmr merge (in run_command.cpp)
+// --engine and --weights, one meaning for every command that runs the engine (hmr run, demo,
+// render, annotate-sim); `when` prefixes the help ("Without --results: ").
+void addEngineOptions(CLI::App* cmd, std::string& engine, std::filesystem::path& weights,
+                      const std::string& when = "");
 void addPathsCommand(CLI::App& app);
 void addTrainCommand(CLI::App& app);     // hmr train (the learned engine)
 void addNetCommands(CLI::App& app);      // hmr infer, hmr eval (the learned engine)

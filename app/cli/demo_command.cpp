@@ -218,11 +218,7 @@ void addDemoCommand(CLI::App& app) {
   auto engine = std::make_shared<std::string>("auto");
   auto weights = std::make_shared<std::filesystem::path>();
   cmd->add_option("--model", *model, "SMPL-layout .npz (default: the built OpenBody model)");
-  cmd->add_option("--engine", *engine,
-                  "auto, lidar-hmr+fit, lidar-hmr or smplify-cloud (as hmr run)")
-      ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
-      ->capture_default_str();
-  cmd->add_option("--weights", *weights, "The learned engine's weights (as hmr run)");
+  addEngineOptions(cmd, *engine, *weights);
   cmd->callback([=] { runDemo(*out, *model, *engine, *weights); });
 }
 

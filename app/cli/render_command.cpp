@@ -221,13 +221,7 @@ void addRenderCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--title", a->title, "--view meshes: caption of the first column");
   cmd->add_flag("--wireframe", a->wireframe, "Meshes as wireframes");
-  cmd->add_option("--engine", a->engine,
-                  "Without --results: the engine that makes the bodies, as for hmr run (auto: "
-                  "lidar-hmr when its weights are found, else smplify-cloud)")
-      ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
-      ->capture_default_str();
-  cmd->add_option("--weights", a->weights,
-                  "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
+  addEngineOptions(cmd, a->engine, a->weights, "Without --results: ");
   cmd->add_option("--heading-starts", a->heading_starts,
                   "Without --results: starting headings of the points-only fit")
       ->capture_default_str();

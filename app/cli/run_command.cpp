@@ -146,15 +146,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--crop", a->crop, "box (box + 0.2 m) or cube (2 m around the centre)")
       ->check(CLI::IsMember({"box", "cube"}))
       ->capture_default_str();
-  cmd->add_option("--engine", a->engine,
-                  "auto (lidar-hmr when the learned engine's weights are found, else "
-                  "smplify-cloud), lidar-hmr+fit (the network, then Smplify-Cloud from it), "
-                  "lidar-hmr (the network alone: 3x faster, MPVPE 0.7 cm worse) or smplify-cloud "
-                  "(points and keypoints)")
-      ->check(CLI::IsMember({"auto", "lidar-hmr+fit", "lidar-hmr", "smplify-cloud"}))
-      ->capture_default_str();
-  cmd->add_option("--weights", a->weights,
-                  "The learned engine's weights (default resources/lidar_hmr.pt; $HMR_WEIGHTS)");
+  addEngineOptions(cmd, a->engine, a->weights);
   cmd->add_option("--min-person-score", a->options.pipeline.min_person_score,
                   "Drop found candidates whose person score (0-1: the verifier's, times the "
                   "fit's evidence) is below this; 0 keeps all")
