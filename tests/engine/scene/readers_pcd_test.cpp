@@ -1,4 +1,7 @@
 // The readers: PCD files (PCL ASCII, binary, binary_compressed).
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
 #include "readers_support.h"
 
 namespace hmr {

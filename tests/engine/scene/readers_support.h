@@ -1,8 +1,6 @@
 #pragma once
 // What the reader tests share: the built-in readers' registry.
 #include <gtest/gtest.h>
-#include <pcl/io/pcd_io.h>
-#include <pcl/point_types.h>
 
 #include <array>
 #include <cmath>
