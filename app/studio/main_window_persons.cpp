@@ -232,7 +232,9 @@ void MainWindow::undo() {
       session_->dragging() || at == 0 ? std::nullopt
                                       : std::optional(session_->history()[at - 1].key.frame);
   if (frame && *frame != frame_) goToFrame(*frame);
+  const std::string what = session_->canUndo() ? session_->undoText() : std::string();
   session_->undo();
+  if (!what.empty()) status_->setText(q("undone: " + what + " (Ctrl+Y redoes)"));
 }
 
 void MainWindow::redo() {
@@ -240,11 +242,16 @@ void MainWindow::redo() {
   if (!session_->canRedo()) return;
   const std::size_t frame = session_->history()[at].key.frame;
   if (frame != frame_) goToFrame(frame);
+  const std::string what = session_->redoText();
   session_->redo();
+  status_->setText(q("redone: " + what));
 }
 
 void MainWindow::deleteSelected() {
-  if (const auto key = currentKey()) session_->deletePerson(*key);
+  if (const auto key = currentKey()) {
+    session_->deletePerson(*key);
+    status_->setText(q(fmt::format("person {} deleted (Ctrl+Z undoes)", key->id)));
+  }
 }
 
 void MainWindow::addPersonAt(const Eigen::Vector3d& seed) {
