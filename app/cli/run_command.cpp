@@ -64,9 +64,7 @@ void printSummary(const BatchSummary& s, const std::filesystem::path& out) {
     fmt::print("  skipped {}\n", s.failures[i]);
   if (s.failures.size() > 10)
     fmt::print("  ... and {} more (summary JSON)\n", s.failures.size() - 10);
-  if (!s.localize_ms.empty()) {
-    std::vector<double> t = s.localize_ms;
-    std::sort(t.begin(), t.end());
+  if (const std::vector<double> t = s.localizeMs(); !t.empty()) {
     fmt::print("  localisation per frame: median {:.1f} ms, max {:.1f} ms; total {:.1f} s\n",
                t[t.size() / 2], t.back(), s.seconds);
   }

@@ -275,12 +275,6 @@ int Trainer::totalSteps() const {
 const TrainConfig& Trainer::config() const {
   return impl_->cfg;
 }
-int Trainer::rank() const {
-  return impl_->comm->rank();
-}
-int Trainer::worldSize() const {
-  return impl_->comm->size();
-}
 
 TrainStep Trainer::step() {
   Impl& t = *impl_;

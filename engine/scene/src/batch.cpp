@@ -69,6 +69,15 @@ BatchOptions batchOptionsFromJson(const nlohmann::json& json, const std::string&
   return readOptionsJson(batchOptionsFields(), json, what);
 }
 
+std::vector<double> BatchSummary::localizeMs() const {
+  std::vector<double> t;
+  for (const BatchFrameEntry& f : frame_log) {
+    if (f.status == "processed") t.push_back(f.localize_ms);
+  }
+  std::sort(t.begin(), t.end());
+  return t;
+}
+
 int Evaluation::eligible() const {
   int n = 0;
   for (const auto& b : bands) n += b.persons;
@@ -270,7 +279,6 @@ BatchSummary runFrames(const FrameSource& source, const BodyModel& model,
           writeJsonFile(file, frameResultToJson(*result));
         }
         ++summary.processed;
-        summary.localize_ms.push_back(result->localize_ms);
         entry.status = "processed";
         entry.localize_ms = result->localize_ms;
         truth = frame->persons;
@@ -361,7 +369,6 @@ BatchSummary batchSummaryFromJson(const nlohmann::json& j, const std::string& wh
         throw InputError(
             fmt::format("{}: frames: index {} of frame '{}' is not below frames_total {}", what,
                         e.index, e.id, s.frames_total));
-      if (e.status == "processed") s.localize_ms.push_back(e.localize_ms);
       s.frame_log.push_back(std::move(e));
     }
     if (j.contains("evaluation")) {
@@ -455,7 +462,6 @@ MergedRun mergeBatchSummaries(const std::filesystem::path& dir) {
     m.seconds += s.seconds;
     run.wall_seconds = std::max(run.wall_seconds, s.seconds);
     m.failures.insert(m.failures.end(), s.failures.begin(), s.failures.end());
-    m.localize_ms.insert(m.localize_ms.end(), s.localize_ms.begin(), s.localize_ms.end());
     if (s.termination == Termination::kCancelled) m.termination = Termination::kCancelled;
     mergeEvaluation(m.evaluation, s.evaluation);
     for (const BatchFrameEntry& f : s.frame_log) {
@@ -503,9 +509,7 @@ nlohmann::json mergedRunToJson(const MergedRun& run) {
   j["complete"] = run.complete();
   j["missing"] = run.missing;
   j["duplicated"] = run.duplicated;
-  if (!run.summary.localize_ms.empty()) {
-    std::vector<double> t = run.summary.localize_ms;
-    std::nth_element(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(t.size() / 2), t.end());
+  if (const std::vector<double> t = run.summary.localizeMs(); !t.empty()) {
     j["localize_ms_median"] = t[t.size() / 2];
   }
   return j;

@@ -106,8 +106,6 @@ class Trainer {
   int stepsDone() const;
   int totalSteps() const;
   const TrainConfig& config() const;
-  int rank() const;
-  int worldSize() const;
 
  private:
   bool resumeLocal();

@@ -84,8 +84,8 @@ struct BatchSummary {
   std::size_t frames_total = 0, frames_in_shard = 0, processed = 0, skipped_existing = 0,
               failed = 0, persons = 0;
   std::vector<std::string> failures;       // "frame id: message"
-  std::vector<double> localize_ms;         // per processed frame
   std::vector<BatchFrameEntry> frame_log;  // every frame of the shard handled, in order
+  std::vector<double> localizeMs() const;  // per processed frame (from frame_log), sorted
   double seconds = 0;
   Evaluation evaluation;
   // kConverged when every frame of the shard was handled, kCancelled when the run was
