@@ -89,8 +89,8 @@ void addSynthCommand(CLI::App& app) {
   persons->add_flag("--vertices", po->vertices, "Store the ground-truth mesh vertices too");
   persons
       ->add_option("--poses", *poses,
-                   "Motion clips to draw from: all, train or held-out (every fifth clip, the "
-                   "ones `hmr train` leaves out)")
+                   "Poses to draw from: all, train, val, test or held-out (val + test: whole "
+                   "subjects and kinds of activity `hmr train` leaves out; docs/engine.md)")
       ->capture_default_str();
   persons->callback([=] {
     PoseSamplerOptions pose_options;

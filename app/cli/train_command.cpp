@@ -21,14 +21,26 @@ extern "C" void onInterrupt(int) {
   g_cancel.cancel();
 }
 
-// Sensor i of a sample: a built-in with perturbed beams, azimuth step and mount height.
+// The sensor of a sample: a random one (random_sensors of the samples), else a built-in with
+// perturbed beams, azimuth step, mount height and tilt; then ring-wise dropout.
 SensorModel perturbedSensor(const std::vector<SensorModel>& sensors, const TrainDataConfig& d,
                             std::mt19937_64& rng) {
-  SensorModel s = sensors[rng() % sensors.size()];
-  for (double& e : s.elevation_deg) e += uniformIn(rng, -d.perturb_beams_deg, d.perturb_beams_deg);
-  s.azimuth_step_deg *= 1 + uniformIn(rng, -d.perturb_azimuth, d.perturb_azimuth);
-  s.mount_height_m =
-      std::max(0.3, s.mount_height_m + uniformIn(rng, -d.perturb_mount_m, d.perturb_mount_m));
+  SensorModel s;
+  if (d.random_sensors > 0 && unitFromBits(rng()) < d.random_sensors) {
+    s = randomSensor(rng);
+  } else {
+    s = sensors[rng() % sensors.size()];
+    for (double& e : s.elevation_deg)
+      e += uniformIn(rng, -d.perturb_beams_deg, d.perturb_beams_deg);
+    s.azimuth_step_deg *= 1 + uniformIn(rng, -d.perturb_azimuth, d.perturb_azimuth);
+    s.mount_height_m =
+        std::max(0.3, s.mount_height_m + uniformIn(rng, -d.perturb_mount_m, d.perturb_mount_m));
+    if (d.perturb_pitch_deg > 0)
+      s.mount_pitch_deg += uniformIn(rng, -d.perturb_pitch_deg, d.perturb_pitch_deg);
+    if (d.perturb_roll_deg > 0)
+      s.mount_roll_deg += uniformIn(rng, -d.perturb_roll_deg, d.perturb_roll_deg);
+  }
+  if (d.max_ring_dropout > 0) dropBeams(s, uniformIn(rng, 0, d.max_ring_dropout), rng);
   return s;
 }
 
@@ -164,10 +176,11 @@ void addTrainCommand(CLI::App& app) {
     ctx->data = cfg.data;
     for (const std::string& s : cfg.data.sensors) ctx->sensors.push_back(loadSensor(s));
     ctx->motions = loadMotionsOrProcedural(*motions_dir, *ctx->model, !show);
-    // Validation draws from the held-out clips, training from the rest.
+    // Validation draws from the val split (hmr/sim/pose_sampler.h), training from the train split;
+    // the test split is left for `hmr eval`.
     PoseSamplerOptions train_poses, val_poses;
     train_poses.clips = ClipSplit::kTrain;
-    val_poses.clips = ClipSplit::kHeldOut;
+    val_poses.clips = ClipSplit::kVal;
     ctx->train_poses =
         std::make_unique<PoseSampler>(&ctx->motions, ctx->model->numBetas(), train_poses);
     ctx->val_poses =

@@ -125,9 +125,10 @@ TEST(Cli, InvalidOptionsNameTheFlag) {
   r = runHmr("synth scene --frames 0" + out);
   EXPECT_NE(r.output.find("--frames: frames must lie in [1, 100000] (got 0)"), std::string::npos)
       << r.output;
-  r = runHmr("synth persons --poses test" + out);
+  r = runHmr("synth persons --poses eval" + out);
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("--poses 'test': expected all, train or held-out"), std::string::npos)
+  EXPECT_NE(r.output.find("--poses 'eval': expected all, train, val, test or held-out"),
+            std::string::npos)
       << r.output;
   test::writeText(dir / "kp.json", R"({"joints": [[0, 0, 1]]})");
   r = runHmr("fit --keypoints " + (dir / "kp.json").string() + " --keypoint-sigma -1 --out " +

@@ -72,6 +72,10 @@ const JsonFields<TrainDataConfig>& dataFields() {
         .add("perturb_azimuth", &TrainDataConfig::perturb_azimuth)
         .add("perturb_mount_m", &TrainDataConfig::perturb_mount_m)
         .add("max_dropout", &TrainDataConfig::max_dropout)
+        .add("random_sensors", &TrainDataConfig::random_sensors)
+        .add("max_ring_dropout", &TrainDataConfig::max_ring_dropout)
+        .add("perturb_pitch_deg", &TrainDataConfig::perturb_pitch_deg)
+        .add("perturb_roll_deg", &TrainDataConfig::perturb_roll_deg)
         .add("occluder_probability", &TrainDataConfig::occluder_probability)
         .add("ground_points", &TrainDataConfig::ground_points)
         .add("min_points", &TrainDataConfig::min_points);
@@ -155,6 +159,14 @@ std::string TrainDataConfig::Check() const {
                perturb_azimuth)
       .require(perturb_mount_m >= 0, "perturb_mount_m", "be >= 0", perturb_mount_m)
       .require(max_dropout >= 0 && max_dropout < 1, "max_dropout", "lie in [0, 1)", max_dropout)
+      .require(random_sensors >= 0 && random_sensors <= 1, "random_sensors", "lie in [0, 1]",
+               random_sensors)
+      .require(max_ring_dropout >= 0 && max_ring_dropout < 1, "max_ring_dropout", "lie in [0, 1)",
+               max_ring_dropout)
+      .require(perturb_pitch_deg >= 0 && perturb_pitch_deg <= 30, "perturb_pitch_deg",
+               "lie in [0, 30]", perturb_pitch_deg)
+      .require(perturb_roll_deg >= 0 && perturb_roll_deg <= 30, "perturb_roll_deg",
+               "lie in [0, 30]", perturb_roll_deg)
       .require(occluder_probability >= 0 && occluder_probability <= 1, "occluder_probability",
                "lie in [0, 1]", occluder_probability)
       .require(ground_points >= 0 && ground_points <= 1, "ground_points", "lie in [0, 1]",

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <fstream>
+#include <map>
 #include <numbers>
 
 #include "hmr/core/error.h"
@@ -55,6 +57,36 @@ const char* activityName(Activity a) {
   return "?";
 }
 
+namespace {
+
+// INDEX.tsv beside the clips (CMU's: file name, tab, the quoted description), if any.
+std::map<std::string, std::string> readClipIndex(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> index;
+  std::ifstream in(dir / "INDEX.tsv");
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::size_t tab = line.find('\t');
+    if (tab == std::string::npos) continue;
+    std::string text = line.substr(tab + 1);
+    std::erase(text, '"');
+    index[line.substr(0, tab)] = text;
+  }
+  return index;
+}
+
+std::string activityOf(const std::filesystem::path& file,
+                       std::map<std::filesystem::path, std::map<std::string, std::string>>& index) {
+  const std::filesystem::path dir = file.parent_path();
+  if (!index.contains(dir)) index[dir] = readClipIndex(dir);
+  const auto& in_dir = index[dir];
+  if (const auto it = in_dir.find(file.filename().string()); it != in_dir.end()) return it->second;
+  std::string name = file.stem().string();
+  std::erase_if(name, [](char c) { return c >= '0' && c <= '9'; });
+  return name;
+}
+
+}  // namespace
+
 MotionLibrary MotionLibrary::load(const std::filesystem::path& dir, const BodyModel& model,
                                   const ProgressCallback& progress) {
   std::error_code ec;
@@ -66,11 +98,14 @@ MotionLibrary MotionLibrary::load(const std::filesystem::path& dir, const BodyMo
   }
   std::sort(files.begin(), files.end());
   MotionLibrary lib;
+  std::map<std::filesystem::path, std::map<std::string, std::string>> index;
   for (std::size_t i = 0; i < files.size(); ++i) {
     if (progress && !progress(Progress{i, files.size(), "retargeting motions"}))
       throw Error("cancelled");
     try {
-      lib.add(retargetBvh(readBvh(files[i]), model));
+      PoseClip clip = retargetBvh(readBvh(files[i]), model);
+      clip.activity = activityOf(files[i], index);
+      lib.add(std::move(clip));
     } catch (const InputError& e) {
       logger().warn("skipped a motion clip: {}", e.what());
     }
@@ -90,6 +125,10 @@ const char* clipSplitName(ClipSplit s) {
   switch (s) {
     case ClipSplit::kTrain:
       return "train";
+    case ClipSplit::kVal:
+      return "val";
+    case ClipSplit::kTest:
+      return "test";
     case ClipSplit::kHeldOut:
       return "held-out";
     case ClipSplit::kAll:
@@ -99,22 +138,50 @@ const char* clipSplitName(ClipSplit s) {
 }
 
 ClipSplit parseClipSplit(const std::string& text, const std::string& what) {
-  for (const ClipSplit s : {ClipSplit::kAll, ClipSplit::kTrain, ClipSplit::kHeldOut}) {
+  for (const ClipSplit s : {ClipSplit::kAll, ClipSplit::kTrain, ClipSplit::kVal, ClipSplit::kTest,
+                            ClipSplit::kHeldOut}) {
     if (text == clipSplitName(s)) return s;
   }
-  throw InputError(fmt::format("{} '{}': expected all, train or held-out", what, text));
+  throw InputError(fmt::format("{} '{}': expected all, train, val, test or held-out", what, text));
 }
 
-bool clipInSplit(std::size_t index, ClipSplit s) {
-  const bool held_out = index % 5 == 2;
-  return s == ClipSplit::kAll || (s == ClipSplit::kHeldOut) == held_out;
+ClipSplit splitOfClip(const PoseClip& clip) {
+  const std::string subject = clip.name.substr(0, clip.name.find('_'));
+  const auto mentions = [&](const char* word) {
+    return clip.activity.find(word) != std::string::npos;
+  };
+  if (subject == "09" || mentions("run") || mentions("jog") || mentions("dance"))
+    return ClipSplit::kTest;
+  if (subject == "03") return ClipSplit::kVal;
+  return ClipSplit::kTrain;
+}
+
+ClipSplit splitOfActivity(Activity a) {
+  if (a == Activity::kCarry) return ClipSplit::kTest;
+  if (a == Activity::kPhone) return ClipSplit::kVal;
+  return ClipSplit::kTrain;
+}
+
+bool inSplit(ClipSplit of, ClipSplit split) {
+  switch (split) {
+    case ClipSplit::kAll:
+      return true;
+    case ClipSplit::kHeldOut:
+      return of == ClipSplit::kVal || of == ClipSplit::kTest;
+    default:
+      return of == split;
+  }
 }
 
 PoseSampler::PoseSampler(const MotionLibrary* library, int num_betas, PoseSamplerOptions options)
     : library_(library), num_betas_(num_betas), options_(options) {
+  for (const Activity a : {Activity::kStand, Activity::kIdle, Activity::kTurn, Activity::kGesture,
+                           Activity::kPhone, Activity::kCarry, Activity::kBend, Activity::kSit}) {
+    if (inSplit(splitOfActivity(a), options_.clips)) kinds_.push_back(a);
+  }
   if (library_ == nullptr) return;
   for (std::size_t i = 0; i < library_->clips().size(); ++i) {
-    if (clipInSplit(i, options_.clips)) clips_.push_back(i);
+    if (inSplit(splitOfClip(library_->clips()[i]), options_.clips)) clips_.push_back(i);
   }
 }
 
@@ -190,7 +257,9 @@ BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) cons
 
 PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
   PoseSample s;
-  if (!clips_.empty() && uniformIn(rng, 0, 1) < options_.clip_fraction) {
+  const bool held_out = options_.clips != ClipSplit::kAll && options_.clips != ClipSplit::kTrain;
+  const double fraction = held_out ? options_.held_out_clip_fraction : options_.clip_fraction;
+  if (!clips_.empty() && uniformIn(rng, 0, 1) < fraction) {
     const PoseClip& clip =
         library_->clips()[clips_[static_cast<std::size_t>(rng() % clips_.size())]];
     const std::size_t f = static_cast<std::size_t>(rng() % clip.frames.size());
@@ -199,10 +268,7 @@ PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
     s.activity = Activity::kClip;
     s.source = fmt::format("{}:{}", clip.name, f);
   } else {
-    constexpr std::array<Activity, 8> kinds = {
-        Activity::kStand, Activity::kIdle,  Activity::kTurn, Activity::kGesture,
-        Activity::kPhone, Activity::kCarry, Activity::kBend, Activity::kSit};
-    s.activity = kinds[static_cast<std::size_t>(rng() % kinds.size())];
+    s.activity = kinds_[static_cast<std::size_t>(rng() % kinds_.size())];
     s.params = procedural(s.activity, rng);
     s.source = activityName(s.activity);
   }

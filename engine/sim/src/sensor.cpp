@@ -2,11 +2,14 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "hmr/core/error.h"
+#include "hmr/core/random.h"
 #include "hmr/io/json_file.h"
 
 namespace hmr {
@@ -118,6 +121,66 @@ SensorModel builtinSensor(const std::string& name) {
   }
   requireValid(s.Check(), fmt::format("sensor '{}'", name));
   return s;
+}
+
+SensorModel randomSensor(std::mt19937_64& rng) {
+  constexpr std::array<int, 7> kBeams = {16, 32, 32, 40, 64, 64, 128};
+  SensorModel s;
+  s.name = "random";
+  const int n = kBeams[rng() % kBeams.size()];
+  const double top = uniformIn(rng, -1, 22), bottom = uniformIn(rng, -30, -10);
+  const double span = top - bottom;
+  switch (rng() % 4) {
+    case 0:  // uniform
+      s.elevation_deg = linspace(top, bottom, n);
+      break;
+    case 1: {  // a band of half the beams near the horizon
+      const double hi = uniformIn(rng, std::min(top, 1.0), std::min(top, 4.0));
+      const double lo = std::max(bottom + 1, hi - uniformIn(rng, 4, 10));
+      const int band = n / 2, above = std::max(1, n / 8);
+      s.elevation_deg = linspace(top, hi, above);
+      const auto middle = linspace(hi - 0.1, lo, band);
+      const auto below = linspace(lo - 0.3, bottom, n - band - above);
+      s.elevation_deg.insert(s.elevation_deg.end(), middle.begin(), middle.end());
+      s.elevation_deg.insert(s.elevation_deg.end(), below.begin(), below.end());
+      break;
+    }
+    case 2: {  // spacing growing downwards
+      const double a = uniformIn(rng, 0.3, 0.8);
+      for (int i = 0; i < n; ++i) {
+        const double u = n == 1 ? 0 : static_cast<double>(i) / (n - 1);
+        s.elevation_deg.push_back(top - span * (a * u + (1 - a) * u * u));
+      }
+      break;
+    }
+    default: {  // two blocks, the upper one denser
+      const double split = top - span * uniformIn(rng, 0.3, 0.5);
+      const auto upper = linspace(top, split, n / 2);
+      const auto lower = linspace(split - 0.5, bottom, n - n / 2);
+      s.elevation_deg = upper;
+      s.elevation_deg.insert(s.elevation_deg.end(), lower.begin(), lower.end());
+      break;
+    }
+  }
+  for (double& e : s.elevation_deg) e = std::clamp(e, -89.0, 89.0);
+  s.azimuth_step_deg = uniformIn(rng, 0.08, 0.4);
+  s.max_range_m = uniformIn(rng, 80, 200);
+  s.mount_height_m = uniformIn(rng, 1.4, 2.5);
+  s.mount_pitch_deg = uniformIn(rng, -3, 3);
+  s.mount_roll_deg = uniformIn(rng, -2, 2);
+  s.range_noise_m = uniformIn(rng, 0.01, 0.04);
+  s.dropout = uniformIn(rng, 0, 0.1);
+  requireValid(s.Check(), "random sensor");
+  return s;
+}
+
+void dropBeams(SensorModel& sensor, double fraction, std::mt19937_64& rng) {
+  std::vector<double> kept;
+  for (const double e : sensor.elevation_deg) {
+    if (unitFromBits(rng()) >= fraction) kept.push_back(e);
+  }
+  if (kept.empty()) kept.push_back(sensor.elevation_deg[rng() % sensor.elevation_deg.size()]);
+  sensor.elevation_deg = std::move(kept);
 }
 
 namespace {

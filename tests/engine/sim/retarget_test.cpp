@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
 
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -115,41 +116,60 @@ TEST(PoseSampler, ProceduralPosesRespectJointLimitsAndAreDeterministic) {
   EXPECT_NEAR(sum2 / 400, 1.0, 0.25);
 }
 
-TEST(PoseSampler, TrainAndHeldOutClipsAreDisjointAndCoverTheLibrary) {
-  const auto library = [](int n) {
-    MotionLibrary lib;
-    for (int i = 0; i < n; ++i) {
-      PoseClip clip;
-      clip.name = fmt::format("c{}", i);
-      clip.frames.emplace_back();
-      lib.add(clip);
-    }
-    return lib;
-  };
-  const MotionLibrary ten = library(10);
-  const auto draw = [&](const MotionLibrary& lib, ClipSplit split) {
+TEST(PoseSampler, SplitsHoldOutWholeSubjectsAndActivities) {
+  // CMU-style names and INDEX.tsv activities, as MotionLibrary::load sets them.
+  const std::vector<std::pair<std::string, std::string>> clips = {
+      {"02_01", "walk"},
+      {"02_03", "run/jog"},
+      {"03_01", "walk on uneven terrain"},
+      {"07_04", "slow walk"},
+      {"09_12", "navigate - walk forward"},
+      {"dance1", "dance"},
+      {"walk1", "walk"}};
+  MotionLibrary lib;
+  for (const auto& [name, activity] : clips) {
+    PoseClip clip;
+    clip.name = name;
+    clip.activity = activity;
+    clip.frames.emplace_back();
+    lib.add(clip);
+  }
+  const auto draw = [&](ClipSplit split, double clip_fraction) {
     PoseSamplerOptions o;
-    o.clip_fraction = 1;
+    o.clip_fraction = o.held_out_clip_fraction = clip_fraction;
     o.clips = split;
     const PoseSampler sampler(&lib, 10, o);
     std::mt19937_64 rng(5);
     std::set<std::string> names;
-    for (int i = 0; i < 300; ++i) {
+    for (int i = 0; i < 400; ++i) {
       const std::string source = sampler.sample(rng).source;
       names.insert(source.substr(0, source.find(':')));
     }
     return names;
   };
-  EXPECT_EQ(draw(ten, ClipSplit::kHeldOut), (std::set<std::string>{"c2", "c7"}));
-  EXPECT_EQ(draw(ten, ClipSplit::kTrain),
-            (std::set<std::string>{"c0", "c1", "c3", "c4", "c5", "c6", "c8", "c9"}));
-  EXPECT_EQ(draw(ten, ClipSplit::kAll).size(), 10u);
-  // Two clips leave none held out: that split gives procedural poses only.
-  for (const std::string& s : draw(library(2), ClipSplit::kHeldOut)) EXPECT_NE(s, "c0") << s;
-  EXPECT_FALSE(draw(library(2), ClipSplit::kHeldOut).count("c1"));
+  using Names = std::set<std::string>;
+  EXPECT_EQ(draw(ClipSplit::kTrain, 1), (Names{"02_01", "07_04", "walk1"}));
+  EXPECT_EQ(draw(ClipSplit::kVal, 1), (Names{"03_01"}));
+  EXPECT_EQ(draw(ClipSplit::kTest, 1), (Names{"02_03", "09_12", "dance1"}));
+  EXPECT_EQ(draw(ClipSplit::kHeldOut, 1), (Names{"02_03", "03_01", "09_12", "dance1"}));
+  EXPECT_EQ(draw(ClipSplit::kAll, 1).size(), clips.size());
+  // Procedural poses: carry is test only, phone val only.
+  EXPECT_EQ(draw(ClipSplit::kTest, 0), (Names{"carry"}));
+  EXPECT_EQ(draw(ClipSplit::kVal, 0), (Names{"phone"}));
+  EXPECT_EQ(draw(ClipSplit::kTrain, 0), (Names{"stand", "idle", "turn", "gesture", "bend", "sit"}));
+  EXPECT_EQ(draw(ClipSplit::kAll, 0).size(), 8u);
+  // A library of the user's own clips is all train: the held-out splits are procedural.
+  MotionLibrary own;
+  PoseClip c;
+  c.name = "my_clip";
+  c.activity = "walk";
+  c.frames.emplace_back();
+  own.add(c);
+  EXPECT_EQ(splitOfClip(own.clips()[0]), ClipSplit::kTrain);
   EXPECT_EQ(parseClipSplit("held-out", "--poses"), ClipSplit::kHeldOut);
-  HMR_EXPECT_THROW_WITH(parseClipSplit("test", "--poses"), InputError,
-                        "--poses 'test': expected all, train or held-out");
+  EXPECT_EQ(parseClipSplit("test", "--poses"), ClipSplit::kTest);
+  HMR_EXPECT_THROW_WITH(parseClipSplit("eval", "--poses"), InputError,
+                        "--poses 'eval': expected all, train, val, test or held-out");
 }
 
 TEST(MotionLibrary, LoadsTheSharedClipsAndRejectsEmptyFolders) {
@@ -157,6 +177,15 @@ TEST(MotionLibrary, LoadsTheSharedClipsAndRejectsEmptyFolders) {
   const MotionLibrary lib = MotionLibrary::load(kMotions, openBody());
   EXPECT_GE(lib.clips().size(), 28u);
   EXPECT_GT(lib.totalFrames(), 10000u);
+  // The activities come from INDEX.tsv, else the file name; the splits follow them.
+  std::map<std::string, const PoseClip*> by_name;
+  for (const PoseClip& c : lib.clips()) by_name[c.name] = &c;
+  ASSERT_TRUE(by_name.contains("02_03") && by_name.contains("dance1") && by_name.contains("03_01"));
+  EXPECT_EQ(by_name["02_03"]->activity, "run/jog");
+  EXPECT_EQ(by_name["dance1"]->activity, "dance");
+  EXPECT_EQ(splitOfClip(*by_name["02_03"]), ClipSplit::kTest);
+  EXPECT_EQ(splitOfClip(*by_name["03_01"]), ClipSplit::kVal);
+  EXPECT_EQ(splitOfClip(*by_name["07_01"]), ClipSplit::kTrain);
   test::TempDir dir;
   HMR_EXPECT_THROW_WITH(MotionLibrary::load(dir.path(), openBody()), InputError,
                         "holds no usable .bvh clip");

@@ -71,6 +71,12 @@ struct TrainDataConfig {
   double perturb_azimuth = 0.3;    // azimuth step scaled by 1 +- this
   double perturb_mount_m = 0.3;    // mount height +- this
   double max_dropout = 0.5;        // random point dropout in [0, max]
+  // Share of samples seen by a randomly drawn sensor (hmr/sim/sensor.h randomSensor) instead of
+  // one of `sensors`; every sample then loses 0 .. max_ring_dropout of its beams (dropBeams), and
+  // the built-ins are tilted by up to +-perturb_pitch_deg and +-perturb_roll_deg.
+  double random_sensors = 0;
+  double max_ring_dropout = 0;
+  double perturb_pitch_deg = 0, perturb_roll_deg = 0;
   double occluder_probability = 0.3;
   double ground_points = 0.5;  // probability of adding ground remnants to the crop
   int min_points = 5;

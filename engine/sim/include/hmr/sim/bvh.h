@@ -45,6 +45,7 @@ BvhMotion readBvh(const std::filesystem::path& path);
 // `transl` the root trajectory (metres, model frame, relative to the first frame).
 struct PoseClip {
   std::string name;
+  std::string activity;  // what the clip shows ("walk", "run/jog"): MotionLibrary::load
   double fps = 30;
   std::vector<BodyParams> frames;
 };

@@ -43,18 +43,27 @@ struct PoseSample {
   std::string source;  // clip name and frame, or the activity
 };
 
-// Which of the library's clips a sampler draws from. The held-out clips are every fifth clip in
-// the library's (sorted) order, starting with the third: index % 5 == 2. Training uses the
-// others, so a validation or evaluation set drawn from the held-out clips has poses the network
-// never saw. A split with no clip (a library of one or two clips) gives procedural poses only.
-enum class ClipSplit { kAll, kTrain, kHeldOut };
+// Which poses a sampler draws: the splits hold out whole subjects and whole kinds of activity,
+// so the network is tested on people and motions it never trained on.
+// - test (chooses nothing; the figures of docs/accuracy.md): CMU subject 09 (runs, a walk), every
+//   clip whose activity is a run or a dance, and the procedural "carry" poses;
+// - val (training's validation curve and the settings chosen on it): CMU subject 03 (walks on
+//   uneven terrain) and the procedural "phone" poses;
+// - train: the rest (walks, a bend, MakeHuman's walks; stand, idle, turn, gesture, bend, sit).
+// A clip's subject is the part of its name before '_' (CMU's "09_05"), else its name; its
+// activity is INDEX.tsv's, else its name without digits. A library without such clips (a user's
+// own folder) is all train: val and test then hold procedural poses only. held-out = val + test.
+enum class ClipSplit { kAll, kTrain, kVal, kTest, kHeldOut };
 const char* clipSplitName(ClipSplit s);
 ClipSplit parseClipSplit(const std::string& text,
                          const std::string& what);  // InputError if unknown
-bool clipInSplit(std::size_t index, ClipSplit s);
+ClipSplit splitOfClip(const PoseClip& clip);        // kTrain, kVal or kTest
+ClipSplit splitOfActivity(Activity a);              // procedural kinds: kTrain, kVal or kTest
+bool inSplit(ClipSplit of, ClipSplit split);        // `of` (train, val or test) belongs to `split`
 
 struct PoseSamplerOptions {
-  double clip_fraction = 0.6;  // share of motion-clip poses (when the split has clips)
+  double clip_fraction = 0.6;           // share of motion-clip poses (when the split has clips)
+  double held_out_clip_fraction = 0.8;  // the same for val, test and held-out (one kind each)
   ClipSplit clips = ClipSplit::kAll;
   double mirror_probability = 0.5;
   double shape_sigma = 1.0;  // betas ~ N(0, sigma^2)
@@ -70,6 +79,7 @@ class PoseSampler {
  private:
   const MotionLibrary* library_;
   std::vector<std::size_t> clips_;  // indices of the split's clips
+  std::vector<Activity> kinds_;     // the split's procedural activities
   int num_betas_;
   PoseSamplerOptions options_;
 };

@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <nlohmann/json_fwd.hpp>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,15 @@ struct SensorModel {
 std::vector<std::string> builtinSensorNames();
 // A built-in by name; throws hmr::InputError listing the valid names.
 SensorModel builtinSensor(const std::string& name);
+// A spinning LiDAR drawn at random, so that training sees no sensor as special: 16 to 128
+// beams in one of four layouts (uniform; a dense band near the horizon; spacing growing with
+// depression, as on Waymo's; two blocks, as on the HDL-64E), the top beam at -1..+22 deg and
+// the lowest at -10..-30 deg, azimuth step 0.08..0.4 deg, mount height 1.4..2.5 m, pitch
+// +-3 deg, roll +-2 deg, range noise 1..4 cm, dropout 0..10%. Deterministic for `rng`.
+SensorModel randomSensor(std::mt19937_64& rng);
+// Ring-wise dropout: each beam removed with probability `fraction` (at least one kept).
+void dropBeams(SensorModel& sensor, double fraction, std::mt19937_64& rng);
+
 SensorModel sensorFromJson(const nlohmann::json& json, const std::string& what);
 nlohmann::json sensorToJson(const SensorModel& sensor);
 // `name_or_path`: a built-in name, or a JSON sensor file.
