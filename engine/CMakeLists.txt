@@ -49,7 +49,7 @@ hmr_engine_library(metrics
 
 # Frames and the reader registry; reader plugins link only this.
 hmr_engine_library(frame
-  SOURCES reader.cpp frame.cpp
+  SOURCES reader.cpp frame.cpp boxes.cpp
   PUBLIC_DEPS hmr::body hmr::pointcloud
   PRIVATE_DEPS fmt::fmt)
 

@@ -12,6 +12,7 @@
 //                  export): {"persons": [{"id", "box": {"center", "size", "yaw"} (optional),
 //                  "keypoints": {"nose": [x, y, z], "left_shoulder": ..., ...}}]}, Waymo's 14
 //                  keypoint names; they feed the fit (Smplify-Cloud pseudo-labels)
+//   sustechpoints  {scene}/lidar/{frame}.pcd + {scene}/label/{frame}.json (SUSTechPOINTS boxes)
 //   sloper4d       sloper4d.json (our documented export of the per-sequence pickle, README):
 //                  {"format": "sloper4d-export", "version": 1, "frames": [{"cloud": relative
 //                  path of the person's points, "pose" 72, "trans" 3, "betas" 10}]}
@@ -22,6 +23,7 @@
 
 #include "hmr/body/keypoints.h"
 #include "hmr/core/error.h"
+#include "hmr/frame/boxes.h"
 #include "hmr/frame/reader.h"
 #include "hmr/io/json_file.h"
 
@@ -213,6 +215,22 @@ class WaymoLayout final : public DatasetLayout {
   }
 };
 
+// SUSTechPOINTS scenes as that annotation tool keeps them: <scene>/lidar/<frame>.pcd with
+// <scene>/label/<frame>.json (boxes; hmr/frame/boxes.h). The PCD reader adds the labels.
+class SustechPointsLayout final : public DatasetLayout {
+ public:
+  std::string name() const override { return "sustechpoints"; }
+  int score(const fs::path& dir) const override {
+    return isDir(dir / "lidar") && isDir(dir / "label") ? 8 : 0;
+  }
+  std::vector<FrameRef> frames(const fs::path& dir) const override {
+    return pairedFrames(dir / "lidar", dir / "label", ".json", "",
+                        [](const fs::path& label, Frame& frame) {
+                          frame.persons = readSustechLabels(label);  // as the reader does
+                        });
+  }
+};
+
 class Sloper4dLayout final : public DatasetLayout {
  public:
   std::string name() const override { return "sloper4d"; }
@@ -264,6 +282,7 @@ void registerPlugin_datasets(ReaderRegistry& registry) {
   registry.add(std::make_unique<LidarHuman26MLayout>());
   registry.add(std::make_unique<WaymoLayout>());
   registry.add(std::make_unique<Sloper4dLayout>());
+  registry.add(std::make_unique<SustechPointsLayout>());
 }
 
 }  // namespace hmr

@@ -3,6 +3,8 @@
 // Pedestrian and Person_sitting boxes (camera frame) become boxes in the LiDAR frame:
 // x_velo = Tr_velo_to_cam^-1 R0_rect^-1 x_rect, the centre lifted by half the height (KITTI
 // locations are bottom centres), length along the heading (ry about the camera's y axis).
+// Without them, a boxes JSON beside the scan (`<id>.boxes.json`, hmr/frame/boxes.h: our Argoverse 2
+// export in this layout) gives the persons.
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
@@ -13,6 +15,7 @@
 #include <sstream>
 
 #include "hmr/core/error.h"
+#include "hmr/frame/boxes.h"
 #include "hmr/frame/reader.h"
 
 namespace hmr {
@@ -138,6 +141,8 @@ class KittiReader final : public FrameReader {
         throw InputError(fmt::format("{}: labels need the calibration {}, which is missing",
                                      labels.string(), calib.string()));
       frame.persons = readLabels(labels, calib);
+    } else if (const auto boxes = boxesJsonBeside(path); std::filesystem::is_regular_file(boxes, ec)) {
+      frame.persons = readBoxesJson(boxes);  // e.g. an Argoverse 2 sweep in this layout
     }
     return frame;
   }

@@ -1,10 +1,6 @@
 // nuScenes LIDAR_TOP sweeps: `.pcd.bin` files of float32 x, y, z, intensity, ring index (five
 // values a point, sensor frame, z up). The annotations come from a simple JSON export beside the
-// sweep, `<name>.boxes.json` (the sweep's name without `.bin` / `.pcd.bin`):
-//   {"objects": [{"category": "pedestrian" | "human.pedestrian.adult" | ..., "center": [x, y, z]
-//                 (box centre, sensor frame), "size_lwh": [l, w, h], "yaw": radians about z
-//                 from +x, "num_lidar_pts": n}, ...]}
-// Objects whose category is `pedestrian` or starts with `human.pedestrian` become persons.
+// sweep, `<name>.boxes.json` (hmr/frame/boxes.h).
 #include <fmt/format.h>
 
 #include <cmath>
@@ -12,59 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include "hmr/core/error.h"
+#include "hmr/frame/boxes.h"
 #include "hmr/frame/reader.h"
-#include "hmr/io/json_file.h"
 
 namespace hmr {
 namespace {
-
-std::filesystem::path boxesFile(const std::filesystem::path& sweep) {
-  std::string name = sweep.filename().string();
-  for (const char* ext : {".pcd.bin", ".bin"}) {
-    const std::string e = ext;
-    if (name.size() > e.size() && name.compare(name.size() - e.size(), e.size(), e) == 0) {
-      name.resize(name.size() - e.size());
-      break;
-    }
-  }
-  return sweep.parent_path() / (name + ".boxes.json");
-}
-
-std::vector<PersonAnnotation> readBoxes(const std::filesystem::path& path) {
-  const nlohmann::json j = readJsonFile(path);
-  const std::string what = path.string();
-  std::vector<PersonAnnotation> out;
-  withJsonErrors(what, [&] {
-    const nlohmann::json& objects = j.at("objects");
-    if (!objects.is_array()) throw InputError(what + ": key 'objects' is not an array");
-    for (std::size_t i = 0; i < objects.size(); ++i) {
-      const nlohmann::json& o = objects[i];
-      const std::string where = fmt::format("{}: objects[{}]", what, i);
-      const std::string category = o.at("category").get<std::string>();
-      if (category != "pedestrian" && category.rfind("human.pedestrian", 0) != 0) continue;
-      const auto vec3 = [&](const char* key) {
-        const nlohmann::json& v = o.at(key);
-        if (!v.is_array() || v.size() != 3)
-          throw InputError(fmt::format("{}: key '{}' needs 3 numbers", where, key));
-        Eigen::Vector3d x(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
-        if (!x.allFinite()) throw InputError(fmt::format("{}: key '{}' is not finite", where, key));
-        return x;
-      };
-      Box3 box;
-      box.center = vec3("center");
-      box.size = vec3("size_lwh");
-      if (!(box.size.array() > 0).all())
-        throw InputError(fmt::format("{}: key 'size_lwh' must be positive", where));
-      box.yaw = o.value("yaw", 0.0);
-      PersonAnnotation a;
-      a.id = static_cast<int>(out.size()) + 1;
-      a.box = box;
-      a.num_points = jsonInt(o, "num_lidar_pts", -1, where);
-      out.push_back(a);
-    }
-  });
-  return out;
-}
 
 class NuScenesReader final : public FrameReader {
  public:
@@ -110,9 +58,9 @@ class NuScenesReader final : public FrameReader {
       b.add(p[0], p[1], p[2], p[3]);
     }
     Frame frame = b.finish(name());
-    const std::filesystem::path boxes = boxesFile(path);
+    const std::filesystem::path boxes = boxesJsonBeside(path);
     std::error_code ec;
-    if (std::filesystem::is_regular_file(boxes, ec)) frame.persons = readBoxes(boxes);
+    if (std::filesystem::is_regular_file(boxes, ec)) frame.persons = readBoxesJson(boxes);
     return frame;
   }
 };

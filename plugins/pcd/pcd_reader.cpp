@@ -1,6 +1,8 @@
 // PCD frames (ascii, binary, binary_compressed) through hmr::readPcd (which checks the header
 // against the file before decoding; see hmr/io/point_cloud.h); NaN/Inf points are dropped and
-// counted here.
+// counted here. A cloud in a SUSTechPOINTS scene (`<scene>/lidar/<frame>.pcd`) gets the boxes of
+// `<scene>/label/<frame>.json` (hmr/frame/boxes.h).
+#include "hmr/frame/boxes.h"
 #include "hmr/frame/reader.h"
 #include "hmr/io/point_cloud.h"
 
@@ -26,7 +28,13 @@ class PcdReader final : public FrameReader {
       b.add(p.x(), p.y(), p.z(), raw.intensity.empty() ? 0.0f : raw.intensity[i],
             raw.label.empty() ? 0 : raw.label[i]);
     }
-    return b.finish(name());
+    Frame frame = b.finish(name());
+    // A SUSTechPOINTS scene (<scene>/lidar/<frame>.pcd): its label file gives the persons.
+    std::error_code ec;
+    if (const auto label = sustechLabelFor(path);
+        !label.empty() && std::filesystem::is_regular_file(label, ec))
+      frame.persons = readSustechLabels(label);
+    return frame;
   }
 };
 

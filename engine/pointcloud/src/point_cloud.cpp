@@ -17,6 +17,7 @@
 
 #include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
+#include "hmr/core/log.h"
 #include "hmr/io/mapped_file.h"
 
 namespace hmr {
@@ -154,9 +155,12 @@ PcdHeader parseHeader(const MappedFile& m) {
       throw InputError(
           fmt::format("{}: PCD field '{}' has TYPE '{}' with SIZE {} (F 4/8, U or I 1/2/4/8)", file,
                       h.fields[k], t.substr(0, 8), sz));
-    if (h.counts[k] < 1 || h.counts[k] > 4096)
+    if (h.counts[k] > 4096)
       throw InputError(
-          fmt::format("{}: PCD field '{}' has COUNT {} (1-4096)", file, h.fields[k], h.counts[k]));
+          fmt::format("{}: PCD field '{}' has COUNT {} (0-4096)", file, h.fields[k], h.counts[k]));
+    if (h.counts[k] == 0)  // as PCL: the field holds no bytes and is dropped (SUSTechPOINTS)
+      logger().warn("{}: PCD field '{}' has COUNT 0 and is ignored, as PCL does", file,
+                    h.fields[k]);
   }
   if (h.height == 0) h.height = 1;
   if (!have_points) h.points = h.width * h.height;
@@ -314,7 +318,7 @@ PointCloud readPcd(const std::filesystem::path& path, std::uint64_t max_points) 
     Field f;
     std::size_t offset = 0, column = 0;
     for (std::size_t k = 0; k < h.fields.size(); ++k) {
-      if (h.fields[k] == name) {
+      if (h.fields[k] == name && h.counts[k] > 0) {
         f.index = static_cast<int>(k);
         f.offset = offset;
         f.column = column;

@@ -109,3 +109,36 @@ TEST(NuScenesReader, BadInputIsReported) {
 
 }  // namespace
 }  // namespace hmr
+
+namespace hmr {
+namespace {
+
+// The Argoverse 2 sweep as shared: KITTI's layout (four float32 a point) with our boxes export
+// beside it; AV2 labels the whole sweep.
+TEST(RealData, Av2SweepReadsAsKittiWithItsBoxes) {
+  HMR_SKIP_WITHOUT_REAL_DATA();
+  const Frame av2 = registry().read(test::realDataDir() / "av2_315973157959879000.bin");
+  EXPECT_EQ(av2.reader, "kitti");
+  EXPECT_EQ(av2.cloud.size() + av2.dropped_non_finite, 100660u);
+  ASSERT_EQ(av2.persons.size(), 16u) << "the 16 pedestrians of the boxes export";
+  int with_points = 0;
+  for (const PersonAnnotation& a : av2.persons) with_points += a.num_points >= 30 ? 1 : 0;
+  EXPECT_EQ(with_points, 4) << "README: 4 pedestrians have 30-102 points";
+}
+
+TEST(KittiReader, BoxesBesideAScanWithoutKittiLabelsAreRead) {
+  test::TempDir dir;
+  writeKittiScan(dir / "7.bin", {{{1, 2, 0, 5}}, {{3, 4, 1, 9}}});
+  EXPECT_TRUE(registry().read(dir / "7.bin").persons.empty());
+  test::writeText(dir / "7.boxes.json", R"({"objects": [{"category": "pedestrian",
+    "center": [1, 2, 0.9], "size_lwh": [0.6, 0.6, 1.8], "yaw": 0.5, "num_lidar_pts": 40}]})");
+  const Frame f = registry().read(dir / "7.bin");
+  ASSERT_EQ(f.persons.size(), 1u);
+  EXPECT_NEAR(f.persons[0].box->yaw, 0.5, 1e-12);
+  EXPECT_EQ(f.persons[0].num_points, 40);
+  test::writeText(dir / "7.boxes.json", R"({"objects": [{"category": "pedestrian"}]})");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "7.bin"), InputError, "7.boxes.json: objects[0]");
+}
+
+}  // namespace
+}  // namespace hmr

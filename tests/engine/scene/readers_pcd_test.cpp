@@ -105,3 +105,91 @@ TEST(PcdReader, LyingHeadersAndTruncationNameFileAndOffset) {
 
 }  // namespace
 }  // namespace hmr
+
+namespace hmr {
+namespace {
+
+// The SUSTechPOINTS example frame as that tool wrote it: padding fields named `_`, one with
+// COUNT 0, and bytes after the points. PCL reads it (dropping the COUNT 0 field); so do we, to
+// the same points and intensities, with the tool's labels from label/.
+TEST(RealData, SustechPointsFrameReadsAsPclReadsIt) {
+  HMR_SKIP_WITHOUT_REAL_DATA();
+  const std::filesystem::path scene = test::realDataDir() / "sustechpoints";
+  const std::filesystem::path pcd = scene / "lidar" / "000950.pcd";
+  const Frame frame = registry().read(pcd);
+  EXPECT_EQ(frame.reader, "pcd");
+  pcl::PointCloud<pcl::PointXYZI> pc;
+  ASSERT_EQ(pcl::io::loadPCDFile(pcd.string(), pc), 0);
+  ASSERT_EQ(pc.size(), 68242u);
+  ASSERT_EQ(frame.cloud.size() + frame.dropped_non_finite, pc.size());
+  std::size_t k = 0, compared = 0;
+  for (const auto& q : pc) {
+    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) continue;
+    const Eigen::Vector3d p = frame.cloud.origin + frame.cloud.points[k].cast<double>();
+    ASSERT_NEAR(p.x(), q.x, 1e-5) << "point " << k;
+    ASSERT_NEAR(p.y(), q.y, 1e-5) << "point " << k;
+    ASSERT_NEAR(p.z(), q.z, 1e-5) << "point " << k;
+    ASSERT_EQ(frame.cloud.intensity[k], q.intensity) << "point " << k;
+    ++k, ++compared;
+  }
+  EXPECT_EQ(compared, frame.cloud.size());
+  // 6 Pedestrian and 3 Rider boxes, ids from the tool's obj_id.
+  ASSERT_EQ(frame.persons.size(), 9u);
+  EXPECT_EQ(frame.persons[0].id, 5);
+  ASSERT_TRUE(frame.persons[0].box.has_value());
+  // The scene folder is a dataset layout with the same frame.
+  std::string layout;
+  const std::vector<FrameRef> refs = enumerateFrames(scene, &layout);
+  EXPECT_EQ(layout, "sustechpoints");
+  ASSERT_EQ(refs.size(), 1u);
+  Frame again = registry().read(refs[0].cloud);
+  refs[0].annotate(again);
+  EXPECT_EQ(again.persons.size(), 9u);
+  EXPECT_EQ(refs[0].id, "000950");
+}
+
+TEST(PcdReader, CountZeroFieldsAreDroppedAndBadSustechLabelsNamed) {
+  test::TempDir dir;
+  // x y z, a COUNT 0 padding field, then intensity: 16 bytes a point, 8 bytes left over.
+  std::string bytes =
+      "VERSION 0.7\nFIELDS x y z _ intensity\nSIZE 4 4 4 1 4\nTYPE F F F U F\nCOUNT 1 1 1 0 1\n"
+      "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA binary\n";
+  for (const float p : {1.f, 2.f, 3.f, 0.5f, 4.f, 5.f, 6.f, 0.25f})
+    bytes.append(reinterpret_cast<const char*>(&p), 4);
+  bytes.append(8, '\0');
+  std::filesystem::create_directories(dir / "s" / "lidar");
+  std::filesystem::create_directories(dir / "s" / "label");
+  test::writeText(dir / "s" / "lidar" / "1.pcd", bytes);
+  const Frame f = registry().read(dir / "s" / "lidar" / "1.pcd");
+  ASSERT_EQ(f.cloud.size(), 2u);
+  EXPECT_EQ(f.cloud.points[1], Eigen::Vector3f(4, 5, 6));
+  EXPECT_EQ(f.cloud.intensity[1], 0.25f);
+  EXPECT_TRUE(f.persons.empty()) << "no label file: no persons";
+  const auto label = dir / "s" / "label" / "1.json";
+  test::writeText(label, R"([{"obj_type": "Car", "psr": {}}, {"obj_type": "Pedestrian",
+    "obj_id": "3", "psr": {"position": {"x": 1, "y": 2, "z": 0.9},
+    "scale": {"x": 0.5, "y": 0.6, "z": 1.7}, "rotation": {"x": 0, "y": 0, "z": 0.3}}}])");
+  const Frame labelled = registry().read(dir / "s" / "lidar" / "1.pcd");
+  ASSERT_EQ(labelled.persons.size(), 1u);
+  EXPECT_EQ(labelled.persons[0].id, 3);
+  EXPECT_NEAR(labelled.persons[0].box->yaw, 0.3, 1e-12);
+  EXPECT_NEAR(labelled.persons[0].box->size.z(), 1.7, 1e-12);
+  test::writeText(label, R"({"objects": []})");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "s" / "lidar" / "1.pcd"), InputError,
+                        "1.json: a SUSTechPOINTS label file is a JSON array of objects");
+  test::writeText(label, R"([{"obj_type": "Rider", "psr": {"position": {"x": 1, "y": 2, "z": 0},
+    "scale": {"x": 0.5, "y": 0, "z": 1.7}, "rotation": {"z": 0}}}])");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "s" / "lidar" / "1.pcd"), InputError,
+                        "1.json: [0]: key 'psr.scale' must be positive");
+  test::writeText(label, R"([{"obj_type": "Pedestrian", "psr": {"position": {"x": 1}}}])");
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "s" / "lidar" / "1.pcd"), InputError, "1.json");
+  // A COUNT above the limit is still refused.
+  std::string big = bytes;
+  big.replace(big.find("COUNT 1 1 1 0 1"), 15, "COUNT 1 1 1 5000 1");
+  test::writeText(dir / "big.pcd", big);
+  HMR_EXPECT_THROW_WITH(registry().read(dir / "big.pcd"), InputError,
+                        "PCD field '_' has COUNT 5000 (0-4096)");
+}
+
+}  // namespace
+}  // namespace hmr

@@ -85,7 +85,7 @@ TEST(ReaderRegistry, BuiltinReadersAreRegisteredOnceInPluginOrder) {
   for (const auto& x : r.layouts()) layouts.push_back(x->name());
   EXPECT_EQ(readers, (std::vector<std::string>{"pcd", "ply", "kitti", "las", "nuscenes"}));
   EXPECT_EQ(layouts, (std::vector<std::string>{"kitti", "hmr-scene", "human-m3", "lidarhuman26m",
-                                               "waymo", "sloper4d"}));
+                                               "waymo", "sloper4d", "sustechpoints"}));
   ReaderRegistry fresh;  // an empty registry of one's own gets the same
   EXPECT_TRUE(fresh.readers().empty());
   registerBuiltinReaders(fresh);
