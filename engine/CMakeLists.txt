@@ -89,7 +89,7 @@ if(HMR_BUILD_NET)
   find_package(Torch REQUIRED)
   hmr_engine_library(net
     SOURCES config.cpp network.cpp network_ik.cpp network_losses.cpp network_weights.cpp lidar_hmr.cpp
-            trainer.cpp distributed.cpp collective.cpp
+            trainer.cpp distributed.cpp collective.cpp person_net.cpp
     PUBLIC_DEPS hmr::body hmr::pointcloud
     PRIVATE_DEPS hmr::solve torch fmt::fmt)
   # Data-parallel training on c10d's Gloo process group: Debian's libtorch_cpu has it, its

@@ -33,8 +33,8 @@ hmr_test(test_sim_integration LABELS integration
 hmr_test(test_solve LABELS integration SOURCES engine/solve/mesh_ik_test.cpp engine/solve/lbs_jacobian_test.cpp engine/solve/fit_test.cpp engine/solve/refit_test.cpp DEPS hmr::solve hmr::sim hmr::metrics)
 if(HMR_BUILD_NET)
   hmr_test(test_net LABELS integration SOURCES engine/net/net_test.cpp engine/net/procrustes_test.cpp
-           engine/net/distributed_test.cpp
-           DEPS hmr::net hmr::solve hmr::sim nlohmann_json::nlohmann_json)
+           engine/net/distributed_test.cpp engine/net/person_net_test.cpp
+           DEPS hmr::net hmr::solve hmr::sim hmr::scene nlohmann_json::nlohmann_json)
   # procrustes_test checks a private piece of the network module (engine/net/src/network.h).
   target_include_directories(test_net PRIVATE ${CMAKE_SOURCE_DIR}/engine/net/src)
   find_package(Torch REQUIRED)  # imported targets are per directory: engine/ found it for hmr_net

@@ -7,7 +7,8 @@ target_compile_definitions(hmr PRIVATE HMR_DEFAULT_MODEL="${HMR_DEFAULT_MODEL_PA
 # which `hmr train|infer|eval` runs, so that libtorch's start-up (about 1 s) does not slow every other command.
 if(HMR_BUILD_NET)
   add_executable(hmr-net train_main.cpp train_command.cpp net_commands.cpp command_line.cpp
-                         run_command.cpp demo_command.cpp motions.cpp annotate_command.cpp)
+                         run_command.cpp demo_command.cpp motions.cpp annotate_command.cpp
+                         verifier_commands.cpp)
   target_link_libraries(hmr-net PRIVATE hmr_network_body hmr_studio_document hmr::net hmr::sim hmr::scene hmr::solve hmr::metrics hmr_plugins CLI11::CLI11 fmt::fmt
                         hmr_malloc nlohmann_json::nlohmann_json hmr_warnings)
   if(HMR_HAVE_WIDGETS)
@@ -20,7 +21,9 @@ if(HMR_BUILD_NET)
                                                HMR_SOURCE_RESOURCES="${CMAKE_SOURCE_DIR}/resources")
   add_dependencies(hmr hmr-net)
   target_compile_definitions(hmr PRIVATE HMR_HAVE_NET)
-  target_compile_definitions(hmr-net PRIVATE HMR_HAVE_NET)
+  target_compile_definitions(hmr-net PRIVATE HMR_HAVE_NET HMR_POINT_NET)
+else()
+  target_sources(hmr PRIVATE verifier_commands.cpp)
 endif()
 install(TARGETS hmr RUNTIME DESTINATION bin)
 if(TARGET hmr-net)

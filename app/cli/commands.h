@@ -36,8 +36,9 @@ void addBodyCommand(CLI::App& app);
 void addBuildModelCommand(CLI::App& app);
 void addDemoCommand(CLI::App& app);
 void addSynthCommand(CLI::App& app);
-void addTrainVerifierCommand(CLI::App& app);  // hmr train-verifier (in synth_command.cpp)
-void addFitCommand(CLI::App& app);            // fit and train-pose-prior
+// hmr train-verifier, hmr eval-verifier (in hmr-net when built with the learned engine)
+void addVerifierCommands(CLI::App& app);
+void addFitCommand(CLI::App& app);  // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
 void addMergeCommand(CLI::App& app);  // hmr merge (in run_command.cpp)
 // --engine and --weights, one meaning for every command that runs the engine (hmr run, demo,

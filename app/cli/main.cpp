@@ -82,7 +82,9 @@ bool needsNetwork(int argc, char** argv) {
 int main(int argc, char** argv) {
   if (argc > 1 &&
       (std::string_view(argv[1]) == "train" || std::string_view(argv[1]) == "infer" ||
-       std::string_view(argv[1]) == "eval" || std::string_view(argv[1]) == "annotate-sim"))
+       std::string_view(argv[1]) == "eval" || std::string_view(argv[1]) == "annotate-sim" ||
+       std::string_view(argv[1]) == "train-verifier" ||
+       std::string_view(argv[1]) == "eval-verifier"))
     runTrainer(argv);
   if (needsNetwork(argc, argv)) runTrainer(argv);
   hmr::builtinReaders();  // every command reads frames through ReaderRegistry::global()
@@ -95,7 +97,15 @@ int main(int argc, char** argv) {
   hmr::cli::addBuildModelCommand(app);
   hmr::cli::addDemoCommand(app);
   hmr::cli::addSynthCommand(app);
-  hmr::cli::addTrainVerifierCommand(app);
+#ifdef HMR_HAVE_NET
+  app.add_subcommand("train-verifier",
+                     "Train the person verifier (hmr train-verifier --help; runs hmr-net)");
+  app.add_subcommand("eval-verifier",
+                     "The person verifier's calibration and recall on unseen generated scenes "
+                     "(hmr eval-verifier --help; runs hmr-net)");
+#else
+  hmr::cli::addVerifierCommands(app);
+#endif
   hmr::cli::addFitCommand(app);
   hmr::cli::addRunCommand(app);
   hmr::cli::addMergeCommand(app);

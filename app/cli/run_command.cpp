@@ -149,6 +149,13 @@ void addRunCommand(CLI::App& app) {
                   "Drop found candidates whose person score (0-1: the verifier's, times the "
                   "fit's evidence) is below this; 0 keeps all")
       ->capture_default_str();
+  cmd->add_option("--min-person-points", a->options.pipeline.min_person_points,
+                  "Found clusters with fewer points are candidates, not persons (too sparse to "
+                  "judge; listed under \"candidates\" in the result)")
+      ->capture_default_str();
+  cmd->add_option("--eval-min-points", a->options.eval_min_points,
+                  "Against annotations: persons with this many points or more count for recall")
+      ->capture_default_str();
   cmd->add_option("--verifier", a->verifier,
                   "Person verifier JSON (default resources/person_verifier.json; $HMR_VERIFIER); "
                   "none: score by the fit alone");
@@ -182,6 +189,8 @@ void addRunCommand(CLI::App& app) {
                                              {"pipeline.seeds", "--seed"},
                                              {"pipeline.heading_starts", "--heading-starts"},
                                              {"pipeline.min_person_score", "--min-person-score"},
+                                             {"pipeline.min_person_points", "--min-person-points"},
+                                             {"eval_min_points", "--eval-min-points"},
                                              {"read.max_points", "--max-points"}});
     const BatchSummary s = runScene(a->input, a->out, a->model, a->pose_prior, a->options, a->quiet,
                                     a->threads, {}, a->weights, a->verifier);

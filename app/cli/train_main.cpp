@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   hmr::cli::addTrainCommand(app);
   hmr::cli::addNetCommands(app);
   hmr::cli::addAnnotateCommand(app);
+  hmr::cli::addVerifierCommands(app);
   hmr::cli::addRunCommand(app);
   hmr::cli::addDemoCommand(app);
 #ifdef HMR_HAVE_RENDER

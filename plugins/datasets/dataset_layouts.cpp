@@ -227,6 +227,7 @@ class SustechPointsLayout final : public DatasetLayout {
     return pairedFrames(dir / "lidar", dir / "label", ".json", "",
                         [](const fs::path& label, Frame& frame) {
                           frame.persons = readSustechLabels(label);  // as the reader does
+                          countPointsInBoxes(frame.cloud, frame.persons);
                         });
   }
 };

@@ -141,7 +141,8 @@ class KittiReader final : public FrameReader {
         throw InputError(fmt::format("{}: labels need the calibration {}, which is missing",
                                      labels.string(), calib.string()));
       frame.persons = readLabels(labels, calib);
-    } else if (const auto boxes = boxesJsonBeside(path); std::filesystem::is_regular_file(boxes, ec)) {
+    } else if (const auto boxes = boxesJsonBeside(path);
+               std::filesystem::is_regular_file(boxes, ec)) {
       frame.persons = readBoxesJson(boxes);  // e.g. an Argoverse 2 sweep in this layout
     }
     return frame;

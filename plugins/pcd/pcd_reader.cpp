@@ -32,8 +32,10 @@ class PcdReader final : public FrameReader {
     // A SUSTechPOINTS scene (<scene>/lidar/<frame>.pcd): its label file gives the persons.
     std::error_code ec;
     if (const auto label = sustechLabelFor(path);
-        !label.empty() && std::filesystem::is_regular_file(label, ec))
+        !label.empty() && std::filesystem::is_regular_file(label, ec)) {
       frame.persons = readSustechLabels(label);
+      countPointsInBoxes(frame.cloud, frame.persons);
+    }
     return frame;
   }
 };

@@ -1,4 +1,4 @@
-// Runs the real `hmr` executable: `hmr synth` and `hmr train-verifier`.
+// Runs the real `hmr` executable: `hmr synth`, `hmr train-verifier` and `hmr eval-verifier`.
 #include "cli_support.h"
 
 namespace hmr {
@@ -35,6 +35,16 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
   const nlohmann::json trained = readJsonFile(v);
   EXPECT_EQ(trained.at("format"), "hmr-person-verifier");
   EXPECT_EQ(trained.at("trained_on").at("scenes"), 3);
+  EXPECT_EQ(trained.at("version"), 2) << "the point network (hmr-net trains it)";
+  EXPECT_TRUE(trained.contains("point_net"));
+  EXPECT_NE(r.output.find("expected calibration error"), std::string::npos) << r.output;
+  r = runHmr("eval-verifier --scenes 2 --frames 1 --persons 4 --quiet --verifier " + v.string() +
+             " --json " + (dir / "eval.json").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("its logistic classifier alone"), std::string::npos) << r.output;
+  const nlohmann::json eval = readJsonFile(dir / "eval.json");
+  EXPECT_GE(eval.at("point_net").at("ece").get<double>(), 0.0);
+  EXPECT_EQ(eval.at("sensors"), "waymo64") << "the sensor training leaves out";
   const std::string run =
       "run " + (dir / "street").string() + " --engine smplify-cloud --heading-starts 1 --quiet";
   r = runHmr(run + " --verifier " + v.string() + " --out " + (dir / "r1").string());

@@ -120,4 +120,13 @@ std::vector<PersonAnnotation> readSustechLabels(const std::filesystem::path& pat
   return out;
 }
 
+void countPointsInBoxes(const PointCloud& cloud, std::vector<PersonAnnotation>& persons) {
+  for (PersonAnnotation& a : persons) {
+    if (a.num_points >= 0 || !a.box) continue;
+    a.num_points = 0;
+    for (const Eigen::Vector3f& p : cloud.points)
+      a.num_points += a.box->contains(cloud.origin + p.cast<double>()) ? 1 : 0;
+  }
+}
+
 }  // namespace hmr

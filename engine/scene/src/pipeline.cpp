@@ -143,6 +143,7 @@ std::string PipelineOptions::Check() const {
                "lie in (0, 10)", network_joint_sigma_m)
       .require(min_person_score >= 0 && min_person_score <= 1, "min_person_score", "lie in [0, 1]",
                min_person_score)
+      .require(min_person_points >= 0, "min_person_points", "be >= 0", min_person_points)
       .problem();
 }
 
@@ -188,7 +189,8 @@ const JsonFields<PipelineOptions>& pipelineOptionsFields() {
                     {PersonEngine::kLidarHmr, "lidar-hmr"},
                     {PersonEngine::kLidarHmrFit, "lidar-hmr+fit"}})
           .add("network_joint_sigma_m", &P::network_joint_sigma_m)
-          .add("min_person_score", &P::min_person_score);
+          .add("min_person_score", &P::min_person_score)
+          .add("min_person_points", &P::min_person_points);
   return fields;
 }
 
@@ -324,6 +326,12 @@ FrameResult processFrame(const Frame& frame, const BodyModel& model, const PoseP
     if (options.finder == PersonFinder::kClusters) {
       out.finder = "clusters";
       loc = localizePersons(frame.cloud, options.localize);
+      std::erase_if(loc.persons, [&](const PersonCandidate& c) {
+        if (static_cast<int>(c.indices.size()) >= options.min_person_points) return false;
+        out.candidates.push_back(
+            {c.box, static_cast<int>(c.indices.size()), c.distance});  // too sparse to judge
+        return true;
+      });
       if (verifier != nullptr) {
         scoreCandidates(frame.cloud, *verifier, loc);
         std::erase_if(loc.persons, [&](const PersonCandidate& c) {
@@ -418,6 +426,12 @@ nlohmann::json frameResultToJson(const FrameResult& r) {
     }
     persons.push_back(j);
   }
+  nlohmann::json candidates = nlohmann::json::array();
+  for (FrameResult::SparseCandidate c : r.candidates) {
+    c.box.center += r.origin;
+    candidates.push_back(
+        {{"box", boxToJson(c.box)}, {"num_points", c.num_points}, {"distance", c.distance}});
+  }
   return {{"format", "hmr-run-frame"},
           {"version", kFrameResultVersion},
           {"id", r.id},
@@ -435,7 +449,8 @@ nlohmann::json frameResultToJson(const FrameResult& r) {
             {"localize", r.localize_ms},
             {"reconstruct", r.reconstruct_ms},
             {"total", r.read_ms + r.localize_ms + r.reconstruct_ms}}},
-          {"persons", persons}};
+          {"persons", persons},
+          {"candidates", candidates}};
 }
 
 FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what) {
@@ -495,6 +510,14 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
       q.joints.rowwise() -= r.origin.transpose();
       q.params.transl -= r.origin;
       r.persons.push_back(q);
+    }
+    for (const auto& c : j.value("candidates", nlohmann::json::array())) {
+      FrameResult::SparseCandidate q;
+      q.box = boxFromJson(c.at("box"), what + ": candidate");
+      q.box.center -= r.origin;
+      q.num_points = jsonInt(c.at("num_points"), what + ": candidate key 'num_points'");
+      q.distance = c.at("distance").get<double>();
+      r.candidates.push_back(q);
     }
   });
   return r;

@@ -133,6 +133,56 @@ std::array<double, PersonVerifier::kTerms> PersonVerifier::terms(const VerifierF
   return t;
 }
 
+std::array<double, kVerifierFeatures> PersonVerifier::normalised(const VerifierFeatures& f) const {
+  std::array<double, kVerifierFeatures> z{};
+  const auto t = terms(f);
+  std::copy_n(t.begin(), kVerifierFeatures, z.begin());
+  return z;
+}
+
+Eigen::MatrixXf personNetInput(const PointCloud& cloud, const PersonCandidate& c, int n) {
+  Eigen::MatrixXf out = Eigen::MatrixXf::Zero(n, 3);
+  if (c.indices.empty() || n <= 0) return out;
+  const Eigen::Vector2d centre = c.box.center.head<2>();
+  const double angle = centre.norm() > 1e-6 ? std::atan2(centre.y(), centre.x()) : 0.0;
+  const double cs = std::cos(angle), sn = std::sin(angle);
+  const auto m = c.indices.size();
+  for (int k = 0; k < n; ++k) {
+    // Every point once before any twice; evenly spread when there are more than n.
+    const std::size_t i = m >= static_cast<std::size_t>(n)
+                              ? static_cast<std::size_t>(k) * m / static_cast<std::size_t>(n)
+                              : static_cast<std::size_t>(k) % m;
+    const Eigen::Vector3d p = cloud.points[static_cast<std::size_t>(c.indices[i])].cast<double>();
+    const Eigen::Vector2d d = p.head<2>() - centre;
+    out(k, 0) = static_cast<float>(cs * d.x() + sn * d.y());  // away from the sensor
+    out(k, 1) = static_cast<float>(-sn * d.x() + cs * d.y());
+    out(k, 2) = static_cast<float>(p.z() - c.ground_z);
+  }
+  return out;
+}
+
+double PersonVerifier::score(const PointCloud& cloud, const PersonCandidate& c) const {
+  const VerifierFeatures f = verifierFeatures(cloud, c);
+  return learned() ? score(f, personNetInput(cloud, c, net_points_)) : score(f);
+}
+
+double PersonVerifier::score(const VerifierFeatures& f, const Eigen::MatrixXf& net_input) const {
+  if (!learned() || net_input.rows() != net_points_ || net_input.cols() != 3)
+    throw InvariantError("PersonVerifier::score: no point network, or an input of another size");
+  Eigen::MatrixXf h = net_input;  // points x channels
+  for (const Layer& l : point_layers_)
+    h = ((h * l.weight.transpose()).rowwise() + l.bias.transpose()).cwiseMax(0.0f);
+  const Eigen::VectorXf pooled = h.colwise().maxCoeff().transpose();
+  const auto z = normalised(f);
+  Eigen::VectorXf x(pooled.size() + kVerifierFeatures);
+  x << pooled, Eigen::Map<const Eigen::ArrayXd>(z.data(), kVerifierFeatures).cast<float>().matrix();
+  for (std::size_t k = 0; k < head_layers_.size(); ++k) {
+    x = head_layers_[k].weight * x + head_layers_[k].bias;
+    if (k + 1 < head_layers_.size()) x = x.cwiseMax(0.0f);
+  }
+  return sigmoid(static_cast<double>(x(0)) / temperature_);
+}
+
 double PersonVerifier::score(const VerifierFeatures& f) const {
   const auto t = terms(f);
   double s = bias_;
@@ -190,15 +240,101 @@ PersonVerifier PersonVerifier::train(const std::vector<VerifierFeatures>& rows,
   return v;
 }
 
+namespace {
+
+std::vector<PersonVerifier::Layer> layersFromJson(const nlohmann::json& list, std::size_t in,
+                                                  const std::string& what, bool last_is_logit,
+                                                  std::size_t* out_width) {
+  if (!list.is_array() || list.empty())
+    throw InputError(fmt::format("{}: needs a non-empty array of layers", what));
+  std::vector<PersonVerifier::Layer> layers;
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const std::string where = fmt::format("{}[{}]", what, k);
+    const nlohmann::json& w = list[k].at("weight");
+    const nlohmann::json& b = list[k].at("bias");
+    if (!w.is_array() || w.empty() || !b.is_array() || b.size() != w.size())
+      throw InputError(fmt::format("{}: 'weight' (out x in) and 'bias' (out) disagree", where));
+    PersonVerifier::Layer l;
+    l.weight.resize(static_cast<Eigen::Index>(w.size()), static_cast<Eigen::Index>(in));
+    l.bias.resize(static_cast<Eigen::Index>(b.size()));
+    for (std::size_t r = 0; r < w.size(); ++r) {
+      if (!w[r].is_array() || w[r].size() != in)
+        throw InputError(
+            fmt::format("{}: weight row {} needs {} numbers (the layer's input)", where, r, in));
+      for (std::size_t c = 0; c < in; ++c) {
+        const double v = w[r][c].get<double>();
+        if (!std::isfinite(v)) throw InputError(fmt::format("{}: weight is not finite", where));
+        l.weight(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) =
+            static_cast<float>(v);
+      }
+      const double v = b[r].get<double>();
+      if (!std::isfinite(v)) throw InputError(fmt::format("{}: bias is not finite", where));
+      l.bias(static_cast<Eigen::Index>(r)) = static_cast<float>(v);
+    }
+    in = w.size();
+    layers.push_back(std::move(l));
+  }
+  if (last_is_logit && in != 1)
+    throw InputError(fmt::format("{}: the last layer must give one logit, not {}", what, in));
+  if (out_width != nullptr) *out_width = in;
+  return layers;
+}
+
+nlohmann::json layersToJson(const std::vector<PersonVerifier::Layer>& layers) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& l : layers) {
+    nlohmann::json w = nlohmann::json::array();
+    for (Eigen::Index r = 0; r < l.weight.rows(); ++r) {
+      std::vector<float> row(l.weight.cols());
+      for (Eigen::Index c = 0; c < l.weight.cols(); ++c)
+        row[static_cast<std::size_t>(c)] = l.weight(r, c);
+      w.push_back(row);
+    }
+    list.push_back({{"weight", w},
+                    {"bias", std::vector<float>(l.bias.data(), l.bias.data() + l.bias.size())}});
+  }
+  return list;
+}
+
+}  // namespace
+
+void PersonVerifier::setPointNet(const nlohmann::json& j, const std::string& what) {
+  withJsonErrors(what, [&] {
+    if (!j.is_object()) throw InputError(what + ": not a JSON object");
+    rejectUnknownKeys(j, {"points", "point_layers", "head_layers", "temperature"}, what);
+    const int points = jsonInt(j, "points", 0, what);
+    if (points < 1 || points > 4096)
+      throw InputError(
+          fmt::format("{}: key 'points' must lie in [1, 4096] (got {})", what, points));
+    std::size_t width = 0;
+    auto point_layers =
+        layersFromJson(j.at("point_layers"), 3, what + ": point_layers", false, &width);
+    auto head_layers = layersFromJson(j.at("head_layers"), width + kVerifierFeatures,
+                                      what + ": head_layers", true, nullptr);
+    const double t = j.at("temperature").get<double>();
+    if (!(t > 0.01 && t < 100))
+      throw InputError(fmt::format("{}: key 'temperature' must lie in (0.01, 100)", what));
+    point_layers_ = std::move(point_layers);
+    head_layers_ = std::move(head_layers);
+    temperature_ = t;
+    net_points_ = points;
+  });
+}
+
 nlohmann::json PersonVerifier::toJson() const {
   nlohmann::json j;
   j["format"] = kFormat;
-  j["version"] = 1;
+  j["version"] = learned() ? 2 : 1;
   j["features"] = verifierFeatureNames();
   j["mean"] = mean_;
   j["scale"] = scale_;
   j["weights"] = weights_;
   j["bias"] = bias_;
+  if (learned())
+    j["point_net"] = {{"points", net_points_},
+                      {"point_layers", layersToJson(point_layers_)},
+                      {"head_layers", layersToJson(head_layers_)},
+                      {"temperature", temperature_}};
   return j;
 }
 
@@ -206,13 +342,18 @@ PersonVerifier PersonVerifier::fromJson(const nlohmann::json& j, const std::stri
   PersonVerifier v;
   withJsonErrors(what, [&] {
     if (!j.is_object()) throw InputError(fmt::format("{}: not a JSON object", what));
-    rejectUnknownKeys(
-        j, {"format", "version", "features", "mean", "scale", "weights", "bias", "trained_on"},
-        what);
+    rejectUnknownKeys(j,
+                      {"format", "version", "features", "mean", "scale", "weights", "bias",
+                       "point_net", "trained_on"},
+                      what);
     if (j.value("format", std::string()) != kFormat)
       throw InputError(fmt::format("{}: key 'format' must be '{}'", what, kFormat));
-    if (jsonInt(j, "version", 0, what) != 1)
-      throw InputError(fmt::format("{}: unsupported version (this build reads version 1)", what));
+    const int version = jsonInt(j, "version", 0, what);
+    if (version != 1 && version != 2)
+      throw InputError(
+          fmt::format("{}: unsupported version (this build reads versions 1 and 2)", what));
+    if ((version == 2) != j.contains("point_net"))
+      throw InputError(fmt::format("{}: version 2 and key 'point_net' go together", what));
     const auto& names = verifierFeatureNames();
     if (!j.contains("features") || j["features"] != nlohmann::json(names))
       throw InputError(
@@ -230,6 +371,7 @@ PersonVerifier PersonVerifier::fromJson(const nlohmann::json& j, const std::stri
     if (!j.contains("bias") || !j["bias"].is_number())
       throw InputError(fmt::format("{}: key 'bias' needs a number", what));
     v.bias_ = j["bias"].get<double>();
+    if (version == 2) v.setPointNet(j["point_net"], what + ": point_net");
   });
   return v;
 }
@@ -246,8 +388,7 @@ void PersonVerifier::save(const std::filesystem::path& file,
 }
 
 void scoreCandidates(const PointCloud& cloud, const PersonVerifier& verifier, Localization& found) {
-  for (PersonCandidate& c : found.persons)
-    c.verifier_score = verifier.score(verifierFeatures(cloud, c));
+  for (PersonCandidate& c : found.persons) c.verifier_score = verifier.score(cloud, c);
 }
 
 }  // namespace hmr

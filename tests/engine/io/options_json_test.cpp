@@ -100,6 +100,7 @@ PipelineOptions changedPipeline() {
   o.engine = PersonEngine::kLidarHmrFit;
   o.network_joint_sigma_m = 0.08;
   o.min_person_score = 0.4;
+  o.min_person_points = 7;
   return o;
 }
 
@@ -211,7 +212,7 @@ TEST(OptionsJson, UnknownKeysAreNamedWithTheValidOnes) {
   HMR_EXPECT_THROW_WITH(pipelineOptionsFromJson({{"threads", 2}}, "p.json"), InputError,
                         "p.json: unknown key 'threads' (valid keys: localize, finder, seeds, fit, "
                         "heading_starts, engine_points, min_points, use_keypoints, engine, "
-                        "network_joint_sigma_m, min_person_score)");
+                        "network_joint_sigma_m, min_person_score, min_person_points)");
   HMR_EXPECT_THROW_WITH(sceneSynthOptionsFromJson({{"threads", 2}}, "s.json"), InputError,
                         "unknown key 'threads'");
   HMR_EXPECT_THROW_WITH(meshIkOptionsFromJson({{"threads", 2}}, "ik.json"), InputError,

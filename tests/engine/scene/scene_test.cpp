@@ -198,6 +198,17 @@ TEST(Pipeline, ReconstructsFoundPersonsAndResultsRoundTrip) {
   ASSERT_EQ(back.persons.size(), r.persons.size());
   EXPECT_TRUE(back.persons[0].joints.isApprox(r.persons[0].joints));
   EXPECT_TRUE(back.persons[0].params.pose.isApprox(r.persons[0].params.pose));
+  // Clusters under min_person_points are candidates, never persons, and round-trip as such.
+  for (const PersonResult& p : r.persons) EXPECT_GE(p.num_points, options.min_person_points);
+  PipelineOptions sparse = options;
+  sparse.min_person_points = 100000;
+  const FrameResult none = processFrame(l.frame, openBody(), &test::shippedPosePrior(), sparse);
+  EXPECT_TRUE(none.persons.empty());
+  ASSERT_GE(none.candidates.size(), r.persons.size());
+  const FrameResult none_back = frameResultFromJson(frameResultToJson(none), "r");
+  ASSERT_EQ(none_back.candidates.size(), none.candidates.size());
+  EXPECT_EQ(none_back.candidates[0].num_points, none.candidates[0].num_points);
+  EXPECT_TRUE(none_back.candidates[0].box.center.isApprox(none.candidates[0].box.center));
   HMR_EXPECT_THROW_WITH(
       frameResultFromJson({{"format", "hmr-run-frame"}, {"version", 9}}, "x.json"), InputError,
       "x.json: result version 9 is not 1");

@@ -110,6 +110,10 @@ TEST(Verifier, TrainsSavesAndLoadsTheSameScores) {
 
 TEST(Verifier, BadFilesNameTheFileAndTheField) {
   nlohmann::json good = shippedVerifier().toJson();
+  ASSERT_EQ(good.at("version"), 2) << "the shipped verifier has its point network";
+  good.erase("point_net");  // the logistic classifier alone: version 1
+  good["version"] = 1;
+  EXPECT_FALSE(PersonVerifier::fromJson(good, "v1.json").learned());
   auto expect = [](nlohmann::json j, const std::string& message) {
     HMR_EXPECT_THROW_WITH(PersonVerifier::fromJson(j, "v.json"), InputError, message);
   };
@@ -117,8 +121,45 @@ TEST(Verifier, BadFilesNameTheFileAndTheField) {
   j["format"] = "hmr-pose-prior";
   expect(j, "v.json: key 'format' must be 'hmr-person-verifier'");
   j = good;
+  j["version"] = 3;
+  expect(j, "v.json: unsupported version (this build reads versions 1 and 2)");
+  j = good;
   j["version"] = 2;
-  expect(j, "v.json: unsupported version (this build reads version 1)");
+  expect(j, "v.json: version 2 and key 'point_net' go together");
+  // A point network: one point layer (3 -> 2), a head of 2 + 23 inputs giving one logit.
+  nlohmann::json net = {
+      {"points", 4},
+      {"point_layers", {{{"weight", {{1, 0, 0}, {0, 0, 1}}}, {"bias", {0, 0}}}}},
+      {"head_layers", {{{"weight", {std::vector<double>(25, 0.1)}}, {"bias", {0.5}}}}},
+      {"temperature", 2}};
+  j = good;
+  j["version"] = 2;
+  j["point_net"] = net;
+  const PersonVerifier learned = PersonVerifier::fromJson(j, "v.json");
+  EXPECT_TRUE(learned.learned());
+  EXPECT_EQ(learned.netPoints(), 4);
+  // By hand: pooled = (max x, max z) of the points, the head's sum, over T.
+  VerifierFeatures f{};
+  Eigen::MatrixXf input(4, 3);
+  input << 0.1f, 0, 0.2f, 0.3f, 0, 1.7f, -0.2f, 0, 0.9f, 0, 0, 0;
+  const auto z = learned.normalised(f);
+  double logit = 0.5 + 0.1 * (0.3 + 1.7);
+  for (const double v : z) logit += 0.1 * v;
+  EXPECT_NEAR(learned.score(f, input), 1 / (1 + std::exp(-logit / 2)), 1e-6);
+  EXPECT_EQ(PersonVerifier::fromJson(learned.toJson(), "again").score(f, input),
+            learned.score(f, input));
+  j["point_net"]["head_layers"][0]["weight"][0].erase(0);
+  expect(j, "v.json: point_net: head_layers[0]: weight row 0 needs 25 numbers");
+  j["point_net"] = net;
+  j["point_net"]["temperature"] = 0;
+  expect(j, "v.json: point_net: key 'temperature' must lie in (0.01, 100)");
+  j["point_net"] = net;
+  j["point_net"]["head_layers"][0]["weight"].push_back(std::vector<double>(25, 0.1));
+  j["point_net"]["head_layers"][0]["bias"].push_back(0);
+  expect(j, "v.json: point_net: head_layers: the last layer must give one logit, not 2");
+  j["point_net"] = net;
+  j["point_net"]["points"] = 0;
+  expect(j, "v.json: point_net: key 'points' must lie in [1, 4096] (got 0)");
   j = good;
   j["features"][3] = "height";
   expect(j, "v.json: key 'features' must list this build's 23 features (top_m, ...)");

@@ -11,7 +11,8 @@
 // SUSTechPOINTS labels (`<scene>/label/<frame>.json`, as that annotation tool writes them): an
 // array of {"obj_type", "obj_id", "psr": {"position": {x, y, z} (box centre), "scale": {x, y, z}
 // (length, width, height), "rotation": {x, y, z} (z = yaw)}} in the LiDAR frame; `Pedestrian` and
-// `Rider` objects become persons (a numeric obj_id is kept as the person's id where no earlier person has it).
+// `Rider` objects become persons (a numeric obj_id is kept as the person's id where no earlier
+// person has it).
 //
 // Both throw hmr::InputError naming the file and the object.
 #include <filesystem>
@@ -28,5 +29,10 @@ std::vector<PersonAnnotation> readBoxesJson(const std::filesystem::path& path);
 // folder named `lidar`.
 std::filesystem::path sustechLabelFor(const std::filesystem::path& cloud);
 std::vector<PersonAnnotation> readSustechLabels(const std::filesystem::path& path);
+
+// Sets num_points of the boxed persons that have none (-1) to the cloud's points in the box (for
+// labels that do not say, as SUSTechPOINTS'; the points are relative to cloud.origin, the boxes
+// in file coordinates).
+void countPointsInBoxes(const PointCloud& cloud, std::vector<PersonAnnotation>& persons);
 
 }  // namespace hmr

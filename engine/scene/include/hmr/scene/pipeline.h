@@ -72,6 +72,7 @@ class PersonVerifier;  // hmr/scene/verify.h
 // The threshold on person_score that hmr run uses (chosen on generated street scenes and the
 // real frames of ../shared/realdata; README "Verification").
 inline constexpr double kDefaultMinPersonScore = 0.75;
+inline constexpr int kDefaultMinPersonPoints = 20;
 
 struct PipelineOptions {
   LocalizeOptions localize;
@@ -89,6 +90,10 @@ struct PipelineOptions {
   // verifier score, or reconstructed persons whose person_score, is below this are dropped from
   // the frame's result (their cluster stays in FrameResult::clusters). 0 keeps every candidate.
   double min_person_score = kDefaultMinPersonScore;
+  // Clusters finder: a candidate with fewer points is too sparse to judge (the verifier and a
+  // body would be guesses): it is reported in FrameResult::candidates, never as a person. At 20,
+  // every labelled pedestrian of the shared real frames with 20 points or more can be found.
+  int min_person_points = kDefaultMinPersonPoints;
   std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const PipelineOptions&) const = default;
 };
@@ -135,6 +140,15 @@ struct FrameResult {
   std::size_t points = 0, dropped_non_finite = 0, ground_points = 0;
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // the frame's origin (file coordinates)
   std::vector<PersonResult> persons;
+  // Person-sized clusters with fewer than PipelineOptions::min_person_points points: candidates,
+  // not persons (no body, no score). In the JSON as "candidates": [{"box", "num_points",
+  // "distance"}], file coordinates.
+  struct SparseCandidate {
+    Box3 box;
+    int num_points = 0;
+    double distance = 0;
+  };
+  std::vector<SparseCandidate> candidates;
   double read_ms = 0, localize_ms = 0, reconstruct_ms = 0;
   // kConverged when every person was processed; kCancelled when the job was cancelled (the
   // persons not reached have reconstructed == false).
