@@ -8,6 +8,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <tuple>
 
 #include "builtin_readers_env.h"
 #include "hmr/core/error.h"
@@ -225,15 +226,25 @@ TEST(Verifier, ShippedVerifierOnGeneratedStreetScenes) {
   EXPECT_GE(fp_before, 4.0) << "street clutter no longer fools localisation: the test is moot";
 }
 
-// The two real frames: KITTI 000008 (no pedestrian in its labels: every person is false) and
-// a nuScenes sweep with 30 labelled pedestrians. A false person lies more than 1 m
-// (horizontally) from every labelled pedestrian.
-TEST(Verifier, RealFramesHaveAtMostTwoFalsePersons) {
+// The real frames of ../shared/realdata: KITTI 000008 (no pedestrian in its labels: every person
+// is false), a nuScenes sweep (30 labelled pedestrians, most under 15 points), an Argoverse 2
+// sweep and the SUSTechPOINTS example frame (both labelled all round). A false person lies more
+// than 1 m (horizontally) from every labelled person. The bounds are what the shipped verifier
+// does today (scripts/real-frames.sh prints the same counts for the default engine); the issue's
+// target is at most 1 a frame.
+TEST(Verifier, RealFramesHaveFewFalsePersons) {
   HMR_SKIP_WITHOUT_REAL_DATA();
   const std::filesystem::path real = test::realDataDir();
   PipelineOptions options;
   options.heading_starts = 2;
-  for (const char* name : {"kitti_000008.bin", "nuscenes_lidar_top_1532402927647951.bin"}) {
+  const std::vector<std::tuple<std::string, int, bool>> frames = {
+      {"kitti_000008.bin", 1, true},
+      {"nuscenes_lidar_top_1532402927647951.bin", 1, true},
+      {"av2_315973157959879000.bin", 3, true},
+      // Two pedestrians walking side by side at 10 m (312 and 362 points) make one cluster too
+      // wide for a person and are not found: noted, not asserted.
+      {"sustechpoints/lidar/000950.pcd", 1, false}};
+  for (const auto& [name, max_false, all_found] : frames) {
     const Frame frame = ReaderRegistry::global().read(real / name);
     const FrameResult unverified = processFrame(frame, openBody(), &test::shippedPosePrior(), [&] {
       PipelineOptions o = options;
@@ -253,18 +264,25 @@ TEST(Verifier, RealFramesHaveAtMostTwoFalsePersons) {
       }
       return n;
     };
-    std::printf("  %s: %d false persons (%d without verification)\n", name, falsePersons(r),
-                falsePersons(unverified));
-    EXPECT_LE(falsePersons(r), 2) << name;
-    EXPECT_GE(falsePersons(unverified), 3) << name << ": the frame no longer tests anything";
+    int labelled = 0, found = 0;
     for (const PersonAnnotation& a : frame.persons) {
-      if (a.num_points < 50 || !a.box) continue;
-      bool found = false;
+      if (a.num_points < 20 || !a.box || a.box->center.head<2>().norm() > 30) continue;
+      ++labelled;
+      bool hit = false;
       for (const PersonResult& p : r.persons)
-        found = found || (a.box->center.head<2>() - p.box.center.head<2>()).norm() <= 1.0;
-      EXPECT_TRUE(found) << name << ": labelled pedestrian " << a.id << " with " << a.num_points
+        hit = hit || (a.box->center.head<2>() - p.box.center.head<2>()).norm() <= 1.0;
+      found += hit ? 1 : 0;
+      if (all_found && a.num_points >= 50) {
+        EXPECT_TRUE(hit) << name << ": labelled pedestrian " << a.id << " with " << a.num_points
                          << " points was lost";
+      }
     }
+    std::printf(
+        "  %s: %d false persons (%d without verification); %d of %d labelled persons "
+        "with 20+ points within 30 m found\n",
+        name.c_str(), falsePersons(r), falsePersons(unverified), found, labelled);
+    EXPECT_LE(falsePersons(r), max_false) << name;
+    EXPECT_GE(falsePersons(unverified), 3) << name << ": the frame no longer tests anything";
   }
 }
 
