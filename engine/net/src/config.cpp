@@ -98,6 +98,7 @@ const JsonFields<TrainConfig>& trainFields() {
         .add("lr", &TrainConfig::lr)
         .add("e2e_lr", &TrainConfig::e2e_lr)
         .add("e2e_prn_gradient", &TrainConfig::e2e_prn_gradient)
+        .add("e2e_prn_gradient_ramp", &TrainConfig::e2e_prn_gradient_ramp)
         .add("shape_steps", &TrainConfig::shape_steps)
         .add("shape_batch", &TrainConfig::shape_batch)
         .add("shape_lr", &TrainConfig::shape_lr);
@@ -188,6 +189,8 @@ std::string TrainConfig::Check() const {
       .require(e2e_lr > 0, "e2e_lr", "be > 0", e2e_lr)
       .require(e2e_prn_gradient >= 0 && e2e_prn_gradient <= 1, "e2e_prn_gradient", "lie in [0, 1]",
                e2e_prn_gradient)
+      .require(e2e_prn_gradient_ramp >= 0 && e2e_prn_gradient_ramp <= 1, "e2e_prn_gradient_ramp",
+               "lie in [0, 1]", e2e_prn_gradient_ramp)
       .require(shape_steps >= 0, "shape_steps", "be >= 0", shape_steps)
       .require(shape_steps == 0 || net.shape_head, "shape_steps",
                "be 0 unless net.shape_head is true (stage 3 trains that head)", shape_steps)

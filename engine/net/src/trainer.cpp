@@ -294,7 +294,10 @@ TrainStep Trainer::step() {
   torch::Tensor loss = net::prnLoss(prn, target, log.terms, share);
   if (e2e) {
     // The mesh head sees the PRN's outputs with their gradient scaled by e2e_prn_gradient.
-    const double g = t.cfg.e2e_prn_gradient;
+    // Gradual unfreezing: over the first e2e_prn_gradient_ramp of stage 2 the share grows from 0.
+    const double ramp = t.cfg.e2e_prn_gradient_ramp * t.cfg.e2e_steps;
+    const double g = t.cfg.e2e_prn_gradient *
+                     (ramp > 0 ? std::clamp((t.step - t.cfg.prn_steps) / ramp, 0.0, 1.0) : 1.0);
     const auto scaled = [g](const torch::Tensor& x) {
       return g >= 1 ? x : g <= 0 ? x.detach() : x.detach() + g * (x - x.detach());
     };
@@ -634,6 +637,9 @@ TrainSummary Trainer::run(const Control& control, int max_steps,
     if (t.step % t.cfg.checkpoint_steps == 0 || minutes >= t.cfg.checkpoint_minutes)
       saveCheckpoint();
     if (t.step % t.cfg.checkpoint_steps == 0) t.checkReplicas();
+    // The PRN as stage 1 left it: what `--from-prn RUN/prn.pt` starts mesh-head ablations from.
+    if (t.step == t.cfg.prn_steps && t.cfg.e2e_steps > 0 && t.comm->root())
+      saveWeights(t.out / "prn.pt");
     stop = control.report(
         {static_cast<std::size_t>(t.step), static_cast<std::size_t>(total), stage()});
   }

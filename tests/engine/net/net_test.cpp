@@ -335,6 +335,7 @@ TEST(Net, TheDirectMeshHeadTrainsOnAnotherRunsPrn) {
   const TrainConfig cfg = tinyTraining(2, 1);
   Trainer first(openBody(), cfg, a, fourSamples(), fourSamples());
   ASSERT_EQ(first.run({}, 2).steps, 2);  // the PRN stage; checkpoint and weights at the end
+  EXPECT_TRUE(std::filesystem::exists(a / "prn.pt")) << "the PRN at the end of stage 1";
   TrainConfig direct = cfg;
   direct.net.mesh_head = "direct";
   Trainer second(openBody(), direct, b, fourSamples(), fourSamples());
@@ -361,6 +362,33 @@ TEST(Net, TheDirectMeshHeadTrainsOnAnotherRunsPrn) {
   std::filesystem::remove_all(a);
   std::filesystem::remove_all(b);
   std::filesystem::remove_all(tempDir("prn_c"));
+}
+
+// Gradual unfreezing: with e2e_prn_gradient_ramp the mesh losses' share of the PRN's gradient
+// starts at 0, so the first end-to-end step moves the PRN exactly as a stop-gradient run does,
+// and unlike a run that lets the whole gradient through from the start.
+TEST(Net, TheRampedPrnGradientStartsAsAStopGradient) {
+  const auto prn_joints = [](double gradient, double ramp, const std::string& name) {
+    const auto dir = tempDir(name);
+    TrainConfig cfg = tinyTraining(1, 2);
+    cfg.e2e_prn_gradient = gradient;
+    cfg.e2e_prn_gradient_ramp = ramp;
+    Trainer t(openBody(), cfg, dir, fourSamples(), fourSamples());
+    t.run({}, 2);  // the PRN step and the first end-to-end step
+    const Eigen::MatrixXd j = LidarHmrNet::load(dir / "weights.pt", openBody())
+                                  .infer(cloudOf(sampleOnBody(11)))
+                                  .prn_joints;
+    std::filesystem::remove_all(dir);
+    return j;
+  };
+  const Eigen::MatrixXd stopped = prn_joints(0, 0, "ramp_a"), ramped = prn_joints(1, 1, "ramp_b"),
+                        open = prn_joints(1, 0, "ramp_c");
+  EXPECT_EQ((stopped - ramped).cwiseAbs().maxCoeff(), 0);
+  EXPECT_GT((stopped - open).cwiseAbs().maxCoeff(), 0) << "the mesh losses reached the PRN";
+  TrainConfig bad = tinyTraining(1, 1);
+  bad.e2e_prn_gradient_ramp = 2;
+  EXPECT_NE(bad.Check().find("e2e_prn_gradient_ramp must lie in [0, 1]"), std::string::npos)
+      << bad.Check();
 }
 
 // The libtorch MeshIK against the solve layer's MeshIk on model meshes. The torch layer runs the

@@ -102,6 +102,9 @@ struct TrainConfig {
   // PRN's, undid the pretraining: validation PRN MPJPE 13.2 -> 28.6 cm in 500 steps, at
   // e2e_lr 3e-4. 0 stops their gradient at the PRN's outputs.
   double e2e_prn_gradient = 0;
+  // Gradual unfreezing: the share rises linearly from 0 to e2e_prn_gradient over this fraction
+  // of stage 2 (0: from its first step).
+  double e2e_prn_gradient_ramp = 0;
   // Stage 3: the shape head alone (net.shape_head) on the frozen PRN and MRN, Adam at shape_lr
   // (lr_halve_at applies to it too), loss the rest-pose vertex error (m) plus the relative
   // edge-length error (MPERE's shape part) of its betas.

@@ -10,7 +10,8 @@
 // Checkpoints (out/checkpoint.pt: weights, Adam state, counters, config) are written
 // atomically every checkpoint_steps steps or checkpoint_minutes; out/train.log gets one JSON
 // line per logged step and validation; out/weights.pt holds the weights at the end of the last
-// run() (the final ones once every step is done; `--max-steps 0 --resume` writes the current).
+// run() (the final ones once every step is done; `--max-steps 0 --resume` writes the current);
+// out/prn.pt the weights at the end of stage 1 (for `--from-prn`: mesh-head ablations on one PRN).
 //
 // Data-parallel (a DistributedConfig with world_size > 1, hmr/net/distributed.h): every rank
 // runs a Trainer on the same config and run folder (a shared file system). Each draws only its
