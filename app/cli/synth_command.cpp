@@ -89,8 +89,9 @@ void addSynthCommand(CLI::App& app) {
   persons->add_flag("--vertices", po->vertices, "Store the ground-truth mesh vertices too");
   persons
       ->add_option("--poses", *poses,
-                   "Poses to draw from: all, train, val, test or held-out (val + test: whole "
-                   "subjects and kinds of activity `hmr train` leaves out; docs/engine.md)")
+                   "Poses to draw from: all, train, val, test, held-out (val + test: whole "
+                   "subjects and kinds of activity `hmr train` leaves out), fifth-train or "
+                   "fifth-held-out (the earlier split by clip index; docs/engine.md)")
       ->capture_default_str();
   persons->callback([=] {
     PoseSamplerOptions pose_options;

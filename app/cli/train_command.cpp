@@ -179,8 +179,9 @@ void addTrainCommand(CLI::App& app) {
     // Validation draws from the val split (hmr/sim/pose_sampler.h), training from the train split;
     // the test split is left for `hmr eval`.
     PoseSamplerOptions train_poses, val_poses;
-    train_poses.clips = ClipSplit::kTrain;
-    val_poses.clips = ClipSplit::kVal;
+    const bool fifth = cfg.data.split == "index-fifth";
+    train_poses.clips = fifth ? ClipSplit::kFifthTrain : ClipSplit::kTrain;
+    val_poses.clips = fifth ? ClipSplit::kFifthHeldOut : ClipSplit::kVal;
     ctx->train_poses =
         std::make_unique<PoseSampler>(&ctx->motions, ctx->model->numBetas(), train_poses);
     ctx->val_poses =

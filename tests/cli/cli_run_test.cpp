@@ -127,8 +127,10 @@ TEST(Cli, InvalidOptionsNameTheFlag) {
       << r.output;
   r = runHmr("synth persons --poses eval" + out);
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("--poses 'eval': expected all, train, val, test or held-out"),
-            std::string::npos)
+  EXPECT_NE(
+      r.output.find("--poses 'eval': expected all, train, val, test, held-out, fifth-train or "
+                    "fifth-held-out"),
+      std::string::npos)
       << r.output;
   test::writeText(dir / "kp.json", R"({"joints": [[0, 0, 1]]})");
   r = runHmr("fit --keypoints " + (dir / "kp.json").string() + " --keypoint-sigma -1 --out " +

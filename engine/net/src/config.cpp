@@ -72,6 +72,7 @@ const JsonFields<TrainDataConfig>& dataFields() {
         .add("perturb_azimuth", &TrainDataConfig::perturb_azimuth)
         .add("perturb_mount_m", &TrainDataConfig::perturb_mount_m)
         .add("max_dropout", &TrainDataConfig::max_dropout)
+        .add("split", &TrainDataConfig::split)
         .add("random_sensors", &TrainDataConfig::random_sensors)
         .add("max_ring_dropout", &TrainDataConfig::max_ring_dropout)
         .add("perturb_pitch_deg", &TrainDataConfig::perturb_pitch_deg)
@@ -160,6 +161,8 @@ std::string TrainDataConfig::Check() const {
                perturb_azimuth)
       .require(perturb_mount_m >= 0, "perturb_mount_m", "be >= 0", perturb_mount_m)
       .require(max_dropout >= 0 && max_dropout < 1, "max_dropout", "lie in [0, 1)", max_dropout)
+      .require(split == "subject" || split == "index-fifth", "split",
+               "be \"subject\" or \"index-fifth\"", split)
       .require(random_sensors >= 0 && random_sensors <= 1, "random_sensors", "lie in [0, 1]",
                random_sensors)
       .require(max_ring_dropout >= 0 && max_ring_dropout < 1, "max_ring_dropout", "lie in [0, 1)",

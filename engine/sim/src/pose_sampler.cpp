@@ -131,6 +131,10 @@ const char* clipSplitName(ClipSplit s) {
       return "test";
     case ClipSplit::kHeldOut:
       return "held-out";
+    case ClipSplit::kFifthTrain:
+      return "fifth-train";
+    case ClipSplit::kFifthHeldOut:
+      return "fifth-held-out";
     case ClipSplit::kAll:
       break;
   }
@@ -138,11 +142,14 @@ const char* clipSplitName(ClipSplit s) {
 }
 
 ClipSplit parseClipSplit(const std::string& text, const std::string& what) {
-  for (const ClipSplit s : {ClipSplit::kAll, ClipSplit::kTrain, ClipSplit::kVal, ClipSplit::kTest,
-                            ClipSplit::kHeldOut}) {
+  for (const ClipSplit s :
+       {ClipSplit::kAll, ClipSplit::kTrain, ClipSplit::kVal, ClipSplit::kTest, ClipSplit::kHeldOut,
+        ClipSplit::kFifthTrain, ClipSplit::kFifthHeldOut}) {
     if (text == clipSplitName(s)) return s;
   }
-  throw InputError(fmt::format("{} '{}': expected all, train, val, test or held-out", what, text));
+  throw InputError(fmt::format(
+      "{} '{}': expected all, train, val, test, held-out, fifth-train or fifth-held-out", what,
+      text));
 }
 
 ClipSplit splitOfClip(const PoseClip& clip) {
@@ -165,6 +172,8 @@ ClipSplit splitOfActivity(Activity a) {
 bool inSplit(ClipSplit of, ClipSplit split) {
   switch (split) {
     case ClipSplit::kAll:
+    case ClipSplit::kFifthTrain:  // every procedural activity (clips go by index)
+    case ClipSplit::kFifthHeldOut:
       return true;
     case ClipSplit::kHeldOut:
       return of == ClipSplit::kVal || of == ClipSplit::kTest;
@@ -180,8 +189,12 @@ PoseSampler::PoseSampler(const MotionLibrary* library, int num_betas, PoseSample
     if (inSplit(splitOfActivity(a), options_.clips)) kinds_.push_back(a);
   }
   if (library_ == nullptr) return;
+  const bool fifth =
+      options_.clips == ClipSplit::kFifthTrain || options_.clips == ClipSplit::kFifthHeldOut;
   for (std::size_t i = 0; i < library_->clips().size(); ++i) {
-    if (inSplit(splitOfClip(library_->clips()[i]), options_.clips)) clips_.push_back(i);
+    const bool in = fifth ? (i % 5 == 2) == (options_.clips == ClipSplit::kFifthHeldOut)
+                          : inSplit(splitOfClip(library_->clips()[i]), options_.clips);
+    if (in) clips_.push_back(i);
   }
 }
 
@@ -257,7 +270,8 @@ BodyParams PoseSampler::procedural(Activity activity, std::mt19937_64& rng) cons
 
 PoseSample PoseSampler::sample(std::mt19937_64& rng) const {
   PoseSample s;
-  const bool held_out = options_.clips != ClipSplit::kAll && options_.clips != ClipSplit::kTrain;
+  const bool held_out = options_.clips == ClipSplit::kVal || options_.clips == ClipSplit::kTest ||
+                        options_.clips == ClipSplit::kHeldOut;
   const double fraction = held_out ? options_.held_out_clip_fraction : options_.clip_fraction;
   if (!clips_.empty() && uniformIn(rng, 0, 1) < fraction) {
     const PoseClip& clip =

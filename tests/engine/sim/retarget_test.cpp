@@ -158,6 +158,10 @@ TEST(PoseSampler, SplitsHoldOutWholeSubjectsAndActivities) {
   EXPECT_EQ(draw(ClipSplit::kVal, 0), (Names{"phone"}));
   EXPECT_EQ(draw(ClipSplit::kTrain, 0), (Names{"stand", "idle", "turn", "gesture", "bend", "sit"}));
   EXPECT_EQ(draw(ClipSplit::kAll, 0).size(), 8u);
+  // The earlier split, by index: every fifth clip in sorted order, every procedural activity.
+  EXPECT_EQ(draw(ClipSplit::kFifthHeldOut, 1), (Names{"03_01"}));  // index 2
+  EXPECT_EQ(draw(ClipSplit::kFifthTrain, 1).size(), clips.size() - 1);
+  EXPECT_EQ(draw(ClipSplit::kFifthHeldOut, 0).size(), 8u);
   // A library of the user's own clips is all train: the held-out splits are procedural.
   MotionLibrary own;
   PoseClip c;
@@ -169,7 +173,8 @@ TEST(PoseSampler, SplitsHoldOutWholeSubjectsAndActivities) {
   EXPECT_EQ(parseClipSplit("held-out", "--poses"), ClipSplit::kHeldOut);
   EXPECT_EQ(parseClipSplit("test", "--poses"), ClipSplit::kTest);
   HMR_EXPECT_THROW_WITH(parseClipSplit("eval", "--poses"), InputError,
-                        "--poses 'eval': expected all, train, val, test or held-out");
+                        "--poses 'eval': expected all, train, val, test, held-out, fifth-train or "
+                        "fifth-held-out");
 }
 
 TEST(MotionLibrary, LoadsTheSharedClipsAndRejectsEmptyFolders) {

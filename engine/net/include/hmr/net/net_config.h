@@ -74,6 +74,9 @@ struct TrainDataConfig {
   // Share of samples seen by a randomly drawn sensor (hmr/sim/sensor.h randomSensor) instead of
   // one of `sensors`; every sample then loses 0 .. max_ring_dropout of its beams (dropBeams), and
   // the built-ins are tilted by up to +-perturb_pitch_deg and +-perturb_roll_deg.
+  // Poses: "subject" (train on the train split, validate on val; hmr/sim/pose_sampler.h) or
+  // "index-fifth" (the earlier split: fifth-train and fifth-held-out).
+  std::string split = "subject";
   double random_sensors = 0;
   double max_ring_dropout = 0;
   double perturb_pitch_deg = 0, perturb_roll_deg = 0;

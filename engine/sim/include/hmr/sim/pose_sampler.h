@@ -53,7 +53,10 @@ struct PoseSample {
 // A clip's subject is the part of its name before '_' (CMU's "09_05"), else its name; its
 // activity is INDEX.tsv's, else its name without digits. A library without such clips (a user's
 // own folder) is all train: val and test then hold procedural poses only. held-out = val + test.
-enum class ClipSplit { kAll, kTrain, kVal, kTest, kHeldOut };
+// The earlier split, which the weights shipped before train_wild.json were trained against, stays
+// for their figures: fifth-held-out is every fifth clip in the library's sorted order (index %
+// 5 == 2), fifth-train the others, both with every procedural activity.
+enum class ClipSplit { kAll, kTrain, kVal, kTest, kHeldOut, kFifthTrain, kFifthHeldOut };
 const char* clipSplitName(ClipSplit s);
 ClipSplit parseClipSplit(const std::string& text,
                          const std::string& what);  // InputError if unknown
