@@ -70,13 +70,13 @@ struct Candidate {
   Eigen::MatrixXf points;  // personNetInput, kNetPoints x 3
   int label = 0;           // 1: a person (60% or more of its points are a person's)
   double distance = 0;
-  int num_points = 0;
 };
 
 // The candidates of generated street scenes (people against trees, posts, bicycles, fences,
 // facades, cars): scene s from seed mix(seed, s), sensor s % count (or a random one). A
 // candidate that is 20-60% person (a person merged with clutter) is neither and left out.
-std::vector<Candidate> drawCandidates(const SceneArgs& a) {
+std::vector<Candidate> drawCandidates(const SceneArgs& a, const BodyModel& model,
+                                      const MotionLibrary& lib) {
   std::vector<std::string> names;
   for (std::size_t from = 0; from <= a.sensors.size();) {
     const std::size_t comma = std::min(a.sensors.find(',', from), a.sensors.size());
@@ -84,8 +84,6 @@ std::vector<Candidate> drawCandidates(const SceneArgs& a) {
     if (names.back() != "random") (void)loadSensor(names.back());  // bad names fail up front
     from = comma + 1;
   }
-  const BodyModel model = loadBodyModel(resolveModelPath(a.model));
-  const MotionLibrary lib = loadMotionsOrProcedural(a.motions, model, a.quiet);
   const std::filesystem::path tmp =
       std::filesystem::temp_directory_path() / fmt::format("hmr-verifier-{}", ::getpid());
   Executor pool(a.threads);
@@ -125,7 +123,6 @@ std::vector<Candidate> drawCandidates(const SceneArgs& a) {
         k.points = personNetInput(cloud, c, kNetPoints);
         k.label = share >= 0.6 ? 1 : 0;
         k.distance = c.distance;
-        k.num_points = static_cast<int>(c.indices.size());
         out.push_back(std::move(k));
       }
     }
@@ -253,7 +250,10 @@ void addVerifierCommands(CLI::App& app) {
     tr.scenes = a.scenes - val_scenes;
     va.seed = mixSeed(a.seed, 0x76616c);
     va.scenes = val_scenes;
-    const std::vector<Candidate> train_c = drawCandidates(tr), val_c = drawCandidates(va);
+    const BodyModel model = loadBodyModel(resolveModelPath(a.model));
+    const MotionLibrary lib = loadMotionsOrProcedural(a.motions, model, a.quiet);
+    const std::vector<Candidate> train_c = drawCandidates(tr, model, lib),
+                                 val_c = drawCandidates(va, model, lib);
     std::vector<VerifierFeatures> rows;
     std::vector<int> labels;
     for (const Candidate& c : train_c) {
@@ -332,7 +332,9 @@ void addVerifierCommands(CLI::App& app) {
     checkSceneArgs(e->scenes);
     if (!(e->threshold >= 0 && e->threshold <= 1)) throw InputError("--threshold: in [0, 1]");
     const PersonVerifier v = PersonVerifier::load(app::resolveVerifierPath(e->verifier));
-    const std::vector<Candidate> cs = drawCandidates(e->scenes);
+    const BodyModel model = loadBodyModel(resolveModelPath(e->scenes.model));
+    const MotionLibrary lib = loadMotionsOrProcedural(e->scenes.motions, model, e->scenes.quiet);
+    const std::vector<Candidate> cs = drawCandidates(e->scenes, model, lib);
     nlohmann::json j = {{"verifier", app::resolveVerifierPath(e->verifier).string()},
                         {"scenes", e->scenes.scenes},
                         {"seed", e->scenes.seed},
