@@ -338,7 +338,9 @@ CropFrame cropFrame(const std::vector<Eigen::Vector3f>& points, const std::vecto
 
 namespace {
 // libtorch 1.13 warns on stderr that scatter_reduce (the grid pooling's max) "is in beta" the
-// first time it runs; every user command printed it. Other warnings still print.
+// first time it runs; every user command printed it. Other warnings still print. c10's warning
+// handler is per thread, so each thread that runs the network installs it (a pipeline runs
+// persons on worker threads, not the one that built the module).
 struct QuietBetaWarnings : c10::WarningHandler {
   void process(const c10::SourceLocation& where, const std::string& msg,
                const bool verbatim) override {
@@ -346,13 +348,16 @@ struct QuietBetaWarnings : c10::WarningHandler {
     c10::WarningHandler::process(where, msg, verbatim);
   }
 };
+
+void quietBetaWarningsOnThisThread() {
+  static QuietBetaWarnings quiet;
+  thread_local const bool installed = (c10::Warning::set_warning_handler(&quiet), true);
+  (void)installed;
+}
 }  // namespace
 
 LidarHmrModuleImpl::LidarHmrModuleImpl(const NetConfig& config, const BodyTensors& body)
     : cfg(config), body_(&body) {
-  static QuietBetaWarnings quiet;
-  static const bool installed = (c10::Warning::set_warning_handler(&quiet), true);
-  (void)installed;
   const auto& ch = cfg.channels;
   const int c0 = ch[0], d = cfg.token_dim;
   embed = register_module("embed", torch::nn::Linear(3, c0));
@@ -494,6 +499,7 @@ bool isMeshHeadParameter(const std::string& name) {
 }
 
 PrnOutput LidarHmrModuleImpl::prn(const torch::Tensor& points) {
+  quietBetaWarningsOnThisThread();
   const int64_t b = points.size(0), n = points.size(1);
   const int k = cfg.neighbours;
   const std::size_t stages = cfg.channels.size();

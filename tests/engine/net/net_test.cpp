@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "hmr/body/model_npz.h"
 #include "hmr/body/rotation.h"
@@ -125,6 +126,20 @@ TEST(Net, ShapesAndMasksForASmallCrop) {
   EXPECT_GT(r.timings.total_ms, 0);
   EXPECT_GT(net.numParameters(), 0);
   EXPECT_GT(net.flopsPerPerson().total(), 0);
+}
+
+// libtorch warns once per process that scatter_reduce "is in beta"; its warning handler is per
+// thread, so a network built on one thread and run on another (the pipeline's workers) printed
+// it until each running thread installed the quiet handler. (Each test is its own process.)
+TEST(Net, NoBetaWarningFromAWorkerThread) {
+  const LidarHmrNet net(openBody(), tinyNet(), 3);
+  const TrainSample s = sampleOnBody(4, 80);
+  testing::internal::CaptureStderr();
+  std::thread worker([&] { (void)net.infer(cloudOf(s)); });
+  worker.join();
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(err.find("is in beta"), std::string::npos) << err;
+  EXPECT_EQ(err.find("InitGoogleLogging"), std::string::npos) << err;
 }
 
 TEST(Net, LargeCropsAndBatchesAgreeWithSingleCrops) {
