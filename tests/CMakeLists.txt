@@ -65,7 +65,7 @@ hmr_test(test_readers LABELS unit SOURCES engine/scene/readers_datasets_test.cpp
          DEPS hmr::scene hmr_plugins ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
 target_include_directories(test_readers SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 hmr_test(test_scene LABELS integration SOURCES engine/scene/scene_test.cpp engine/scene/engine_api_test.cpp
-         engine/scene/evaluate_test.cpp engine/scene/verify_test.cpp
+         engine/scene/evaluate_test.cpp engine/scene/verify_test.cpp engine/scene/track_test.cpp
          DEPS hmr::scene hmr::sim hmr_plugins)
 hmr_test(test_bad_inputs LABELS unit SOURCES bad_inputs_test.cpp DEPS hmr::scene hmr::sim hmr_plugins)
 target_compile_definitions(test_bad_inputs PRIVATE HMR_TEST_SOURCE="${CMAKE_CURRENT_SOURCE_DIR}")

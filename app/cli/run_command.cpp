@@ -18,9 +18,11 @@ namespace {
 struct RunArgs {
   std::filesystem::path input, out, model, pose_prior;
   std::filesystem::path weights, verifier;
+  std::filesystem::path track_options;
   std::string shard = "0/1", find = "clusters", crop = "box", engine = "auto";
   std::vector<std::string> seeds;
-  bool no_resume = false, no_keypoints = false, quiet = false;
+  bool no_resume = false, no_keypoints = false, quiet = false, no_tracks = false,
+       track_shape = false;
   int threads = 2;
   BatchOptions options;
 };
@@ -68,6 +70,12 @@ void printSummary(const BatchSummary& s, const std::filesystem::path& out) {
     fmt::print("  localisation per frame: median {:.1f} ms, max {:.1f} ms; total {:.1f} s\n",
                t[t.size() / 2], t.back(), s.seconds);
   }
+  const BatchSummary::Tracking& tr = s.tracking;
+  if (!tr.skipped.empty()) fmt::print("  tracks: not linked: {}\n", tr.skipped);
+  if (tr.sequences > 0) {
+    fmt::print("  tracks: {} in {} sequence{} ({:.2f} s; tracks.json)\n", tr.tracks, tr.sequences,
+               tr.sequences == 1 ? "" : "s", tr.seconds);
+  }
   const Evaluation& e = s.evaluation;
   if (e.frames == 0) return;
   fmt::print("  against the ground truth of {} frames ({} persons):\n", e.frames, e.truth_persons);
@@ -90,6 +98,19 @@ void printSummary(const BatchSummary& s, const std::filesystem::path& out) {
         "persons\n",
         100 * e.mpjpe_m, 100 * e.pa_mpjpe_m, 100 * e.mpvpe_m, e.bodies);
   }
+  if (!tr.evaluated) return;
+  const TrackEvaluation &t = tr.tracked, &pf = tr.per_frame;
+  fmt::print(
+      "    tracks     {} true, {} found; ID switches {} ({:.2f} per 100 person-frames), "
+      "fragmentations {}; MOTA {:.1f}%, IDF1 {:.1f}%\n",
+      t.truth_tracks, t.predicted_tracks, t.id_switches,
+      t.truth > 0 ? 100.0 * t.id_switches / t.truth : 0.0, t.fragmentations, 100 * t.mota(),
+      100 * t.idf1());
+  fmt::print(
+      "    sequences  per frame: MPJPE {:.1f} cm, MPVPE {:.1f} cm, accel {:.1f} mm/frame^2; "
+      "tracked: MPJPE {:.1f} cm, MPVPE {:.1f} cm, accel {:.1f} mm/frame^2 ({} bodies)\n",
+      100 * pf.mpjpe_m, 100 * pf.mpvpe_m, pf.accel_error_mm, 100 * t.mpjpe_m, 100 * t.mpvpe_m,
+      t.accel_error_mm, t.bodies);
 }
 
 }  // namespace
@@ -160,6 +181,17 @@ void addRunCommand(CLI::App& app) {
                   "Person verifier JSON (default resources/person_verifier.json; $HMR_VERIFIER); "
                   "none: score by the fit alone");
   cmd->add_flag("--no-keypoints", a->no_keypoints, "Ignore keypoints that come with the dataset");
+  cmd->add_flag("--temporal", a->options.track.temporal,
+                "Sequences: refine each track over time (its path smoothed; bodies facing against "
+                "their walking direction turned round; pose smoothing: --track-options)");
+  cmd->add_option("--track-options", a->track_options,
+                  "Sequences: a JSON file of track options (hmr/scene/track.h: gate_m, max_misses, "
+                  "pose_smoothing, path_smoothing, ...); the flags here override it");
+  cmd->add_flag("--no-tracks", a->no_tracks,
+                "Sequences: leave every frame on its own (no track ids, no tracks.json)");
+  cmd->add_flag("--track-shape", a->track_shape,
+                "Sequences: one shape per track (the median of its frames' betas) instead of each "
+                "frame's own");
   cmd->add_option("--heading-starts", a->options.pipeline.heading_starts,
                   "Starting headings of a points-only fit")
       ->capture_default_str();
@@ -175,6 +207,16 @@ void addRunCommand(CLI::App& app) {
     std::tie(a->options.shard, a->options.shards) = parseShard(a->shard);
     a->options.pipeline.engine = resolveEngine(a->engine, a->weights);
     a->options.resume = !a->no_resume;
+    if (!a->track_options.empty()) {
+      const bool temporal = a->options.track.temporal;
+      a->options.track =
+          trackOptionsFromJson(readJsonFile(a->track_options), a->track_options.string());
+      a->options.track.temporal = a->options.track.temporal || temporal;
+    }
+    a->options.track.enabled = !a->no_tracks;
+    if (a->track_shape) a->options.track.shape = true;
+    if (a->no_tracks && a->options.track.temporal)
+      throw InputError("--temporal needs tracks (drop --no-tracks)");
     a->options.pipeline.use_keypoints = !a->no_keypoints;
     a->options.pipeline.localize.cube_crop = a->crop == "cube";
     a->options.pipeline.finder = a->find == "boxes"   ? PersonFinder::kBoxes
@@ -203,6 +245,7 @@ void addMergeCommand(CLI::App& app) {
   auto dir = std::make_shared<std::filesystem::path>();
   auto out = std::make_shared<std::filesystem::path>();
   auto quiet = std::make_shared<bool>(false);
+  auto model_path = std::make_shared<std::filesystem::path>();
   CLI::App* cmd = app.add_subcommand(
       "merge",
       "Check that the shards of an `hmr run --shard i/N` cover every frame once and "
@@ -210,8 +253,17 @@ void addMergeCommand(CLI::App& app) {
   cmd->add_option("dir", *dir, "The --out folder the shards wrote to")->required();
   cmd->add_option("--out", *out, "Merged summary JSON (default DIR/summary.json)");
   cmd->add_flag("--quiet", *quiet, "Only the verdict line");
+  cmd->add_option("--model", *model_path,
+                  "Body model for the track stage of shards that split sequences (default: the "
+                  "built OpenBody model)");
   cmd->callback([=] {
-    const MergedRun run = mergeBatchSummaries(*dir);
+    MergedRun run = mergeBatchSummaries(*dir);
+    // Shards that split sequences left the track stage to the merge.
+    if (run.complete() && !run.summary.tracking.skipped.empty() &&
+        run.summary.tracking.options.enabled) {
+      const BodyModel model = loadBodyModel(resolveModelPath(*model_path));
+      trackMergedRun(*dir, run, model);
+    }
     const std::filesystem::path file = out->empty() ? *dir / "summary.json" : *out;
     writeJsonFile(file, mergedRunToJson(run));
     const BatchSummary& s = run.summary;

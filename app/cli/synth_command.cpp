@@ -178,13 +178,26 @@ void addSynthCommand(CLI::App& app) {
       ->capture_default_str();
   scene->add_option("--persons", so->persons, "Persons in the scene")->capture_default_str();
   scene->add_option("--frames", so->frames, "Frames (10 Hz)")->capture_default_str();
+  scene
+      ->add_option("--crossings", so->crossings,
+                   "Pairs of walkers whose paths cross mid-sequence (2 of the persons each)")
+      ->capture_default_str();
+  scene
+      ->add_option("--groups", so->groups,
+                   "Pairs walking side by side 0.7-0.9 m apart (2 of the persons each)")
+      ->capture_default_str();
+  scene->add_flag("--idle-motion", so->idle_motion,
+                  "Standing people sway, turn slowly and gesture (instead of a frozen pose)");
   scene->callback([=] {
     so->seed = sa->seed;
     so->clutter = *clutter == "none"    ? SceneClutter::kNone
                   : *clutter == "boxes" ? SceneClutter::kBoxes
                                         : SceneClutter::kStreet;
     so->noise = !sa->no_noise;
-    requireValidOptions(so->Check(), {{"persons", "--persons"}, {"frames", "--frames"}});
+    requireValidOptions(so->Check(), {{"persons", "--persons"},
+                                      {"frames", "--frames"},
+                                      {"crossings", "--crossings"},
+                                      {"groups", "--groups"}});
     const SensorModel sensor = loadSensor(sa->sensor);
     const BodyModel model = loadBodyModel(resolveModelPath(sa->model));
     const MotionLibrary lib = loadMotions(*sa, model);

@@ -1,4 +1,6 @@
 // Runs the real `hmr` executable: `hmr run`: results, resume, shards, options and bad input.
+#include <set>
+
 #include "cli_support.h"
 
 namespace hmr {
@@ -38,6 +40,49 @@ TEST(Cli, RunWritesResultsResumesAndShards) {
                          pelvis[1].get<double>(), pelvis[2].get<double>(), (dir / "one").string()));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(readJsonFile(dir / "one/frame_000000.json").at("persons").size(), 1u);
+}
+
+// A sequence with a crossing: every person gets a track id, tracks.json lists the tracks, the
+// run prints identity counts against the generator's ids; --temporal keeps the engine's bodies
+// beside the refined ones; --no-tracks leaves the frames alone; bad track options are named.
+TEST(Cli, RunLinksTheFramesOfASequenceIntoTracks) {
+  test::TempDir dir;
+  CliRun r = runHmr("synth scene --persons 4 --crossings 1 --frames 8 --seed 12 --quiet --out " +
+                    (dir / "s").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string run = "run " + (dir / "s").string() + " --quiet --heading-starts 1";
+  r = runHmr(run + " --temporal --out " + (dir / "t").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("tracks: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("ID switches"), std::string::npos) << r.output;
+  const nlohmann::json tracks = readJsonFile(dir / "t/tracks.json");
+  EXPECT_EQ(tracks.at("format"), "hmr-tracks");
+  ASSERT_EQ(tracks.at("sequences").size(), 1u);
+  ASSERT_FALSE(tracks.at("sequences")[0].at("tracks").empty());
+  std::set<int> ids;
+  for (int f = 0; f < 8; ++f) {
+    const nlohmann::json j = readJsonFile(dir / fmt::format("t/frame_{:06d}.json", f));
+    for (const auto& p : j.at("persons")) {
+      ASSERT_TRUE(p.contains("track_id")) << p.dump();
+      ids.insert(p.at("track_id").get<int>());
+      EXPECT_TRUE(p.contains("frame_body"));
+    }
+  }
+  EXPECT_EQ(ids.size(), tracks.at("sequences")[0].at("tracks").size());
+  const nlohmann::json summary = readJsonFile(dir / "t/summary_0_of_1.json");
+  EXPECT_EQ(summary.at("tracking").at("tracked").at("truth_tracks"), 4);
+  // Without tracks: no track id, no tracks.json.
+  r = runHmr(run + " --no-tracks --out " + (dir / "n").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "n/tracks.json"));
+  EXPECT_FALSE(readJsonFile(dir / "n/frame_000003.json").at("persons")[0].contains("track_id"));
+  // Bad track options name the file and the key.
+  test::writeText(dir / "bad.json", "{\"gate_m\": -2}");
+  r = runHmr(run + " --track-options " + (dir / "bad.json").string() + " --out " +
+             (dir / "b").string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("gate_m"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
 }
 
 TEST(Cli, RunSurvivesSigkillAndResumesToTheSameResults) {

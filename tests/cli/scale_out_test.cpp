@@ -205,6 +205,9 @@ TEST(ScaleOut, ThreeShardsMergeToOneRun) {
               withoutTimings(readJsonFile(dir / "b" / name)).dump(1))
         << name;
   }
+  // The shards split the sequence: hmr merge linked its tracks as the single run did.
+  EXPECT_EQ(readJsonFile(dir / "a" / "tracks.json").dump(1),
+            readJsonFile(dir / "b" / "tracks.json").dump(1));
   const nlohmann::json merged = readJsonFile(dir / "a" / "summary.json");
   const nlohmann::json single = readJsonFile(dir / "b" / "summary_0_of_1.json");
   EXPECT_EQ(merged.at("merged_from").size(), 3u);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -30,6 +31,7 @@ std::string BatchOptions::Check() const {
   return OptionCheck()
       .nested("pipeline", pipeline.Check())
       .nested("read", read.Check())
+      .nested("track", track.Check())
       .require(shards >= 1, "shards", "be >= 1", shards)
       .require(shard >= 0 && shard < shards, "shard",
                fmt::format("lie in [0, shards) with shards = {}", shards), shard)
@@ -53,7 +55,8 @@ const JsonFields<BatchOptions>& batchOptionsFields() {
           .add("shard_by", &B::shard_by)
           .add("resume", &B::resume)
           .add("eval_min_points", &B::eval_min_points)
-          .add("eval_max_distance_m", &B::eval_max_distance_m);
+          .add("eval_max_distance_m", &B::eval_max_distance_m)
+          .addObject("track", &B::track, trackOptionsFields());
   return fields;
 }
 
@@ -90,6 +93,38 @@ int Evaluation::found() const {
   return n;
 }
 
+TruthMatch matchToTruth(const FrameResult& result, const std::vector<PersonAnnotation>& truth,
+                        const BodyModel& model, double match_m) {
+  TruthMatch m;
+  m.truth_bodies.resize(truth.size());
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    if (truth[k].params) {
+      m.truth_bodies[k] = model.forward(*truth[k].params);
+      m.truth_at.push_back(m.truth_bodies[k].joints.row(0).transpose());
+    } else if (truth[k].box) {
+      m.truth_at.push_back(truth[k].box->center);
+    } else {
+      m.truth_at.push_back(Eigen::Vector3d::Constant(1e9));
+    }
+  }
+  std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
+  for (std::size_t p = 0; p < result.persons.size(); ++p) {
+    for (std::size_t t = 0; t < truth.size(); ++t) {
+      const double d = (result.persons[p].box.center - m.truth_at[t]).head<2>().norm();
+      if (d < match_m) pairs.emplace_back(d, p, t);
+    }
+  }
+  std::sort(pairs.begin(), pairs.end());
+  m.truth_person.assign(truth.size(), -1);
+  m.person_truth.assign(result.persons.size(), -1);
+  for (const auto& [d, p, t] : pairs) {
+    if (m.truth_person[t] >= 0 || m.person_truth[p] >= 0) continue;
+    m.truth_person[t] = static_cast<int>(p);
+    m.person_truth[p] = static_cast<int>(t);
+  }
+  return m;
+}
+
 void evaluateFrame(const FrameResult& result, const std::vector<PersonAnnotation>& truth,
                    const BodyModel& model, const BatchOptions& options, Evaluation& eval) {
   if (eval.bands.empty()) {
@@ -99,34 +134,10 @@ void evaluateFrame(const FrameResult& result, const std::vector<PersonAnnotation
   ++eval.frames;
   eval.truth_persons += static_cast<int>(truth.size());
   eval.predictions += static_cast<int>(result.persons.size());
-  // Where each true person is: the pelvis of its body, else its box centre.
-  std::vector<Eigen::Vector3d> at;
-  std::vector<BodyOutput> bodies(truth.size());
-  for (std::size_t k = 0; k < truth.size(); ++k) {
-    if (truth[k].params) {
-      bodies[k] = model.forward(*truth[k].params);
-      at.push_back(bodies[k].joints.row(0).transpose());
-    } else if (truth[k].box) {
-      at.push_back(truth[k].box->center);
-    } else {
-      at.push_back(Eigen::Vector3d::Constant(1e9));
-    }
-  }
-  // Greedy matching, closest pairs first.
-  std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
-  for (std::size_t p = 0; p < result.persons.size(); ++p) {
-    for (std::size_t t = 0; t < truth.size(); ++t) {
-      const double d = (result.persons[p].box.center - at[t]).head<2>().norm();
-      if (d < 0.6) pairs.emplace_back(d, p, t);
-    }
-  }
-  std::sort(pairs.begin(), pairs.end());
-  std::vector<int> truth_match(truth.size(), -1), pred_match(result.persons.size(), -1);
-  for (const auto& [d, p, t] : pairs) {
-    if (truth_match[t] >= 0 || pred_match[p] >= 0) continue;
-    truth_match[t] = static_cast<int>(p);
-    pred_match[p] = static_cast<int>(t);
-  }
+  const TruthMatch match = matchToTruth(result, truth, model);
+  const std::vector<Eigen::Vector3d>& at = match.truth_at;
+  const std::vector<BodyOutput>& bodies = match.truth_bodies;
+  const std::vector<int>&truth_match = match.truth_person, &pred_match = match.person_truth;
   for (const int m : pred_match) eval.false_positives += m < 0 ? 1 : 0;
   for (std::size_t t = 0; t < truth.size(); ++t) {
     const double dist = at[t].head<2>().norm();
@@ -204,10 +215,88 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
         {"pa_mpjpe_m", e.pa_mpjpe_m},
         {"mpvpe_m", e.mpvpe_m}};
   }
+  const BatchSummary::Tracking& t = s.tracking;
+  if (t.sequences > 0 || !t.skipped.empty()) {
+    out["tracking"] = {{"sequences", t.sequences},
+                       {"tracks", t.tracks},
+                       {"seconds", t.seconds},
+                       {"options", toJson(t.options)}};
+    if (!t.skipped.empty()) out["tracking"]["skipped"] = t.skipped;
+    if (t.evaluated) {
+      out["tracking"]["per_frame"] = toJson(t.per_frame);
+      out["tracking"]["tracked"] = toJson(t.tracked);
+    }
+  }
   return out;
 }
 
 namespace {
+
+// A frame kept for the track stage: its result (without crops) and its annotations.
+struct KeptFrame {
+  FrameResult result;
+  std::vector<PersonAnnotation> truth;
+};
+
+// The track stage over whole sequences of `kept` (input index -> frame): tracks linked, shapes
+// and the temporal refinement applied, evaluated where there is truth; each changed result
+// handed to `write` (input index, result).
+BatchSummary::Tracking trackKeptFrames(
+    const std::vector<FrameRef>& frames, std::map<std::size_t, KeptFrame>& kept,
+    const BodyModel& model, const BatchOptions& options,
+    const std::function<void(std::size_t, const FrameResult&)>& write) {
+  BatchSummary::Tracking tracking;
+  tracking.options = options.track;
+  const auto track_start = Clock::now();
+  // Sequences in order of appearance, frames in input order.
+  std::vector<std::string> names;
+  std::map<std::string, std::vector<std::size_t>> by_sequence;
+  for (const auto& [index, k] : kept) {
+    const std::string s = sequenceOf(frames[index].id);
+    if (by_sequence.count(s) == 0) names.push_back(s);
+    by_sequence[s].push_back(index);
+  }
+  for (const std::string& name : names) {
+    const std::vector<std::size_t>& indices = by_sequence[name];
+    if (indices.size() < 2) continue;
+    std::vector<FrameResult> seq;
+    std::vector<std::vector<PersonAnnotation>> truth;
+    bool has_truth = false;
+    for (const std::size_t i : indices) {
+      seq.push_back(std::move(kept[i].result));
+      truth.push_back(std::move(kept[i].truth));
+      has_truth = has_truth || !truth.back().empty();
+    }
+    TrackOptions link = options.track;
+    link.shape = link.temporal = false;
+    SequenceTracks st;
+    st.sequence = name;
+    st.tracks = trackSequence(seq, model, link);
+    const TrackEvalOptions eo{options.eval_min_points, options.eval_max_distance_m, 0.6};
+    if (has_truth) mergeTrackEvaluation(tracking.per_frame, evaluateTracks(seq, truth, model, eo));
+    if (options.track.shape) applyTrackShape(seq, st.tracks, model);
+    if (options.track.temporal) refineTemporal(seq, st.tracks, model, options.track);
+    if (has_truth) {
+      mergeTrackEvaluation(tracking.tracked, evaluateTracks(seq, truth, model, eo));
+      tracking.evaluated = true;
+    }
+    for (const Track& t : st.tracks) {
+      std::vector<int> ids;
+      for (std::size_t o = 0; o < t.frames.size(); ++o)
+        ids.push_back(seq[t.frames[o]].persons[t.persons[o]].id);
+      st.person_ids.push_back(std::move(ids));
+    }
+    for (std::size_t k = 0; k < indices.size(); ++k) {
+      st.frame_ids.push_back(frames[indices[k]].id);
+      write(indices[k], seq[k]);
+    }
+    ++tracking.sequences;
+    tracking.tracks += static_cast<int>(st.tracks.size());
+    tracking.tracks_by_sequence.push_back(std::move(st));
+  }
+  tracking.seconds = seconds(track_start);
+  return tracking;
+}
 
 // The loop shared by both forms: with a results folder (the source's), earlier results are
 // taken (options.resume) and new ones written there.
@@ -242,6 +331,14 @@ BatchSummary runFrames(const FrameSource& source, const BodyModel& model,
       mine.push_back(i);
   }
   summary.frames_in_shard = mine.size();
+  summary.tracking.options = options.track;
+  // The track stage needs whole sequences: every frame when sharded by sequence or unsharded.
+  const bool track =
+      options.track.enabled && (options.shards == 1 || options.shard_by == "sequence");
+  if (options.track.enabled && !track)
+    summary.tracking.skipped =
+        "sharded by frame: a shard holds parts of sequences (use --shard-by sequence)";
+  std::map<std::size_t, KeptFrame> kept;
   // Frames cancel through the same token; the batch's own progress is per frame.
   const Control inner = control.quiet();
   std::size_t done = 0;
@@ -290,6 +387,14 @@ BatchSummary runFrames(const FrameSource& source, const BodyModel& model,
       });
       if (has_truth) evaluateFrame(*result, truth, model, options, summary.evaluation);
       if (on_frame) on_frame(FrameOutcome{*ref, *result, frame ? &*frame : nullptr, truth});
+      if (track) {
+        FrameResult slim = *result;
+        for (PersonResult& p : slim.persons) p.crop = {};
+        slim.is_ground.clear();
+        slim.clusters.clear();
+        kept.emplace(
+            index, KeptFrame{std::move(slim), has_truth ? truth : std::vector<PersonAnnotation>{}});
+      }
     } catch (const InputError& e) {
       ++summary.failed;
       summary.failures.push_back(fmt::format("{}: {}", ref->id, e.what()));
@@ -299,6 +404,12 @@ BatchSummary runFrames(const FrameSource& source, const BodyModel& model,
   }
   if (summary.termination != Termination::kCancelled)
     control.report(Progress{done, mine.size(), "frames"});
+  if (track && summary.termination != Termination::kCancelled) {
+    summary.tracking =
+        trackKeptFrames(frames, kept, model, options, [&](std::size_t i, const FrameResult& r) {
+          if (files) writeJsonFile(source.resultFile(i), frameResultToJson(r));
+        });
+  }
   summary.seconds = seconds(start);
   return summary;
 }
@@ -327,6 +438,12 @@ BatchSummary runBatch(const std::filesystem::path& input, const std::filesystem:
                                    control, on_frame, network, verifier);
   summary.layout = layout;
   summary.input = input.string();
+  if (summary.tracking.sequences > 0) {
+    writeJsonFile(out_dir / (options.shards == 1 ? std::string("tracks.json")
+                                                 : fmt::format("tracks_{}_of_{}.json",
+                                                               options.shard, options.shards)),
+                  tracksToJson(summary.tracking.tracks_by_sequence));
+  }
   writeJsonFile(out_dir / fmt::format("summary_{}_of_{}.json", options.shard, options.shards),
                 batchSummaryToJson(summary));
   return summary;
@@ -370,6 +487,14 @@ BatchSummary batchSummaryFromJson(const nlohmann::json& j, const std::string& wh
             fmt::format("{}: frames: index {} of frame '{}' is not below frames_total {}", what,
                         e.index, e.id, s.frames_total));
       s.frame_log.push_back(std::move(e));
+    }
+    if (j.contains("tracking")) {
+      const auto& v = j.at("tracking");
+      s.tracking.sequences = v.at("sequences").get<int>();
+      s.tracking.tracks = v.at("tracks").get<int>();
+      s.tracking.skipped = v.value("skipped", "");
+      if (v.contains("options"))
+        s.tracking.options = trackOptionsFromJson(v.at("options"), what + ": tracking.options");
     }
     if (j.contains("evaluation")) {
       const auto& v = j.at("evaluation");
@@ -448,6 +573,8 @@ MergedRun mergeBatchSummaries(const std::filesystem::path& dir) {
       m.input = s.input;
       m.frames_total = s.frames_total;
       m.shard_by = s.shard_by;
+      m.tracking.skipped = s.tracking.skipped;
+      m.tracking.options = s.tracking.options;
     } else if (s.frames_total != m.frames_total) {
       throw InputError(
           fmt::format("{}: {} frames in the input, {} has {}: the shards ran on "
@@ -513,6 +640,48 @@ nlohmann::json mergedRunToJson(const MergedRun& run) {
     j["localize_ms_median"] = t[t.size() / 2];
   }
   return j;
+}
+
+BatchSummary::Tracking trackMergedRun(const std::filesystem::path& dir, MergedRun& run,
+                                      const BodyModel& model) {
+  BatchSummary& m = run.summary;
+  // The input's frames (for the annotations), else the ids the shards logged.
+  std::vector<FrameRef> refs;
+  if (!m.input.empty()) {
+    try {
+      refs = enumerateFrames(m.input);
+    } catch (const std::exception&) {
+      refs.clear();
+    }
+  }
+  if (refs.size() != m.frames_total) {
+    refs.assign(m.frames_total, FrameRef{});
+    for (const BatchFrameEntry& f : m.frame_log) refs[f.index].id = f.id;
+  }
+  const FrameSource source(refs, dir);
+  BatchOptions options;
+  options.track = m.tracking.options;
+  options.track.enabled = true;
+  std::map<std::size_t, KeptFrame> kept;
+  for (const BatchFrameEntry& f : m.frame_log) {
+    if (f.status == "failed" || kept.count(f.index) != 0) continue;
+    std::optional<FrameResult> r = source.result(f.index);
+    if (!r) continue;
+    std::vector<PersonAnnotation> truth;
+    if (!refs[f.index].cloud.empty()) truth = source.annotations(f.index);
+    const bool has_truth = std::any_of(truth.begin(), truth.end(), [](const auto& a) {
+      return a.params.has_value() || a.box.has_value();
+    });
+    kept.emplace(f.index,
+                 KeptFrame{std::move(*r), has_truth ? truth : std::vector<PersonAnnotation>{}});
+  }
+  BatchSummary::Tracking t =
+      trackKeptFrames(refs, kept, model, options, [&](std::size_t i, const FrameResult& r) {
+        writeJsonFile(source.resultFile(i), frameResultToJson(r));
+      });
+  if (t.sequences > 0) writeJsonFile(dir / "tracks.json", tracksToJson(t.tracks_by_sequence));
+  m.tracking = t;
+  return t;
 }
 
 }  // namespace hmr

@@ -414,6 +414,12 @@ nlohmann::json frameResultToJson(const FrameResult& r) {
                         {"engine", p.engine},
                         {"annotation_id", p.annotation_id},
                         {"seconds", p.seconds}};
+    if (p.track_id >= 0) j["track_id"] = p.track_id;
+    if (p.frame_params) {
+      BodyParams own = *p.frame_params;
+      own.transl += r.origin;
+      j["frame_body"] = bodyParamsToJson(own);
+    }
     if (p.reconstructed) {
       j.update(bodyParamsToJson(p.params));
       j["joints"] = jointsToJson(p.joints);
@@ -494,6 +500,13 @@ FrameResult frameResultFromJson(const nlohmann::json& j, const std::string& what
       q.engine = p.at("engine").get<std::string>();
       q.annotation_id = jsonInt(p.at("annotation_id"), what + ": person key 'annotation_id'");
       q.seconds = p.at("seconds").get<double>();
+      q.track_id =
+          p.contains("track_id") ? jsonInt(p.at("track_id"), what + ": person key 'track_id'") : -1;
+      if (p.contains("frame_body")) {
+        q.frame_params = bodyParamsFromJson(p.at("frame_body"),
+                                            fmt::format("{}: person {} frame_body", what, q.id));
+        q.frame_params->transl -= r.origin;
+      }
       q.reconstructed = p.contains("joints");
       if (q.reconstructed) {
         q.params = bodyParamsFromJson(p, fmt::format("{}: person {}", what, q.id));

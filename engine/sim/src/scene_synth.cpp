@@ -37,6 +37,11 @@ struct Walker {
   double heading = 0;
   Eigen::Vector2d start = Eigen::Vector2d::Zero();
   int object = -1;
+  // Idle motion of a standing person (SceneSynthOptions::idle_motion): a slow turn (rad/s), a
+  // sway of the pelvis (metres) and a right-arm gesture (radians), each a slow oscillation.
+  double turn_rate = 0, sway_m = 0, gesture_rad = 0, idle_phase = 0;
+
+  double headingAt(double t) const { return heading + turn_rate * t; }
 
   BodyParams poseAt(double t) const {
     BodyParams p = still;
@@ -48,12 +53,20 @@ struct Walker {
           matrixToAxisAngle(align * axisAngleToMatrix(p.pose.row(0).transpose())).transpose();
       if (mirror) p = mirrorParams(p);
     }
+    if (clip == nullptr && gesture_rad != 0) {  // SMPL joints 17, 19: right shoulder, elbow
+      const double s = std::sin(2 * std::numbers::pi * 0.4 * t + idle_phase);
+      p.pose(17, 2) += gesture_rad * (0.5 + 0.5 * s);
+      p.pose(19, 1) += gesture_rad * s;
+    }
     p.transl.setZero();
     p.betas = betas;
     return p;
   }
   Eigen::Vector2d positionAt(double t) const {
-    return start + speed * t * Eigen::Vector2d(std::cos(heading), std::sin(heading));
+    const Eigen::Vector2d sway(std::sin(2 * std::numbers::pi * 0.25 * t + idle_phase),
+                               std::cos(2 * std::numbers::pi * 0.2 * t + idle_phase));
+    return start + speed * t * Eigen::Vector2d(std::cos(heading), std::sin(heading)) +
+           sway_m * sway;
   }
 };
 
@@ -74,6 +87,11 @@ std::vector<const PoseClip*> travellingClips(const MotionLibrary* motions) {
 std::string SceneSynthOptions::Check() const {
   return OptionCheck()
       .require(persons >= 0 && persons <= 100, "persons", "lie in [0, 100]", persons)
+      .require(crossings >= 0, "crossings", "be >= 0", crossings)
+      .require(groups >= 0, "groups", "be >= 0", groups)
+      .require(2 * (crossings + groups) <= persons, "crossings",
+               fmt::format("and groups take 2 persons each (persons = {})", persons),
+               crossings + groups)
       .require(frames >= 1 && frames <= 100000, "frames", "lie in [1, 100000]", frames)
       .require(min_distance_m > 1, "min_distance_m", "be > 1", min_distance_m)
       .require(max_distance_m > min_distance_m && max_distance_m < 150, "max_distance_m",
@@ -90,6 +108,9 @@ const JsonFields<SceneSynthOptions>& sceneSynthOptionsFields() {
           .add("min_distance_m", &SceneSynthOptions::min_distance_m)
           .add("max_distance_m", &SceneSynthOptions::max_distance_m)
           .add("noise", &SceneSynthOptions::noise)
+          .add("crossings", &SceneSynthOptions::crossings)
+          .add("groups", &SceneSynthOptions::groups)
+          .add("idle_motion", &SceneSynthOptions::idle_motion)
           .addEnum("clutter", &SceneSynthOptions::clutter,
                    {{SceneClutter::kNone, "none"},
                     {SceneClutter::kBoxes, "boxes"},
@@ -133,32 +154,79 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
   const auto clips = travellingClips(motions);
   const PoseSampler still_sampler(nullptr, model.numBetas());
   std::vector<Walker> walkers;
+  // A walker on `clip`: its travel turned to the heading, its speed, a random phase and side.
+  const auto walkOn = [&](Walker& w, const PoseClip* clip) {
+    w.clip = clip;
+    const Eigen::Vector3d travel = clip->frames.back().transl - clip->frames.front().transl;
+    const double seconds = static_cast<double>(clip->frames.size()) / clip->fps;
+    w.align = Eigen::AngleAxisd(-std::atan2(travel.x(), travel.z()), Eigen::Vector3d::UnitY())
+                  .toRotationMatrix();
+    w.speed = Eigen::Vector2d(travel.x(), travel.z()).norm() / seconds;
+    w.phase = uniformIn(rng, 0, seconds);
+    w.mirror = uniformIn(rng, 0, 1) < 0.5;
+    w.activity = Activity::kClip;
+  };
+  const auto anyClip = [&] { return clips[static_cast<std::size_t>(rng() % clips.size())]; };
+  const auto direction = [](double h) { return Eigen::Vector2d(std::cos(h), std::sin(h)); };
+  const double mid_time = 0.5 * options.frames * kFrameTime;
+  // Pairs first: crossings, then groups (without motions, they are placed as anyone else).
+  const int paired =
+      clips.empty() ? 0 : 2 * std::min(options.crossings + options.groups, options.persons / 2);
   for (int k = 0; k < options.persons; ++k) {
     Walker w;
-    for (int tries = 0; tries < 100; ++tries) {
-      const double d = uniformIn(rng, options.min_distance_m, options.max_distance_m),
+    const bool crossing = k < paired && k / 2 < options.crossings;
+    if (k < paired && k % 2 == 1) {  // the second of a pair
+      const Walker& first = walkers.back();
+      w.betas = still_sampler.sample(rng).params.betas;
+      if (crossing) {
+        // Through the first one's mid-sequence position from another direction, at its time.
+        w.heading =
+            first.heading + (uniformIn(rng, 0, 1) < 0.5 ? 1 : -1) *
+                                uniformIn(rng, std::numbers::pi / 3, 5 * std::numbers::pi / 6);
+        walkOn(w, anyClip());
+        w.start = first.positionAt(mid_time) - w.speed * mid_time * direction(w.heading);
+      } else {
+        // Beside the first one, at its pace (the same motion, another phase).
+        w.heading = first.heading;
+        walkOn(w, first.clip);
+        w.speed = first.speed;
+        const double side = (uniformIn(rng, 0, 1) < 0.5 ? 1 : -1) * uniformIn(rng, 0.7, 0.9);
+        w.start = first.start + side * direction(first.heading + std::numbers::pi / 2);
+      }
+    } else if (k < paired) {  // the first of a pair
+      w.heading = uniformIn(rng, 0, 2 * std::numbers::pi);
+      w.betas = still_sampler.sample(rng).params.betas;
+      walkOn(w, anyClip());
+      const double d = uniformIn(rng, options.min_distance_m + 2, options.max_distance_m - 2),
                    a = uniformIn(rng, -std::numbers::pi, std::numbers::pi);
-      w.start = Eigen::Vector2d(d * std::cos(a), d * std::sin(a));
-      bool clear = true;
-      for (const Walker& o : walkers) clear = clear && (o.start - w.start).norm() > 1.2;
-      if (clear) break;
-    }
-    w.heading = uniformIn(rng, 0, 2 * std::numbers::pi);
-    const PoseSample shape = still_sampler.sample(rng);
-    w.betas = shape.params.betas;
-    if (!clips.empty() && uniformIn(rng, 0, 1) < 0.7) {
-      w.clip = clips[static_cast<std::size_t>(rng() % clips.size())];
-      const Eigen::Vector3d travel = w.clip->frames.back().transl - w.clip->frames.front().transl;
-      const double seconds = static_cast<double>(w.clip->frames.size()) / w.clip->fps;
-      w.align = Eigen::AngleAxisd(-std::atan2(travel.x(), travel.z()), Eigen::Vector3d::UnitY())
-                    .toRotationMatrix();
-      w.speed = Eigen::Vector2d(travel.x(), travel.z()).norm() / seconds;
-      w.phase = uniformIn(rng, 0, seconds);
-      w.mirror = uniformIn(rng, 0, 1) < 0.5;
-      w.activity = Activity::kClip;
+      // A crossing pair meets at (d, a) mid-sequence; a group starts there.
+      const Eigen::Vector2d at(d * std::cos(a), d * std::sin(a));
+      w.start = crossing ? Eigen::Vector2d(at - w.speed * mid_time * direction(w.heading)) : at;
     } else {
-      w.still = shape.params;
-      w.activity = shape.activity;
+      for (int tries = 0; tries < 100; ++tries) {
+        const double d = uniformIn(rng, options.min_distance_m, options.max_distance_m),
+                     a = uniformIn(rng, -std::numbers::pi, std::numbers::pi);
+        w.start = Eigen::Vector2d(d * std::cos(a), d * std::sin(a));
+        bool clear = true;
+        for (const Walker& o : walkers) clear = clear && (o.start - w.start).norm() > 1.2;
+        if (clear) break;
+      }
+      w.heading = uniformIn(rng, 0, 2 * std::numbers::pi);
+      const PoseSample shape = still_sampler.sample(rng);
+      w.betas = shape.params.betas;
+      if (!clips.empty() && uniformIn(rng, 0, 1) < 0.7) {
+        walkOn(w, anyClip());
+      } else {
+        w.still = shape.params;
+        w.activity = shape.activity;
+        if (options.idle_motion && w.activity != Activity::kSit) {
+          const bool turning = w.activity == Activity::kTurn;
+          w.turn_rate = uniformIn(rng, -1, 1) * (turning ? 0.4 : 0.05);
+          w.sway_m = uniformIn(rng, 0.01, 0.03);
+          w.gesture_rad = w.activity == Activity::kGesture ? 0.5 : uniformIn(rng, 0, 0.15);
+          w.idle_phase = uniformIn(rng, 0, 2 * std::numbers::pi);
+        }
+      }
     }
     const BodyParams p = placeBody(model, w.poseAt(0), w.heading, w.start, ground);
     const BodyOutput body = model.forward(p);
@@ -266,7 +334,8 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
     std::vector<BodyParams> world_params;
     std::vector<BodyOutput> bodies;
     for (const Walker& w : walkers) {
-      world_params.push_back(placeBody(model, w.poseAt(t), w.heading, w.positionAt(t), ground));
+      world_params.push_back(
+          placeBody(model, w.poseAt(t), w.headingAt(t), w.positionAt(t), ground));
       bodies.push_back(model.forward(world_params.back()));
       scene.update(w.object, bodies.back().vertices);
     }
@@ -294,15 +363,16 @@ SceneSummary writeScene(const std::filesystem::path& dir, const BodyModel& model
           world_params[k], sensor_from_world.linear(), sensor_from_world.translation());
       const BodyOutput out = model.forward(in_sensor);
       // The box, aligned with the heading.
+      const double heading = walkers[k].headingAt(t);
       const Eigen::Matrix3d yaw =
-          Eigen::AngleAxisd(walkers[k].heading, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+          Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()).toRotationMatrix();
       const Points3 local = out.vertices * yaw;  // rows: yaw^T v
       const Eigen::Vector3d lo = local.colwise().minCoeff().transpose(),
                             hi = local.colwise().maxCoeff().transpose();
       Box3 box;
       box.center = yaw * (0.5 * (lo + hi));
       box.size = hi - lo;
-      box.yaw = walkers[k].heading;
+      box.yaw = heading;
       nlohmann::json j = bodyParamsToJson(in_sensor);
       j["id"] = k + 1;
       j["box"] = boxToJson(box);

@@ -104,6 +104,23 @@ PipelineOptions changedPipeline() {
   return o;
 }
 
+TrackOptions changedTrack() {
+  TrackOptions o;
+  o.enabled = false;
+  o.frame_time_s = 0.05;
+  o.gate_m = 2;
+  o.acceleration_sigma = 3;
+  o.measurement_sigma_m = 0.2;
+  o.height_weight = 0.5;
+  o.max_misses = 4;
+  o.shape = true;
+  o.temporal = true;
+  o.pose_smoothing = 1;
+  o.path_smoothing = 2;
+  o.walking_speed = 0.8;
+  return o;
+}
+
 BatchOptions changedBatch() {
   BatchOptions o;
   o.pipeline = changedPipeline();
@@ -114,6 +131,7 @@ BatchOptions changedBatch() {
   o.resume = false;
   o.eval_min_points = 20;
   o.eval_max_distance_m = 25;
+  o.track = changedTrack();
   return o;
 }
 
@@ -132,6 +150,7 @@ TEST(OptionsJson, EveryStructRoundTrips) {
   expectRoundTrip(changedFit(), fitOptionsFromJson);
   expectRoundTrip(changedPipeline(), pipelineOptionsFromJson);
   expectRoundTrip(changedBatch(), batchOptionsFromJson);
+  expectRoundTrip(changedTrack(), trackOptionsFromJson);
   ReadOptions read;
   read.max_points = 12345;
   expectRoundTrip(read, readOptionsFromJson);
@@ -161,13 +180,16 @@ TEST(OptionsJson, EveryStructRoundTrips) {
   expectRoundTrip(dataset, personDatasetOptionsFromJson);
 
   SceneSynthOptions scene;
-  scene.persons = 3;
+  scene.persons = 6;
   scene.frames = 2;
   scene.seed = 7;
   scene.min_distance_m = 5;
   scene.max_distance_m = 25;
   scene.noise = false;
   scene.clutter = SceneClutter::kBoxes;
+  scene.crossings = 1;
+  scene.groups = 1;
+  scene.idle_motion = true;
   expectRoundTrip(scene, sceneSynthOptionsFromJson);
 
   OpenBodyOptions body;

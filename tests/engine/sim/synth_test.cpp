@@ -195,5 +195,52 @@ TEST(Scene, FramesCarryLabelsMatchingTheGroundTruth) {
   }
 }
 
+// Crossings meet mid-sequence, groups walk side by side at one pace, idle people move.
+TEST(Scene, CrossingsGroupsAndIdlePeople) {
+  HMR_SKIP_WITHOUT_SHARED_MOTIONS();
+  test::TempDir dir;
+  SceneSynthOptions o;
+  o.persons = 10;
+  o.crossings = 1;
+  o.groups = 1;
+  o.idle_motion = true;
+  o.frames = 11;
+  o.seed = 21;
+  o.clutter = SceneClutter::kNone;
+  writeScene(dir.path(), openBody(), &motions(), builtinSensor("vlp16"), o);
+  std::vector<std::vector<Eigen::Vector2d>> at(11);  // per frame, per person: box centre
+  std::vector<std::vector<std::string>> activity(11);
+  for (int f = 0; f < 11; ++f) {
+    const nlohmann::json gt = readJsonFile(dir / fmt::format("frame_{:06d}.gt.json", f));
+    for (const auto& p : gt["persons"]) {
+      at[f].emplace_back(p["box"]["center"][0].get<double>(), p["box"]["center"][1].get<double>());
+      activity[f].push_back(p["activity"].get<std::string>());
+    }
+  }
+  const auto dist = [&](int f, int a, int b) { return (at[f][a] - at[f][b]).norm(); };
+  // Persons 1 and 2 (indices 0, 1) cross at frame 5 (box centres within a body's width).
+  EXPECT_LT(dist(5, 0, 1), 0.35);
+  EXPECT_GT(dist(0, 0, 1), 1.0);
+  EXPECT_GT(dist(10, 0, 1), 1.0);
+  // Persons 3 and 4 keep 0.7-0.9 m apart (their gait sways the boxes a little).
+  for (int f = 0; f < 11; ++f) {
+    EXPECT_GT(dist(f, 2, 3), 0.5) << f;
+    EXPECT_LT(dist(f, 2, 3), 1.1) << f;
+  }
+  EXPECT_GT((at[10][2] - at[0][2]).norm(), 0.5);  // they walk
+  // Standing people are not frozen.
+  int standing = 0, moved = 0;
+  for (std::size_t k = 4; k < at[0].size(); ++k) {
+    if (activity[0][k] == "clip" || activity[0][k] == "sit") continue;
+    ++standing;
+    moved += (at[10][k] - at[0][k]).norm() > 0.005 ? 1 : 0;
+  }
+  EXPECT_GT(standing, 0);
+  EXPECT_EQ(moved, standing);
+  o.crossings = 4;
+  o.groups = 2;
+  EXPECT_NE(o.Check().find("crossings"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace hmr

@@ -25,6 +25,7 @@
 #include "hmr/core/control.h"
 #include "hmr/frame/reader.h"
 #include "hmr/scene/pipeline.h"
+#include "hmr/scene/track.h"
 
 namespace hmr {
 
@@ -36,6 +37,11 @@ struct BatchOptions {
   bool resume = true;
   int eval_min_points = 50;
   double eval_max_distance_m = 30;
+  // Sequences (2+ frames with one sequence name, all in this shard): persons linked into tracks,
+  // one shape per track, optionally the temporal refinement (hmr/scene/track.h). The result
+  // files are rewritten with track ids, and OUT/tracks.json (tracks_<i>_of_<N>.json when
+  // sharded) lists the tracks.
+  TrackOptions track;
   std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const BatchOptions&) const = default;
 };
@@ -61,6 +67,18 @@ struct Evaluation {
   int eligible() const;
   int found() const;
 };
+
+// A frame's persons matched to its annotations: closest pairs first, on the ground distance
+// between a person's box centre and the true pelvis (the true box centre when the annotation has
+// no body), within `match_m`.
+struct TruthMatch {
+  std::vector<int> truth_person;  // per annotation: the matched person's index, or -1
+  std::vector<int> person_truth;  // per person: the matched annotation's index, or -1
+  std::vector<Eigen::Vector3d> truth_at;
+  std::vector<BodyOutput> truth_bodies;  // empty output where the annotation has no body
+};
+TruthMatch matchToTruth(const FrameResult& result, const std::vector<PersonAnnotation>& truth,
+                        const BodyModel& model, double match_m = 0.6);
 
 // Adds one frame's comparison to `eval` (running means).
 void evaluateFrame(const FrameResult& result, const std::vector<PersonAnnotation>& truth,
@@ -88,6 +106,17 @@ struct BatchSummary {
   std::vector<double> localizeMs() const;  // per processed frame (from frame_log), sorted
   double seconds = 0;
   Evaluation evaluation;
+  // The track stage: sequences tracked, their tracks, and against ground truth the tracks
+  // (identity counts) and the bodies before (`per_frame`) and after it (`tracked`).
+  struct Tracking {
+    int sequences = 0, tracks = 0;
+    std::string skipped;   // why sequences were not tracked (sharded by frame)
+    TrackOptions options;  // what the stage did or, when skipped, what hmr merge will do
+    bool evaluated = false;
+    TrackEvaluation per_frame, tracked;
+    double seconds = 0;
+    std::vector<SequenceTracks> tracks_by_sequence;
+  } tracking;
   // kConverged when every frame of the shard was handled, kCancelled when the run was
   // cancelled (the summary then covers the frames handled before).
   Termination termination = Termination::kConverged;
@@ -114,6 +143,12 @@ struct MergedRun {
 // hmr::InputError when `dir` holds no summary, an unreadable one, or summaries of inputs of
 // different lengths.
 MergedRun mergeBatchSummaries(const std::filesystem::path& dir);
+// The track stage for a merged run whose shards split sequences (sharded by frame, so each
+// shard skipped it): every frame's result read from `dir` in input order, sequences tracked as
+// one run would (the shards' track options), results rewritten, DIR/tracks.json written. The
+// annotations come from the run's input when it can still be listed. hmr merge calls it.
+BatchSummary::Tracking trackMergedRun(const std::filesystem::path& dir, MergedRun& run,
+                                      const BodyModel& model);
 nlohmann::json mergedRunToJson(const MergedRun& run);
 
 // What a batch run tells of each frame as soon as it is done (on the calling thread).

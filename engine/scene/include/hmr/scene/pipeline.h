@@ -14,7 +14,8 @@
 //                 "self_check_mpere": MPERE of the mesh against its own rest-pose edges (0 for
 //                                      a perfect articulated body; large = distorted mesh),
 //                 "fit": {"termination", "iterations", "final_cost"}, "annotation_id",
-//                 "seconds"}]}
+//                 "track_id" (sequences, hmr/scene/track.h), "frame_body" (the engine's own
+//                 body where the track stage replaced it: smplx keys), "seconds"}]}
 // All coordinates in the file's own coordinates (metres, z up): the engine works relative to
 // the frame's origin (PointCloud::origin) and the JSON adds it back, so georeferenced scans
 // keep millimetres. The JSON also holds "origin" ([x, y, z]); reading subtracts it again.
@@ -31,6 +32,7 @@
 // A refit (`init` given: the studio's edits) is always Smplify-Cloud from `init`.
 #include <functional>
 #include <nlohmann/json_fwd.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -131,6 +133,11 @@ struct PersonResult {
   double network_confidence = -1;
   FitSummary fit;
   int annotation_id = -1;
+  // The person's track in a sequence (hmr/scene/track.h; "track_id" in the JSON, -1: none).
+  int track_id = -1;
+  // The engine's own body for this frame when the track stage replaced `params` (one shape
+  // per track, the temporal refinement): "frame_body" in the JSON (smplx keys).
+  std::optional<BodyParams> frame_params;
   double seconds = 0;
   PointCloud crop;  // the points the engine saw (not in the JSON)
 };

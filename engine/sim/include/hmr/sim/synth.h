@@ -120,6 +120,15 @@ struct SceneSynthOptions {
   double max_distance_m = 30;
   bool noise = true;
   SceneClutter clutter = SceneClutter::kStreet;
+  // Sequences worth tracking (all off by default, so earlier seeds give the same scenes):
+  // `crossings` pairs of walkers whose paths cross mid-sequence (one passing behind the other
+  // as the sensor sees them; many start or end out of range, so people enter and leave),
+  // `groups` pairs walking side by side 0.7-0.9 m apart, and `idle_motion`: standing people
+  // sway, turn slowly and gesture instead of holding a frozen pose. Crossing and group walkers
+  // are among the `persons` (2 each).
+  int crossings = 0;
+  int groups = 0;
+  bool idle_motion = false;
   std::string Check() const;
   bool operator==(const SceneSynthOptions&) const = default;
 };

@@ -1,0 +1,261 @@
+// Sequences (hmr/scene/track.h): the assignment against brute force, tracks through a crossing
+// and a short occlusion, identity counts worked out by hand, the turn-round of a body walking
+// backwards, track shape, and the result JSON's track fields.
+#include "hmr/scene/track.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <numeric>
+#include <random>
+#include <set>
+
+#include "hmr/body/rotation.h"
+#include "hmr/core/error.h"
+#include "hmr/scene/batch.h"
+#include "shared_assets.h"
+
+namespace hmr {
+namespace {
+
+using test::openBody;
+
+// The cheapest assignment by trying every permutation (rows <= columns).
+double bruteForce(const Eigen::MatrixXd& c) {
+  std::vector<int> cols(static_cast<std::size_t>(c.cols()));
+  std::iota(cols.begin(), cols.end(), 0);
+  double best = 1e300;
+  do {
+    double s = 0;
+    for (Eigen::Index r = 0; r < c.rows(); ++r) s += c(r, cols[static_cast<std::size_t>(r)]);
+    best = std::min(best, s);
+  } while (std::next_permutation(cols.begin(), cols.end()));
+  return best;
+}
+
+TEST(Track, HungarianFindsTheCheapestAssignment) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 10);
+  for (int trial = 0; trial < 30; ++trial) {
+    const Eigen::Index rows = 1 + trial % 4, cols = rows + trial % 3;
+    Eigen::MatrixXd c(rows, cols);
+    for (Eigen::Index i = 0; i < rows; ++i)
+      for (Eigen::Index j = 0; j < cols; ++j) c(i, j) = u(rng);
+    const std::vector<int> a = hungarianAssignment(c);
+    double s = 0;
+    std::vector<int> used;
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      ASSERT_GE(a[static_cast<std::size_t>(i)], 0);
+      s += c(i, a[static_cast<std::size_t>(i)]);
+      used.push_back(a[static_cast<std::size_t>(i)]);
+    }
+    std::sort(used.begin(), used.end());
+    EXPECT_EQ(std::unique(used.begin(), used.end()), used.end());
+    EXPECT_NEAR(s, bruteForce(c), 1e-9) << c;
+    // More rows than columns: the transpose's answer.
+    const std::vector<int> t = hungarianAssignment(c.transpose());
+    int assigned = 0;
+    for (const int x : t) assigned += x >= 0 ? 1 : 0;
+    EXPECT_EQ(assigned, rows);
+  }
+  // Forbidden pairs are never taken, even when that leaves a row without a column.
+  Eigen::MatrixXd c(2, 2);
+  c << 1, kNoAssignment, 2, kNoAssignment;
+  const std::vector<int> a = hungarianAssignment(c);
+  EXPECT_EQ(a[0] + a[1], -1);  // one row takes column 0, the other none
+  EXPECT_TRUE(a[0] == -1 || a[1] == -1);
+}
+
+PersonResult personAt(int id, const Eigen::Vector2d& xy, double height = 1.7) {
+  PersonResult p;
+  p.id = id;
+  p.reconstructed = true;
+  p.box.center = Eigen::Vector3d(xy.x(), xy.y(), 0);
+  p.box.size = Eigen::Vector3d(0.6, 0.5, height);
+  p.num_points = 200;
+  p.person_score = 0.9;
+  return p;
+}
+
+// Two people cross at 1.4 m/s in an X (their paths meet at frame 10); the second is hidden for
+// frames 14-16. Persons are listed in a shuffled order, so a per-frame index is no id.
+std::vector<FrameResult> crossing(bool occlusion) {
+  std::vector<FrameResult> frames(25);
+  std::mt19937_64 rng(5);
+  for (int f = 0; f < 25; ++f) {
+    const double t = (f - 10) * 0.1;
+    std::vector<PersonResult> ps{personAt(1, {1.4 * t, 1.4 * t + 8}, 1.8),
+                                 personAt(2, {-1.4 * t, 1.4 * t + 8}, 1.6)};
+    if (occlusion && f >= 14 && f <= 16) ps.pop_back();
+    if (rng() % 2 == 0) std::reverse(ps.begin(), ps.end());
+    frames[static_cast<std::size_t>(f)].persons = ps;
+  }
+  return frames;
+}
+
+TEST(Track, PeopleKeepTheirTrackThroughACrossingAndAnOcclusion) {
+  std::vector<FrameResult> frames = crossing(true);
+  const std::vector<Track> tracks = linkTracks(frames, TrackOptions{});
+  ASSERT_EQ(tracks.size(), 2u);
+  std::map<int, std::set<int>> tracks_of;  // person (by its per-frame id) -> track ids
+  for (const FrameResult& f : frames)
+    for (const PersonResult& p : f.persons) tracks_of[p.id].insert(p.track_id);
+  EXPECT_EQ(tracks_of[1].size(), 1u);
+  EXPECT_EQ(tracks_of[2].size(), 1u);
+  EXPECT_NE(*tracks_of[1].begin(), *tracks_of[2].begin());
+  const Track& second = tracks[0].frames.size() == 25 ? tracks[1] : tracks[0];
+  EXPECT_EQ(second.frames.size(), 22u);
+  EXPECT_EQ(second.misses, 3);
+  // With a filter that cannot predict (no velocity: a gate too small for the occlusion's
+  // travel), the hidden person comes back as a new track.
+  TrackOptions tight;
+  tight.gate_m = 0.05;
+  tight.acceleration_sigma = 0.01;
+  tight.max_misses = 1;
+  std::vector<FrameResult> again = crossing(true);
+  EXPECT_GT(linkTracks(again, tight).size(), 2u);
+}
+
+// Truth for crossing(): the same people with ids 7 and 9 and their boxes.
+std::vector<std::vector<PersonAnnotation>> crossingTruth() {
+  std::vector<std::vector<PersonAnnotation>> truth(25);
+  for (int f = 0; f < 25; ++f) {
+    const double t = (f - 10) * 0.1;
+    for (const auto& [id, xy] : {std::pair{7, Eigen::Vector2d(1.4 * t, 1.4 * t + 8)},
+                                 std::pair{9, Eigen::Vector2d(-1.4 * t, 1.4 * t + 8)}}) {
+      PersonAnnotation a;
+      a.id = id;
+      a.box = Box3{Eigen::Vector3d(xy.x(), xy.y(), 0), Eigen::Vector3d(0.6, 0.5, 1.7), 0};
+      a.num_points = 200;
+      truth[static_cast<std::size_t>(f)].push_back(a);
+    }
+  }
+  return truth;
+}
+
+TEST(Track, IdentityCountsAgainstTheTruth) {
+  std::vector<FrameResult> frames = crossing(true);
+  linkTracks(frames, TrackOptions{});
+  const auto truth = crossingTruth();
+  TrackEvaluation e = evaluateTracks(frames, truth, openBody());
+  EXPECT_EQ(e.truth, 50);
+  EXPECT_EQ(e.matches, 47);
+  EXPECT_EQ(e.misses, 3);
+  EXPECT_EQ(e.false_positives, 0);
+  EXPECT_EQ(e.id_switches, 0);
+  EXPECT_EQ(e.fragmentations, 1);  // the occluded person: tracked, lost, tracked again
+  EXPECT_EQ(e.idtp, 47);
+  EXPECT_NEAR(e.mota(), 1 - 3.0 / 50, 1e-12);
+  EXPECT_NEAR(e.idf1(), 2.0 * 47 / (2 * 47 + 0 + 3), 1e-12);
+  // Swap the track ids from frame 20 on (the two 2.8 m apart): one switch per person, and
+  // IDF1 keeps the longer parts.
+  for (std::size_t f = 20; f < frames.size(); ++f)
+    for (PersonResult& p : frames[f].persons) p.track_id = 3 - p.track_id;
+  e = evaluateTracks(frames, truth, openBody());
+  EXPECT_EQ(e.id_switches, 2);
+  EXPECT_EQ(e.idtp, 20 + 17);  // frames 0-19 of both, less the 3 hidden (later: 5 each)
+  EXPECT_EQ(e.predicted_tracks, 2);
+}
+
+TEST(Track, ABodyWalkingBackwardsIsTurnedRound) {
+  const BodyModel& model = openBody();
+  std::vector<FrameResult> frames(12);
+  const double heading = 0.3;
+  for (int f = 0; f < 12; ++f) {
+    const Eigen::Vector2d xy =
+        Eigen::Vector2d(5, 2) +
+        1.3 * f * 0.1 * Eigen::Vector2d(std::cos(heading), std::sin(heading));
+    PersonResult p = personAt(1, xy);
+    // Facing its direction of travel, except frames 4 and 7, which face backwards.
+    const double h = (f == 4 || f == 7) ? heading + std::numbers::pi : heading;
+    p.params.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(h)).transpose();
+    p.params.transl = Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    const BodyOutput out = model.forward(p.params);
+    p.joints = out.joints;
+    frames[static_cast<std::size_t>(f)].persons = {p};
+  }
+  TrackOptions o;
+  o.temporal = true;
+  const std::vector<Track> tracks = trackSequence(frames, model, o);
+  ASSERT_EQ(tracks.size(), 1u);
+  for (int f = 0; f < 12; ++f) {
+    const PersonResult& p = frames[static_cast<std::size_t>(f)].persons[0];
+    const Eigen::Vector3d facing = axisAngleToMatrix(p.params.pose.row(0).transpose()).col(2);
+    EXPECT_GT(facing.head<2>().dot(Eigen::Vector2d(std::cos(heading), std::sin(heading))), 0.99)
+        << "frame " << f;
+    // The engine's body stays beside the refined one.
+    ASSERT_TRUE(p.frame_params.has_value());
+  }
+  // Standing still, nothing says which way is forward: the flipped frames keep their heading.
+  for (FrameResult& f : frames) {
+    PersonResult& p = f.persons[0];
+    p.box.center.head<2>() = Eigen::Vector2d(5, 2);
+    p.frame_params->transl = Eigen::Vector3d(5, 2, 1);
+  }
+  trackSequence(frames, model, o);
+  const Eigen::Vector3d f4 =
+      axisAngleToMatrix(frames[4].persons[0].params.pose.row(0).transpose()).col(2);
+  EXPECT_LT(f4.head<2>().dot(Eigen::Vector2d(std::cos(heading), std::sin(heading))), -0.99);
+}
+
+TEST(Track, OneShapePerTrackAndTheResultJsonKeepsTheEnginesBody) {
+  const BodyModel& model = openBody();
+  std::vector<FrameResult> frames(5);
+  for (int f = 0; f < 5; ++f) {
+    PersonResult p = personAt(1, {3 + 0.1 * f, 0});
+    p.params.betas = Eigen::VectorXd::Constant(model.numBetas(), 0.1 * f);
+    p.params.betas(0) = f == 2 ? 5.0 : 1.0;  // one frame far off: the median ignores it
+    frames[static_cast<std::size_t>(f)].persons = {p};
+  }
+  TrackOptions o;
+  o.shape = true;
+  const std::vector<Track> tracks = trackSequence(frames, model, o);
+  ASSERT_EQ(tracks.size(), 1u);
+  EXPECT_DOUBLE_EQ(tracks[0].betas(0), 1.0);
+  EXPECT_DOUBLE_EQ(tracks[0].betas(1), 0.2);
+  EXPECT_GT(tracks[0].betas_spread, 1.0);
+  for (const FrameResult& f : frames) EXPECT_EQ(f.persons[0].params.betas, tracks[0].betas);
+  // Through the result JSON: the track id and the engine's own betas come back, and running the
+  // stage again starts from the engine's bodies (the same shape, not a shape of shapes).
+  FrameResult r = frames[2];
+  r.id = "seq/frame_2";
+  r.origin = Eigen::Vector3d(100, 200, 3);
+  const FrameResult back = frameResultFromJson(frameResultToJson(r), "test");
+  ASSERT_EQ(back.persons.size(), 1u);
+  EXPECT_EQ(back.persons[0].track_id, tracks[0].id);
+  ASSERT_TRUE(back.persons[0].frame_params.has_value());
+  EXPECT_DOUBLE_EQ(back.persons[0].frame_params->betas(0), 5.0);
+  EXPECT_TRUE(back.persons[0].frame_params->transl.isApprox(r.persons[0].frame_params->transl));
+  frames[2] = back;
+  const std::vector<Track> again = trackSequence(frames, model, o);
+  EXPECT_DOUBLE_EQ(again[0].betas(0), 1.0);
+  EXPECT_NEAR(again[0].betas_spread, tracks[0].betas_spread, 1e-12);
+  // A bad track id is an error naming the key.
+  nlohmann::json j = frameResultToJson(r);
+  j["persons"][0]["track_id"] = "three";
+  try {
+    frameResultFromJson(j, "bad.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("track_id"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Track, OptionsFromJsonAreChecked) {
+  const TrackOptions o =
+      trackOptionsFromJson(nlohmann::json{{"gate_m", 2.0}, {"temporal", true}}, "t.json");
+  EXPECT_EQ(o.gate_m, 2.0);
+  EXPECT_TRUE(o.temporal);
+  EXPECT_EQ(trackOptionsFromJson(toJson(o), "t.json"), o);
+  EXPECT_THROW(trackOptionsFromJson(nlohmann::json{{"gate_m", -1}}, "t.json"), InputError);
+  EXPECT_THROW(trackOptionsFromJson(nlohmann::json{{"gait", 1}}, "t.json"), InputError);
+  EXPECT_EQ(sequenceOf("a/b/frame_1"), "a/b");
+  EXPECT_EQ(sequenceOf("frame_1"), "");
+}
+
+}  // namespace
+}  // namespace hmr
