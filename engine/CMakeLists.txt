@@ -79,6 +79,7 @@ hmr_engine_library(solve
 # Finding people and running the engine on frames; readers come from plugins/.
 hmr_engine_library(scene
   SOURCES localize.cpp verify.cpp pipeline.cpp batch.cpp frame_source.cpp track.cpp
+          track_export.cpp
   PUBLIC_DEPS hmr::solve hmr::metrics hmr::frame
   PRIVATE_DEPS ${PCL_COMMON_LIBRARIES} ${PCL_SEARCH_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
                ${PCL_SEGMENTATION_LIBRARIES} fmt::fmt)

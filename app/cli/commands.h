@@ -40,7 +40,8 @@ void addSynthCommand(CLI::App& app);
 void addVerifierCommands(CLI::App& app);
 void addFitCommand(CLI::App& app);  // fit and train-pose-prior
 void addRunCommand(CLI::App& app);
-void addMergeCommand(CLI::App& app);  // hmr merge (in run_command.cpp)
+void addMergeCommand(CLI::App& app);         // hmr merge (in run_command.cpp)
+void addExportTracksCommand(CLI::App& app);  // hmr export-tracks (in run_command.cpp)
 // --engine and --weights, one meaning for every command that runs the engine (hmr run, demo,
 // render, annotate-sim); `when` prefixes the help ("Without --results: ").
 void addEngineOptions(CLI::App* cmd, std::string& engine, std::filesystem::path& weights,

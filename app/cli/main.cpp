@@ -109,6 +109,7 @@ int main(int argc, char** argv) {
   hmr::cli::addFitCommand(app);
   hmr::cli::addRunCommand(app);
   hmr::cli::addMergeCommand(app);
+  hmr::cli::addExportTracksCommand(app);
   hmr::cli::addPathsCommand(app);
   app.add_subcommand("train", "Train the learned engine (hmr train --help; runs hmr-net)");
   app.add_subcommand("infer", "The learned engine on one crop (hmr infer --help; runs hmr-net)");

@@ -8,9 +8,11 @@
 
 #include "commands.h"
 #include "hmr/body/model_npz.h"
+#include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
 #include "hmr/scene/batch.h"
+#include "hmr/scene/track_export.h"
 
 namespace hmr::cli {
 namespace {
@@ -288,6 +290,38 @@ void addMergeCommand(CLI::App& app) {
           list(run.duplicated)));
     fmt::print("{}: complete: every one of {} frames done exactly once; merged summary {}\n",
                dir->string(), s.frames_total, file.string());
+  });
+}
+
+void addExportTracksCommand(CLI::App& app) {
+  auto results = std::make_shared<std::filesystem::path>();
+  auto out = std::make_shared<std::filesystem::path>();
+  auto model_path = std::make_shared<std::filesystem::path>();
+  auto framerate = std::make_shared<double>(10);
+  CLI::App* cmd = app.add_subcommand(
+      "export-tracks",
+      "Each track of an `hmr run` on a sequence as motion files: an AMASS-layout .npz and a .bvh");
+  cmd->add_option("results", *results, "The --out folder of hmr run (with tracks.json)")
+      ->required();
+  cmd->add_option("--out", *out, "Folder for <sequence>track_<id>.npz and .bvh")->required();
+  cmd->add_option("--framerate", *framerate, "Frames per second of the sequence")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--model", *model_path,
+                  "Body model for the BVH skeleton (default: the built OpenBody model)");
+  cmd->callback([=] {
+    const std::vector<TrackMotion> motions = readTrackMotions(*results, *framerate);
+    const BodyModel model = loadBodyModel(resolveModelPath(*model_path));
+    createDirectories(*out);
+    for (const TrackMotion& m : motions) {
+      std::string stem = m.sequence;
+      std::replace(stem.begin(), stem.end(), '/', '_');
+      stem += fmt::format("{}track_{}", stem.empty() ? "" : "_", m.track_id);
+      writeAmassNpz(*out / (stem + ".npz"), m);
+      writeTrackBvh(*out / (stem + ".bvh"), m, model);
+    }
+    fmt::print("{} tracks from {} -> {} (.npz in the AMASS layout, .bvh)\n", motions.size(),
+               results->string(), out->string());
   });
 }
 

@@ -71,6 +71,14 @@ TEST(Cli, RunLinksTheFramesOfASequenceIntoTracks) {
   EXPECT_EQ(ids.size(), tracks.at("sequences")[0].at("tracks").size());
   const nlohmann::json summary = readJsonFile(dir / "t/summary_0_of_1.json");
   EXPECT_EQ(summary.at("tracking").at("tracked").at("truth_tracks"), 4);
+  // Each track as motion files.
+  r = runHmr("export-tracks " + (dir / "t").string() + " --out " + (dir / "e").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::is_regular_file(dir / "e/track_1.npz")) << r.output;
+  EXPECT_TRUE(std::filesystem::is_regular_file(dir / "e/track_1.bvh")) << r.output;
+  r = runHmr("export-tracks " + (dir / "s").string() + " --out " + (dir / "e2").string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("tracks.json"), std::string::npos) << r.output;
   // Without tracks: no track id, no tracks.json.
   r = runHmr(run + " --no-tracks --out " + (dir / "n").string());
   ASSERT_EQ(r.status, 0) << r.output;

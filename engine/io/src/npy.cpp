@@ -403,6 +403,14 @@ NpyArray parseNpy(std::string_view data, const std::string& what) {
   return array;
 }
 
+NpyArray NpyArray::fromString(const std::string& ascii) {
+  NpyArray a;
+  a.unicode_chars = std::max<std::size_t>(1, ascii.size());
+  a.bytes.assign(4 * a.unicode_chars, std::byte{0});
+  for (std::size_t i = 0; i < ascii.size(); ++i) a.bytes[4 * i] = static_cast<std::byte>(ascii[i]);
+  return a;
+}
+
 std::string serializeNpy(const NpyArray& array) {
   std::string shape;  // numpy's spelling: "()", "(3,)", "(3, 4)"
   for (std::size_t i = 0; i < array.shape.size(); ++i) {
@@ -410,7 +418,9 @@ std::string serializeNpy(const NpyArray& array) {
   }
   if (array.shape.size() == 1) shape += ",";
   std::string dict = fmt::format("{{'descr': '{}', 'fortran_order': False, 'shape': ({}), }}",
-                                 dtypeDescr(array.dtype), shape);
+                                 array.unicode_chars > 0 ? fmt::format("<U{}", array.unicode_chars)
+                                                         : std::string(dtypeDescr(array.dtype)),
+                                 shape);
   // Pad so that magic + version + length + header + '\n' is a multiple of 64 bytes.
   const std::size_t unpadded = 10 + dict.size() + 1;
   dict.append((64 - unpadded % 64) % 64, ' ');

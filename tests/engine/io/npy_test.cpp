@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <zip.h>
 
 #include <algorithm>
 #include <cstring>
@@ -299,5 +300,32 @@ TEST(NpzFromNumpy, EveryFixtureReadsAsExpectedJsonSays) {
   EXPECT_EQ(tested, listed) << "every fixture in expected.json is checked here";
 }
 
+// A 0-d unicode string (AMASS's "gender") is written byte for byte as numpy wrote the "gender"
+// entry of the SMPL+H-style fixture.
+TEST(NpzFromNumpy, UnicodeStringsAreWrittenAsNumpyWritesThem) {
+  HMR_LOAD_FIXTURES_OR_SKIP(expected, "npz-from-numpy");
+  (void)expected;
+  const std::filesystem::path file =
+      test::fixtureDir("npz-from-numpy") / "smpl_layout_with_extras.npz";
+  int error = 0;
+  zip_t* zip = zip_open(file.c_str(), ZIP_RDONLY, &error);
+  ASSERT_NE(zip, nullptr) << file;
+  zip_stat_t st;
+  ASSERT_EQ(zip_stat(zip, "gender.npy", 0, &st), 0);
+  std::string numpy_bytes(static_cast<std::size_t>(st.size), '\0');
+  zip_file_t* entry = zip_fopen(zip, "gender.npy", 0);
+  ASSERT_NE(entry, nullptr);
+  ASSERT_EQ(zip_fread(entry, numpy_bytes.data(), st.size), static_cast<zip_int64_t>(st.size));
+  zip_fclose(entry);
+  zip_close(zip);
+  // The value: the UTF-32LE characters after the header.
+  const std::size_t header = 10 + (static_cast<unsigned char>(numpy_bytes[8]) |
+                                   static_cast<unsigned char>(numpy_bytes[9]) << 8);
+  std::string value;
+  for (std::size_t i = header; i + 3 < numpy_bytes.size(); i += 4)
+    if (numpy_bytes[i] != '\0') value.push_back(numpy_bytes[i]);
+  ASSERT_FALSE(value.empty());
+  EXPECT_EQ(serializeNpy(NpyArray::fromString(value)), numpy_bytes) << value;
+}
 }  // namespace
 }  // namespace hmr

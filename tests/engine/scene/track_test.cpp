@@ -3,6 +3,7 @@
 // backwards, track shape, and the result JSON's track fields.
 #include "hmr/scene/track.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -16,8 +17,13 @@
 
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
+#include "hmr/io/json_file.h"
+#include "hmr/io/npy.h"
 #include "hmr/scene/batch.h"
+#include "hmr/scene/track_export.h"
+#include "hmr/sim/bvh.h"
 #include "shared_assets.h"
+#include "test_util.h"
 
 namespace hmr {
 namespace {
@@ -255,6 +261,91 @@ TEST(Track, OptionsFromJsonAreChecked) {
   EXPECT_THROW(trackOptionsFromJson(nlohmann::json{{"gait", 1}}, "t.json"), InputError);
   EXPECT_EQ(sequenceOf("a/b/frame_1"), "a/b");
   EXPECT_EQ(sequenceOf("frame_1"), "");
+}
+
+// hmr export-tracks' files: the AMASS npz read back (poses, trans, betas, framerate) and the
+// BVH read back by the project's BVH reader to 1e-4 rad, with a missed frame filled in.
+TEST(TrackExport, AmassNpzAndBvhReadBack) {
+  const BodyModel& model = openBody();
+  test::TempDir dir;
+  std::vector<FrameResult> frames(6);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> n(0, 0.4);
+  for (int f = 0; f < 6; ++f) {
+    FrameResult& r = frames[static_cast<std::size_t>(f)];
+    r.id = fmt::format("frame_{}", f);
+    r.origin = Eigen::Vector3d(1000, 2000, 5);
+    if (f == 3) continue;  // missed: filled in by the export
+    PersonResult p = personAt(1, {4 + 0.13 * f, 1});
+    for (int j = 0; j < kNumJoints; ++j)
+      for (int c = 0; c < 3; ++c) p.params.pose(j, c) = n(rng);
+    p.params.transl = Eigen::Vector3d(4 + 0.13 * f, 1, 0.9);
+    p.params.betas = Eigen::VectorXd::Constant(model.numBetas(), 0.3);
+    p.joints = model.forward(p.params).joints;
+    r.persons = {p};
+  }
+  SequenceTracks st;
+  st.tracks = linkTracks(frames, TrackOptions{});
+  ASSERT_EQ(st.tracks.size(), 1u);
+  for (const FrameResult& r : frames) {
+    st.frame_ids.push_back(r.id);
+    writeJsonFile(dir / (r.id + ".json"), frameResultToJson(r));
+  }
+  writeJsonFile(dir / "tracks.json", tracksToJson({st}));
+  const std::vector<TrackMotion> motions = readTrackMotions(dir.path(), 20);
+  ASSERT_EQ(motions.size(), 1u);
+  const TrackMotion& m = motions[0];
+  ASSERT_EQ(m.bodies.size(), 6u);
+  EXPECT_FALSE(m.observed[3]);
+  EXPECT_NEAR(m.bodies[3].transl.x(), 1000 + 4 + 0.13 * 3, 1e-9);  // file coordinates
+  writeAmassNpz(dir / "t.npz", m);
+  const NpzArchive npz = readNpz(dir / "t.npz", [](const std::string& k) { return k != "gender"; });
+  EXPECT_EQ(npz.at("poses").shape, (std::vector<std::size_t>{6, 72}));
+  EXPECT_EQ(npz.at("trans").shape, (std::vector<std::size_t>{6, 3}));
+  EXPECT_EQ(npz.at("betas").shape,
+            (std::vector<std::size_t>{static_cast<std::size_t>(model.numBetas())}));
+  EXPECT_TRUE(npz.at("mocap_framerate").shape.empty());
+  EXPECT_EQ(npz.at("mocap_framerate").values<double>()[0], 20);
+  const std::vector<double> poses = npz.at("poses").values<double>();
+  EXPECT_EQ(poses[72 * 2 + 3 * 5 + 1], frames[2].persons[0].params.pose(5, 1));
+  EXPECT_NEAR(npz.at("betas").values<double>()[0], 0.3, 1e-12);
+  // The gender entry is numpy's 0-d '<U7' (readers skip it by key, as for SMPL+H files).
+  EXPECT_THROW(readNpz(dir / "t.npz"), InputError);
+  // The BVH: every joint's rotation and the pelvis position, every frame.
+  const BvhMotion bvh = parseBvh(trackBvh(m, model), "t.bvh");
+  ASSERT_EQ(bvh.numFrames(), 6);
+  EXPECT_NEAR(bvh.frame_time, 0.05, 1e-9);
+  ASSERT_EQ(bvh.joints.size(), static_cast<std::size_t>(kNumJoints));
+  const JointPositions rest = model.restJoints(m.betas);
+  double worst = 0, worst_m = 0;
+  std::vector<Eigen::Matrix3d> rot;
+  std::vector<Eigen::Vector3d> pos;
+  for (int f = 0; f < 6; ++f) {
+    bvh.pose(f, rot, pos);
+    const BodyParams& b = m.bodies[static_cast<std::size_t>(f)];
+    for (int j = 0; j < kNumJoints; ++j) {
+      const int k = bvh.find(kSmplJointNames[j]);
+      ASSERT_GE(k, 0) << kSmplJointNames[j];
+      const auto parent = bvh.joints[static_cast<std::size_t>(k)].parent;
+      const Eigen::Matrix3d local =
+          parent < 0 ? rot[static_cast<std::size_t>(k)]
+                     : Eigen::Matrix3d(rot[static_cast<std::size_t>(parent)].transpose() *
+                                       rot[static_cast<std::size_t>(k)]);
+      worst = std::max(worst,
+                       rotationAngleBetween(local, axisAngleToMatrix(b.pose.row(j).transpose())));
+    }
+    worst_m = std::max(worst_m, (pos[0] - (rest.row(0).transpose() + b.transl)).norm());
+  }
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst_m, 1e-5);
+  // A results folder without tracks.json says what writes it.
+  std::filesystem::remove(dir / "tracks.json");
+  try {
+    readTrackMotions(dir.path());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("tracks.json"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -40,8 +40,12 @@ struct NpyArray {
   DType dtype = DType::kFloat64;
   std::vector<std::size_t> shape;
   std::vector<std::byte> bytes;
+  // > 0: numpy unicode strings of this many characters ('<U{n}', UTF-32LE); `dtype` is then
+  // unused. Written only (fromString); readers refuse such entries or skip them by key.
+  std::size_t unicode_chars = 0;
 
-  std::size_t size() const;  // number of elements
+  std::size_t size() const;                              // number of elements
+  static NpyArray fromString(const std::string& ascii);  // a 0-d '<U{n}' array
   // All elements converted to T (C order).
   template <typename T>
   std::vector<T> values() const;
