@@ -1,16 +1,21 @@
 // Scene benchmarks. Targets: localising the people in a 64-beam frame (HDL-64E, ground
 // removal + clustering + filtering) in at most 100 ms; localisation plus verification of the
-// candidates (hmr/scene/verify.h) of a 64-beam street frame in at most 150 ms.
+// candidates (hmr/scene/verify.h) of a 64-beam street frame in at most 150 ms; the track stage
+// (hmr/scene/track.h) with --temporal on a 50-frame sequence of 10 people at 10 frames/s or more.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <random>
 
 #include "bench_motions.h"
 #include "hmr/body/model_npz.h"
+#include "hmr/body/rotation.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/scene/localize.h"
 #include "hmr/scene/pipeline.h"
+#include "hmr/scene/track.h"
 #include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
 
@@ -79,6 +84,65 @@ void BM_LocalizeAndVerifyStreetFrame(benchmark::State& state) {
   state.counters["verified"] = static_cast<double>(kept);
 }
 BENCHMARK(BM_LocalizeAndVerifyStreetFrame)->Unit(benchmark::kMillisecond);
+
+// A 50-frame sequence of 10 people walking (random poses with per-frame noise), through the
+// track stage: linking, and --temporal with and without the pose smoothing. Target: 10 frames/s
+// (issue: a 10-person sequence at 10 frames/s or more).
+std::vector<hmr::FrameResult> walkingSequence(const hmr::BodyModel& model) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<hmr::FrameResult> frames(50);
+  for (int k = 0; k < 10; ++k) {
+    const double heading = 0.6 * k, x0 = 3 + 2.5 * k, y0 = -10 + 2 * k;
+    hmr::BodyParams base;
+    for (int j = 1; j < hmr::kNumJoints; ++j)
+      for (int c = 0; c < 3; ++c) base.pose(j, c) = 0.2 * n(rng);
+    base.pose.row(0) = hmr::matrixToAxisAngle(hmr::worldFromModelRotation(heading)).transpose();
+    for (int f = 0; f < 50; ++f) {
+      hmr::PersonResult p;
+      p.id = k + 1;
+      p.reconstructed = true;
+      p.num_points = 150;
+      p.person_score = 0.9;
+      p.params = base;
+      for (int j = 1; j < hmr::kNumJoints; ++j)
+        for (int c = 0; c < 3; ++c) p.params.pose(j, c) += 0.05 * n(rng);
+      const double t = 0.1 * f;
+      p.params.transl =
+          Eigen::Vector3d(x0 + 1.3 * t * std::cos(heading), y0 + 1.3 * t * std::sin(heading), 1);
+      p.box.center = p.params.transl;
+      p.box.size = Eigen::Vector3d(0.6, 0.5, 1.7);
+      p.joints = model.forward(p.params).joints;
+      frames[static_cast<std::size_t>(f)].persons.push_back(p);
+    }
+  }
+  return frames;
+}
+
+void trackStage(benchmark::State& state, bool temporal, double pose_smoothing) {
+  const hmr::BodyModel model = hmr::loadBodyModel(HMR_TEST_MODEL);
+  const std::vector<hmr::FrameResult> sequence = walkingSequence(model);
+  hmr::TrackOptions o;
+  o.temporal = temporal;
+  o.pose_smoothing = pose_smoothing;
+  for (auto _ : state) {
+    std::vector<hmr::FrameResult> frames = sequence;
+    benchmark::DoNotOptimize(hmr::trackSequence(frames, model, o));
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(sequence.size()));
+}
+void BM_TrackLinkOnly(benchmark::State& s) {
+  trackStage(s, false, 0);
+}
+void BM_TrackTemporal(benchmark::State& s) {
+  trackStage(s, true, 0);
+}
+void BM_TrackTemporalPoseSmoothing(benchmark::State& s) {
+  trackStage(s, true, 0.5);
+}
+BENCHMARK(BM_TrackLinkOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrackTemporal)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrackTemporalPoseSmoothing)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
