@@ -18,14 +18,14 @@
 // frames; every body of the track then takes them.
 //
 // Temporal refinement (refineTemporal, hmr run --temporal): per track, the path (translations)
-// is smoothed first, and a body that faces against the direction it walks is turned round (a
-// front/back flip); then the joint rotations
-// (quaternions, signs made consistent along the track) and the translations are the solution
-// of a banded least-squares problem: stay close to each frame's body (weighted by its evidence)
-// with a penalty on the acceleration; iteratively reweighted (Cauchy) so that
-// a frame far from its neighbours, e.g. a front/back flip, is outvoted. Frames whose root
-// orientation still disagrees with the smoothed one by more than 90 degrees take the smoothed
-// pose whole.
+// is smoothed, and a body that faces against the direction it walks faster than
+// `walking_speed` is turned round (a front/back flip). Then the joint rotations (quaternions,
+// signs made consistent along the track) solve a banded least-squares problem: stay close to
+// each frame's body (weighted by its evidence) with a penalty `pose_smoothing` on the
+// acceleration, iteratively reweighted (Cauchy) so that a frame far from its neighbours is
+// outvoted; frames whose root orientation still disagrees with the smoothed one by more than 90
+// degrees take the smoothed pose whole. The path uses the same solver with `path_smoothing`.
+// pose_smoothing is 0 by default (the rotations are kept): measured worse (see below).
 //
 // The refined bodies replace PersonResult::params / joints / vertices; the engine's own body
 // for the frame stays in PersonResult::frame_params ("frame_body" in the result JSON), so
