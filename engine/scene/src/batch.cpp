@@ -94,7 +94,8 @@ int Evaluation::found() const {
 }
 
 TruthMatch matchToTruth(const FrameResult& result, const std::vector<PersonAnnotation>& truth,
-                        const BodyModel& model, double match_m) {
+                        const BodyModel& model, double match_m,
+                        const std::function<bool(std::size_t, std::size_t)>& prefer) {
   TruthMatch m;
   m.truth_bodies.resize(truth.size());
   for (std::size_t k = 0; k < truth.size(); ++k) {
@@ -107,17 +108,18 @@ TruthMatch matchToTruth(const FrameResult& result, const std::vector<PersonAnnot
       m.truth_at.push_back(Eigen::Vector3d::Constant(1e9));
     }
   }
-  std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
+  // (not preferred, distance, person, annotation): preferred pairs first, then the closest.
+  std::vector<std::tuple<bool, double, std::size_t, std::size_t>> pairs;
   for (std::size_t p = 0; p < result.persons.size(); ++p) {
     for (std::size_t t = 0; t < truth.size(); ++t) {
       const double d = (result.persons[p].box.center - m.truth_at[t]).head<2>().norm();
-      if (d < match_m) pairs.emplace_back(d, p, t);
+      if (d < match_m) pairs.emplace_back(!(prefer && prefer(t, p)), d, p, t);
     }
   }
   std::sort(pairs.begin(), pairs.end());
   m.truth_person.assign(truth.size(), -1);
   m.person_truth.assign(result.persons.size(), -1);
-  for (const auto& [d, p, t] : pairs) {
+  for (const auto& [later, d, p, t] : pairs) {
     if (m.truth_person[t] >= 0 || m.person_truth[p] >= 0) continue;
     m.truth_person[t] = static_cast<int>(p);
     m.person_truth[p] = static_cast<int>(t);
@@ -232,7 +234,15 @@ nlohmann::json batchSummaryToJson(const BatchSummary& s) {
 
 namespace {
 
-// A frame kept for the track stage: its result (without crops) and its annotations.
+// Whether a frame's annotations can be evaluated against (a body or a box).
+bool hasTruth(const std::vector<PersonAnnotation>& truth) {
+  return std::any_of(truth.begin(), truth.end(),
+                     [](const auto& a) { return a.params.has_value() || a.box.has_value(); });
+}
+
+// A frame kept for the track stage: its result as the result file holds it (no crops, no
+// meshes: a fresh, a resumed and a merged run then give the stage the same input) and its
+// annotations.
 struct KeptFrame {
   FrameResult result;
   std::vector<PersonAnnotation> truth;
@@ -382,14 +392,15 @@ BatchSummary runFrames(const FrameSource& source, const BodyModel& model,
       }
       summary.persons += result->persons.size();
       entry.persons = result->persons.size();
-      const bool has_truth = std::any_of(truth.begin(), truth.end(), [](const auto& a) {
-        return a.params.has_value() || a.box.has_value();
-      });
+      const bool has_truth = hasTruth(truth);
       if (has_truth) evaluateFrame(*result, truth, model, options, summary.evaluation);
       if (on_frame) on_frame(FrameOutcome{*ref, *result, frame ? &*frame : nullptr, truth});
       if (track) {
         FrameResult slim = *result;
-        for (PersonResult& p : slim.persons) p.crop = {};
+        for (PersonResult& p : slim.persons) {
+          p.crop = {};
+          p.vertices.resize(0, 3);
+        }
         slim.is_ground.clear();
         slim.clusters.clear();
         kept.emplace(
@@ -669,9 +680,7 @@ BatchSummary::Tracking trackMergedRun(const std::filesystem::path& dir, MergedRu
     if (!r) continue;
     std::vector<PersonAnnotation> truth;
     if (!refs[f.index].cloud.empty()) truth = source.annotations(f.index);
-    const bool has_truth = std::any_of(truth.begin(), truth.end(), [](const auto& a) {
-      return a.params.has_value() || a.box.has_value();
-    });
+    const bool has_truth = hasTruth(truth);
     kept.emplace(f.index,
                  KeptFrame{std::move(*r), has_truth ? truth : std::vector<PersonAnnotation>{}});
   }

@@ -11,7 +11,6 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <set>
-#include <tuple>
 
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
@@ -359,9 +358,22 @@ Eigen::MatrixXd smoothColumns(const Eigen::MatrixXd& y, const Eigen::VectorXd& w
   return solver.solve(w.asDiagonal() * y);
 }
 
-// Cauchy weights of residuals `r` at scale `s`.
-double cauchy(double r, double s) {
-  return 1 / (1 + (r / s) * (r / s));
+// smoothColumns iteratively reweighted: each row's weight `w0` times the Cauchy weight at
+// `scale` of its residual (`residual(data row, smoothed row)`), three rounds; rows of weight 0
+// (no data) stay 0.
+template <class Residual>
+Eigen::MatrixXd robustSmooth(const Eigen::MatrixXd& y, const Eigen::VectorXd& w0, double la,
+                             double scale, const Residual& residual) {
+  Eigen::VectorXd w = w0;
+  Eigen::MatrixXd x = smoothColumns(y, w, la);
+  for (int it = 0; it < 3; ++it) {
+    for (Eigen::Index r = 0; r < y.rows(); ++r) {
+      const double e = residual(y.row(r).transpose(), x.row(r).transpose()) / scale;
+      w(r) = w0(r) / (1 + e * e);
+    }
+    x = smoothColumns(y, w, la);
+  }
+  return x;
 }
 
 }  // namespace
@@ -387,13 +399,9 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
     Eigen::MatrixXd ty = Eigen::MatrixXd::Zero(rows, 3);
     for (Eigen::Index r = 0; r < rows; ++r)
       if (const BodyParams* b = obs[static_cast<std::size_t>(r)]) ty.row(r) = b->transl.transpose();
-    Eigen::VectorXd tw = evid;
-    Eigen::MatrixXd tx = smoothColumns(ty, tw, options.path_smoothing);
-    for (int it = 0; it < 3; ++it) {
-      for (Eigen::Index r = 0; r < rows; ++r)
-        if (evid(r) > 0) tw(r) = evid(r) * cauchy((ty.row(r) - tx.row(r)).norm(), kTranslScale);
-      tx = smoothColumns(ty, tw, options.path_smoothing);
-    }
+    const Eigen::MatrixXd tx = robustSmooth(
+        ty, evid, options.path_smoothing, kTranslScale,
+        [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return (a - b).norm(); });
     // Root rotations; a body that faces against its walking direction (faster than
     // options.walking_speed) is turned about the vertical through its pelvis: people walk
     // forwards, and a front/back flip is the network's commonest large error.
@@ -427,23 +435,16 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
         prev = v;
       }
     }
-    const auto angleBetween = [](const Eigen::Vector4d& a, const Eigen::Vector4d& b) {
+    const auto angleBetween = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
       return 2 * std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized()))));
     };
-    // Robust smoothing of one joint's quaternions; `extra` multiplies the data weights.
+    // Robust smoothing of one joint's quaternions; `extra` multiplies the data weights. Without
+    // smoothing the data is the answer.
     const auto smoothJoint = [&](int j, const Eigen::VectorXd& extra) {
       const Eigen::MatrixXd& y = quats[static_cast<std::size_t>(j)];
-      Eigen::VectorXd w = evid.cwiseProduct(extra);
-      Eigen::MatrixXd x = smoothColumns(y, w, options.pose_smoothing);
-      for (int it = 0; it < 3; ++it) {
-        for (Eigen::Index r = 0; r < rows; ++r) {
-          if (evid(r) <= 0) continue;
-          w(r) = evid(r) * extra(r) *
-                 cauchy(angleBetween(y.row(r).transpose(), x.row(r).transpose()), kAngleScale);
-        }
-        x = smoothColumns(y, w, options.pose_smoothing);
-      }
-      return x;
+      if (options.pose_smoothing == 0) return y;
+      return robustSmooth(y, evid.cwiseProduct(extra), options.pose_smoothing, kAngleScale,
+                          angleBetween);
     };
     const Eigen::VectorXd ones = Eigen::VectorXd::Ones(rows);
     std::vector<Eigen::MatrixXd> smooth(kNumJoints);
@@ -523,40 +524,15 @@ TrackEvaluation evaluateTracks(const std::vector<FrameResult>& frames,
   std::map<int, Recent> recent;
   for (std::size_t f = 0; f < frames.size(); ++f) {
     const FrameResult& r = frames[f];
-    TruthMatch m = matchToTruth(r, truth[f], model, options.match_m);
     // CLEAR-MOT: a true person stays with the track it was matched to in the previous frame
     // while that track's person is still within reach; the others are matched afresh (closest
     // pairs first). Without this, two people side by side would trade matches (and count
     // identity switches) whenever their distances tie.
-    {
-      std::vector<int> tp(truth[f].size(), -1), pt(r.persons.size(), -1);
-      const auto near = [&](std::size_t t, std::size_t p) {
-        return (r.persons[p].box.center - m.truth_at[t]).head<2>().norm();
-      };
-      for (std::size_t t = 0; t < truth[f].size(); ++t) {
-        const auto last = last_track.find(truth[f][t].id);
-        if (last == last_track.end()) continue;
-        for (std::size_t p = 0; p < r.persons.size(); ++p) {
-          if (pt[p] < 0 && r.persons[p].track_id == last->second && near(t, p) < options.match_m) {
-            tp[t] = static_cast<int>(p);
-            pt[p] = static_cast<int>(t);
-          }
-        }
-      }
-      std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
-      for (std::size_t t = 0; t < truth[f].size(); ++t)
-        for (std::size_t p = 0; p < r.persons.size(); ++p)
-          if (tp[t] < 0 && pt[p] < 0 && near(t, p) < options.match_m)
-            pairs.emplace_back(near(t, p), t, p);
-      std::sort(pairs.begin(), pairs.end());
-      for (const auto& [d, t, p] : pairs) {
-        if (tp[t] >= 0 || pt[p] >= 0) continue;
-        tp[t] = static_cast<int>(p);
-        pt[p] = static_cast<int>(t);
-      }
-      m.truth_person = std::move(tp);
-      m.person_truth = std::move(pt);
-    }
+    const TruthMatch m =
+        matchToTruth(r, truth[f], model, options.match_m, [&](std::size_t t, std::size_t p) {
+          const auto last = last_track.find(truth[f][t].id);
+          return last != last_track.end() && r.persons[p].track_id == last->second;
+        });
     std::vector<char> ignored(r.persons.size(), 0);
     for (std::size_t t = 0; t < truth[f].size(); ++t) {
       const PersonAnnotation& a = truth[f][t];

@@ -70,15 +70,18 @@ struct Evaluation {
 
 // A frame's persons matched to its annotations: closest pairs first, on the ground distance
 // between a person's box centre and the true pelvis (the true box centre when the annotation has
-// no body), within `match_m`.
+// no body), within `match_m`. Pairs `prefer` (annotation index, person index) accepts are matched
+// before all others (CLEAR-MOT keeps last frame's matches while they are within reach).
 struct TruthMatch {
   std::vector<int> truth_person;  // per annotation: the matched person's index, or -1
   std::vector<int> person_truth;  // per person: the matched annotation's index, or -1
   std::vector<Eigen::Vector3d> truth_at;
   std::vector<BodyOutput> truth_bodies;  // empty output where the annotation has no body
 };
-TruthMatch matchToTruth(const FrameResult& result, const std::vector<PersonAnnotation>& truth,
-                        const BodyModel& model, double match_m = 0.6);
+TruthMatch matchToTruth(
+    const FrameResult& result, const std::vector<PersonAnnotation>& truth, const BodyModel& model,
+    double match_m = 0.6,
+    const std::function<bool(std::size_t truth, std::size_t person)>& prefer = {});
 
 // Adds one frame's comparison to `eval` (running means).
 void evaluateFrame(const FrameResult& result, const std::vector<PersonAnnotation>& truth,
