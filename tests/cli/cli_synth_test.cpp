@@ -4,9 +4,8 @@
 namespace hmr {
 namespace {
 
-// --clutter chooses what stands beside the people; train-verifier writes a verifier that hmr run
-// takes with --verifier (and none turns verification off).
-TEST(Cli, SceneClutterAndTheVerifierCommand) {
+// --clutter chooses what stands beside the people.
+TEST(Cli, SceneClutter) {
   test::TempDir dir;
   std::map<std::string, std::uintmax_t> bytes;
   for (const char* clutter : {"none", "boxes", "street"}) {
@@ -27,7 +26,16 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("--clutter: forest not in {none,boxes,street}"), std::string::npos)
       << r.output;
+}
 
+#ifdef HMR_HAVE_NET
+// train-verifier writes a verifier (its point network is trained in hmr-net, so builds without the
+// learned engine leave this out) that hmr run takes with --verifier; none turns verification off.
+TEST(Cli, TrainVerifierAndRunWithIt) {
+  test::TempDir dir;
+  CliRun r = runHmr("synth scene --persons 2 --frames 1 --seed 5 --quiet --clutter street --out " +
+                    (dir / "street").string());
+  ASSERT_EQ(r.status, 0) << r.output;
   const auto v = dir / "v.json";
   r = runHmr("train-verifier --scenes 3 --frames 1 --persons 4 --quiet --out " + v.string());
   ASSERT_EQ(r.status, 0) << r.output;
@@ -69,6 +77,7 @@ TEST(Cli, SceneClutterAndTheVerifierCommand) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("--scenes: at least 2"), std::string::npos) << r.output;
 }
+#endif
 
 // `hmr synth export` writes the sample that --split and --index name: its points, and the mesh
 // of its parameters.
