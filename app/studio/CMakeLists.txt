@@ -1,7 +1,7 @@
 # hmr-studio: the Qt 5 desktop application over the scene layer (widgets/) and the engine.
 # The document (frames, corrections, the project file) has no Qt and no VTK: the durability test
 # writes projects through it in every build, the sanitizer one included.
-add_library(hmr_studio_document STATIC document.cpp session.cpp)
+add_library(hmr_studio_document STATIC document.cpp session.cpp session_tracks.cpp)
 target_include_directories(hmr_studio_document PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hmr_studio_document PUBLIC hmr::scene fmt::fmt nlohmann_json::nlohmann_json
                       Threads::Threads PRIVATE hmr_warnings)

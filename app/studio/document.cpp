@@ -20,6 +20,8 @@ namespace hmr::studio {
 namespace {
 
 constexpr const char* kProjectFormat = "hmr-studio-project";
+// A locked shape's betas stay within about this of the track's (refit.h's shape term).
+constexpr double kLockedShapeSigma = 1e-3;
 
 // The crop the engine sees for a person's box (cached results carry no points).
 Crop cropForBox(const StudioFrame& f, const Box3& box, const LocalizeOptions& options) {
@@ -34,7 +36,7 @@ void completeBody(const BodyModel& model, PersonResult& r) {
   r.joints = body.joints;
 }
 
-nlohmann::json personJson(const StudioPerson& p) {
+nlohmann::json personJson(const StudioPerson& p, const FrameSource& source) {
   nlohmann::json j = {{"id", p.result.id},
                       {"source", p.added ? "user" : "engine"},
                       {"deleted", p.deleted},
@@ -59,6 +61,13 @@ nlohmann::json personJson(const StudioPerson& p) {
     kp[kSmplJointNames[static_cast<std::size_t>(k)]] = {v.x(), v.y(), v.z()};
   }
   j["keypoints"] = kp;
+  j["track_id"] = p.result.track_id;
+  j["keyframe"] = p.keyframe;
+  j["propagated_from"] =
+      p.propagated_from >= 0 && static_cast<std::size_t>(p.propagated_from) < source.size()
+          ? source.ref(static_cast<std::size_t>(p.propagated_from)).id
+          : std::string();
+  j["shape_locked"] = p.shape_locked;
   return j;
 }
 
@@ -66,9 +75,10 @@ nlohmann::json personJson(const StudioPerson& p) {
 void checkPersonJson(const nlohmann::json& j, const std::string& where) {
   if (!j.is_object()) throw InputError(where + ": not an object");
   rejectUnknownKeys(j,
-                    {"id", "source", "deleted", "edited", "reconstructed", "box", "params",
-                     "keypoints", "num_points", "distance", "fit_cost", "changed_by", "changed_at",
-                     "reference", "engine", "person_score"},
+                    {"id",           "source",     "deleted",    "edited",          "reconstructed",
+                     "box",          "params",     "keypoints",  "num_points",      "distance",
+                     "fit_cost",     "changed_by", "changed_at", "reference",       "engine",
+                     "person_score", "track_id",   "keyframe",   "propagated_from", "shape_locked"},
                     where);
   withJsonErrors(where, [&] {
     jsonInt(j.at("id"), where + ": key 'id'");
@@ -83,6 +93,10 @@ void checkPersonJson(const nlohmann::json& j, const std::string& where) {
     if (j.contains("reference")) bodyParamsFromJson(j.at("reference"), where + ": key 'reference'");
     if (j.contains("engine")) (void)j.at("engine").get<std::string>();
     if (j.contains("person_score")) (void)j.at("person_score").get<double>();
+    if (j.contains("track_id")) jsonInt(j.at("track_id"), where + ": key 'track_id'");
+    if (j.contains("keyframe")) (void)j.at("keyframe").get<bool>();
+    if (j.contains("propagated_from")) (void)j.at("propagated_from").get<std::string>();
+    if (j.contains("shape_locked")) (void)j.at("shape_locked").get<bool>();
     if (source == "user" && !j.contains("params"))
       throw InputError(where + ": a person added by the user needs 'params'");
     for (const auto& [name, value] : j.at("keypoints").items()) {
@@ -93,7 +107,7 @@ void checkPersonJson(const nlohmann::json& j, const std::string& where) {
   });
 }
 
-void applyPersonJson(const nlohmann::json& j, StudioPerson& p) {
+void applyPersonJson(const nlohmann::json& j, StudioPerson& p, const FrameSource& source) {
   p.deleted = j.at("deleted").get<bool>();
   p.edited = j.at("edited").get<bool>();
   p.added = j.at("source").get<std::string>() == "user";
@@ -110,6 +124,13 @@ void applyPersonJson(const nlohmann::json& j, StudioPerson& p) {
   if (j.contains("engine")) p.result.engine = j.at("engine").get<std::string>();
   if (j.contains("person_score")) p.result.person_score = j.at("person_score").get<double>();
   p.result.fit.final_cost = j.value("fit_cost", p.result.fit.final_cost);
+  if (j.contains("track_id")) p.result.track_id = jsonInt(j.at("track_id"), "track_id");
+  p.keyframe = j.value("keyframe", false);
+  p.shape_locked = j.value("shape_locked", false);
+  p.propagated_from = -1;
+  const std::string from = j.value("propagated_from", std::string());
+  for (std::size_t i = 0; !from.empty() && i < source.size(); ++i)
+    if (source.ref(i).id == from) p.propagated_from = static_cast<int>(i);
   p.user_set.fill(false);
   for (const auto& [name, value] : j.at("keypoints").items()) {
     const int k = *smplJointIndex(name);
@@ -197,7 +218,7 @@ StudioFrame Document::loadFrame(std::size_t i, const Control& control) const {
       for (const StudioPerson& e : f.persons) {
         if (e.result.id == id && j.at("source") == "engine") p = e;
       }
-      applyPersonJson(j, p);
+      applyPersonJson(j, p, source_);
       completeBody(*model_, p.result);
       if (p.result.crop.empty())
         p.result.crop = cropForBox(f, p.result.box, options_.pipeline.localize).cloud;
@@ -228,9 +249,11 @@ PersonResult Document::refit(const StudioPerson& person, RefitMode mode,
                              const Control& control) const {
   if (!person.result.reconstructed)
     throw InputError(fmt::format("person {} has no body to refit", person.result.id));
+  RefitOptions options = options_.refit;
+  if (person.shape_locked) options.shape_sigma = kLockedShapeSigma;
   const RefitResult f =
       refitBody(*model_, prior_.get(), person.reference, person.corrections(),
-                person.result.crop.points, options_.refit, mode, &person.result.params, control);
+                person.result.crop.points, options, mode, &person.result.params, control);
   PersonResult r = person.result;
   r.params = f.params;
   r.joints = f.body.joints;
@@ -278,7 +301,7 @@ nlohmann::json Document::projectJson(const std::filesystem::path& project_dir) c
       continue;
     }
     nlohmann::json persons = nlohmann::json::array();
-    for (const StudioPerson& p : f.persons) persons.push_back(personJson(p));
+    for (const StudioPerson& p : f.persons) persons.push_back(personJson(p, source_));
     frames.push_back(
         {{"id", source_.ref(i).id},
          {"origin", {f.frame.cloud.origin.x(), f.frame.cloud.origin.y(), f.frame.cloud.origin.z()}},
@@ -308,9 +331,9 @@ void Document::loadProject(const std::filesystem::path& path) {
                      ": not an HMR Studio project (key 'format' is not \"hmr-studio-project\")");
   withJsonErrors(what, [&] {
     const int version = jsonInt(j.at("version"), what + ": key 'version'");
-    if (version != kProjectVersion)
-      throw InputError(fmt::format("{}: project version {} (this studio reads version {})", what,
-                                   version, kProjectVersion));
+    if (version < 1 || version > kProjectVersion)
+      throw InputError(fmt::format("{}: project version {} (this studio reads versions 1 to {})",
+                                   what, version, kProjectVersion));
   });
   rejectUnknownKeys(
       j, {"format", "version", "input", "results", "body_model", "saved_at", "frames"}, what);

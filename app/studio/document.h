@@ -6,7 +6,7 @@
 // runs them on worker threads; only the GUI thread changes the document (install, edits).
 //
 // The project file (JSON, atomic saves through writeFileAtomically):
-//   {"format": "hmr-studio-project", "version": 1,
+//   {"format": "hmr-studio-project", "version": 2,
 //    "input": "...", "results": "..." (paths as given, or relative to the project's folder),
 //    "body_model": "openbody", "saved_at": "2026-12-15T20:41:07Z",
 //    "frames": [{"id": "000003", "persons": [
@@ -17,7 +17,10 @@
 //        "keypoints": {"left_knee": [x, y, z], ...}  (the user-set ones, frame coordinates),
 //        "engine": "lidar-hmr", "person_score": 0.93,
 //        "num_points": 180, "distance": 8.4, "fit_cost": 0.21,
-//        "changed_by": "user name", "changed_at": "2026-12-15T20:40:55Z"}]}]}
+//        "changed_by": "user name", "changed_at": "2026-12-15T20:40:55Z",
+//        "track_id": 4 (-1: none), "keyframe": false, "propagated_from": "000002" (or ""),
+//        "shape_locked": false}]}]}
+//   Version 1 projects (no track keys: the persons keep the results' track_id) are read too.
 //   Frames not listed keep the engine's results. Coordinates are relative to the frame's origin
 //   (as the results of `hmr run`).
 #include <array>
@@ -41,7 +44,7 @@
 
 namespace hmr::studio {
 
-inline constexpr int kProjectVersion = 1;
+inline constexpr int kProjectVersion = 2;
 
 struct StudioPerson {
   PersonResult result;  // the current body (params, joints, mesh, crop, fit summary)
@@ -55,6 +58,12 @@ struct StudioPerson {
   bool deleted = false;
   bool added = false;   // added by the user (click), not found by the engine
   bool edited = false;  // moved keypoints or refitted
+  // Tracks (session.h): a keyframe the interpolation keeps; the frame whose correction was
+  // propagated here (or a keyframe interpolated from; -1 none); the shape kept at the
+  // reference's betas in refits (the track's shape, locked).
+  bool keyframe = false;
+  int propagated_from = -1;
+  bool shape_locked = false;
   std::string changed_by, changed_at;
   int userSetCount() const;
   Corrections corrections() const;

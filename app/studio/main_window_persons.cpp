@@ -230,7 +230,7 @@ void MainWindow::undo() {
   const std::size_t at = session_->historyPosition();
   const std::optional<std::size_t> frame =
       session_->dragging() || at == 0 ? std::nullopt
-                                      : std::optional(session_->history()[at - 1].key.frame);
+                                      : std::optional(session_->history()[at - 1].key().frame);
   if (frame && *frame != frame_) goToFrame(*frame);
   const std::string what = session_->canUndo() ? session_->undoText() : std::string();
   session_->undo();
@@ -240,7 +240,7 @@ void MainWindow::undo() {
 void MainWindow::redo() {
   const std::size_t at = session_->historyPosition();
   if (!session_->canRedo()) return;
-  const std::size_t frame = session_->history()[at].key.frame;
+  const std::size_t frame = session_->history()[at].key().frame;
   if (frame != frame_) goToFrame(frame);
   const std::string what = session_->redoText();
   session_->redo();

@@ -88,14 +88,38 @@ void Session::apply(const PersonKey& key, const std::optional<StudioPerson>& sta
 
 void Session::edit(const PersonKey& key, StudioPerson& p, std::string text, bool refit,
                    const std::function<void(StudioPerson&)>& change) {
-  Edit e{std::move(text), key, p, std::nullopt};
+  PersonChange c{key, p, std::nullopt};
   change(p);
   if (refit) p.refit_pending = true;
   doc_->touch(p);
-  e.after = p;
-  push(std::move(e));
+  c.after = p;
+  push({std::move(text), {std::move(c)}});
   if (refit) queueRefit(key, RefitMode::kFinal);
   notify({key});
+}
+
+int Session::editMany(std::string text, const std::vector<PersonKey>& keys, bool refit,
+                      const std::function<void(const PersonKey&, StudioPerson&)>& change) {
+  Edit e{std::move(text), {}};
+  for (const PersonKey& key : keys) {
+    StudioPerson* p = mutablePerson(key);
+    if (p == nullptr) continue;
+    PersonChange c{key, *p, std::nullopt};
+    change(key, *p);
+    if (refit && p->result.reconstructed) p->refit_pending = true;
+    doc_->touch(*p);
+    c.after = *p;
+    e.changes.push_back(std::move(c));
+  }
+  if (e.changes.empty()) return 0;
+  const int n = static_cast<int>(e.changes.size());
+  const std::vector<PersonChange> changes = e.changes;
+  push(std::move(e));
+  for (const PersonChange& c : changes) {
+    if (c.after->refit_pending) queueRefit(c.key, RefitMode::kFinal);
+    notify({c.key});
+  }
+  return n;
 }
 
 bool Session::moveJoint(const PersonKey& key, int joint, const Eigen::Vector3d& position) {
@@ -151,7 +175,7 @@ bool Session::deletePerson(const PersonKey& key) {
 bool Session::addPerson(std::size_t frame, StudioPerson person) {
   const PersonKey key{frame, person.result.id};
   if (frame >= doc_->frameCount() || !doc_->isLoaded(frame) || index(key) >= 0) return false;
-  push({fmt::format("Add person {}", key.id), key, std::nullopt, person});
+  push({fmt::format("Add person {}", key.id), {{key, std::nullopt, person}}});
   apply(key, person, true);
   return true;
 }
@@ -191,7 +215,8 @@ void Session::endDrag() {
   if (p == nullptr || !p->refit_pending) return;  // never moved
   p->edited = true;
   doc_->touch(*p);
-  push({fmt::format("Move {} of person {}", jointName(d.joint), d.key.id), d.key, d.before, *p});
+  push(
+      {fmt::format("Move {} of person {}", jointName(d.joint), d.key.id), {{d.key, d.before, *p}}});
   queueRefit(d.key, RefitMode::kFinal);
   notify({d.key});
 }
@@ -218,7 +243,8 @@ bool Session::undo() {
   if (!canUndo()) return false;
   --done_;
   const Edit& e = history_[done_];
-  apply(e.key, e.before, !e.after.has_value());
+  for (auto c = e.changes.rbegin(); c != e.changes.rend(); ++c)
+    apply(c->key, c->before, !c->after.has_value());
   return true;
 }
 
@@ -226,7 +252,7 @@ bool Session::redo() {
   if (drag_ || !canRedo()) return false;
   const Edit& e = history_[done_];
   ++done_;
-  apply(e.key, e.after, !e.before.has_value());
+  for (const PersonChange& c : e.changes) apply(c.key, c.after, !c.before.has_value());
   return true;
 }
 
@@ -333,9 +359,11 @@ void Session::pump() {
     };
     settle(*p);
     for (Edit& e : history_) {
-      if (!(e.key == d.job.key)) continue;
-      if (e.before) settle(*e.before);
-      if (e.after) settle(*e.after);
+      for (PersonChange& c : e.changes) {
+        if (!(c.key == d.job.key)) continue;
+        if (c.before) settle(*c.before);
+        if (c.after) settle(*c.after);
+      }
     }
     ++applied_;
     doc_->setModified();

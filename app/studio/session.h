@@ -40,10 +40,28 @@ struct PersonKey {
   bool operator==(const PersonKey&) const = default;
 };
 
+// One person's state before and after an edit (empty: the person does not exist).
+struct PersonChange {
+  PersonKey key;
+  std::optional<StudioPerson> before, after;
+};
+
+// One undo step: one person, or many (a track edit changes the persons of many frames).
 struct Edit {
   std::string text;
-  PersonKey key;
-  std::optional<StudioPerson> before, after;  // empty: the person does not exist
+  std::vector<PersonChange> changes;
+  const PersonKey& key() const { return changes.front().key; }  // the first (its frame is shown)
+};
+
+// A track: the persons with one track_id in the loaded frames of one sequence (hmr run links
+// them, hmr/scene/track.h).
+struct TrackInfo {
+  std::string sequence;
+  int id = -1;
+  std::vector<PersonKey> persons;  // in frame order
+  double mean_points = 0, mean_score = 0;
+  int edited = 0, keyframes = 0, propagated = 0, deleted = 0;
+  bool shape_locked = false;  // every person's
 };
 
 // What changed, for the window: a person's state (body, keypoints, existence) or the history.
@@ -89,6 +107,31 @@ class Session {
   bool dragging() const { return drag_.has_value(); }
   std::optional<PersonKey> dragKey() const;
 
+  // Tracks (each edit one undo step; its persons refitted; false or 0 when nothing changes).
+  // Edits that reach other frames change only loaded frames: the window loads them first.
+  std::vector<TrackInfo> tracks() const;
+  std::optional<TrackInfo> track(const PersonKey& key) const;  // the track of `key`'s person
+  // Carries the corrections of `key` to the next `count` frames of its track (count < 0: the
+  // preceding ones): each user-set keypoint, as a position in the body's root frame (pelvis
+  // and global orientation of the reference body), placed on each frame's reference body;
+  // those frames' other corrections stay. The frames changed are marked propagated from
+  // key.frame. Returns how many persons changed.
+  int propagate(const PersonKey& key, int count);
+  bool setKeyframe(const PersonKey& key, bool on);
+  // Between each two consecutive keyframes of key's track: the frames' corrections are the
+  // interpolated body's joints (rotations slerped in pose space, hmr/scene/track_export.h)
+  // for the joints either keyframe corrected; each frame refitted to its points. Returns how
+  // many persons changed.
+  int interpolateKeyframes(const PersonKey& key);
+  // `from`'s persons join `into` (same sequence); refused (false, `error` says why) when both
+  // have a person in one frame.
+  bool mergeTracks(const PersonKey& into, const PersonKey& from, std::string* error = nullptr);
+  // key's person and the later ones of its track become a new track; returns its id (-1: none).
+  int splitTrack(const PersonKey& key);
+  int deleteTrack(const PersonKey& key);  // every person of the track deleted
+  // Every person of key's track takes key's betas and keeps them in corrections (shape_locked).
+  int lockShape(const PersonKey& key, bool on = true);
+
   bool canUndo() const { return done_ > 0; }
   bool canRedo() const { return done_ < history_.size(); }
   std::string undoText() const;
@@ -129,6 +172,10 @@ class Session {
   };
   StudioPerson* mutablePerson(const PersonKey& key);
   void push(Edit edit);
+  // One edit of many persons: `change` applied to each of `keys` (stamped); those whose
+  // `refit` is set are refitted. Returns how many persons it changed.
+  int editMany(std::string text, const std::vector<PersonKey>& keys, bool refit,
+               const std::function<void(const PersonKey&, StudioPerson&)>& change);
   // One edit of `p` (the person `key`): `change` applied, stamped, one undo step; `refit` marks
   // the body pending and queues its final refit.
   void edit(const PersonKey& key, StudioPerson& p, std::string text, bool refit,

@@ -359,8 +359,8 @@ TEST(StudioGui, CorruptProjectGivesAClearMessageAndChangesNothing) {
   const std::vector<Case> cases = {
       {"torn.json", R"({"format": "hmr-studio-project", "version": 1, "fra)", "torn.json"},
       {"other.json", R"({"frames": []})", "not an HMR Studio project"},
-      {"v2.json", R"({"format": "hmr-studio-project", "version": 2, "input": "x", "frames": []})",
-       "project version 2"},
+      {"v3.json", R"({"format": "hmr-studio-project", "version": 3, "input": "x", "frames": []})",
+       "project version 3"},
       {"source.json",
        R"({"format": "hmr-studio-project", "version": 1, "input": ")" + scene +
            R"(", "frames": [{"id": "frame_000000", "persons": [{"id": 1, "source": "robot",)"

@@ -8,7 +8,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 
+#include "hmr/body/rotation.h"
+#include "hmr/core/error.h"
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/plugins/builtin_readers.h"
@@ -285,6 +288,264 @@ TEST(Session, UnsavedStateFollowsTheHistoryAndARestoredRecovery) {
   EXPECT_TRUE(restored.modified()) << "still unsaved at the restored position";
   restored.markSaved();
   EXPECT_FALSE(restored.modified());
+}
+
+// ---- tracks ----
+
+// A sequence of 6 frames with two people walking and turning (track ids 0 and 1; the person
+// ids differ from the track ids in some frames). The engine's body has the left arm wrong by
+// the same rotations in every frame; `truth` holds the right bodies.
+struct TrackFixture {
+  static constexpr std::size_t kFrames = 6;
+  fs::path dir;
+  std::shared_ptr<Document> doc;
+  std::unique_ptr<Session> session;
+  std::map<std::pair<std::size_t, int>, BodyParams> truth;  // (frame, track) -> true body
+
+  explicit TrackFixture(const std::string& name) {
+    builtinReaders();
+    dir = fs::temp_directory_path() / ("hmr_session_track_test_" + name);
+    fs::remove_all(dir);
+    fs::create_directories(dir / "seq");
+    DocumentOptions o;
+    o.refit.fit.rounds = 1;
+    o.refit.fit.iterations_per_round = 8;
+    o.refit.fit.max_points = 80;
+    o.refit.flip_hypotheses = false;
+    static auto model = std::make_shared<const BodyModel>(openBody());
+    static auto prior = std::make_shared<const PosePrior>(test::shippedPosePrior());
+    doc = std::make_shared<Document>(model, prior, o);
+    const PoseSampler sampler(nullptr, openBody().numBetas());
+    PersonSynthOptions po;
+    po.occluder_probability = 0;
+    std::vector<StudioFrame> frames(kFrames);
+    for (int track = 0; track < 2; ++track) {
+      const PersonSample s =
+          synthesizePerson(openBody(), sampler, builtinSensor("hdl64e"), po, 7 + track);
+      const Eigen::Vector3d pelvis0 = openBody().forward(s.params).joints.row(0).transpose();
+      for (std::size_t f = 0; f < kFrames; ++f) {
+        // Frame f: the person turned by 0.15 f rad about the vertical and moved 0.3 f m.
+        const Eigen::Matrix3d r =
+            Eigen::AngleAxisd(0.15 * static_cast<double>(f), Eigen::Vector3d::UnitZ())
+                .toRotationMatrix();
+        const Eigen::Vector3d t(0.3 * static_cast<double>(f), 3.0 * track, 0);
+        BodyParams body = s.params;
+        body.pose.row(0) =
+            matrixToAxisAngle(r * axisAngleToMatrix(s.params.pose.row(0).transpose())).transpose();
+        body.transl = r * pelvis0 + t - (pelvis0 - s.params.transl);
+        truth[{f, track}] = body;
+        StudioPerson p;
+        p.result.id = (f == 3 && track == 1) ? 5 : track;
+        p.result.track_id = track;
+        p.result.reconstructed = true;
+        p.result.params = body;
+        p.result.params.pose.row(16) += Eigen::RowVector3d(0.0, 0.0, 0.6);  // the arm is wrong
+        p.result.params.pose.row(18) += Eigen::RowVector3d(0.0, 0.5, 0.0);
+        const BodyOutput out = openBody().forward(p.result.params);
+        p.result.joints = out.joints;
+        p.result.vertices = out.vertices;
+        for (const auto& q : s.points)
+          p.result.crop.points.push_back((r * q.cast<double>() + t).cast<float>());
+        p.result.num_points = static_cast<int>(s.points.size());
+        p.result.person_score = 0.9;
+        p.result.engine = "test";
+        p.result.box.center = p.result.joints.row(0).transpose();
+        p.result.box.size = Eigen::Vector3d(1.2, 1.2, 2.2);
+        p.reference = p.result.params;
+        StudioFrame& frame = frames[f];
+        frame.frame.cloud.points.insert(frame.frame.cloud.points.end(),
+                                        p.result.crop.points.begin(), p.result.crop.points.end());
+        frame.persons.push_back(p);
+      }
+    }
+    fs::create_directories(dir / "results");
+    for (std::size_t f = 0; f < kFrames; ++f) {
+      frames[f].loaded = true;
+      writePcd(dir / "seq" / fmt::format("{:06d}.pcd", f), frames[f].frame.cloud);
+      FrameResult cached;
+      cached.id = fmt::format("{:06d}", f);
+      cached.body_model = openBody().data().name;
+      for (const StudioPerson& p : frames[f].persons) cached.persons.push_back(p.result);
+      writeJsonFile(dir / "results" / (cached.id + ".json"), frameResultToJson(cached));
+    }
+    doc->open(dir / "seq", dir / "results");
+    for (std::size_t f = 0; f < kFrames; ++f) doc->install(f, std::move(frames[f]));
+    session = std::make_unique<Session>(doc);
+  }
+  const StudioPerson& of(std::size_t frame, int track) const {
+    for (const StudioPerson& p : doc->frame(frame).persons)
+      if (p.result.track_id == track) return p;
+    throw std::runtime_error("no such track in the frame");
+  }
+  PersonKey key(std::size_t frame, int track) const { return {frame, of(frame, track).result.id}; }
+  // The mean distance of the left arm's joints (shoulder, elbow, wrist) from the truth.
+  double armError(std::size_t frame, int track) const {
+    const JointPositions want = openBody().forward(truth.at({frame, track})).joints;
+    double e = 0;
+    for (int j : {16, 18, 20}) e += (of(frame, track).result.joints.row(j) - want.row(j)).norm();
+    return e / 3;
+  }
+};
+
+// A correction of the arm on frame 0, propagated over the next 4 frames of its track: the
+// corrected joints move with the person (who walks and turns), every one of those frames is
+// refitted and its arm comes right; one undo step takes all of it back, redo brings it again.
+TEST(SessionTracks, PropagateCarriesACorrectionAlongTheTrackInOneUndoStep) {
+  TrackFixture fx("propagate");
+  Session& s = *fx.session;
+  ASSERT_EQ(s.tracks().size(), 2U);
+  EXPECT_EQ(s.tracks()[1].persons.size(), TrackFixture::kFrames);
+  const JointPositions want0 = openBody().forward(fx.truth.at({0, 0})).joints;
+  ASSERT_TRUE(s.moveJoint(fx.key(0, 0), 18, want0.row(18).transpose()));
+  ASSERT_TRUE(s.moveJoint(fx.key(0, 0), 20, want0.row(20).transpose()));
+  s.waitIdle();
+  std::vector<double> before;
+  for (std::size_t f = 0; f < TrackFixture::kFrames; ++f) before.push_back(fx.armError(f, 0));
+  const double other = fx.armError(3, 1);
+  EXPECT_EQ(s.propagate(fx.key(0, 0), 4), 4);
+  EXPECT_EQ(s.history().size(), 3U) << "one step for the propagation";
+  s.waitIdle();
+  for (std::size_t f = 1; f <= 4; ++f) {
+    EXPECT_LT(fx.armError(f, 0), 0.3 * before[f]) << "frame " << f;
+    EXPECT_EQ(fx.of(f, 0).propagated_from, 0);
+    EXPECT_TRUE(fx.of(f, 0).user_set[20]);
+  }
+  EXPECT_EQ(fx.armError(5, 0), before[5]) << "beyond the count";
+  EXPECT_EQ(fx.of(5, 0).propagated_from, -1);
+  EXPECT_EQ(fx.armError(3, 1), other) << "another track";
+  EXPECT_EQ(s.tracks()[0].propagated, 4);
+  ASSERT_TRUE(s.undo());
+  for (std::size_t f = 1; f <= 4; ++f) {
+    EXPECT_EQ(fx.armError(f, 0), before[f]) << "undone, frame " << f;
+    EXPECT_EQ(fx.of(f, 0).userSetCount(), 0);
+  }
+  ASSERT_TRUE(s.redo());
+  s.waitIdle();
+  for (std::size_t f = 1; f <= 4; ++f) EXPECT_LT(fx.armError(f, 0), 0.3 * before[f]);
+  // Backwards from frame 3 of the other track (whose person there has id 5).
+  ASSERT_TRUE(s.moveJoint(fx.key(3, 1), 20,
+                          openBody().forward(fx.truth.at({3, 1})).joints.row(20).transpose()));
+  EXPECT_EQ(s.propagate(fx.key(3, 1), -10), 3) << "frames 2, 1, 0";
+  EXPECT_EQ(s.propagate(fx.key(4, 1), 1), 0) << "nothing corrected there";
+}
+
+// Two keyframes corrected by hand; the frames between them take the interpolated arm and are
+// refitted to their points.
+TEST(SessionTracks, KeyframesInterpolateTheFramesBetween) {
+  TrackFixture fx("keyframes");
+  Session& s = *fx.session;
+  for (std::size_t f : {std::size_t{0}, std::size_t{5}}) {
+    const JointPositions want = openBody().forward(fx.truth.at({f, 0})).joints;
+    for (int j : {18, 20}) ASSERT_TRUE(s.moveJoint(fx.key(f, 0), j, want.row(j).transpose()));
+    ASSERT_TRUE(s.setKeyframe(fx.key(f, 0), true));
+  }
+  EXPECT_FALSE(s.setKeyframe(fx.key(5, 0), true)) << "already one";
+  s.waitIdle();
+  std::vector<double> before;
+  for (std::size_t f = 0; f < TrackFixture::kFrames; ++f) before.push_back(fx.armError(f, 0));
+  const std::size_t steps = s.history().size();
+  EXPECT_EQ(s.interpolateKeyframes(fx.key(2, 0)), 4);
+  EXPECT_EQ(s.history().size(), steps + 1);
+  s.waitIdle();
+  for (std::size_t f = 1; f <= 4; ++f) {
+    EXPECT_LT(fx.armError(f, 0), 0.3 * before[f]) << "frame " << f;
+    EXPECT_EQ(fx.of(f, 0).propagated_from, 0);
+  }
+  EXPECT_EQ(s.tracks()[0].keyframes, 2);
+  ASSERT_TRUE(s.undo());
+  for (std::size_t f = 1; f <= 4; ++f) EXPECT_EQ(fx.armError(f, 0), before[f]);
+  EXPECT_EQ(s.interpolateKeyframes(fx.key(2, 1)), 0) << "no keyframes on track 1";
+}
+
+// Merge, split and delete whole tracks, each one undo step; the project saves the track ids,
+// keyframes, propagation marks and locked shapes (version 2), and version 1 projects still open.
+TEST(SessionTracks, MergeSplitDeleteLockAndTheProject) {
+  TrackFixture fx("merge");
+  Session& s = *fx.session;
+  EXPECT_EQ(s.splitTrack(fx.key(0, 1)), -1) << "at its first frame: nothing to split";
+  const int split = s.splitTrack(fx.key(3, 1));
+  EXPECT_EQ(split, 2);
+  ASSERT_EQ(s.tracks().size(), 3U);
+  EXPECT_EQ(s.track(fx.key(2, 1))->persons.size(), 3U);
+  EXPECT_EQ(s.track({4, 1})->id, 2);
+  std::string why;
+  EXPECT_FALSE(s.mergeTracks(fx.key(0, 0), {4, 1}, &why)) << "both in every frame";
+  EXPECT_NE(why.find("both have a person in frame"), std::string::npos) << why;
+  ASSERT_TRUE(s.mergeTracks(fx.key(0, 1), {4, 1}, &why)) << why;
+  EXPECT_EQ(s.tracks().size(), 2U);
+  EXPECT_EQ(s.track({4, 1})->id, 1);
+  ASSERT_TRUE(s.undo());
+  EXPECT_EQ(s.track({4, 1})->id, 2) << "merge undone";
+  ASSERT_TRUE(s.undo());
+  EXPECT_EQ(s.track({4, 1})->id, 1) << "split undone";
+  EXPECT_FALSE(s.undo());
+  ASSERT_TRUE(s.redo());
+  EXPECT_EQ(s.deleteTrack(fx.key(0, 0)), 6);
+  for (std::size_t f = 0; f < TrackFixture::kFrames; ++f) EXPECT_TRUE(fx.of(f, 0).deleted);
+  ASSERT_TRUE(s.undo());
+  for (std::size_t f = 0; f < TrackFixture::kFrames; ++f) EXPECT_FALSE(fx.of(f, 0).deleted);
+
+  // Lock the shape of track 0 at frame 2's betas (made different first).
+  StudioPerson& p2 = const_cast<StudioPerson&>(fx.of(2, 0));
+  p2.result.params.betas(0) += 1.0;
+  EXPECT_EQ(s.lockShape(fx.key(2, 0)), 6);
+  s.waitIdle();
+  EXPECT_TRUE(s.track(fx.key(0, 0))->shape_locked);
+  for (std::size_t f = 0; f < TrackFixture::kFrames; ++f)
+    EXPECT_NEAR(fx.of(f, 0).result.params.betas(0), p2.result.params.betas(0), 1e-6) << f;
+  ASSERT_TRUE(
+      s.moveJoint(fx.key(1, 0), 20,
+                  fx.of(1, 0).result.joints.row(20).transpose() + Eigen::Vector3d(0, 0, 0.2)));
+  s.waitIdle();
+  EXPECT_NEAR(fx.of(1, 0).result.params.betas(0), p2.result.params.betas(0), 0.01)
+      << "a refit keeps a locked shape";
+  ASSERT_TRUE(s.setKeyframe(fx.key(1, 0), true));
+  ASSERT_TRUE(s.moveJoint(fx.key(1, 0), 18, fx.of(1, 0).result.joints.row(18).transpose()));
+  EXPECT_EQ(s.propagate(fx.key(1, 0), 1), 1);
+  s.waitIdle();
+
+  // The project holds it all; a fresh document reads it back.
+  const fs::path project = fx.dir / "project.json";
+  fx.doc->saveProject(project);
+  const nlohmann::json j = readJsonFile(project);
+  EXPECT_EQ(j.at("version"), 2);
+  auto doc2 = std::make_shared<Document>(
+      std::make_shared<const BodyModel>(openBody()),
+      std::make_shared<const PosePrior>(test::shippedPosePrior()), fx.doc->options());
+  doc2->loadProject(project);
+  const StudioFrame f1 = doc2->loadFrame(1), f2 = doc2->loadFrame(2), f4 = doc2->loadFrame(4);
+  auto ofTrack = [](const StudioFrame& f, int track) {
+    for (const StudioPerson& p : f.persons)
+      if (p.result.track_id == track) return p;
+    throw std::runtime_error("no such track");
+  };
+  EXPECT_TRUE(ofTrack(f1, 0).keyframe);
+  EXPECT_TRUE(ofTrack(f1, 0).shape_locked);
+  EXPECT_EQ(ofTrack(f2, 0).propagated_from, 1);
+  EXPECT_EQ(ofTrack(f4, 2).result.id, 1) << "the split, saved";
+
+  // A version 1 project (no track keys): the persons keep the results' track ids.
+  nlohmann::json v1 = j;
+  v1["version"] = 1;
+  for (auto& frame : v1.at("frames"))
+    for (auto& person : frame.at("persons"))
+      for (const char* k : {"track_id", "keyframe", "propagated_from", "shape_locked"})
+        person.erase(k);
+  writeJsonFile(fx.dir / "v1.json", v1);
+  doc2->loadProject(fx.dir / "v1.json");
+  const StudioFrame g4 = doc2->loadFrame(4);
+  EXPECT_EQ(ofTrack(g4, 1).result.id, 1) << "the results' track";
+  EXPECT_FALSE(ofTrack(g4, 1).keyframe);
+  // A bad track key names the field.
+  nlohmann::json bad = j;
+  bad["frames"][0]["persons"][0]["track_id"] = "four";
+  writeJsonFile(fx.dir / "bad.json", bad);
+  try {
+    doc2->loadProject(fx.dir / "bad.json");
+    ADD_FAILURE() << "a string track_id was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("track_id"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

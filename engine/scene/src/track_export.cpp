@@ -22,8 +22,9 @@ Eigen::Quaterniond quaternionOf(const Eigen::Vector3d& axis_angle) {
   return Eigen::Quaterniond(axisAngleToMatrix(axis_angle));
 }
 
-// The body a fraction `s` of the way from `a` to `b`.
-BodyParams between(const BodyParams& a, const BodyParams& b, double s) {
+}  // namespace
+
+BodyParams interpolateBody(const BodyParams& a, const BodyParams& b, double s) {
   BodyParams p = a;
   for (int j = 0; j < kNumJoints; ++j) {
     const Eigen::Quaterniond q =
@@ -35,7 +36,41 @@ BodyParams between(const BodyParams& a, const BodyParams& b, double s) {
   return p;
 }
 
-}  // namespace
+TrackMotion trackMotion(std::string sequence, int track_id,
+                        const std::vector<std::pair<std::size_t, BodyParams>>& seen,
+                        const std::vector<std::string>& frame_ids, Eigen::VectorXd betas,
+                        double framerate) {
+  TrackMotion m;
+  m.sequence = std::move(sequence);
+  track_id = track_id;
+  m.framerate = framerate;
+  m.betas = std::move(betas);
+  if (seen.empty()) return m;
+  if (m.betas.size() == 0) {  // no track shape: the median of the frames' betas
+    m.betas = seen[0].second.betas;
+    for (Eigen::Index c = 0; c < m.betas.size(); ++c) {
+      std::vector<double> v;
+      for (const auto& [at, b] : seen) v.push_back(b.betas(c));
+      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+      m.betas(c) = v[v.size() / 2];
+    }
+  }
+  for (std::size_t k = 0; k < seen.size(); ++k) {
+    if (k > 0) {
+      const std::size_t gap = seen[k].first - seen[k - 1].first;
+      for (std::size_t g = 1; g < gap; ++g) {
+        m.frames.push_back(frame_ids.at(seen[k - 1].first + g));
+        m.observed.push_back(false);
+        m.bodies.push_back(interpolateBody(seen[k - 1].second, seen[k].second,
+                                           static_cast<double>(g) / static_cast<double>(gap)));
+      }
+    }
+    m.frames.push_back(frame_ids.at(seen[k].first));
+    m.observed.push_back(true);
+    m.bodies.push_back(seen[k].second);
+  }
+  return m;
+}
 
 std::vector<TrackMotion> readTrackMotions(const std::filesystem::path& results_dir,
                                           double framerate) {
@@ -62,11 +97,8 @@ std::vector<TrackMotion> readTrackMotions(const std::filesystem::path& results_d
       std::map<std::string, std::size_t> position;
       for (std::size_t i = 0; i < frame_ids.size(); ++i) position[frame_ids[i]] = i;
       for (const auto& t : seq.at("tracks")) {
-        TrackMotion m;
-        m.sequence = seq.at("sequence").get<std::string>();
-        m.track_id = t.at("track_id").get<int>();
-        m.framerate = framerate;
-        m.betas =
+        const int track_id = t.at("track_id").get<int>();
+        const Eigen::VectorXd betas =
             Eigen::Map<const Eigen::VectorXd>(t.at("betas").get<std::vector<double>>().data(),
                                               static_cast<Eigen::Index>(t.at("betas").size()));
         std::vector<std::pair<std::size_t, BodyParams>> seen;  // (position, body)
@@ -74,45 +106,23 @@ std::vector<TrackMotion> readTrackMotions(const std::filesystem::path& results_d
           const std::string frame = id.get<std::string>();
           if (position.count(frame) == 0)
             throw InputError(fmt::format("{}: track {}: frame '{}' is not in the sequence",
-                                         file.string(), m.track_id, frame));
+                                         file.string(), track_id, frame));
           const FrameResult& r = frameResult(frame);
           const auto p = std::find_if(r.persons.begin(), r.persons.end(), [&](const auto& q) {
-            return q.track_id == m.track_id && q.reconstructed;
+            return q.track_id == track_id && q.reconstructed;
           });
           if (p == r.persons.end())
             throw InputError(
                 fmt::format("{}: no reconstructed person of track {} (run hmr run "
                             "on the sequence again)",
-                            (results_dir / (frame + ".json")).string(), m.track_id));
+                            (results_dir / (frame + ".json")).string(), track_id));
           BodyParams body = p->params;
           body.transl += r.origin;
           seen.emplace_back(position[frame], body);
         }
         if (seen.empty()) continue;
-        if (m.betas.size() == 0) {  // no track shape: the median of the frames' betas
-          m.betas = seen[0].second.betas;
-          for (Eigen::Index c = 0; c < m.betas.size(); ++c) {
-            std::vector<double> v;
-            for (const auto& [at, b] : seen) v.push_back(b.betas(c));
-            std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-            m.betas(c) = v[v.size() / 2];
-          }
-        }
-        for (std::size_t k = 0; k < seen.size(); ++k) {
-          if (k > 0) {
-            const std::size_t gap = seen[k].first - seen[k - 1].first;
-            for (std::size_t g = 1; g < gap; ++g) {
-              m.frames.push_back(frame_ids[seen[k - 1].first + g]);
-              m.observed.push_back(false);
-              m.bodies.push_back(between(seen[k - 1].second, seen[k].second,
-                                         static_cast<double>(g) / static_cast<double>(gap)));
-            }
-          }
-          m.frames.push_back(frame_ids[seen[k].first]);
-          m.observed.push_back(true);
-          m.bodies.push_back(seen[k].second);
-        }
-        out.push_back(std::move(m));
+        out.push_back(trackMotion(seq.at("sequence").get<std::string>(), track_id, seen, frame_ids,
+                                  betas, framerate));
       }
     }
   });

@@ -12,6 +12,7 @@
 // interpolated), so both files hold one row per frame from the track's first to its last.
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hmr/body/body_model.h"
@@ -27,6 +28,18 @@ struct TrackMotion {
   Eigen::VectorXd betas;            // the track's shape (the median of its frames' betas)
   double framerate = 10;
 };
+
+// The body a fraction `s` of the way from `a` to `b`: each joint's rotation slerped, the
+// translation and the betas interpolated linearly.
+BodyParams interpolateBody(const BodyParams& a, const BodyParams& b, double s);
+
+// A track's motion from the frames it was seen in: `seen` holds (position in `frame_ids`, body)
+// in time order; the frames between two of them are filled in. Empty `betas`: the median of the
+// seen bodies' betas.
+TrackMotion trackMotion(std::string sequence, int track_id,
+                        const std::vector<std::pair<std::size_t, BodyParams>>& seen,
+                        const std::vector<std::string>& frame_ids, Eigen::VectorXd betas,
+                        double framerate);
 
 // Every track of every sequence in `results_dir` (hmr::InputError naming the file when
 // tracks.json or a frame result is missing or does not hold the track's person).
