@@ -313,13 +313,7 @@ void addExportTracksCommand(CLI::App& app) {
     const std::vector<TrackMotion> motions = readTrackMotions(*results, *framerate);
     const BodyModel model = loadBodyModel(resolveModelPath(*model_path));
     createDirectories(*out);
-    for (const TrackMotion& m : motions) {
-      std::string stem = m.sequence;
-      std::replace(stem.begin(), stem.end(), '/', '_');
-      stem += fmt::format("{}track_{}", stem.empty() ? "" : "_", m.track_id);
-      writeAmassNpz(*out / (stem + ".npz"), m);
-      writeTrackBvh(*out / (stem + ".bvh"), m, model);
-    }
+    for (const TrackMotion& m : motions) writeTrackMotionFiles(*out, m, model);
     fmt::print("{} tracks from {} -> {} (.npz in the AMASS layout, .bvh)\n", motions.size(),
                results->string(), out->string());
   });

@@ -13,7 +13,8 @@ endif()
 set(CMAKE_AUTOMOC ON)
 # Everything but main(): the GUI tests drive the same window.
 add_library(hmr_studio STATIC render_view.cpp main_window.cpp main_window_menus.cpp main_window_files.cpp
-                              main_window_persons.cpp failure_panel.cpp)
+                              main_window_persons.cpp main_window_tracks.cpp failure_panel.cpp
+                              track_panel.cpp)
 target_include_directories(hmr_studio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hmr_studio PUBLIC hmr_studio_document hmr_app_common hmr::widgets hmr::scene hmr_plugins
                       Qt5::Widgets Qt5::Concurrent fmt::fmt nlohmann_json::nlohmann_json PRIVATE hmr_warnings)

@@ -157,12 +157,16 @@ void MainWindow::buildUi() {
   connect(failure_timer_, &QTimer::timeout, this, [this] {
     failures_->refresh();
     failures_->showPerson(frame_, person_);
+    refreshTracks();
   });
   connect(failures_, &FailurePanel::personActivated, this, [this](std::size_t f, int person) {
     goToFrame(f);
     if (doc_->isLoaded(f)) selectPerson(person);
   });
   connect(failures_, &FailurePanel::loadAllRequested, this, &MainWindow::loadAllFrames);
+  buildTrackUi();
+  tabifyDockWidget(dock, findChild<QDockWidget*>("tracksDock"));
+  dock->raise();
 
   // The timeline.
   auto* bar = new QToolBar("Timeline", this);

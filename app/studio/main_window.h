@@ -6,6 +6,7 @@
 #include <QFutureWatcher>
 #include <QMainWindow>
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <optional>
 
@@ -28,6 +29,7 @@ namespace hmr::studio {
 
 class RenderView;
 class FailurePanel;
+class TrackPanel;
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
@@ -68,6 +70,19 @@ class MainWindow : public QMainWindow {
   void addPersonAt(const Eigen::Vector3d& seed);
   void resetJoint(int joint);
   void resetAllJoints();
+
+  // Tracks (the track panel's buttons and the Track menu; session.h): the selected person's
+  // track. Edits that reach other frames load every frame first (on a worker, with progress)
+  // and run when that is done; each is one undo step.
+  void propagateSelected(int count);  // > 0: the following frames, < 0: the preceding ones
+  void toggleKeyframe();
+  void interpolateKeyframes();
+  bool mergeSelectedTrackWith(int track_id);  // that track joins the selected one
+  void splitSelectedTrack();
+  void deleteSelectedTrack();
+  void lockSelectedShape();
+  bool exportSelectedTrackTo(const std::filesystem::path& dir);  // .npz (AMASS) and .bvh
+  TrackPanel* trackPanel() { return tracks_panel_; }
 
   // Drag simulation for tests and the mouse: a drag of `joint` of the selected person.
   void beginJointDrag(int joint);
@@ -125,6 +140,13 @@ class MainWindow : public QMainWindow {
   void exportAll();
   void showAbout();
   void loadAllFrames();  // every frame not loaded yet, on a worker (the failure panel)
+  // Runs `action` now when every frame is loaded, else after loadAllFrames() finishes (not
+  // when it is cancelled); a newer action replaces a waiting one.
+  void whenAllLoaded(const QString& what, std::function<void()> action);
+  void buildTrackUi();
+  void buildTrackMenu();
+  void refreshTracks();
+  void followTrack();  // the followed track's person selected in the frame shown
   void scheduleFailureRefresh();
   void showError(const QString& title, const QString& message);
   StudioPerson* current();
@@ -159,6 +181,9 @@ class MainWindow : public QMainWindow {
   QAction* ground_action_ = nullptr;
   QAction* wire_action_ = nullptr;
   FailurePanel* failures_ = nullptr;
+  TrackPanel* tracks_panel_ = nullptr;
+  std::function<void()> after_load_all_;
+  std::optional<std::pair<std::string, int>> followed_;  // (sequence, track id)
   QSlider* level_slider_ = nullptr;
   QLabel* level_label_ = nullptr;
   int level_ = 0;  // the mesh hierarchy level drawn (0: full mesh)

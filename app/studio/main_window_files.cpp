@@ -150,6 +150,7 @@ void MainWindow::goToFrame(std::size_t index) {
     // The status bar describes the frame shown (not a refit or a person of the last one).
     status_->setText(q(fmt::format("frame {}: {} persons", doc_->frameRef(index).id,
                                    doc_->frame(index).persons.size())));
+    followTrack();
     emit frameReady(index);
     return;
   }
@@ -189,6 +190,7 @@ void MainWindow::goToFrame(std::size_t index) {
     } else if (doc_->isLoaded(frame_)) {
       person_ = -1;
       rebuildScene();
+      followTrack();
       emit frameReady(frame_);
     }
   });
@@ -310,6 +312,9 @@ void MainWindow::loadAllFrames() {
           if (!loading_) endJob();
           status_->setText(token->cancelled() ? "loading cancelled" : "every frame loaded");
           scheduleFailureRefresh();
+          std::function<void()> action = std::move(after_load_all_);
+          after_load_all_ = nullptr;
+          if (action && !token->cancelled()) action();
         },
         Qt::QueuedConnection);
   });

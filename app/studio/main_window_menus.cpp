@@ -142,6 +142,8 @@ void MainWindow::buildMenus() {
       play_timer_->start();
   });
 
+  buildTrackMenu();
+
   QMenu* help = menuBar()->addMenu("&Help");
   help->addAction("&About HMR Studio", this, &MainWindow::showAbout);
 }

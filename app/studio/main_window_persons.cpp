@@ -146,10 +146,12 @@ void MainWindow::selectPerson(int index) {
   refreshPersonView();
   refreshTable();
   if (!failure_timer_->isActive()) failures_->showPerson(frame_, person_);
+  refreshTracks();
   if (const StudioPerson* sp = current()) {
-    status_->setText(
-        q(fmt::format("person {}: {} points, {:.1f} m{}", sp->result.id, sp->result.num_points,
-                      sp->result.distance, sp->deleted ? " (deleted)" : "")));
+    status_->setText(q(
+        fmt::format("person {}{}: {} points, {:.1f} m{}", sp->result.id,
+                    sp->result.track_id >= 0 ? fmt::format(" (track {})", sp->result.track_id) : "",
+                    sp->result.num_points, sp->result.distance, sp->deleted ? " (deleted)" : "")));
   }
 }
 

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "document.h"
+#include "hmr/scene/track_export.h"
 
 namespace hmr::studio {
 
@@ -111,11 +112,11 @@ class Session {
   // Edits that reach other frames change only loaded frames: the window loads them first.
   std::vector<TrackInfo> tracks() const;
   std::optional<TrackInfo> track(const PersonKey& key) const;  // the track of `key`'s person
-  // Carries the corrections of `key` to the next `count` frames of its track (count < 0: the
-  // preceding ones): each user-set keypoint, as a position in the body's root frame (pelvis
-  // and global orientation of the reference body), placed on each frame's reference body;
-  // those frames' other corrections stay. The frames changed are marked propagated from
-  // key.frame. Returns how many persons changed.
+  // Carries the corrections of `key` to its track's persons in the next `count` frames
+  // (count < 0: the preceding ones; frames the track missed count too): each user-set keypoint, as
+  // a position in the body's root frame (pelvis and global orientation of the reference body),
+  // placed on each frame's reference body; those frames' other corrections stay. The frames changed
+  // are marked propagated from key.frame. Returns how many persons changed.
   int propagate(const PersonKey& key, int count);
   bool setKeyframe(const PersonKey& key, bool on);
   // Between each two consecutive keyframes of key's track: the frames' corrections are the
@@ -131,6 +132,10 @@ class Session {
   int deleteTrack(const PersonKey& key);  // every person of the track deleted
   // Every person of key's track takes key's betas and keeps them in corrections (shape_locked).
   int lockShape(const PersonKey& key, bool on = true);
+
+  // The track's motion as the loaded frames show it now (corrections included; deleted
+  // persons left out), for writeTrackMotionFiles (hmr/scene/track_export.h).
+  TrackMotion trackMotion(const TrackInfo& track, double framerate = 10) const;
 
   bool canUndo() const { return done_ > 0; }
   bool canRedo() const { return done_ < history_.size(); }

@@ -71,12 +71,10 @@ int Session::propagate(const PersonKey& key, int count) {
   if (source == nullptr || !t || count == 0 || source->userSetCount() == 0 ||
       !source->result.reconstructed)
     return 0;
-  const auto at = std::find(t->persons.begin(), t->persons.end(), key) - t->persons.begin();
-  std::vector<PersonKey> targets;
-  for (long k = 1; k <= std::abs(count); ++k) {
-    const long i = count > 0 ? at + k : at - k;
-    if (i < 0 || i >= static_cast<long>(t->persons.size())) break;
-    targets.push_back(t->persons[static_cast<std::size_t>(i)]);
+  std::vector<PersonKey> targets;  // the track's persons within `count` frames of key's
+  for (const PersonKey& p : t->persons) {
+    const long d = static_cast<long>(p.frame) - static_cast<long>(key.frame);
+    if (d != 0 && (count > 0 ? d > 0 && d <= count : d < 0 && d >= count)) targets.push_back(p);
   }
   const BodyModel& model = doc_->model();
   const RootFrame from = rootFrame(model, source->reference);
@@ -224,6 +222,25 @@ int Session::lockShape(const PersonKey& key, bool on) {
                     if (on && p.result.reconstructed && p.reference.betas.size() == betas.size())
                       p.reference.betas = betas;
                   });
+}
+
+TrackMotion Session::trackMotion(const TrackInfo& track, double framerate) const {
+  std::vector<std::string> frame_ids;
+  std::map<std::size_t, std::size_t> position;  // document frame -> index in frame_ids
+  for (std::size_t f = 0; f < doc_->frameCount(); ++f) {
+    if (sequenceOf(doc_->frameRef(f).id) != track.sequence) continue;
+    position[f] = frame_ids.size();
+    frame_ids.push_back(doc_->frameRef(f).id);
+  }
+  std::vector<std::pair<std::size_t, BodyParams>> seen;
+  for (const PersonKey& key : track.persons) {
+    const StudioPerson* p = person(key);
+    if (p == nullptr || p->deleted || !p->result.reconstructed) continue;
+    BodyParams body = p->result.params;
+    body.transl += doc_->frame(key.frame).frame.cloud.origin;
+    seen.emplace_back(position.at(key.frame), body);
+  }
+  return hmr::trackMotion(track.sequence, track.id, seen, frame_ids, {}, framerate);
 }
 
 }  // namespace hmr::studio

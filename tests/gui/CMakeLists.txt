@@ -7,7 +7,7 @@ if(NOT HMR_XVFB_RUN OR NOT TARGET hmr_studio)
 endif()
 find_package(Qt5 COMPONENTS Widgets Test REQUIRED)
 add_executable(test_studio_gui studio_gui_test.cpp)
-target_link_libraries(test_studio_gui PRIVATE hmr_studio Qt5::Test GTest::gtest hmr_malloc hmr_warnings)
+target_link_libraries(test_studio_gui PRIVATE hmr_studio hmr::sim Qt5::Test GTest::gtest hmr_malloc hmr_warnings)
 target_compile_definitions(test_studio_gui PRIVATE HMR_GUI_DATA="${CMAKE_BINARY_DIR}/tests/render/data"
                            HMR_TEST_MODEL="${HMR_DEFAULT_MODEL_PATH}"
                            HMR_TEST_PRIOR="${CMAKE_SOURCE_DIR}/resources/pose_prior.npz"
@@ -23,7 +23,7 @@ foreach(name OpenSelectDragRefitUndoRedoDeleteAddSaveReload QuickEditsOnTwoPerso
              FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns
              FailurePanelListsPersonsAndAChartClickSelectsOne LoadEveryFrameRunsOnAWorkerAndFillsThePanel
              LevelSliderShowsTheStoredHierarchyLevels ExportsPersonsMetricsAndViewImages
-             RightClickOnASetJointResetsIt ${net_case})
+             RightClickOnASetJointResetsIt TracksPropagateKeyframesSplitMergeUndoAndExport ${net_case})
   add_test(NAME StudioGui.${name}
            COMMAND ${HMR_XVFB_RUN} -a -s "-screen 0 1400x900x24" $<TARGET_FILE:test_studio_gui>
                    --gtest_filter=StudioGui.${name})

@@ -3,18 +3,22 @@
 // refits), undo, redo, delete a false person, add one by shift-clicking a cluster, save, reload
 // and compare; autosave and restore; a corrupt project changes nothing; a frame without cached
 // results is reconstructed on a worker thread while the window keeps running.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <QApplication>
 #include <QElapsedTimer>
 #include <QMouseEvent>
+#include <QPushButton>
 #include <QSlider>
+#include <QSpinBox>
 #include <QTableWidget>
 #include <QTest>
 #include <QTimer>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "document.h"
 #include "failure_panel.h"
@@ -24,9 +28,14 @@
 #include "hmr/io/mesh_io.h"
 #include "hmr/io/npy.h"
 #include "hmr/plugins/builtin_readers.h"
+#include "hmr/scene/frame_source.h"
+#include "hmr/scene/pipeline.h"
+#include "hmr/sim/sensor.h"
+#include "hmr/sim/synth.h"
 #include "hmr/solve/refit.h"
 #include "main_window.h"
 #include "render_view.h"
+#include "track_panel.h"
 
 #ifdef HMR_HAVE_NET
 #include "network_body.h"
@@ -572,6 +581,202 @@ TEST(StudioGui, RightClickOnASetJointResetsIt) {
   EXPECT_EQ(win.w->session().history().size(), 2U);
   win.w->undo();
   EXPECT_TRUE(win.person(1).user_set[static_cast<std::size_t>(knee)]);
+}
+
+namespace {
+
+// A generated 8-frame sequence of 3 walkers with results as `hmr run` writes them for a
+// sequence (track_id per person), the engine's bodies being the true ones with the left arm
+// wrong by the same rotations in every frame (what one correction propagated should fix).
+struct Sequence {
+  fs::path scene, results;
+  std::map<std::pair<std::size_t, int>, hmr::BodyParams> truth;  // (frame, track)
+};
+
+Sequence writeSequence(const fs::path& dir) {
+  hmr::builtinReaders();
+  const hmr::BodyModel model = hmr::loadBodyModel(HMR_TEST_MODEL);
+  hmr::SceneSynthOptions o;
+  o.persons = 3;
+  o.frames = 8;
+  o.seed = 77;
+  o.min_distance_m = 6;
+  o.max_distance_m = 12;
+  o.clutter = hmr::SceneClutter::kNone;
+  Sequence s{dir / "scene", dir / "results", {}};
+  hmr::writeScene(s.scene, model, nullptr, hmr::builtinSensor("hdl64e"), o);
+  hmr::FrameSource source(s.scene, {});
+  fs::create_directories(s.results);
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    const hmr::Frame f = source.read(i);
+    hmr::FrameResult r;
+    r.id = source.ref(i).id;
+    r.body_model = model.data().name;
+    r.origin = f.cloud.origin;
+    for (const hmr::PersonAnnotation& a : f.persons) {
+      if (!a.params || !a.box) continue;
+      s.truth[{i, a.id}] = *a.params;
+      hmr::PersonResult p;
+      p.id = a.id;
+      p.track_id = a.id;
+      p.reconstructed = true;
+      p.params = *a.params;
+      p.params.pose.row(16) += Eigen::RowVector3d(0.0, 0.0, 0.6);  // the left arm is wrong
+      p.params.pose.row(18) += Eigen::RowVector3d(0.0, 0.5, 0.0);
+      p.box = *a.box;
+      p.num_points = a.num_points;
+      p.person_score = 0.9;
+      p.engine = "test";
+      r.persons.push_back(p);
+    }
+    hmr::writeJsonFile(s.results / (r.id + ".json"), hmr::frameResultToJson(r));
+  }
+  return s;
+}
+
+}  // namespace
+
+// The studio's sequence loop: correct one person's arm on the first frame, propagate it with
+// the track panel's button (every frame is loaded first, on a worker), keyframes and the
+// interpolation between them, split and merge a track, each one undo step; the strip shows the
+// marks; the track is exported; the project keeps it all.
+TEST(StudioGui, TracksPropagateKeyframesSplitMergeUndoAndExport) {
+  const fs::path dir = tempDir("tracks");
+  const Sequence seq = writeSequence(dir);
+  Window win(dir);
+  ASSERT_TRUE(win.open(seq.scene, seq.results));
+  MainWindow& w = *win.w;
+  hmr::studio::TrackPanel* panel = w.trackPanel();
+  const hmr::BodyModel& model = win.doc->model();
+  auto index = [&](std::size_t frame, int track) {
+    const auto& persons = win.doc->frame(frame).persons;
+    for (std::size_t i = 0; i < persons.size(); ++i)
+      if (persons[i].result.track_id == track) return static_cast<int>(i);
+    return -1;
+  };
+  auto person = [&](std::size_t frame, int track) -> const StudioPerson& {
+    return win.doc->frame(frame).persons.at(static_cast<std::size_t>(index(frame, track)));
+  };
+  // The mean distance of the left elbow and wrist from the truth, for a body.
+  auto armErrorOf = [&](const hmr::BodyParams& body, std::size_t frame, int track) {
+    const hmr::JointPositions got = model.forward(body).joints;
+    const hmr::JointPositions want = model.forward(seq.truth.at({frame, track})).joints;
+    return ((got.row(18) - want.row(18)).norm() + (got.row(20) - want.row(20)).norm()) / 2;
+  };
+  auto armError = [&](std::size_t frame, int track) {
+    return armErrorOf(person(frame, track).result.params, frame, track);
+  };
+  const int track = win.doc->frame(0).persons.at(0).result.track_id;
+  ASSERT_GE(track, 0);
+  w.selectPerson(index(0, track));
+  EXPECT_TRUE(panel->selectedTrack().has_value());
+  const hmr::JointPositions want0 = model.forward(seq.truth.at({0, track})).joints;
+  for (int j : {18, 20}) w.moveJoint(j, want0.row(j).transpose());
+  ASSERT_TRUE(win.settle());
+  const std::size_t steps = w.session().history().size();
+
+  // Propagate over the next 5 frames: the button loads the other frames first.
+  panel->findChild<QSpinBox*>("propagateCount")->setValue(5);
+  EXPECT_FALSE(win.doc->isLoaded(3));
+  QTest::mouseClick(panel->button("propagateForward"), Qt::LeftButton);
+  ASSERT_TRUE(waitFor([&] { return w.session().history().size() == steps + 1 && !w.busy(); }));
+  std::map<std::size_t, double> engine_error;  // the engine's arm error per frame
+  for (std::size_t f = 1; f < 8; ++f) {
+    engine_error[f] = armErrorOf(person(f, track).reference, f, track);
+    ASSERT_GT(engine_error[f], 0.05) << "the engine's arm is wrong, frame " << f;
+  }
+  for (std::size_t f = 1; f <= 5; ++f) {
+    EXPECT_EQ(person(f, track).propagated_from, 0) << "frame " << f;
+    EXPECT_LT(armError(f, track), 0.5 * engine_error[f]) << "frame " << f;
+  }
+  EXPECT_EQ(person(6, track).propagated_from, -1);
+  const auto& cells = panel->strip()->cells();
+  ASSERT_EQ(cells.size(), 8U);
+  for (std::size_t f = 1; f <= 5; ++f) EXPECT_TRUE(cells[f].propagated) << f;
+  EXPECT_FALSE(cells[6].propagated);
+  w.undo();
+  ASSERT_TRUE(win.settle());
+  for (std::size_t f = 1; f <= 5; ++f) {
+    EXPECT_NEAR(armError(f, track), engine_error[f], 1e-9) << "undone in one step, frame " << f;
+    EXPECT_FALSE(panel->strip()->cells()[f].propagated);
+  }
+  w.redo();
+  ASSERT_TRUE(win.settle());
+  for (std::size_t f = 1; f <= 5; ++f) EXPECT_LT(armError(f, track), 0.5 * engine_error[f]);
+
+  // Keyframes on frames 0 and 7 (7 corrected by hand), the frames between interpolated.
+  w.goToFrame(0);
+  w.selectPerson(index(0, track));
+  QTest::mouseClick(panel->button("keyframe"), Qt::LeftButton);
+  w.goToFrame(7);
+  w.selectPerson(index(7, track));
+  const hmr::JointPositions want7 = model.forward(seq.truth.at({7, track})).joints;
+  for (int j : {18, 20}) w.moveJoint(j, want7.row(j).transpose());
+  QTest::mouseClick(panel->button("keyframe"), Qt::LeftButton);
+  ASSERT_TRUE(win.settle());
+  EXPECT_TRUE(panel->strip()->cells()[0].keyframe);
+  EXPECT_TRUE(panel->strip()->cells()[7].keyframe);
+  const std::size_t before_interpolation = w.session().history().size();
+  QTest::mouseClick(panel->button("interpolate"), Qt::LeftButton);
+  ASSERT_TRUE(win.settle());
+  EXPECT_EQ(w.session().history().size(), before_interpolation + 1);
+  for (std::size_t f = 1; f <= 6; ++f) {
+    EXPECT_LT(armError(f, track), 0.5 * engine_error[f]) << "interpolated, frame " << f;
+    EXPECT_TRUE(person(f, track).user_set[20]);
+  }
+  EXPECT_FALSE(person(6, track).user_set[16]) << "only the joints the keyframes corrected";
+  w.undo();
+  ASSERT_TRUE(win.settle());
+  EXPECT_EQ(person(6, track).userSetCount(), 0) << "interpolation undone";
+
+  // Split the track at frame 4, merge it back; undo both.
+  const std::size_t tracks = w.session().tracks().size();
+  w.goToFrame(4);
+  w.selectPerson(index(4, track));
+  QTest::mouseClick(panel->button("split"), Qt::LeftButton);
+  ASSERT_EQ(w.session().tracks().size(), tracks + 1);
+  ASSERT_GE(w.selectedPerson(), 0);
+  const int split =
+      win.doc->frame(4).persons.at(static_cast<std::size_t>(w.selectedPerson())).result.track_id;
+  ASSERT_GE(split, 0);
+  EXPECT_NE(split, track);
+  EXPECT_FALSE(panel->strip()->cells()[3].present) << "the strip shows the new track";
+  EXPECT_TRUE(panel->strip()->cells()[4].present);
+  w.goToFrame(2);
+  w.selectPerson(index(2, track));
+  ASSERT_TRUE(w.mergeSelectedTrackWith(split)) << w.lastError();
+  EXPECT_EQ(w.session().tracks().size(), tracks);
+  EXPECT_FALSE(w.mergeSelectedTrackWith(track)) << "a track with itself";
+  EXPECT_NE(w.lastError().find("the same track"), std::string::npos) << w.lastError();
+  w.undo();
+  EXPECT_EQ(w.session().tracks().size(), tracks + 1) << "merge undone";
+  w.undo();
+  EXPECT_EQ(w.session().tracks().size(), tracks) << "split undone";
+  EXPECT_GE(index(6, track), 0);
+
+  // Export: the AMASS-layout npz holds one row per frame of the track.
+  w.goToFrame(0);
+  w.selectPerson(index(0, track));
+  ASSERT_EQ(w.selectedPerson(), index(0, track));
+  ASSERT_EQ(person(0, track).result.track_id, track);
+  ASSERT_TRUE(w.exportSelectedTrackTo(dir / "export")) << w.lastError();
+  const hmr::NpzArchive npz = hmr::readNpz(dir / "export" / fmt::format("track_{}.npz", track),
+                                           [](const std::string& key) { return key != "gender"; });
+  EXPECT_EQ(npz.at("poses").shape, (std::vector<std::size_t>{8, 72}));
+  EXPECT_TRUE(fs::exists(dir / "export" / fmt::format("track_{}.bvh", track)));
+
+  // The project keeps the propagation and the keyframes.
+  ASSERT_TRUE(w.saveProject(dir / "project.json"));
+  auto doc2 = makeDocument();
+  doc2->loadProject(dir / "project.json");
+  const hmr::studio::StudioFrame f0 = doc2->loadFrame(0), f3 = doc2->loadFrame(3);
+  auto of = [&](const hmr::studio::StudioFrame& f) {
+    for (const StudioPerson& p : f.persons)
+      if (p.result.track_id == track) return p;
+    throw std::runtime_error("no person of the track");
+  };
+  EXPECT_TRUE(of(f0).keyframe);
+  EXPECT_EQ(of(f3).propagated_from, 0);
 }
 
 int main(int argc, char** argv) {

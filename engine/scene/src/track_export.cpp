@@ -42,7 +42,7 @@ TrackMotion trackMotion(std::string sequence, int track_id,
                         double framerate) {
   TrackMotion m;
   m.sequence = std::move(sequence);
-  track_id = track_id;
+  m.track_id = track_id;
   m.framerate = framerate;
   m.betas = std::move(betas);
   if (seen.empty()) return m;
@@ -195,6 +195,17 @@ std::string trackBvh(const TrackMotion& motion, const BodyModel& model) {
 void writeTrackBvh(const std::filesystem::path& path, const TrackMotion& motion,
                    const BodyModel& model) {
   writeFileAtomically(path, trackBvh(motion, model));
+}
+
+std::filesystem::path writeTrackMotionFiles(const std::filesystem::path& dir,
+                                            const TrackMotion& motion, const BodyModel& model) {
+  std::string stem = motion.sequence;
+  std::replace(stem.begin(), stem.end(), '/', '_');
+  stem += fmt::format("{}track_{}", stem.empty() ? "" : "_", motion.track_id);
+  const std::filesystem::path path = dir / stem;
+  writeAmassNpz(dir / (stem + ".npz"), motion);
+  writeTrackBvh(dir / (stem + ".bvh"), motion, model);
+  return path;
 }
 
 }  // namespace hmr

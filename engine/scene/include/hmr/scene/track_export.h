@@ -51,5 +51,9 @@ void writeAmassNpz(const std::filesystem::path& path, const TrackMotion& motion)
 std::string trackBvh(const TrackMotion& motion, const BodyModel& model);
 void writeTrackBvh(const std::filesystem::path& path, const TrackMotion& motion,
                    const BodyModel& model);
+// Both files of a track in `dir`: <sequence with '/' as '_'>_track_<id>.npz and .bvh (no
+// sequence: track_<id>); returns the path without the extension.
+std::filesystem::path writeTrackMotionFiles(const std::filesystem::path& dir,
+                                            const TrackMotion& motion, const BodyModel& model);
 
 }  // namespace hmr
