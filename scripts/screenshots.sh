@@ -60,5 +60,9 @@ if command -v xvfb-run > /dev/null && [ -x "$root/build/bin/hmr-studio" ]; then
   "$hmr" synth scene --persons 8 --frames 6 --seed 41 --out "$out/s6" --quiet > /dev/null
   "$hmr" run "$out/s6" --out "$out/s6r" --quiet > /dev/null
   studio "$out/s6" --results "$out/s6r" --person 3 --show failures --screenshot "$root/screenshots/studio_failures.png"
+  "$hmr" synth scene --persons 6 --frames 25 --seed 9201 --crossings 1 --groups 1 --idle-motion \
+    --out "$out/seq" --quiet > /dev/null
+  "$hmr" run "$out/seq" --out "$out/seqr" --quiet > /dev/null
+  studio "$out/seq" --results "$out/seqr" --person 3 --show tracks --screenshot "$root/screenshots/studio_tracks.png"
 fi
 echo "wrote screenshots/*.png"

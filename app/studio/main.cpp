@@ -48,8 +48,8 @@ int main(int argc, char** argv) {
                                    "MODE", "ask");
   const QCommandLineOption user("user", "Name stored as who changed a person", "NAME");
   const QCommandLineOption show(
-      "show", "With --screenshot: the panel in front: persons (default) or failures", "PANEL",
-      "persons");
+      "show", "With --screenshot: the panel in front: persons (default), failures or tracks",
+      "PANEL", "persons");
   const QCommandLineOption load_all(
       "load-all", "Load every frame in turn (as playback does), print the times and exit");
   const QCommandLineOption engine(
@@ -170,11 +170,12 @@ int main(int argc, char** argv) {
       if (persons[i].result.id == want) pick = static_cast<int>(i);
     }
     window.selectPerson(pick);
-    if (parser.value(show) == "failures") {  // every frame loaded, the failure panel in front
+    const QString panel = parser.value(show);
+    if (panel == "failures" || panel == "tracks") {  // every frame loaded, the panel in front
       window.startLoadAll();
       while (window.loadingAll()) QApplication::processEvents(QEventLoop::AllEvents, 50);
       QApplication::processEvents();
-      if (auto* dock = window.findChild<QDockWidget*>("failuresDock")) dock->raise();
+      if (auto* dock = window.findChild<QDockWidget*>(panel + "Dock")) dock->raise();
       window.failurePanel()->refresh();
       window.selectPerson(pick);
     }

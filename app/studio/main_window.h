@@ -146,7 +146,8 @@ class MainWindow : public QMainWindow {
   void buildTrackUi();
   void buildTrackMenu();
   void refreshTracks();
-  void followTrack();  // the followed track's person selected in the frame shown
+  // The followed track's person selected in the frame shown (while following, or `always`).
+  void followTrack(bool always = false);
   void scheduleFailureRefresh();
   void showError(const QString& title, const QString& message);
   StudioPerson* current();

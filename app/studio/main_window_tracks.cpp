@@ -25,8 +25,8 @@ void MainWindow::buildTrackUi() {
     if (doc_->isLoaded(f)) selectPerson(session_->index({f, id}));
   });
   connect(tracks_panel_, &TrackPanel::frameActivated, this, [this](std::size_t f) {
-    goToFrame(f);  // the followed track's person is selected there (followTrack)
-    if (!tracks_panel_->following() && doc_->isLoaded(f) && followed_) followTrack();
+    goToFrame(f);  // the track's person is selected there (once loaded: while following)
+    followTrack(true);
   });
   connect(tracks_panel_, &TrackPanel::propagateRequested, this, &MainWindow::propagateSelected);
   connect(tracks_panel_, &TrackPanel::keyframeRequested, this, &MainWindow::toggleKeyframe);
@@ -45,7 +45,7 @@ void MainWindow::buildTrackUi() {
     if (others.empty()) return;
     bool ok = false;
     const QString choice = QInputDialog::getItem(
-        this, "Merge tracks", q(fmt::format("Join this track into track {}:", t->id)), others, 0,
+        this, "Merge tracks", q(fmt::format("The track to join into track {}:", t->id)), others, 0,
         false, &ok);
     if (ok) mergeSelectedTrackWith(choice.section(' ', 0, 0).toInt());
   });
@@ -81,13 +81,14 @@ void MainWindow::buildTrackMenu() {
 void MainWindow::refreshTracks() {
   if (tracks_panel_ == nullptr) return;
   const StudioPerson* sp = current();
-  tracks_panel_->refresh(frame_, sp != nullptr ? sp->result.id : -1);
+  tracks_panel_->refresh(frame_, sp != nullptr ? sp->result.id : -1,
+                         tracks_panel_->following() ? followed_ : std::nullopt);
   if (const std::optional<TrackInfo> t = tracks_panel_->selectedTrack())
     followed_ = std::make_pair(t->sequence, t->id);
 }
 
-void MainWindow::followTrack() {
-  if (!followed_ || !tracks_panel_->following() || !doc_->isLoaded(frame_)) return;
+void MainWindow::followTrack(bool always) {
+  if (!followed_ || !(always || tracks_panel_->following()) || !doc_->isLoaded(frame_)) return;
   if (sequenceOf(doc_->frameRef(frame_).id) != followed_->first) return;
   const auto& persons = doc_->frame(frame_).persons;
   for (std::size_t i = 0; i < persons.size(); ++i) {

@@ -181,12 +181,15 @@ int TrackPanel::propagateCount() const {
   return count_->value();
 }
 
-void TrackPanel::refresh(std::size_t frame, int person_id) {
+void TrackPanel::refresh(std::size_t frame, int person_id,
+                         const std::optional<std::pair<std::string, int>>& shown) {
   const Document& doc = session_.document();
   std::size_t loaded = 0;
   for (std::size_t f = 0; f < doc.frameCount(); ++f) loaded += doc.isLoaded(f) ? 1 : 0;
   tracks_ = session_.tracks();
   selected_ = session_.track({frame, person_id});
+  for (const TrackInfo& t : tracks_)
+    if (!selected_ && shown && t.sequence == shown->first && t.id == shown->second) selected_ = t;
   summary_->setText(q(fmt::format("{} tracks in {} of {} frames loaded", tracks_.size(), loaded,
                                   doc.frameCount())));
   load_all_->setEnabled(loaded < doc.frameCount());

@@ -51,8 +51,10 @@ class TrackPanel : public QWidget {
 
  public:
   explicit TrackPanel(const Session& session, QWidget* parent = nullptr);
-  // The rows again, the track of the person (frame, id) selected, its strip.
-  void refresh(std::size_t frame, int person_id);
+  // The rows again, the track of the person (frame, id) selected (none: `shown`, the
+  // (sequence, track id) followed, when given), its strip with `frame` outlined.
+  void refresh(std::size_t frame, int person_id,
+               const std::optional<std::pair<std::string, int>>& shown = std::nullopt);
   std::optional<TrackInfo> selectedTrack() const { return selected_; }
   bool following() const;
   int propagateCount() const;
