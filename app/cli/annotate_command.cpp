@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
@@ -18,6 +19,7 @@
 #include "hmr/sim/synth.h"
 #include "hmr/solve/refit.h"
 #include "network_body.h"
+#include "session.h"
 
 namespace hmr::cli {
 namespace {
@@ -85,14 +87,125 @@ struct Row {
   }
 };
 
+// --tracks: every person-frame of a sequence brought under `target_m` MPJPE by the simulated
+// annotator, once frame by frame and once along the tracks with propagation, through the
+// studio's own Session (moveJoint, propagate, refits). A person-frame is corrected worst joint
+// first (the 15 evaluation joints, each moved to its true position at most once there) until
+// it is under the target or every joint is corrected ("unreached"); with propagation, each
+// person-frame corrected here then propagates its corrections over the next `window` frames of
+// its track before the annotator moves on (frames in time order): over the run of following
+// frames still at or above the target, as a user reading the track's strip would.
+struct SequenceCount {
+  int person_frames = 0, above_before = 0, corrections = 0, propagations = 0, unreached = 0;
+  double mpjpe_before = 0, mpjpe_after = 0, seconds = 0;
+  nlohmann::json json() const {
+    return {{"person_frames", person_frames},
+            {"above_target_before", above_before},
+            {"corrections", corrections},
+            {"propagations", propagations},
+            {"unreached", unreached},
+            {"mpjpe_before_cm", 100 * mpjpe_before},
+            {"mpjpe_after_cm", 100 * mpjpe_after},
+            {"seconds", seconds}};
+  }
+};
+
+SequenceCount annotateSequence(const std::shared_ptr<studio::Document>& doc, bool propagate,
+                               double target_m, int window, ProgressBar& bar,
+                               const std::string& what) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<int> all(kEvalJoints.size());
+  for (std::size_t e = 0; e < all.size(); ++e) all[e] = static_cast<int>(e);
+  // The true joints of each person-frame the engine matched to a true person.
+  std::map<std::pair<std::size_t, int>, JointPositions> truth;  // (frame, person id)
+  for (std::size_t f = 0; f < doc->frameCount(); ++f) {
+    bar.update({f, doc->frameCount(), what + ": frames"});
+    if (!doc->isLoaded(f)) doc->install(f, doc->loadFrame(f));
+    const studio::StudioFrame& frame = doc->frame(f);
+    for (const studio::StudioPerson& p : frame.persons) {
+      if (!p.result.reconstructed || p.result.annotation_id < 0) continue;
+      for (const PersonAnnotation& t : frame.frame.persons)
+        if (t.id == p.result.annotation_id && t.params)
+          truth[{f, p.result.id}] = doc->model().forward(*t.params).joints;
+    }
+  }
+  studio::Session session(doc);
+  SequenceCount n;
+  auto error = [&](const std::pair<std::size_t, int>& key) {
+    const studio::StudioPerson* p = session.person({key.first, key.second});
+    return jointError(p->result.joints, truth.at(key), all);
+  };
+  for (const auto& [key, t] : truth) {
+    const double e = error(key);
+    n.person_frames += 1;
+    n.above_before += e >= target_m ? 1 : 0;
+    n.mpjpe_before += e;
+  }
+  std::size_t done = 0;
+  for (const auto& [key, t] : truth) {  // in frame order
+    bar.update({done++, truth.size(), what});
+    const studio::PersonKey k{key.first, key.second};
+    std::vector<bool> fixed(kEvalJoints.size(), false);
+    int here = 0;
+    while (error(key) >= target_m) {
+      const studio::StudioPerson* p = session.person(k);
+      int worst = -1;
+      double worst_error = -1;
+      for (std::size_t e = 0; e < kEvalJoints.size(); ++e) {
+        const int j = kEvalJoints[e];
+        const double d = (p->result.joints.row(j) - t.row(j)).norm();
+        if (!fixed[e] && d > worst_error) {
+          worst_error = d;
+          worst = static_cast<int>(e);
+        }
+      }
+      if (worst < 0) {
+        n.unreached += 1;
+        break;
+      }
+      fixed[static_cast<std::size_t>(worst)] = true;
+      const int j = kEvalJoints[static_cast<std::size_t>(worst)];
+      session.moveJoint(k, j, t.row(j).transpose());
+      session.waitIdle();
+      n.corrections += 1;
+      here += 1;
+    }
+    // As a user reading the track's strip: propagated over the run of following frames that
+    // are still off (at most `window` frames), not over frames that are already right.
+    const std::optional<studio::TrackInfo> track =
+        propagate && here > 0 ? session.track(k) : std::nullopt;
+    int run = 0;
+    for (std::size_t i = 0; track && i < track->persons.size(); ++i) {
+      const studio::PersonKey& q = track->persons[i];
+      if (q.frame <= k.frame) continue;
+      if (q.frame > k.frame + static_cast<std::size_t>(window)) break;
+      const auto it = truth.find({q.frame, q.id});
+      if (it == truth.end() || error(it->first) < target_m) break;
+      run = static_cast<int>(q.frame - k.frame);
+    }
+    if (run > 0 && session.propagate(k, run) > 0) {
+      session.waitIdle();
+      n.propagations += 1;
+    }
+  }
+  for (const auto& [key, t] : truth) n.mpjpe_after += error(key);
+  if (n.person_frames > 0) {
+    n.mpjpe_before /= n.person_frames;
+    n.mpjpe_after /= n.person_frames;
+  }
+  n.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return n;
+}
+
 }  // namespace
 
 void addAnnotateCommand(CLI::App& app) {
   struct Args {
     std::filesystem::path data, input, results, json, weights, model, prior, refit;
     std::string split = "val", engine = "auto";
-    int count = 30, steps = 3;
-    bool turned = false, quiet = false, verbose = false;
+    int count = 30, steps = 3, window = 20;
+    double target_cm = 8;
+    bool turned = false, quiet = false, verbose = false, tracks = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -118,6 +231,17 @@ void addAnnotateCommand(CLI::App& app) {
   cmd->add_flag(
       "--turned", a->turned,
       "Start from the engine's bodies turned 180 degrees about the vertical (front/back flips)");
+  cmd->add_flag("--tracks", a->tracks,
+                "With --input (a sequence) and --results: bring every person-frame under "
+                "--target-cm, frame by frame and along the tracks with the studio's propagation; "
+                "corrections counted");
+  cmd->add_option("--target-cm", a->target_cm, "With --tracks: the MPJPE every person-frame needs")
+      ->check(CLI::Range(0.5, 100.0))
+      ->capture_default_str();
+  cmd->add_option("--propagate-frames", a->window,
+                  "With --tracks: how far each correction is propagated")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   cmd->add_option("--json", a->json, "Write the table as JSON");
   cmd->add_option("--refit", a->refit,
                   "Refit options JSON (default: the studio's; keys of RefitOptions)")
@@ -139,8 +263,40 @@ void addAnnotateCommand(CLI::App& app) {
       options.refit = refitOptionsFromJson(readJsonFile(a->refit), a->refit.string());
     options.pipeline.engine = resolveEngine(a->engine, a->weights);
     options.network = loadNetwork(options.pipeline.engine, model_path, a->weights);
-    studio::Document doc(model, prior, options);
     ProgressBar bar(!a->quiet);
+    if (a->tracks) {
+      if (a->input.empty() || a->results.empty())
+        throw InputError("annotate-sim --tracks: give --input (a sequence) and --results");
+      nlohmann::json out = {{"input", a->input.string()},
+                            {"target_cm", a->target_cm},
+                            {"propagate_frames", a->window}};
+      std::map<std::string, SequenceCount> counts;
+      for (const bool propagate : {false, true}) {
+        auto d = std::make_shared<studio::Document>(model, prior, options);
+        d->open(a->input, a->results);
+        const std::string name = propagate ? "per track, propagated" : "per frame";
+        counts[name] = annotateSequence(d, propagate, a->target_cm / 100, a->window, bar, name);
+        out[propagate ? "per_track" : "per_frame"] = counts[name].json();
+      }
+      bar.finish();
+      const SequenceCount &pf = counts["per frame"], &pt = counts["per track, propagated"];
+      fmt::print("{} person-frames of {}, {} at or above {:.1f} cm MPJPE (engine: {:.2f} cm)\n",
+                 pf.person_frames, a->input.string(), pf.above_before, a->target_cm,
+                 100 * pf.mpjpe_before);
+      fmt::print("{:<24} {:>12} {:>13} {:>10} {:>12} {:>8}\n", "annotator", "corrections",
+                 "propagations", "unreached", "MPJPE after", "seconds");
+      for (const auto& [name, c] : counts)
+        fmt::print("{:<24} {:>12} {:>13} {:>10} {:>9.2f} cm {:>8.0f}\n", name, c.corrections,
+                   c.propagations, c.unreached, 100 * c.mpjpe_after, c.seconds);
+      const double ratio = pt.corrections > 0 ? static_cast<double>(pf.corrections) /
+                                                    static_cast<double>(pt.corrections)
+                                              : 0;
+      fmt::print("per track with propagation: {:.2f}x fewer corrections\n", ratio);
+      out["fewer_corrections"] = ratio;
+      if (!a->json.empty()) writeJsonFile(a->json, out);
+      return;
+    }
+    studio::Document doc(model, prior, options);
 
     // The persons and their true bodies.
     std::vector<Case> cases;

@@ -113,10 +113,11 @@ class Session {
   std::vector<TrackInfo> tracks() const;
   std::optional<TrackInfo> track(const PersonKey& key) const;  // the track of `key`'s person
   // Carries the corrections of `key` to its track's persons in the next `count` frames
-  // (count < 0: the preceding ones; frames the track missed count too): each user-set keypoint, as
-  // a position in the body's root frame (pelvis and global orientation of the reference body),
-  // placed on each frame's reference body; those frames' other corrections stay. The frames changed
-  // are marked propagated from key.frame. Returns how many persons changed.
+  // (count < 0: the preceding ones; frames the track missed count too): each user-set keypoint
+  // as its displacement from the reference body's joint, in the body's root frame (the global
+  // orientation), added to each frame's own reference joint, so the frames keep the motion
+  // the engine saw and take the correction; those frames' other corrections stay. The frames
+  // changed are marked propagated from key.frame. Returns how many persons changed.
   int propagate(const PersonKey& key, int count);
   bool setKeyframe(const PersonKey& key, bool on);
   // Between each two consecutive keyframes of key's track: the frames' corrections are the

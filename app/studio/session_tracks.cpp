@@ -12,15 +12,14 @@
 namespace hmr::studio {
 namespace {
 
-// The root frame of a body: its pelvis and global orientation.
+// A body's global orientation and joints.
 struct RootFrame {
   Eigen::Matrix3d rotation;
-  Eigen::Vector3d pelvis;
+  JointPositions joints;
 };
 
 RootFrame rootFrame(const BodyModel& model, const BodyParams& params) {
-  return {axisAngleToMatrix(params.pose.row(0).transpose()),
-          model.forward(params).joints.row(0).transpose()};
+  return {axisAngleToMatrix(params.pose.row(0).transpose()), model.forward(params).joints};
 }
 
 }  // namespace
@@ -78,10 +77,11 @@ int Session::propagate(const PersonKey& key, int count) {
   }
   const BodyModel& model = doc_->model();
   const RootFrame from = rootFrame(model, source->reference);
-  std::vector<Eigen::Vector3d> local(kNumJoints);  // the corrections in the source's root frame
+  // Each correction as a displacement from the reference's joint, in the body's root frame.
+  std::vector<Eigen::Vector3d> local(kNumJoints);
   for (int j = 0; j < kNumJoints; ++j)
     local[static_cast<std::size_t>(j)] =
-        from.rotation.transpose() * (source->keypoints.row(j).transpose() - from.pelvis);
+        from.rotation.transpose() * (source->keypoints.row(j) - from.joints.row(j)).transpose();
   const std::array<bool, kNumJoints> set = source->user_set;
   const bool locked = source->shape_locked;
   return editMany(
@@ -92,7 +92,7 @@ int Session::propagate(const PersonKey& key, int count) {
         for (int j = 0; j < kNumJoints; ++j) {
           if (!set[static_cast<std::size_t>(j)]) continue;
           p.keypoints.row(j) =
-              (to.rotation * local[static_cast<std::size_t>(j)] + to.pelvis).transpose();
+              to.joints.row(j) + (to.rotation * local[static_cast<std::size_t>(j)]).transpose();
           p.user_set[static_cast<std::size_t>(j)] = true;
         }
         p.edited = true;

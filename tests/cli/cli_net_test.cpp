@@ -158,6 +158,47 @@ TEST(Cli, NoLibraryNoiseInInferAndRun) {
     EXPECT_EQ(all.find(noise), std::string::npos) << "'" << noise << "' in:\n" << all;
 }
 
+// hmr annotate-sim on a sequence run: the per-step table (--steps), and --tracks, which brings
+// every person-frame under the target frame by frame and along the tracks with the studio's
+// propagation and counts the corrections.
+TEST(Cli, AnnotateSimStepsAndAlongTracks) {
+  test::TempDir dir;
+  CliRun r = runHmr("synth scene --persons 3 --frames 4 --seed 12 --clutter none --quiet --out " +
+                    (dir / "seq").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = runHmr("run " + (dir / "seq").string() + " --quiet --out " + (dir / "res").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string input =
+      " --input " + (dir / "seq").string() + " --results " + (dir / "res").string();
+  r = runHmr("annotate-sim" + input + " --steps 2 --quiet --json " + (dir / "a.json").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json steps = readJsonFile(dir / "a.json").at("steps");
+  ASSERT_EQ(steps.size(), 4U) << "engine, refit without change, 2 corrections";
+  EXPECT_LE(steps[3].at("mpjpe_cm").get<double>(), steps[0].at("mpjpe_cm").get<double>());
+
+  r = runHmr("annotate-sim" + input + " --tracks --target-cm 5 --quiet --json " +
+             (dir / "t.json").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("fewer corrections"), std::string::npos) << r.output;
+  const nlohmann::json t = readJsonFile(dir / "t.json");
+  for (const char* mode : {"per_frame", "per_track"}) {
+    const nlohmann::json& m = t.at(mode);
+    EXPECT_GT(m.at("person_frames").get<int>(), 0) << mode;
+    EXPECT_GE(m.at("corrections").get<int>(), m.at("above_target_before").get<int>())
+        << mode << ": every person-frame above the target needs a correction";
+    if (m.at("unreached").get<int>() == 0) {
+      EXPECT_LT(m.at("mpjpe_after_cm").get<double>(), 5.0) << mode;
+    }
+  }
+  EXPECT_EQ(t.at("per_frame").at("propagations"), 0);
+  EXPECT_EQ(t.at("per_frame").at("person_frames"), t.at("per_track").at("person_frames"));
+
+  r = runHmr("annotate-sim --tracks --input " + (dir / "seq").string() + " --quiet");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("give --input (a sequence) and --results"), std::string::npos)
+      << r.output;
+}
+
 }  // namespace
 }  // namespace hmr
 #endif
