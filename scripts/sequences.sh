@@ -23,6 +23,6 @@ for s in "${seeds[@]}"; do
   echo "seed $s:"
   grep -E '^ +(all|tracks|sequences) ' <<<"$log"
   if [ "${ANNOTATE:-0}" = 1 ]; then
-    "$hmr" annotate-sim --input "$out/s$s" --results "$out/r$s" --tracks --quiet | tail -4
+    "$hmr" annotate-sim --input "$out/s$s" --results "$out/r$s" --tracks --quiet | tail -5
   fi
 done
