@@ -25,6 +25,31 @@ namespace {
 
 using test::openBody;
 
+// An empty folder `name` (with seq/) in the temporary directory; the built-in readers.
+fs::path freshDir(const std::string& name) {
+  builtinReaders();
+  const fs::path dir = fs::temp_directory_path() / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir / "seq");
+  return dir;
+}
+
+// A document with small refits (one round of `iterations` over at most `max_points` points,
+// no turned hypotheses): the sanitizer build runs these tests too.
+std::shared_ptr<Document> smallRefitDocument(int iterations, int max_points) {
+  DocumentOptions o;
+  o.refit.fit.rounds = 1;
+  o.refit.fit.iterations_per_round = iterations;
+  o.refit.fit.max_points = max_points;
+  o.refit.drag_iterations = 3;
+  o.refit.drag_max_points = 30;
+  o.refit.flip_hypotheses = false;
+  o.user = "session-test";
+  static auto model = std::make_shared<const BodyModel>(openBody());
+  static auto prior = std::make_shared<const PosePrior>(test::shippedPosePrior());
+  return std::make_shared<Document>(model, prior, o);
+}
+
 // Two frames of three generated persons each, installed by hand (no engine run).
 struct Fixture {
   fs::path dir;
@@ -32,21 +57,8 @@ struct Fixture {
   std::unique_ptr<Session> session;
 
   explicit Fixture(const std::string& name) {
-    builtinReaders();
-    dir = fs::temp_directory_path() / ("hmr_session_test_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir / "seq");
-    DocumentOptions o;
-    o.refit.fit.rounds = 1;  // small refits: the sanitizer build runs these too
-    o.refit.fit.iterations_per_round = 6;
-    o.refit.fit.max_points = 60;
-    o.refit.drag_iterations = 3;
-    o.refit.drag_max_points = 30;
-    o.refit.flip_hypotheses = false;
-    o.user = "session-test";
-    static auto model = std::make_shared<const BodyModel>(openBody());
-    static auto prior = std::make_shared<const PosePrior>(test::shippedPosePrior());
-    doc = std::make_shared<Document>(model, prior, o);
+    dir = freshDir("hmr_session_test_" + name);
+    doc = smallRefitDocument(6, 60);
     const PoseSampler sampler(nullptr, openBody().numBetas());
     PersonSynthOptions po;
     po.occluder_probability = 0;
@@ -303,18 +315,8 @@ struct TrackFixture {
   std::map<std::pair<std::size_t, int>, BodyParams> truth;  // (frame, track) -> true body
 
   explicit TrackFixture(const std::string& name) {
-    builtinReaders();
-    dir = fs::temp_directory_path() / ("hmr_session_track_test_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir / "seq");
-    DocumentOptions o;
-    o.refit.fit.rounds = 1;
-    o.refit.fit.iterations_per_round = 8;
-    o.refit.fit.max_points = 80;
-    o.refit.flip_hypotheses = false;
-    static auto model = std::make_shared<const BodyModel>(openBody());
-    static auto prior = std::make_shared<const PosePrior>(test::shippedPosePrior());
-    doc = std::make_shared<Document>(model, prior, o);
+    dir = freshDir("hmr_session_track_test_" + name);
+    doc = smallRefitDocument(8, 80);
     const PoseSampler sampler(nullptr, openBody().numBetas());
     PersonSynthOptions po;
     po.occluder_probability = 0;
