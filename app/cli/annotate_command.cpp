@@ -239,7 +239,8 @@ void addAnnotateCommand(CLI::App& app) {
       ->check(CLI::Range(0.5, 100.0))
       ->capture_default_str();
   cmd->add_option("--propagate-frames", a->window,
-                  "With --tracks: how far each correction is propagated")
+                  "With --tracks: how far each correction is propagated at most (over the "
+                  "following frames still off)")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   cmd->add_option("--json", a->json, "Write the table as JSON");
