@@ -265,6 +265,8 @@ void addMergeCommand(CLI::App& app) {
         run.summary.tracking.options.enabled) {
       const BodyModel model = loadBodyModel(resolveModelPath(*model_path));
       trackMergedRun(*dir, run, model);
+    } else if (run.complete()) {
+      mergeShardTracks(*dir, run);  // shards that dealt whole sequences tracked their own
     }
     const std::filesystem::path file = out->empty() ? *dir / "summary.json" : *out;
     writeJsonFile(file, mergedRunToJson(run));

@@ -693,4 +693,31 @@ BatchSummary::Tracking trackMergedRun(const std::filesystem::path& dir, MergedRu
   return t;
 }
 
+std::size_t mergeShardTracks(const std::filesystem::path& dir, const MergedRun& run) {
+  std::vector<std::filesystem::path> parts;
+  for (const auto& summary : run.parts) {
+    const std::string name = summary.filename().string();  // summary_<i>_of_<N>.json
+    const std::filesystem::path tracks = dir / ("tracks_" + name.substr(8));
+    std::error_code ec;
+    if (name.rfind("summary_", 0) == 0 && std::filesystem::exists(tracks, ec))
+      parts.push_back(tracks);
+  }
+  if (parts.empty()) return 0;
+  std::vector<nlohmann::json> sequences;
+  for (const auto& path : parts) {
+    const nlohmann::json j = readJsonFile(path);
+    if (!j.is_object() || j.value("format", "") != "hmr-tracks" || !j.contains("sequences") ||
+        !j.at("sequences").is_array())
+      throw InputError(fmt::format("{}: not a tracks file (format 'hmr-tracks' with 'sequences')",
+                                   path.string()));
+    for (const nlohmann::json& seq : j.at("sequences")) sequences.push_back(seq);
+  }
+  std::stable_sort(sequences.begin(), sequences.end(), [](const auto& a, const auto& b) {
+    return a.value("sequence", "") < b.value("sequence", "");
+  });
+  writeJsonFile(dir / "tracks.json",
+                {{"format", "hmr-tracks"}, {"version", 1}, {"sequences", sequences}});
+  return sequences.size();
+}
+
 }  // namespace hmr

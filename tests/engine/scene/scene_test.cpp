@@ -11,6 +11,7 @@
 #include "hmr/io/json_file.h"
 #include "hmr/io/point_cloud.h"
 #include "hmr/scene/batch.h"
+#include "hmr/scene/track.h"
 #include "hmr/scene/verify.h"
 #include "hmr/sim/synth.h"
 #include "localization_result.h"
@@ -362,6 +363,44 @@ TEST(Batch, ShardBySequenceKeepsSequencesWhole) {
   EXPECT_EQ(got[1], (std::vector<std::size_t>{2, 4, 6}));
   options.shard_by = "frames";
   EXPECT_NE(options.Check().find("shard_by"), std::string::npos);
+}
+
+// Shards by sequence track their own sequences (tracks_<i>_of_<N>.json); the merge writes the
+// one tracks.json a single run would, the sequences by name, and only from the run's shards.
+TEST(Batch, ShardTracksMergeIntoOneTracksFile) {
+  test::TempDir dir;
+  auto sequence = [](const std::string& name, int id) {
+    SequenceTracks s;
+    s.sequence = name;
+    s.frame_ids = {name + "/0", name + "/1"};
+    Track t;
+    t.id = id;
+    t.frames = {0, 1};
+    s.tracks = {t};
+    s.person_ids = {{0, 0}};
+    return s;
+  };
+  writeJsonFile(dir / "tracks_0_of_2.json",
+                tracksToJson({sequence("walk", 0), sequence("idle", 1)}));
+  writeJsonFile(dir / "tracks_1_of_2.json", tracksToJson({sequence("run", 0)}));
+  writeJsonFile(dir / "tracks_0_of_3.json", tracksToJson({sequence("stale", 0)}));
+  MergedRun run;
+  run.parts = {dir / "summary_0_of_2.json", dir / "summary_1_of_2.json"};
+  EXPECT_EQ(mergeShardTracks(dir.path(), run), 3U);
+  const nlohmann::json merged = readJsonFile(dir / "tracks.json");
+  EXPECT_EQ(merged.at("format"), "hmr-tracks");
+  std::vector<std::string> names;
+  for (const auto& seq : merged.at("sequences")) names.push_back(seq.at("sequence"));
+  EXPECT_EQ(names, (std::vector<std::string>{"idle", "run", "walk"}));
+  EXPECT_EQ(merged.at("sequences")[1], tracksToJson({sequence("run", 0)}).at("sequences")[0]);
+  std::filesystem::remove(dir / "tracks.json");
+  run.parts = {dir / "summary_0_of_1.json"};
+  EXPECT_EQ(mergeShardTracks(dir.path(), run), 0U) << "no shard of the run wrote tracks";
+  EXPECT_FALSE(std::filesystem::exists(dir / "tracks.json"));
+  writeJsonFile(dir / "tracks_1_of_2.json", nlohmann::json{{"format", "other"}});
+  run.parts = {dir / "summary_0_of_2.json", dir / "summary_1_of_2.json"};
+  HMR_EXPECT_THROW_WITH(mergeShardTracks(dir.path(), run), InputError,
+                        "tracks_1_of_2.json: not a tracks file");
 }
 
 }  // namespace

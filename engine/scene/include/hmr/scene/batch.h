@@ -152,6 +152,12 @@ MergedRun mergeBatchSummaries(const std::filesystem::path& dir);
 // annotations come from the run's input when it can still be listed. hmr merge calls it.
 BatchSummary::Tracking trackMergedRun(const std::filesystem::path& dir, MergedRun& run,
                                       const BodyModel& model);
+// Shards that dealt whole sequences (--shard-by sequence) tracked their own and wrote
+// DIR/tracks_<i>_of_<N>.json beside their summary_<i>_of_<N>.json: the sequences of those of
+// `run`'s shards, sorted by name, into DIR/tracks.json (what one run writes). Returns how many
+// sequences; 0 (nothing written) when no shard wrote one. hmr::InputError naming the file when
+// one is not a tracks file. hmr merge calls it.
+std::size_t mergeShardTracks(const std::filesystem::path& dir, const MergedRun& run);
 nlohmann::json mergedRunToJson(const MergedRun& run);
 
 // What a batch run tells of each frame as soon as it is done (on the calling thread).
