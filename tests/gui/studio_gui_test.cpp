@@ -257,7 +257,7 @@ TEST(StudioGui, OpenSelectDragRefitUndoRedoDeleteAddSaveReload) {
   EXPECT_FALSE(w.session().modified());
   const nlohmann::json saved = hmr::readJsonFile(project);
   EXPECT_EQ(saved.at("format"), "hmr-studio-project");
-  EXPECT_EQ(saved.at("version"), 1);
+  EXPECT_EQ(saved.at("version"), hmr::studio::kProjectVersion);
   auto doc2 = makeDocument();
   doc2->loadProject(project);
   ASSERT_EQ(doc2->frameCount(), 1U);
