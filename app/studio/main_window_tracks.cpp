@@ -1,6 +1,8 @@
 // The studio window: the track panel and the Track menu (propagate, keyframes, merge, split,
 // delete, lock shape, export), following a track while playing.
 #include <QInputDialog>
+#include <algorithm>
+#include <set>
 
 #include "hmr/core/atomic_file.h"
 #include "hmr/scene/track.h"
@@ -38,11 +40,21 @@ void MainWindow::buildTrackUi() {
   connect(tracks_panel_, &TrackPanel::mergeRequested, this, [this] {
     const std::optional<TrackInfo> t = tracks_panel_->selectedTrack();
     if (!t) return;
+    // The tracks that could join: the sequence's others with no frame in common with this one.
+    std::set<std::size_t> frames;
+    for (const PersonKey& k : t->persons) frames.insert(k.frame);
     QStringList others;
-    for (const TrackInfo& o : session_->tracks())
-      if (o.sequence == t->sequence && o.id != t->id)
+    for (const TrackInfo& o : session_->tracks()) {
+      const bool apart = std::none_of(o.persons.begin(), o.persons.end(),
+                                      [&](const PersonKey& k) { return frames.count(k.frame); });
+      if (o.sequence == t->sequence && o.id != t->id && apart)
         others << q(fmt::format("{} ({} frames)", o.id, o.persons.size()));
-    if (others.empty()) return;
+    }
+    if (others.empty()) {
+      showError("Merge tracks",
+                q(fmt::format("every other track shares a frame with track {}", t->id)));
+      return;
+    }
     bool ok = false;
     const QString choice = QInputDialog::getItem(
         this, "Merge tracks", q(fmt::format("The track to join into track {}:", t->id)), others, 0,
