@@ -192,7 +192,10 @@ void MainWindow::updateUndoActions() {
 void MainWindow::onSessionChange(const SessionChange& c) {
   updateUndoActions();
   updateTitle();
-  if (c.key.frame != frame_ || !doc_->isLoaded(frame_)) return;  // shown when its frame is
+  if (c.key.frame != frame_ || !doc_->isLoaded(frame_)) {  // shown when its frame is
+    scheduleFailureRefresh();  // the panels (a track's strip) show other frames too
+    return;
+  }
   const int index = session_->index(c.key);
   if (c.body && c.drag) {
     ++drag_refits_;
@@ -230,22 +233,24 @@ void MainWindow::onSessionChange(const SessionChange& c) {
 
 void MainWindow::undo() {
   const std::size_t at = session_->historyPosition();
-  const std::optional<std::size_t> frame =
-      session_->dragging() || at == 0 ? std::nullopt
-                                      : std::optional(session_->history()[at - 1].key().frame);
+  const std::optional<std::size_t> frame = session_->dragging() || at == 0
+                                               ? std::nullopt
+                                               : std::optional(session_->history()[at - 1].frame());
   if (frame && *frame != frame_) goToFrame(*frame);
   const std::string what = session_->canUndo() ? session_->undoText() : std::string();
   session_->undo();
+  refreshTracks();
   if (!what.empty()) status_->setText(q("undone: " + what + " (Ctrl+Y redoes)"));
 }
 
 void MainWindow::redo() {
   const std::size_t at = session_->historyPosition();
   if (!session_->canRedo()) return;
-  const std::size_t frame = session_->history()[at].key().frame;
+  const std::size_t frame = session_->history()[at].frame();
   if (frame != frame_) goToFrame(frame);
   const std::string what = session_->redoText();
   session_->redo();
+  refreshTracks();
   status_->setText(q("redone: " + what));
 }
 

@@ -93,14 +93,14 @@ void Session::edit(const PersonKey& key, StudioPerson& p, std::string text, bool
   if (refit) p.refit_pending = true;
   doc_->touch(p);
   c.after = p;
-  push({std::move(text), {std::move(c)}});
+  push({std::move(text), {std::move(c)}, std::nullopt});
   if (refit) queueRefit(key, RefitMode::kFinal);
   notify({key});
 }
 
 int Session::editMany(std::string text, const std::vector<PersonKey>& keys, bool refit,
                       const std::function<void(const PersonKey&, StudioPerson&)>& change) {
-  Edit e{std::move(text), {}};
+  Edit e{std::move(text), {}, frame_};
   for (const PersonKey& key : keys) {
     StudioPerson* p = mutablePerson(key);
     if (p == nullptr) continue;
@@ -175,7 +175,7 @@ bool Session::deletePerson(const PersonKey& key) {
 bool Session::addPerson(std::size_t frame, StudioPerson person) {
   const PersonKey key{frame, person.result.id};
   if (frame >= doc_->frameCount() || !doc_->isLoaded(frame) || index(key) >= 0) return false;
-  push({fmt::format("Add person {}", key.id), {{key, std::nullopt, person}}});
+  push({fmt::format("Add person {}", key.id), {{key, std::nullopt, person}}, std::nullopt});
   apply(key, person, true);
   return true;
 }
@@ -215,8 +215,9 @@ void Session::endDrag() {
   if (p == nullptr || !p->refit_pending) return;  // never moved
   p->edited = true;
   doc_->touch(*p);
-  push(
-      {fmt::format("Move {} of person {}", jointName(d.joint), d.key.id), {{d.key, d.before, *p}}});
+  push({fmt::format("Move {} of person {}", jointName(d.joint), d.key.id),
+        {{d.key, d.before, *p}},
+        std::nullopt});
   queueRefit(d.key, RefitMode::kFinal);
   notify({d.key});
 }

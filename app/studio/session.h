@@ -51,7 +51,10 @@ struct PersonChange {
 struct Edit {
   std::string text;
   std::vector<PersonChange> changes;
-  const PersonKey& key() const { return changes.front().key; }  // the first (its frame is shown)
+  // The frame the edit was made on (undo and redo show it): a track edit's is the frame shown
+  // when it was made, which it may not change itself (a propagation from it).
+  std::optional<std::size_t> made_on;
+  std::size_t frame() const { return made_on ? *made_on : changes.front().key.frame; }
 };
 
 // A track: the persons with one track_id in the loaded frames of one sequence (hmr run links
