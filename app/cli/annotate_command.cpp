@@ -58,6 +58,24 @@ double jointError(const JointPositions& a, const JointPositions& b, const std::v
   return which.empty() ? 0 : s / static_cast<double>(which.size());
 }
 
+// The evaluation joint (index into kEvalJoints) farthest from the truth among those not
+// `touched` yet (-1: every one touched); its distance in `error`.
+int worstUntouched(const JointPositions& got, const JointPositions& truth,
+                   const std::vector<bool>& touched, double* error = nullptr) {
+  int worst = -1;
+  double worst_error = -1;
+  for (std::size_t e = 0; e < kEvalJoints.size(); ++e) {
+    const int k = kEvalJoints[e];
+    const double d = (got.row(k) - truth.row(k)).norm();
+    if (!touched[e] && d > worst_error) {
+      worst_error = d;
+      worst = static_cast<int>(e);
+    }
+  }
+  if (error != nullptr) *error = worst_error;
+  return worst;
+}
+
 struct Row {
   std::string name;
   std::vector<double> mpjpe, mpvpe, mpere, untouched_before, untouched_after, change, refit_ms,
@@ -148,17 +166,7 @@ SequenceCount annotateSequence(const std::shared_ptr<studio::Document>& doc, boo
     std::vector<bool> fixed(kEvalJoints.size(), false);
     int here = 0;
     while (error(key) >= target_m) {
-      const studio::StudioPerson* p = session.person(k);
-      int worst = -1;
-      double worst_error = -1;
-      for (std::size_t e = 0; e < kEvalJoints.size(); ++e) {
-        const int j = kEvalJoints[e];
-        const double d = (p->result.joints.row(j) - t.row(j)).norm();
-        if (!fixed[e] && d > worst_error) {
-          worst_error = d;
-          worst = static_cast<int>(e);
-        }
-      }
+      const int worst = worstUntouched(session.person(k)->result.joints, t, fixed);
       if (worst < 0) {
         n.unreached += 1;
         break;
@@ -380,16 +388,8 @@ void addAnnotateCommand(CLI::App& app) {
       std::vector<bool> touched(kEvalJoints.size(), false);
       for (int s = 1; s <= a->steps; ++s) {
         Row& row = rows[static_cast<std::size_t>(s) + 1];
-        int worst = -1;
         double worst_error = -1;
-        for (std::size_t e = 0; e < kEvalJoints.size(); ++e) {
-          const int k = kEvalJoints[e];
-          const double err = (cur.result.joints.row(k) - truth.joints.row(k)).norm();
-          if (!touched[e] && err > worst_error) {
-            worst_error = err;
-            worst = static_cast<int>(e);
-          }
-        }
+        const int worst = worstUntouched(cur.result.joints, truth.joints, touched, &worst_error);
         touched[static_cast<std::size_t>(worst)] = true;
         std::vector<int> untouched;
         for (std::size_t e = 0; e < touched.size(); ++e) {

@@ -112,14 +112,14 @@ int Session::editMany(std::string text, const std::vector<PersonKey>& keys, bool
     e.changes.push_back(std::move(c));
   }
   if (e.changes.empty()) return 0;
-  const int n = static_cast<int>(e.changes.size());
-  const std::vector<PersonChange> changes = e.changes;
+  std::vector<std::pair<PersonKey, bool>> changed;  // (person, refit)
+  for (const PersonChange& c : e.changes) changed.emplace_back(c.key, c.after->refit_pending);
   push(std::move(e));
-  for (const PersonChange& c : changes) {
-    if (c.after->refit_pending) queueRefit(c.key, RefitMode::kFinal);
-    notify({c.key});
+  for (const auto& [key, refit_pending] : changed) {
+    if (refit_pending) queueRefit(key, RefitMode::kFinal);
+    notify({key});
   }
-  return n;
+  return static_cast<int>(changed.size());
 }
 
 bool Session::moveJoint(const PersonKey& key, int joint, const Eigen::Vector3d& position) {

@@ -134,8 +134,9 @@ class Session {
   // key's person and the later ones of its track become a new track; returns its id (-1: none).
   int splitTrack(const PersonKey& key);
   int deleteTrack(const PersonKey& key);  // every person of the track deleted
-  // Every person of key's track takes key's betas and keeps them in corrections (shape_locked).
-  int lockShape(const PersonKey& key, bool on = true);
+  // Every person of key's track takes key's betas and keeps them in refits (shape_locked;
+  // undo unlocks).
+  int lockShape(const PersonKey& key);
 
   // The track's motion as the loaded frames show it now (corrections included; deleted
   // persons left out), for writeTrackMotionFiles (hmr/scene/track_export.h).

@@ -206,20 +206,20 @@ int Session::splitTrack(const PersonKey& key) {
 int Session::deleteTrack(const PersonKey& key) {
   const std::optional<TrackInfo> t = track(key);
   if (!t) return 0;
-  if (selected_ == key.id) selected_ = -1;
+  if (selected_ == key.id && key.frame == frame_) selected_ = -1;
   return editMany(fmt::format("Delete track {} ({} frames)", t->id, t->persons.size()), t->persons,
                   false, [](const PersonKey&, StudioPerson& p) { p.deleted = true; });
 }
 
-int Session::lockShape(const PersonKey& key, bool on) {
+int Session::lockShape(const PersonKey& key) {
   const StudioPerson* source = person(key);
   const std::optional<TrackInfo> t = track(key);
   if (source == nullptr || !t || !source->result.reconstructed) return 0;
   const Eigen::VectorXd betas = source->result.params.betas;
-  return editMany(fmt::format("{} the shape of track {}", on ? "Lock" : "Unlock", t->id),
-                  t->persons, on, [&](const PersonKey&, StudioPerson& p) {
-                    p.shape_locked = on;
-                    if (on && p.result.reconstructed && p.reference.betas.size() == betas.size())
+  return editMany(fmt::format("Lock the shape of track {}", t->id), t->persons, true,
+                  [&](const PersonKey&, StudioPerson& p) {
+                    p.shape_locked = true;
+                    if (p.result.reconstructed && p.reference.betas.size() == betas.size())
                       p.reference.betas = betas;
                   });
 }

@@ -50,6 +50,48 @@ std::shared_ptr<Document> smallRefitDocument(int iterations, int max_points) {
   return std::make_shared<Document>(model, prior, o);
 }
 
+// A person as the engine would give it: `params` (its body), its points as the crop, a box
+// around `center`.
+StudioPerson engineBody(int id, const BodyParams& params, std::vector<Eigen::Vector3f> points,
+                        const Eigen::Vector3d& center) {
+  StudioPerson p;
+  p.result.id = id;
+  p.result.reconstructed = true;
+  p.result.params = params;
+  const BodyOutput body = openBody().forward(params);
+  p.result.joints = body.joints;
+  p.result.vertices = body.vertices;
+  p.result.num_points = static_cast<int>(points.size());
+  p.result.crop.points = std::move(points);
+  p.result.engine = "test";
+  p.result.box.center = center;
+  p.result.box.size = Eigen::Vector3d(1.2, 1.2, 2.2);
+  p.reference = params;
+  return p;
+}
+
+// `frames` (their persons' points added to their clouds) written to dir/seq as PCD and to
+// dir/results as hmr run would have (a reopened project reads them), opened in `doc` and
+// installed.
+void openFrames(const fs::path& dir, Document& doc, std::vector<StudioFrame> frames) {
+  fs::create_directories(dir / "results");
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    StudioFrame& frame = frames[f];
+    for (const StudioPerson& p : frame.persons)
+      frame.frame.cloud.points.insert(frame.frame.cloud.points.end(), p.result.crop.points.begin(),
+                                      p.result.crop.points.end());
+    frame.loaded = true;
+    writePcd(dir / "seq" / fmt::format("{:06d}.pcd", f), frame.frame.cloud);
+    FrameResult cached;
+    cached.id = fmt::format("{:06d}", f);
+    cached.body_model = openBody().data().name;
+    for (const StudioPerson& p : frame.persons) cached.persons.push_back(p.result);
+    writeJsonFile(dir / "results" / (cached.id + ".json"), frameResultToJson(cached));
+  }
+  doc.open(dir / "seq", dir / "results");
+  for (std::size_t f = 0; f < frames.size(); ++f) doc.install(f, std::move(frames[f]));
+}
+
 // Two frames of three generated persons each, installed by hand (no engine run).
 struct Fixture {
   fs::path dir;
@@ -64,41 +106,18 @@ struct Fixture {
     po.occluder_probability = 0;
     std::vector<StudioFrame> frames(2);
     for (std::size_t f = 0; f < frames.size(); ++f) {
-      StudioFrame& frame = frames[f];
       for (int i = 0; i < 3; ++i) {
         const PersonSample s = synthesizePerson(openBody(), sampler, builtinSensor("hdl64e"), po,
                                                 100 * f + static_cast<std::uint64_t>(i));
-        StudioPerson p;
-        p.result.id = i;
-        p.result.reconstructed = true;
-        p.result.params = s.params;
-        p.result.params.pose.row(18) += Eigen::RowVector3d(0.2, 0.3, 0.0);  // not quite right
-        const BodyOutput body = openBody().forward(p.result.params);
-        p.result.joints = body.joints;
-        p.result.vertices = body.vertices;
-        p.result.crop.points = s.points;
-        p.result.num_points = static_cast<int>(s.points.size());
-        p.result.engine = "test";
+        BodyParams engine = s.params;
+        engine.pose.row(18) += Eigen::RowVector3d(0.2, 0.3, 0.0);  // not quite right
         Eigen::Vector3d c = Eigen::Vector3d::Zero();
         for (const auto& q : s.points) c += q.cast<double>();
-        p.result.box.center = c / static_cast<double>(s.points.size());
-        p.result.box.size = Eigen::Vector3d(1.2, 1.2, 2.2);
-        p.reference = p.result.params;
-        frame.frame.cloud.points.insert(frame.frame.cloud.points.end(), s.points.begin(),
-                                        s.points.end());
-        frame.persons.push_back(p);
+        frames[f].persons.push_back(
+            engineBody(i, engine, s.points, c / static_cast<double>(s.points.size())));
       }
-      frame.loaded = true;
-      writePcd(dir / "seq" / fmt::format("{:06d}.pcd", f), frame.frame.cloud);
-      FrameResult cached;  // what hmr run would have written: a reopened project reads it
-      cached.id = fmt::format("{:06d}", f);
-      cached.body_model = openBody().data().name;
-      for (const StudioPerson& p : frame.persons) cached.persons.push_back(p.result);
-      fs::create_directories(dir / "results");
-      writeJsonFile(dir / "results" / (cached.id + ".json"), frameResultToJson(cached));
     }
-    doc->open(dir / "seq", dir / "results");
-    for (std::size_t f = 0; f < frames.size(); ++f) doc->install(f, std::move(frames[f]));
+    openFrames(dir, *doc, std::move(frames));
     session = std::make_unique<Session>(doc);
   }
   StudioPerson& at(std::size_t frame, int id) {
@@ -336,42 +355,19 @@ struct TrackFixture {
             matrixToAxisAngle(r * axisAngleToMatrix(s.params.pose.row(0).transpose())).transpose();
         body.transl = r * pelvis0 + t - (pelvis0 - s.params.transl);
         truth[{f, track}] = body;
-        StudioPerson p;
-        p.result.id = (f == 3 && track == 1) ? 5 : track;
+        BodyParams engine = body;
+        engine.pose.row(16) += Eigen::RowVector3d(0.0, 0.0, 0.6);  // the arm is wrong
+        engine.pose.row(18) += Eigen::RowVector3d(0.0, 0.5, 0.0);
+        std::vector<Eigen::Vector3f> points;
+        for (const auto& q : s.points) points.push_back((r * q.cast<double>() + t).cast<float>());
+        StudioPerson p = engineBody((f == 3 && track == 1) ? 5 : track, engine, std::move(points),
+                                    openBody().forward(engine).joints.row(0).transpose());
         p.result.track_id = track;
-        p.result.reconstructed = true;
-        p.result.params = body;
-        p.result.params.pose.row(16) += Eigen::RowVector3d(0.0, 0.0, 0.6);  // the arm is wrong
-        p.result.params.pose.row(18) += Eigen::RowVector3d(0.0, 0.5, 0.0);
-        const BodyOutput out = openBody().forward(p.result.params);
-        p.result.joints = out.joints;
-        p.result.vertices = out.vertices;
-        for (const auto& q : s.points)
-          p.result.crop.points.push_back((r * q.cast<double>() + t).cast<float>());
-        p.result.num_points = static_cast<int>(s.points.size());
         p.result.person_score = 0.9;
-        p.result.engine = "test";
-        p.result.box.center = p.result.joints.row(0).transpose();
-        p.result.box.size = Eigen::Vector3d(1.2, 1.2, 2.2);
-        p.reference = p.result.params;
-        StudioFrame& frame = frames[f];
-        frame.frame.cloud.points.insert(frame.frame.cloud.points.end(),
-                                        p.result.crop.points.begin(), p.result.crop.points.end());
-        frame.persons.push_back(p);
+        frames[f].persons.push_back(std::move(p));
       }
     }
-    fs::create_directories(dir / "results");
-    for (std::size_t f = 0; f < kFrames; ++f) {
-      frames[f].loaded = true;
-      writePcd(dir / "seq" / fmt::format("{:06d}.pcd", f), frames[f].frame.cloud);
-      FrameResult cached;
-      cached.id = fmt::format("{:06d}", f);
-      cached.body_model = openBody().data().name;
-      for (const StudioPerson& p : frames[f].persons) cached.persons.push_back(p.result);
-      writeJsonFile(dir / "results" / (cached.id + ".json"), frameResultToJson(cached));
-    }
-    doc->open(dir / "seq", dir / "results");
-    for (std::size_t f = 0; f < kFrames; ++f) doc->install(f, std::move(frames[f]));
+    openFrames(dir, *doc, std::move(frames));
     session = std::make_unique<Session>(doc);
   }
   const StudioPerson& of(std::size_t frame, int track) const {
