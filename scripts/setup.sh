@@ -19,6 +19,8 @@ packages=(
   libosmesa6-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libpng-dev
   # tests
   libgtest-dev libgmock-dev libbenchmark-dev xvfb xauth
+  # measurement scripts (scripts/sequences.sh pools result summaries)
+  jq
 )
 
 missing=()

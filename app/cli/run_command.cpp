@@ -109,10 +109,11 @@ void printSummary(const BatchSummary& s, const std::filesystem::path& out) {
       t.truth > 0 ? 100.0 * t.id_switches / t.truth : 0.0, t.fragmentations, 100 * t.mota(),
       100 * t.idf1());
   fmt::print(
-      "    sequences  per frame: MPJPE {:.1f} cm, MPVPE {:.1f} cm, accel {:.1f} mm/frame^2; "
-      "tracked: MPJPE {:.1f} cm, MPVPE {:.1f} cm, accel {:.1f} mm/frame^2 ({} bodies)\n",
-      100 * pf.mpjpe_m, 100 * pf.mpvpe_m, pf.accel_error_mm, 100 * t.mpjpe_m, 100 * t.mpvpe_m,
-      t.accel_error_mm, t.bodies);
+      "    sequences  per frame: MPJPE {:.2f} cm, PA-MPJPE {:.2f} cm, MPVPE {:.2f} cm, accel "
+      "{:.1f} mm/frame^2; tracked: MPJPE {:.2f} cm, PA-MPJPE {:.2f} cm, MPVPE {:.2f} cm, accel "
+      "{:.1f} mm/frame^2 ({} bodies; the truth's own acceleration {:.1f} mm/frame^2)\n",
+      100 * pf.mpjpe_m, 100 * pf.pa_mpjpe_m, 100 * pf.mpvpe_m, pf.accel_error_mm, 100 * t.mpjpe_m,
+      100 * t.pa_mpjpe_m, 100 * t.mpvpe_m, t.accel_error_mm, t.bodies, t.true_accel_mm);
 }
 
 }  // namespace
@@ -184,8 +185,9 @@ void addRunCommand(CLI::App& app) {
                   "none: score by the fit alone");
   cmd->add_flag("--no-keypoints", a->no_keypoints, "Ignore keypoints that come with the dataset");
   cmd->add_flag("--temporal", a->options.track.temporal,
-                "Sequences: refine each track over time (its path smoothed; bodies facing against "
-                "their walking direction turned round; pose smoothing: --track-options)");
+                "Sequences: refine each track over time (one shape per track, its path and its "
+                "bodies' joints and meshes smoothed, bodies facing against their walking "
+                "direction turned round; settings: --track-options)");
   cmd->add_option("--track-options", a->track_options,
                   "Sequences: a JSON file of track options (hmr/scene/track.h: gate_m, max_misses, "
                   "pose_smoothing, path_smoothing, ...); the flags here override it");
@@ -209,14 +211,18 @@ void addRunCommand(CLI::App& app) {
     std::tie(a->options.shard, a->options.shards) = parseShard(a->shard);
     a->options.pipeline.engine = resolveEngine(a->engine, a->weights);
     a->options.resume = !a->no_resume;
+    bool shape_given = false;  // by the track options file
     if (!a->track_options.empty()) {
       const bool temporal = a->options.track.temporal;
-      a->options.track =
-          trackOptionsFromJson(readJsonFile(a->track_options), a->track_options.string());
+      const nlohmann::json j = readJsonFile(a->track_options);
+      a->options.track = trackOptionsFromJson(j, a->track_options.string());
       a->options.track.temporal = a->options.track.temporal || temporal;
+      shape_given = j.contains("shape");
     }
     a->options.track.enabled = !a->no_tracks;
-    if (a->track_shape) a->options.track.shape = true;
+    // The temporal refinement works on one shape per track unless the options file says not.
+    if (a->track_shape || (a->options.track.temporal && !shape_given))
+      a->options.track.shape = true;
     if (a->no_tracks && a->options.track.temporal)
       throw InputError("--temporal needs tracks (drop --no-tracks)");
     a->options.pipeline.use_keypoints = !a->no_keypoints;

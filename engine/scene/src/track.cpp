@@ -10,6 +10,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 #include <set>
 
 #include "hmr/body/rotation.h"
@@ -17,6 +18,7 @@
 #include "hmr/io/json_file.h"
 #include "hmr/metrics/metrics.h"
 #include "hmr/scene/batch.h"
+#include "hmr/solve/mesh_ik.h"
 
 namespace hmr {
 
@@ -30,6 +32,7 @@ std::string TrackOptions::Check() const {
       .require(height_weight >= 0, "height_weight", "be >= 0", height_weight)
       .require(max_misses >= 0, "max_misses", "be >= 0", max_misses)
       .require(pose_smoothing >= 0, "pose_smoothing", "be >= 0", pose_smoothing)
+      .require(pose_order == 2 || pose_order == 3, "pose_order", "be 2 or 3", pose_order)
       .require(path_smoothing >= 0, "path_smoothing", "be >= 0", path_smoothing)
       .require(walking_speed >= 0, "walking_speed", "be >= 0", walking_speed)
       .problem();
@@ -48,6 +51,7 @@ const JsonFields<TrackOptions>& trackOptionsFields() {
                                           .add("shape", &T::shape)
                                           .add("temporal", &T::temporal)
                                           .add("pose_smoothing", &T::pose_smoothing)
+                                          .add("pose_order", &T::pose_order)
                                           .add("path_smoothing", &T::path_smoothing)
                                           .add("walking_speed", &T::walking_speed);
   return fields;
@@ -340,17 +344,29 @@ void applyTrackShape(std::vector<FrameResult>& frames, std::vector<Track>& track
 
 namespace {
 
-// Solves, for every column of `y` (T x C), min sum_t w_t (x_t - y_t)^2 + la |D2 x|^2 (D2 the
-// second difference): a banded system, one factorisation for all columns.
-Eigen::MatrixXd smoothColumns(const Eigen::MatrixXd& y, const Eigen::VectorXd& w, double la) {
+// Solves, for every column of `y` (T x C), min sum_t w_t (x_t - y_t)^2 + la |D x|^2, D the
+// difference of `order` (2: acceleration, 3: jerk): a banded system, one factorisation for all
+// columns.
+Eigen::MatrixXd smoothColumns(const Eigen::MatrixXd& y, const Eigen::VectorXd& w, double la,
+                              int order) {
   const Eigen::Index n = y.rows();
+  std::vector<double> c = {1};  // the difference's stencil: binomial, alternating signs
+  for (int k = 0; k < order; ++k) {
+    std::vector<double> next(c.size() + 1, 0);
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      next[i] += c[i];
+      next[i + 1] -= c[i];
+    }
+    c = std::move(next);
+  }
+  const auto width = static_cast<Eigen::Index>(c.size());
   std::vector<Eigen::Triplet<double>> tr;
   for (Eigen::Index t = 0; t < n; ++t) tr.emplace_back(t, t, w(t) + 1e-9);
-  for (Eigen::Index t = 1; t + 1 < n; ++t) {  // la (x_{t-1} - 2 x_t + x_{t+1})^2
-    const Eigen::Index idx[3] = {t - 1, t, t + 1};
-    const double c[3] = {1, -2, 1};
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) tr.emplace_back(idx[a], idx[b], la * c[a] * c[b]);
+  for (Eigen::Index t = 0; t + width <= n; ++t) {  // la (sum_a c_a x_{t+a})^2
+    for (Eigen::Index a = 0; a < width; ++a)
+      for (Eigen::Index b = 0; b < width; ++b)
+        tr.emplace_back(t + a, t + b,
+                        la * c[static_cast<std::size_t>(a)] * c[static_cast<std::size_t>(b)]);
   }
   Eigen::SparseMatrix<double> a(n, n);
   a.setFromTriplets(tr.begin(), tr.end());
@@ -359,19 +375,21 @@ Eigen::MatrixXd smoothColumns(const Eigen::MatrixXd& y, const Eigen::VectorXd& w
 }
 
 // smoothColumns iteratively reweighted: each row's weight `w0` times the Cauchy weight at
-// `scale` of its residual (`residual(data row, smoothed row)`), three rounds; rows of weight 0
-// (no data) stay 0.
+// `scale` of its residual (`residual(data row, smoothed row)`), three rounds; then rows more
+// than 3 scales off are dropped (weight 0: they take their neighbours' smoothed values whole,
+// not a blend with their own) for a last solve. Rows of weight 0 (no data) stay 0.
 template <class Residual>
 Eigen::MatrixXd robustSmooth(const Eigen::MatrixXd& y, const Eigen::VectorXd& w0, double la,
-                             double scale, const Residual& residual) {
+                             int order, double scale, const Residual& residual) {
+  constexpr double kDropped = 3;  // scales
   Eigen::VectorXd w = w0;
-  Eigen::MatrixXd x = smoothColumns(y, w, la);
-  for (int it = 0; it < 3; ++it) {
+  Eigen::MatrixXd x = smoothColumns(y, w, la, order);
+  for (int it = 0; it < 4; ++it) {
     for (Eigen::Index r = 0; r < y.rows(); ++r) {
       const double e = residual(y.row(r).transpose(), x.row(r).transpose()) / scale;
-      w(r) = w0(r) / (1 + e * e);
+      w(r) = it < 3 ? w0(r) / (1 + e * e) : (e > kDropped ? 0.0 : w(r));
     }
-    x = smoothColumns(y, w, la);
+    x = smoothColumns(y, w, la, order);
   }
   return x;
 }
@@ -380,7 +398,13 @@ Eigen::MatrixXd robustSmooth(const Eigen::MatrixXd& y, const Eigen::VectorXd& w0
 
 void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& tracks,
                     const BodyModel& model, const TrackOptions& options) {
-  constexpr double kAngleScale = 0.35, kTranslScale = 0.15;  // Cauchy scales: rad, m
+  constexpr double kJointScale = 0.08, kTranslScale = 0.15;  // Cauchy scales, m
+  // MeshIK on the smoothed meshes; a copy of the model, made once.
+  // With one shape per track (options.shape) the betas stay the track's.
+  std::optional<MeshIk> ik;
+  MeshIkOptions ik_options;
+  if (options.shape) ik_options.shape_rounds = 0;
+  if (options.pose_smoothing > 0) ik.emplace(model, ik_options);
   for (const Track& t : tracks) {
     if (t.frames.size() < 3) continue;
     // One row per frame from the first to the last; missed frames have no data (weight 0).
@@ -400,7 +424,7 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
     for (Eigen::Index r = 0; r < rows; ++r)
       if (const BodyParams* b = obs[static_cast<std::size_t>(r)]) ty.row(r) = b->transl.transpose();
     const Eigen::MatrixXd tx = robustSmooth(
-        ty, evid, options.path_smoothing, kTranslScale,
+        ty, evid, options.path_smoothing, 2, kTranslScale,
         [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return (a - b).norm(); });
     // Root rotations; a body that faces against its walking direction (faster than
     // options.walking_speed) is turned about the vertical through its pelvis: people walk
@@ -420,57 +444,53 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
           facing.dot(velocity) < 0)
         rr = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()) * rr;
     }
-    // Quaternions per joint, signs consistent along the track.
-    std::vector<Eigen::MatrixXd> quats(kNumJoints, Eigen::MatrixXd::Zero(rows, 4));
-    for (int j = 0; j < kNumJoints; ++j) {
-      Eigen::Vector4d prev(1, 0, 0, 0);
-      for (Eigen::Index r = 0; r < rows; ++r) {
-        const BodyParams* b = obs[static_cast<std::size_t>(r)];
-        if (b == nullptr) continue;
-        const Eigen::Quaterniond q(j == 0 ? root[static_cast<std::size_t>(r)]
-                                          : axisAngleToMatrix(b->pose.row(j).transpose()));
-        Eigen::Vector4d v(q.w(), q.x(), q.y(), q.z());
-        if (v.dot(prev) < 0) v = -v;
-        quats[static_cast<std::size_t>(j)].row(r) = v.transpose();
-        prev = v;
-      }
-    }
-    const auto angleBetween = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-      return 2 * std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized()))));
-    };
-    // Robust smoothing of one joint's quaternions; `extra` multiplies the data weights. Without
-    // smoothing the data is the answer.
-    const auto smoothJoint = [&](int j, const Eigen::VectorXd& extra) {
-      const Eigen::MatrixXd& y = quats[static_cast<std::size_t>(j)];
-      if (options.pose_smoothing == 0) return y;
-      return robustSmooth(y, evid.cwiseProduct(extra), options.pose_smoothing, kAngleScale,
-                          angleBetween);
-    };
-    const Eigen::VectorXd ones = Eigen::VectorXd::Ones(rows);
-    std::vector<Eigen::MatrixXd> smooth(kNumJoints);
-    smooth[0] = smoothJoint(0, ones);
-    // Frames whose root still disagrees with its neighbours by more than 90 degrees (a flip the
-    // path could not settle): their whole pose is taken from the neighbours.
-    Eigen::VectorXd trusted = ones;
+    // The observed bodies: the turned roots, on the smoothed path.
+    std::vector<BodyParams> seen(static_cast<std::size_t>(rows));
     for (Eigen::Index r = 0; r < rows; ++r) {
-      if (evid(r) > 0 && angleBetween(quats[0].row(r).transpose(), smooth[0].row(r).transpose()) >
-                             std::numbers::pi / 2)
-        trusted(r) = 0;
-    }
-    for (int j = 1; j < kNumJoints; ++j)
-      smooth[static_cast<std::size_t>(j)] = smoothJoint(j, trusted);
-    for (std::size_t o = 0; o < t.frames.size(); ++o) {
-      PersonResult& p = frames[t.frames[o]].persons[t.persons[o]];
-      const auto r = static_cast<Eigen::Index>(t.frames[o] - first);
-      BodyParams q = p.params;
-      for (int j = 0; j < kNumJoints; ++j) {
-        const Eigen::Vector4d v =
-            smooth[static_cast<std::size_t>(j)].row(r).transpose().normalized();
-        const Eigen::AngleAxisd aa(Eigen::Quaterniond(v(0), v(1), v(2), v(3)));
-        q.pose.row(j) = (aa.angle() * aa.axis()).transpose();
-      }
+      const BodyParams* b = obs[static_cast<std::size_t>(r)];
+      if (b == nullptr) continue;
+      BodyParams& q = seen[static_cast<std::size_t>(r)];
+      q = *b;
+      q.pose.row(0) = matrixToAxisAngle(root[static_cast<std::size_t>(r)]).transpose();
       q.transl = tx.row(r).transpose();
-      setBody(p, model, q);
+    }
+    if (!ik) {  // no pose smoothing: the path and the turn-round only
+      for (std::size_t o = 0; o < t.frames.size(); ++o)
+        setBody(frames[t.frames[o]].persons[t.persons[o]], model, seen[t.frames[o] - first]);
+      continue;
+    }
+    // One row per frame: the joints, then the vertices, relative to the pelvis (world axes).
+    const Eigen::Index nv = model.numVertices(), nj = 3 * kNumJoints;
+    Eigen::MatrixXd y = Eigen::MatrixXd::Zero(rows, nj + 3 * nv);
+    std::vector<Eigen::RowVector3d> pelvis(static_cast<std::size_t>(rows));
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      if (obs[static_cast<std::size_t>(r)] == nullptr) continue;
+      BodyOutput out = model.forward(seen[static_cast<std::size_t>(r)]);
+      const Eigen::RowVector3d c = out.joints.row(0);
+      pelvis[static_cast<std::size_t>(r)] = c;
+      out.joints.rowwise() -= c;
+      out.vertices.rowwise() -= c;
+      y.row(r).head(nj) = Eigen::Map<const Eigen::RowVectorXd>(out.joints.data(), nj);
+      y.row(r).tail(3 * nv) = Eigen::Map<const Eigen::RowVectorXd>(out.vertices.data(), 3 * nv);
+    }
+    const Eigen::MatrixXd x =
+        robustSmooth(y, evid, options.pose_smoothing, options.pose_order, kJointScale,
+                     [nj](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+                       return std::sqrt((a.head(nj) - b.head(nj)).squaredNorm() / kNumJoints);
+                     });
+    // Each frame's body from its smoothed mesh and joints (MeshIK, the engine's own solver),
+    // its shape started from the frame's betas.
+    for (std::size_t o = 0; o < t.frames.size(); ++o) {
+      const std::size_t r = t.frames[o] - first;
+      const auto ri = static_cast<Eigen::Index>(r);
+      Points3 mesh = Eigen::Map<const Points3>(x.row(ri).tail(3 * nv).eval().data(), nv, 3);
+      mesh.rowwise() += pelvis[r];
+      KeypointSet joints;
+      joints.positions = Eigen::Map<const JointPositions>(x.row(ri).head(nj).eval().data());
+      joints.positions.rowwise() += pelvis[r];
+      joints.weight.fill(1.0);
+      const MeshIkResult solved = ik->solve(mesh, &seen[r].betas, &joints);
+      setBody(frames[t.frames[o]].persons[t.persons[o]], model, solved.params);
     }
   }
 }
@@ -582,6 +602,7 @@ TrackEvaluation evaluateTracks(const std::vector<FrameResult>& frames,
         const double err = 1000 * (accel(1) - accel(0)).rowwise().norm().mean();
         const double k = ++e.accel_samples;
         e.accel_error_mm += (err - e.accel_error_mm) / k;
+        e.true_accel_mm += (1000 * accel(0).rowwise().norm().mean() - e.true_accel_mm) / k;
       }
     }
     for (std::size_t p = 0; p < r.persons.size(); ++p) {
@@ -618,6 +639,8 @@ void mergeTrackEvaluation(TrackEvaluation& into, const TrackEvaluation& part) {
   into.mpvpe_m = mix(into.mpvpe_m, into.bodies, part.mpvpe_m, part.bodies);
   into.accel_error_mm =
       mix(into.accel_error_mm, into.accel_samples, part.accel_error_mm, part.accel_samples);
+  into.true_accel_mm =
+      mix(into.true_accel_mm, into.accel_samples, part.true_accel_mm, part.accel_samples);
   into.frames += part.frames;
   into.truth += part.truth;
   into.predictions += part.predictions;
@@ -652,7 +675,8 @@ nlohmann::json toJson(const TrackEvaluation& e) {
           {"pa_mpjpe_m", e.pa_mpjpe_m},
           {"mpvpe_m", e.mpvpe_m},
           {"accel_samples", e.accel_samples},
-          {"accel_error_mm_per_frame2", e.accel_error_mm}};
+          {"accel_error_mm_per_frame2", e.accel_error_mm},
+          {"true_accel_mm_per_frame2", e.true_accel_mm}};
 }
 
 nlohmann::json tracksToJson(const std::vector<SequenceTracks>& sequences) {

@@ -116,6 +116,7 @@ TrackOptions changedTrack() {
   o.shape = true;
   o.temporal = true;
   o.pose_smoothing = 1;
+  o.pose_order = 2;
   o.path_smoothing = 2;
   o.walking_speed = 0.8;
   return o;

@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -196,16 +197,103 @@ TEST(Track, ABodyWalkingBackwardsIsTurnedRound) {
     // The engine's body stays beside the refined one.
     ASSERT_TRUE(p.frame_params.has_value());
   }
-  // Standing still, nothing says which way is forward: the flipped frames keep their heading.
+  // Standing still, nothing says which way is forward: without pose smoothing the flipped frames
+  // keep their heading; with it they take their neighbours'.
   for (FrameResult& f : frames) {
     PersonResult& p = f.persons[0];
     p.box.center.head<2>() = Eigen::Vector2d(5, 2);
     p.frame_params->transl = Eigen::Vector3d(5, 2, 1);
   }
+  const auto facing4 = [&] {
+    const Eigen::Vector3d f4 =
+        axisAngleToMatrix(frames[4].persons[0].params.pose.row(0).transpose()).col(2);
+    return f4.head<2>().dot(Eigen::Vector2d(std::cos(heading), std::sin(heading)));
+  };
+  o.pose_smoothing = 0;
   trackSequence(frames, model, o);
-  const Eigen::Vector3d f4 =
-      axisAngleToMatrix(frames[4].persons[0].params.pose.row(0).transpose()).col(2);
-  EXPECT_LT(f4.head<2>().dot(Eigen::Vector2d(std::cos(heading), std::sin(heading))), -0.99);
+  EXPECT_LT(facing4(), -0.99);
+  o.pose_smoothing = TrackOptions().pose_smoothing;
+  trackSequence(frames, model, o);
+  EXPECT_GT(facing4(), 0.99);
+}
+
+// A person walks 30 frames with swinging legs and arms; every frame's engine body has its
+// joint rotations off by 0.05 rad per axis and its path by 2 cm, and frame 12 is a whole-body
+// flip. The pose smoothing (joints and mesh smoothed along the track, MeshIK per frame) must cut
+// the joint error well below the noise and the acceleration error to under a third; without
+// pose smoothing the flip is turned round but the jitter stays.
+TEST(Track, PoseSmoothingRemovesJitterAndAFlip) {
+  const BodyModel& model = openBody();
+  constexpr int kFrames = 30;
+  const double heading = 0.3;
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0, 1);
+  std::vector<JointPositions> clean;
+  std::vector<FrameResult> frames(kFrames);
+  for (int f = 0; f < kFrames; ++f) {
+    const Eigen::Vector2d xy =
+        Eigen::Vector2d(6, 1) +
+        1.3 * f * 0.1 * Eigen::Vector2d(std::cos(heading), std::sin(heading));
+    BodyParams b;
+    b.betas = Eigen::VectorXd::Zero(model.numBetas());
+    b.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
+    const double swing = 0.45 * std::sin(2 * std::numbers::pi * f / 11.0);
+    b.pose(1, 0) = swing;  // hips
+    b.pose(2, 0) = -swing;
+    b.pose(4, 0) = 0.3 + 0.3 * std::sin(2 * std::numbers::pi * f / 11.0 + 1);  // knees
+    b.pose(5, 0) = 0.3 - 0.3 * std::sin(2 * std::numbers::pi * f / 11.0 + 1);
+    b.pose(16, 0) = -0.6 * swing;  // shoulders
+    b.pose(17, 0) = 0.6 * swing;
+    b.transl = Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    clean.push_back(model.forward(b).joints);
+    BodyParams seen = b;
+    for (int j = 1; j < kNumJoints; ++j)
+      for (int a = 0; a < 3; ++a) seen.pose(j, a) += 0.05 * noise(rng);
+    for (int a = 0; a < 3; ++a) seen.transl(a) += 0.02 * noise(rng);
+    if (f == 12)
+      seen.pose.row(0) =
+          matrixToAxisAngle(worldFromModelRotation(heading + std::numbers::pi)).transpose();
+    PersonResult p = personAt(1, xy);
+    p.params = seen;
+    p.joints = model.forward(seen).joints;
+    frames[static_cast<std::size_t>(f)].persons = {p};
+  }
+  // Mean joint error and acceleration error (m, m/frame^2) against the clean motion.
+  const auto errors = [&](const std::vector<FrameResult>& fr) {
+    double e = 0, acc = 0;
+    for (int f = 0; f < kFrames; ++f)
+      e += (fr[static_cast<std::size_t>(f)].persons[0].joints - clean[static_cast<std::size_t>(f)])
+               .rowwise()
+               .norm()
+               .mean();
+    for (int f = 1; f + 1 < kFrames; ++f) {
+      const auto at = [&](int g) {
+        return (fr[static_cast<std::size_t>(g)].persons[0].joints -
+                clean[static_cast<std::size_t>(g)])
+            .eval();
+      };
+      acc += (at(f - 1) - 2 * at(f) + at(f + 1)).rowwise().norm().mean();
+    }
+    return std::pair(e / kFrames, acc / (kFrames - 2));
+  };
+  const auto [engine_error, engine_accel] = errors(frames);
+  TrackOptions o;
+  o.temporal = true;
+  o.pose_smoothing = 0;
+  trackSequence(frames, model, o);
+  const auto [turned_error, turned_accel] = errors(frames);
+  o.pose_smoothing = TrackOptions().pose_smoothing;
+  trackSequence(frames, model, o);
+  const auto [smooth_error, smooth_accel] = errors(frames);
+  std::printf(
+      "joint error engine %.1f, turned round %.1f, smoothed %.1f mm; accel %.1f, %.1f, "
+      "%.1f mm/frame^2\n",
+      1e3 * engine_error, 1e3 * turned_error, 1e3 * smooth_error, 1e3 * engine_accel,
+      1e3 * turned_accel, 1e3 * smooth_accel);
+  EXPECT_LT(turned_error, 0.9 * engine_error);  // the flip
+  EXPECT_GT(turned_accel, 0.5 * engine_accel);  // the jitter stays
+  EXPECT_LT(smooth_error, 0.7 * turned_error);
+  EXPECT_LT(smooth_accel, turned_accel / 3);
 }
 
 TEST(Track, OneShapePerTrackAndTheResultJsonKeepsTheEnginesBody) {

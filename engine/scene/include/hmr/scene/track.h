@@ -19,13 +19,18 @@
 //
 // Temporal refinement (refineTemporal, hmr run --temporal): per track, the path (translations)
 // is smoothed, and a body that faces against the direction it walks faster than
-// `walking_speed` is turned round (a front/back flip). Then the joint rotations (quaternions,
-// signs made consistent along the track) solve a banded least-squares problem: stay close to
-// each frame's body (weighted by its evidence) with a penalty `pose_smoothing` on the
-// acceleration, iteratively reweighted (Cauchy) so that a frame far from its neighbours is
-// outvoted; frames whose root orientation still disagrees with the smoothed one by more than 90
-// degrees take the smoothed pose whole. The path uses the same solver with `path_smoothing`.
-// pose_smoothing is 0 by default (the rotations are kept): measured worse (see below).
+// `walking_speed` is turned round (a front/back flip). Then the bodies are smoothed where the
+// network is accurate, in position: each frame's joints and mesh vertices relative to its
+// pelvis (world axes) solve a banded least-squares problem: stay close to each frame's body
+// (weighted by its evidence) with a penalty `pose_smoothing` on their jerk (third difference;
+// `pose_order` 2: acceleration), iteratively reweighted (Cauchy, on the frame's RMS joint
+// distance) so that a frame far from its neighbours (a flip, a limb swap) is outvoted; a frame
+// still more than 3 Cauchy scales off (24 cm RMS) takes its neighbours' smoothed body whole. Each
+// frame's body is then MeshIK's (hmr/solve/mesh_ik.h) on its smoothed mesh and joints. The path
+// uses the same solver on the acceleration with `path_smoothing`. Smoothing positions, not joint
+// rotations, keeps what the network gets right: its bodies' joint rotations compensate each other
+// (a twist of the spine against one of the hip), and smoothing them one by one (an earlier version)
+// made MPJPE worse (docs/accuracy.md#sequences).
 //
 // The refined bodies replace PersonResult::params / joints / vertices; the engine's own body
 // for the frame stays in PersonResult::frame_params ("frame_body" in the result JSON), so
@@ -52,17 +57,19 @@ struct TrackOptions {
   double measurement_sigma_m = 0.1;
   double height_weight = 1.0;  // cost per metre of box height difference
   int max_misses = 10;         // frames a track survives unseen (1 s at 10 Hz)
-  // One shape per track (applyTrackShape). Off by default: the median of the network's
-  // per-frame betas measured slightly worse than the per-frame betas (README "Sequences").
+  // One shape per track (applyTrackShape; refineTemporal then keeps the track's betas). Off by
+  // default: alone, the median of the network's per-frame betas measured slightly worse than
+  // the per-frame betas; with the temporal refinement better, so hmr run --temporal turns it on
+  // (docs/accuracy.md#sequences).
   bool shape = false;
   bool temporal = false;  // refineTemporal (hmr run --temporal)
-  // The refinement's penalties on the acceleration (second difference per frame) of the joint
-  // rotations and of the path (translation), relative to the data term of a frame of the
-  // track's mean evidence. At 0.5, a 1 Hz gait at 10 Hz keeps 90% of its swing while
-  // frame-to-frame jitter is cut tenfold. 0 by default: smoothing the network's rotations
-  // measured worse (its front/back flips make two modes that an average mixes; README
-  // "Sequences"); the path and the turn-round of backward-facing walkers are what help.
-  double pose_smoothing = 0;
+  // The refinement's penalties on the jerk of the joints and vertices and on the acceleration
+  // of the path (translation), relative to the data term of a frame of the track's mean
+  // evidence. At 0.3 (third difference) a 1 Hz gait at 10 Hz keeps 99% of its swing while
+  // jitter that alternates from frame to frame is cut 20-fold; chosen on one tuning sequence (seed
+  // 4242, docs/accuracy.md#sequences). 0: no pose smoothing (the path and the turn-round only).
+  double pose_smoothing = 0.3;
+  int pose_order = 3;  // the smoothed difference of the pose: 2 acceleration, 3 jerk
   double path_smoothing = 4.0;
   // Faster than this (m/s) along its path, a body facing backwards is turned round.
   double walking_speed = 0.5;
@@ -120,6 +127,8 @@ struct TrackEvaluation {
   double mpjpe_m = 0, mpvpe_m = 0, pa_mpjpe_m = 0;
   int accel_samples = 0;
   double accel_error_mm = 0;  // mean |a_pred - a_true| of the joints, mm/frame^2
+  // Mean |a_true| over the same samples: the error of a body that does not accelerate at all.
+  double true_accel_mm = 0;
 };
 struct TrackEvalOptions {
   int min_points = 50;
