@@ -185,9 +185,9 @@ void addRunCommand(CLI::App& app) {
                   "none: score by the fit alone");
   cmd->add_flag("--no-keypoints", a->no_keypoints, "Ignore keypoints that come with the dataset");
   cmd->add_flag("--temporal", a->options.track.temporal,
-                "Sequences: refine each track over time (one shape per track, its path and its "
-                "bodies' joints and meshes smoothed, bodies facing against their walking "
-                "direction turned round; settings: --track-options)");
+                "Sequences: refine each track over time (its bodies' joints and meshes smoothed, "
+                "bodies facing against their walking direction turned round; settings: "
+                "--track-options)");
   cmd->add_option("--track-options", a->track_options,
                   "Sequences: a JSON file of track options (hmr/scene/track.h: gate_m, max_misses, "
                   "pose_smoothing, path_smoothing, ...); the flags here override it");
@@ -211,18 +211,14 @@ void addRunCommand(CLI::App& app) {
     std::tie(a->options.shard, a->options.shards) = parseShard(a->shard);
     a->options.pipeline.engine = resolveEngine(a->engine, a->weights);
     a->options.resume = !a->no_resume;
-    bool shape_given = false;  // by the track options file
     if (!a->track_options.empty()) {
       const bool temporal = a->options.track.temporal;
-      const nlohmann::json j = readJsonFile(a->track_options);
-      a->options.track = trackOptionsFromJson(j, a->track_options.string());
+      a->options.track =
+          trackOptionsFromJson(readJsonFile(a->track_options), a->track_options.string());
       a->options.track.temporal = a->options.track.temporal || temporal;
-      shape_given = j.contains("shape");
     }
     a->options.track.enabled = !a->no_tracks;
-    // The temporal refinement works on one shape per track unless the options file says not.
-    if (a->track_shape || (a->options.track.temporal && !shape_given))
-      a->options.track.shape = true;
+    if (a->track_shape) a->options.track.shape = true;
     if (a->no_tracks && a->options.track.temporal)
       throw InputError("--temporal needs tracks (drop --no-tracks)");
     a->options.pipeline.use_keypoints = !a->no_keypoints;

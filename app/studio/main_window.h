@@ -81,6 +81,7 @@ class MainWindow : public QMainWindow {
   void splitSelectedTrack();
   void deleteSelectedTrack();
   void lockSelectedShape();
+  void smoothSelectedTrack();
   bool exportSelectedTrackTo(const std::filesystem::path& dir);  // .npz (AMASS) and .bvh
   TrackPanel* trackPanel() { return tracks_panel_; }
 

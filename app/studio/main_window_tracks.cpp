@@ -37,6 +37,7 @@ void MainWindow::buildTrackUi() {
   connect(tracks_panel_, &TrackPanel::splitRequested, this, &MainWindow::splitSelectedTrack);
   connect(tracks_panel_, &TrackPanel::deleteRequested, this, &MainWindow::deleteSelectedTrack);
   connect(tracks_panel_, &TrackPanel::lockShapeRequested, this, &MainWindow::lockSelectedShape);
+  connect(tracks_panel_, &TrackPanel::smoothRequested, this, &MainWindow::smoothSelectedTrack);
   connect(tracks_panel_, &TrackPanel::mergeRequested, this, [this] {
     const std::optional<TrackInfo> t = tracks_panel_->selectedTrack();
     if (!t) return;
@@ -85,6 +86,8 @@ void MainWindow::buildTrackMenu() {
           &MainWindow::deleteSelectedTrack);
   addItem(track, "&Lock the track's shape", QKeySequence("Ctrl+L"), this,
           &MainWindow::lockSelectedShape);
+  addItem(track, "S&mooth the track over time", QKeySequence("Ctrl+Alt+M"), this,
+          &MainWindow::smoothSelectedTrack);
   track->addSeparator();
   addItem(track, "&Export the track...", QKeySequence("Ctrl+Shift+T"), this,
           [this] { emit tracks_panel_->exportRequested(); });
@@ -218,6 +221,20 @@ void MainWindow::lockSelectedShape() {
     status_->setText(q(fmt::format(
         "the shape of person {} locked over {} frames of its track; refitting", key->id, n)));
   refreshTracks();
+}
+
+void MainWindow::smoothSelectedTrack() {
+  const std::optional<PersonKey> key = currentKey();
+  if (!key) return;
+  whenAllLoaded("smooth", [this, key = *key] {
+    const int n = session_->smoothTrack(key);
+    if (n == 0)
+      showError("Smooth track",
+                "the track needs 3 or more bodies, and frames without corrections to change");
+    else
+      status_->setText(q(fmt::format("{} frames of the track smoothed", n)));
+    refreshTracks();
+  });
 }
 
 bool MainWindow::exportSelectedTrackTo(const std::filesystem::path& dir) {

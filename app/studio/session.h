@@ -137,6 +137,13 @@ class Session {
   // Every person of key's track takes key's betas and keeps them in refits (shape_locked;
   // undo unlocks).
   int lockShape(const PersonKey& key);
+  // The track's bodies refined over time as hmr run --temporal does (hmr/scene/track.h: the
+  // joints and meshes smoothed along the track, MeshIK per frame; a locked shape stays), from
+  // the bodies shown now. Persons with corrections count as the most trusted
+  // frames and keep their bodies; the others take the refined body (their reference too, so a
+  // later correction refits from it). One undo step; returns how many persons changed (0 with
+  // fewer than 3 bodies in the track).
+  int smoothTrack(const PersonKey& key);
 
   // The track's motion as the loaded frames show it now (corrections included; deleted
   // persons left out), for writeTrackMotionFiles (hmr/scene/track_export.h).

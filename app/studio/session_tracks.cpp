@@ -224,6 +224,57 @@ int Session::lockShape(const PersonKey& key) {
                   });
 }
 
+int Session::smoothTrack(const PersonKey& key) {
+  const std::optional<TrackInfo> t = track(key);
+  if (!t) return 0;
+  std::vector<PersonKey> keys;  // the track's bodies, in frame order
+  for (const PersonKey& k : t->persons) {
+    const StudioPerson* p = person(k);
+    if (p != nullptr && p->result.reconstructed && !p->deleted) keys.push_back(k);
+  }
+  if (keys.size() < 3) return 0;
+  // The track as the engine's track stage sees it: one row per frame from the first to the
+  // last (frames without a body stay empty), one person each.
+  const std::size_t first = keys.front().frame;
+  std::vector<FrameResult> frames(keys.back().frame - first + 1);
+  std::vector<Track> tracks(1);
+  tracks[0].id = t->id;
+  std::vector<PersonKey> changed;
+  for (const PersonKey& k : keys) {
+    const StudioPerson& p = *person(k);
+    PersonResult r;
+    r.reconstructed = true;
+    r.params = p.result.params;
+    r.joints = p.result.joints;
+    r.vertices = p.result.vertices;
+    r.num_points = p.result.num_points;
+    r.person_score = p.result.person_score;
+    if (p.userSetCount() > 0) {  // corrected: the most evidence a frame can have
+      r.num_points = std::max(r.num_points, 100);
+      r.person_score = 1;
+    } else {
+      changed.push_back(k);
+    }
+    frames[k.frame - first].persons.push_back(std::move(r));
+    tracks[0].frames.push_back(k.frame - first);
+    tracks[0].persons.push_back(0);
+  }
+  const BodyModel& model = doc_->model();
+  TrackOptions options;  // as hmr run --temporal; a locked shape stays
+  options.temporal = true;
+  options.shape = person(key)->shape_locked;
+  refineTemporal(frames, tracks, model, options);
+  return editMany(fmt::format("Smooth track {} over {} frames", t->id, keys.size()), changed, false,
+                  [&](const PersonKey& k, StudioPerson& p) {
+                    const PersonResult& r = frames[k.frame - first].persons[0];
+                    p.result.params = p.reference = r.params;
+                    p.result.joints = r.joints;
+                    p.result.vertices = r.vertices;
+                    p.result.self_check_mpere = selfCheckMpere(model, r.params, r.vertices);
+                    p.edited = true;
+                  });
+}
+
 TrackMotion Session::trackMotion(const TrackInfo& track, double framerate) const {
   std::vector<std::string> frame_ids;
   std::map<std::size_t, std::size_t> position;  // document frame -> index in frame_ids

@@ -149,6 +149,10 @@ TrackPanel::TrackPanel(const Session& session, QWidget* parent)
   add("lockShape", "Lock shape",
       "Every frame of the track takes this body's shape and keeps it in refits",
       &TrackPanel::lockShapeRequested);
+  add("smoothTrack", "Smooth",
+      "Refine the track's bodies over time (one shape, joints and meshes smoothed along the "
+      "track); corrected frames are kept and trusted most",
+      &TrackPanel::smoothRequested);
   add("exportTrack", "Export...", "The track's motion as an AMASS-layout .npz and a .bvh",
       &TrackPanel::exportRequested);
   buttons->addStretch(1);
@@ -242,7 +246,7 @@ void TrackPanel::refresh(std::size_t frame, int person_id,
   }
   strip_->setCells(std::move(cells), frame);
   for (const char* name : {"propagateBack", "propagateForward", "keyframe", "interpolate", "merge",
-                           "split", "deleteTrack", "lockShape", "exportTrack"})
+                           "split", "deleteTrack", "lockShape", "smoothTrack", "exportTrack"})
     button(name)->setEnabled(selected_.has_value());
 }
 

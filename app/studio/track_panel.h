@@ -73,6 +73,7 @@ class TrackPanel : public QWidget {
   void splitRequested();
   void deleteRequested();
   void lockShapeRequested();
+  void smoothRequested();
   void exportRequested();
 
  private:

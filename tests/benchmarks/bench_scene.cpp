@@ -119,13 +119,13 @@ std::vector<hmr::FrameResult> walkingSequence(const hmr::BodyModel& model) {
   return frames;
 }
 
-// temporal: as hmr run --temporal (one shape per track, the default pose smoothing);
-// pose_smoothing 0: the path and the turn-round only.
+// temporal: as hmr run --temporal (the default pose smoothing); pose_smoothing 0: the
+// turn-round only.
 void trackStage(benchmark::State& state, bool temporal, double pose_smoothing) {
   const hmr::BodyModel model = hmr::loadBodyModel(HMR_TEST_MODEL);
   const std::vector<hmr::FrameResult> sequence = walkingSequence(model);
   hmr::TrackOptions o;
-  o.temporal = o.shape = temporal;
+  o.temporal = temporal;
   o.pose_smoothing = pose_smoothing;
   for (auto _ : state) {
     std::vector<hmr::FrameResult> frames = sequence;
@@ -139,12 +139,12 @@ void BM_TrackLinkOnly(benchmark::State& s) {
 void BM_TrackTemporal(benchmark::State& s) {
   trackStage(s, true, hmr::TrackOptions().pose_smoothing);
 }
-void BM_TrackTemporalPathOnly(benchmark::State& s) {
+void BM_TrackTemporalTurnRoundOnly(benchmark::State& s) {
   trackStage(s, true, 0);
 }
 BENCHMARK(BM_TrackLinkOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TrackTemporal)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_TrackTemporalPathOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrackTemporalTurnRoundOnly)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -23,7 +23,7 @@ foreach(name OpenSelectDragRefitUndoRedoDeleteAddSaveReload QuickEditsOnTwoPerso
              FrameWithoutResultsIsReconstructedOnAWorkerWhileTheWindowRuns
              FailurePanelListsPersonsAndAChartClickSelectsOne LoadEveryFrameRunsOnAWorkerAndFillsThePanel
              LevelSliderShowsTheStoredHierarchyLevels ExportsPersonsMetricsAndViewImages
-             RightClickOnASetJointResetsIt TracksPropagateKeyframesSplitMergeUndoAndExport ${net_case})
+             RightClickOnASetJointResetsIt TracksPropagateKeyframesSplitMergeSmoothUndoAndExport ${net_case})
   add_test(NAME StudioGui.${name}
            COMMAND ${HMR_XVFB_RUN} -a -s "-screen 0 1400x900x24" $<TARGET_FILE:test_studio_gui>
                    --gtest_filter=StudioGui.${name})

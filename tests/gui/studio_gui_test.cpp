@@ -638,9 +638,9 @@ Sequence writeSequence(const fs::path& dir) {
 
 // The studio's sequence loop: correct one person's arm on the first frame, propagate it with
 // the track panel's button (every frame is loaded first, on a worker), keyframes and the
-// interpolation between them, split and merge a track, each one undo step; the strip shows the
-// marks; the track is exported; the project keeps it all.
-TEST(StudioGui, TracksPropagateKeyframesSplitMergeUndoAndExport) {
+// interpolation between them, split and merge a track, smooth a track over time, each one undo
+// step; the strip shows the marks; the track is exported; the project keeps it all.
+TEST(StudioGui, TracksPropagateKeyframesSplitMergeSmoothUndoAndExport) {
   const fs::path dir = tempDir("tracks");
   const Sequence seq = writeSequence(dir);
   Window win(dir);
@@ -753,6 +753,32 @@ TEST(StudioGui, TracksPropagateKeyframesSplitMergeUndoAndExport) {
   w.undo();
   EXPECT_EQ(w.session().tracks().size(), tracks) << "split undone";
   EXPECT_GE(index(6, track), 0);
+
+  // Smooth another track (no corrections there): one undo step; its bodies stay close to the
+  // engine's (which are smooth already: the generator's motion with a constant arm error);
+  // undo restores them.
+  int other = -1;
+  for (const StudioPerson& p : win.doc->frame(0).persons)
+    if (p.result.track_id != track && p.result.track_id >= 0) other = p.result.track_id;
+  ASSERT_GE(other, 0);
+  w.goToFrame(0);
+  w.selectPerson(index(0, other));
+  std::map<std::size_t, hmr::JointPositions> engine_joints;
+  for (std::size_t f = 0; f < 8; ++f)
+    if (index(f, other) >= 0) engine_joints[f] = person(f, other).result.joints;
+  ASSERT_GE(engine_joints.size(), 3U);
+  QTest::mouseClick(panel->button("smoothTrack"), Qt::LeftButton);
+  ASSERT_TRUE(win.settle());
+  EXPECT_NE(w.session().undoText().find("Smooth track"), std::string::npos)
+      << w.session().undoText();
+  for (const auto& [f, joints] : engine_joints) {
+    EXPECT_TRUE(person(f, other).edited) << f;
+    EXPECT_LT((person(f, other).result.joints - joints).rowwise().norm().mean(), 0.03) << f;
+  }
+  w.undo();
+  ASSERT_TRUE(win.settle());
+  for (const auto& [f, joints] : engine_joints)
+    EXPECT_TRUE(person(f, other).result.joints.isApprox(joints)) << "undone, frame " << f;
 
   // Export: the AMASS-layout npz holds one row per frame of the track.
   w.goToFrame(0);

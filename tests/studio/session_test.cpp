@@ -7,8 +7,10 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <map>
+#include <random>
 
 #include "hmr/body/rotation.h"
 #include "hmr/core/error.h"
@@ -331,25 +333,31 @@ struct TrackFixture {
   fs::path dir;
   std::shared_ptr<Document> doc;
   std::unique_ptr<Session> session;
-  std::map<std::pair<std::size_t, int>, BodyParams> truth;  // (frame, track) -> true body
+  std::map<std::pair<std::size_t, int>, BodyParams> truth;   // (frame, track) -> true body
+  std::map<std::pair<std::size_t, int>, BodyParams> steady;  // the engine's, without jitter
 
-  explicit TrackFixture(const std::string& name) {
+  // jitter: track 0's engine bodies also have every joint rotation off by random angles (0.06
+  // rad per axis), different in every frame, and the people stand nearly still (0.03 m a frame, no
+  // turn: slower than a walk, so the track stage turns round no body facing across its path).
+  explicit TrackFixture(const std::string& name, bool jitter = false) {
     dir = freshDir("hmr_session_track_test_" + name);
     doc = smallRefitDocument(8, 80);
     const PoseSampler sampler(nullptr, openBody().numBetas());
     PersonSynthOptions po;
     po.occluder_probability = 0;
     std::vector<StudioFrame> frames(kFrames);
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> noise(0, 0.06);
     for (int track = 0; track < 2; ++track) {
       const PersonSample s =
           synthesizePerson(openBody(), sampler, builtinSensor("hdl64e"), po, 7 + track);
       const Eigen::Vector3d pelvis0 = openBody().forward(s.params).joints.row(0).transpose();
       for (std::size_t f = 0; f < kFrames; ++f) {
         // Frame f: the person turned by 0.15 f rad about the vertical and moved 0.3 f m.
-        const Eigen::Matrix3d r =
-            Eigen::AngleAxisd(0.15 * static_cast<double>(f), Eigen::Vector3d::UnitZ())
-                .toRotationMatrix();
-        const Eigen::Vector3d t(0.3 * static_cast<double>(f), 3.0 * track, 0);
+        const Eigen::Matrix3d r = Eigen::AngleAxisd((jitter ? 0.0 : 0.15) * static_cast<double>(f),
+                                                    Eigen::Vector3d::UnitZ())
+                                      .toRotationMatrix();
+        const Eigen::Vector3d t((jitter ? 0.03 : 0.3) * static_cast<double>(f), 3.0 * track, 0);
         BodyParams body = s.params;
         body.pose.row(0) =
             matrixToAxisAngle(r * axisAngleToMatrix(s.params.pose.row(0).transpose())).transpose();
@@ -358,6 +366,9 @@ struct TrackFixture {
         BodyParams engine = body;
         engine.pose.row(16) += Eigen::RowVector3d(0.0, 0.0, 0.6);  // the arm is wrong
         engine.pose.row(18) += Eigen::RowVector3d(0.0, 0.5, 0.0);
+        steady[{f, track}] = engine;
+        for (int j = 1; jitter && track == 0 && j < kNumJoints; ++j)
+          for (int a = 0; a < 3; ++a) engine.pose(j, a) += noise(rng);
         std::vector<Eigen::Vector3f> points;
         for (const auto& q : s.points) points.push_back((r * q.cast<double>() + t).cast<float>());
         StudioPerson p = engineBody((f == 3 && track == 1) ? 5 : track, engine, std::move(points),
@@ -382,6 +393,11 @@ struct TrackFixture {
     double e = 0;
     for (int j : {16, 18, 20}) e += (of(frame, track).result.joints.row(j) - want.row(j)).norm();
     return e / 3;
+  }
+  // The mean distance of all joints from the engine's body without the jitter.
+  double jitterError(std::size_t frame, int track) const {
+    const JointPositions want = openBody().forward(steady.at({frame, track})).joints;
+    return (of(frame, track).result.joints - want).rowwise().norm().mean();
   }
 };
 
@@ -453,6 +469,41 @@ TEST(SessionTracks, KeyframesInterpolateTheFramesBetween) {
   ASSERT_TRUE(s.undo());
   for (std::size_t f = 1; f <= 4; ++f) EXPECT_EQ(fx.armError(f, 0), before[f]);
   EXPECT_EQ(s.interpolateKeyframes(fx.key(2, 1)), 0) << "no keyframes on track 1";
+}
+
+// Smoothing a jittery track: one undo step; the frames without corrections lose much of their
+// jitter; the corrected frame keeps its body; the other track is untouched.
+TEST(SessionTracks, SmoothTrackRefinesTheBodiesOverTimeInOneUndoStep) {
+  TrackFixture fx("smooth", true);
+  Session& s = *fx.session;
+  const JointPositions want0 = openBody().forward(fx.truth.at({0, 0})).joints;
+  ASSERT_TRUE(s.moveJoint(fx.key(0, 0), 20, want0.row(20).transpose()));
+  s.waitIdle();
+  const StudioPerson corrected = fx.of(0, 0);
+  double before = 0;
+  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) before += fx.jitterError(f, 0);
+  const BodyParams other = fx.of(2, 1).result.params;
+  const std::size_t steps = s.history().size();
+  EXPECT_EQ(s.smoothTrack(fx.key(2, 0)), 5) << "every frame but the corrected one";
+  EXPECT_EQ(s.history().size(), steps + 1);
+  double after = 0;
+  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) {
+    after += fx.jitterError(f, 0);
+    EXPECT_TRUE(sameParams(fx.of(f, 0).reference, fx.of(f, 0).result.params));
+  }
+  std::printf("jitter of the 5 frames' joints: %.1f mm before, %.1f after\n", 1e3 * before / 5,
+              1e3 * after / 5);
+  EXPECT_LT(after, 0.75 * before);
+  EXPECT_TRUE(sameParams(fx.of(0, 0).result.params, corrected.result.params));
+  EXPECT_TRUE(sameParams(fx.of(2, 1).result.params, other));
+  ASSERT_TRUE(s.undo());
+  double undone = 0;
+  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) undone += fx.jitterError(f, 0);
+  EXPECT_DOUBLE_EQ(undone, before);
+  ASSERT_TRUE(s.redo());
+  double redone = 0;
+  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) redone += fx.jitterError(f, 0);
+  EXPECT_DOUBLE_EQ(redone, after);
 }
 
 // Merge, split and delete whole tracks, each one undo step; the project saves the track ids,

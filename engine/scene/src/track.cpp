@@ -293,6 +293,13 @@ double evidence(const PersonResult& p) {
   return std::max(0.02, std::min(1.0, p.num_points / 100.0) * std::max(0.05, p.person_score));
 }
 
+// How much a body counts against the pose smoothing: its points (up to 1,000) times its score,
+// not normalised per track, so that near people, whose bodies the network gets right frame by
+// frame (fast limbs included), are smoothed less than far ones seen by a few dozen points.
+double poseEvidence(const PersonResult& p) {
+  return std::clamp(p.num_points / 100.0, 0.05, 10.0) * std::max(0.05, p.person_score);
+}
+
 void setBody(PersonResult& p, const BodyModel& model, const BodyParams& params) {
   if (!p.frame_params) p.frame_params = p.params;
   p.params = params;
@@ -410,19 +417,23 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
     // One row per frame from the first to the last; missed frames have no data (weight 0).
     const std::size_t first = t.frames.front();
     const auto rows = static_cast<Eigen::Index>(t.frames.back() - first + 1);
-    Eigen::VectorXd evid = Eigen::VectorXd::Zero(rows);
+    Eigen::VectorXd evid = Eigen::VectorXd::Zero(rows), pose_evid = evid;
     std::vector<const BodyParams*> obs(static_cast<std::size_t>(rows), nullptr);
     for (std::size_t o = 0; o < t.frames.size(); ++o) {
       const PersonResult& p = frames[t.frames[o]].persons[t.persons[o]];
       const auto r = static_cast<Eigen::Index>(t.frames[o] - first);
       obs[static_cast<std::size_t>(r)] = &p.params;
       evid(r) = evidence(p);
+      pose_evid(r) = poseEvidence(p);
     }
     evid /= evid.sum() / static_cast<double>(t.frames.size());  // mean 1 over the observations
-    // The path first: where the person walks tells which way they face.
-    Eigen::MatrixXd ty = Eigen::MatrixXd::Zero(rows, 3);
+    // The path on the ground first, smoothed: where the person walks tells which way they face.
+    // (Only for that: the bodies keep their own translations until the pose smoothing, which
+    // does not flatten the sway and bob of a walker's or runner's steps as this would.)
+    Eigen::MatrixXd ty = Eigen::MatrixXd::Zero(rows, 2);
     for (Eigen::Index r = 0; r < rows; ++r)
-      if (const BodyParams* b = obs[static_cast<std::size_t>(r)]) ty.row(r) = b->transl.transpose();
+      if (const BodyParams* b = obs[static_cast<std::size_t>(r)])
+        ty.row(r) = b->transl.head<2>().transpose();
     const Eigen::MatrixXd tx = robustSmooth(
         ty, evid, options.path_smoothing, 2, kTranslScale,
         [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return (a - b).norm(); });
@@ -438,13 +449,13 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
       const Eigen::Index a = std::max<Eigen::Index>(0, r - 2), c = std::min(rows - 1, r + 2);
       if (c == a) continue;
       const Eigen::Vector2d velocity =
-          (tx.row(c) - tx.row(a)).head<2>().transpose() / ((c - a) * options.frame_time_s);
+          (tx.row(c) - tx.row(a)).transpose() / ((c - a) * options.frame_time_s);
       const Eigen::Vector2d facing = (rr * Eigen::Vector3d::UnitZ()).head<2>();  // model z: forward
       if (options.walking_speed > 0 && velocity.norm() > options.walking_speed &&
           facing.dot(velocity) < 0)
         rr = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()) * rr;
     }
-    // The observed bodies: the turned roots, on the smoothed path.
+    // The observed bodies: the turned roots.
     std::vector<BodyParams> seen(static_cast<std::size_t>(rows));
     for (Eigen::Index r = 0; r < rows; ++r) {
       const BodyParams* b = obs[static_cast<std::size_t>(r)];
@@ -452,29 +463,24 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
       BodyParams& q = seen[static_cast<std::size_t>(r)];
       q = *b;
       q.pose.row(0) = matrixToAxisAngle(root[static_cast<std::size_t>(r)]).transpose();
-      q.transl = tx.row(r).transpose();
     }
-    if (!ik) {  // no pose smoothing: the path and the turn-round only
+    if (!ik) {  // no pose smoothing: the turn-round only
       for (std::size_t o = 0; o < t.frames.size(); ++o)
         setBody(frames[t.frames[o]].persons[t.persons[o]], model, seen[t.frames[o] - first]);
       continue;
     }
-    // One row per frame: the joints, then the vertices, relative to the pelvis (world axes).
+    // One row per frame: the joints, then the vertices (world positions: the jerk penalty leaves
+    // a steady walk alone).
     const Eigen::Index nv = model.numVertices(), nj = 3 * kNumJoints;
     Eigen::MatrixXd y = Eigen::MatrixXd::Zero(rows, nj + 3 * nv);
-    std::vector<Eigen::RowVector3d> pelvis(static_cast<std::size_t>(rows));
     for (Eigen::Index r = 0; r < rows; ++r) {
       if (obs[static_cast<std::size_t>(r)] == nullptr) continue;
-      BodyOutput out = model.forward(seen[static_cast<std::size_t>(r)]);
-      const Eigen::RowVector3d c = out.joints.row(0);
-      pelvis[static_cast<std::size_t>(r)] = c;
-      out.joints.rowwise() -= c;
-      out.vertices.rowwise() -= c;
+      const BodyOutput out = model.forward(seen[static_cast<std::size_t>(r)]);
       y.row(r).head(nj) = Eigen::Map<const Eigen::RowVectorXd>(out.joints.data(), nj);
       y.row(r).tail(3 * nv) = Eigen::Map<const Eigen::RowVectorXd>(out.vertices.data(), 3 * nv);
     }
     const Eigen::MatrixXd x =
-        robustSmooth(y, evid, options.pose_smoothing, options.pose_order, kJointScale,
+        robustSmooth(y, pose_evid, options.pose_smoothing, options.pose_order, kJointScale,
                      [nj](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
                        return std::sqrt((a.head(nj) - b.head(nj)).squaredNorm() / kNumJoints);
                      });
@@ -483,11 +489,9 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
     for (std::size_t o = 0; o < t.frames.size(); ++o) {
       const std::size_t r = t.frames[o] - first;
       const auto ri = static_cast<Eigen::Index>(r);
-      Points3 mesh = Eigen::Map<const Points3>(x.row(ri).tail(3 * nv).eval().data(), nv, 3);
-      mesh.rowwise() += pelvis[r];
+      const Points3 mesh = Eigen::Map<const Points3>(x.row(ri).tail(3 * nv).eval().data(), nv, 3);
       KeypointSet joints;
       joints.positions = Eigen::Map<const JointPositions>(x.row(ri).head(nj).eval().data());
-      joints.positions.rowwise() += pelvis[r];
       joints.weight.fill(1.0);
       const MeshIkResult solved = ik->solve(mesh, &seen[r].betas, &joints);
       setBody(frames[t.frames[o]].persons[t.persons[o]], model, solved.params);

@@ -115,7 +115,7 @@ TrackOptions changedTrack() {
   o.max_misses = 4;
   o.shape = true;
   o.temporal = true;
-  o.pose_smoothing = 1;
+  o.pose_smoothing = 2;
   o.pose_order = 2;
   o.path_smoothing = 2;
   o.walking_speed = 0.8;

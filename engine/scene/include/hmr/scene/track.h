@@ -17,20 +17,22 @@
 // median of its frames' betas (weights: points x person score), robust to a few badly fitted
 // frames; every body of the track then takes them.
 //
-// Temporal refinement (refineTemporal, hmr run --temporal): per track, the path (translations)
-// is smoothed, and a body that faces against the direction it walks faster than
-// `walking_speed` is turned round (a front/back flip). Then the bodies are smoothed where the
-// network is accurate, in position: each frame's joints and mesh vertices relative to its
-// pelvis (world axes) solve a banded least-squares problem: stay close to each frame's body
-// (weighted by its evidence) with a penalty `pose_smoothing` on their jerk (third difference;
-// `pose_order` 2: acceleration), iteratively reweighted (Cauchy, on the frame's RMS joint
-// distance) so that a frame far from its neighbours (a flip, a limb swap) is outvoted; a frame
-// still more than 3 Cauchy scales off (24 cm RMS) takes its neighbours' smoothed body whole. Each
-// frame's body is then MeshIK's (hmr/solve/mesh_ik.h) on its smoothed mesh and joints. The path
-// uses the same solver on the acceleration with `path_smoothing`. Smoothing positions, not joint
-// rotations, keeps what the network gets right: its bodies' joint rotations compensate each other
-// (a twist of the spine against one of the hip), and smoothing them one by one (an earlier version)
-// made MPJPE worse (docs/accuracy.md#sequences).
+// Temporal refinement (refineTemporal, hmr run --temporal): per track, a body that faces
+// against the direction it walks (faster than `walking_speed` along its path, smoothed with
+// `path_smoothing`) is turned round (a front/back flip). Then the bodies are smoothed in
+// position: each frame's joints and mesh vertices solve a banded least-squares problem: stay
+// close to each frame's body, weighted by its evidence (points up to 1,000 times score: near
+// people, whose bodies the network gets right frame by frame, are smoothed less), with a
+// penalty `pose_smoothing` on their jerk (third difference; `pose_order` 2: acceleration),
+// iteratively reweighted (Cauchy, on the frame's RMS joint distance) so that a frame far from
+// its neighbours (a flip, a limb swap) is outvoted; a frame still more than 3 Cauchy scales
+// off (24 cm RMS) takes its neighbours' smoothed body whole. Each frame's body is then MeshIK's
+// (hmr/solve/mesh_ik.h) on its smoothed mesh and joints (with the track's betas kept when the
+// track has one shape). Smoothing positions, not joint rotations, keeps what the network gets
+// right: its bodies' joint rotations compensate each other (a twist of the spine against one
+// of the hip), and smoothing them one by one (an earlier version) made MPJPE worse; smoothing
+// the translations apart (another) flattened the sway and bob of every step
+// (docs/accuracy.md#sequences).
 //
 // The refined bodies replace PersonResult::params / joints / vertices; the engine's own body
 // for the frame stays in PersonResult::frame_params ("frame_body" in the result JSON), so
@@ -58,19 +60,18 @@ struct TrackOptions {
   double height_weight = 1.0;  // cost per metre of box height difference
   int max_misses = 10;         // frames a track survives unseen (1 s at 10 Hz)
   // One shape per track (applyTrackShape; refineTemporal then keeps the track's betas). Off by
-  // default: alone, the median of the network's per-frame betas measured slightly worse than
-  // the per-frame betas; with the temporal refinement better, so hmr run --temporal turns it on
-  // (docs/accuracy.md#sequences).
+  // default: the median of the network's per-frame betas measured slightly worse than the
+  // per-frame betas, with and without the temporal refinement (docs/accuracy.md#sequences).
   bool shape = false;
   bool temporal = false;  // refineTemporal (hmr run --temporal)
-  // The refinement's penalties on the jerk of the joints and vertices and on the acceleration
-  // of the path (translation), relative to the data term of a frame of the track's mean
-  // evidence. At 0.3 (third difference) a 1 Hz gait at 10 Hz keeps 99% of its swing while
-  // jitter that alternates from frame to frame is cut 20-fold; chosen on one tuning sequence (seed
-  // 4242, docs/accuracy.md#sequences). 0: no pose smoothing (the path and the turn-round only).
-  double pose_smoothing = 0.3;
-  int pose_order = 3;  // the smoothed difference of the pose: 2 acceleration, 3 jerk
-  double path_smoothing = 4.0;
+  // The refinement's penalty on the jerk of the joints and vertices, relative to the data term
+  // of a frame seen by 100 points with score 1. At 1 (third difference) a 1 Hz gait at 10 Hz
+  // keeps 95% of its swing for such a frame while jitter that alternates from frame to frame
+  // is cut 65-fold; chosen on one tuning sequence (seed 4242, docs/accuracy.md#sequences).
+  // 0: no pose smoothing (the turn-round only).
+  double pose_smoothing = 1.0;
+  int pose_order = 3;           // the smoothed difference of the pose: 2 acceleration, 3 jerk
+  double path_smoothing = 4.0;  // the path's (acceleration), for the walking direction only
   // Faster than this (m/s) along its path, a body facing backwards is turned round.
   double walking_speed = 0.5;
   std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
