@@ -250,7 +250,7 @@ int Session::smoothTrack(const PersonKey& key) {
     r.num_points = p.result.num_points;
     r.person_score = p.result.person_score;
     if (p.userSetCount() > 0) {  // corrected: the most evidence a frame can have
-      r.num_points = std::max(r.num_points, 100);
+      r.num_points = std::max(r.num_points, 1000);
       r.person_score = 1;
     } else {
       changed.push_back(k);
