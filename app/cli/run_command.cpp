@@ -193,6 +193,9 @@ void addRunCommand(CLI::App& app) {
                   "pose_smoothing, path_smoothing, ...); the flags here override it");
   cmd->add_flag("--no-tracks", a->no_tracks,
                 "Sequences: leave every frame on its own (no track ids, no tracks.json)");
+  cmd->add_flag("--split-pairs", a->options.pipeline.localize.split_pairs,
+                "Cut a cluster too long for one person but as tall as one in two, and judge "
+                "each half (two people side by side; off by default)");
   cmd->add_flag("--track-shape", a->track_shape,
                 "Sequences: one shape per track (the median of its frames' betas) instead of each "
                 "frame's own");

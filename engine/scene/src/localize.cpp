@@ -10,8 +10,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <unordered_map>
 
@@ -129,6 +131,44 @@ Shape shapeOf(const PointCloud& cloud, const PersonCandidate& c) {
   s.length = c.box.size.x();
   s.width = c.box.size.y();
   return s;
+}
+
+// A candidate cut across its long axis (the box's yaw) at the emptiest 10 cm between 30% and
+// 70% of its length (the fewest points within 5 cm of the cut; the middle on ties); none when
+// that place holds more than kSplitDensity of the cluster's mean points per 10 cm, or a half
+// would have fewer than 8 points.
+constexpr double kSplitDensity = 0.6;
+std::optional<std::pair<PersonCandidate, PersonCandidate>> splitAcross(const PointCloud& cloud,
+                                                                       const GroundModel& ground,
+                                                                       const PersonCandidate& c) {
+  const Eigen::Vector2d major(std::cos(c.box.yaw), std::sin(c.box.yaw));
+  std::vector<double> along;
+  along.reserve(c.indices.size());
+  for (const int i : c.indices)
+    along.push_back(cloud.points[static_cast<std::size_t>(i)].head<2>().cast<double>().dot(major));
+  const auto [lo_it, hi_it] = std::minmax_element(along.begin(), along.end());
+  const double lo = *lo_it, length = *hi_it - *lo_it;
+  double best_f = 0.5;
+  std::size_t best = std::numeric_limits<std::size_t>::max();
+  for (int step = 0; step <= 20; ++step) {
+    const double f = 0.3 + 0.02 * step, cut = lo + f * length;
+    const auto near = static_cast<std::size_t>(std::count_if(
+        along.begin(), along.end(), [&](double a) { return std::abs(a - cut) < 0.05; }));
+    if (near < best || (near == best && std::abs(f - 0.5) < std::abs(best_f - 0.5))) {
+      best = near;
+      best_f = f;
+    }
+  }
+  // Two people leave a gap, or a thin place, between them; an object as long (a hedge, a
+  // wall) is as dense there as elsewhere.
+  const double mean_near = static_cast<double>(along.size()) * 0.1 / std::max(length, 0.1);
+  if (static_cast<double>(best) > kSplitDensity * mean_near) return std::nullopt;
+  const double best_cut = lo + best_f * length;
+  std::vector<int> a, b;
+  for (std::size_t k = 0; k < along.size(); ++k)
+    (along[k] < best_cut ? a : b).push_back(c.indices[k]);
+  if (a.size() < 8 || b.size() < 8) return std::nullopt;
+  return std::make_pair(candidateFrom(cloud, ground, a), candidateFrom(cloud, ground, b));
 }
 
 // `fov_top` is the frame's highest beam elevation: an object cut off there (a pole, a wall)
@@ -275,6 +315,7 @@ const JsonFields<LocalizeOptions>& localizeOptionsFields() {
                                           .add("min_cluster_points", &L::min_cluster_points)
                                           .add("max_range_m", &L::max_range_m)
                                           .add("merge_gap_m", &L::merge_gap_m)
+                                          .add("split_pairs", &L::split_pairs)
                                           .add("min_top_m", &L::min_top_m)
                                           .add("max_top_m", &L::max_top_m)
                                           .add("max_bottom_m", &L::max_bottom_m)
@@ -476,8 +517,26 @@ Localization localizePersons(const PointCloud& cloud, const LocalizeOptions& opt
       }
     }
   }
+  for (const PersonCandidate& c : parts) out.clusters.push_back(c.indices);
+  const std::size_t clustered = parts.size();
+  for (std::size_t k = 0; options.split_pairs && k < clustered; ++k) {
+    if (looksLikePerson(shapes[k], options, fov_top)) continue;
+    const Shape& s = shapes[k];
+    if (s.length <= options.max_length_m || s.length > 2 * options.max_length_m ||
+        s.top < options.min_top_m || s.top > options.max_top_m)
+      continue;
+    std::optional<std::pair<PersonCandidate, PersonCandidate>> halves =
+        splitAcross(cloud, out.ground, parts[k]);
+    if (!halves) continue;
+    const Shape sa = shapeOf(cloud, halves->first), sb = shapeOf(cloud, halves->second);
+    if (!looksLikePerson(sa, options, fov_top) || !looksLikePerson(sb, options, fov_top)) continue;
+    parts[k] = std::move(halves->first);
+    shapes[k] = sa;
+    parts.push_back(std::move(halves->second));
+    shapes.push_back(sb);
+    ++out.stats.split;
+  }
   for (std::size_t k = 0; k < parts.size(); ++k) {
-    out.clusters.push_back(parts[k].indices);
     if (looksLikePerson(shapes[k], options, fov_top)) out.persons.push_back(std::move(parts[k]));
   }
   std::sort(out.persons.begin(), out.persons.end(),

@@ -69,6 +69,7 @@ LocalizeOptions changedLocalize() {
   o.truncated_max_top_m = 0.6;
   o.crop_margin_m = 0.3;
   o.cube_crop = true;
+  o.split_pairs = true;
   o.foot_height_m = 0.05;
   return o;
 }

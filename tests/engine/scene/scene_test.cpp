@@ -135,6 +135,41 @@ TEST(Localize, GroundOnASlopeIsRemovedAndObjectsKept) {
   EXPECT_NEAR(loc.persons[0].ground_z, -1.2, 0.02);
 }
 
+// Two people side by side, touching at the hands: one cluster, too long for a person. With
+// split_pairs it is cut at the thin place between them into two persons; a hedge as long and
+// as tall, as dense everywhere, is not cut.
+TEST(Localize, SplitPairsCutsTwoPeopleSideBySideButNotAHedge) {
+  PointCloud c;
+  for (double x = -45; x <= 45; x += 0.3)
+    for (double y = -45; y <= 45; y += 0.3) c.points.emplace_back(x, y, -1.7);
+  for (double a = 0; a < 6.28; a += 0.01)  // the top beam on walls 40 m away
+    for (double h = 0.5; h < 3; h += 0.1)
+      c.points.emplace_back(40 * std::cos(a), 40 * std::sin(a), -1.7 + h);
+  // A person-sized block of points (two faces 0.3 m apart, seen from the sensor) over y0..y1.
+  const auto block = [&](double x, double y0, double y1, double top, double step) {
+    for (double z = 0.2; z < top; z += 0.05)
+      for (double y = y0; y <= y1 + 1e-9; y += step)
+        for (const double dx : {0.0, 0.3}) c.points.emplace_back(x + dx, y, -1.7 + z);
+  };
+  block(10, 0.0, 0.7, 1.75, 0.05);
+  block(10, 0.95, 1.65, 1.7, 0.05);
+  for (double y = 0.72; y < 0.95; y += 0.06)  // the hands: a thin bridge at hip height
+    c.points.emplace_back(10, y, -1.7 + 0.9);
+  block(10, -8.0, -6.2, 1.6, 0.05);  // the hedge, 1.8 m long
+  LocalizeOptions o;
+  EXPECT_TRUE(localizePersons(c, o).persons.empty()) << "without splitting: too long, both";
+  o.split_pairs = true;
+  const Localization loc = localizePersons(c, o);
+  ASSERT_EQ(loc.persons.size(), 2u);
+  EXPECT_EQ(loc.stats.split, 1);
+  std::vector<double> centres;
+  for (const PersonCandidate& p : loc.persons) centres.push_back(p.box.center.y());
+  std::sort(centres.begin(), centres.end());
+  EXPECT_NEAR(centres[0], 0.35, 0.1);
+  EXPECT_NEAR(centres[1], 1.3, 0.1);
+  for (const PersonCandidate& p : loc.persons) EXPECT_LT(p.box.size.head<2>().maxCoeff(), 0.9);
+}
+
 TEST(Localize, GivenBoxesAndSeedsFindThePerson) {
   HMR_SKIP_WITHOUT_SHARED_MOTIONS();
   test::TempDir dir;

@@ -48,6 +48,13 @@ struct LocalizeOptions {
   bool reject_fov_truncated = true;
   double fov_margin_deg = 0.4;
   double truncated_min_length_m = 0.35, truncated_max_top_m = 0.55;
+  // Two people side by side or passing close are often one cluster, too long for one person.
+  // With split_pairs, a cluster of a person's height up to twice max_length_m long is cut
+  // across its long axis at the emptiest place between 30% and 70% of its length, and kept as
+  // two candidates when both halves look like persons (the verifier judges each). Off by
+  // default until the figures measured with the default localisation are measured again
+  // (docs/accuracy.md#sequences).
+  bool split_pairs = false;
   double crop_margin_m = 0.2;
   bool cube_crop = false;       // a 2 m cube around the centre instead of box + margin
   double foot_height_m = 0.06;  // crops keep points this far above the ground (feet)
@@ -87,6 +94,7 @@ struct LocalizeStats {
   std::size_t ground_points = 0;
   int clusters = 0;  // before merging and filtering
   int merged = 0;    // merges done
+  int split = 0;     // clusters split in two (LocalizeOptions::split_pairs)
   double ground_ms = 0, cluster_ms = 0, total_ms = 0;
 };
 
