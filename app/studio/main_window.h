@@ -144,6 +144,12 @@ class MainWindow : public QMainWindow {
   // Runs `action` now when every frame is loaded, else after loadAllFrames() finishes (not
   // when it is cancelled); a newer action replaces a waiting one.
   void whenAllLoaded(const QString& what, std::function<void()> action);
+  // A track edit of the selected person that reaches every frame: run once all are loaded;
+  // its count goes to the status line (`done`), or `refused` to an error titled `title` when
+  // it changed nothing.
+  void editTrackWhenLoaded(const QString& title, const QString& refused,
+                           std::function<int(const PersonKey&)> edit,
+                           std::function<std::string(int)> done);
   void buildTrackUi();
   void buildTrackMenu();
   void refreshTracks();

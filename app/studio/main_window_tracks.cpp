@@ -157,19 +157,26 @@ void MainWindow::toggleKeyframe() {
   refreshTracks();
 }
 
-void MainWindow::interpolateKeyframes() {
+void MainWindow::editTrackWhenLoaded(const QString& title, const QString& refused,
+                                     std::function<int(const PersonKey&)> edit,
+                                     std::function<std::string(int)> done) {
   const std::optional<PersonKey> key = currentKey();
   if (!key) return;
-  whenAllLoaded("interpolate", [this, key = *key] {
-    const int n = session_->interpolateKeyframes(key);
+  whenAllLoaded(title.toLower(), [this, key = *key, title, refused, edit, done] {
+    const int n = edit(key);
     if (n == 0)
-      showError("Interpolate",
-                "the track needs two keyframes with corrections and frames "
-                "between them");
+      showError(title, refused);
     else
-      status_->setText(q(fmt::format("{} frames between keyframes interpolated; refitting", n)));
+      status_->setText(q(done(n)));
     refreshTracks();
   });
+}
+
+void MainWindow::interpolateKeyframes() {
+  editTrackWhenLoaded(
+      "Interpolate", "the track needs two keyframes with corrections and frames between them",
+      [this](const PersonKey& k) { return session_->interpolateKeyframes(k); },
+      [](int n) { return fmt::format("{} frames between keyframes interpolated; refitting", n); });
 }
 
 bool MainWindow::mergeSelectedTrackWith(int track_id) {
@@ -224,17 +231,10 @@ void MainWindow::lockSelectedShape() {
 }
 
 void MainWindow::smoothSelectedTrack() {
-  const std::optional<PersonKey> key = currentKey();
-  if (!key) return;
-  whenAllLoaded("smooth", [this, key = *key] {
-    const int n = session_->smoothTrack(key);
-    if (n == 0)
-      showError("Smooth track",
-                "the track needs 3 or more bodies, and frames without corrections to change");
-    else
-      status_->setText(q(fmt::format("{} frames of the track smoothed", n)));
-    refreshTracks();
-  });
+  editTrackWhenLoaded(
+      "Smooth track", "the track needs 3 or more bodies, and frames without corrections to change",
+      [this](const PersonKey& k) { return session_->smoothTrack(k); },
+      [](int n) { return fmt::format("{} frames of the track smoothed", n); });
 }
 
 bool MainWindow::exportSelectedTrackTo(const std::filesystem::path& dir) {

@@ -53,7 +53,7 @@ struct LocalizeOptions {
   // across its long axis at the emptiest place between 30% and 70% of its length, and kept as
   // two candidates when both halves look like persons (the verifier judges each). Off by
   // default until the figures measured with the default localisation are measured again
-  // (docs/accuracy.md#sequences).
+  // (docs/accuracy.md#real-frames).
   bool split_pairs = false;
   double crop_margin_m = 0.2;
   bool cube_crop = false;       // a 2 m cube around the centre instead of box + margin
