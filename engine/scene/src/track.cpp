@@ -481,8 +481,8 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
     }
     const Eigen::MatrixXd x =
         robustSmooth(y, pose_evid, options.pose_smoothing, options.pose_order, kJointScale,
-                     [nj](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-                       return std::sqrt((a.head(nj) - b.head(nj)).squaredNorm() / kNumJoints);
+                     [n = nj](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+                       return std::sqrt((a.head(n) - b.head(n)).squaredNorm() / kNumJoints);
                      });
     // Each frame's body from its smoothed mesh and joints (MeshIK, the engine's own solver),
     // its shape started from the frame's betas.
