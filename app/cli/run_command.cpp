@@ -253,6 +253,7 @@ void addMergeCommand(CLI::App& app) {
   auto out = std::make_shared<std::filesystem::path>();
   auto quiet = std::make_shared<bool>(false);
   auto model_path = std::make_shared<std::filesystem::path>();
+  auto prior_path = std::make_shared<std::filesystem::path>();
   CLI::App* cmd = app.add_subcommand(
       "merge",
       "Check that the shards of an `hmr run --shard i/N` cover every frame once and "
@@ -263,13 +264,16 @@ void addMergeCommand(CLI::App& app) {
   cmd->add_option("--model", *model_path,
                   "Body model for the track stage of shards that split sequences (default: the "
                   "built OpenBody model)");
+  cmd->add_option("--pose-prior", *prior_path,
+                  "Pose prior .npz for that stage's fit to the points (default: resources/)");
   cmd->callback([=] {
     MergedRun run = mergeBatchSummaries(*dir);
     // Shards that split sequences left the track stage to the merge.
     if (run.complete() && !run.summary.tracking.skipped.empty() &&
         run.summary.tracking.options.enabled) {
       const BodyModel model = loadBodyModel(resolveModelPath(*model_path));
-      trackMergedRun(*dir, run, model);
+      const PosePrior prior = PosePrior::load(resolvePosePriorPath(*prior_path));
+      trackMergedRun(*dir, run, model, &prior);
     } else if (run.complete()) {
       mergeShardTracks(*dir, run);  // shards that dealt whole sequences tracked their own
     }

@@ -248,13 +248,47 @@ struct KeptFrame {
   std::vector<PersonAnnotation> truth;
 };
 
+// The points of each person of a sequence's frames (`indices` into the source, results `seq`)
+// for the temporal refinement's fit: kept results hold no crops, so each frame is read again
+// and each person's box cropped as the engine crops a given box. A frame without a point file
+// (a results folder alone) or one that cannot be read now gives no points: its bodies stay as
+// the smoothing left them.
+TrackPoints sequencePoints(const FrameSource& source, const std::vector<std::size_t>& indices,
+                           const std::vector<FrameResult>& seq, const BatchOptions& options,
+                           const PosePrior* prior) {
+  TrackPoints out;
+  out.prior = prior;
+  out.fit = options.pipeline.fit;
+  out.points.resize(seq.size());
+  const LocalizeOptions& lo = options.pipeline.localize;
+  for (std::size_t k = 0; k < seq.size(); ++k) {
+    if (seq[k].persons.empty() || source.ref(indices[k]).cloud.empty()) continue;
+    try {
+      const Frame frame = source.read(indices[k], options.read);
+      const Localization ground = removeGround(frame.cloud, lo);
+      for (const PersonResult& p : seq[k].persons) {
+        out.points[k].emplace_back();
+        if (!p.reconstructed) continue;
+        const PersonCandidate c = personInBox(frame.cloud, ground, p.box, lo);
+        out.points[k].back() = makeCrop(frame.cloud, ground, c, lo).cloud.points;
+      }
+    } catch (const InputError&) {
+      out.points[k].clear();
+    }
+  }
+  return out;
+}
+
 // The track stage over whole sequences of `kept` (input index -> frame): tracks linked, shapes
-// and the temporal refinement applied, evaluated where there is truth; each changed result
-// handed to `write` (input index, result).
+// and the temporal refinement applied (with the fit to the points where `source` can read the
+// frames), evaluated where there is truth; each changed result handed to `write` (input index,
+// result).
 BatchSummary::Tracking trackKeptFrames(
     const std::vector<FrameRef>& frames, std::map<std::size_t, KeptFrame>& kept,
     const BodyModel& model, const BatchOptions& options,
-    const std::function<void(std::size_t, const FrameResult&)>& write) {
+    const std::function<void(std::size_t, const FrameResult&)>& write,
+    const FrameSource* source = nullptr, const PosePrior* prior = nullptr,
+    const Control& control = {}) {
   BatchSummary::Tracking tracking;
   tracking.options = options.track;
   const auto track_start = Clock::now();
@@ -285,7 +319,14 @@ BatchSummary::Tracking trackKeptFrames(
     const TrackEvalOptions eo{options.eval_min_points, options.eval_max_distance_m, 0.6};
     if (has_truth) mergeTrackEvaluation(tracking.per_frame, evaluateTracks(seq, truth, model, eo));
     if (options.track.shape) applyTrackShape(seq, st.tracks, model);
-    if (options.track.temporal) refineTemporal(seq, st.tracks, model, options.track);
+    if (options.track.temporal) {
+      if (source != nullptr && options.track.fit_joint_weight > 0) {
+        const TrackPoints points = sequencePoints(*source, indices, seq, options, prior);
+        refineTemporal(seq, st.tracks, model, options.track, &points, control);
+      } else {
+        refineTemporal(seq, st.tracks, model, options.track);
+      }
+    }
     if (has_truth) {
       mergeTrackEvaluation(tracking.tracked, evaluateTracks(seq, truth, model, eo));
       tracking.evaluated = true;
@@ -416,10 +457,12 @@ BatchSummary runFrames(const FrameSource& source, const BodyModel& model,
   if (summary.termination != Termination::kCancelled)
     control.report(Progress{done, mine.size(), "frames"});
   if (track && summary.termination != Termination::kCancelled) {
-    summary.tracking =
-        trackKeptFrames(frames, kept, model, options, [&](std::size_t i, const FrameResult& r) {
+    summary.tracking = trackKeptFrames(
+        frames, kept, model, options,
+        [&](std::size_t i, const FrameResult& r) {
           if (files) writeJsonFile(source.resultFile(i), frameResultToJson(r));
-        });
+        },
+        &source, prior, control);
   }
   summary.seconds = seconds(start);
   return summary;
@@ -654,7 +697,7 @@ nlohmann::json mergedRunToJson(const MergedRun& run) {
 }
 
 BatchSummary::Tracking trackMergedRun(const std::filesystem::path& dir, MergedRun& run,
-                                      const BodyModel& model) {
+                                      const BodyModel& model, const PosePrior* prior) {
   BatchSummary& m = run.summary;
   // The input's frames (for the annotations), else the ids the shards logged.
   std::vector<FrameRef> refs;
@@ -684,10 +727,12 @@ BatchSummary::Tracking trackMergedRun(const std::filesystem::path& dir, MergedRu
     kept.emplace(f.index,
                  KeptFrame{std::move(*r), has_truth ? truth : std::vector<PersonAnnotation>{}});
   }
-  BatchSummary::Tracking t =
-      trackKeptFrames(refs, kept, model, options, [&](std::size_t i, const FrameResult& r) {
+  BatchSummary::Tracking t = trackKeptFrames(
+      refs, kept, model, options,
+      [&](std::size_t i, const FrameResult& r) {
         writeJsonFile(source.resultFile(i), frameResultToJson(r));
-      });
+      },
+      &source, prior);
   if (t.sequences > 0) writeJsonFile(dir / "tracks.json", tracksToJson(t.tracks_by_sequence));
   m.tracking = t;
   return t;

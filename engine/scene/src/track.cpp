@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
@@ -35,6 +36,7 @@ std::string TrackOptions::Check() const {
       .require(pose_order == 2 || pose_order == 3, "pose_order", "be 2 or 3", pose_order)
       .require(path_smoothing >= 0, "path_smoothing", "be >= 0", path_smoothing)
       .require(walking_speed >= 0, "walking_speed", "be >= 0", walking_speed)
+      .require(fit_joint_weight >= 0, "fit_joint_weight", "be >= 0", fit_joint_weight)
       .problem();
 }
 
@@ -53,7 +55,8 @@ const JsonFields<TrackOptions>& trackOptionsFields() {
                                           .add("pose_smoothing", &T::pose_smoothing)
                                           .add("pose_order", &T::pose_order)
                                           .add("path_smoothing", &T::path_smoothing)
-                                          .add("walking_speed", &T::walking_speed);
+                                          .add("walking_speed", &T::walking_speed)
+                                          .add("fit_joint_weight", &T::fit_joint_weight);
   return fields;
 }
 
@@ -404,7 +407,8 @@ Eigen::MatrixXd robustSmooth(const Eigen::MatrixXd& y, const Eigen::VectorXd& w0
 }  // namespace
 
 void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& tracks,
-                    const BodyModel& model, const TrackOptions& options) {
+                    const BodyModel& model, const TrackOptions& options, const TrackPoints* points,
+                    const Control& control) {
   constexpr double kJointScale = 0.08, kTranslScale = 0.15;  // Cauchy scales, m
   // MeshIK on the smoothed meshes; a copy of the model, made once.
   // With one shape per track (options.shape) the betas stay the track's.
@@ -497,6 +501,36 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
       setBody(frames[t.frames[o]].persons[t.persons[o]], model, solved.params);
     }
   }
+  if (points == nullptr || options.fit_joint_weight <= 0) return;
+  // Each refined body fitted to its points, from itself, its joints as keypoints.
+  std::vector<std::pair<std::size_t, std::size_t>> jobs;  // (frame, person)
+  for (const Track& t : tracks) {
+    if (t.frames.size() < 3) continue;
+    for (std::size_t o = 0; o < t.frames.size(); ++o) {
+      const std::size_t f = t.frames[o], p = t.persons[o];
+      if (f < points->points.size() && p < points->points[f].size() &&
+          !points->points[f][p].empty())
+        jobs.emplace_back(f, p);
+    }
+  }
+  std::size_t done = 0;
+  std::mutex reporting;  // the progress callback is not bound to be thread-safe
+  control.pool().parallelFor(jobs.size(), [&](std::size_t i) {
+    if (control.cancelled()) return;
+    const auto [f, p] = jobs[i];
+    PersonResult& person = frames[f].persons[p];
+    KeypointSet keypoints;
+    keypoints.positions = person.joints;
+    keypoints.weight.fill(options.fit_joint_weight);
+    const FitResult fitted = fitBody(model, points->prior, keypoints, points->points[f][p],
+                                     points->fit, &person.params, control.quiet());
+    if (fitted.summary.termination == Termination::kCancelled) return;
+    person.params = fitted.params;  // frame_params, the engine's body, was kept by setBody
+    person.joints = fitted.body.joints;
+    person.vertices = fitted.body.vertices;
+    const std::lock_guard lock(reporting);
+    control.report(Progress{++done, jobs.size(), "fits"});
+  });
 }
 
 std::vector<Track> trackSequence(std::vector<FrameResult>& frames, const BodyModel& model,

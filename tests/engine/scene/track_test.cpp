@@ -296,6 +296,86 @@ TEST(Track, PoseSmoothingRemovesJitterAndAFlip) {
   EXPECT_LT(smooth_accel, turned_accel / 3);
 }
 
+// A person walks 12 frames and every frame's engine body holds the right arm out 0.6 rad too
+// far (an error the network makes in every frame, which no smoothing removes). Given the
+// points of each frame (the true body's surface), the refinement's fit to them brings the arm
+// back; a frame without points keeps the smoothed body; fit_joint_weight 0 fits nothing.
+TEST(Track, TheFitToThePointsCorrectsWhatEveryFrameGetsWrong) {
+  const BodyModel& model = openBody();
+  constexpr int kFrames = 12;
+  const double heading = 0.3;
+  std::vector<JointPositions> clean;
+  std::vector<FrameResult> frames(kFrames);
+  TrackPoints points;
+  points.prior = &test::shippedPosePrior();
+  points.points.resize(kFrames);
+  for (int f = 0; f < kFrames; ++f) {
+    const Eigen::Vector2d xy =
+        Eigen::Vector2d(6, 1) +
+        1.3 * f * 0.1 * Eigen::Vector2d(std::cos(heading), std::sin(heading));
+    BodyParams b;
+    b.betas = Eigen::VectorXd::Zero(model.numBetas());
+    b.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
+    const double swing = 0.45 * std::sin(2 * std::numbers::pi * f / 11.0);
+    b.pose(1, 0) = swing;
+    b.pose(2, 0) = -swing;
+    b.transl = Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    const BodyOutput truth = model.forward(b);
+    clean.push_back(truth.joints);
+    std::vector<Eigen::Vector3f> surface;  // every 8th vertex: ~800 points
+    for (Eigen::Index v = 0; v < truth.vertices.rows(); v += 8)
+      surface.push_back(truth.vertices.row(v).transpose().cast<float>());
+    if (f != 5) points.points[static_cast<std::size_t>(f)] = {surface};
+    BodyParams seen = b;
+    seen.pose(17, 2) += 0.6;  // the right shoulder
+    PersonResult p = personAt(1, xy);
+    p.params = seen;
+    p.joints = model.forward(seen).joints;
+    frames[static_cast<std::size_t>(f)].persons = {p};
+  }
+  // Mean error of the right arm's joints (shoulder, elbow, wrist, hand), m, per frame.
+  const auto armError = [&](const std::vector<FrameResult>& fr, int f) {
+    double e = 0;
+    for (const int j : {17, 19, 21, 23})
+      e += (fr[static_cast<std::size_t>(f)].persons[0].joints.row(j) -
+            clean[static_cast<std::size_t>(f)].row(j))
+               .norm();
+    return e / 4;
+  };
+  const auto meanArmError = [&](const std::vector<FrameResult>& fr) {
+    double e = 0;
+    for (int f = 0; f < kFrames; ++f)
+      if (f != 5) e += armError(fr, f);
+    return e / (kFrames - 1);
+  };
+  const double engine = meanArmError(frames);
+  TrackOptions o;
+  o.temporal = true;
+  std::vector<FrameResult> smoothed = frames;
+  const std::vector<Track> tracks = trackSequence(smoothed, model, o);
+  ASSERT_EQ(tracks.size(), 1u);
+  TrackOptions link = o;  // the tracks alone: the stage again from the engine's bodies
+  link.temporal = false;
+  std::vector<FrameResult> fitted = frames;
+  trackSequence(fitted, model, link);
+  refineTemporal(fitted, tracks, model, o, &points);
+  std::vector<FrameResult> unfitted = frames;
+  trackSequence(unfitted, model, link);
+  o.fit_joint_weight = 0;
+  refineTemporal(unfitted, tracks, model, o, &points);
+  std::printf("right arm error: engine %.1f, smoothed %.1f, fitted to the points %.1f mm\n",
+              1e3 * engine, 1e3 * meanArmError(smoothed), 1e3 * meanArmError(fitted));
+  EXPECT_GT(engine, 0.15);
+  EXPECT_GT(meanArmError(smoothed), 0.8 * engine);  // smoothing cannot see it
+  EXPECT_LT(meanArmError(fitted), 0.3 * engine);
+  EXPECT_NEAR(armError(fitted, 5), armError(smoothed, 5), 1e-9);  // no points: not fitted
+  EXPECT_NEAR(meanArmError(unfitted), meanArmError(smoothed), 1e-9);
+  // The engine's own body stays beside the refined one.
+  ASSERT_TRUE(fitted[3].persons[0].frame_params.has_value());
+  EXPECT_NEAR(fitted[3].persons[0].frame_params->pose(17, 2),
+              frames[3].persons[0].params.pose(17, 2), 1e-12);
+}
+
 TEST(Track, OneShapePerTrackAndTheResultJsonKeepsTheEnginesBody) {
   const BodyModel& model = openBody();
   std::vector<FrameResult> frames(5);
@@ -346,6 +426,8 @@ TEST(Track, OptionsFromJsonAreChecked) {
   EXPECT_TRUE(o.temporal);
   EXPECT_EQ(trackOptionsFromJson(toJson(o), "t.json"), o);
   EXPECT_THROW(trackOptionsFromJson(nlohmann::json{{"gate_m", -1}}, "t.json"), InputError);
+  EXPECT_THROW(trackOptionsFromJson(nlohmann::json{{"fit_joint_weight", -0.1}}, "t.json"),
+               InputError);
   EXPECT_THROW(trackOptionsFromJson(nlohmann::json{{"gait", 1}}, "t.json"), InputError);
   EXPECT_EQ(sequenceOf("a/b/frame_1"), "a/b");
   EXPECT_EQ(sequenceOf("frame_1"), "");

@@ -149,9 +149,11 @@ MergedRun mergeBatchSummaries(const std::filesystem::path& dir);
 // The track stage for a merged run whose shards split sequences (sharded by frame, so each
 // shard skipped it): every frame's result read from `dir` in input order, sequences tracked as
 // one run would (the shards' track options), results rewritten, DIR/tracks.json written. The
-// annotations come from the run's input when it can still be listed. hmr merge calls it.
+// annotations come from the run's input when it can still be listed, and so do the points of
+// the temporal refinement's fit (with `prior`; the engine's default fit options); without the
+// input's frames the bodies are smoothed only. hmr merge calls it.
 BatchSummary::Tracking trackMergedRun(const std::filesystem::path& dir, MergedRun& run,
-                                      const BodyModel& model);
+                                      const BodyModel& model, const PosePrior* prior = nullptr);
 // Shards that dealt whole sequences (--shard-by sequence) tracked their own and wrote
 // DIR/tracks_<i>_of_<N>.json beside their summary_<i>_of_<N>.json: the sequences of those of
 // `run`'s shards, sorted by name, into DIR/tracks.json (what one run writes). Returns how many

@@ -32,7 +32,13 @@
 // right: its bodies' joint rotations compensate each other (a twist of the spine against one
 // of the hip), and smoothing them one by one (an earlier version) made MPJPE worse; smoothing
 // the translations apart (another) flattened the sway and bob of every step
-// (docs/accuracy.md#sequences).
+// (docs/accuracy.md#sequences). Last, where the frames' points are given (TrackPoints: hmr run
+// reads each frame again, the studio has them loaded), each smoothed body is fitted to its
+// person's points (Smplify-Cloud, hmr/solve/fit.h, with the engine's fit options, from the
+// smoothed body, its joints as keypoints at `fit_joint_weight`): the smoothing removes the
+// network's frame-to-frame noise and flips, and the points then correct what it cannot (a
+// limb the network put wrong in every frame). The smoothed joints are a better start and
+// guide than the network's own (per frame, lidar-hmr+fit), so this beats fitting first.
 //
 // The refined bodies replace PersonResult::params / joints / vertices; the engine's own body
 // for the frame stays in PersonResult::frame_params ("frame_body" in the result JSON), so
@@ -74,6 +80,10 @@ struct TrackOptions {
   double path_smoothing = 4.0;  // the path's (acceleration), for the walking direction only
   // Faster than this (m/s) along its path, a body facing backwards is turned round.
   double walking_speed = 0.5;
+  // The weight of the smoothed joints as keypoints in the refinement's fit to the points
+  // (relative to the fit's keypoint_sigma_m: 0.2 is 5 times that sigma, 10 cm by default).
+  // 0: no fit to the points.
+  double fit_joint_weight = 0.2;
   std::string Check() const;  // "" when valid, else what is wrong (hmr/core/error.h)
   bool operator==(const TrackOptions&) const = default;
 };
@@ -105,9 +115,21 @@ std::vector<Track> linkTracks(std::vector<FrameResult>& frames, const TrackOptio
 // shape (params.betas, joints and vertices recomputed).
 void applyTrackShape(std::vector<FrameResult>& frames, std::vector<Track>& tracks,
                      const BodyModel& model);
-// The temporal refinement described above.
+// What the refinement's fit to the points needs: `points[f][p]`, the points of person p of
+// frame f of the frames refined (the person's crop, frame coordinates as its body; an empty
+// list, or a frame or person past the end: that body is not fitted), the pose prior and the
+// fit's options.
+struct TrackPoints {
+  std::vector<std::vector<std::vector<Eigen::Vector3f>>> points;
+  const PosePrior* prior = nullptr;
+  FitOptions fit;
+};
+// The temporal refinement described above; with `points`, the fit to them too (the fits run on
+// control's pool and report progress as "fits"; cancelled, the bodies not yet fitted stay
+// smoothed).
 void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& tracks,
-                    const BodyModel& model, const TrackOptions& options);
+                    const BodyModel& model, const TrackOptions& options,
+                    const TrackPoints* points = nullptr, const Control& control = {});
 // linkTracks, then applyTrackShape (options.shape) and refineTemporal (options.temporal);
 // first puts back the engine's own bodies where an earlier run replaced them.
 std::vector<Track> trackSequence(std::vector<FrameResult>& frames, const BodyModel& model,
