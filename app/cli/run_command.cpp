@@ -186,8 +186,8 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--no-keypoints", a->no_keypoints, "Ignore keypoints that come with the dataset");
   cmd->add_flag("--temporal", a->options.track.temporal,
                 "Sequences: refine each track over time (its bodies' joints and meshes smoothed, "
-                "bodies facing against their walking direction turned round; settings: "
-                "--track-options)");
+                "bodies facing against their walking direction turned round, then each body "
+                "fitted to its points, each frame read again; settings: --track-options)");
   cmd->add_option("--track-options", a->track_options,
                   "Sequences: a JSON file of track options (hmr/scene/track.h: gate_m, max_misses, "
                   "pose_smoothing, path_smoothing, ...); the flags here override it");

@@ -142,8 +142,41 @@ void BM_TrackTemporal(benchmark::State& s) {
 void BM_TrackTemporalTurnRoundOnly(benchmark::State& s) {
   trackStage(s, true, 0);
 }
+// The whole stage as hmr run --temporal runs it on a sequence's points: the smoothing, then
+// each body fitted to its person's points (here ~280 points of the walker's noise-free body a
+// person, as at 10-15 m), on the benchmark's pool (HMR threads: all cores).
+void BM_TrackTemporalWithPoints(benchmark::State& state) {
+  const hmr::BodyModel model = hmr::loadBodyModel(HMR_TEST_MODEL);
+  const hmr::PosePrior prior =
+      hmr::PosePrior::load(std::string(HMR_TEST_RESOURCES) + "/pose_prior.npz");
+  const std::vector<hmr::FrameResult> sequence = walkingSequence(model);
+  hmr::TrackPoints points;
+  points.prior = &prior;
+  for (const hmr::FrameResult& f : sequence) {
+    points.points.emplace_back();
+    for (const hmr::PersonResult& p : f.persons) {
+      hmr::BodyParams clean = sequence.front().persons[points.points.back().size()].params;
+      clean.transl = p.params.transl;
+      const hmr::Points3 v = model.forward(clean).vertices;
+      std::vector<Eigen::Vector3f>& crop = points.points.back().emplace_back();
+      for (Eigen::Index i = 0; i < v.rows(); i += 25)
+        crop.push_back(v.row(i).transpose().cast<float>());
+    }
+  }
+  hmr::TrackOptions link, o;
+  link.temporal = false;
+  o.temporal = true;
+  for (auto _ : state) {
+    std::vector<hmr::FrameResult> frames = sequence;
+    const std::vector<hmr::Track> tracks = hmr::trackSequence(frames, model, link);
+    hmr::refineTemporal(frames, tracks, model, o, &points);
+    benchmark::DoNotOptimize(frames);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(sequence.size()));
+}
 BENCHMARK(BM_TrackLinkOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TrackTemporal)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrackTemporalWithPoints)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_TrackTemporalTurnRoundOnly)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -522,8 +522,13 @@ void refineTemporal(std::vector<FrameResult>& frames, const std::vector<Track>& 
     KeypointSet keypoints;
     keypoints.positions = person.joints;
     keypoints.weight.fill(options.fit_joint_weight);
-    const FitResult fitted = fitBody(model, points->prior, keypoints, points->points[f][p],
-                                     points->fit, &person.params, control.quiet());
+    // One shape per track: the fit keeps the track's betas (within 1e-3, as a locked shape).
+    FitAnchor keep_shape;
+    keep_shape.reference = person.params;
+    keep_shape.shape_weight = 1e3;
+    const FitResult fitted =
+        fitBody(model, points->prior, keypoints, points->points[f][p], points->fit, &person.params,
+                control.quiet(), options.shape ? &keep_shape : nullptr);
     if (fitted.summary.termination == Termination::kCancelled) return;
     person.params = fitted.params;  // frame_params, the engine's body, was kept by setBody
     person.joints = fitted.body.joints;
