@@ -120,6 +120,7 @@ TrackOptions changedTrack() {
   o.pose_order = 2;
   o.path_smoothing = 2;
   o.walking_speed = 0.8;
+  o.fit_joint_weight = 0.5;
   return o;
 }
 
