@@ -48,6 +48,8 @@ MainWindow::MainWindow(std::shared_ptr<Document> document, std::filesystem::path
 MainWindow::~MainWindow() {
   if (load_all_cancel_) load_all_cancel_->cancel();
   load_all_.waitForFinished();
+  if (smooth_cancel_) smooth_cancel_->cancel();
+  smooth_.waitForFinished();
   if (load_cancel_) load_cancel_->cancel();
   if (load_watcher_) load_watcher_->waitForFinished();
   session_->on_change = nullptr;
@@ -240,7 +242,7 @@ void MainWindow::updateTitle() {
 // ---- long jobs ----
 
 bool MainWindow::busy() const {
-  return loading_ || session_->refitsPending();
+  return loading_ || smoothing_ || session_->refitsPending();
 }
 
 void MainWindow::startJob(const QString& what) {

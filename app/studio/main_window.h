@@ -59,7 +59,7 @@ class MainWindow : public QMainWindow {
   int selectedPerson() const { return person_; }
   void goToFrame(std::size_t index);
   void selectPerson(int index);
-  bool busy() const;  // a load or refit is running (or a refit result waits)
+  bool busy() const;  // a load, refit or smoothing is running (or its result waits)
 
   // Edits, each one undoable (also reachable through menus and the mouse).
   void moveJoint(int joint, const Eigen::Vector3d& position);  // sets the keypoint and refits
@@ -197,6 +197,9 @@ class MainWindow : public QMainWindow {
   int level_ = 0;  // the mesh hierarchy level drawn (0: full mesh)
   QTimer* failure_timer_ = nullptr;
   QFuture<void> load_all_;
+  QFuture<void> smooth_;  // Track > Smooth's fits
+  std::shared_ptr<CancelToken> smooth_cancel_;
+  bool smoothing_ = false;  // until its result is applied
   std::shared_ptr<CancelToken> load_all_cancel_;
   widgets::LayerOptions scene_layers_, person_layers_;
 

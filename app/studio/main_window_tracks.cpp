@@ -231,10 +231,50 @@ void MainWindow::lockSelectedShape() {
 }
 
 void MainWindow::smoothSelectedTrack() {
-  editTrackWhenLoaded(
-      "Smooth track", "the track needs 3 or more bodies, and frames without corrections to change",
-      [this](const PersonKey& k) { return session_->smoothTrack(k); },
-      [](int n) { return fmt::format("{} frames of the track smoothed", n); });
+  const std::optional<PersonKey> key = currentKey();
+  if (!key || smoothing_) return;
+  whenAllLoaded("smooth track", [this, key = *key] {
+    auto work = std::make_shared<std::optional<TrackSmoothing>>(session_->prepareSmoothing(key));
+    if (!*work) {
+      showError("Smooth track",
+                "the track needs 3 or more bodies, and frames without corrections to change");
+      return;
+    }
+    // The fits take a few seconds: on a worker, with progress and Cancel; applied here.
+    smoothing_ = true;
+    auto token = smooth_cancel_ = std::make_shared<CancelToken>();
+    startJob(q(fmt::format("smoothing track {}", (*work)->track_id)));
+    disconnect(cancel_, &QPushButton::clicked, this, nullptr);
+    connect(cancel_, &QPushButton::clicked, this, [token] { token->cancel(); });
+    std::shared_ptr<const Document> doc = doc_;
+    smooth_ = QtConcurrent::run([this, doc, work, token] {
+      const ProgressCallback report = [this](const Progress& p) {
+        QMetaObject::invokeMethod(
+            this,
+            [this, p] {
+              progress_->setRange(0, static_cast<int>(p.total));
+              progress_->setValue(static_cast<int>(p.done));
+            },
+            Qt::QueuedConnection);
+        return true;
+      };
+      refineSmoothing(**work, doc->model(), Control(nullptr, token.get(), report));
+      QMetaObject::invokeMethod(
+          this,
+          [this, work] {
+            smoothing_ = false;
+            endJob();
+            const int n = session_->applySmoothing(**work);
+            status_->setText(
+                (*work)->cancelled
+                    ? QString("smoothing cancelled")
+                    : q(fmt::format("{} frames of track {} smoothed and fitted to their points", n,
+                                    (*work)->track_id)));
+            refreshTracks();
+          },
+          Qt::QueuedConnection);
+    });
+  });
 }
 
 bool MainWindow::exportSelectedTrackTo(const std::filesystem::path& dir) {

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "document.h"
+#include "hmr/scene/track.h"
 #include "hmr/scene/track_export.h"
 
 namespace hmr::studio {
@@ -67,6 +68,24 @@ struct TrackInfo {
   int edited = 0, keyframes = 0, propagated = 0, deleted = 0;
   bool shape_locked = false;  // every person's
 };
+
+// Track > Smooth's work between its steps (Session::prepareSmoothing, refineSmoothing,
+// Session::applySmoothing): the track as the engine's track stage sees it, one row per frame
+// from its first to its last, and the points of the frames it may change.
+struct TrackSmoothing {
+  int track_id = -1;
+  std::size_t first = 0;            // the document frame of row 0
+  std::vector<FrameResult> frames;  // one person each where the track has a body
+  std::vector<Track> tracks;        // the one track
+  std::vector<PersonKey> changed;   // the persons it may change (no corrections)
+  std::vector<BodyParams> shown;    // their bodies when prepared (later edits win)
+  TrackOptions options;
+  TrackPoints points;
+  std::size_t bodies = 0;  // the track's bodies
+  bool cancelled = false;
+};
+// The refinement itself, fits included (any thread; `control` reports "fits" and cancels).
+void refineSmoothing(TrackSmoothing& smoothing, const BodyModel& model, const Control& control);
 
 // What changed, for the window: a person's state (body, keypoints, existence) or the history.
 struct SessionChange {
@@ -138,12 +157,17 @@ class Session {
   // undo unlocks).
   int lockShape(const PersonKey& key);
   // The track's bodies refined over time as hmr run --temporal does (hmr/scene/track.h: the
-  // joints and meshes smoothed along the track, MeshIK per frame; a locked shape stays), from
-  // the bodies shown now. Persons with corrections count as the most trusted
-  // frames and keep their bodies; the others take the refined body (their reference too, so a
-  // later correction refits from it). One undo step; returns how many persons changed (0 with
-  // fewer than 3 bodies in the track).
+  // joints and meshes smoothed along the track, MeshIK per frame, then each body fitted to its
+  // points; a locked shape stays), from the bodies shown now. Persons with corrections count as
+  // the most trusted frames and keep their bodies; the others take the refined body (their
+  // reference too, so a later correction refits from it). One undo step; returns how many
+  // persons changed (0 with fewer than 3 bodies in the track).
   int smoothTrack(const PersonKey& key);
+  // The same in steps, so that the window runs the fits on a worker: prepare (none when the
+  // track has fewer than 3 bodies or nothing to change), refineSmoothing (above), apply (one
+  // undo step; persons edited, deleted or gone since prepare keep their state). Owner's thread.
+  std::optional<TrackSmoothing> prepareSmoothing(const PersonKey& key) const;
+  int applySmoothing(const TrackSmoothing& smoothing);
 
   // The track's motion as the loaded frames show it now (corrections included; deleted
   // persons left out), for writeTrackMotionFiles (hmr/scene/track_export.h).

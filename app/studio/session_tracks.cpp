@@ -224,22 +224,25 @@ int Session::lockShape(const PersonKey& key) {
                   });
 }
 
-int Session::smoothTrack(const PersonKey& key) {
+std::optional<TrackSmoothing> Session::prepareSmoothing(const PersonKey& key) const {
   const std::optional<TrackInfo> t = track(key);
-  if (!t) return 0;
+  if (!t) return std::nullopt;
   std::vector<PersonKey> keys;  // the track's bodies, in frame order
   for (const PersonKey& k : t->persons) {
     const StudioPerson* p = person(k);
     if (p != nullptr && p->result.reconstructed && !p->deleted) keys.push_back(k);
   }
-  if (keys.size() < 3) return 0;
-  // The track as the engine's track stage sees it: one row per frame from the first to the
-  // last (frames without a body stay empty), one person each.
-  const std::size_t first = keys.front().frame;
-  std::vector<FrameResult> frames(keys.back().frame - first + 1);
-  std::vector<Track> tracks(1);
-  tracks[0].id = t->id;
-  std::vector<PersonKey> changed;
+  if (keys.size() < 3) return std::nullopt;
+  TrackSmoothing s;
+  s.track_id = t->id;
+  s.bodies = keys.size();
+  s.first = keys.front().frame;
+  s.frames.resize(keys.back().frame - s.first + 1);
+  s.points.points.resize(s.frames.size());
+  s.points.prior = doc_->prior();
+  s.points.fit = doc_->options().pipeline.fit;
+  s.tracks.resize(1);
+  s.tracks[0].id = t->id;
   for (const PersonKey& k : keys) {
     const StudioPerson& p = *person(k);
     PersonResult r;
@@ -249,30 +252,58 @@ int Session::smoothTrack(const PersonKey& key) {
     r.vertices = p.result.vertices;
     r.num_points = p.result.num_points;
     r.person_score = p.result.person_score;
-    if (p.userSetCount() > 0) {  // corrected: the most evidence a frame can have
+    const std::size_t row = k.frame - s.first;
+    if (p.userSetCount() > 0) {  // corrected: the most evidence a frame can have; not fitted
       r.num_points = std::max(r.num_points, 1000);
       r.person_score = 1;
+      s.points.points[row] = {{}};
     } else {
-      changed.push_back(k);
+      s.changed.push_back(k);
+      s.shown.push_back(p.result.params);
+      s.points.points[row] = {p.result.crop.points};
     }
-    frames[k.frame - first].persons.push_back(std::move(r));
-    tracks[0].frames.push_back(k.frame - first);
-    tracks[0].persons.push_back(0);
+    s.frames[row].persons.push_back(std::move(r));
+    s.tracks[0].frames.push_back(row);
+    s.tracks[0].persons.push_back(0);
+  }
+  if (s.changed.empty()) return std::nullopt;
+  s.options.temporal = true;  // as hmr run --temporal; a locked shape stays
+  s.options.shape = person(key)->shape_locked;
+  return s;
+}
+
+void refineSmoothing(TrackSmoothing& s, const BodyModel& model, const Control& control) {
+  refineTemporal(s.frames, s.tracks, model, s.options, &s.points, control);
+  s.cancelled = control.cancelled();
+}
+
+int Session::applySmoothing(const TrackSmoothing& s) {
+  if (s.cancelled) return 0;
+  std::vector<PersonKey> keys;  // those still as they were when prepared
+  for (std::size_t i = 0; i < s.changed.size(); ++i) {
+    const StudioPerson* p = person(s.changed[i]);
+    if (p != nullptr && !p->deleted && p->userSetCount() == 0 &&
+        p->result.params.pose == s.shown[i].pose && p->result.params.transl == s.shown[i].transl &&
+        p->result.params.betas == s.shown[i].betas)
+      keys.push_back(s.changed[i]);
   }
   const BodyModel& model = doc_->model();
-  TrackOptions options;  // as hmr run --temporal; a locked shape stays
-  options.temporal = true;
-  options.shape = person(key)->shape_locked;
-  refineTemporal(frames, tracks, model, options);
-  return editMany(fmt::format("Smooth track {} over {} frames", t->id, keys.size()), changed, false,
+  return editMany(fmt::format("Smooth track {} over {} frames", s.track_id, s.bodies), keys, false,
                   [&](const PersonKey& k, StudioPerson& p) {
-                    const PersonResult& r = frames[k.frame - first].persons[0];
+                    const PersonResult& r = s.frames[k.frame - s.first].persons[0];
                     p.result.params = p.reference = r.params;
                     p.result.joints = r.joints;
                     p.result.vertices = r.vertices;
                     p.result.self_check_mpere = selfCheckMpere(model, r.params, r.vertices);
                     p.edited = true;
                   });
+}
+
+int Session::smoothTrack(const PersonKey& key) {
+  std::optional<TrackSmoothing> s = prepareSmoothing(key);
+  if (!s) return 0;
+  refineSmoothing(*s, doc_->model(), {});
+  return applySmoothing(*s);
 }
 
 TrackMotion Session::trackMotion(const TrackInfo& track, double framerate) const {

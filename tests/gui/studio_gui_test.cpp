@@ -754,9 +754,10 @@ TEST(StudioGui, TracksPropagateKeyframesSplitMergeSmoothUndoAndExport) {
   EXPECT_EQ(w.session().tracks().size(), tracks) << "split undone";
   EXPECT_GE(index(6, track), 0);
 
-  // Smooth another track (no corrections there): one undo step; its bodies stay close to the
-  // engine's (which are smooth already: the generator's motion with a constant arm error);
-  // undo restores them.
+  // Smooth another track (no corrections there): the fits run on a worker (the window stays
+  // responsive and shows progress), then one undo step; its bodies, smooth already (the
+  // generator's motion with a constant arm error), are fitted to their points: the arm comes
+  // closer to the truth; undo restores the engine's bodies.
   int other = -1;
   for (const StudioPerson& p : win.doc->frame(0).persons)
     if (p.result.track_id != track && p.result.track_id >= 0) other = p.result.track_id;
@@ -764,17 +765,28 @@ TEST(StudioGui, TracksPropagateKeyframesSplitMergeSmoothUndoAndExport) {
   w.goToFrame(0);
   w.selectPerson(index(0, other));
   std::map<std::size_t, hmr::JointPositions> engine_joints;
+  double arm_before = 0;
   for (std::size_t f = 0; f < 8; ++f)
-    if (index(f, other) >= 0) engine_joints[f] = person(f, other).result.joints;
+    if (index(f, other) >= 0) {
+      engine_joints[f] = person(f, other).result.joints;
+      arm_before += armError(f, other);
+    }
   ASSERT_GE(engine_joints.size(), 3U);
   QTest::mouseClick(panel->button("smoothTrack"), Qt::LeftButton);
+  EXPECT_TRUE(w.busy()) << "the fits run on the worker";
   ASSERT_TRUE(win.settle());
   EXPECT_NE(w.session().undoText().find("Smooth track"), std::string::npos)
       << w.session().undoText();
+  double arm_after = 0;
   for (const auto& [f, joints] : engine_joints) {
     EXPECT_TRUE(person(f, other).edited) << f;
-    EXPECT_LT((person(f, other).result.joints - joints).rowwise().norm().mean(), 0.03) << f;
+    EXPECT_LT((person(f, other).result.joints - joints).rowwise().norm().mean(), 0.08) << f;
+    arm_after += armError(f, other);
   }
+  std::printf("smoothed track %d: arm error %.1f -> %.1f mm\n", other,
+              1e3 * arm_before / static_cast<double>(engine_joints.size()),
+              1e3 * arm_after / static_cast<double>(engine_joints.size()));
+  EXPECT_LT(arm_after, arm_before);
   w.undo();
   ASSERT_TRUE(win.settle());
   for (const auto& [f, joints] : engine_joints)

@@ -399,6 +399,11 @@ struct TrackFixture {
     const JointPositions want = openBody().forward(steady.at({frame, track})).joints;
     return (of(frame, track).result.joints - want).rowwise().norm().mean();
   }
+  // The mean distance of all joints from the truth.
+  double error(std::size_t frame, int track) const {
+    const JointPositions want = openBody().forward(truth.at({frame, track})).joints;
+    return (of(frame, track).result.joints - want).rowwise().norm().mean();
+  }
 };
 
 // A correction of the arm on frame 0, propagated over the next 4 frames of its track: the
@@ -471,39 +476,66 @@ TEST(SessionTracks, KeyframesInterpolateTheFramesBetween) {
   EXPECT_EQ(s.interpolateKeyframes(fx.key(2, 1)), 0) << "no keyframes on track 1";
 }
 
-// Smoothing a jittery track: one undo step; the frames without corrections lose much of their
-// jitter; the corrected frame keeps its body; the other track is untouched.
+// Smoothing a track (Track > Smooth's steps as the window runs them, and in one call): one undo
+// step; the frames without corrections, fitted to their points, lose much of the arm error the
+// engine made in every frame; the corrected frame keeps its body; the other track is untouched; a
+// person edited while the fits ran keeps the edit. (Track 1: track 0's person sits on a chair,
+// and the fit pulls a body towards the chair's points, docs/accuracy.md#sequences.)
 TEST(SessionTracks, SmoothTrackRefinesTheBodiesOverTimeInOneUndoStep) {
   TrackFixture fx("smooth", true);
   Session& s = *fx.session;
-  const JointPositions want0 = openBody().forward(fx.truth.at({0, 0})).joints;
-  ASSERT_TRUE(s.moveJoint(fx.key(0, 0), 20, want0.row(20).transpose()));
+  const JointPositions want0 = openBody().forward(fx.truth.at({0, 1})).joints;
+  ASSERT_TRUE(s.moveJoint(fx.key(0, 1), 20, want0.row(20).transpose()));
   s.waitIdle();
-  const StudioPerson corrected = fx.of(0, 0);
-  double before = 0;
-  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) before += fx.jitterError(f, 0);
-  const BodyParams other = fx.of(2, 1).result.params;
-  const std::size_t steps = s.history().size();
-  EXPECT_EQ(s.smoothTrack(fx.key(2, 0)), 5) << "every frame but the corrected one";
-  EXPECT_EQ(s.history().size(), steps + 1);
-  double after = 0;
+  const StudioPerson corrected = fx.of(0, 1);
+  double before = 0, arm_before = 0;
   for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) {
-    after += fx.jitterError(f, 0);
-    EXPECT_TRUE(sameParams(fx.of(f, 0).reference, fx.of(f, 0).result.params));
+    before += fx.error(f, 1);
+    arm_before += fx.armError(f, 1);
   }
-  std::printf("jitter of the 5 frames' joints: %.1f mm before, %.1f after\n", 1e3 * before / 5,
-              1e3 * after / 5);
-  EXPECT_LT(after, 0.75 * before);
-  EXPECT_TRUE(sameParams(fx.of(0, 0).result.params, corrected.result.params));
-  EXPECT_TRUE(sameParams(fx.of(2, 1).result.params, other));
+  const BodyParams other = fx.of(2, 0).result.params;
+  const std::size_t steps = s.history().size();
+  std::optional<TrackSmoothing> work = s.prepareSmoothing(fx.key(2, 1));
+  ASSERT_TRUE(work.has_value());
+  EXPECT_EQ(work->changed.size(), 5U) << "every frame but the corrected one";
+  refineSmoothing(*work, openBody(), {});
+  EXPECT_EQ(s.history().size(), steps) << "nothing applied yet";
+  EXPECT_EQ(s.applySmoothing(*work), 5);
+  EXPECT_EQ(s.history().size(), steps + 1);
+  double after = 0, arm_after = 0;
+  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) {
+    after += fx.error(f, 1);
+    arm_after += fx.armError(f, 1);
+    EXPECT_TRUE(sameParams(fx.of(f, 1).reference, fx.of(f, 1).result.params));
+    EXPECT_TRUE(fx.of(f, 1).edited);
+  }
+  std::printf("the 5 frames' joints from the truth: %.1f mm before, %.1f after (arm %.1f, %.1f)\n",
+              1e3 * before / 5, 1e3 * after / 5, 1e3 * arm_before / 5, 1e3 * arm_after / 5);
+  EXPECT_LT(arm_after, 0.75 * arm_before);  // the arm comes right (86 -> 55 mm)
+  EXPECT_LT(after, 1.1 * before);           // the whole body no worse than 10% (18 -> 19 mm)
+  EXPECT_TRUE(sameParams(fx.of(0, 1).result.params, corrected.result.params));
+  EXPECT_TRUE(sameParams(fx.of(2, 0).result.params, other));
   ASSERT_TRUE(s.undo());
   double undone = 0;
-  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) undone += fx.jitterError(f, 0);
+  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) undone += fx.error(f, 1);
   EXPECT_DOUBLE_EQ(undone, before);
   ASSERT_TRUE(s.redo());
   double redone = 0;
-  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) redone += fx.jitterError(f, 0);
+  for (std::size_t f = 1; f < TrackFixture::kFrames; ++f) redone += fx.error(f, 1);
   EXPECT_DOUBLE_EQ(redone, after);
+  // A result prepared before an edit leaves the edited person alone; one call does it all.
+  ASSERT_TRUE(s.undo());
+  work = s.prepareSmoothing(fx.key(2, 1));
+  ASSERT_TRUE(work.has_value());
+  refineSmoothing(*work, openBody(), {});
+  const JointPositions want4 = openBody().forward(fx.truth.at({4, 1})).joints;
+  ASSERT_TRUE(s.moveJoint(fx.key(4, 1), 20, want4.row(20).transpose()));
+  s.waitIdle();
+  const BodyParams edited = fx.of(4, 1).result.params;
+  EXPECT_EQ(s.applySmoothing(*work), 4);
+  EXPECT_TRUE(sameParams(fx.of(4, 1).result.params, edited));
+  ASSERT_TRUE(s.undo());
+  EXPECT_EQ(s.smoothTrack(fx.key(2, 1)), 4) << "the frames without corrections";
 }
 
 // Merge, split and delete whole tracks, each one undo step; the project saves the track ids,
