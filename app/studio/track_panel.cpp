@@ -150,8 +150,8 @@ TrackPanel::TrackPanel(const Session& session, QWidget* parent)
       "Every frame of the track takes this body's shape and keeps it in refits",
       &TrackPanel::lockShapeRequested);
   add("smoothTrack", "Smooth",
-      "Refine the track's bodies over time (joints and meshes smoothed along the track); "
-      "corrected frames are kept and trusted most",
+      "Refine the track's bodies over time (joints and meshes smoothed along the track, then "
+      "each body fitted to its points); corrected frames are kept and trusted most",
       &TrackPanel::smoothRequested);
   add("exportTrack", "Export...", "The track's motion as an AMASS-layout .npz and a .bvh",
       &TrackPanel::exportRequested);

@@ -33,7 +33,7 @@
 // of the hip), and smoothing them one by one (an earlier version) made MPJPE worse; smoothing
 // the translations apart (another) flattened the sway and bob of every step
 // (docs/accuracy.md#sequences). Last, where the frames' points are given (TrackPoints: hmr run
-// reads each frame again; the studio's Smooth passes none yet), each smoothed body is fitted to its
+// reads each frame again; the studio's Smooth has them loaded), each smoothed body is fitted to its
 // person's points (Smplify-Cloud, hmr/solve/fit.h, with the engine's fit options, from the
 // smoothed body, its joints as keypoints at `fit_joint_weight`): the smoothing removes the
 // network's frame-to-frame noise and flips, and the points then correct what it cannot (a
