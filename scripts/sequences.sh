@@ -9,6 +9,9 @@
 # corrections to bring every person-frame under 8 cm, per frame and along the tracks with the
 # studio's propagation; a few minutes per sequence).
 #
+# HMR_RUN_ARGS adds flags to each hmr run (e.g. "--engine lidar-hmr+fit", "--track-shape",
+# "--track-options FILE").
+#
 #   scripts/sequences.sh [seed ...]        (default: 9101 9102 9103)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -19,7 +22,9 @@ seeds=("$@")
 [ ${#seeds[@]} -gt 0 ] || seeds=(9101 9102 9103)
 run() {  # run INPUT OUT LABEL
   local log
-  log=$("$hmr" run "$1" --out "$2" --temporal --quiet 2>&1) || { echo "$log" >&2; exit 1; }
+  # shellcheck disable=SC2086  # HMR_RUN_ARGS: words on purpose
+  log=$("$hmr" run "$1" --out "$2" --temporal --quiet ${HMR_RUN_ARGS:-} 2>&1) ||
+    { echo "$log" >&2; exit 1; }
   echo "$3:"
   grep -E '^ +(all|tracks|sequences) ' <<<"$log"
 }
