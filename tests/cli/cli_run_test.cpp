@@ -91,6 +91,14 @@ TEST(Cli, RunLinksTheFramesOfASequenceIntoTracks) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("gate_m"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  // A frame damaged after its result was written: the resumed run's track stage cannot read it
+  // for the fit to the points, says so, and keeps that frame's bodies smoothed.
+  std::filesystem::resize_file(dir / "s/frame_000003.pcd", 500);
+  r = runHmr(run + " --temporal --out " + (dir / "t").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("frame_000003.pcd"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not fitted to their points"), std::string::npos) << r.output;
+  EXPECT_FALSE(readJsonFile(dir / "t/frame_000003.json").at("persons").empty());
 }
 
 TEST(Cli, RunSurvivesSigkillAndResumesToTheSameResults) {

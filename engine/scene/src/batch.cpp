@@ -12,6 +12,7 @@
 
 #include "hmr/core/atomic_file.h"
 #include "hmr/core/error.h"
+#include "hmr/core/log.h"
 #include "hmr/io/json_file.h"
 #include "hmr/metrics/metrics.h"
 #include "hmr/scene/frame_source.h"
@@ -272,7 +273,9 @@ TrackPoints sequencePoints(const FrameSource& source, const std::vector<std::siz
         const PersonCandidate c = personInBox(frame.cloud, ground, p.box, lo);
         out.points[k].back() = makeCrop(frame.cloud, ground, c, lo).cloud.points;
       }
-    } catch (const InputError&) {
+    } catch (const InputError& e) {
+      logger().warn("track stage: {}; its bodies are smoothed but not fitted to their points",
+                    e.what());
       out.points[k].clear();
     }
   }
