@@ -45,7 +45,8 @@ done
       def mean(k): ($e | map(.[k] * .bodies) | add) / $b * 100 | r;
       def amean(k): ($e | map(.[k] * .accel_samples) | add) / $a | r;
       "    \(s): MPJPE \(mean("mpjpe_m")) cm, PA-MPJPE \(mean("pa_mpjpe_m")) cm, " +
-      "MPVPE \(mean("mpvpe_m")) cm, accel \(amean("accel_error_mm_per_frame2")) mm/frame^2 " +
+      "MPVPE \(mean("mpvpe_m")) cm, MPERE \(($e | map(.mpere * .bodies) | add) / $b * 1000 |
+      round / 1000), accel \(amean("accel_error_mm_per_frame2")) mm/frame^2 " +
       "(\($b) bodies, \($a) acceleration samples; the truth'"'"'s own acceleration " +
       "\(amean("true_accel_mm_per_frame2")) mm/frame^2)";
     pool("per_frame"), pool("tracked")' "$out"/r*/summary_0_of_1.json

@@ -109,11 +109,13 @@ void printSummary(const BatchSummary& s, const std::filesystem::path& out) {
       t.truth > 0 ? 100.0 * t.id_switches / t.truth : 0.0, t.fragmentations, 100 * t.mota(),
       100 * t.idf1());
   fmt::print(
-      "    sequences  per frame: MPJPE {:.2f} cm, PA-MPJPE {:.2f} cm, MPVPE {:.2f} cm, accel "
-      "{:.1f} mm/frame^2; tracked: MPJPE {:.2f} cm, PA-MPJPE {:.2f} cm, MPVPE {:.2f} cm, accel "
-      "{:.1f} mm/frame^2 ({} bodies; the truth's own acceleration {:.1f} mm/frame^2)\n",
-      100 * pf.mpjpe_m, 100 * pf.pa_mpjpe_m, 100 * pf.mpvpe_m, pf.accel_error_mm, 100 * t.mpjpe_m,
-      100 * t.pa_mpjpe_m, 100 * t.mpvpe_m, t.accel_error_mm, t.bodies, t.true_accel_mm);
+      "    sequences  per frame: MPJPE {:.2f} cm, PA-MPJPE {:.2f} cm, MPVPE {:.2f} cm, MPERE "
+      "{:.3f}, accel {:.1f} mm/frame^2; tracked: MPJPE {:.2f} cm, PA-MPJPE {:.2f} cm, MPVPE "
+      "{:.2f} cm, MPERE {:.3f}, accel {:.1f} mm/frame^2 ({} bodies; the truth's own "
+      "acceleration {:.1f} mm/frame^2)\n",
+      100 * pf.mpjpe_m, 100 * pf.pa_mpjpe_m, 100 * pf.mpvpe_m, pf.mpere, pf.accel_error_mm,
+      100 * t.mpjpe_m, 100 * t.pa_mpjpe_m, 100 * t.mpvpe_m, t.mpere, t.accel_error_mm, t.bodies,
+      t.true_accel_mm);
 }
 
 }  // namespace

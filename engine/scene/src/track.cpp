@@ -630,6 +630,7 @@ TrackEvaluation evaluateTracks(const std::vector<FrameResult>& frames,
       e.mpjpe_m += (mpjpe(pr.joints, gt.joints) - e.mpjpe_m) / n;
       e.pa_mpjpe_m += (paMpjpe(pr.joints, gt.joints) - e.pa_mpjpe_m) / n;
       e.mpvpe_m += (mpvpe(verts, gt.vertices) - e.mpvpe_m) / n;
+      e.mpere += (hmr::mpere(verts, gt.vertices, model.data().faces).value - e.mpere) / n;
       Recent& rc = recent[a.id];
       if (rc.track != pr.track_id || rc.frame + 1 != f) rc.joints.clear();
       rc.track = pr.track_id;
@@ -680,6 +681,7 @@ void mergeTrackEvaluation(TrackEvaluation& into, const TrackEvaluation& part) {
   into.mpjpe_m = mix(into.mpjpe_m, into.bodies, part.mpjpe_m, part.bodies);
   into.pa_mpjpe_m = mix(into.pa_mpjpe_m, into.bodies, part.pa_mpjpe_m, part.bodies);
   into.mpvpe_m = mix(into.mpvpe_m, into.bodies, part.mpvpe_m, part.bodies);
+  into.mpere = mix(into.mpere, into.bodies, part.mpere, part.bodies);
   into.accel_error_mm =
       mix(into.accel_error_mm, into.accel_samples, part.accel_error_mm, part.accel_samples);
   into.true_accel_mm =
@@ -717,6 +719,7 @@ nlohmann::json toJson(const TrackEvaluation& e) {
           {"mpjpe_m", e.mpjpe_m},
           {"pa_mpjpe_m", e.pa_mpjpe_m},
           {"mpvpe_m", e.mpvpe_m},
+          {"mpere", e.mpere},
           {"accel_samples", e.accel_samples},
           {"accel_error_mm_per_frame2", e.accel_error_mm},
           {"true_accel_mm_per_frame2", e.true_accel_mm}};

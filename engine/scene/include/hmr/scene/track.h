@@ -149,6 +149,7 @@ struct TrackEvaluation {
   double idf1() const;
   int bodies = 0;
   double mpjpe_m = 0, mpvpe_m = 0, pa_mpjpe_m = 0;
+  double mpere = 0;  // the paper's mean per-edge relative error of the meshes
   int accel_samples = 0;
   double accel_error_mm = 0;  // mean |a_pred - a_true| of the joints, mm/frame^2
   // Mean |a_true| over the same samples: the error of a body that does not accelerate at all.
