@@ -253,10 +253,9 @@ std::optional<TrackSmoothing> Session::prepareSmoothing(const PersonKey& key) co
     r.num_points = p.result.num_points;
     r.person_score = p.result.person_score;
     const std::size_t row = k.frame - s.first;
-    if (p.userSetCount() > 0) {  // corrected: the most evidence a frame can have; not fitted
-      r.num_points = std::max(r.num_points, 1000);
+    if (p.userSetCount() > 0) {  // corrected: the most evidence a frame can have; no points
+      r.num_points = std::max(r.num_points, 1000);  // (not fitted)
       r.person_score = 1;
-      s.points.points[row] = {{}};
     } else {
       s.changed.push_back(k);
       s.shown.push_back(p.result.params);

@@ -217,6 +217,28 @@ TEST(Track, ABodyWalkingBackwardsIsTurnedRound) {
   EXPECT_GT(facing4(), 0.99);
 }
 
+// A person walking at 1.3 m/s along `heading` from (6, 1), 10 frames a second: frame f's ground
+// position and body (hips, knees and shoulders swinging with an 11-frame gait).
+Eigen::Vector2d walkerAt(int f, double heading) {
+  return Eigen::Vector2d(6, 1) +
+         1.3 * f * 0.1 * Eigen::Vector2d(std::cos(heading), std::sin(heading));
+}
+BodyParams walkerBody(const BodyModel& model, int f, double heading) {
+  const Eigen::Vector2d xy = walkerAt(f, heading);
+  BodyParams b;
+  b.betas = Eigen::VectorXd::Zero(model.numBetas());
+  b.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
+  const double swing = 0.45 * std::sin(2 * std::numbers::pi * f / 11.0);
+  b.pose(1, 0) = swing;  // hips
+  b.pose(2, 0) = -swing;
+  b.pose(4, 0) = 0.3 + 0.3 * std::sin(2 * std::numbers::pi * f / 11.0 + 1);  // knees
+  b.pose(5, 0) = 0.3 - 0.3 * std::sin(2 * std::numbers::pi * f / 11.0 + 1);
+  b.pose(16, 0) = -0.6 * swing;  // shoulders
+  b.pose(17, 0) = 0.6 * swing;
+  b.transl = Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+  return b;
+}
+
 // A person walks 30 frames with swinging legs and arms; every frame's engine body has its
 // joint rotations off by 0.05 rad per axis and its path by 2 cm, and frame 12 is a whole-body
 // flip. The pose smoothing (joints and mesh smoothed along the track, MeshIK per frame) must cut
@@ -231,20 +253,8 @@ TEST(Track, PoseSmoothingRemovesJitterAndAFlip) {
   std::vector<JointPositions> clean;
   std::vector<FrameResult> frames(kFrames);
   for (int f = 0; f < kFrames; ++f) {
-    const Eigen::Vector2d xy =
-        Eigen::Vector2d(6, 1) +
-        1.3 * f * 0.1 * Eigen::Vector2d(std::cos(heading), std::sin(heading));
-    BodyParams b;
-    b.betas = Eigen::VectorXd::Zero(model.numBetas());
-    b.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
-    const double swing = 0.45 * std::sin(2 * std::numbers::pi * f / 11.0);
-    b.pose(1, 0) = swing;  // hips
-    b.pose(2, 0) = -swing;
-    b.pose(4, 0) = 0.3 + 0.3 * std::sin(2 * std::numbers::pi * f / 11.0 + 1);  // knees
-    b.pose(5, 0) = 0.3 - 0.3 * std::sin(2 * std::numbers::pi * f / 11.0 + 1);
-    b.pose(16, 0) = -0.6 * swing;  // shoulders
-    b.pose(17, 0) = 0.6 * swing;
-    b.transl = Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    const Eigen::Vector2d xy = walkerAt(f, heading);
+    const BodyParams b = walkerBody(model, f, heading);
     clean.push_back(model.forward(b).joints);
     BodyParams seen = b;
     for (int j = 1; j < kNumJoints; ++j)
@@ -310,16 +320,8 @@ TEST(Track, TheFitToThePointsCorrectsWhatEveryFrameGetsWrong) {
   points.prior = &test::shippedPosePrior();
   points.points.resize(kFrames);
   for (int f = 0; f < kFrames; ++f) {
-    const Eigen::Vector2d xy =
-        Eigen::Vector2d(6, 1) +
-        1.3 * f * 0.1 * Eigen::Vector2d(std::cos(heading), std::sin(heading));
-    BodyParams b;
-    b.betas = Eigen::VectorXd::Zero(model.numBetas());
-    b.pose.row(0) = matrixToAxisAngle(worldFromModelRotation(heading)).transpose();
-    const double swing = 0.45 * std::sin(2 * std::numbers::pi * f / 11.0);
-    b.pose(1, 0) = swing;
-    b.pose(2, 0) = -swing;
-    b.transl = Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    const Eigen::Vector2d xy = walkerAt(f, heading);
+    const BodyParams b = walkerBody(model, f, heading);
     const BodyOutput truth = model.forward(b);
     clean.push_back(truth.joints);
     std::vector<Eigen::Vector3f> surface;  // every 8th vertex: ~800 points
